@@ -1,0 +1,65 @@
+//! Subcommands, one file each. Every flag is documented once, here or in its file, and `--help` is
+//! generated from those doc comments.
+
+mod bound;
+mod output;
+mod replay;
+mod run;
+
+use clap::{Parser, Subcommand};
+
+/// Mountain Car and (finite-time) tabular Q-learning: exact, fast, and with statistics.
+///
+/// Reproduces "A finite-time Q-Learning algorithm with finite-time constraints" (Algorithm 1: Q-learning;
+/// Algorithm 2: finite-time Q-learning) on a Gymnasium-exact MountainCar-v0.
+#[derive(Debug, Parser)]
+#[command(
+    name = "ftql",
+    version,
+    propagate_version = true,
+    allow_negative_numbers = true
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Train one learner (Algorithm 1 or 2) and print A, B, C and time to first success.
+    Run(run::RunArgs),
+    /// Step Mountain Car through a list of actions and print every state as CSV.
+    Replay(replay::ReplayArgs),
+    /// Lemma 1's settling-time bound and its sensitivities; `--table1` recomputes the paper's Table 1.
+    Bound(bound::BoundArgs),
+}
+
+pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Run(a) => run::run(a),
+        Command::Replay(a) => replay::replay(a),
+        Command::Bound(a) => bound::bound(a),
+    }
+}
+
+/// Bad input found by the CLI itself (exit code 2).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct Usage(pub String);
+
+pub fn usage(msg: impl Into<String>) -> anyhow::Error {
+    Usage(msg.into()).into()
+}
+
+/// 2 for bad input (ours or the library's), 1 for anything else.
+pub fn exit_code(e: &anyhow::Error) -> u8 {
+    for cause in e.chain() {
+        if cause.is::<Usage>() || cause.is::<ftql::ConfigError>() {
+            return 2;
+        }
+        if let Some(err) = cause.downcast_ref::<ftql::Error>() {
+            return if err.is_usage() { 2 } else { 1 };
+        }
+    }
+    1
+}

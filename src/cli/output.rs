@@ -1,0 +1,60 @@
+//! Result files are written atomically: a temporary file beside the target is created *before* the
+//! work starts (so an unwritable path fails fast, with exit code 2, before any compute), filled, and
+//! renamed over the target only when complete. A failed or interrupted run never leaves a partial file
+//! under the target name.
+
+use ftql::Error;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use tempfile::NamedTempFile;
+
+pub struct AtomicFile {
+    target: PathBuf,
+    tmp: NamedTempFile,
+}
+
+impl AtomicFile {
+    pub fn create(target: &Path) -> Result<Self, Error> {
+        let dir = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        if target.is_dir() {
+            return Err(Error::Write {
+                path: target.display().to_string(),
+                source: std::io::Error::other("is a directory"),
+            });
+        }
+        let tmp = tempfile::Builder::new()
+            .prefix(".ftql-")
+            .suffix(".tmp")
+            .tempfile_in(&dir)
+            .map_err(|source| Error::Write {
+                path: target.display().to_string(),
+                source,
+            })?;
+        Ok(AtomicFile {
+            target: target.to_path_buf(),
+            tmp,
+        })
+    }
+
+    pub fn writer(&mut self) -> &mut impl Write {
+        self.tmp.as_file_mut()
+    }
+
+    pub fn commit(mut self) -> Result<(), Error> {
+        let err = |source| Error::Write {
+            path: self.target.display().to_string(),
+            source,
+        };
+        self.tmp.as_file_mut().flush().map_err(err)?;
+        self.tmp.as_file().sync_all().map_err(err)?;
+        let target = self.target.clone();
+        self.tmp.persist(&target).map_err(|e| Error::Write {
+            path: target.display().to_string(),
+            source: e.error,
+        })?;
+        Ok(())
+    }
+}

@@ -1,0 +1,52 @@
+//! Runners that turn a [`LearnerConfig`](crate::learn::LearnerConfig) and a seed into a learned Q
+//! table, per-episode records and metrics.
+//!
+//! * [`scalar`] — one learner, one car, one step at a time: the reference every faster engine is
+//!   compared to, bit for bit.
+
+pub mod scalar;
+
+use crate::learn::QTable;
+use crate::metrics::WindowMetrics;
+use serde::Serialize;
+
+/// One episode of one learner (a row of `ftql run --out`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct EpisodeRecord {
+    pub episode: u32,
+    #[serde(rename = "return")]
+    pub ret: f64,
+    pub steps: u32,
+    /// Epsilon used during the episode.
+    pub epsilon: f64,
+    /// Whether Algorithm 2's correction fired at the end of the episode.
+    pub ft_fired: bool,
+    /// The reference return after the episode (empty for Algorithm 1).
+    pub r_ref: Option<f64>,
+}
+
+/// Everything one learner's run produced.
+#[derive(Clone, Debug)]
+pub struct RunOutput {
+    pub seed: u64,
+    pub episodes: Vec<EpisodeRecord>,
+    pub metrics: WindowMetrics,
+    /// Environment steps up to and including the first successful episode.
+    pub steps_to_first_success: Option<u64>,
+    /// Wall-clock time from the start of the run to the end of its first successful episode.
+    pub wall_ns_to_first_success: Option<u64>,
+    pub total_steps: u64,
+    pub wall_ns: u64,
+    pub q: QTable,
+}
+
+impl RunOutput {
+    pub fn returns(&self) -> Vec<f64> {
+        self.episodes.iter().map(|e| e.ret).collect()
+    }
+
+    /// Car-steps per second over the whole run.
+    pub fn steps_per_sec(&self) -> f64 {
+        self.total_steps as f64 / (self.wall_ns.max(1) as f64 * 1e-9)
+    }
+}

@@ -1,0 +1,95 @@
+//! The scalar reference runner: Algorithm 1 or 2 (SPEC §3–4), one learner, in the exact draw order of
+//! SPEC §5: Q initialisation (if uniform), then per episode one draw for the start position, per step
+//! one draw for the epsilon test and one more only when exploring.
+//!
+//! ```
+//! use ftql::engine::scalar::run;
+//! use ftql::learn::LearnerConfig;
+//! let cfg = LearnerConfig { episodes: 50, ..LearnerConfig::default() };
+//! let a = run(&cfg, 1);
+//! let b = run(&cfg, 1);
+//! assert_eq!(a.returns(), b.returns());
+//! assert_eq!(a.episodes.len(), 50);
+//! ```
+
+use super::{EpisodeRecord, RunOutput};
+use crate::env::{Action, MountainCar};
+use crate::learn::{self, LearnerConfig, QTable, ftql::FtState, ql::td_update};
+use crate::metrics::{WindowMetrics, is_success};
+use crate::rng::Stream;
+use std::time::Instant;
+
+/// Train one learner with `seed`. The config must have been validated.
+pub fn run(cfg: &LearnerConfig, seed: u64) -> RunOutput {
+    debug_assert!(cfg.validate().is_ok());
+    let start = Instant::now();
+    let mut stream = Stream::new(seed);
+    let mut env = MountainCar::new(cfg.env_params());
+    let mut q = QTable::new(cfg.grid.states(), cfg.q_init, &mut stream);
+    let mut ft_state = FtState::default();
+    let mut epsilon = cfg.epsilon;
+    let mut visited: Vec<(u32, u8)> = Vec::with_capacity(env.params().max_steps as usize);
+    let mut records = Vec::with_capacity(cfg.episodes as usize);
+    let mut total_steps = 0u64;
+    let mut first: Option<(u64, u64)> = None;
+
+    for episode in 1..=cfg.episodes {
+        let obs = env.reset(stream.next_f64());
+        let mut s = cfg.grid.state_index(obs);
+        let mut ret = 0.0;
+        visited.clear();
+        loop {
+            let a = learn::epsilon_greedy(&q, s, epsilon, &mut stream);
+            let out = env.step(Action::from_index(a).expect("action in 0..3"));
+            let s2 = cfg.grid.state_index(out.observation);
+            let new_q = td_update(
+                q.get(s, a),
+                out.reward,
+                q.max(s2),
+                out.terminated,
+                cfg.alpha,
+                cfg.gamma,
+            );
+            q.set(s, a, new_q);
+            visited.push((s as u32, a as u8));
+            ret += out.reward;
+            s = s2;
+            if out.terminated || out.truncated {
+                break;
+            }
+        }
+        let steps = env.steps();
+        total_steps += steps as u64;
+        let mut ft_fired = false;
+        if let Some(ft) = &cfg.finite_time {
+            if let Some(c) = ft_state.end_episode(ft, ret, steps) {
+                learn::ftql::apply(&mut q, &c, &visited);
+                ft_fired = true;
+            }
+        }
+        if first.is_none() && is_success(ret) {
+            first = Some((total_steps, start.elapsed().as_nanos() as u64));
+        }
+        records.push(EpisodeRecord {
+            episode,
+            ret,
+            steps,
+            epsilon,
+            ft_fired,
+            r_ref: ft_state.r_ref,
+        });
+        epsilon = learn::next_epsilon(epsilon, cfg);
+    }
+    let wall_ns = start.elapsed().as_nanos() as u64;
+    let returns: Vec<f64> = records.iter().map(|r| r.ret).collect();
+    RunOutput {
+        seed,
+        metrics: WindowMetrics::from_returns(&returns, cfg.window),
+        episodes: records,
+        steps_to_first_success: first.map(|f| f.0),
+        wall_ns_to_first_success: first.map(|f| f.1),
+        total_steps,
+        wall_ns,
+        q,
+    }
+}

@@ -1,0 +1,151 @@
+//! The two cosines an engine may use (SPEC §1).
+//!
+//! * [`CosKind::Libm`] — the C library's `cos` (Rust's `f64::cos`). The scalar environment with it
+//!   reproduces Gymnasium bit for bit.
+//! * [`CosKind::Poly`] — [`poly_cos`], a polynomial written out with plain `*` and `+` in a fixed order
+//!   (no fused multiply-add, no table, no libm). SIMD lanes cannot call libm, and `wide`'s own `cos`
+//!   is documented as not deterministic across versions and platforms, so the batch engine and the
+//!   scalar reference share this one definition and stay bit-identical to each other. It stays within
+//!   a few ulps of libm, far inside SPEC's 1e-12 budget over whole episodes.
+//!
+//! ```
+//! use ftql::env::cos::poly_cos;
+//! for i in 0..=1000 {
+//!     let x = -3.6 + 5.4 * (i as f64) / 1000.0;
+//!     assert!((poly_cos(x) - x.cos()).abs() < 1e-15);
+//! }
+//! ```
+
+use std::fmt;
+use std::str::FromStr;
+
+/// Which cosine the dynamics use.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum CosKind {
+    /// The C library's cos: Gymnasium-exact.
+    #[default]
+    Libm,
+    /// The shared deterministic polynomial ([`poly_cos`]).
+    Poly,
+}
+
+impl CosKind {
+    #[inline]
+    pub fn cos(self, x: f64) -> f64 {
+        match self {
+            CosKind::Libm => x.cos(),
+            CosKind::Poly => poly_cos(x),
+        }
+    }
+}
+
+impl fmt::Display for CosKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            CosKind::Libm => "libm",
+            CosKind::Poly => "poly",
+        })
+    }
+}
+
+impl FromStr for CosKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "libm" => Ok(CosKind::Libm),
+            "poly" => Ok(CosKind::Poly),
+            other => Err(format!(
+                "unknown cos '{other}': allowed values are libm, poly"
+            )),
+        }
+    }
+}
+
+// Cody–Waite reduction constants and the minimax kernels of fdlibm's __kernel_cos / __kernel_sin
+// (Sun Microsystems, freely redistributable), valid on |r| <= pi/4.
+pub(crate) const INV_PIO2: f64 = 6.366_197_723_675_813_824_33e-01;
+/// First 33 bits of pi/2: `n * PIO2_1` is exact for |n| < 2^20.
+pub(crate) const PIO2_1: f64 = 1.570_796_326_734_125_614_17e+00;
+/// pi/2 - PIO2_1.
+pub(crate) const PIO2_1T: f64 = 6.077_100_506_506_192_249_33e-11;
+/// 1.5 * 2^52: adding and subtracting it rounds to the nearest integer (ties to even) with plain
+/// additions, which SIMD lanes do identically.
+pub(crate) const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
+
+pub(crate) const C1: f64 = 4.166_666_666_666_660_190_37e-02;
+pub(crate) const C2: f64 = -1.388_888_888_874_113_698_50e-03;
+pub(crate) const C3: f64 = 2.480_158_728_947_672_941_78e-05;
+pub(crate) const C4: f64 = -2.755_731_435_139_066_330_35e-07;
+pub(crate) const C5: f64 = 2.087_572_321_298_174_827_90e-09;
+pub(crate) const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+
+pub(crate) const S1: f64 = -1.666_666_666_666_663_243_48e-01;
+pub(crate) const S2: f64 = 8.333_333_333_322_489_461_24e-03;
+pub(crate) const S3: f64 = -1.984_126_982_985_794_931_34e-04;
+pub(crate) const S4: f64 = 2.755_731_370_707_006_767_89e-06;
+pub(crate) const S5: f64 = -2.505_076_025_340_686_341_95e-08;
+pub(crate) const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+
+/// Deterministic cosine for |x| < 2^19 (Mountain Car needs |x| <= 3.6).
+///
+/// Every operation here has a lane-wise twin in `engine::lanes::poly_cos_lanes`; change both
+/// together (the scalar-vs-SIMD tests will tell you if you forget).
+#[inline]
+pub fn poly_cos(x: f64) -> f64 {
+    // n = round(x * 2/pi), r = x - n * pi/2 (two-part Cody–Waite).
+    let n = (x * INV_PIO2 + ROUND_MAGIC) - ROUND_MAGIC;
+    let r = (x - n * PIO2_1) - n * PIO2_1T;
+    let z = r * r;
+    let w = z * z;
+    // __kernel_cos(r, 0)
+    let cr = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+    let hz = 0.5 * z;
+    let one_m_hz = 1.0 - hz;
+    let kcos = one_m_hz + (((1.0 - one_m_hz) - hz) + z * cr);
+    // __kernel_sin(r, 0)
+    let sr = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+    let ksin = r + (z * r) * (S1 + z * sr);
+    // Quadrant q = n mod 4 in {-2, ..., 2}: 0 -> cos r, +-2 -> -cos r, 1 -> -sin r, -1 -> sin r.
+    let q = n - 4.0 * ((n * 0.25 + ROUND_MAGIC) - ROUND_MAGIC);
+    let odd = q == 1.0 || q == -1.0;
+    let base = if odd { ksin } else { kcos };
+    let negate = q == 1.0 || q == 2.0 || q == -2.0;
+    if negate { -base } else { base }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Count every disagreement with libm beyond 2 ulp on a dense grid of the domain the dynamics
+    /// reach (3 * [-1.2, 0.6]) plus a wider band, then assert none.
+    #[test]
+    fn poly_cos_tracks_libm() {
+        let mut bad = 0;
+        let n = 200_000;
+        for i in 0..=n {
+            let x = -8.0 + 16.0 * (i as f64) / (n as f64);
+            let (p, l) = (poly_cos(x), x.cos());
+            let ulp = f64::EPSILON * l.abs().max(1e-300);
+            if (p - l).abs() > 2.0 * ulp.max(f64::EPSILON * 0.25) {
+                bad += 1;
+                if bad < 10 {
+                    eprintln!("x={x:e} poly={p:e} libm={l:e}");
+                }
+            }
+        }
+        assert_eq!(bad, 0);
+    }
+
+    #[test]
+    fn poly_cos_quadrant_anchors() {
+        assert_eq!(poly_cos(0.0), 1.0);
+        assert!((poly_cos(std::f64::consts::PI) + 1.0).abs() < 1e-16);
+        assert!(poly_cos(std::f64::consts::FRAC_PI_2).abs() < 1e-16);
+        assert!(poly_cos(-std::f64::consts::FRAC_PI_2).abs() < 1e-16);
+        assert!((poly_cos(-3.6) - (-3.6f64).cos()).abs() < 1e-16);
+    }
+}

@@ -1,0 +1,102 @@
+//! The scalar Mountain Car: the oracle every other engine is tested against. With
+//! [`CosKind::Libm`] it reproduces Gymnasium's trajectories bit for bit (tests/golden.rs).
+
+use super::{Action, Params, State};
+
+/// One physics step, exactly in Gymnasium's order of operations (SPEC §1):
+///
+/// ```text
+/// velocity += (a - 1) * force + cos(3 * position) * (-gravity)
+/// velocity  = clip(velocity, -max_speed, max_speed)
+/// position += velocity
+/// position  = clip(position, min_position, max_position)
+/// if position == min_position and velocity < 0: velocity = 0
+/// ```
+#[inline]
+pub fn step_state(p: &Params, s: State, a: Action) -> State {
+    let mut velocity =
+        s.velocity + (a.push() * p.force + p.cos.cos(3.0 * s.position) * (-p.gravity));
+    velocity = velocity.clamp(-p.max_speed, p.max_speed);
+    let mut position = s.position + velocity;
+    position = position.clamp(p.min_position, p.max_position);
+    if position == p.min_position && velocity < 0.0 {
+        velocity = 0.0;
+    }
+    State { position, velocity }
+}
+
+/// What [`MountainCar::step`] returns, Gymnasium's `(obs, reward, terminated, truncated)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepOutcome {
+    pub observation: [f32; 2],
+    pub reward: f64,
+    pub terminated: bool,
+    pub truncated: bool,
+}
+
+/// A Gymnasium-style environment: `reset` then `step` until `terminated || truncated`.
+#[derive(Clone, Debug)]
+pub struct MountainCar {
+    params: Params,
+    state: State,
+    steps: u32,
+}
+
+impl MountainCar {
+    pub fn new(params: Params) -> Self {
+        MountainCar {
+            params,
+            state: State {
+                position: -0.5,
+                velocity: 0.0,
+            },
+            steps: 0,
+        }
+    }
+
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    pub fn state(&self) -> State {
+        self.state
+    }
+
+    /// Steps taken in the current episode.
+    pub fn steps(&self) -> u32 {
+        self.steps
+    }
+
+    /// Reset from one uniform draw `u` in [0, 1) (the learner's stream supplies it, SPEC §5).
+    pub fn reset(&mut self, u: f64) -> [f32; 2] {
+        let position = self.params.start_position(u);
+        self.reset_to(position, 0.0)
+    }
+
+    /// Reset to a given state (as Gymnasium's `env.unwrapped.state = ...`).
+    pub fn reset_to(&mut self, position: f64, velocity: f64) -> [f32; 2] {
+        self.state = State { position, velocity };
+        self.steps = 0;
+        self.state.observation()
+    }
+
+    pub fn step(&mut self, a: Action) -> StepOutcome {
+        let p = &self.params;
+        self.state = step_state(p, self.state, a);
+        self.steps += 1;
+        let terminated =
+            self.state.position >= p.goal_position && self.state.velocity >= p.goal_velocity;
+        // SPEC §1: a step that terminates is never also reported as truncated.
+        let truncated = !terminated && self.steps >= p.max_steps;
+        StepOutcome {
+            observation: self.state.observation(),
+            reward: if terminated {
+                p.goal_reward
+            } else {
+                p.step_reward
+            },
+            terminated,
+            truncated,
+        }
+    }
+}

@@ -1,0 +1,434 @@
+//! Tabular learners: the shared plumbing (configuration, Q table, epsilon-greedy, epsilon schedule)
+//! and, one file per algorithm, the paper's two update rules:
+//!
+//! * [`ql`] — Algorithm 1, tabular Q-learning (the Bellman update of line 7);
+//! * [`ftql`] — Algorithm 2, finite-time Q-learning (eq. 3.1–3.4, lines 10–14).
+//!
+//! The per-step and per-episode rules are free functions over plain numbers so that the scalar
+//! reference ([`crate::engine::scalar`]) and any batch engine apply literally the same arithmetic.
+//!
+//! ```
+//! use ftql::learn::LearnerConfig;
+//! let cfg = LearnerConfig::default(); // Algorithm 1 on the paper's hyper-parameters
+//! assert_eq!((cfg.alpha, cfg.gamma, cfg.epsilon, cfg.episodes), (0.2, 0.9, 0.8, 3000));
+//! cfg.validate().unwrap();
+//! let ft = LearnerConfig::paper_ftql(10.0);
+//! assert_eq!(ft.finite_time.unwrap().k, 10.0);
+//! ```
+
+pub mod ftql;
+pub mod ql;
+
+use crate::env::CosKind;
+use crate::error::{ConfigError, check_finite, check_range};
+use crate::grid::Grid;
+use crate::rng::Stream;
+use serde::{Deserialize, Serialize};
+
+/// Epsilon schedule (SPEC §3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Schedule {
+    /// After each episode `epsilon -= epsilon0 / M`, never below 0 (the tutorial's decay).
+    Linear,
+    /// Epsilon stays at its initial value.
+    Constant,
+}
+
+/// Initial Q values (SPEC §3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum QInit {
+    /// All zero (the paper's text).
+    Zero,
+    /// Uniform in [-1, 1), drawn from the learner's stream in table order (the tutorial).
+    Uniform,
+}
+
+/// Which Q entries the finite-time correction moves (SPEC §4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Target {
+    /// The last state-action pair of the episode (Algorithm 2, line 13).
+    Last,
+    /// Every visited pair, once per visit, by `1/T` of the correction.
+    Episode,
+}
+
+/// What the reference return becomes after a correction (SPEC §4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Reference {
+    /// `R_ref = R_hat` (the text's "update R").
+    Corrected,
+    /// `R_ref = R_t`, the observed return.
+    Observed,
+}
+
+/// Parameters of Algorithm 2 on top of Algorithm 1's.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FiniteTime {
+    /// Gain of the finite-time condition, `k > 0`.
+    pub k: f64,
+    /// Exponent, `0 < r < 1`.
+    pub r: f64,
+    /// Optimal return `R*` (the paper: 200).
+    pub r_star: f64,
+    /// Step size of the correction (any finite number; default = alpha).
+    pub eta: f64,
+    pub target: Target,
+    pub reference: Reference,
+}
+
+impl FiniteTime {
+    /// The paper's setting for a given `k`: r = 0.5, R* = 200, eta = alpha = 0.2, last pair,
+    /// corrected reference.
+    pub fn paper(k: f64) -> Self {
+        FiniteTime {
+            k,
+            r: 0.5,
+            r_star: 200.0,
+            eta: 0.2,
+            target: Target::Last,
+            reference: Reference::Corrected,
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check_range("k", self.k, |v| v > 0.0, "k > 0 (finite)")?;
+        check_range("r", self.r, |v| v > 0.0 && v < 1.0, "0 < r < 1")?;
+        check_finite("r-star", self.r_star)?;
+        check_finite("eta", self.eta)?;
+        Ok(())
+    }
+}
+
+/// Everything that defines one learner's run, except its seed.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LearnerConfig {
+    /// Learning rate, `0 < alpha <= 1`.
+    pub alpha: f64,
+    /// Discount, `0 <= gamma <= 1`.
+    pub gamma: f64,
+    /// Initial exploration rate epsilon0, `0 <= epsilon <= 1`.
+    pub epsilon: f64,
+    /// Episodes M, at least 1.
+    pub episodes: u32,
+    pub schedule: Schedule,
+    pub q_init: QInit,
+    /// Reward of the terminating step (Gymnasium -1; paper's text 0.5).
+    pub goal_reward: f64,
+    pub grid: Grid,
+    /// Window length w of the A/B/C metrics, at least 1.
+    pub window: u32,
+    pub cos: CosKind,
+    /// `Some` for Algorithm 2, `None` for Algorithm 1.
+    pub finite_time: Option<FiniteTime>,
+}
+
+impl Default for LearnerConfig {
+    fn default() -> Self {
+        LearnerConfig {
+            alpha: 0.2,
+            gamma: 0.9,
+            epsilon: 0.8,
+            episodes: 3000,
+            schedule: Schedule::Linear,
+            q_init: QInit::Zero,
+            goal_reward: -1.0,
+            grid: Grid::Tutorial,
+            window: 10,
+            cos: CosKind::Libm,
+            finite_time: None,
+        }
+    }
+}
+
+/// Upper limit on episodes per run (keeps per-episode records of a run below ~1 GB).
+pub const MAX_EPISODES: u32 = 10_000_000;
+
+impl LearnerConfig {
+    /// Algorithm 2 on the paper's hyper-parameters with gain `k`.
+    pub fn paper_ftql(k: f64) -> Self {
+        LearnerConfig {
+            finite_time: Some(FiniteTime::paper(k)),
+            ..LearnerConfig::default()
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check_range(
+            "alpha",
+            self.alpha,
+            |v| v > 0.0 && v <= 1.0,
+            "0 < alpha <= 1",
+        )?;
+        check_range(
+            "gamma",
+            self.gamma,
+            |v| (0.0..=1.0).contains(&v),
+            "0 <= gamma <= 1",
+        )?;
+        check_range(
+            "epsilon",
+            self.epsilon,
+            |v| (0.0..=1.0).contains(&v),
+            "0 <= epsilon <= 1",
+        )?;
+        if !(1..=MAX_EPISODES).contains(&self.episodes) {
+            return Err(ConfigError::OutOfRange {
+                name: "episodes",
+                value: self.episodes.to_string(),
+                allowed: "1..=10000000",
+            });
+        }
+        if self.window == 0 || self.window > self.episodes {
+            return Err(ConfigError::OutOfRange {
+                name: "window",
+                value: self.window.to_string(),
+                allowed: "1..=episodes",
+            });
+        }
+        check_finite("goal-reward", self.goal_reward)?;
+        if let Some(ft) = &self.finite_time {
+            ft.validate()?;
+        }
+        Ok(())
+    }
+
+    /// Name of the algorithm, as the CLI spells it.
+    pub fn algo_name(&self) -> &'static str {
+        if self.finite_time.is_some() {
+            "ftql"
+        } else {
+            "ql"
+        }
+    }
+
+    /// The environment parameters this learner runs on.
+    pub fn env_params(&self) -> crate::env::Params {
+        crate::env::Params {
+            goal_reward: self.goal_reward,
+            cos: self.cos,
+            ..crate::env::Params::default()
+        }
+    }
+}
+
+/// The Q table, `states x 3` in C order (numpy's `Q[bin_p, bin_v, action]`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct QTable {
+    values: Vec<f64>,
+}
+
+pub const N_ACTIONS: usize = 3;
+
+impl QTable {
+    /// A new table, initialised as `init` says (drawing from `stream` for [`QInit::Uniform`]).
+    pub fn new(states: usize, init: QInit, stream: &mut Stream) -> Self {
+        let n = states * N_ACTIONS;
+        let values = match init {
+            QInit::Zero => vec![0.0; n],
+            QInit::Uniform => (0..n).map(|_| stream.uniform(-1.0, 1.0)).collect(),
+        };
+        QTable { values }
+    }
+
+    pub fn from_values(values: Vec<f64>) -> Self {
+        assert_eq!(values.len() % N_ACTIONS, 0);
+        QTable { values }
+    }
+
+    #[inline]
+    pub fn row(&self, s: usize) -> &[f64] {
+        &self.values[s * N_ACTIONS..(s + 1) * N_ACTIONS]
+    }
+
+    #[inline]
+    pub fn get(&self, s: usize, a: usize) -> f64 {
+        self.values[s * N_ACTIONS + a]
+    }
+
+    #[inline]
+    pub fn set(&mut self, s: usize, a: usize, v: f64) {
+        self.values[s * N_ACTIONS + a] = v;
+    }
+
+    #[inline]
+    pub fn add(&mut self, s: usize, a: usize, dv: f64) {
+        self.values[s * N_ACTIONS + a] += dv;
+    }
+
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// `max_a Q[s, a]`.
+    #[inline]
+    pub fn max(&self, s: usize) -> f64 {
+        let r = self.row(s);
+        r[0].max(r[1]).max(r[2])
+    }
+
+    /// `argmax_a Q[s, a]`, ties to the lowest index as numpy's argmax.
+    #[inline]
+    pub fn argmax(&self, s: usize) -> usize {
+        argmax3(self.row(s))
+    }
+}
+
+/// Argmax of three values, ties to the lowest index (numpy). NaN never occurs: updates are finite.
+#[inline]
+pub fn argmax3(r: &[f64]) -> usize {
+    let mut best = 0;
+    if r[1] > r[best] {
+        best = 1;
+    }
+    if r[2] > r[best] {
+        best = 2;
+    }
+    best
+}
+
+/// Epsilon-greedy choice (SPEC §3): draw `u`; greedy if `u < 1 - epsilon`, else a fresh draw picks a
+/// uniform action.
+#[inline]
+pub fn epsilon_greedy(q: &QTable, s: usize, epsilon: f64, stream: &mut Stream) -> usize {
+    let u = stream.next_f64();
+    if u < 1.0 - epsilon {
+        q.argmax(s)
+    } else {
+        stream.action()
+    }
+}
+
+/// Epsilon for the next episode.
+#[inline]
+pub fn next_epsilon(epsilon: f64, cfg: &LearnerConfig) -> f64 {
+    match cfg.schedule {
+        Schedule::Constant => epsilon,
+        Schedule::Linear => (epsilon - cfg.epsilon / cfg.episodes as f64).max(0.0),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn argmax_ties_go_to_lowest_action() {
+        assert_eq!(argmax3(&[0.0, 0.0, 0.0]), 0);
+        assert_eq!(argmax3(&[-1.0, 2.0, 2.0]), 1);
+        assert_eq!(argmax3(&[-1.0, -2.0, -0.5]), 2);
+    }
+
+    #[test]
+    fn linear_schedule_reaches_zero_and_stays() {
+        let cfg = LearnerConfig {
+            episodes: 4,
+            ..LearnerConfig::default()
+        };
+        let mut e = cfg.epsilon;
+        let mut seen = vec![e];
+        for _ in 0..6 {
+            e = next_epsilon(e, &cfg);
+            seen.push(e);
+        }
+        assert!((seen[1] - 0.6).abs() < 1e-15 && (seen[2] - 0.4).abs() < 1e-15);
+        assert!(seen[4] >= 0.0 && seen[4] < 1e-15);
+        assert_eq!(seen[6], 0.0);
+    }
+
+    #[test]
+    fn uniform_init_draws_table_order_from_the_stream() {
+        let mut s = Stream::new(3);
+        let q = QTable::new(2, QInit::Uniform, &mut s);
+        let mut t = Stream::new(3);
+        for i in 0..6 {
+            assert_eq!(q.values()[i], -1.0 + 2.0 * t.next_f64());
+        }
+    }
+
+    #[test]
+    fn validation_names_each_parameter() {
+        let base = LearnerConfig::paper_ftql(1.0);
+        let cases: Vec<(LearnerConfig, &str)> = vec![
+            (LearnerConfig { alpha: 0.0, ..base }, "--alpha"),
+            (LearnerConfig { alpha: 1.5, ..base }, "--alpha"),
+            (
+                LearnerConfig {
+                    gamma: -0.1,
+                    ..base
+                },
+                "--gamma",
+            ),
+            (
+                LearnerConfig {
+                    epsilon: 1.1,
+                    ..base
+                },
+                "--epsilon",
+            ),
+            (
+                LearnerConfig {
+                    epsilon: f64::NAN,
+                    ..base
+                },
+                "--epsilon",
+            ),
+            (
+                LearnerConfig {
+                    episodes: 0,
+                    ..base
+                },
+                "--episodes",
+            ),
+            (LearnerConfig { window: 0, ..base }, "--window"),
+            (
+                LearnerConfig {
+                    goal_reward: f64::INFINITY,
+                    ..base
+                },
+                "--goal-reward",
+            ),
+        ];
+        for (cfg, flag) in cases {
+            let e = cfg.validate().unwrap_err().to_string();
+            assert!(e.contains(flag), "{e}");
+            assert!(e.contains("allowed"), "{e}");
+        }
+        for (ft, flag) in [
+            (
+                FiniteTime {
+                    k: 0.0,
+                    ..FiniteTime::paper(1.0)
+                },
+                "--k",
+            ),
+            (
+                FiniteTime {
+                    r: 1.0,
+                    ..FiniteTime::paper(1.0)
+                },
+                "--r",
+            ),
+            (
+                FiniteTime {
+                    r_star: f64::NAN,
+                    ..FiniteTime::paper(1.0)
+                },
+                "--r-star",
+            ),
+            (
+                FiniteTime {
+                    eta: f64::NEG_INFINITY,
+                    ..FiniteTime::paper(1.0)
+                },
+                "--eta",
+            ),
+        ] {
+            let e = ft.validate().unwrap_err().to_string();
+            assert!(e.contains(flag), "{e}");
+        }
+    }
+}

@@ -1,0 +1,191 @@
+//! The paper's Table 3 metrics for one run (SPEC §6).
+//!
+//! Episodes are numbered from 1; window `j` (from 0) holds episodes `w j + 1 ..= w (j + 1)`, and a
+//! window is *successful* when its mean return is above -200 (the car reached the top at least once
+//! in it, under the default reward). Only whole windows count.
+//!
+//! * **A** — the first successful window, written as the paper does, `680-690` for window 68;
+//! * **B** — the first window that starts three successful windows in a row, `810-840`;
+//! * **C** — successful windows after B's three, over all windows after them, `134/215`.
+//!
+//! ```
+//! use ftql::metrics::{Interval, speed_increase, WindowMetrics};
+//! // The paper's own Table 3: QL A = 680-690, FTQL k=10 A = 540-550.
+//! let s = speed_increase(Interval::new(680, 690), Interval::new(540, 550));
+//! assert_eq!(format!("{:.2}%", 100.0 * s), "120.59%");
+//!
+//! let mut returns = vec![-200.0; 60];
+//! for e in [15, 25, 31, 45] { returns[e - 1] = -150.0; } // episodes 15, 25, 31, 45 succeed
+//! let m = WindowMetrics::from_returns(&returns, 10);
+//! assert_eq!(m.a.unwrap().to_string(), "10-20");
+//! assert_eq!(m.b.unwrap().to_string(), "10-40");
+//! assert_eq!(m.c.unwrap().to_string(), "1/2");
+//! ```
+
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// A return counts as a success when it beats the failed-episode return.
+pub const FAIL_RETURN: f64 = -200.0;
+
+#[inline]
+pub fn is_success(ret: f64) -> bool {
+    ret > FAIL_RETURN
+}
+
+/// An episode interval in the paper's notation, `lo-hi`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Interval {
+    pub lo: u32,
+    pub hi: u32,
+}
+
+impl Interval {
+    pub fn new(lo: u32, hi: u32) -> Self {
+        Interval { lo, hi }
+    }
+}
+
+impl fmt::Display for Interval {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}-{}", self.lo, self.hi)
+    }
+}
+
+impl std::str::FromStr for Interval {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let (a, b) = s
+            .split_once('-')
+            .ok_or_else(|| format!("'{s}' is not an interval lo-hi"))?;
+        let p = |t: &str| {
+            t.trim()
+                .parse::<u32>()
+                .map_err(|_| format!("'{s}' is not an interval lo-hi"))
+        };
+        Ok(Interval::new(p(a)?, p(b)?))
+    }
+}
+
+/// A count over a total, `num/den`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Ratio {
+    pub num: u32,
+    pub den: u32,
+}
+
+impl Ratio {
+    pub fn fraction(&self) -> Option<f64> {
+        (self.den > 0).then(|| self.num as f64 / self.den as f64)
+    }
+}
+
+impl fmt::Display for Ratio {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}/{}", self.num, self.den)
+    }
+}
+
+/// A, B and C of one run, plus the first successful episode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct WindowMetrics {
+    pub window: u32,
+    pub first_success_episode: Option<u32>,
+    pub a: Option<Interval>,
+    pub b: Option<Interval>,
+    pub c: Option<Ratio>,
+}
+
+impl WindowMetrics {
+    pub fn from_returns(returns: &[f64], window: u32) -> Self {
+        assert!(window > 0);
+        let w = window as usize;
+        let ok: Vec<bool> = returns
+            .chunks_exact(w)
+            .map(|c| c.iter().sum::<f64>() / w as f64 > FAIL_RETURN)
+            .collect();
+        let interval = |j: usize, len: usize| Interval::new((j * w) as u32, ((j + len) * w) as u32);
+        let a = ok.iter().position(|&s| s).map(|j| interval(j, 1));
+        let jb = ok.windows(3).position(|t| t.iter().all(|&s| s));
+        let b = jb.map(|j| interval(j, 3));
+        let c = jb.map(|j| {
+            let after = &ok[j + 3..];
+            Ratio {
+                num: after.iter().filter(|&&s| s).count() as u32,
+                den: after.len() as u32,
+            }
+        });
+        WindowMetrics {
+            window,
+            first_success_episode: returns
+                .iter()
+                .position(|&r| is_success(r))
+                .map(|i| i as u32 + 1),
+            a,
+            b,
+            c,
+        }
+    }
+}
+
+/// The paper's "speed increase" of a variant over QL (SPEC §6):
+/// `1 + (A_hi(QL) - A_hi(variant)) / A_lo(QL)`. 1.0 is "100%".
+pub fn speed_increase(ql: Interval, variant: Interval) -> f64 {
+    1.0 + (ql.hi as f64 - variant.hi as f64) / ql.lo as f64
+}
+
+/// Plain ratio `baseline / variant` (> 1 means the variant is faster), e.g. of medians of the first
+/// success episode or of wall-clock time to first success.
+pub fn plain_ratio(baseline: f64, variant: f64) -> f64 {
+    baseline / variant
+}
+
+/// Format an optional value as the CSV/summary cell: empty when absent ("never").
+pub fn cell<T: fmt::Display>(v: &Option<T>) -> String {
+    v.as_ref().map(|x| x.to_string()).unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_table3_speed_increases() {
+        let ql = Interval::new(680, 690);
+        let pct = |v: Interval| format!("{:.2}%", 100.0 * speed_increase(ql, v));
+        assert_eq!(pct(ql), "100.00%");
+        assert_eq!(pct("540-550".parse().unwrap()), "120.59%");
+        assert_eq!(pct("670-680".parse().unwrap()), "101.47%");
+    }
+
+    #[test]
+    fn never_successful_run_has_no_metrics() {
+        let m = WindowMetrics::from_returns(&[-200.0; 100], 10);
+        assert_eq!(
+            (m.first_success_episode, m.a, m.b, m.c),
+            (None, None, None, None)
+        );
+    }
+
+    #[test]
+    fn c_counts_windows_after_b_and_ignores_partial_window() {
+        // 5 whole windows + 5 leftover episodes; windows 0,1,2 successful, 3 not, 4 successful.
+        let mut r = vec![-200.0; 55];
+        for e in [1, 11, 21, 41, 51] {
+            r[e - 1] = -100.0;
+        }
+        let m = WindowMetrics::from_returns(&r, 10);
+        assert_eq!(m.a, Some(Interval::new(0, 10)));
+        assert_eq!(m.b, Some(Interval::new(0, 30)));
+        assert_eq!(m.c, Some(Ratio { num: 1, den: 2 }));
+        assert_eq!(m.first_success_episode, Some(1));
+    }
+
+    #[test]
+    fn goal_reward_can_make_a_success_window() {
+        // One episode reaching the top at step 200 with goal reward 0.5 returns -198.5.
+        let mut r = vec![-200.0; 10];
+        r[3] = -198.5;
+        assert!(WindowMetrics::from_returns(&r, 10).a.is_some());
+    }
+}
