@@ -155,10 +155,11 @@ mod tests {
 
     #[test]
     fn tutorial_rounds_half_to_even() {
-        // f32(-1.15) - f32(-1.2) is slightly above or below 0.05: the exact f32 arithmetic decides,
-        // and 0.25 * 10 = 2.5 must round to 2 (even), 0.35 * 10 = 3.5 to 4.
-        assert_eq!(tutorial_bin(-0.95, LOW_P, 10.0), 2);
-        assert_eq!(tutorial_bin(-0.85, LOW_P, 10.0), 4);
+        // Exact f32 ties (offsets of 0.25 and 0.75 from low = 0): numpy's round gives 2 and 8,
+        // where rounding half away from zero would give 3 and 8.
+        assert_eq!(tutorial_bin(0.25, 0.0, 10.0), 2);
+        assert_eq!(tutorial_bin(0.75, 0.0, 10.0), 8);
+        assert_eq!(tutorial_bin(0.125, 0.0, 100.0), 12);
     }
 
     #[test]

@@ -27,10 +27,13 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Train one learner (Algorithm 1 or 2) and print A, B, C and time to first success.
+    #[command(allow_negative_numbers = true)]
     Run(run::RunArgs),
     /// Step Mountain Car through a list of actions and print every state as CSV.
+    #[command(allow_negative_numbers = true)]
     Replay(replay::ReplayArgs),
     /// Lemma 1's settling-time bound and its sensitivities; `--table1` recomputes the paper's Table 1.
+    #[command(allow_negative_numbers = true)]
     Bound(bound::BoundArgs),
 }
 

@@ -66,28 +66,28 @@ impl FromStr for CosKind {
 
 // Cody–Waite reduction constants and the minimax kernels of fdlibm's __kernel_cos / __kernel_sin
 // (Sun Microsystems, freely redistributable), valid on |r| <= pi/4.
-pub(crate) const INV_PIO2: f64 = 6.366_197_723_675_813_824_33e-01;
+pub(crate) const INV_PIO2: f64 = f64::from_bits(0x3FE45F306DC9C883); // 0.6366197723675814
 /// First 33 bits of pi/2: `n * PIO2_1` is exact for |n| < 2^20.
-pub(crate) const PIO2_1: f64 = 1.570_796_326_734_125_614_17e+00;
+pub(crate) const PIO2_1: f64 = f64::from_bits(0x3FF921FB54400000); // 1.5707963267341256
 /// pi/2 - PIO2_1.
-pub(crate) const PIO2_1T: f64 = 6.077_100_506_506_192_249_33e-11;
+pub(crate) const PIO2_1T: f64 = f64::from_bits(0x3DD0B4611A626331); // 6.077100506506192e-11
 /// 1.5 * 2^52: adding and subtracting it rounds to the nearest integer (ties to even) with plain
 /// additions, which SIMD lanes do identically.
 pub(crate) const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
 
-pub(crate) const C1: f64 = 4.166_666_666_666_660_190_37e-02;
-pub(crate) const C2: f64 = -1.388_888_888_874_113_698_50e-03;
-pub(crate) const C3: f64 = 2.480_158_728_947_672_941_78e-05;
-pub(crate) const C4: f64 = -2.755_731_435_139_066_330_35e-07;
-pub(crate) const C5: f64 = 2.087_572_321_298_174_827_90e-09;
-pub(crate) const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+pub(crate) const C1: f64 = f64::from_bits(0x3FA555555555554C); // 0.0416666666666666
+pub(crate) const C2: f64 = f64::from_bits(0xBF56C16C16C15177); // -0.001388888888887411
+pub(crate) const C3: f64 = f64::from_bits(0x3EFA01A019CB1590); // 2.480158728947673e-05
+pub(crate) const C4: f64 = f64::from_bits(0xBE927E4F809C52AD); // -2.7557314351390663e-07
+pub(crate) const C5: f64 = f64::from_bits(0x3E21EE9EBDB4B1C4); // 2.087572321298175e-09
+pub(crate) const C6: f64 = f64::from_bits(0xBDA8FAE9BE8838D4); // -1.1359647557788195e-11
 
-pub(crate) const S1: f64 = -1.666_666_666_666_663_243_48e-01;
-pub(crate) const S2: f64 = 8.333_333_333_322_489_461_24e-03;
-pub(crate) const S3: f64 = -1.984_126_982_985_794_931_34e-04;
-pub(crate) const S4: f64 = 2.755_731_370_707_006_767_89e-06;
-pub(crate) const S5: f64 = -2.505_076_025_340_686_341_95e-08;
-pub(crate) const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+pub(crate) const S1: f64 = f64::from_bits(0xBFC5555555555549); // -0.16666666666666632
+pub(crate) const S2: f64 = f64::from_bits(0x3F8111111110F8A6); // 0.00833333333332249
+pub(crate) const S3: f64 = f64::from_bits(0xBF2A01A019C161D5); // -0.0001984126982985795
+pub(crate) const S4: f64 = f64::from_bits(0x3EC71DE357B1FE7D); // 2.7557313707070068e-06
+pub(crate) const S5: f64 = f64::from_bits(0xBE5AE5E68A2B9CEB); // -2.5050760253406863e-08
+pub(crate) const S6: f64 = f64::from_bits(0x3DE5D93A5ACFD57C); // 1.58969099521155e-10
 
 /// Deterministic cosine for |x| < 2^19 (Mountain Car needs |x| <= 3.6).
 ///

@@ -1,0 +1,253 @@
+//! The binary as a user runs it.
+
+use crate::common::*;
+use std::path::Path;
+
+#[test]
+fn run_defaults_prints_a_b_c_and_writes_episode_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ql.csv");
+    let o = ftql(&[
+        "run",
+        "--algo",
+        "ql",
+        "--seed",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = stdout(&o);
+    for key in [
+        "A (first successful window)",
+        "B (3 successful",
+        "C (successful",
+        "first success",
+        "steps/s",
+    ] {
+        assert!(s.contains(key), "{key} missing from\n{s}");
+    }
+    let mut rdr = csv::Reader::from_path(&out).unwrap();
+    assert_eq!(
+        rdr.headers().unwrap().iter().collect::<Vec<_>>(),
+        ["episode", "return", "steps", "epsilon", "ft_fired", "r_ref"]
+    );
+    let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
+    assert_eq!(rows.len(), 3000);
+    assert_eq!(&rows[0][0], "1");
+    assert_eq!(&rows[0][3], "0.8");
+    assert_eq!(&rows[0][5], "");
+    // The summary's A agrees with the CSV's returns.
+    let returns: Vec<f64> = rows.iter().map(|r| r[1].parse().unwrap()).collect();
+    let m = ftql::metrics::WindowMetrics::from_returns(&returns, 10);
+    assert!(s.contains(&format!("window)      {}", m.a.unwrap())), "{s}");
+    // No temporary files left behind.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+}
+
+#[test]
+fn run_is_deterministic_per_seed() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = |n: &str, algo: &[&str], seed: &str| {
+        let p = dir.path().join(n);
+        let mut args = vec![
+            "run",
+            "--episodes",
+            "1500",
+            "--seed",
+            seed,
+            "--out",
+            p.to_str().unwrap(),
+        ];
+        args.extend(algo);
+        let o = ftql(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        std::fs::read_to_string(p).unwrap()
+    };
+    let ft = ["--algo", "ftql", "--k", "0.1"];
+    assert!(
+        f("a.csv", &ft, "7") == f("b.csv", &ft, "7"),
+        "same seed, different output"
+    );
+    assert!(
+        f("a.csv", &[], "7") == f("b.csv", &[], "7"),
+        "same seed, different output"
+    );
+    assert!(
+        f("a.csv", &[], "7") != f("c.csv", &[], "8"),
+        "seeds 7 and 8 gave the same run"
+    );
+    let t = f("d.csv", &ft, "7");
+    let second = t.lines().nth(2).unwrap();
+    assert!(
+        second.contains("true"),
+        "episode 2 must fire under R* = 200: {second}"
+    );
+}
+
+#[test]
+fn bound_table1_prints_the_table_and_flags_the_misprint() {
+    let o = ftql(&["bound", "--table1"]);
+    assert!(o.status.success());
+    let s = stdout(&o);
+    for v in [
+        "6.3246", "6.3153", "6.3344", "6.2631", "-0.1513", "-0.1470%", "+0.1550%", "-0.9724%",
+        "-9.09%", "+11.11%",
+    ] {
+        assert!(s.contains(v), "{v} missing");
+    }
+    assert_eq!(s.matches("NO (see below)").count(), 1);
+    assert!(s.contains("DISCREPANCY"));
+    let o = ftql(&["bound", "--k", "1", "--r", "0.5", "--v0", "10"]);
+    assert!(o.status.success());
+    assert!(stdout(&o).contains("6.324555"), "{}", stdout(&o));
+}
+
+#[test]
+fn replay_reads_stdin_and_rejects_actions_after_the_end() {
+    use std::io::Write;
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ftql"))
+        .args(["replay", "--position", "-0.5"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child.stdin.take().unwrap().write_all(b"2\n2\n0\n").unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success());
+    assert_eq!(stdout(&o).lines().count(), 5);
+    let many = vec!["1"; 201].join(",");
+    let o = ftql(&["replay", "--position", "-0.5", "--actions", &many]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("truncated"), "{}", stderr(&o));
+    assert!(stdout(&o).is_empty());
+}
+
+/// Every kind of bad value: exit code 2, a message naming the flag (and the allowed range), and no
+/// output file.
+#[test]
+fn bad_input_exits_2_names_the_flag_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("never.csv");
+    let o = out.to_str().unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["run", "--alpha", "1.5"], "--alpha"),
+        (vec!["run", "--alpha", "0"], "--alpha"),
+        (vec!["run", "--alpha", "NaN"], "--alpha"),
+        (vec!["run", "--gamma", "1.01"], "--gamma"),
+        (vec!["run", "--epsilon", "-0.1"], "--epsilon"),
+        (vec!["run", "--epsilon", "inf"], "--epsilon"),
+        (vec!["run", "--episodes", "0"], "--episodes"),
+        (vec!["run", "--episodes", "-3"], "--episodes"),
+        (vec!["run", "--window", "0"], "--window"),
+        (vec!["run", "--window", "5000"], "--window"),
+        (vec!["run", "--goal-reward", "inf"], "--goal-reward"),
+        (vec!["run", "--grid", "0x15"], "--grid"),
+        (vec!["run", "--grid", "big"], "--grid"),
+        (vec!["run", "--schedule", "cosine"], "--schedule"),
+        (vec!["run", "--q-init", "ones"], "--q-init"),
+        (vec!["run", "--cos", "fast"], "--cos"),
+        (vec!["run", "--seed", "-1"], "--seed"),
+        (vec!["run", "--algo", "sarsa"], "--algo"),
+        (vec!["run", "--algo", "ftql", "--k", "0"], "--k"),
+        (vec!["run", "--algo", "ftql", "--k", "-1"], "--k"),
+        (vec!["run", "--algo", "ftql", "--r", "1"], "--r"),
+        (vec!["run", "--algo", "ftql", "--r", "0"], "--r"),
+        (vec!["run", "--algo", "ftql", "--r-star", "nan"], "--r-star"),
+        (vec!["run", "--algo", "ftql", "--eta", "inf"], "--eta"),
+        (
+            vec!["run", "--algo", "ftql", "--target", "first"],
+            "--target",
+        ),
+        (
+            vec!["run", "--algo", "ftql", "--reference", "none"],
+            "--reference",
+        ),
+        (vec!["run", "--algo", "ql", "--k", "1"], "--k"),
+        (vec!["run", "--alpha", "abc"], "--alpha"),
+    ];
+    for (mut args, flag) in cases {
+        args.extend(["--out", o]);
+        let r = ftql(&args);
+        let err = stderr(&r);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(flag),
+            "{args:?}: message does not name {flag}: {err}"
+        );
+        assert!(!out.exists(), "{args:?} wrote a file");
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            0,
+            "{args:?} left a file"
+        );
+    }
+    // Range messages say what is allowed.
+    let r = ftql(&["run", "--alpha", "1.5"]);
+    assert!(stderr(&r).contains("0 < alpha <= 1"), "{}", stderr(&r));
+
+    let other: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["replay", "--position", "0.7", "--actions", "1"],
+            "--position",
+        ),
+        (
+            vec!["replay", "--position", "-1.3", "--actions", "1"],
+            "--position",
+        ),
+        (
+            vec![
+                "replay",
+                "--position",
+                "-0.5",
+                "--velocity",
+                "0.08",
+                "--actions",
+                "1",
+            ],
+            "--velocity",
+        ),
+        (
+            vec!["replay", "--position", "-0.5", "--actions", "0,3"],
+            "allowed actions are 0, 1, 2",
+        ),
+        (
+            vec![
+                "replay",
+                "--position",
+                "-0.5",
+                "--actions-file",
+                "/nonexistent/acts",
+            ],
+            "/nonexistent/acts",
+        ),
+        (vec!["bound", "--k", "0", "--r", "0.5", "--v0", "1"], "--k"),
+        (vec!["bound", "--k", "1", "--r", "1.5", "--v0", "1"], "--r"),
+        (
+            vec!["bound", "--k", "1", "--r", "0.5", "--v0", "-1"],
+            "--v0",
+        ),
+        (vec!["bound", "--k", "1"], "--r"),
+    ];
+    for (args, needle) in other {
+        let r = ftql(&args);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {}", stderr(&r));
+        assert!(stderr(&r).contains(needle), "{args:?}: {}", stderr(&r));
+        assert!(stdout(&r).is_empty(), "{args:?} printed {}", stdout(&r));
+    }
+}
+
+#[test]
+fn unwritable_output_fails_before_running() {
+    for target in ["/nonexistent-dir/out.csv", "/proc/ftql.csv"] {
+        let r = ftql(&["run", "--out", target]);
+        assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+        assert!(stderr(&r).contains(target), "{}", stderr(&r));
+        assert!(stdout(&r).is_empty(), "ran before failing: {}", stdout(&r));
+        assert!(!Path::new(target).exists());
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let r = ftql(&["run", "--out", dir.path().to_str().unwrap()]);
+    assert_eq!(r.status.code(), Some(2));
+}

@@ -1,0 +1,68 @@
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+pub fn data(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
+}
+
+pub fn ftql(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ftql"))
+        .args(args)
+        .output()
+        .expect("run ftql")
+}
+
+pub fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// One golden row: every column of tests/data/mountaincar-v0-gymnasium.csv, as text.
+#[derive(Clone, Debug)]
+pub struct GoldenRow {
+    pub traj: u32,
+    pub step: u32,
+    pub cols: Vec<String>,
+}
+
+impl GoldenRow {
+    pub fn f(&self, i: usize) -> f64 {
+        self.cols[i].parse().unwrap()
+    }
+}
+
+pub const ACTION: usize = 3;
+pub const POSITION: usize = 4;
+pub const VELOCITY: usize = 5;
+pub const OBS_P: usize = 6;
+pub const OBS_V: usize = 7;
+pub const REWARD: usize = 8;
+pub const TERMINATED: usize = 9;
+pub const TRUNCATED: usize = 10;
+pub const BIN_P: usize = 11;
+pub const BIN_V: usize = 12;
+
+/// Golden trajectories, each a list of rows starting with its step-0 row.
+pub fn golden() -> Vec<Vec<GoldenRow>> {
+    let mut rdr = csv::Reader::from_path(data("mountaincar-v0-gymnasium.csv")).unwrap();
+    let mut out: Vec<Vec<GoldenRow>> = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.unwrap();
+        let cols: Vec<String> = rec.iter().map(str::to_string).collect();
+        let row = GoldenRow {
+            traj: cols[0].parse().unwrap(),
+            step: cols[2].parse().unwrap(),
+            cols,
+        };
+        if row.step == 0 {
+            out.push(Vec::new());
+        }
+        out.last_mut().unwrap().push(row);
+    }
+    out
+}

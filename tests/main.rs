@@ -1,0 +1,12 @@
+//! One integration-test binary (ripgrep style). Modules:
+//!
+//! * `golden`  — the environment against Gymnasium MountainCar-v0 recordings (tests/data/);
+//! * `oracle`  — the learners against a line-by-line transcription of the tutorial's loop;
+//! * `table1`  — the paper's Table 1 and Table 3 formulas;
+//! * `cli`     — the binary as a user runs it: outputs, exit codes, no partial files.
+
+mod cli;
+mod common;
+mod golden;
+mod oracle;
+mod table1;
