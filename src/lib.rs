@@ -38,6 +38,7 @@
 //! | [`metrics`] | A, B, C, speed increase |
 //! | [`engine`] | runners |
 //! | [`pyfmt`] | Python-style float printing for Gymnasium cross-checks |
+//! | [`simd`] | the lane type batch engines are generic over (`wide` f64x4 / f64x8) |
 
 pub mod engine;
 pub mod env;
@@ -48,5 +49,6 @@ pub mod learn;
 pub mod metrics;
 pub mod pyfmt;
 pub mod rng;
+pub mod simd;
 
 pub use error::{ConfigError, Error, Result};

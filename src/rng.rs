@@ -29,6 +29,12 @@ pub fn u64_to_unit(x: u64) -> f64 {
     (x >> 11) as f64 * U53_SCALE
 }
 
+/// `uniform(lo, hi) = lo + (hi - lo) * u`.
+#[inline]
+pub fn unit_to_uniform(lo: f64, hi: f64, u: f64) -> f64 {
+    lo + (hi - lo) * u
+}
+
 /// Convert one uniform `u` in [0, 1) to an action index in {0, 1, 2}.
 #[inline]
 pub fn unit_to_action(u: f64) -> usize {
@@ -56,7 +62,7 @@ impl Stream {
 
     #[inline]
     pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next_f64()
+        unit_to_uniform(lo, hi, self.next_f64())
     }
 
     #[inline]
@@ -102,5 +108,148 @@ mod tests {
             .collect();
         assert_eq!(a, b);
         assert_ne!(a, c);
+    }
+}
+
+/// Xoshiro256++ written out, so its state can live in struct-of-arrays lanes. The crate's type keeps
+/// its state private; this twin reproduces `Xoshiro256PlusPlus::seed_from_u64` (SplitMix64 expansion)
+/// and `next_u64` exactly (tested against the crate for many seeds).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RawXoshiro {
+    pub s: [u64; 4],
+}
+
+impl RawXoshiro {
+    pub fn seed_from_u64(seed: u64) -> Self {
+        let mut x = seed;
+        let mut s = [0u64; 4];
+        for w in &mut s {
+            x = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = x;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            *w = z ^ (z >> 31);
+        }
+        // SplitMix64 never yields four zero words, so the crate's all-zero fallback cannot trigger.
+        RawXoshiro { s }
+    }
+
+    #[inline]
+    pub fn next_u64(&mut self) -> u64 {
+        let s = &mut self.s;
+        let result = s[0].wrapping_add(s[3]).rotate_left(23).wrapping_add(s[0]);
+        let t = s[1] << 17;
+        s[2] ^= s[0];
+        s[3] ^= s[1];
+        s[1] ^= s[2];
+        s[0] ^= s[3];
+        s[2] ^= t;
+        s[3] = s[3].rotate_left(45);
+        result
+    }
+
+    #[inline]
+    pub fn next_f64(&mut self) -> f64 {
+        u64_to_unit(self.next_u64())
+    }
+}
+
+/// N Xoshiro256++ streams in lanes, state as struct of arrays.
+pub mod lanes {
+    use crate::simd::{Lanes, ULanes};
+
+    /// One step of N streams: returns the raw outputs and the advanced state.
+    #[inline(always)]
+    pub fn next<U: ULanes>(s: [U; 4]) -> (U, [U; 4]) {
+        let [s0, s1, s2, s3] = s;
+        let result = (s0 + s3).rotl(23) + s0;
+        let t = s1 << 17;
+        let s2 = s2 ^ s0;
+        let s3 = s3 ^ s1;
+        let s1 = s1 ^ s2;
+        let s0 = s0 ^ s3;
+        let s2 = s2 ^ t;
+        let s3 = s3.rotl(45);
+        (result, [s0, s1, s2, s3])
+    }
+
+    /// `(x >> 11) as f64 * 2^-53` for every lane, bit for bit (every value is below 2^53, so the
+    /// integer-to-float conversion is exact); see [`Lanes::u53_to_f64`] for how.
+    #[inline(always)]
+    pub fn to_unit<V: Lanes>(x: V::U) -> V {
+        V::u53_to_f64(x >> 11) * V::splat(super::U53_SCALE)
+    }
+
+    /// Lane i of a state array.
+    pub fn extract<U: ULanes>(s: &[U; 4], n: usize, i: usize) -> [u64; 4] {
+        let mut out = [0u64; 4];
+        let mut buf = vec![0u64; n];
+        for (w, v) in out.iter_mut().zip(s) {
+            v.store(&mut buf);
+            *w = buf[i];
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod raw_tests {
+    use super::*;
+    use crate::simd::{Lanes, ULanes};
+    use wide::{f64x4, f64x8};
+
+    #[test]
+    fn raw_xoshiro_matches_the_crate() {
+        let mut bad = 0;
+        for seed in (0..2000u64).chain([u64::MAX, 1 << 63, 0xdead_beef]) {
+            let mut a = Stream::new(seed);
+            let mut b = RawXoshiro::seed_from_u64(seed);
+            for _ in 0..50 {
+                if a.next_u64() != b.next_u64() {
+                    bad += 1;
+                }
+            }
+        }
+        assert_eq!(bad, 0);
+    }
+
+    fn lanes_match<V: Lanes>() {
+        let n = V::N;
+        let mut raws: Vec<RawXoshiro> = (0..n as u64)
+            .map(|i| RawXoshiro::seed_from_u64(100 + i))
+            .collect();
+        let mut st: [V::U; 4] =
+            std::array::from_fn(|w| V::U::load(&raws.iter().map(|r| r.s[w]).collect::<Vec<_>>()));
+        let mut buf = vec![0f64; n];
+        for _ in 0..1000 {
+            let (x, next) = lanes::next(st);
+            st = next;
+            lanes::to_unit::<V>(x).store(&mut buf);
+            for (i, r) in raws.iter_mut().enumerate() {
+                assert_eq!(buf[i].to_bits(), r.next_f64().to_bits());
+            }
+        }
+        assert_eq!(lanes::extract(&st, n, n - 1), raws[n - 1].s);
+    }
+
+    #[test]
+    fn lane_streams_match_scalar_streams() {
+        lanes_match::<f64x4>();
+        lanes_match::<f64x8>();
+    }
+
+    #[test]
+    fn unit_conversion_is_exact_at_the_edges() {
+        for x in [
+            0u64,
+            1 << 11,
+            u64::MAX,
+            1 << 63,
+            (1 << 63) - 1,
+            0x0000_0800_0000_0000,
+        ] {
+            let v = lanes::to_unit::<f64x4>(wide::u64x4::splat(x));
+            assert_eq!(v.lane(2).to_bits(), u64_to_unit(x).to_bits(), "{x:#x}");
+        }
     }
 }

@@ -2,11 +2,13 @@
 //!
 //! * `golden`  — the environment against Gymnasium MountainCar-v0 recordings (tests/data/);
 //! * `oracle`  — the learners against a line-by-line transcription of the tutorial's loop;
+//! * `engines` — the batch (SIMD) engine against the scalar reference, lane by lane, bit for bit;
 //! * `table1`  — the paper's Table 1 and Table 3 formulas;
 //! * `cli`     — the binary as a user runs it: outputs, exit codes, no partial files.
 
 mod cli;
 mod common;
+mod engines;
 mod golden;
 mod oracle;
 mod table1;

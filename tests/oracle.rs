@@ -137,7 +137,7 @@ fn tutorial(cfg: &LearnerConfig, seed: u64) -> (Vec<f64>, Vec<f64>) {
     (returns, q)
 }
 
-fn configs() -> Vec<(&'static str, LearnerConfig)> {
+pub fn configs() -> Vec<(&'static str, LearnerConfig)> {
     let base = LearnerConfig {
         episodes: 400,
         ..LearnerConfig::default()

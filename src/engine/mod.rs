@@ -2,8 +2,10 @@
 //! table, per-episode records and metrics.
 //!
 //! * [`scalar`] — one learner, one car, one step at a time: the reference every faster engine is
-//!   compared to, bit for bit.
+//!   compared to, bit for bit;
+//! * [`batch`] — one learner per SIMD lane, many lanes stepped together.
 
+pub mod batch;
 pub mod scalar;
 
 use crate::learn::QTable;

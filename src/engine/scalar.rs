@@ -63,7 +63,7 @@ pub fn run(cfg: &LearnerConfig, seed: u64) -> RunOutput {
         let mut ft_fired = false;
         if let Some(ft) = &cfg.finite_time {
             if let Some(c) = ft_state.end_episode(ft, ret, steps) {
-                learn::ftql::apply(&mut q, &c, &visited);
+                learn::ftql::apply(q.values_mut(), &c, &visited);
                 ft_fired = true;
             }
         }

@@ -91,7 +91,7 @@ pub(crate) const S6: f64 = f64::from_bits(0x3DE5D93A5ACFD57C); // 1.589690995211
 
 /// Deterministic cosine for |x| < 2^19 (Mountain Car needs |x| <= 3.6).
 ///
-/// Every operation here has a lane-wise twin in `engine::lanes::poly_cos_lanes`; change both
+/// Every operation here has a lane-wise twin, [`poly_cos_lanes`]; change both
 /// together (the scalar-vs-SIMD tests will tell you if you forget).
 #[inline]
 pub fn poly_cos(x: f64) -> f64 {
@@ -147,5 +147,57 @@ mod tests {
         assert!(poly_cos(std::f64::consts::FRAC_PI_2).abs() < 1e-16);
         assert!(poly_cos(-std::f64::consts::FRAC_PI_2).abs() < 1e-16);
         assert!((poly_cos(-3.6) - (-3.6f64).cos()).abs() < 1e-16);
+    }
+}
+
+/// [`poly_cos`] on N lanes: the same operations in the same order, so every lane equals the scalar
+/// result bit for bit (tested in `tests`, and through whole learner runs in the engine tests).
+#[inline(always)]
+pub fn poly_cos_lanes<V: crate::simd::Lanes>(x: V) -> V {
+    let s = V::splat;
+    let n = (x * s(INV_PIO2) + s(ROUND_MAGIC)) - s(ROUND_MAGIC);
+    let r = (x - n * s(PIO2_1)) - n * s(PIO2_1T);
+    let z = r * r;
+    let w = z * z;
+    let cr = z * (s(C1) + z * (s(C2) + z * s(C3))) + w * w * (s(C4) + z * (s(C5) + z * s(C6)));
+    let hz = s(0.5) * z;
+    let one_m_hz = s(1.0) - hz;
+    let kcos = one_m_hz + (((s(1.0) - one_m_hz) - hz) + z * cr);
+    let sr = s(S2) + z * (s(S3) + z * s(S4)) + z * w * (s(S5) + z * s(S6));
+    let ksin = r + (z * r) * (s(S1) + z * sr);
+    let q = n - s(4.0) * ((n * s(0.25) + s(ROUND_MAGIC)) - s(ROUND_MAGIC));
+    let odd = q.eq(s(1.0)) | q.eq(s(-1.0));
+    let base = V::select(odd, ksin, kcos);
+    let negate = q.eq(s(1.0)) | q.eq(s(2.0)) | q.eq(s(-2.0));
+    V::select(negate, -base, base)
+}
+
+#[cfg(test)]
+mod lane_tests {
+    use super::*;
+    use crate::simd::Lanes;
+    use wide::{f64x4, f64x8};
+
+    fn same_bits<V: Lanes>() {
+        let mut bad = 0;
+        let n = 100_000;
+        let mut xs = vec![0.0; V::N];
+        let mut out = vec![0.0; V::N];
+        for i in (0..n).step_by(V::N) {
+            for (j, x) in xs.iter_mut().enumerate() {
+                *x = -8.0 + 16.0 * ((i + j) as f64) / (n as f64);
+            }
+            poly_cos_lanes(V::load(&xs)).store(&mut out);
+            for j in 0..V::N {
+                bad += (out[j].to_bits() != poly_cos(xs[j]).to_bits()) as u32;
+            }
+        }
+        assert_eq!(bad, 0);
+    }
+
+    #[test]
+    fn lanes_equal_scalar_bit_for_bit() {
+        same_bits::<f64x4>();
+        same_bits::<f64x8>();
     }
 }

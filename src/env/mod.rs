@@ -15,6 +15,7 @@
 //! assert!(car.state().velocity > 0.0);
 //! ```
 
+pub mod batch;
 pub mod cos;
 mod scalar;
 

@@ -226,12 +226,9 @@ pub const N_ACTIONS: usize = 3;
 impl QTable {
     /// A new table, initialised as `init` says (drawing from `stream` for [`QInit::Uniform`]).
     pub fn new(states: usize, init: QInit, stream: &mut Stream) -> Self {
-        let n = states * N_ACTIONS;
-        let values = match init {
-            QInit::Zero => vec![0.0; n],
-            QInit::Uniform => (0..n).map(|_| stream.uniform(-1.0, 1.0)).collect(),
-        };
-        QTable { values }
+        QTable {
+            values: initial_values(states, init, || stream.next_f64()),
+        }
     }
 
     pub fn from_values(values: Vec<f64>) -> Self {
@@ -263,17 +260,31 @@ impl QTable {
         &self.values
     }
 
-    /// `max_a Q[s, a]`.
+    pub fn values_mut(&mut self) -> &mut [f64] {
+        &mut self.values
+    }
+
+    /// `max_a Q[s, a]`, as [`max3`].
     #[inline]
     pub fn max(&self, s: usize) -> f64 {
-        let r = self.row(s);
-        r[0].max(r[1]).max(r[2])
+        max3(self.row(s))
     }
 
     /// `argmax_a Q[s, a]`, ties to the lowest index as numpy's argmax.
     #[inline]
     pub fn argmax(&self, s: usize) -> usize {
         argmax3(self.row(s))
+    }
+}
+
+/// Initial Q values in table order; `unit` supplies the learner's uniform draws (uniform init only).
+pub fn initial_values(states: usize, init: QInit, mut unit: impl FnMut() -> f64) -> Vec<f64> {
+    let n = states * N_ACTIONS;
+    match init {
+        QInit::Zero => vec![0.0; n],
+        QInit::Uniform => (0..n)
+            .map(|_| crate::rng::unit_to_uniform(-1.0, 1.0, unit()))
+            .collect(),
     }
 }
 
@@ -288,6 +299,14 @@ pub fn argmax3(r: &[f64]) -> usize {
         best = 2;
     }
     best
+}
+
+/// Max of three values by the same comparisons as [`argmax3`] (`f64::max` may return either zero
+/// for `max(0.0, -0.0)`; this never does, so every engine gets the same bits).
+#[inline]
+pub fn max3(r: &[f64]) -> f64 {
+    let m = if r[1] > r[0] { r[1] } else { r[0] };
+    if r[2] > m { r[2] } else { m }
 }
 
 /// Epsilon-greedy choice (SPEC §3): draw `u`; greedy if `u < 1 - epsilon`, else a fresh draw picks a
