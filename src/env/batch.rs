@@ -198,8 +198,8 @@ impl BatchEnv {
             pos[k].store(&mut self.pos[o..]);
             vel[k].store(&mut self.vel[o..]);
             steps[k].store(&mut self.steps[o..]);
-            for w in 0..4 {
-                st[k][w].store(&mut self.rng[w][o..]);
+            for (w, v) in st[k].iter().enumerate() {
+                v.store(&mut self.rng[w][o..]);
             }
         }
         self.episodes += episodes;
