@@ -272,13 +272,10 @@ mod tests {
         let v = V::load(&xs);
         let z = V::splat(0.0);
         let m = v.lt(z);
-        for i in 0..V::N {
-            assert_eq!(
-                V::select(m, z, v).lane(i),
-                if xs[i] < 0.0 { 0.0 } else { xs[i] }
-            );
-            assert_eq!(m.bitmask() >> i & 1 == 1, xs[i] < 0.0);
-            assert_eq!(v.floor().lane(i), xs[i].floor());
+        for (i, &x) in xs.iter().enumerate() {
+            assert_eq!(V::select(m, z, v).lane(i), if x < 0.0 { 0.0 } else { x });
+            assert_eq!(m.bitmask() >> i & 1 == 1, x < 0.0);
+            assert_eq!(v.floor().lane(i), x.floor());
         }
         assert_eq!(V::mask_from_bits(m.bitmask()).bitmask(), m.bitmask());
         let u = V::U::load(
