@@ -14,6 +14,7 @@
 //! ```
 
 use crate::error::ConfigError;
+use crate::simd::Lanes;
 use std::fmt;
 use std::str::FromStr;
 
@@ -71,7 +72,46 @@ impl Grid {
         let (p, v) = self.bins(obs);
         p * self.dims().1 + v
     }
+
+    /// [`Grid::state_index`] on N lanes of f64 *states* (the f32 observation is taken here), as
+    /// f64 integers. Bit-identical to the scalar version: the tutorial's f32 subtraction
+    /// `f32(obs) - f32(low)` is computed as an f64 subtraction rounded to f32, which equals the
+    /// f32 subtraction because f64 carries more than 2 x 24 + 2 bits (double rounding is then
+    /// innocuous); `round_ties_even` of a non-negative value below 2^51 is `(x + 2^52) - 2^52`.
+    #[inline(always)]
+    pub fn state_index_lanes<V: Lanes>(&self, position: V, velocity: V) -> V {
+        let s = V::splat;
+        let (op, ov) = (position.round_f32(), velocity.round_f32());
+        let (bp, bv, n_v) = match *self {
+            Grid::Tutorial => {
+                let bin = |x: V, low: f32, scale: f64| {
+                    let d = (x - s(low as f64)).round_f32() * s(scale);
+                    let r = (d + s(ROUND_MAGIC)) - s(ROUND_MAGIC);
+                    V::select(r.lt(s(0.0)), s(0.0), r)
+                };
+                (bin(op, LOW_P, 10.0), bin(ov, LOW_V, 100.0), 15.0)
+            }
+            Grid::Uniform { n_p, n_v } => {
+                let bin = |x: V, low: f32, high: f32, n: usize| {
+                    let (low, high, nf) = (s(low as f64), s(high as f64), s(n as f64));
+                    let b = ((x - low) / (high - low) * nf).floor();
+                    let b = V::select(b.lt(s(0.0)), s(0.0), b);
+                    let top = s((n - 1) as f64);
+                    V::select(b.gt(top), top, b)
+                };
+                (
+                    bin(op, LOW_P, HIGH_P, n_p),
+                    bin(ov, LOW_V, HIGH_V, n_v),
+                    n_v as f64,
+                )
+            }
+        };
+        bp * s(n_v) + bv
+    }
 }
+
+/// 2^52: `(x + 2^52) - 2^52` rounds a non-negative `x < 2^51` to the nearest integer, ties to even.
+const ROUND_MAGIC: f64 = 4_503_599_627_370_496.0;
 
 #[inline]
 fn tutorial_bin(x: f32, low: f32, scale: f64) -> usize {
@@ -169,6 +209,44 @@ mod tests {
         assert_eq!(g.bins([0.6, 0.07]), (3, 1));
         assert_eq!(g.bins([-0.3, 0.0]), (2, 1));
         assert_eq!(g.state_index([0.6, 0.07]), 7);
+    }
+
+    /// Lane discretisation against the scalar one on a dense sweep of states, including values
+    /// that sit on bin edges after f32 rounding.
+    #[test]
+    fn lanes_match_scalar_state_index() {
+        use wide::{f64x4, f64x8};
+        fn check<V: Lanes>(g: Grid) {
+            let mut bad = 0;
+            let mut ps = vec![0.0; V::N];
+            let mut vs = vec![0.0; V::N];
+            let n = 40_000;
+            for k in (0..n).step_by(V::N) {
+                for l in 0..V::N {
+                    let t = (k + l) as f64 / n as f64;
+                    ps[l] = -1.2 + 1.8 * t;
+                    vs[l] = -0.07 + 0.14 * ((t * 7919.0).fract());
+                    if l == 0 {
+                        ps[l] = -1.2 + 0.05 * (k % 37) as f64; // edges of the rounding grid
+                        vs[l] = -0.07 + 0.005 * (k % 29) as f64;
+                    }
+                }
+                let got = g.state_index_lanes(V::load(&ps), V::load(&vs));
+                for l in 0..V::N {
+                    let want = g.state_index([ps[l] as f32, vs[l] as f32]) as f64;
+                    bad += (got.lane(l) != want) as u32;
+                }
+            }
+            assert_eq!(bad, 0, "{g}");
+        }
+        for g in [
+            Grid::Tutorial,
+            Grid::Uniform { n_p: 7, n_v: 11 },
+            Grid::Uniform { n_p: 1, n_v: 1 },
+        ] {
+            check::<f64x4>(g);
+            check::<f64x8>(g);
+        }
     }
 
     #[test]

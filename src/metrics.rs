@@ -80,6 +80,18 @@ impl Ratio {
     }
 }
 
+impl std::str::FromStr for Ratio {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let bad = || format!("'{s}' is not a ratio num/den");
+        let (a, b) = s.split_once('/').ok_or_else(bad)?;
+        Ok(Ratio {
+            num: a.trim().parse().map_err(|_| bad())?,
+            den: b.trim().parse().map_err(|_| bad())?,
+        })
+    }
+}
+
 impl fmt::Display for Ratio {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}/{}", self.num, self.den)

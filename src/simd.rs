@@ -17,12 +17,14 @@
 //! assert_eq!(y.to_array(), [1.0, 0.0, 3.0, 0.0]);
 //! ```
 
-use std::ops::{Add, BitAnd, BitOr, BitXor, Mul, Neg, Not, Shl, Shr, Sub};
+use std::ops::{Add, BitAnd, BitOr, BitXor, Div, Mul, Neg, Not, Shl, Shr, Sub};
 use wide::{f64x4, f64x8, u64x4, u64x8};
 
 /// N unsigned 64-bit lanes.
 pub trait ULanes:
     Copy
+    + bytemuck::Pod
+    + Sub<Output = Self>
     + Add<Output = Self>
     + BitXor<Output = Self>
     + BitOr<Output = Self>
@@ -31,8 +33,15 @@ pub trait ULanes:
     + Shr<u32, Output = Self>
 {
     fn splat(x: u64) -> Self;
+    /// The lanes as a slice.
+    #[inline(always)]
+    fn lanes_mut(&mut self) -> &mut [u64] {
+        bytemuck::cast_slice_mut(std::slice::from_mut(self))
+    }
     fn load(s: &[u64]) -> Self;
     fn store(self, s: &mut [u64]);
+    /// Lane-wise minimum.
+    fn min(self, o: Self) -> Self;
     /// Lane-wise `if mask { t } else { f }` with a float mask.
     fn select_by<F: Lanes<U = Self>>(mask: F, t: Self, f: Self) -> Self;
     #[inline(always)]
@@ -44,12 +53,14 @@ pub trait ULanes:
 /// N f64 lanes.
 pub trait Lanes:
     Copy
+    + bytemuck::Pod
     + Send
     + Sync
     + 'static
     + Add<Output = Self>
     + Sub<Output = Self>
     + Mul<Output = Self>
+    + Div<Output = Self>
     + Neg<Output = Self>
     + BitAnd<Output = Self>
     + BitOr<Output = Self>
@@ -62,6 +73,11 @@ pub trait Lanes:
     const NAME: &'static str;
 
     fn splat(x: f64) -> Self;
+    /// The lanes as a slice (for the per-lane scalar code around the vector kernels).
+    #[inline(always)]
+    fn lanes_mut(&mut self) -> &mut [f64] {
+        bytemuck::cast_slice_mut(std::slice::from_mut(self))
+    }
     fn load(s: &[f64]) -> Self;
     fn store(self, s: &mut [f64]);
     fn lane(self, i: usize) -> f64;
@@ -80,6 +96,52 @@ pub trait Lanes:
     fn from_bits(u: Self::U) -> Self;
     /// A mask from per-lane booleans (bit i = lane i).
     fn mask_from_bits(bits: u32) -> Self;
+
+    /// `base[idx[i]]` per lane. Indices are clamped to the slice, so this never reads out of bounds.
+    #[inline(always)]
+    fn gather(base: &[f64], idx: Self::U) -> Self {
+        let mut i = [0u64; 16];
+        idx.store(&mut i);
+        let last = base.len() - 1;
+        let mut out = [0.0; 16];
+        for l in 0..Self::N {
+            out[l] = base[(i[l] as usize).min(last)];
+        }
+        Self::load(&out)
+    }
+
+    /// `base[idx[i]] = v[i]` for the lanes whose bit is set in `mask` (indices must be distinct).
+    #[inline(always)]
+    fn scatter(base: &mut [f64], idx: Self::U, v: Self, mask: u32) {
+        let mut i = [0u64; 16];
+        let mut x = [0.0; 16];
+        idx.store(&mut i);
+        v.store(&mut x);
+        let mut bits = mask;
+        while bits != 0 {
+            let l = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            base[i[l] as usize] = x[l];
+        }
+    }
+
+    /// Each lane rounded to the nearest f32 and back, `x as f32 as f64`.
+    #[inline(always)]
+    fn round_f32(self) -> Self {
+        let mut x = [0.0; 16];
+        self.store(&mut x);
+        for v in x.iter_mut().take(Self::N) {
+            *v = *v as f32 as f64;
+        }
+        Self::load(&x)
+    }
+
+    /// Integral values in [0, 2^52) as u64 lanes, exactly (the 2^52 exponent trick).
+    #[inline(always)]
+    fn to_index(self) -> Self::U {
+        let two52 = Self::splat(4_503_599_627_370_496.0);
+        (self + two52).to_bits() & Self::U::splat((1u64 << 52) - 1)
+    }
 
     /// Exact conversion of integers below 2^53 to f64. `wide` has no u64 -> f64 conversion and AVX2
     /// has no instruction for it, so by default the integer is split into 21 high and 32 low bits,
@@ -104,14 +166,23 @@ macro_rules! impl_lanes {
             fn splat(x: u64) -> Self {
                 $u::splat(x)
             }
+            // Loads and stores move the vector type itself: going through a `[u64; N]` would let
+            // LLVM split the copy into narrower moves and stall store forwarding.
             #[inline(always)]
             fn load(s: &[u64]) -> Self {
-                let a: [u64; $n] = s[..$n].try_into().unwrap();
-                $u::from(a)
+                assert!(s.len() >= $n);
+                // SAFETY: in bounds (checked); every bit pattern is a valid vector.
+                unsafe { std::ptr::read_unaligned(s.as_ptr().cast::<$u>()) }
             }
             #[inline(always)]
             fn store(self, s: &mut [u64]) {
-                s[..$n].copy_from_slice(&self.to_array());
+                assert!(s.len() >= $n);
+                // SAFETY: in bounds (checked).
+                unsafe { std::ptr::write_unaligned(s.as_mut_ptr().cast::<$u>(), self) }
+            }
+            #[inline(always)]
+            fn min(self, o: Self) -> Self {
+                $u::min(self, o)
             }
             #[inline(always)]
             fn select_by<F: Lanes<U = Self>>(mask: F, t: Self, f: Self) -> Self {
@@ -130,12 +201,15 @@ macro_rules! impl_lanes {
             }
             #[inline(always)]
             fn load(s: &[f64]) -> Self {
-                let a: [f64; $n] = s[..$n].try_into().unwrap();
-                $f::from(a)
+                assert!(s.len() >= $n);
+                // SAFETY: in bounds (checked); every bit pattern is a valid vector.
+                unsafe { std::ptr::read_unaligned(s.as_ptr().cast::<$f>()) }
             }
             #[inline(always)]
             fn store(self, s: &mut [f64]) {
-                s[..$n].copy_from_slice(&self.to_array());
+                assert!(s.len() >= $n);
+                // SAFETY: in bounds (checked).
+                unsafe { std::ptr::write_unaligned(s.as_mut_ptr().cast::<$f>(), self) }
             }
             #[inline(always)]
             fn lane(self, i: usize) -> f64 {
@@ -200,11 +274,54 @@ macro_rules! impl_lanes {
     };
 }
 
+// The native specialisations below are hand-written because `wide` has no gather, scatter or
+// f64 <-> f32 conversion. Each computes exactly what the portable default computes (IEEE
+// conversions round to nearest even under the default MXCSR; gathers and scatters move bits), and
+// the scalar-vs-lane tests run whichever the build selects.
+
+#[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
 impl_lanes!(f64x4, u64x4, 4, "f64x4");
-#[cfg(not(all(target_arch = "x86_64", target_feature = "avx512dq")))]
+
+#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+impl_lanes!(
+    f64x4,
+    u64x4,
+    4,
+    "f64x4",
+    #[inline(always)]
+    fn gather(base: &[f64], idx: u64x4) -> Self {
+        use std::arch::x86_64::*;
+        let idx = idx.min(u64x4::splat(base.len() as u64 - 1));
+        // SAFETY: indices are clamped into `base`; the target has AVX2; the types are 32-byte
+        // plain data with every bit pattern valid.
+        unsafe {
+            let i = std::mem::transmute::<u64x4, __m256i>(idx);
+            std::mem::transmute::<__m256d, f64x4>(_mm256_i64gather_pd::<8>(base.as_ptr(), i))
+        }
+    },
+    #[inline(always)]
+    fn round_f32(self) -> Self {
+        use std::arch::x86_64::*;
+        // SAFETY: the target has AVX; plain-data transmutes.
+        unsafe {
+            let x = std::mem::transmute::<f64x4, __m256d>(self);
+            std::mem::transmute::<__m256d, f64x4>(_mm256_cvtps_pd(_mm256_cvtpd_ps(x)))
+        }
+    }
+);
+
+#[cfg(not(all(
+    target_arch = "x86_64",
+    target_feature = "avx512f",
+    target_feature = "avx512dq"
+)))]
 impl_lanes!(f64x8, u64x8, 8, "f64x8");
 
-#[cfg(all(target_arch = "x86_64", target_feature = "avx512dq"))]
+#[cfg(all(
+    target_arch = "x86_64",
+    target_feature = "avx512f",
+    target_feature = "avx512dq"
+))]
 impl_lanes!(
     f64x8,
     u64x8,
@@ -212,13 +329,49 @@ impl_lanes!(
     "f64x8",
     #[inline(always)]
     fn u53_to_f64(m: u64x8) -> Self {
-        use std::arch::x86_64::{__m512d, __m512i, _mm512_cvtepu64_pd};
-        // SAFETY: u64x8/__m512i and __m512d/f64x8 are 64-byte plain-data types with every bit
-        // pattern valid; the intrinsic is compiled only when the target has AVX-512DQ.
+        use std::arch::x86_64::*;
+        // SAFETY: the target has AVX-512DQ; 64-byte plain-data transmutes.
         unsafe {
-            let m: __m512i = std::mem::transmute::<u64x8, __m512i>(m);
-            let f: __m512d = _mm512_cvtepu64_pd(m);
-            std::mem::transmute::<__m512d, f64x8>(f)
+            let m = std::mem::transmute::<u64x8, __m512i>(m);
+            std::mem::transmute::<__m512d, f64x8>(_mm512_cvtepu64_pd(m))
+        }
+    },
+    #[inline(always)]
+    fn gather(base: &[f64], idx: u64x8) -> Self {
+        use std::arch::x86_64::*;
+        let idx = idx.min(u64x8::splat(base.len() as u64 - 1));
+        // SAFETY: indices are clamped into `base`; the target has AVX-512F.
+        unsafe {
+            let i = std::mem::transmute::<u64x8, __m512i>(idx);
+            std::mem::transmute::<__m512d, f64x8>(_mm512_i64gather_pd::<8>(i, base.as_ptr().cast()))
+        }
+    },
+    #[inline(always)]
+    fn scatter(base: &mut [f64], idx: u64x8, v: Self, mask: u32) {
+        use std::arch::x86_64::*;
+        // Bounds are checked (one compare) rather than clamped: a clamped scatter would write
+        // the wrong entry silently.
+        let mut i = [0u64; 8];
+        idx.store(&mut i);
+        assert!(
+            i.iter()
+                .zip(0..8)
+                .all(|(&x, l)| mask >> l & 1 == 0 || (x as usize) < base.len())
+        );
+        // SAFETY: every enabled index is in bounds (checked above); the target has AVX-512F.
+        unsafe {
+            let i = std::mem::transmute::<u64x8, __m512i>(idx);
+            let x = std::mem::transmute::<f64x8, __m512d>(v);
+            _mm512_mask_i64scatter_pd::<8>(base.as_mut_ptr().cast(), mask as __mmask8, i, x);
+        }
+    },
+    #[inline(always)]
+    fn round_f32(self) -> Self {
+        use std::arch::x86_64::*;
+        // SAFETY: the target has AVX-512F; plain-data transmutes.
+        unsafe {
+            let x = std::mem::transmute::<f64x8, __m512d>(self);
+            std::mem::transmute::<__m512d, f64x8>(_mm512_cvtps_pd(_mm512_cvtpd_ps(x)))
         }
     }
 );
@@ -288,6 +441,52 @@ mod tests {
         for (i, o) in out.iter().enumerate() {
             assert_eq!(*o, (i as u64 * 0x9e37_79b9_7f4a_7c15).rotate_left(23));
         }
+    }
+
+    fn check_memory_ops<V: Lanes>() {
+        let table: Vec<f64> = (0..100).map(|i| i as f64 * 0.5 - 7.0).collect();
+        let idx: Vec<u64> = (0..V::N as u64).map(|i| (i * 13 + 5) % 100).collect();
+        let got = V::gather(&table, V::U::load(&idx));
+        for (l, &i) in idx.iter().enumerate() {
+            assert_eq!(got.lane(l), table[i as usize]);
+        }
+        // Out-of-range indices are clamped, never read past the end.
+        assert_eq!(V::gather(&table, V::U::splat(1_000_000)).lane(0), table[99]);
+        let mut t2 = table.clone();
+        let vals = V::load(&(0..V::N).map(|i| 1000.0 + i as f64).collect::<Vec<_>>());
+        V::scatter(&mut t2, V::U::load(&idx), vals, 0b101);
+        for (k, (a, b)) in t2.iter().zip(&table).enumerate() {
+            let want = if k == idx[0] as usize {
+                1000.0
+            } else if k == idx[2] as usize {
+                1002.0
+            } else {
+                *b
+            };
+            assert_eq!(*a, want);
+        }
+        let xs: Vec<f64> = (0..V::N)
+            .map(|i| -1.2 + 0.123_456_789_012_345 * i as f64)
+            .collect();
+        let r = V::load(&xs).round_f32();
+        let ints = V::load(
+            &(0..V::N)
+                .map(|i| (i * 1_000_003) as f64)
+                .collect::<Vec<_>>(),
+        )
+        .to_index();
+        let mut iv = vec![0u64; V::N];
+        ints.store(&mut iv);
+        for (l, &x) in xs.iter().enumerate() {
+            assert_eq!(r.lane(l).to_bits(), (x as f32 as f64).to_bits());
+            assert_eq!(iv[l], (l * 1_000_003) as u64);
+        }
+    }
+
+    #[test]
+    fn memory_and_conversion_ops_match_scalar() {
+        check_memory_ops::<f64x4>();
+        check_memory_ops::<f64x8>();
     }
 
     #[test]

@@ -138,8 +138,10 @@ fn tutorial(cfg: &LearnerConfig, seed: u64) -> (Vec<f64>, Vec<f64>) {
 }
 
 pub fn configs() -> Vec<(&'static str, LearnerConfig)> {
+    // The transcription calls f64::cos, i.e. libm.
     let base = LearnerConfig {
         episodes: 400,
+        cos: ftql::env::CosKind::Libm,
         ..LearnerConfig::default()
     };
     let ft = |f: FiniteTime| LearnerConfig {
@@ -272,6 +274,7 @@ fn both_finite_time_branches_are_exercised() {
     assert!(fired > 0 && fired < out.episodes.len() - 1, "fired {fired}");
     // Under the paper's R* = 200 the condition can never hold: every episode after the first fires.
     let paper = scalar::run(&LearnerConfig::paper_ftql(1.0), 1);
+    assert_eq!(paper.episodes.len(), 3000);
     assert_eq!(paper.episodes.iter().filter(|e| e.ft_fired).count(), 2999);
     assert!(!paper.episodes[0].ft_fired);
 }

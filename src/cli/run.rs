@@ -1,12 +1,15 @@
 use super::output::AtomicFile;
 use super::usage;
 use clap::{Args, ValueEnum};
-use ftql::engine::{RunOutput, scalar};
+use ftql::engine::parallel::{self, Engine, Plan, RunSummary};
+use ftql::engine::{RunOutput, batch, scalar};
 use ftql::env::CosKind;
 use ftql::grid::Grid;
 use ftql::learn::{FiniteTime, LearnerConfig, QInit, Reference, Schedule, Target};
 use ftql::metrics::cell;
+use ftql::simd::Width;
 use std::path::PathBuf;
+use std::time::Instant;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Algo {
@@ -49,8 +52,9 @@ pub struct LearnerArgs {
     /// Window length w for A, B, C (1..=episodes).
     #[arg(long, default_value_t = 10)]
     pub window: u32,
-    /// Cosine of the dynamics: libm (Gymnasium-exact) or poly (the engines' shared polynomial).
-    #[arg(long, default_value = "libm")]
+    /// Cosine of the dynamics: poly (the engines' shared polynomial, within 1e-12 of Gymnasium) or
+    /// libm (Gymnasium-exact, scalar engine only).
+    #[arg(long, default_value = "poly")]
     pub cos: CosKind,
     /// [ftql] Gain k of the finite-time condition, k > 0. Default 1.
     #[arg(long, help_heading = "Algorithm 2 (--algo ftql)")]
@@ -124,29 +128,67 @@ impl LearnerArgs {
 pub struct RunArgs {
     #[command(flatten)]
     pub learner: LearnerArgs,
-    /// Seed of the learner's Xoshiro256++ stream.
-    #[arg(long, default_value_t = 0)]
+    /// Seed of the learner's Xoshiro256++ stream; with --seeds, the first of S, S+1, ...
+    #[arg(long, alias = "base-seed", default_value_t = 0)]
     pub seed: u64,
-    /// Write one CSV row per episode (episode, return, steps, epsilon, ft_fired, r_ref) to FILE.
+    /// Train N independent learners (seeds S..S+N) and write one summary row per seed.
+    #[arg(long, value_name = "N")]
+    pub seeds: Option<u64>,
+    #[command(flatten)]
+    pub exec: ExecArgs,
+    /// Write CSV to FILE: one row per episode (one learner), or one row per seed (--seeds).
     #[arg(long, value_name = "FILE.csv")]
     pub out: Option<PathBuf>,
 }
 
+/// How learners are run; shared by the commands that train many of them.
+#[derive(Debug, Args)]
+pub struct ExecArgs {
+    /// Engine: scalar (the reference) or batch (one learner per SIMD lane). Default: scalar for one
+    /// learner, batch with --seeds. The batch engine needs --cos poly (the default).
+    #[arg(long, value_enum)]
+    pub engine: Option<Engine>,
+    /// Worker threads (1..=1024). Default: every core.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// SIMD lane width of the batch engine.
+    #[arg(long, value_enum, default_value_t = Width::default())]
+    pub width: Width,
+}
+
+impl ExecArgs {
+    pub fn plan(&self, default_engine: Engine) -> Plan {
+        Plan {
+            engine: self.engine.unwrap_or(default_engine),
+            width: self.width,
+            threads: self.threads,
+            ..Plan::default()
+        }
+    }
+}
+
+/// Largest --seeds.
+pub const MAX_SEEDS: u64 = 100_000_000;
+
 pub fn run(a: RunArgs) -> anyhow::Result<()> {
     let cfg = a.learner.config()?;
+    match a.seeds {
+        None => run_one(&a, &cfg),
+        Some(n) => run_many(&a, &cfg, n),
+    }
+}
+
+fn run_one(a: &RunArgs, cfg: &LearnerConfig) -> anyhow::Result<()> {
+    let plan = a.exec.plan(Engine::Scalar);
+    parallel::check_plan(cfg, &plan)?;
     let mut out = a.out.as_deref().map(AtomicFile::create).transpose()?;
-    let res = scalar::run(&cfg, a.seed);
-    print!("{}", summary(&cfg, &res));
+    let res = match plan.engine {
+        Engine::Scalar => scalar::run(cfg, a.seed),
+        Engine::Batch => batch::run(cfg, &[a.seed], plan.width).remove(0),
+    };
+    print!("{}", summary(cfg, &res));
     if let (Some(file), Some(path)) = (out.as_mut(), a.out.as_ref()) {
-        let mut w = csv::Writer::from_writer(file.writer());
-        for rec in &res.episodes {
-            w.serialize(rec).map_err(|source| ftql::Error::Csv {
-                path: path.display().to_string(),
-                source,
-            })?;
-        }
-        w.flush()?;
-        drop(w);
+        write_csv(file, path, &res.episodes)?;
         out.take().unwrap().commit()?;
         println!(
             "wrote {} episode rows to {}",
@@ -155,6 +197,110 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+fn run_many(a: &RunArgs, cfg: &LearnerConfig, n: u64) -> anyhow::Result<()> {
+    if !(1..=MAX_SEEDS).contains(&n) {
+        return Err(usage(format!(
+            "invalid value {n} for --seeds: allowed range is 1..=100000000"
+        )));
+    }
+    let Some(last) = a.seed.checked_add(n - 1) else {
+        return Err(usage(format!(
+            "--seed {} + --seeds {n} overflows u64",
+            a.seed
+        )));
+    };
+    let plan = a.exec.plan(Engine::Batch);
+    parallel::check_plan(cfg, &plan)?;
+    let mut out = a.out.as_deref().map(AtomicFile::create).transpose()?;
+    let seeds: Vec<u64> = (a.seed..=last).collect();
+    let start = Instant::now();
+    let rows = parallel::run_seeds(cfg, &seeds, &plan)?;
+    let wall = start.elapsed().as_secs_f64();
+    print!("{}", summary_many(cfg, &plan, &rows, wall));
+    if let (Some(file), Some(path)) = (out.as_mut(), a.out.as_ref()) {
+        write_csv(file, path, &rows)?;
+        out.take().unwrap().commit()?;
+        println!("wrote {} seed rows to {}", rows.len(), path.display());
+    }
+    Ok(())
+}
+
+fn write_csv<T: serde::Serialize>(
+    file: &mut AtomicFile,
+    path: &std::path::Path,
+    rows: &[T],
+) -> anyhow::Result<()> {
+    let mut w = csv::Writer::from_writer(file.writer());
+    for r in rows {
+        w.serialize(r).map_err(|source| ftql::Error::Csv {
+            path: path.display().to_string(),
+            source,
+        })?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+fn median(mut v: Vec<f64>) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(|a, b| a.total_cmp(b));
+    let m = v.len() / 2;
+    Some(if v.len() % 2 == 1 {
+        v[m]
+    } else {
+        0.5 * (v[m - 1] + v[m])
+    })
+}
+
+fn summary_many(cfg: &LearnerConfig, plan: &Plan, rows: &[RunSummary], wall: f64) -> String {
+    let n = rows.len();
+    let steps: u64 = rows.iter().map(|r| r.total_steps).sum();
+    let succ: Vec<f64> = rows
+        .iter()
+        .filter_map(|r| r.first_success_episode.map(f64::from))
+        .collect();
+    let a_hi: Vec<f64> = rows
+        .iter()
+        .filter_map(|r| r.a.map(|a| a.hi as f64))
+        .collect();
+    let fmt_med = |v: Vec<f64>| {
+        median(v)
+            .map(|m| format!("{m}"))
+            .unwrap_or_else(|| "never".into())
+    };
+    let mut s = format!(
+        "ftql run seeds={}..={} engine={} width={} threads={} {}\n",
+        rows.first().map(|r| r.seed).unwrap_or(0),
+        rows.last().map(|r| r.seed).unwrap_or(0),
+        plan.engine,
+        plan.width,
+        plan.threads
+            .map(|t| t.to_string())
+            .unwrap_or_else(|| "all".into()),
+        describe(cfg)
+    );
+    s.push_str(&format!(
+        "  learners reaching the top          {} of {n} ({:.1}%)\n",
+        succ.len(),
+        100.0 * succ.len() as f64 / n as f64
+    ));
+    s.push_str(&format!(
+        "  median first success episode       {}\n",
+        fmt_med(succ)
+    ));
+    s.push_str(&format!(
+        "  median end of A (successful window) {}\n",
+        fmt_med(a_hi)
+    ));
+    s.push_str(&format!(
+        "  run                                {steps} car-steps in {wall:.3} s, {:.1} M car-steps/s\n",
+        steps as f64 / wall / 1e6
+    ));
+    s
 }
 
 /// One-line description of every hyper-parameter (CleanRL: log what ran).

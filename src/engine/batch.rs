@@ -39,20 +39,31 @@ use crate::simd::{Lanes, ULanes, Width};
 use std::time::Instant;
 use wide::{f64x4, f64x8};
 
-/// Chunks of N lanes per group (see the module docs), chosen by measurement.
+/// Default chunks of N lanes per group (see the module docs), chosen by measurement.
 pub const GROUP_CHUNKS: usize = 4;
 
 /// Train one learner per seed on the batch engine. The config must use [`CosKind::Poly`] (lanes
 /// cannot call libm) and must have been validated. Results are in seed order.
 pub fn run(cfg: &LearnerConfig, seeds: &[u64], width: Width) -> Vec<RunOutput> {
+    run_grouped(cfg, seeds, width, GROUP_CHUNKS)
+}
+
+/// [`run`] with `group_chunks` chunks of lanes stepped together (results do not depend on it).
+pub fn run_grouped(
+    cfg: &LearnerConfig,
+    seeds: &[u64],
+    width: Width,
+    group_chunks: usize,
+) -> Vec<RunOutput> {
     assert_eq!(
         cfg.cos,
         CosKind::Poly,
         "the batch engine computes cos with the shared polynomial"
     );
+    assert!(group_chunks > 0);
     match width {
-        Width::X4 => run_lanes::<f64x4>(cfg, seeds),
-        Width::X8 => run_lanes::<f64x8>(cfg, seeds),
+        Width::X4 => run_lanes::<f64x4>(cfg, seeds, group_chunks),
+        Width::X8 => run_lanes::<f64x8>(cfg, seeds, group_chunks),
     }
 }
 
@@ -61,8 +72,8 @@ pub fn group_lanes(width: Width) -> usize {
     GROUP_CHUNKS * width.lanes()
 }
 
-fn run_lanes<V: Lanes>(cfg: &LearnerConfig, seeds: &[u64]) -> Vec<RunOutput> {
-    let g = GROUP_CHUNKS * V::N;
+fn run_lanes<V: Lanes>(cfg: &LearnerConfig, seeds: &[u64], group_chunks: usize) -> Vec<RunOutput> {
+    let g = group_chunks * V::N;
     let mut out = Vec::with_capacity(seeds.len());
     for group in seeds.chunks(g) {
         out.extend(Group::<V>::new(cfg, group).run());
@@ -78,8 +89,34 @@ struct Lane {
     epsilon: f64,
     total_steps: u64,
     first: Option<(u64, u64)>,
-    /// The episode's (state, action) pairs: all of them for `target = episode`, else the last.
+    /// The episode's (state, action) pairs, for `target = episode` only.
     visited: Vec<(u32, u8)>,
+}
+
+/// The state of N lanes, one vector per quantity (an array-of-structs-of-arrays layout): a tick
+/// copies one `Chunk` into registers and writes it back once, so the hot loop neither reloads
+/// vector pointers nor bounds-checks a dozen slices.
+#[derive(Clone, Copy)]
+struct Chunk<V: Lanes> {
+    pos: V,
+    vel: V,
+    /// Steps taken in the current episode.
+    steps: V,
+    ret: V,
+    /// `1 - epsilon`: a lane is greedy when `u < thr`.
+    thr: V,
+    /// Current discrete state (an integer, kept as f64 so index arithmetic stays in lanes).
+    state: V,
+    /// Offset of each lane's Q table in the group's flat `q`, `lane * stride`, as f64.
+    qbase: V,
+    /// Flat index in `q` of the lane's last (state, action) pair.
+    last: V,
+    /// `Q[state, 0..3]`, carried from tick to tick: the row gathered for `s'` becomes the next
+    /// tick's row (patched when `s' == s`), so a tick never gathers what it has just written.
+    row: [V; 3],
+    rng: [V::U; 4],
+    /// Bit i: lane i is still learning.
+    active: u32,
 }
 
 struct Group<'a, V: Lanes> {
@@ -87,17 +124,8 @@ struct Group<'a, V: Lanes> {
     params: LaneParams<V>,
     env: Params,
     stride: usize,
-    pos: Vec<f64>,
-    vel: Vec<f64>,
-    steps: Vec<f64>,
-    ret: Vec<f64>,
-    /// `1 - epsilon`: a lane is greedy when `u < thr`.
-    thr: Vec<f64>,
-    state: Vec<u32>,
-    rng: [Vec<u64>; 4],
+    chunks: Vec<Chunk<V>>,
     q: Vec<f64>,
-    /// Bit i of chunk c: lane `c N + i` is still learning.
-    active: Vec<u32>,
     lanes: Vec<Lane>,
     keep_all_visits: bool,
 }
@@ -105,37 +133,53 @@ struct Group<'a, V: Lanes> {
 impl<'a, V: Lanes> Group<'a, V> {
     fn new(cfg: &'a LearnerConfig, seeds: &[u64]) -> Self {
         let n = V::N;
-        let padded = seeds.len().div_ceil(n) * n;
+        let n_chunks = seeds.len().div_ceil(n);
         let stride = cfg.grid.states() * N_ACTIONS;
         let env = cfg.env_params();
+        let blank = Chunk {
+            pos: V::splat(-0.5),
+            vel: V::splat(0.0),
+            steps: V::splat(0.0),
+            ret: V::splat(0.0),
+            thr: V::splat(1.0 - cfg.epsilon),
+            state: V::splat(0.0),
+            qbase: V::splat(0.0),
+            last: V::splat(0.0),
+            row: [V::splat(0.0); 3],
+            rng: [V::U::splat(0); 4],
+            active: 0,
+        };
         let mut g = Group {
             cfg,
             params: LaneParams::new(&env),
             env,
             stride,
-            pos: vec![-0.5; padded],
-            vel: vec![0.0; padded],
-            steps: vec![0.0; padded],
-            ret: vec![0.0; padded],
-            thr: vec![1.0 - cfg.epsilon; padded],
-            state: vec![0; padded],
-            rng: std::array::from_fn(|_| vec![0; padded]),
-            q: vec![0.0; padded * stride],
-            active: vec![0; padded / n],
+            chunks: vec![blank; n_chunks],
+            q: vec![0.0; n_chunks * n * stride],
             lanes: Vec::with_capacity(seeds.len()),
             keep_all_visits: cfg.finite_time.is_some_and(|f| f.target == Target::Episode),
         };
+        for j in 0..n_chunks * n {
+            let (c, i) = (j / n, j % n);
+            g.chunks[c].qbase.lanes_mut()[i] = (j * stride) as f64;
+            // Padding lanes keep a valid (all-zero) table so their gathers stay in bounds.
+            g.chunks[c].last.lanes_mut()[i] = (j * stride) as f64;
+        }
         for (j, &seed) in seeds.iter().enumerate() {
+            let (c, i) = (j / n, j % n);
             // SPEC §5 draw order: Q initialisation, then the first start position.
             let mut r = RawXoshiro::seed_from_u64(seed);
             let init = learn::initial_values(cfg.grid.states(), cfg.q_init, || r.next_f64());
             g.q[j * stride..(j + 1) * stride].copy_from_slice(&init);
-            g.pos[j] = env.start_position(r.next_f64());
-            g.state[j] = cfg.grid.state_index([g.pos[j] as f32, 0.0]) as u32;
+            let pos = env.start_position(r.next_f64());
+            let ch = &mut g.chunks[c];
+            ch.pos.lanes_mut()[i] = pos;
+            ch.state.lanes_mut()[i] = cfg.grid.state_index([pos as f32, 0.0]) as f64;
             for w in 0..4 {
-                g.rng[w][j] = r.s[w];
+                ch.rng[w].lanes_mut()[i] = r.s[w];
             }
-            g.active[j / n] |= 1 << (j % n);
+            ch.active |= 1 << i;
+            g.load_row(j);
             g.lanes.push(Lane {
                 seed,
                 records: Vec::with_capacity(cfg.episodes as usize),
@@ -151,10 +195,9 @@ impl<'a, V: Lanes> Group<'a, V> {
 
     fn run(mut self) -> Vec<RunOutput> {
         let start = Instant::now();
-        let chunks = self.active.len();
-        while self.active.iter().any(|&a| a != 0) {
-            for c in 0..chunks {
-                if self.active[c] != 0 {
+        while self.chunks.iter().any(|c| c.active != 0) {
+            for c in 0..self.chunks.len() {
+                if self.chunks[c].active != 0 {
                     self.tick(c, &start);
                 }
             }
@@ -185,17 +228,23 @@ impl<'a, V: Lanes> Group<'a, V> {
     /// One step of the N lanes of chunk `c`.
     #[inline(always)]
     fn tick(&mut self, c: usize, start: &Instant) {
-        let n = V::N;
-        let o = c * n;
         let cfg = self.cfg;
-        let p = &self.params;
         let s = V::splat;
-        let active = self.active[c];
+        // Fields are read and written in place: copying the whole chunk by value would go through
+        // memcpy's narrower moves and stall store forwarding on every vector load after it.
+        let Group {
+            params: p,
+            chunks,
+            q,
+            keep_all_visits,
+            ..
+        } = self;
+        let k = &mut chunks[c];
+        let active = k.active;
 
         // 1. epsilon test, and a second draw for the explorers only.
-        let st: [V::U; 4] = std::array::from_fn(|w| V::U::load(&self.rng[w][o..]));
-        let (x, mut st) = rng_lanes::next(st);
-        let greedy = rng_lanes::to_unit::<V>(x).lt(V::load(&self.thr[o..]));
+        let (x, mut st) = rng_lanes::next(k.rng);
+        let greedy = rng_lanes::to_unit::<V>(x).lt(k.thr);
         let explore = !greedy;
         let a_rand = if explore.bitmask() & active != 0 {
             let (x2, st2) = rng_lanes::next(st);
@@ -206,81 +255,49 @@ impl<'a, V: Lanes> Group<'a, V> {
         } else {
             s(0.0)
         };
-        for (w, v) in st.iter().enumerate() {
-            v.store(&mut self.rng[w][o..]);
-        }
+        k.rng = st;
 
-        // 2. greedy action from Q[s, .] (argmax, ties to the lowest action).
-        let mut base = [0usize; 16];
-        let (mut g0, mut g1, mut g2) = ([0.0; 16], [0.0; 16], [0.0; 16]);
-        for i in 0..n {
-            let b = (o + i) * self.stride + self.state[o + i] as usize * N_ACTIONS;
-            base[i] = b;
-            g0[i] = self.q[b];
-            g1[i] = self.q[b + 1];
-            g2[i] = self.q[b + 2];
-        }
-        let (q0, q1, q2) = (V::load(&g0), V::load(&g1), V::load(&g2));
+        // 2. epsilon-greedy action from the carried row Q[s, .] (argmax, ties to the lowest).
+        let [q0, q1, q2] = k.row;
         let m01 = q1.gt(q0);
         let best01 = V::select(m01, q1, q0);
         let m2 = q2.gt(best01);
         let a_greedy = V::select(m2, s(2.0), V::select(m01, s(1.0), s(0.0)));
         let a = V::select(greedy, a_greedy, a_rand);
         let q_sa = V::select(a.eq(s(0.0)), q0, V::select(a.eq(s(1.0)), q1, q2));
+        let state = k.state;
+        let qbase = k.qbase;
+        let sa = qbase + state * s(3.0) + a;
 
         // 3. the cars.
-        let (pos, vel) = step_lanes(
-            p,
-            V::load(&self.pos[o..]),
-            V::load(&self.vel[o..]),
-            a - s(1.0),
-        );
-        let steps = V::load(&self.steps[o..]) + s(1.0);
+        let (pos, vel) = step_lanes(p, k.pos, k.vel, a - s(1.0));
+        let steps = k.steps + s(1.0);
         let (term, trunc) = episode_end(p, pos, vel, steps);
         let reward = V::select(term, p.goal_reward, p.step_reward);
-        pos.store(&mut self.pos[o..]);
-        vel.store(&mut self.vel[o..]);
-        steps.store(&mut self.steps[o..]);
-        let ret = V::load(&self.ret[o..]) + reward;
-        ret.store(&mut self.ret[o..]);
+        k.pos = pos;
+        k.vel = vel;
+        k.steps = steps;
+        k.ret = k.ret + reward;
 
-        // 4. Bellman target from Q[s', .].
-        let mut s2 = [0u32; 16];
-        let (mut n0, mut n1, mut n2) = ([0.0; 16], [0.0; 16], [0.0; 16]);
-        for i in 0..n {
-            let obs = [self.pos[o + i] as f32, self.vel[o + i] as f32];
-            let sn = cfg.grid.state_index(obs);
-            s2[i] = sn as u32;
-            let b = (o + i) * self.stride + sn * N_ACTIONS;
-            n0[i] = self.q[b];
-            n1[i] = self.q[b + 1];
-            n2[i] = self.q[b + 2];
-        }
-        let (r0, r1, r2) = (V::load(&n0), V::load(&n1), V::load(&n2));
+        // 4. Bellman target from Q[s', .], then Q[s, a] for the lanes still learning.
+        let state2 = cfg.grid.state_index_lanes(pos, vel);
+        let j0 = (qbase + state2 * s(3.0)).to_index();
+        let one = V::U::splat(1);
+        let r0 = V::gather(q, j0);
+        let r1 = V::gather(q, j0 + one);
+        let r2 = V::gather(q, j0 + one + one);
         let m = V::select(r1.gt(r0), r1, r0);
         let max_next = V::select(r2.gt(m), r2, m);
         let td = q_sa + s(cfg.alpha) * ((reward + s(cfg.gamma) * max_next) - q_sa);
         let new_q = V::select(term, reward, td);
-
-        let mut new_arr = [0.0; 16];
-        let mut a_arr = [0.0; 16];
-        new_q.store(&mut new_arr);
-        a.store(&mut a_arr);
-        let mut bits = active;
-        while bits != 0 {
-            let i = bits.trailing_zeros() as usize;
-            bits &= bits - 1;
-            let ai = a_arr[i] as usize;
-            self.q[base[i] + ai] = new_arr[i];
-            let pair = (self.state[o + i], ai as u8);
-            let lane = &mut self.lanes[o + i];
-            if self.keep_all_visits {
-                lane.visited.push(pair);
-            } else {
-                lane.visited.clear();
-                lane.visited.push(pair);
-            }
-            self.state[o + i] = s2[i];
+        V::scatter(q, sa.to_index(), new_q, active);
+        let same = state2.eq(state);
+        let patch = |kk: f64, r: V| V::select(same & a.eq(s(kk)), new_q, r);
+        k.row = [patch(0.0, r0), patch(1.0, r1), patch(2.0, r2)];
+        k.last = sa;
+        k.state = state2;
+        if *keep_all_visits {
+            self.push_visits(c, state, a, active);
         }
 
         // 5. episode ends.
@@ -288,24 +305,45 @@ impl<'a, V: Lanes> Group<'a, V> {
         while ended != 0 {
             let i = ended.trailing_zeros() as usize;
             ended &= ended - 1;
-            self.end_episode(o + i, start);
+            self.end_episode(c * V::N + i, start);
         }
     }
 
-    /// The per-episode logic of one lane: the same calls, in the same order, as the scalar runner.
+    /// Record every visited pair (only `target = episode` needs them).
+    fn push_visits(&mut self, c: usize, state: V, a: V, active: u32) {
+        let mut bits = active;
+        while bits != 0 {
+            let i = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            self.lanes[c * V::N + i]
+                .visited
+                .push((state.lane(i) as u32, a.lane(i) as u8));
+        }
+    }
+
+    /// The per-episode logic of lane `j`: the same calls, in the same order, as the scalar runner.
     #[cold]
     fn end_episode(&mut self, j: usize, start: &Instant) {
         let cfg = self.cfg;
-        let n = V::N;
-        let steps = self.steps[j] as u32;
-        let ret = self.ret[j];
+        let (c, i) = (j / V::N, j % V::N);
         let stride = self.stride;
+        let ch = &mut self.chunks[c];
+        let steps = ch.steps.lanes_mut()[i] as u32;
+        let ret = ch.ret.lanes_mut()[i];
+        let last = ch.last.lanes_mut()[i] as usize;
         let lane = &mut self.lanes[j];
         lane.total_steps += steps as u64;
         let mut ft_fired = false;
         if let Some(ft) = &cfg.finite_time {
-            if let Some(c) = lane.ft.end_episode(ft, ret, steps) {
-                learn::ftql::apply(&mut self.q[j * stride..(j + 1) * stride], &c, &lane.visited);
+            if let Some(corr) = lane.ft.end_episode(ft, ret, steps) {
+                let table = &mut self.q[j * stride..(j + 1) * stride];
+                if self.keep_all_visits {
+                    learn::ftql::apply(table, &corr, &lane.visited);
+                } else {
+                    let flat = last - j * stride;
+                    let pair = ((flat / N_ACTIONS) as u32, (flat % N_ACTIONS) as u8);
+                    learn::ftql::apply(table, &corr, &[pair]);
+                }
                 ft_fired = true;
             }
         }
@@ -322,22 +360,35 @@ impl<'a, V: Lanes> Group<'a, V> {
         });
         lane.epsilon = learn::next_epsilon(lane.epsilon, cfg);
         lane.visited.clear();
+        let ch = &mut self.chunks[c];
         if lane.records.len() as u32 == cfg.episodes {
-            self.active[j / n] &= !(1 << (j % n));
+            ch.active &= !(1 << i);
             return;
         }
         // Reset: one draw from the lane's stream for the start position.
         let mut r = RawXoshiro {
-            s: std::array::from_fn(|w| self.rng[w][j]),
+            s: std::array::from_fn(|w| ch.rng[w].lanes_mut()[i]),
         };
-        self.pos[j] = self.env.start_position(r.next_f64());
+        let pos = self.env.start_position(r.next_f64());
         for w in 0..4 {
-            self.rng[w][j] = r.s[w];
+            ch.rng[w].lanes_mut()[i] = r.s[w];
         }
-        self.vel[j] = 0.0;
-        self.steps[j] = 0.0;
-        self.ret[j] = 0.0;
-        self.thr[j] = 1.0 - lane.epsilon;
-        self.state[j] = cfg.grid.state_index([self.pos[j] as f32, 0.0]) as u32;
+        ch.pos.lanes_mut()[i] = pos;
+        ch.vel.lanes_mut()[i] = 0.0;
+        ch.steps.lanes_mut()[i] = 0.0;
+        ch.ret.lanes_mut()[i] = 0.0;
+        ch.thr.lanes_mut()[i] = 1.0 - lane.epsilon;
+        ch.state.lanes_mut()[i] = cfg.grid.state_index([pos as f32, 0.0]) as f64;
+        self.load_row(j);
+    }
+
+    /// Reload lane `j`'s carried row from its table (after a reset or a correction).
+    fn load_row(&mut self, j: usize) {
+        let (c, i) = (j / V::N, j % V::N);
+        let ch = &mut self.chunks[c];
+        let b = j * self.stride + ch.state.lanes_mut()[i] as usize * N_ACTIONS;
+        for k in 0..N_ACTIONS {
+            ch.row[k].lanes_mut()[i] = self.q[b + k];
+        }
     }
 }

@@ -3,9 +3,11 @@
 //!
 //! * [`scalar`] — one learner, one car, one step at a time: the reference every faster engine is
 //!   compared to, bit for bit;
-//! * [`batch`] — one learner per SIMD lane, many lanes stepped together.
+//! * [`batch`] — one learner per SIMD lane, many lanes stepped together;
+//! * [`parallel`] — many seeds over all cores with rayon, in seed order.
 
 pub mod batch;
+pub mod parallel;
 pub mod scalar;
 
 use crate::learn::QTable;

@@ -138,7 +138,9 @@ impl Default for LearnerConfig {
             goal_reward: -1.0,
             grid: Grid::Tutorial,
             window: 10,
-            cos: CosKind::Libm,
+            // The engines' shared polynomial, so every engine agrees bit for bit by default;
+            // `Libm` (Gymnasium-exact) is available to the scalar engine.
+            cos: CosKind::Poly,
             finite_time: None,
         }
     }
