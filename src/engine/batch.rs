@@ -334,18 +334,18 @@ impl<'a, V: Lanes> Group<'a, V> {
         let lane = &mut self.lanes[j];
         lane.total_steps += steps as u64;
         let mut ft_fired = false;
-        if let Some(ft) = &cfg.finite_time {
-            if let Some(corr) = lane.ft.end_episode(ft, ret, steps) {
-                let table = &mut self.q[j * stride..(j + 1) * stride];
-                if self.keep_all_visits {
-                    learn::ftql::apply(table, &corr, &lane.visited);
-                } else {
-                    let flat = last - j * stride;
-                    let pair = ((flat / N_ACTIONS) as u32, (flat % N_ACTIONS) as u8);
-                    learn::ftql::apply(table, &corr, &[pair]);
-                }
-                ft_fired = true;
+        if let Some(ft) = &cfg.finite_time
+            && let Some(corr) = lane.ft.end_episode(ft, ret, steps)
+        {
+            let table = &mut self.q[j * stride..(j + 1) * stride];
+            if self.keep_all_visits {
+                learn::ftql::apply(table, &corr, &lane.visited);
+            } else {
+                let flat = last - j * stride;
+                let pair = ((flat / N_ACTIONS) as u32, (flat % N_ACTIONS) as u8);
+                learn::ftql::apply(table, &corr, &[pair]);
             }
+            ft_fired = true;
         }
         if lane.first.is_none() && is_success(ret) {
             lane.first = Some((lane.total_steps, start.elapsed().as_nanos() as u64));

@@ -157,15 +157,15 @@ pub fn check_plan(cfg: &LearnerConfig, plan: &Plan) -> Result<(), Error> {
         }
         .into());
     }
-    if let Some(t) = plan.threads {
-        if !(1..=MAX_THREADS).contains(&t) {
-            return Err(ConfigError::OutOfRange {
-                name: "threads",
-                value: t.to_string(),
-                allowed: "1..=1024",
-            }
-            .into());
+    if let Some(t) = plan.threads
+        && !(1..=MAX_THREADS).contains(&t)
+    {
+        return Err(ConfigError::OutOfRange {
+            name: "threads",
+            value: t.to_string(),
+            allowed: "1..=1024",
         }
+        .into());
     }
     if plan.group_chunks == 0 || plan.group_chunks > 4096 {
         return Err(ConfigError::OutOfRange {

@@ -61,11 +61,11 @@ pub fn run(cfg: &LearnerConfig, seed: u64) -> RunOutput {
         let steps = env.steps();
         total_steps += steps as u64;
         let mut ft_fired = false;
-        if let Some(ft) = &cfg.finite_time {
-            if let Some(c) = ft_state.end_episode(ft, ret, steps) {
-                learn::ftql::apply(q.values_mut(), &c, &visited);
-                ft_fired = true;
-            }
+        if let Some(ft) = &cfg.finite_time
+            && let Some(c) = ft_state.end_episode(ft, ret, steps)
+        {
+            learn::ftql::apply(q.values_mut(), &c, &visited);
+            ft_fired = true;
         }
         if first.is_none() && is_success(ret) {
             first = Some((total_steps, start.elapsed().as_nanos() as u64));
