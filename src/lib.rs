@@ -36,10 +36,12 @@
 //! | [`learn`] | config, Q table, [`learn::ql`] (Alg. 1), [`learn::ftql`] (Alg. 2) |
 //! | [`finite_time`] | Lemma 1 bound, Table 1, eq. 3.4 root |
 //! | [`metrics`] | A, B, C, speed increase |
-//! | [`engine`] | runners |
+//! | [`engine`] | runners: scalar reference, SIMD batch, rayon over seeds |
+//! | [`bench`] | the throughput measurements behind `ftql bench` |
 //! | [`pyfmt`] | Python-style float printing for Gymnasium cross-checks |
 //! | [`simd`] | the lane type batch engines are generic over (`wide` f64x4 / f64x8) |
 
+pub mod bench;
 pub mod engine;
 pub mod env;
 pub mod error;

@@ -1,6 +1,7 @@
 //! Subcommands, one file each. Every flag is documented once, here or in its file, and `--help` is
 //! generated from those doc comments.
 
+mod bench;
 mod bound;
 mod output;
 mod replay;
@@ -35,6 +36,8 @@ pub enum Command {
     /// Lemma 1's settling-time bound and its sensitivities; `--table1` recomputes the paper's Table 1.
     #[command(allow_negative_numbers = true)]
     Bound(bound::BoundArgs),
+    /// Measure car-steps/s of the scalar and batch environment and learners, 1 thread and all cores.
+    Bench(bench::BenchArgs),
 }
 
 pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
@@ -42,6 +45,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Run(a) => run::run(a),
         Command::Replay(a) => replay::replay(a),
         Command::Bound(a) => bound::bound(a),
+        Command::Bench(a) => bench::bench(a),
     }
 }
 

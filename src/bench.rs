@@ -1,0 +1,327 @@
+//! Throughput measurement behind `ftql bench`: car-steps per second of the four workloads the
+//! project is judged by, each on one thread and on every core, measured in one run with the
+//! repetitions interleaved (so a noisy neighbour hits all of them alike) and reported as medians.
+//!
+//! * **scalar env** — one Mountain Car per thread stepped with random actions (the shared
+//!   polynomial cos, as the batch engine);
+//! * **batch env** — [`BatchEnv`](crate::env::batch::BatchEnv), random actions, auto-reset;
+//! * **scalar learner** — [`scalar::run`](crate::engine::scalar::run), Algorithm 1, paper defaults;
+//! * **batch learner** — [`batch::run`](crate::engine::batch::run), the same learners in lanes.
+
+use crate::engine::{batch, parallel, scalar};
+use crate::env::batch::BatchEnv;
+use crate::env::{Action, MountainCar, Params};
+use crate::learn::LearnerConfig;
+use crate::rng::Stream;
+use crate::simd::Width;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::time::Instant;
+
+/// Median car-steps/s on one thread and on all of them, with every sample (this machine is noisy:
+/// the spread is part of the result).
+#[derive(Clone, Debug, Serialize)]
+pub struct Measure {
+    pub threads_1: f64,
+    pub threads_all: f64,
+    pub samples_1: Vec<f64>,
+    pub samples_all: Vec<f64>,
+}
+
+impl Measure {
+    pub fn scaling(&self) -> f64 {
+        self.threads_all / self.threads_1
+    }
+}
+
+/// What the numbers were measured on.
+#[derive(Clone, Debug, Serialize)]
+pub struct Machine {
+    pub cpu: String,
+    pub cores: usize,
+    /// SIMD features this binary was compiled for.
+    pub target_features: Vec<&'static str>,
+    pub lane_width: String,
+    pub ftql_version: &'static str,
+}
+
+impl Machine {
+    pub fn detect(width: Width) -> Self {
+        let cpu = std::fs::read_to_string("/proc/cpuinfo")
+            .ok()
+            .and_then(|s| {
+                s.lines()
+                    .find(|l| l.starts_with("model name"))
+                    .and_then(|l| l.split_once(':'))
+                    .map(|(_, v)| v.trim().to_string())
+            })
+            .unwrap_or_else(|| std::env::consts::ARCH.to_string());
+        let mut target_features = Vec::new();
+        macro_rules! feat {
+            ($($f:literal),*) => { $( if cfg!(target_feature = $f) { target_features.push($f); } )* };
+        }
+        feat!(
+            "sse2", "sse4.2", "avx", "avx2", "fma", "avx512f", "avx512dq", "avx512vl"
+        );
+        Machine {
+            cpu,
+            cores: std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1),
+            target_features,
+            lane_width: format!("{} (f64x{})", width, width.lanes()),
+            ftql_version: env!("CARGO_PKG_VERSION"),
+        }
+    }
+}
+
+/// The whole report (`ftql bench --json` prints it).
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    pub scalar_env: Measure,
+    pub batch_env: Measure,
+    pub scalar_learner: Measure,
+    pub batch_learner: Measure,
+    pub ratios: Ratios,
+    pub threads_all: usize,
+    pub reps: usize,
+    pub machine: Machine,
+}
+
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Ratios {
+    /// batch env / scalar env, one thread.
+    pub env_batch_over_scalar: f64,
+    /// batch learner / scalar learner (same cos), one thread.
+    pub learner_batch_over_scalar: f64,
+    pub batch_env_all_over_1: f64,
+    pub batch_learner_all_over_1: f64,
+}
+
+/// Size of the workloads; `quick` is for tests.
+#[derive(Clone, Copy, Debug)]
+pub struct Sizes {
+    pub scalar_env_steps: u64,
+    pub batch_env_cars: usize,
+    pub batch_env_ticks: usize,
+    pub scalar_learners: usize,
+    pub batch_learners: usize,
+    pub episodes: u32,
+    /// Untimed warm-up before measuring, in seconds (at least one pass of every workload).
+    pub warmup_secs: f64,
+}
+
+impl Sizes {
+    pub const FULL: Sizes = Sizes {
+        scalar_env_steps: 4_000_000,
+        batch_env_cars: 4096,
+        batch_env_ticks: 8000,
+        scalar_learners: 4,
+        batch_learners: 64,
+        episodes: 3000,
+        warmup_secs: 2.0,
+    };
+    pub const QUICK: Sizes = Sizes {
+        scalar_env_steps: 20_000,
+        batch_env_cars: 64,
+        batch_env_ticks: 200,
+        scalar_learners: 1,
+        batch_learners: 8,
+        episodes: 20,
+        warmup_secs: 0.0,
+    };
+}
+
+/// Car-steps/s of `work(threads)`, which returns the car-steps it took.
+fn rate(pool: &rayon::ThreadPool, work: &(dyn Fn() -> u64 + Sync)) -> f64 {
+    let t = Instant::now();
+    let steps = pool.install(work);
+    steps as f64 / t.elapsed().as_secs_f64()
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+/// Run the four workloads `reps` times each, on 1 thread and on `threads_all`.
+pub fn run(
+    sizes: Sizes,
+    reps: usize,
+    threads_all: usize,
+    width: Width,
+) -> Result<Report, crate::Error> {
+    let pools = [1, threads_all].map(|t| {
+        parallel::pool(&parallel::Plan {
+            threads: Some(t),
+            ..parallel::Plan::default()
+        })
+    });
+    let [p1, pall] = pools;
+    let (p1, pall) = (p1?, pall?);
+    let cfg = LearnerConfig {
+        episodes: sizes.episodes,
+        ..LearnerConfig::default()
+    };
+    let env_params = cfg.env_params();
+
+    let scalar_env = |threads: usize| -> u64 {
+        (0..threads as u64)
+            .into_par_iter()
+            .map(|t| scalar_env_work(env_params, t, sizes.scalar_env_steps))
+            .sum()
+    };
+    let batch_env = |threads: usize| -> u64 {
+        (0..threads as u64)
+            .into_par_iter()
+            .map(|t| {
+                let seeds: Vec<u64> = (0..sizes.batch_env_cars as u64)
+                    .map(|i| t << 32 | i)
+                    .collect();
+                BatchEnv::new(env_params, &seeds).run_random(width, sizes.batch_env_ticks)
+            })
+            .sum()
+    };
+    let scalar_learner = |threads: usize| -> u64 {
+        (0..(sizes.scalar_learners * threads) as u64)
+            .into_par_iter()
+            .map(|s| scalar::run(&cfg, s).total_steps)
+            .sum()
+    };
+    let batch_learner = |threads: usize| -> u64 {
+        let seeds: Vec<u64> = (0..(sizes.batch_learners * threads) as u64).collect();
+        seeds
+            .par_chunks(batch::group_lanes(width))
+            .map(|c| {
+                batch::run(&cfg, c, width)
+                    .iter()
+                    .map(|o| o.total_steps)
+                    .sum::<u64>()
+            })
+            .sum()
+    };
+    type Work<'a> = &'a (dyn Fn(usize) -> u64 + Sync);
+    let works: [Work; 4] = [&scalar_env, &batch_env, &scalar_learner, &batch_learner];
+    // Warm-up, untimed: the first second or so of vector work runs markedly slower on these
+    // machines (clock ramp / AVX-512 licence), which would otherwise land on whichever workload
+    // happens to run first.
+    let warm = Instant::now();
+    while warm.elapsed().as_secs_f64() < sizes.warmup_secs {
+        for work in &works {
+            pall.install(|| work(threads_all));
+        }
+    }
+    let mut samples = vec![[Vec::new(), Vec::new()]; 4];
+    for _ in 0..reps.max(1) {
+        for (w, work) in works.iter().enumerate() {
+            samples[w][0].push(rate(&p1, &|| work(1)));
+            samples[w][1].push(rate(&pall, &|| work(threads_all)));
+        }
+    }
+    let m: Vec<Measure> = samples
+        .into_iter()
+        .map(|[a, b]| Measure {
+            threads_1: median(a.clone()),
+            threads_all: median(b.clone()),
+            samples_1: a,
+            samples_all: b,
+        })
+        .collect();
+    let m: Vec<Measure> = m;
+    let ratios = Ratios {
+        env_batch_over_scalar: m[1].threads_1 / m[0].threads_1,
+        learner_batch_over_scalar: m[3].threads_1 / m[2].threads_1,
+        batch_env_all_over_1: m[1].scaling(),
+        batch_learner_all_over_1: m[3].scaling(),
+    };
+    let mut m = m.into_iter();
+    let mut next = || m.next().expect("four workloads");
+    Ok(Report {
+        scalar_env: next(),
+        batch_env: next(),
+        scalar_learner: next(),
+        batch_learner: next(),
+        ratios,
+        threads_all,
+        reps,
+        machine: Machine::detect(width),
+    })
+}
+
+/// One car, random actions, `steps` steps (auto-reset), as the anchors measure Gymnasium.
+fn scalar_env_work(p: Params, seed: u64, steps: u64) -> u64 {
+    let mut s = Stream::new(seed);
+    let mut env = MountainCar::new(p);
+    env.reset(s.next_f64());
+    for _ in 0..steps {
+        let out = env.step(Action::from_index(s.action()).expect("0..3"));
+        if out.terminated || out.truncated {
+            env.reset(s.next_f64());
+        }
+    }
+    std::hint::black_box(env.state());
+    steps
+}
+
+impl Report {
+    /// The human-readable table.
+    pub fn render(&self) -> String {
+        let m = |x: f64| format!("{:>10.1} M", x / 1e6);
+        let mut s = format!(
+            "ftql bench: car-steps/s, median of {} interleaved runs\nmachine: {}, {} cores, {}, lanes {}\n\n",
+            self.reps,
+            self.machine.cpu,
+            self.machine.cores,
+            self.machine.target_features.join(" "),
+            self.machine.lane_width
+        );
+        s.push_str(&format!(
+            "{:<16} {:>12} {:>12} {:>8}\n",
+            "workload",
+            "1 thread",
+            format!("{} threads", self.threads_all),
+            "all/1"
+        ));
+        for (name, x) in [
+            ("scalar env", &self.scalar_env),
+            ("batch env", &self.batch_env),
+            ("scalar learner", &self.scalar_learner),
+            ("batch learner", &self.batch_learner),
+        ] {
+            s.push_str(&format!(
+                "{name:<16} {} {} {:>7.2}x\n",
+                m(x.threads_1),
+                m(x.threads_all),
+                x.scaling()
+            ));
+        }
+        let r = &self.ratios;
+        s.push_str(&format!(
+            "\nbatch / scalar, 1 thread: env {:.1}x, learner {:.1}x\n",
+            r.env_batch_over_scalar, r.learner_batch_over_scalar
+        ));
+        let t = |ok: bool| if ok { "met" } else { "NOT met" };
+        s.push_str("targets (issue 3):\n");
+        s.push_str(&format!(
+            "  batch env, all cores >= 1000 M/s      {:>8.1} M  {}\n",
+            self.batch_env.threads_all / 1e6,
+            t(self.batch_env.threads_all >= 1e9)
+        ));
+        s.push_str(&format!(
+            "  batch learner, all cores >= 300 M/s   {:>8.1} M  {}\n",
+            self.batch_learner.threads_all / 1e6,
+            t(self.batch_learner.threads_all >= 3e8)
+        ));
+        s.push_str(&format!(
+            "  batch learner >= 4x scalar, 1 thread  {:>8.1} x  {}\n",
+            r.learner_batch_over_scalar,
+            t(r.learner_batch_over_scalar >= 4.0)
+        ));
+        s.push_str(&format!(
+            "  batch learner all cores >= 1.8x one   {:>8.2} x  {}\n",
+            r.batch_learner_all_over_1,
+            t(r.batch_learner_all_over_1 >= 1.8)
+        ));
+        s
+    }
+}
