@@ -74,24 +74,27 @@ impl Grid {
     }
 
     /// [`Grid::state_index`] on N lanes of f64 *states* (the f32 observation is taken here), as
-    /// f64 integers. Bit-identical to the scalar version: the tutorial's f32 subtraction
-    /// `f32(obs) - f32(low)` is computed as an f64 subtraction rounded to f32, which equals the
-    /// f32 subtraction because f64 carries more than 2 x 24 + 2 bits (double rounding is then
-    /// innocuous); `round_ties_even` of a non-negative value below 2^51 is `(x + 2^52) - 2^52`.
+    /// f64 integers, bit-identical to the scalar version: the tutorial's subtraction is done in
+    /// f32 ([`Lanes::f32_sub`]), and `round_ties_even` of a non-negative value below 2^51 is
+    /// `(x + 2^52) - 2^52`.
     #[inline(always)]
     pub fn state_index_lanes<V: Lanes>(&self, position: V, velocity: V) -> V {
         let s = V::splat;
-        let (op, ov) = (position.round_f32(), velocity.round_f32());
         let (bp, bv, n_v) = match *self {
             Grid::Tutorial => {
                 let bin = |x: V, low: f32, scale: f64| {
-                    let d = (x - s(low as f64)).round_f32() * s(scale);
+                    let d = x.f32_sub(low) * s(scale);
                     let r = (d + s(ROUND_MAGIC)) - s(ROUND_MAGIC);
                     V::select(r.lt(s(0.0)), s(0.0), r)
                 };
-                (bin(op, LOW_P, 10.0), bin(ov, LOW_V, 100.0), 15.0)
+                (
+                    bin(position, LOW_P, 10.0),
+                    bin(velocity, LOW_V, 100.0),
+                    15.0,
+                )
             }
             Grid::Uniform { n_p, n_v } => {
+                let (op, ov) = (position.round_f32(), velocity.round_f32());
                 let bin = |x: V, low: f32, high: f32, n: usize| {
                     let (low, high, nf) = (s(low as f64), s(high as f64), s(n as f64));
                     let b = ((x - low) / (high - low) * nf).floor();

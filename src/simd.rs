@@ -136,6 +136,18 @@ pub trait Lanes:
         Self::load(&x)
     }
 
+    /// `(self as f32 - low) as f64` per lane: the f32 cast and an f32 subtraction, as numpy
+    /// computes `obs.astype(float32) - low` (float32 arrays).
+    #[inline(always)]
+    fn f32_sub(self, low: f32) -> Self {
+        let mut x = [0.0; 16];
+        self.store(&mut x);
+        for v in x.iter_mut().take(Self::N) {
+            *v = (*v as f32 - low) as f64;
+        }
+        Self::load(&x)
+    }
+
     /// Integral values in [0, 2^52) as u64 lanes, exactly (the 2^52 exponent trick).
     #[inline(always)]
     fn to_index(self) -> Self::U {
@@ -307,6 +319,16 @@ impl_lanes!(
             let x = std::mem::transmute::<f64x4, __m256d>(self);
             std::mem::transmute::<__m256d, f64x4>(_mm256_cvtps_pd(_mm256_cvtpd_ps(x)))
         }
+    },
+    #[inline(always)]
+    fn f32_sub(self, low: f32) -> Self {
+        use std::arch::x86_64::*;
+        // SAFETY: the target has AVX; plain-data transmutes.
+        unsafe {
+            let x = std::mem::transmute::<f64x4, __m256d>(self);
+            let d = _mm_sub_ps(_mm256_cvtpd_ps(x), _mm_set1_ps(low));
+            std::mem::transmute::<__m256d, f64x4>(_mm256_cvtps_pd(d))
+        }
     }
 );
 
@@ -372,6 +394,16 @@ impl_lanes!(
         unsafe {
             let x = std::mem::transmute::<f64x8, __m512d>(self);
             std::mem::transmute::<__m512d, f64x8>(_mm512_cvtps_pd(_mm512_cvtpd_ps(x)))
+        }
+    },
+    #[inline(always)]
+    fn f32_sub(self, low: f32) -> Self {
+        use std::arch::x86_64::*;
+        // SAFETY: the target has AVX-512F (and AVX for the 256-bit subtraction).
+        unsafe {
+            let x = std::mem::transmute::<f64x8, __m512d>(self);
+            let d = _mm256_sub_ps(_mm512_cvtpd_ps(x), _mm256_set1_ps(low));
+            std::mem::transmute::<__m512d, f64x8>(_mm512_cvtps_pd(d))
         }
     }
 );
@@ -477,7 +509,9 @@ mod tests {
         .to_index();
         let mut iv = vec![0u64; V::N];
         ints.store(&mut iv);
+        let d = V::load(&xs).f32_sub(-1.2);
         for (l, &x) in xs.iter().enumerate() {
+            assert_eq!(d.lane(l).to_bits(), ((x as f32 - -1.2f32) as f64).to_bits());
             assert_eq!(r.lane(l).to_bits(), (x as f32 as f64).to_bits());
             assert_eq!(iv[l], (l * 1_000_003) as u64);
         }

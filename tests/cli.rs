@@ -251,3 +251,119 @@ fn unwritable_output_fails_before_running() {
     let r = ftql(&["run", "--out", dir.path().to_str().unwrap()]);
     assert_eq!(r.status.code(), Some(2));
 }
+
+/// `ftql run --seeds`: one row per seed, identical (but for wall-clock columns) across engines,
+/// thread counts and lane widths.
+#[test]
+fn run_seeds_is_identical_across_engines_threads_and_widths() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str, extra: &[&str]| {
+        let p = dir.path().join(name);
+        let mut args = vec![
+            "run",
+            "--algo",
+            "ftql",
+            "--k",
+            "10",
+            "--episodes",
+            "400",
+            "--seeds",
+            "21",
+            "--base-seed",
+            "5",
+        ];
+        args.extend(extra);
+        args.extend(["--out", p.to_str().unwrap()]);
+        let o = ftql(&args);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        let mut rdr = csv::Reader::from_path(&p).unwrap();
+        let h = rdr.headers().unwrap().clone();
+        let wall = h
+            .iter()
+            .position(|c| c == "wall_ns_to_first_success")
+            .unwrap();
+        let rows: Vec<Vec<String>> = rdr
+            .records()
+            .map(|r| {
+                r.unwrap()
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| *i != wall)
+                    .map(|(_, v)| v.to_string())
+                    .collect()
+            })
+            .collect();
+        (h, rows)
+    };
+    let (h, base) = run("a.csv", &["--threads", "1"]);
+    assert_eq!(
+        h.iter().collect::<Vec<_>>(),
+        [
+            "seed",
+            "first_success_episode",
+            "a",
+            "b",
+            "c",
+            "steps_to_first_success",
+            "wall_ns_to_first_success",
+            "total_steps",
+            "ft_corrections"
+        ]
+    );
+    assert_eq!(base.len(), 21);
+    assert_eq!(base[0][0], "5");
+    assert_eq!(base[20][0], "25");
+    assert!(
+        base.iter().all(|r| r[7] == "399"),
+        "every episode after the first corrects under R* = 200"
+    );
+    for extra in [
+        &["--threads", "2"][..],
+        &["--engine", "scalar", "--threads", "2"],
+        &["--width", "x4", "--threads", "2"],
+    ] {
+        assert_eq!(run("b.csv", extra).1, base, "{extra:?}");
+    }
+}
+
+#[test]
+fn bad_plans_exit_2() {
+    for (args, needle) in [
+        (vec!["run", "--seeds", "0"], "--seeds"),
+        (vec!["run", "--seeds", "4", "--threads", "0"], "--threads"),
+        (vec!["run", "--seeds", "4", "--cos", "libm"], "--cos"),
+        (
+            vec!["run", "--seeds", "2", "--seed", "18446744073709551615"],
+            "overflows",
+        ),
+        (vec!["run", "--engine", "gpu"], "--engine"),
+        (vec!["bench", "--reps", "0"], "--reps"),
+    ] {
+        let r = ftql(&args);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {}", stderr(&r));
+        assert!(stderr(&r).contains(needle), "{args:?}: {}", stderr(&r));
+    }
+}
+
+#[test]
+fn bench_reports_every_workload_as_json() {
+    let o = ftql(&[
+        "bench",
+        "--quick",
+        "--reps",
+        "1",
+        "--threads",
+        "2",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    for w in ["scalar_env", "batch_env", "scalar_learner", "batch_learner"] {
+        for t in ["threads_1", "threads_all"] {
+            let x = v[w][t].as_f64().unwrap_or(0.0);
+            assert!(x > 0.0, "{w}.{t} = {x}");
+        }
+    }
+    assert_eq!(v["threads_all"], 2);
+    assert!(v["machine"]["cpu"].as_str().is_some_and(|s| !s.is_empty()));
+}
