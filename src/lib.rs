@@ -39,6 +39,7 @@
 //! | [`engine`] | runners: scalar reference, SIMD batch, rayon over seeds |
 //! | [`bench`] | the throughput measurements behind `ftql bench` |
 //! | [`pyfmt`] | Python-style float printing for Gymnasium cross-checks |
+//! | [`stats`] | quantiles, bootstrap, Mann–Whitney U, hdrhistogram percentiles |
 //! | [`simd`] | the lane type batch engines are generic over (`wide` f64x4 / f64x8) |
 
 pub mod bench;
@@ -52,5 +53,6 @@ pub mod metrics;
 pub mod pyfmt;
 pub mod rng;
 pub mod simd;
+pub mod stats;
 
 pub use error::{ConfigError, Error, Result};

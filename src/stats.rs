@@ -1,0 +1,318 @@
+//! Statistics of a study: order statistics, a percentile bootstrap, Mann–Whitney U with effect
+//! sizes, and hdrhistogram summaries of wall-clock times.
+//!
+//! Values are "lower is better" times (episodes, steps, nanoseconds) where a run that never
+//! succeeds is `+inf`: it ranks after every finite value, keeps order statistics honest (a median of
+//! `inf` means "more than half never succeed"), and is left out of means.
+//!
+//! ```
+//! use ftql::stats::{mann_whitney, quantile};
+//! assert_eq!(quantile(&[1.0, 2.0, 3.0, 4.0], 0.5), 2.5);
+//! let t = mann_whitney(&[1.0, 2.0, 3.5, 4.0], &[5.0, 6.0, 7.0, 8.5]);
+//! assert!((t.p_value - 2.0 / 70.0).abs() < 1e-12); // exact: 0.0286
+//! assert!(t.exact);
+//! assert_eq!(t.prob_lower, 1.0); // every x below every y
+//! ```
+
+use crate::rng::RawXoshiro;
+use serde::Serialize;
+
+/// Linear-interpolation quantile of sorted data (numpy's default, type 7). `inf` entries are allowed.
+pub fn quantile(sorted: &[f64], p: f64) -> f64 {
+    assert!(!sorted.is_empty());
+    let h = (sorted.len() - 1) as f64 * p;
+    let (lo, hi) = (h.floor() as usize, h.ceil() as usize);
+    if lo == hi || sorted[lo] == sorted[hi] {
+        return sorted[lo];
+    }
+    if sorted[hi].is_infinite() {
+        return if h - lo as f64 > 0.0 { f64::INFINITY } else { sorted[lo] };
+    }
+    sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
+}
+
+/// Order statistics and a bootstrap mean of one metric over the runs of one variant.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Summary {
+    pub n: usize,
+    /// Runs with a finite value (the others never succeeded).
+    pub n_finite: usize,
+    pub share_never: f64,
+    pub median: f64,
+    pub q25: f64,
+    pub q75: f64,
+    pub p5: f64,
+    pub p95: f64,
+    /// Mean over the finite values, with a 95% percentile-bootstrap interval.
+    pub mean: Option<f64>,
+    pub mean_ci95: Option<(f64, f64)>,
+}
+
+/// Bootstrap resamples for every mean's confidence interval.
+pub const BOOTSTRAP_RESAMPLES: usize = 2000;
+
+pub fn summarize(values: &[f64], bootstrap_seed: u64) -> Summary {
+    let mut sorted = values.to_vec();
+    sorted.sort_by(|a, b| a.total_cmp(b));
+    let finite: Vec<f64> = sorted.iter().copied().filter(|v| v.is_finite()).collect();
+    let n = sorted.len();
+    let q = |p| if n == 0 { f64::NAN } else { quantile(&sorted, p) };
+    let (mean, mean_ci95) = if finite.is_empty() {
+        (None, None)
+    } else {
+        let m = finite.iter().sum::<f64>() / finite.len() as f64;
+        (Some(m), Some(bootstrap_mean_ci(&finite, BOOTSTRAP_RESAMPLES, 0.95, bootstrap_seed)))
+    };
+    Summary {
+        n,
+        n_finite: finite.len(),
+        share_never: if n == 0 { f64::NAN } else { (n - finite.len()) as f64 / n as f64 },
+        median: q(0.5),
+        q25: q(0.25),
+        q75: q(0.75),
+        p5: q(0.05),
+        p95: q(0.95),
+        mean,
+        mean_ci95,
+    }
+}
+
+/// Percentile bootstrap interval of the mean: `resamples` resamples with replacement (a fixed,
+/// seeded stream, so reports are reproducible), the `(1-level)/2` and `(1+level)/2` quantiles of
+/// their means.
+pub fn bootstrap_mean_ci(x: &[f64], resamples: usize, level: f64, seed: u64) -> (f64, f64) {
+    let n = x.len();
+    let mut r = RawXoshiro::seed_from_u64(seed);
+    let mut means: Vec<f64> = (0..resamples)
+        .map(|_| {
+            let mut s = 0.0;
+            for _ in 0..n {
+                // Lemire's multiply-shift: an index in 0..n from 64 random bits.
+                let i = ((r.next_u64() as u128 * n as u128) >> 64) as usize;
+                s += x[i];
+            }
+            s / n as f64
+        })
+        .collect();
+    means.sort_by(|a, b| a.total_cmp(b));
+    let a = (1.0 - level) / 2.0;
+    (quantile(&means, a), quantile(&means, 1.0 - a))
+}
+
+/// A two-sided Mann–Whitney U test of `x` against `y`.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct MannWhitney {
+    /// U of `x`: pairs with `x_i > y_j`, plus half the ties.
+    pub u: f64,
+    pub p_value: f64,
+    /// Exact distribution (small samples without ties) or normal approximation with tie and
+    /// continuity corrections.
+    pub exact: bool,
+    pub z: Option<f64>,
+    /// P(X < Y) + P(X = Y) / 2: the probability that a run of `x` has the lower (better) value,
+    /// Vargha–Delaney's A for "x better", `1 - U / (n_x n_y)`.
+    pub prob_lower: f64,
+    /// Rank-biserial correlation `2 prob_lower - 1` (+1: every x below every y).
+    pub rank_biserial: f64,
+}
+
+/// Samples up to this size without ties get the exact distribution.
+pub const EXACT_MAX: usize = 50;
+
+pub fn mann_whitney(x: &[f64], y: &[f64]) -> MannWhitney {
+    let (n1, n2) = (x.len(), y.len());
+    assert!(n1 > 0 && n2 > 0, "Mann-Whitney needs two non-empty samples");
+    let mut all: Vec<(f64, bool)> = x.iter().map(|&v| (v, true)).chain(y.iter().map(|&v| (v, false))).collect();
+    all.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let n = all.len();
+    let mut rank_sum_x = 0.0;
+    let mut tie_term = 0.0;
+    let mut i = 0;
+    while i < n {
+        let mut j = i;
+        while j + 1 < n && all[j + 1].0 == all[i].0 {
+            j += 1;
+        }
+        let t = (j - i + 1) as f64;
+        let avg = (i + j) as f64 / 2.0 + 1.0;
+        for item in &all[i..=j] {
+            if item.1 {
+                rank_sum_x += avg;
+            }
+        }
+        tie_term += t * t * t - t;
+        i = j + 1;
+    }
+    let nn = (n1 * n2) as f64;
+    let u = rank_sum_x - (n1 * (n1 + 1)) as f64 / 2.0;
+    let prob_lower = 1.0 - u / nn;
+    let (p_value, exact, z) = if tie_term == 0.0 && n1 <= EXACT_MAX && n2 <= EXACT_MAX {
+        (exact_p(u as u64, n1, n2), true, None)
+    } else {
+        let mu = nn / 2.0;
+        let nf = n as f64;
+        let var = nn / 12.0 * ((nf + 1.0) - tie_term / (nf * (nf - 1.0)));
+        if var <= 0.0 {
+            (1.0, false, None)
+        } else {
+            let d = u - mu;
+            let cc = if d > 0.0 { -0.5 } else if d < 0.0 { 0.5 } else { 0.0 };
+            let z = (d + cc) / var.sqrt();
+            ((statrs::function::erf::erfc(z.abs() / std::f64::consts::SQRT_2)).min(1.0), false, Some(z))
+        }
+    };
+    MannWhitney {
+        u,
+        p_value,
+        exact,
+        z,
+        prob_lower,
+        rank_biserial: 2.0 * prob_lower - 1.0,
+    }
+}
+
+/// Exact two-sided p-value of U for sample sizes n1, n2 (no ties): the number of rank
+/// arrangements with U' <= min(U, n1 n2 - U), doubled, over C(n1 + n2, n1).
+fn exact_p(u: u64, n1: usize, n2: usize) -> f64 {
+    let max_u = n1 * n2;
+    // counts[i][u] for prefixes: the classic recurrence f(n1, n2, u) = f(n1-1, n2, u-n2) + f(n1, n2-1, u),
+    // computed over n2 for fixed n1 by dynamic programming on (i, j).
+    let mut f = vec![vec![vec![0f64; max_u + 1]; n2 + 1]; n1 + 1];
+    for (i, fi) in f.iter_mut().enumerate() {
+        for (j, fij) in fi.iter_mut().enumerate() {
+            if i == 0 || j == 0 {
+                fij[0] = 1.0;
+            }
+        }
+    }
+    for i in 1..=n1 {
+        for j in 1..=n2 {
+            for uu in 0..=i * j {
+                let a = if uu >= j { f[i - 1][j][uu - j] } else { 0.0 };
+                let b = f[i][j - 1][uu];
+                f[i][j][uu] = a + b;
+            }
+        }
+    }
+    let total: f64 = f[n1][n2].iter().sum();
+    let u_small = (u as usize).min(max_u - u as usize);
+    let tail: f64 = f[n1][n2][..=u_small].iter().sum();
+    (2.0 * tail / total).min(1.0)
+}
+
+/// p50, p90, p99 and max of wall-clock nanoseconds, from an hdrhistogram (3 significant digits).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct WallPercentiles {
+    pub count: u64,
+    pub p50_ns: u64,
+    pub p90_ns: u64,
+    pub p99_ns: u64,
+    pub max_ns: u64,
+}
+
+pub fn wall_percentiles(ns: impl IntoIterator<Item = u64>) -> WallPercentiles {
+    // 1 ns .. 2^50 ns (13 days), 3 significant digits.
+    let mut h = hdrhistogram::Histogram::<u64>::new_with_bounds(1, 1 << 50, 3).expect("valid bounds");
+    for v in ns {
+        h.saturating_record(v.max(1));
+    }
+    WallPercentiles {
+        count: h.len(),
+        p50_ns: h.value_at_quantile(0.5),
+        p90_ns: h.value_at_quantile(0.9),
+        p99_ns: h.value_at_quantile(0.99),
+        max_ns: h.max(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantiles_match_numpy() {
+        // numpy.quantile([1, 3, 4, 10, 20], [0.05, 0.25, 0.5, 0.75, 0.95]) = [1.4, 3, 4, 10, 18]
+        let x = [1.0, 3.0, 4.0, 10.0, 20.0];
+        let got: Vec<f64> = [0.05, 0.25, 0.5, 0.75, 0.95].iter().map(|&p| quantile(&x, p)).collect();
+        for (g, w) in got.iter().zip([1.4, 3.0, 4.0, 10.0, 18.0]) {
+            assert!((g - w).abs() < 1e-12, "{got:?}");
+        }
+        // "never" values sort last and make upper quantiles infinite.
+        let y = [1.0, 2.0, f64::INFINITY, f64::INFINITY];
+        assert_eq!(quantile(&y, 0.25), 1.75);
+        assert_eq!(quantile(&y, 0.5), f64::INFINITY);
+    }
+
+    #[test]
+    fn summary_counts_never_and_means_finite_values() {
+        let s = summarize(&[4.0, 2.0, f64::INFINITY, 6.0], 1);
+        assert_eq!((s.n, s.n_finite), (4, 3));
+        assert_eq!(s.share_never, 0.25);
+        assert_eq!(s.mean, Some(4.0));
+        assert_eq!(s.median, 5.0);
+        let (lo, hi) = s.mean_ci95.unwrap();
+        assert!(lo >= 2.0 && hi <= 6.0 && lo < 4.0 && hi > 4.0);
+    }
+
+    #[test]
+    fn bootstrap_ci_covers_the_normal_theory_interval() {
+        // 0..1000: mean 499.5, sd 288.8, standard error 9.13; the 95% interval is about +-17.9.
+        let x: Vec<f64> = (0..1000).map(|i| i as f64).collect();
+        let (lo, hi) = bootstrap_mean_ci(&x, 4000, 0.95, 7);
+        assert!((lo - (499.5 - 17.9)).abs() < 2.0, "{lo}");
+        assert!((hi - (499.5 + 17.9)).abs() < 2.0, "{hi}");
+        // Reproducible for a seed.
+        assert_eq!(bootstrap_mean_ci(&x, 100, 0.95, 3), bootstrap_mean_ci(&x, 100, 0.95, 3));
+    }
+
+    #[test]
+    fn mann_whitney_exact_small_samples() {
+        // scipy.stats.mannwhitneyu([1, 2, 3.5, 4], [5, 6, 7, 8.5], method="exact"): U = 0, p = 0.02857
+        // (statrs' exact small-sample p-value gives 1.0 here, which is wrong).
+        let t = mann_whitney(&[1.0, 2.0, 3.5, 4.0], &[5.0, 6.0, 7.0, 8.5]);
+        assert_eq!(t.u, 0.0);
+        assert!((t.p_value - 0.028_571_428_571_428_57).abs() < 1e-12);
+        assert_eq!(t.rank_biserial, 1.0);
+        // Symmetric: swapping the samples gives U' = n1 n2 - U and the same p.
+        let s = mann_whitney(&[5.0, 6.0, 7.0, 8.5], &[1.0, 2.0, 3.5, 4.0]);
+        assert_eq!(s.u, 16.0);
+        assert!((s.p_value - t.p_value).abs() < 1e-15);
+        assert_eq!(s.prob_lower, 0.0);
+        // Hand count: x = [1, 4], y = [2, 3]: U_x = #(x > y) = 2 (4 > 2, 4 > 3); all 6
+        // arrangements of 2+2 give U in {0,1,2,2,3,4}; P(U <= 2) doubled... two-sided p = 1.
+        let h = mann_whitney(&[1.0, 4.0], &[2.0, 3.0]);
+        assert_eq!(h.u, 2.0);
+        assert_eq!(h.p_value, 1.0);
+    }
+
+    #[test]
+    fn mann_whitney_normal_approximation_with_ties() {
+        // By hand: combined ranks 1 | 2.5 2.5 | 4.5 4.5 | 7.5 x4 | 11 x3 | 13.5 13.5 | 15 | 16;
+        // rank sum of x = 1 + 2.5 + 2.5 + 4.5 + 3 * 7.5 + 11 = 44, U = 44 - 36 = 8.
+        // Ties: sum(t^3 - t) = 6 + 6 + 60 + 24 + 6 = 102; var = 64/12 (17 - 102/240) = 88.4;
+        // z = (8 - 32 + 0.5) / sqrt(88.4) = -2.4994; two-sided p = 2 (1 - Phi(2.4994)) = 0.01244.
+        let x = [1.0, 2.0, 2.0, 3.0, 4.0, 4.0, 4.0, 5.0];
+        let y = [3.0, 4.0, 5.0, 5.0, 6.0, 6.0, 7.0, 8.0];
+        let t = mann_whitney(&x, &y);
+        assert!(!t.exact);
+        assert_eq!(t.u, 8.0);
+        let var: f64 = 64.0 / 12.0 * (17.0 - 102.0 / 240.0);
+        assert!((t.z.unwrap() - (-23.5 / var.sqrt())).abs() < 1e-12);
+        assert!((t.p_value - 0.01244).abs() < 1e-4, "{}", t.p_value);
+        assert_eq!(t.prob_lower, 1.0 - 8.0 / 64.0);
+        // Infinite ("never") values are ranked last, as ties among themselves.
+        let u = mann_whitney(&[1.0, f64::INFINITY], &[f64::INFINITY, f64::INFINITY]);
+        assert_eq!(u.u, 1.0);
+    }
+
+    #[test]
+    fn wall_percentiles_from_hdrhistogram() {
+        let w = wall_percentiles((1..=1000u64).map(|v| v * 1000));
+        assert_eq!(w.count, 1000);
+        // 3 significant digits: values are exact to within 0.1%.
+        assert!((w.p50_ns as f64 - 500_000.0).abs() <= 500.0, "{w:?}");
+        assert!((w.p90_ns as f64 - 900_000.0).abs() <= 900.0);
+        assert!((w.p99_ns as f64 - 990_000.0).abs() <= 990.0);
+        assert!((w.max_ns as f64 - 1_000_000.0).abs() <= 1000.0);
+    }
+}
