@@ -38,7 +38,9 @@
 //! | [`metrics`] | A, B, C, speed increase |
 //! | [`engine`] | runners: scalar reference, SIMD batch, rayon over seeds |
 //! | [`bench`] | the throughput measurements behind `ftql bench` |
+//! | [`report`] | study outputs: markdown, CSV, JSON, figures, atomic writes |
 //! | [`pyfmt`] | Python-style float printing for Gymnasium cross-checks |
+//! | [`study`] | Monte-Carlo studies: variants, runs, statistics (Table 3 and any TOML study) |
 //! | [`stats`] | quantiles, bootstrap, Mann–Whitney U, hdrhistogram percentiles |
 //! | [`simd`] | the lane type batch engines are generic over (`wide` f64x4 / f64x8) |
 
@@ -51,8 +53,10 @@ pub mod grid;
 pub mod learn;
 pub mod metrics;
 pub mod pyfmt;
+pub mod report;
 pub mod rng;
 pub mod simd;
 pub mod stats;
+pub mod study;
 
 pub use error::{ConfigError, Error, Result};

@@ -26,7 +26,11 @@ pub fn quantile(sorted: &[f64], p: f64) -> f64 {
         return sorted[lo];
     }
     if sorted[hi].is_infinite() {
-        return if h - lo as f64 > 0.0 { f64::INFINITY } else { sorted[lo] };
+        return if h - lo as f64 > 0.0 {
+            f64::INFINITY
+        } else {
+            sorted[lo]
+        };
     }
     sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
 }
@@ -56,17 +60,35 @@ pub fn summarize(values: &[f64], bootstrap_seed: u64) -> Summary {
     sorted.sort_by(|a, b| a.total_cmp(b));
     let finite: Vec<f64> = sorted.iter().copied().filter(|v| v.is_finite()).collect();
     let n = sorted.len();
-    let q = |p| if n == 0 { f64::NAN } else { quantile(&sorted, p) };
+    let q = |p| {
+        if n == 0 {
+            f64::NAN
+        } else {
+            quantile(&sorted, p)
+        }
+    };
     let (mean, mean_ci95) = if finite.is_empty() {
         (None, None)
     } else {
         let m = finite.iter().sum::<f64>() / finite.len() as f64;
-        (Some(m), Some(bootstrap_mean_ci(&finite, BOOTSTRAP_RESAMPLES, 0.95, bootstrap_seed)))
+        (
+            Some(m),
+            Some(bootstrap_mean_ci(
+                &finite,
+                BOOTSTRAP_RESAMPLES,
+                0.95,
+                bootstrap_seed,
+            )),
+        )
     };
     Summary {
         n,
         n_finite: finite.len(),
-        share_never: if n == 0 { f64::NAN } else { (n - finite.len()) as f64 / n as f64 },
+        share_never: if n == 0 {
+            f64::NAN
+        } else {
+            (n - finite.len()) as f64 / n as f64
+        },
         median: q(0.5),
         q25: q(0.25),
         q75: q(0.75),
@@ -122,7 +144,11 @@ pub const EXACT_MAX: usize = 50;
 pub fn mann_whitney(x: &[f64], y: &[f64]) -> MannWhitney {
     let (n1, n2) = (x.len(), y.len());
     assert!(n1 > 0 && n2 > 0, "Mann-Whitney needs two non-empty samples");
-    let mut all: Vec<(f64, bool)> = x.iter().map(|&v| (v, true)).chain(y.iter().map(|&v| (v, false))).collect();
+    let mut all: Vec<(f64, bool)> = x
+        .iter()
+        .map(|&v| (v, true))
+        .chain(y.iter().map(|&v| (v, false)))
+        .collect();
     all.sort_by(|a, b| a.0.total_cmp(&b.0));
     let n = all.len();
     let mut rank_sum_x = 0.0;
@@ -156,9 +182,19 @@ pub fn mann_whitney(x: &[f64], y: &[f64]) -> MannWhitney {
             (1.0, false, None)
         } else {
             let d = u - mu;
-            let cc = if d > 0.0 { -0.5 } else if d < 0.0 { 0.5 } else { 0.0 };
+            let cc = if d > 0.0 {
+                -0.5
+            } else if d < 0.0 {
+                0.5
+            } else {
+                0.0
+            };
             let z = (d + cc) / var.sqrt();
-            ((statrs::function::erf::erfc(z.abs() / std::f64::consts::SQRT_2)).min(1.0), false, Some(z))
+            (
+                (statrs::function::erf::erfc(z.abs() / std::f64::consts::SQRT_2)).min(1.0),
+                false,
+                Some(z),
+            )
         }
     };
     MannWhitney {
@@ -212,7 +248,8 @@ pub struct WallPercentiles {
 
 pub fn wall_percentiles(ns: impl IntoIterator<Item = u64>) -> WallPercentiles {
     // 1 ns .. 2^50 ns (13 days), 3 significant digits.
-    let mut h = hdrhistogram::Histogram::<u64>::new_with_bounds(1, 1 << 50, 3).expect("valid bounds");
+    let mut h =
+        hdrhistogram::Histogram::<u64>::new_with_bounds(1, 1 << 50, 3).expect("valid bounds");
     for v in ns {
         h.saturating_record(v.max(1));
     }
@@ -233,7 +270,10 @@ mod tests {
     fn quantiles_match_numpy() {
         // numpy.quantile([1, 3, 4, 10, 20], [0.05, 0.25, 0.5, 0.75, 0.95]) = [1.4, 3, 4, 10, 18]
         let x = [1.0, 3.0, 4.0, 10.0, 20.0];
-        let got: Vec<f64> = [0.05, 0.25, 0.5, 0.75, 0.95].iter().map(|&p| quantile(&x, p)).collect();
+        let got: Vec<f64> = [0.05, 0.25, 0.5, 0.75, 0.95]
+            .iter()
+            .map(|&p| quantile(&x, p))
+            .collect();
         for (g, w) in got.iter().zip([1.4, 3.0, 4.0, 10.0, 18.0]) {
             assert!((g - w).abs() < 1e-12, "{got:?}");
         }
@@ -262,7 +302,10 @@ mod tests {
         assert!((lo - (499.5 - 17.9)).abs() < 2.0, "{lo}");
         assert!((hi - (499.5 + 17.9)).abs() < 2.0, "{hi}");
         // Reproducible for a seed.
-        assert_eq!(bootstrap_mean_ci(&x, 100, 0.95, 3), bootstrap_mean_ci(&x, 100, 0.95, 3));
+        assert_eq!(
+            bootstrap_mean_ci(&x, 100, 0.95, 3),
+            bootstrap_mean_ci(&x, 100, 0.95, 3)
+        );
     }
 
     #[test]

@@ -3,9 +3,9 @@
 
 mod bench;
 mod bound;
-mod output;
 mod replay;
 mod run;
+mod study;
 
 use clap::{Parser, Subcommand};
 
@@ -36,6 +36,10 @@ pub enum Command {
     /// Lemma 1's settling-time bound and its sensitivities; `--table1` recomputes the paper's Table 1.
     #[command(allow_negative_numbers = true)]
     Bound(bound::BoundArgs),
+    /// The paper's Table 3 as distributions over many seeds: QL and FTQL k = 10, 1, 0.1.
+    Table3(study::Table3Args),
+    /// Run any study file (named variants of every option) with the same statistics and outputs.
+    Study(study::StudyArgs),
     /// Measure car-steps/s of the scalar and batch environment and learners, 1 thread and all cores.
     Bench(bench::BenchArgs),
 }
@@ -46,6 +50,8 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Replay(a) => replay::replay(a),
         Command::Bound(a) => bound::bound(a),
         Command::Bench(a) => bench::bench(a),
+        Command::Table3(a) => study::table3(a),
+        Command::Study(a) => study::study(a),
     }
 }
 

@@ -1,23 +1,16 @@
-use super::output::AtomicFile;
 use super::usage;
-use clap::{Args, ValueEnum};
+use clap::Args;
 use ftql::engine::parallel::{self, Engine, Plan, RunSummary};
 use ftql::engine::{RunOutput, batch, scalar};
 use ftql::env::CosKind;
 use ftql::grid::Grid;
-use ftql::learn::{FiniteTime, LearnerConfig, QInit, Reference, Schedule, Target};
+use ftql::learn::options::{Algo, Options};
+use ftql::learn::{LearnerConfig, QInit, Reference, Schedule, Target};
 use ftql::metrics::cell;
+use ftql::report::atomic::AtomicFile;
 use ftql::simd::Width;
 use std::path::PathBuf;
 use std::time::Instant;
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Algo {
-    /// Algorithm 1: tabular Q-learning.
-    Ql,
-    /// Algorithm 2: finite-time Q-learning.
-    Ftql,
-}
 
 /// Hyper-parameters shared by `run` and later study commands. Defaults are the paper's.
 #[derive(Debug, Args)]
@@ -77,50 +70,39 @@ pub struct LearnerArgs {
 }
 
 impl LearnerArgs {
+    /// The flags as study-file options (so both go through one validation path).
+    pub fn options(&self) -> Options {
+        Options {
+            algo: Some(self.algo),
+            alpha: Some(self.alpha),
+            gamma: Some(self.gamma),
+            epsilon: Some(self.epsilon),
+            episodes: Some(self.episodes),
+            schedule: Some(self.schedule),
+            q_init: Some(self.q_init),
+            goal_reward: Some(self.goal_reward),
+            grid: Some(self.grid),
+            window: Some(self.window),
+            cos: Some(self.cos),
+            k: self.k,
+            r: self.r,
+            r_star: self.r_star,
+            eta: self.eta,
+            target: self.target,
+            reference: self.reference,
+        }
+    }
+
     /// The validated learner configuration these flags describe.
     pub fn config(&self) -> anyhow::Result<LearnerConfig> {
-        let finite_time = match self.algo {
-            Algo::Ql => {
-                let given = [
-                    ("--k", self.k.is_some()),
-                    ("--r", self.r.is_some()),
-                    ("--r-star", self.r_star.is_some()),
-                    ("--eta", self.eta.is_some()),
-                    ("--target", self.target.is_some()),
-                    ("--reference", self.reference.is_some()),
-                ];
-                if let Some((flag, _)) = given.iter().find(|g| g.1) {
-                    return Err(usage(format!("{flag} applies only to --algo ftql")));
-                }
-                None
+        self.options().to_config().map_err(|e| match e {
+            ftql::ConfigError::Invalid { name, reason, .. }
+                if reason.contains("only to algo ftql") =>
+            {
+                usage(format!("--{name} applies only to --algo ftql"))
             }
-            Algo::Ftql => {
-                let d = FiniteTime::paper(1.0);
-                Some(FiniteTime {
-                    k: self.k.unwrap_or(d.k),
-                    r: self.r.unwrap_or(d.r),
-                    r_star: self.r_star.unwrap_or(d.r_star),
-                    eta: self.eta.unwrap_or(self.alpha),
-                    target: self.target.unwrap_or(d.target),
-                    reference: self.reference.unwrap_or(d.reference),
-                })
-            }
-        };
-        let cfg = LearnerConfig {
-            alpha: self.alpha,
-            gamma: self.gamma,
-            epsilon: self.epsilon,
-            episodes: self.episodes,
-            schedule: self.schedule,
-            q_init: self.q_init,
-            goal_reward: self.goal_reward,
-            grid: self.grid,
-            window: self.window,
-            cos: self.cos,
-            finite_time,
-        };
-        cfg.validate()?;
-        Ok(cfg)
+            e => e.into(),
+        })
     }
 }
 

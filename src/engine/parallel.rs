@@ -192,14 +192,15 @@ pub fn pool(plan: &Plan) -> Result<rayon::ThreadPool, Error> {
     })
 }
 
-/// Train one learner per seed; summaries in seed order. `on_done(n)` is called as groups of `n`
-/// learners finish (for progress reporting), from worker threads.
-pub fn run_seeds_with(
+/// Train one learner per seed and keep `f(output)` of each, in seed order. `on_done(n, steps)` is
+/// called from worker threads as groups of `n` learners finish (for progress reporting).
+pub fn run_seeds_map<T: Send>(
     cfg: &LearnerConfig,
     seeds: &[u64],
     plan: &Plan,
     on_done: &(dyn Fn(usize, u64) + Sync),
-) -> Result<Vec<RunSummary>, Error> {
+    f: &(dyn Fn(&RunOutput) -> T + Sync),
+) -> Result<Vec<T>, Error> {
     cfg.validate()?;
     check_plan(cfg, plan)?;
     let pool = pool(plan)?;
@@ -216,11 +217,21 @@ pub fn run_seeds_with(
                     Engine::Batch => batch::run_grouped(cfg, chunk, plan.width, plan.group_chunks),
                 };
                 on_done(chunk.len(), outs.iter().map(|o| o.total_steps).sum());
-                outs.iter().map(RunSummary::from_output).collect::<Vec<_>>()
+                outs.iter().map(f).collect::<Vec<_>>()
             })
             .flatten_iter()
             .collect()
     }))
+}
+
+/// Train one learner per seed; summaries in seed order.
+pub fn run_seeds_with(
+    cfg: &LearnerConfig,
+    seeds: &[u64],
+    plan: &Plan,
+    on_done: &(dyn Fn(usize, u64) + Sync),
+) -> Result<Vec<RunSummary>, Error> {
+    run_seeds_map(cfg, seeds, plan, on_done, &RunSummary::from_output)
 }
 
 /// [`run_seeds_with`] without progress reporting.

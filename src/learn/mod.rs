@@ -17,6 +17,7 @@
 //! ```
 
 pub mod ftql;
+pub mod options;
 pub mod ql;
 
 use crate::env::CosKind;

@@ -3,7 +3,7 @@
 //! renamed over the target only when complete. A failed or interrupted run never leaves a partial file
 //! under the target name.
 
-use ftql::Error;
+use crate::Error;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use tempfile::NamedTempFile;
@@ -57,4 +57,14 @@ impl AtomicFile {
         })?;
         Ok(())
     }
+}
+
+/// Write `bytes` to `path` atomically.
+pub fn write(path: &Path, bytes: &[u8]) -> Result<(), Error> {
+    let mut f = AtomicFile::create(path)?;
+    f.writer().write_all(bytes).map_err(|source| Error::Write {
+        path: path.display().to_string(),
+        source,
+    })?;
+    f.commit()
 }

@@ -1,0 +1,455 @@
+//! Study outputs: a markdown report beside the paper's numbers, a tidy CSV and a JSON of every
+//! figure, one CSV row per run, and figures (PNG and SVG). Every file is written atomically
+//! ([`atomic`]), so a reader never sees a half-written one.
+
+pub mod atomic;
+pub mod plots;
+
+use crate::bench::Machine;
+use crate::error::Error;
+use crate::study::analysis::{METRICS, VariantStats};
+use crate::study::{Study, VariantRuns};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// How the study was run (recorded with its results).
+#[derive(Clone, Debug, Serialize)]
+pub struct Meta {
+    pub command: String,
+    pub wall_secs: f64,
+    pub total_steps: u64,
+    pub threads: usize,
+    pub engine: String,
+    pub width: String,
+    pub ftql_version: &'static str,
+    pub git_revision: String,
+    pub machine: Machine,
+}
+
+/// The git revision of the working directory, if it is a checkout.
+pub fn git_revision() -> String {
+    std::process::Command::new("git")
+        .args(["rev-parse", "--short=12", "HEAD"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_else(|| "unknown".into())
+}
+
+/// Make sure `dir` exists and is writable, before any work starts.
+pub fn prepare_dir(dir: &Path) -> Result<(), Error> {
+    std::fs::create_dir_all(dir).map_err(|source| Error::Write {
+        path: dir.display().to_string(),
+        source,
+    })?;
+    let probe = dir.join(".ftql-write-test");
+    atomic::write(&probe, b"")?;
+    let _ = std::fs::remove_file(probe);
+    Ok(())
+}
+
+fn fmt_num(x: f64) -> String {
+    if x.is_nan() {
+        "n/a".into()
+    } else if x.is_infinite() {
+        "never".into()
+    } else if x.abs() >= 1e6 {
+        format!("{:.3e}", x)
+    } else if x.fract() == 0.0 {
+        format!("{x:.0}")
+    } else if x.abs() < 10.0 {
+        format!("{x:.3}")
+    } else {
+        format!("{x:.1}")
+    }
+}
+
+fn pct(x: Option<f64>) -> String {
+    x.map(|v| format!("{:.1}%", 100.0 * v))
+        .unwrap_or_else(|| "n/a".into())
+}
+
+fn pvalue(p: f64) -> String {
+    if p < 1e-4 {
+        format!("{p:.1e}")
+    } else {
+        format!("{p:.4}")
+    }
+}
+
+/// The markdown report.
+pub fn markdown(study: &Study, stats: &[VariantStats], meta: &Meta) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# {}: {} seeds per variant\n", study.name, study.seeds);
+    let _ = writeln!(
+        s,
+        "Made by `{}` (ftql {}, git {}) in {:.1} s on {} ({} cores, {} engine, {} lanes): {} car-steps, {:.1} M car-steps/s. \
+         Seeds {}..{} for every variant.\n",
+        meta.command,
+        meta.ftql_version,
+        meta.git_revision,
+        meta.wall_secs,
+        meta.machine.cpu,
+        meta.threads,
+        meta.engine,
+        meta.width,
+        meta.total_steps,
+        meta.total_steps as f64 / meta.wall_secs / 1e6,
+        study.base_seed,
+        study.base_seed + study.seeds - 1
+    );
+    let _ = writeln!(
+        s,
+        "A = end episode of the first successful window (mean return > -200), B = end of the first three successful windows in a row, \
+         C = share of successful windows after B. Medians with the interquartile range in brackets; \"never\" when more than that share of runs \
+         never got there. P(better) is the probability that a run of the variant beats a run of its baseline (Vargha–Delaney A; 0.5 = no difference), \
+         from a two-sided Mann–Whitney U test.\n"
+    );
+    // Side by side with the paper.
+    let _ = writeln!(s, "## Side by side with the paper\n");
+    let _ = write!(s, "| |");
+    for v in stats {
+        let _ = write!(s, " {} |", v.name);
+    }
+    let _ = write!(s, "\n|---|");
+    for _ in stats {
+        let _ = write!(s, "---|");
+    }
+    let _ = writeln!(s);
+    let row = |s: &mut String, label: &str, f: &dyn Fn(&VariantStats) -> String| {
+        let _ = write!(s, "| {label} |");
+        for v in stats {
+            let _ = write!(s, " {} |", f(v));
+        }
+        let _ = writeln!(s);
+    };
+    for (m, label, paper) in [
+        ("A", "A (ours, median [IQR])", "A (paper, one run)"),
+        ("B", "B (ours)", "B (paper)"),
+        ("C", "C (ours)", "C (paper)"),
+    ] {
+        row(&mut s, label, &|v| {
+            let x = &v.metric(m).summary;
+            format!(
+                "{} [{}–{}]",
+                fmt_num(x.median),
+                fmt_num(x.q25),
+                fmt_num(x.q75)
+            )
+        });
+        row(&mut s, paper, &|v| match &v.paper {
+            None => "–".into(),
+            Some(p) => match m {
+                "A" => p.a.to_string(),
+                "B" => p.b.to_string(),
+                _ => format!("{} = {:.3}", p.c, p.c.fraction().unwrap_or(f64::NAN)),
+            },
+        });
+        row(
+            &mut s,
+            &format!("runs at least as good as the paper's {m}"),
+            &|v| pct(v.metric(m).share_as_good_as_paper),
+        );
+    }
+    row(&mut s, "never a successful window", &|v| {
+        pct(Some(v.metric("A").summary.share_never))
+    });
+    row(
+        &mut s,
+        "speed increase, paper's formula on median A",
+        &|v| {
+            if v.baseline.is_none() && v.cfg.finite_time.is_none() {
+                "100% (baseline)".into()
+            } else {
+                pct(v.speed_increase_medians)
+            }
+        },
+    );
+    row(&mut s, "speed increase in the paper", &|v| {
+        v.paper
+            .and_then(|p| p.speed_increase_pct)
+            .map(|p| format!("{p:.2}%"))
+            .unwrap_or_else(|| "–".into())
+    });
+    row(&mut s, "median first success episode", &|v| {
+        fmt_num(v.metric("first_success_episode").summary.median)
+    });
+    row(
+        &mut s,
+        "ratio of medians, first success (baseline / variant)",
+        &|v| {
+            v.ratio_median_first_success
+                .map(|r| format!("{r:.3}"))
+                .unwrap_or_else(|| "–".into())
+        },
+    );
+    row(
+        &mut s,
+        "ratio of medians, wall time to first success",
+        &|v| {
+            v.ratio_median_wall
+                .map(|r| format!("{r:.3}"))
+                .unwrap_or_else(|| "–".into())
+        },
+    );
+    row(
+        &mut s,
+        "P(better than baseline) on A, Mann–Whitney p",
+        &|v| match &v.metric("A").vs_baseline {
+            None => "–".into(),
+            Some(t) => format!("{:.3}, p = {}", t.prob_lower, pvalue(t.p_value)),
+        },
+    );
+    row(&mut s, "finite-time corrections per run (mean)", &|v| {
+        format!("{:.0}", v.mean_ft_corrections)
+    });
+
+    // Every statistic.
+    let _ = writeln!(s, "\n## Every metric\n");
+    let _ = writeln!(
+        s,
+        "| variant | metric | n | never | median | IQR | 5–95% | mean [95% bootstrap CI] | vs baseline: P(better), rank-biserial, p |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
+    for v in stats {
+        for m in &v.metrics {
+            let x = &m.summary;
+            let mean = match (x.mean, x.mean_ci95) {
+                (Some(mu), Some((lo, hi))) => {
+                    format!("{} [{}, {}]", fmt_num(mu), fmt_num(lo), fmt_num(hi))
+                }
+                _ => "n/a".into(),
+            };
+            let vs = match &m.vs_baseline {
+                None => "–".into(),
+                Some(t) => format!(
+                    "{:.3}, {:+.3}, {}",
+                    t.prob_lower,
+                    t.rank_biserial,
+                    pvalue(t.p_value)
+                ),
+            };
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {}–{} | {}–{} | {} | {} |",
+                v.name,
+                m.metric,
+                x.n,
+                pct(Some(x.share_never)),
+                fmt_num(x.median),
+                fmt_num(x.q25),
+                fmt_num(x.q75),
+                fmt_num(x.p5),
+                fmt_num(x.p95),
+                mean,
+                vs
+            );
+        }
+    }
+    let _ = writeln!(
+        s,
+        "\n## Wall-clock time to first success (hdrhistogram, ms)\n"
+    );
+    let _ = writeln!(
+        s,
+        "| variant | runs | p50 | p90 | p99 | max |\n|---|---|---|---|---|---|"
+    );
+    for v in stats {
+        let w = &v.wall_to_first_success;
+        let ms = |x: u64| format!("{:.2}", x as f64 / 1e6);
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} |",
+            v.name,
+            w.count,
+            ms(w.p50_ns),
+            ms(w.p90_ns),
+            ms(w.p99_ns),
+            ms(w.max_ns)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nOn the batch engine a learner's clock starts with its group of lanes, which are stepped together: \
+         compare wall times within one study, not with a single scalar run.\n"
+    );
+    let _ = writeln!(s, "## Figures\n");
+    let _ = writeln!(
+        s,
+        "![learning curves](curves.png)\n\n![distribution of A](a_distribution.png)\n"
+    );
+    let _ = writeln!(
+        s,
+        "Also as SVG: [curves.svg](curves.svg), [a_distribution.svg](a_distribution.svg). Every run: [runs.csv](runs.csv)."
+    );
+    s
+}
+
+/// Tidy CSV: `variant,metric,statistic,value`, every figure of the report.
+pub fn tidy_csv(stats: &[VariantStats]) -> Result<Vec<u8>, Error> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let csv_err = |source| Error::Csv {
+        path: "table".into(),
+        source,
+    };
+    w.write_record(["variant", "metric", "statistic", "value"])
+        .map_err(csv_err)?;
+    for v in stats {
+        let mut put = |metric: &str, stat: &str, x: Option<f64>| {
+            w.write_record([
+                v.name.as_str(),
+                metric,
+                stat,
+                &x.map(|x| x.to_string()).unwrap_or_default(),
+            ])
+        };
+        for m in &v.metrics {
+            let x = &m.summary;
+            for (k, val) in [
+                ("n", Some(x.n as f64)),
+                ("share_never", Some(x.share_never)),
+                ("median", Some(x.median)),
+                ("q25", Some(x.q25)),
+                ("q75", Some(x.q75)),
+                ("p5", Some(x.p5)),
+                ("p95", Some(x.p95)),
+                ("mean", x.mean),
+                ("mean_ci95_lo", x.mean_ci95.map(|c| c.0)),
+                ("mean_ci95_hi", x.mean_ci95.map(|c| c.1)),
+                ("share_as_good_as_paper", m.share_as_good_as_paper),
+                (
+                    "prob_better_than_baseline",
+                    m.vs_baseline.as_ref().map(|t| t.prob_lower),
+                ),
+                (
+                    "rank_biserial",
+                    m.vs_baseline.as_ref().map(|t| t.rank_biserial),
+                ),
+                ("mann_whitney_u", m.vs_baseline.as_ref().map(|t| t.u)),
+                ("mann_whitney_p", m.vs_baseline.as_ref().map(|t| t.p_value)),
+            ] {
+                put(m.metric, k, val).map_err(csv_err)?;
+            }
+        }
+        let wl = &v.wall_to_first_success;
+        for (k, val) in [
+            ("p50_ns", wl.p50_ns),
+            ("p90_ns", wl.p90_ns),
+            ("p99_ns", wl.p99_ns),
+            ("max_ns", wl.max_ns),
+        ] {
+            put("wall_ns_to_first_success_hdr", k, Some(val as f64)).map_err(csv_err)?;
+        }
+        put(
+            "variant",
+            "speed_increase_medians",
+            v.speed_increase_medians,
+        )
+        .map_err(csv_err)?;
+        put(
+            "variant",
+            "ratio_median_first_success",
+            v.ratio_median_first_success,
+        )
+        .map_err(csv_err)?;
+        put("variant", "ratio_median_wall", v.ratio_median_wall).map_err(csv_err)?;
+        put(
+            "variant",
+            "mean_ft_corrections",
+            Some(v.mean_ft_corrections),
+        )
+        .map_err(csv_err)?;
+        put("variant", "total_steps", Some(v.total_steps as f64)).map_err(csv_err)?;
+    }
+    w.into_inner()
+        .map_err(|e| Error::Input(format!("csv: {e}")))
+}
+
+/// `runs.csv`: the variant, then the columns of `ftql run --seeds`, in variant then seed order.
+pub fn runs_csv(study: &Study, results: &[VariantRuns]) -> Result<Vec<u8>, Error> {
+    let mut w = csv::WriterBuilder::new()
+        .has_headers(false)
+        .from_writer(Vec::new());
+    let csv_err = |source| Error::Csv {
+        path: "runs.csv".into(),
+        source,
+    };
+    w.write_record([
+        "variant",
+        "seed",
+        "first_success_episode",
+        "a",
+        "b",
+        "c",
+        "steps_to_first_success",
+        "wall_ns_to_first_success",
+        "total_steps",
+        "ft_corrections",
+    ])
+    .map_err(csv_err)?;
+    let opt = |x: Option<String>| x.unwrap_or_default();
+    for (v, r) in study.variants.iter().zip(results) {
+        for run in &r.runs {
+            w.write_record([
+                v.name.clone(),
+                run.seed.to_string(),
+                opt(run.first_success_episode.map(|x| x.to_string())),
+                opt(run.a.map(|x| x.to_string())),
+                opt(run.b.map(|x| x.to_string())),
+                opt(run.c.map(|x| x.to_string())),
+                opt(run.steps_to_first_success.map(|x| x.to_string())),
+                opt(run.wall_ns_to_first_success.map(|x| x.to_string())),
+                run.total_steps.to_string(),
+                run.ft_corrections.to_string(),
+            ])
+            .map_err(csv_err)?;
+        }
+    }
+    w.into_inner()
+        .map_err(|e| Error::Input(format!("csv: {e}")))
+}
+
+#[derive(Serialize)]
+struct JsonReport<'a> {
+    study: &'a Study,
+    meta: &'a Meta,
+    metrics: [&'static str; 6],
+    variants: &'a [VariantStats],
+}
+
+/// Write every output into `dir`; returns the files written.
+pub fn write_all(
+    dir: &Path,
+    study: &Study,
+    results: &[VariantRuns],
+    stats: &[VariantStats],
+    meta: &Meta,
+) -> Result<Vec<PathBuf>, Error> {
+    let mut written = Vec::new();
+    let mut put = |name: String, bytes: Vec<u8>| -> Result<(), Error> {
+        let p = dir.join(name);
+        atomic::write(&p, &bytes)?;
+        written.push(p);
+        Ok(())
+    };
+    put(
+        format!("{}.md", study.name),
+        markdown(study, stats, meta).into_bytes(),
+    )?;
+    put(format!("{}.csv", study.name), tidy_csv(stats)?)?;
+    let json = serde_json::to_vec_pretty(&JsonReport {
+        study,
+        meta,
+        metrics: METRICS,
+        variants: stats,
+    })
+    .map_err(|e| Error::Input(format!("json: {e}")))?;
+    put(format!("{}.json", study.name), json)?;
+    put("runs.csv".into(), runs_csv(study, results)?)?;
+    for (name, bytes) in plots::all(study, results)? {
+        put(name, bytes)?;
+    }
+    Ok(written)
+}

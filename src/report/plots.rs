@@ -1,0 +1,309 @@
+//! Figures of a study, as PNG (rasterised with an embedded DejaVu Sans, so they render on a machine
+//! without system fonts) and SVG:
+//!
+//! * `curves` — the learning curve of each plotted variant: median and interquartile band of the
+//!   10-episode window return over the runs (the study's version of the paper's Figure 3);
+//! * `a_distribution` — the distribution of A (end episode of the first successful window) per
+//!   variant, as the share of runs per 100-episode bin, with the share that never get there.
+
+use crate::error::Error;
+use crate::study::analysis::value;
+use crate::study::{Study, VariantRuns};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::sync::Once;
+
+static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+static REGISTER: Once = Once::new();
+const SIZE: (u32, u32) = (1200, 750);
+const COLORS: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(23, 190, 207),
+];
+
+fn register_font() {
+    REGISTER.call_once(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
+            .unwrap_or_else(|_| panic!("the embedded DejaVu Sans is a valid font"));
+    });
+}
+
+fn plot_err(e: impl std::fmt::Display) -> Error {
+    Error::Input(format!("plotting failed: {e}"))
+}
+
+/// The variants to draw: the study's `plot` list, or every variant.
+fn plotted(study: &Study) -> Vec<usize> {
+    if study.plot.is_empty() {
+        (0..study.variants.len()).collect()
+    } else {
+        study
+            .plot
+            .iter()
+            .filter_map(|n| study.variants.iter().position(|v| &v.name == n))
+            .collect()
+    }
+}
+
+/// (episode, q25, median, q75) per window of a variant.
+pub fn curve_quantiles(r: &VariantRuns, window: u32) -> Vec<(f64, f64, f64, f64)> {
+    let windows = r.curves.first().map_or(0, |c| c.len());
+    (0..windows)
+        .map(|j| {
+            let mut col: Vec<f64> = r.curves.iter().map(|c| c[j] as f64).collect();
+            col.sort_by(|a, b| a.total_cmp(b));
+            let q = |p| crate::stats::quantile(&col, p);
+            (((j + 1) as u32 * window) as f64, q(0.25), q(0.5), q(0.75))
+        })
+        .collect()
+}
+
+fn draw_curves<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    study: &Study,
+    results: &[VariantRuns],
+) -> Result<(), Error> {
+    root.fill(&WHITE).map_err(plot_err)?;
+    let idx = plotted(study);
+    let curves: Vec<_> = idx
+        .iter()
+        .map(|&i| curve_quantiles(&results[i], study.variants[i].cfg.window))
+        .collect();
+    let x_max = curves
+        .iter()
+        .flat_map(|c| c.last().map(|p| p.0))
+        .fold(1.0, f64::max);
+    let y_max = curves
+        .iter()
+        .flatten()
+        .map(|p| p.3)
+        .fold(-190.0, f64::max)
+        .min(0.0)
+        + 5.0;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!(
+                "{}: learning curves, median and interquartile band over {} seeds",
+                study.name, study.seeds
+            ),
+            ("sans-serif", 26),
+        )
+        .margin(20)
+        .x_label_area_size(55)
+        .y_label_area_size(75)
+        .build_cartesian_2d(0.0..x_max, -201.0..y_max)
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("episode")
+        .y_desc(format!(
+            "mean return of the {}-episode window",
+            study.variants[idx[0]].cfg.window
+        ))
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .y_label_formatter(&|y| format!("{y:.0}"))
+        .label_style(("sans-serif", 18))
+        .axis_desc_style(("sans-serif", 20))
+        .draw()
+        .map_err(plot_err)?;
+    for (k, (&i, c)) in idx.iter().zip(&curves).enumerate() {
+        let color = COLORS[k % COLORS.len()];
+        let band: Vec<(f64, f64)> = c
+            .iter()
+            .map(|p| (p.0, p.1))
+            .chain(c.iter().rev().map(|p| (p.0, p.3)))
+            .collect();
+        chart
+            .draw_series(std::iter::once(Polygon::new(band, color.mix(0.15))))
+            .map_err(plot_err)?;
+        chart
+            .draw_series(LineSeries::new(
+                c.iter().map(|p| (p.0, p.2)),
+                color.stroke_width(3),
+            ))
+            .map_err(plot_err)?
+            .label(study.variants[i].name.clone())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(4))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .label_font(("sans-serif", 20))
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .draw()
+        .map_err(plot_err)?;
+    root.present().map_err(plot_err)
+}
+
+fn draw_a<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    study: &Study,
+    results: &[VariantRuns],
+) -> Result<(), Error> {
+    root.fill(&WHITE).map_err(plot_err)?;
+    let idx = plotted(study);
+    let bin = 100.0;
+    let m = idx
+        .iter()
+        .map(|&i| study.variants[i].cfg.episodes)
+        .max()
+        .unwrap_or(1) as f64;
+    let bins = (m / bin).ceil() as usize;
+    let hist: Vec<(Vec<f64>, f64)> = idx
+        .iter()
+        .map(|&i| {
+            let runs = &results[i].runs;
+            let mut h = vec![0.0; bins];
+            let mut never = 0.0;
+            for r in runs {
+                match value(r, "A") {
+                    Some(a) => h[(((a - 1.0) / bin) as usize).min(bins - 1)] += 1.0,
+                    None => never += 1.0,
+                }
+            }
+            let n = runs.len().max(1) as f64;
+            (h.into_iter().map(|x| x / n).collect(), never / n)
+        })
+        .collect();
+    let y_max = hist
+        .iter()
+        .flat_map(|h| h.0.iter().copied())
+        .fold(0.01, f64::max)
+        * 1.15;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!(
+                "{}: distribution of A (first successful window) over {} seeds",
+                study.name, study.seeds
+            ),
+            ("sans-serif", 26),
+        )
+        .margin(20)
+        .x_label_area_size(55)
+        .y_label_area_size(75)
+        .build_cartesian_2d(0.0..m, 0.0..y_max)
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("A: end episode of the first successful window (100-episode bins; dashed: the paper's single run)")
+        .y_desc("share of runs")
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .label_style(("sans-serif", 18))
+        .axis_desc_style(("sans-serif", 20))
+        .draw()
+        .map_err(plot_err)?;
+    for (k, (&i, (h, never))) in idx.iter().zip(&hist).enumerate() {
+        let color = COLORS[k % COLORS.len()];
+        // A step outline per variant, so overlapping distributions stay readable.
+        let mut pts = vec![(0.0, 0.0)];
+        for (b, &y) in h.iter().enumerate() {
+            pts.push((b as f64 * bin, y));
+            pts.push(((b + 1) as f64 * bin, y));
+        }
+        pts.push((m, 0.0));
+        if let Some(p) = &study.variants[i].paper {
+            let x = p.a.hi as f64;
+            // Dashed vertical line: the paper's A for this variant.
+            let dashes = (0..20).map(|d| {
+                let (y0, y1) = (y_max * d as f64 / 20.0, y_max * (d as f64 + 0.5) / 20.0);
+                PathElement::new(vec![(x, y0), (x, y1)], color.stroke_width(2))
+            });
+            chart.draw_series(dashes).map_err(plot_err)?;
+        }
+        chart
+            .draw_series(LineSeries::new(pts, color.stroke_width(3)))
+            .map_err(plot_err)?
+            .label(format!(
+                "{} (never: {:.1}%)",
+                study.variants[i].name,
+                100.0 * never
+            ))
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(4))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font(("sans-serif", 20))
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .draw()
+        .map_err(plot_err)?;
+    root.present().map_err(plot_err)
+}
+
+#[derive(Clone, Copy)]
+enum Figure {
+    Curves,
+    ADistribution,
+}
+
+fn draw<DB: DrawingBackend>(
+    f: Figure,
+    root: DrawingArea<DB, Shift>,
+    study: &Study,
+    results: &[VariantRuns],
+) -> Result<(), Error> {
+    match f {
+        Figure::Curves => draw_curves(root, study, results),
+        Figure::ADistribution => draw_a(root, study, results),
+    }
+}
+
+fn png(f: Figure, study: &Study, results: &[VariantRuns]) -> Result<Vec<u8>, Error> {
+    let (w, h) = SIZE;
+    let mut rgb = vec![0u8; (w * h * 3) as usize];
+    draw(
+        f,
+        BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area(),
+        study,
+        results,
+    )?;
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, w, h);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc.write_header().map_err(plot_err)?;
+        writer.write_image_data(&rgb).map_err(plot_err)?;
+    }
+    Ok(out)
+}
+
+fn svg(f: Figure, study: &Study, results: &[VariantRuns]) -> Result<Vec<u8>, Error> {
+    let mut s = String::new();
+    draw(
+        f,
+        SVGBackend::with_string(&mut s, SIZE).into_drawing_area(),
+        study,
+        results,
+    )?;
+    Ok(s.into_bytes())
+}
+
+/// Every figure as (file name, bytes).
+pub fn all(study: &Study, results: &[VariantRuns]) -> Result<Vec<(String, Vec<u8>)>, Error> {
+    register_font();
+    Ok(vec![
+        ("curves.png".into(), png(Figure::Curves, study, results)?),
+        ("curves.svg".into(), svg(Figure::Curves, study, results)?),
+        (
+            "a_distribution.png".into(),
+            png(Figure::ADistribution, study, results)?,
+        ),
+        (
+            "a_distribution.svg".into(),
+            svg(Figure::ADistribution, study, results)?,
+        ),
+    ])
+}

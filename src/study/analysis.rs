@@ -1,0 +1,320 @@
+//! Statistics of a study, per variant and metric, and each variant against its baseline.
+//!
+//! Metrics (one value per run; "never" when the run never got there):
+//!
+//! | metric | value | better |
+//! |---|---|---|
+//! | `A` | end episode of the first successful window (`A_hi`; 690 for `680-690`) | lower |
+//! | `B` | end episode of the first three successful windows in a row (`B_hi`) | lower |
+//! | `C` | successful windows after B over all windows after B, as a fraction | higher |
+//! | `first_success_episode` | first episode with return > -200 | lower |
+//! | `steps_to_first_success` | environment steps up to it | lower |
+//! | `wall_ns_to_first_success` | wall-clock ns up to it | lower |
+//!
+//! A variant's baseline is the Algorithm 1 variant with the same settings otherwise (in Table 3: QL).
+
+use super::{PaperColumn, Study, VariantRuns};
+use crate::engine::parallel::RunSummary;
+use crate::learn::LearnerConfig;
+use crate::metrics::speed_increase;
+use crate::stats::{self, MannWhitney, Summary, WallPercentiles};
+use serde::Serialize;
+
+/// The metrics, in report order.
+pub const METRICS: [&str; 6] = [
+    "A",
+    "B",
+    "C",
+    "first_success_episode",
+    "steps_to_first_success",
+    "wall_ns_to_first_success",
+];
+
+/// Whether lower values of a metric are better.
+pub fn lower_is_better(metric: &str) -> bool {
+    metric != "C"
+}
+
+/// A run's value of a metric, `None` for never.
+pub fn value(r: &RunSummary, metric: &str) -> Option<f64> {
+    match metric {
+        "A" => r.a.map(|a| a.hi as f64),
+        "B" => r.b.map(|b| b.hi as f64),
+        "C" => r.c.and_then(|c| c.fraction()),
+        "first_success_episode" => r.first_success_episode.map(f64::from),
+        "steps_to_first_success" => r.steps_to_first_success.map(|v| v as f64),
+        "wall_ns_to_first_success" => r.wall_ns_to_first_success.map(|v| v as f64),
+        other => panic!("unknown metric {other}"),
+    }
+}
+
+/// Values on the "lower is better" scale, never = +inf (C is negated).
+fn ranked(runs: &[RunSummary], metric: &str) -> Vec<f64> {
+    runs.iter()
+        .map(|r| match value(r, metric) {
+            Some(v) if lower_is_better(metric) => v,
+            Some(v) => -v,
+            None => f64::INFINITY,
+        })
+        .collect()
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct MetricStats {
+    pub metric: &'static str,
+    /// On the metric's own scale (for C, a fraction; `share_never` = runs without B).
+    pub summary: Summary,
+    /// Share of runs at least as good as the paper's single run of this variant.
+    pub share_as_good_as_paper: Option<f64>,
+    /// Mann–Whitney U of this variant against its baseline; `prob_lower` is the probability that
+    /// a run of this variant is *better* (sooner, or a higher C) than a baseline run.
+    pub vs_baseline: Option<MannWhitney>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct VariantStats {
+    pub name: String,
+    pub cfg: LearnerConfig,
+    pub paper: Option<PaperColumn>,
+    pub baseline: Option<String>,
+    pub runs: usize,
+    pub total_steps: u64,
+    pub metrics: Vec<MetricStats>,
+    /// hdrhistogram of wall-clock time to first success, over the runs that succeeded.
+    pub wall_to_first_success: WallPercentiles,
+    /// The paper's speed-increase formula on medians of A:
+    /// `1 + (med A_hi(base) - med A_hi(var)) / (med A_hi(base) - w)`.
+    pub speed_increase_medians: Option<f64>,
+    /// `median(base) / median(variant)` of the first success episode (> 1: variant sooner).
+    pub ratio_median_first_success: Option<f64>,
+    /// The same for wall-clock time to first success.
+    pub ratio_median_wall: Option<f64>,
+    /// Mean number of finite-time corrections per run.
+    pub mean_ft_corrections: f64,
+}
+
+impl VariantStats {
+    pub fn metric(&self, m: &str) -> &MetricStats {
+        self.metrics
+            .iter()
+            .find(|x| x.metric == m)
+            .expect("known metric")
+    }
+}
+
+/// Summary of a metric on its own scale.
+fn summary(runs: &[RunSummary], metric: &str, seed: u64) -> Summary {
+    let r = ranked(runs, metric);
+    let s = stats::summarize(&r, seed);
+    if lower_is_better(metric) {
+        return s;
+    }
+    // Back from the negated scale: quantiles swap ends; never stays never (+inf).
+    let neg = |x: f64| if x.is_finite() { -x } else { f64::INFINITY };
+    Summary {
+        median: neg(s.median),
+        q25: neg(s.q75),
+        q75: neg(s.q25),
+        p5: neg(s.p95),
+        p95: neg(s.p5),
+        mean: s.mean.map(|m| -m),
+        mean_ci95: s.mean_ci95.map(|(a, b)| (-b, -a)),
+        ..s
+    }
+}
+
+fn as_good_as_paper(runs: &[RunSummary], metric: &str, p: &PaperColumn) -> Option<f64> {
+    let ok = |r: &RunSummary| match metric {
+        "A" => r.a.is_some_and(|a| a.hi <= p.a.hi),
+        "B" => r.b.is_some_and(|b| b.hi <= p.b.hi),
+        "C" => {
+            r.c.and_then(|c| c.fraction())
+                .is_some_and(|f| f >= p.c.fraction().unwrap_or(0.0))
+        }
+        _ => false,
+    };
+    if !matches!(metric, "A" | "B" | "C") || runs.is_empty() {
+        return None;
+    }
+    Some(runs.iter().filter(|r| ok(r)).count() as f64 / runs.len() as f64)
+}
+
+/// The baseline of variant `i`: the first Algorithm 1 variant with the same settings otherwise.
+pub fn baseline_of(study: &Study, i: usize) -> Option<usize> {
+    let v = &study.variants[i];
+    v.cfg.finite_time?;
+    study.variants.iter().position(|b| {
+        b.cfg.finite_time.is_none()
+            && LearnerConfig {
+                finite_time: None,
+                ..v.cfg
+            } == b.cfg
+    })
+}
+
+fn finite_median(s: &Summary) -> Option<f64> {
+    s.median.is_finite().then_some(s.median)
+}
+
+/// Every statistic of every variant.
+pub fn analyse(study: &Study, results: &[VariantRuns]) -> Vec<VariantStats> {
+    let summaries: Vec<Vec<Summary>> = results
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            METRICS
+                .iter()
+                .enumerate()
+                .map(|(m, metric)| summary(&r.runs, metric, (i * 16 + m) as u64))
+                .collect()
+        })
+        .collect();
+    study
+        .variants
+        .iter()
+        .zip(results)
+        .enumerate()
+        .map(|(i, (v, r))| {
+            let base = baseline_of(study, i);
+            let metrics = METRICS
+                .iter()
+                .enumerate()
+                .map(|(m, &metric)| MetricStats {
+                    metric,
+                    summary: summaries[i][m].clone(),
+                    share_as_good_as_paper: v
+                        .paper
+                        .as_ref()
+                        .and_then(|p| as_good_as_paper(&r.runs, metric, p)),
+                    vs_baseline: base.map(|b| {
+                        stats::mann_whitney(
+                            &ranked(&r.runs, metric),
+                            &ranked(&results[b].runs, metric),
+                        )
+                    }),
+                })
+                .collect();
+            let (mut speed, mut ratio_first, mut ratio_wall) = (None, None, None);
+            if let Some(b) = base {
+                let a = |k: usize| finite_median(&summaries[k][0]);
+                if let (Some(ab), Some(av)) = (a(b), a(i)) {
+                    let w = study.variants[b].cfg.window as f64;
+                    speed = Some(1.0 + (ab - av) / (ab - w));
+                }
+                let ratio = |m: usize| match (
+                    finite_median(&summaries[b][m]),
+                    finite_median(&summaries[i][m]),
+                ) {
+                    (Some(x), Some(y)) if y > 0.0 => Some(x / y),
+                    _ => None,
+                };
+                ratio_first = ratio(3);
+                ratio_wall = ratio(5);
+            }
+            VariantStats {
+                name: v.name.clone(),
+                cfg: v.cfg,
+                paper: v.paper,
+                baseline: base.map(|b| study.variants[b].name.clone()),
+                runs: r.runs.len(),
+                total_steps: r.runs.iter().map(|x| x.total_steps).sum(),
+                metrics,
+                wall_to_first_success: stats::wall_percentiles(
+                    r.runs.iter().filter_map(|x| x.wall_ns_to_first_success),
+                ),
+                speed_increase_medians: speed,
+                ratio_median_first_success: ratio_first,
+                ratio_median_wall: ratio_wall,
+                mean_ft_corrections: r.runs.iter().map(|x| x.ft_corrections as f64).sum::<f64>()
+                    / r.runs.len().max(1) as f64,
+            }
+        })
+        .collect()
+}
+
+/// The paper's own speed increase recomputed from its intervals (a check on our formula).
+pub fn paper_speed_increase(base: &PaperColumn, v: &PaperColumn) -> f64 {
+    speed_increase(base.a, v.a)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metrics::{Interval, Ratio};
+
+    fn run(seed: u64, a: Option<u32>, c: Option<(u32, u32)>) -> RunSummary {
+        RunSummary {
+            seed,
+            first_success_episode: a.map(|x| x - 5),
+            a: a.map(|x| Interval::new(x - 10, x)),
+            b: a.map(|x| Interval::new(x - 10, x + 20)),
+            c: c.map(|(num, den)| Ratio { num, den }),
+            steps_to_first_success: a.map(|x| x as u64 * 200),
+            wall_ns_to_first_success: a.map(|x| x as u64 * 1000),
+            total_steps: 600_000,
+            ft_corrections: 0,
+        }
+    }
+
+    #[test]
+    fn study_statistics_by_hand() {
+        let mut study = Study::table3(4, 0);
+        study.variants.truncate(2);
+        let ql = VariantRuns {
+            runs: vec![
+                run(0, Some(700), Some((1, 2))),
+                run(1, Some(800), Some((3, 4))),
+                run(2, Some(900), None),
+                run(3, None, None),
+            ],
+            curves: vec![],
+        };
+        let ft = VariantRuns {
+            runs: vec![
+                run(0, Some(500), Some((1, 1))),
+                run(1, Some(600), Some((1, 2))),
+                run(2, Some(650), Some((2, 3))),
+                run(3, Some(690), None),
+            ],
+            curves: vec![],
+        };
+        let s = analyse(&study, &[ql, ft]);
+        let a_ql = &s[0].metric("A").summary;
+        // QL A values: 700, 800, 900, never -> median = (800 + 900) / 2, a quarter never.
+        assert_eq!(a_ql.median, 850.0);
+        assert_eq!(a_ql.share_never, 0.25);
+        assert_eq!(a_ql.mean, Some(800.0));
+        // The paper's QL A is 680-690: no run of ours is as good.
+        assert_eq!(s[0].metric("A").share_as_good_as_paper, Some(0.0));
+        // FTQL k=10's paper A is 540-550: only the 500 run is as good.
+        assert_eq!(s[1].metric("A").share_as_good_as_paper, Some(0.25));
+        assert_eq!(s[1].baseline.as_deref(), Some("QL"));
+        // Medians: A ft = (600 + 650) / 2 = 625; speed = 1 + (850 - 625) / (850 - 10).
+        let speed = s[1].speed_increase_medians.unwrap();
+        assert!((speed - (1.0 + 225.0 / 840.0)).abs() < 1e-12);
+        // First success: 845 vs 620 -> ratio 845 / 620.
+        assert!((s[1].ratio_median_first_success.unwrap() - 845.0 / 620.0).abs() < 1e-12);
+        // Every FTQL A is below every finite QL A except 690 < 700 too: P(ft better) = 1.
+        let mw = s[1].metric("A").vs_baseline.as_ref().unwrap();
+        assert_eq!(mw.prob_lower, 1.0);
+        // C is higher-is-better: FTQL fractions 1, 0.5, 0.667 (and one never) vs QL 0.5, 0.75.
+        let c = &s[1].metric("C").summary;
+        assert_eq!(c.n_finite, 3);
+        assert!((c.median - 0.5833333333333334).abs() < 1e-12, "{c:?}");
+        assert!(s[0].metric("A").vs_baseline.is_none());
+    }
+
+    #[test]
+    fn paper_speed_increase_matches_table3() {
+        let s = Study::table3(1, 0);
+        let p = |i: usize| s.variants[i].paper.unwrap();
+        assert_eq!(
+            format!("{:.2}", 100.0 * paper_speed_increase(&p(0), &p(1))),
+            "120.59"
+        );
+        assert_eq!(
+            format!("{:.2}", 100.0 * paper_speed_increase(&p(0), &p(2))),
+            "101.47"
+        );
+    }
+}

@@ -1,0 +1,358 @@
+//! Study files (TOML). Every learner option of SPEC §3–4 can be set, once for all variants in
+//! `[defaults]`, per variant in `[[variant]]`, and as axes of a `[cross]` whose every combination
+//! becomes a variant:
+//!
+//! ```toml
+//! name = "example"          # stem of the output files
+//! seeds = 1000              # learners per variant (seeds base_seed ..)
+//! base_seed = 0
+//! plot = ["QL", "FTQL k=10"]  # variants drawn in the figures (default: up to the first 8)
+//!
+//! [defaults]
+//! episodes = 3000
+//!
+//! [[variant]]
+//! name = "QL"
+//! algo = "ql"
+//! paper = { a = "680-690", b = "810-840", c = "134/215" }   # optional, for side-by-side
+//!
+//! [[variant]]
+//! name = "FTQL k=10"
+//! algo = "ftql"
+//! k = 10.0
+//!
+//! [cross]                   # optional: each axis a list of option tables, `label` names them
+//! exploration = [
+//!   { label = "eps 0.8 linear", schedule = "linear", epsilon = 0.8 },
+//!   { label = "eps 0.2 constant", schedule = "constant", epsilon = 0.2 },
+//! ]
+//! algorithm = [ { label = "QL", algo = "ql" }, { label = "FTQL k=1", algo = "ftql", k = 1.0 } ]
+//! ```
+//!
+//! Keys: `algo alpha gamma epsilon episodes schedule q_init goal_reward grid window cos k r r_star
+//! eta target reference`. Unknown keys, wrong types and out-of-range values are refused with the
+//! key, the variant and the allowed values.
+//!
+//! ```
+//! let s = ftql::study::config::parse("t.toml", r#"
+//! name = "t"
+//! seeds = 10
+//! [[variant]]
+//! name = "QL"
+//! "#).unwrap();
+//! assert_eq!(s.variants.len(), 1);
+//! let e = ftql::study::config::parse("t.toml", "name = 't'\nseeds = 10\n[[variant]]\nname = 'x'\nalpha = 2.0\n").unwrap_err();
+//! assert!(e.to_string().contains("alpha"));
+//! ```
+
+use super::{PaperColumn, Study, Variant};
+use crate::error::{ConfigError, Error};
+use crate::learn::options::Options;
+use crate::metrics::{Interval, Ratio};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawStudy {
+    name: String,
+    seeds: u64,
+    #[serde(default)]
+    base_seed: u64,
+    #[serde(default)]
+    plot: Vec<String>,
+    #[serde(default)]
+    defaults: Options,
+    #[serde(default)]
+    variant: Vec<RawVariant>,
+    #[serde(default)]
+    cross: BTreeMap<String, Vec<RawAxisEntry>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawVariant {
+    name: String,
+    #[serde(default)]
+    paper: Option<RawPaper>,
+    #[serde(flatten)]
+    options: Options,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawAxisEntry {
+    label: Option<String>,
+    #[serde(flatten)]
+    options: Options,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPaper {
+    a: String,
+    b: String,
+    c: String,
+    speed_increase_pct: Option<f64>,
+}
+
+/// Most variants a study may have.
+pub const MAX_VARIANTS: usize = 10_000;
+
+fn bad(file: &str, msg: impl std::fmt::Display) -> Error {
+    Error::Input(format!("{file}: {msg}"))
+}
+
+/// A range or option error, as a study-file user reads it: the key, not the CLI flag.
+fn key_error(file: &str, variant: &str, e: ConfigError) -> Error {
+    let msg = match e {
+        ConfigError::OutOfRange {
+            name,
+            value,
+            allowed,
+        } => {
+            format!(
+                "key `{}` = {value} is out of range: allowed is {allowed}",
+                name.replace('-', "_")
+            )
+        }
+        ConfigError::Invalid {
+            name,
+            value,
+            reason,
+        } => format!("key `{}` ({value}): {reason}", name.replace('-', "_")),
+    };
+    bad(file, format!("variant '{variant}': {msg}"))
+}
+
+/// Read a study file.
+pub fn load(path: &std::path::Path) -> Result<Study, Error> {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+        path: path.display().to_string(),
+        source,
+    })?;
+    parse(&path.display().to_string(), &text)
+}
+
+/// Parse a study from TOML text; `file` names it in errors.
+pub fn parse(file: &str, text: &str) -> Result<Study, Error> {
+    let raw: RawStudy = toml::from_str(text).map_err(|e| bad(file, e.to_string().trim_end()))?;
+    let mut variants = Vec::new();
+    for v in &raw.variant {
+        let cfg = v
+            .options
+            .over(&raw.defaults)
+            .to_config()
+            .map_err(|e| key_error(file, &v.name, e))?;
+        let paper = match &v.paper {
+            None => None,
+            Some(p) => {
+                let iv = |s: &str, key: &str| {
+                    s.parse::<Interval>().map_err(|e| {
+                        bad(
+                            file,
+                            format!(
+                                "variant '{}': key `paper.{key}`: {e} (e.g. \"680-690\")",
+                                v.name
+                            ),
+                        )
+                    })
+                };
+                Some(PaperColumn {
+                    a: iv(&p.a, "a")?,
+                    b: iv(&p.b, "b")?,
+                    c: p.c.parse::<Ratio>().map_err(|e| {
+                        bad(
+                            file,
+                            format!(
+                                "variant '{}': key `paper.c`: {e} (e.g. \"134/215\")",
+                                v.name
+                            ),
+                        )
+                    })?,
+                    speed_increase_pct: p.speed_increase_pct,
+                })
+            }
+        };
+        variants.push(Variant {
+            name: v.name.clone(),
+            cfg,
+            paper,
+        });
+    }
+    // The cross product of the axes, in axis order (BTreeMap: alphabetical by axis name).
+    if !raw.cross.is_empty() {
+        let mut combos: Vec<(Vec<String>, Options)> = vec![(Vec::new(), Options::default())];
+        let count: usize = raw.cross.values().map(|a| a.len().max(1)).product();
+        if count + variants.len() > MAX_VARIANTS {
+            return Err(bad(
+                file,
+                format!("[cross] makes {count} variants; at most {MAX_VARIANTS} are allowed"),
+            ));
+        }
+        for (axis, entries) in &raw.cross {
+            if entries.is_empty() {
+                return Err(bad(file, format!("[cross] axis `{axis}` is empty")));
+            }
+            let mut next = Vec::new();
+            for (labels, opts) in &combos {
+                for (i, e) in entries.iter().enumerate() {
+                    let mut l = labels.clone();
+                    l.push(
+                        e.label
+                            .clone()
+                            .unwrap_or_else(|| format!("{axis}#{}", i + 1)),
+                    );
+                    next.push((l, e.options.over(opts)));
+                }
+            }
+            combos = next;
+        }
+        for (labels, opts) in combos {
+            let name = labels.join(" | ");
+            let cfg = opts
+                .over(&raw.defaults)
+                .to_config()
+                .map_err(|e| key_error(file, &name, e))?;
+            variants.push(Variant {
+                name,
+                cfg,
+                paper: None,
+            });
+        }
+    }
+    if variants.is_empty() {
+        return Err(bad(
+            file,
+            "no variants: add [[variant]] tables or a [cross]",
+        ));
+    }
+    if !(1..=100_000_000).contains(&raw.seeds) {
+        return Err(bad(
+            file,
+            format!(
+                "key `seeds` = {} is out of range: allowed is 1..=100000000",
+                raw.seeds
+            ),
+        ));
+    }
+    let mut plot = raw.plot;
+    if plot.is_empty() {
+        plot = variants.iter().take(8).map(|v| v.name.clone()).collect();
+    }
+    let study = Study {
+        name: raw.name,
+        variants,
+        seeds: raw.seeds,
+        base_seed: raw.base_seed,
+        plot,
+    };
+    if study.name.is_empty()
+        || !study
+            .name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    {
+        return Err(bad(
+            file,
+            format!(
+                "key `name` = '{}': use letters, digits, '_' or '-' (it names the output files)",
+                study.name
+            ),
+        ));
+    }
+    study
+        .validate(&crate::engine::parallel::Plan::default())
+        .map_err(|e| bad(file, e))?;
+    Ok(study)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cross_makes_every_combination() {
+        let s = parse(
+            "x.toml",
+            r#"
+name = "x"
+seeds = 5
+[defaults]
+episodes = 100
+[cross]
+a = [ { label = "eps .8", epsilon = 0.8 }, { label = "eps .2", epsilon = 0.2, schedule = "constant" } ]
+b = [ { label = "QL", algo = "ql" }, { label = "FT", algo = "ftql", k = 10.0, eta = -0.2 } ]
+"#,
+        )
+        .unwrap();
+        let names: Vec<&str> = s.variants.iter().map(|v| v.name.as_str()).collect();
+        assert_eq!(
+            names,
+            ["eps .8 | QL", "eps .8 | FT", "eps .2 | QL", "eps .2 | FT"]
+        );
+        let ft = &s.variants[3].cfg;
+        assert_eq!((ft.epsilon, ft.episodes), (0.2, 100));
+        assert_eq!(ft.finite_time.unwrap().eta, -0.2);
+        assert_eq!(s.plot.len(), 4);
+    }
+
+    #[test]
+    fn bad_files_name_the_key() {
+        let cases = [
+            (
+                "name = 'x'\nseeds = 1\n[[variant]]\nname = 'v'\nalpah = 0.1\n",
+                "alpah",
+            ),
+            (
+                "name = 'x'\nseeds = 1\n[[variant]]\nname = 'v'\nalpha = 1.5\n",
+                "`alpha` = 1.5",
+            ),
+            (
+                "name = 'x'\nseeds = 1\n[[variant]]\nname = 'v'\nschedule = 'cosine'\n",
+                "cosine",
+            ),
+            (
+                "name = 'x'\nseeds = 1\n[[variant]]\nname = 'v'\nk = 1.0\n",
+                "`k`",
+            ),
+            (
+                "name = 'x'\nseeds = 1\n[[variant]]\nname = 'v'\nalgo = 'ftql'\nr = 1.0\n",
+                "`r` = 1",
+            ),
+            (
+                "name = 'x'\nseeds = 0\n[[variant]]\nname = 'v'\n",
+                "`seeds`",
+            ),
+            ("name = 'x'\nseeds = 1\n", "no variants"),
+            (
+                "name = 'a b'\nseeds = 1\n[[variant]]\nname = 'v'\n",
+                "`name`",
+            ),
+            (
+                "name = 'x'\nseeds = 1\n[[variant]]\nname = 'v'\n[[variant]]\nname = 'v'\n",
+                "named 'v'",
+            ),
+            (
+                "name = 'x'\nseeds = 1\n[[variant]]\nname = 'v'\npaper = { a = '1', b = '1-2', c = '1/2' }\n",
+                "paper.a",
+            ),
+            (
+                "name = 'x'\nseeds = 1\n[[variant]]\nname = 'v'\ncos = 'libm'\n",
+                "cos",
+            ),
+            (
+                "name = 'x'\nseeds = 1\nplot = ['w']\n[[variant]]\nname = 'v'\n",
+                "'w'",
+            ),
+            ("name = 'x'\nseeds = 1\n[cross]\nz = []\n", "empty"),
+        ];
+        for (text, needle) in cases {
+            let e = parse("bad.toml", text).unwrap_err().to_string();
+            assert!(
+                e.contains(needle) && e.starts_with("bad.toml"),
+                "{text:?} -> {e}"
+            );
+        }
+    }
+}

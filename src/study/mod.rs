@@ -1,0 +1,173 @@
+//! Monte-Carlo studies: named variants of the learner, each trained on the same list of seeds, with
+//! the statistics of [`analysis`] and the outputs of [`crate::report`].
+//!
+//! [`Study::table3`] is the paper's Table 3 (Algorithm 1 and Algorithm 2 with k = 10, 1, 0.1);
+//! [`config`] reads any study from a TOML file (`studies/*.toml`).
+//!
+//! ```
+//! use ftql::study::{Study, run_study};
+//! use ftql::engine::parallel::Plan;
+//! let mut s = Study::table3(8, 0);
+//! for v in &mut s.variants { v.cfg.episodes = 50; v.cfg.window = 10; }
+//! let res = run_study(&s, &Plan::default(), &|_, _| {}).unwrap();
+//! assert_eq!(res.len(), 4);
+//! assert_eq!(res[0].runs.len(), 8);
+//! assert_eq!(res[0].curves[0].len(), 5); // 50 episodes / window 10
+//! ```
+
+pub mod analysis;
+pub mod config;
+
+use crate::engine::RunOutput;
+use crate::engine::parallel::{self, Plan, RunSummary};
+use crate::error::Error;
+use crate::learn::LearnerConfig;
+use crate::metrics::{Interval, Ratio};
+use serde::{Deserialize, Serialize};
+
+/// The paper's single-run figures for a variant (its Table 3 column).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PaperColumn {
+    pub a: Interval,
+    pub b: Interval,
+    pub c: Ratio,
+    /// The paper's "speed increase", in percent.
+    pub speed_increase_pct: Option<f64>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Variant {
+    pub name: String,
+    pub cfg: LearnerConfig,
+    pub paper: Option<PaperColumn>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Study {
+    /// Stem of the output files (`table3.md`, ...).
+    pub name: String,
+    pub variants: Vec<Variant>,
+    /// Learners per variant; every variant uses seeds `base_seed .. base_seed + seeds`.
+    pub seeds: u64,
+    pub base_seed: u64,
+    /// Variants drawn in the figures (all when empty).
+    pub plot: Vec<String>,
+}
+
+impl Study {
+    /// The paper's Table 3: alpha 0.2, gamma 0.9, epsilon 0.8, M 3000; Algorithm 2 with r = 0.5,
+    /// R* = 200 and k = 10, 1, 0.1.
+    pub fn table3(seeds: u64, base_seed: u64) -> Study {
+        let col = |a: (u32, u32), b: (u32, u32), c: (u32, u32), s: f64| PaperColumn {
+            a: Interval::new(a.0, a.1),
+            b: Interval::new(b.0, b.1),
+            c: Ratio { num: c.0, den: c.1 },
+            speed_increase_pct: Some(s),
+        };
+        let ft = |k: f64| LearnerConfig::paper_ftql(k);
+        Study {
+            name: "table3".into(),
+            variants: vec![
+                Variant {
+                    name: "QL".into(),
+                    cfg: LearnerConfig::default(),
+                    paper: Some(col((680, 690), (810, 840), (134, 215), 100.0)),
+                },
+                Variant {
+                    name: "FTQL k=10".into(),
+                    cfg: ft(10.0),
+                    paper: Some(col((540, 550), (710, 740), (151, 225), 120.59)),
+                },
+                Variant {
+                    name: "FTQL k=1".into(),
+                    cfg: ft(1.0),
+                    paper: Some(col((670, 680), (670, 700), (184, 230), 101.47)),
+                },
+                Variant {
+                    name: "FTQL k=0.1".into(),
+                    cfg: ft(0.1),
+                    paper: Some(col((540, 550), (680, 710), (145, 229), 120.59)),
+                },
+            ],
+            seeds,
+            base_seed,
+            plot: Vec::new(),
+        }
+    }
+
+    pub fn seed_list(&self) -> Vec<u64> {
+        (self.base_seed..self.base_seed + self.seeds).collect()
+    }
+
+    pub fn total_learners(&self) -> u64 {
+        self.seeds * self.variants.len() as u64
+    }
+
+    /// Check every variant and the seed range.
+    pub fn validate(&self, plan: &Plan) -> Result<(), Error> {
+        if self.seeds == 0 || self.base_seed.checked_add(self.seeds).is_none() {
+            return Err(Error::Input(format!(
+                "invalid seeds {} (base seed {}): need 1..=100000000 seeds without overflowing u64",
+                self.seeds, self.base_seed
+            )));
+        }
+        if self.variants.is_empty() {
+            return Err(Error::Input("the study has no variants".into()));
+        }
+        let mut names = std::collections::HashSet::new();
+        for v in &self.variants {
+            if !names.insert(&v.name) {
+                return Err(Error::Input(format!("two variants are named '{}'", v.name)));
+            }
+            v.cfg.validate()?;
+            parallel::check_plan(&v.cfg, plan)?;
+        }
+        for p in &self.plot {
+            if !names.contains(p) {
+                return Err(Error::Input(format!(
+                    "plot names '{p}', which is not a variant"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What a study keeps of one variant: a summary row per seed and the window-mean returns
+/// (learning curve) of each run.
+#[derive(Clone, Debug)]
+pub struct VariantRuns {
+    pub runs: Vec<RunSummary>,
+    /// `curves[run][window]`: mean return of each whole window.
+    pub curves: Vec<Vec<f32>>,
+}
+
+fn window_means(o: &RunOutput, w: usize) -> Vec<f32> {
+    o.episodes
+        .chunks_exact(w)
+        .map(|c| (c.iter().map(|e| e.ret).sum::<f64>() / w as f64) as f32)
+        .collect()
+}
+
+/// Run every variant on the study's seeds, in variant order. `progress(learners, steps)` is called
+/// as groups of learners finish.
+pub fn run_study(
+    study: &Study,
+    plan: &Plan,
+    progress: &(dyn Fn(usize, u64) + Sync),
+) -> Result<Vec<VariantRuns>, Error> {
+    study.validate(plan)?;
+    let seeds = study.seed_list();
+    study
+        .variants
+        .iter()
+        .map(|v| {
+            let w = v.cfg.window as usize;
+            let rows = parallel::run_seeds_map(&v.cfg, &seeds, plan, progress, &|o| {
+                (RunSummary::from_output(o), window_means(o, w))
+            })?;
+            let (runs, curves) = rows.into_iter().unzip();
+            Ok(VariantRuns { runs, curves })
+        })
+        .collect()
+}
