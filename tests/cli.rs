@@ -367,3 +367,124 @@ fn bench_reports_every_workload_as_json() {
     assert_eq!(v["threads_all"], 2);
     assert!(v["machine"]["cpu"].as_str().is_some_and(|s| !s.is_empty()));
 }
+
+/// The shipped study files parse; `studies/table3.toml` is exactly what `ftql table3` runs.
+#[test]
+fn shipped_studies_parse_and_table3_matches() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("studies");
+    let t = ftql::study::config::load(&root.join("table3.toml")).unwrap();
+    let builtin = ftql::study::Study::table3(t.seeds, t.base_seed);
+    assert_eq!(t.variants, builtin.variants);
+    let a = ftql::study::config::load(&root.join("ambiguities.toml")).unwrap();
+    assert_eq!(a.variants.len(), 300);
+    assert_eq!(a.plot.len(), 8);
+    // Every FTQL variant has a QL baseline with the same other settings.
+    for i in 0..a.variants.len() {
+        if a.variants[i].cfg.finite_time.is_some() {
+            let b = ftql::study::analysis::baseline_of(&a, i).expect("baseline");
+            assert!(a.variants[b].name.ends_with("| QL"));
+        }
+    }
+}
+
+/// A bad study file: exit 2, the key named, nothing written.
+#[test]
+fn bad_study_file_exits_2_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("bad.toml");
+    std::fs::write(
+        &cfg,
+        "name = 'x'\nseeds = 10\n[[variant]]\nname = 'v'\ngamma = 7\n",
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let r = ftql(&[
+        "study",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+    assert!(stderr(&r).contains("`gamma` = 7"), "{}", stderr(&r));
+    assert!(!out.exists());
+    std::fs::write(
+        &cfg,
+        "name = 'x'\nseeds = 10\n[[variant]]\nname = 'v'\nepsilon = 'high'\n",
+    )
+    .unwrap();
+    let r = ftql(&[
+        "study",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(stderr(&r).contains("epsilon"), "{}", stderr(&r));
+    let r = ftql(&["study", "--config", "/nonexistent.toml"]);
+    assert_eq!(r.status.code(), Some(2));
+}
+
+/// A small study end to end: every output file, loadable, and the same numbers on 1 and 2 threads.
+#[test]
+fn table3_writes_every_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str, threads: &str| {
+        let out = dir.path().join(name);
+        let r = ftql(&[
+            "table3",
+            "--seeds",
+            "24",
+            "--threads",
+            threads,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(r.status.success(), "{}", stderr(&r));
+        assert!(stdout(&r).contains("M car-steps/s"), "{}", stdout(&r));
+        out
+    };
+    let a = run("a", "1");
+    for f in [
+        "table3.md",
+        "table3.csv",
+        "table3.json",
+        "runs.csv",
+        "curves.png",
+        "curves.svg",
+        "a_distribution.png",
+        "a_distribution.svg",
+    ] {
+        let p = a.join(f);
+        assert!(
+            p.metadata().map(|m| m.len() > 100).unwrap_or(false),
+            "{f} missing or empty"
+        );
+    }
+    assert!(
+        std::fs::read(a.join("curves.png"))
+            .unwrap()
+            .starts_with(b"\x89PNG")
+    );
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(a.join("table3.json")).unwrap()).unwrap();
+    assert_eq!(json["variants"].as_array().unwrap().len(), 4);
+    assert_eq!(json["study"]["seeds"], 24);
+    assert!(json["meta"]["machine"]["cpu"].is_string());
+    let runs = std::fs::read_to_string(a.join("runs.csv")).unwrap();
+    assert_eq!(runs.lines().count(), 1 + 4 * 24);
+    assert!(runs.lines().nth(1).unwrap().starts_with("QL,0,"));
+    assert!(runs.lines().last().unwrap().starts_with("FTQL k=0.1,23,"));
+    // The tidy CSV is identical across thread counts except for wall-clock figures.
+    let b = run("b", "2");
+    let strip = |d: &std::path::Path| -> Vec<String> {
+        std::fs::read_to_string(d.join("table3.csv"))
+            .unwrap()
+            .lines()
+            .filter(|l| !l.contains("wall_ns"))
+            .map(str::to_string)
+            .collect()
+    };
+    assert_eq!(strip(&a), strip(&b));
+}

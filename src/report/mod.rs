@@ -107,105 +107,11 @@ pub fn markdown(study: &Study, stats: &[VariantStats], meta: &Meta) -> String {
          never got there. P(better) is the probability that a run of the variant beats a run of its baseline (Vargha–Delaney A; 0.5 = no difference), \
          from a two-sided Mann–Whitney U test.\n"
     );
-    // Side by side with the paper.
-    let _ = writeln!(s, "## Side by side with the paper\n");
-    let _ = write!(s, "| |");
-    for v in stats {
-        let _ = write!(s, " {} |", v.name);
+    if stats.len() <= 6 {
+        side_by_side(&mut s, stats);
+    } else {
+        one_row_per_variant(&mut s, stats);
     }
-    let _ = write!(s, "\n|---|");
-    for _ in stats {
-        let _ = write!(s, "---|");
-    }
-    let _ = writeln!(s);
-    let row = |s: &mut String, label: &str, f: &dyn Fn(&VariantStats) -> String| {
-        let _ = write!(s, "| {label} |");
-        for v in stats {
-            let _ = write!(s, " {} |", f(v));
-        }
-        let _ = writeln!(s);
-    };
-    for (m, label, paper) in [
-        ("A", "A (ours, median [IQR])", "A (paper, one run)"),
-        ("B", "B (ours)", "B (paper)"),
-        ("C", "C (ours)", "C (paper)"),
-    ] {
-        row(&mut s, label, &|v| {
-            let x = &v.metric(m).summary;
-            format!(
-                "{} [{}–{}]",
-                fmt_num(x.median),
-                fmt_num(x.q25),
-                fmt_num(x.q75)
-            )
-        });
-        row(&mut s, paper, &|v| match &v.paper {
-            None => "–".into(),
-            Some(p) => match m {
-                "A" => p.a.to_string(),
-                "B" => p.b.to_string(),
-                _ => format!("{} = {:.3}", p.c, p.c.fraction().unwrap_or(f64::NAN)),
-            },
-        });
-        row(
-            &mut s,
-            &format!("runs at least as good as the paper's {m}"),
-            &|v| pct(v.metric(m).share_as_good_as_paper),
-        );
-    }
-    row(&mut s, "never a successful window", &|v| {
-        pct(Some(v.metric("A").summary.share_never))
-    });
-    row(
-        &mut s,
-        "speed increase, paper's formula on median A",
-        &|v| {
-            if v.baseline.is_none() && v.cfg.finite_time.is_none() {
-                "100% (baseline)".into()
-            } else {
-                pct(v.speed_increase_medians)
-            }
-        },
-    );
-    row(&mut s, "speed increase in the paper", &|v| {
-        v.paper
-            .and_then(|p| p.speed_increase_pct)
-            .map(|p| format!("{p:.2}%"))
-            .unwrap_or_else(|| "–".into())
-    });
-    row(&mut s, "median first success episode", &|v| {
-        fmt_num(v.metric("first_success_episode").summary.median)
-    });
-    row(
-        &mut s,
-        "ratio of medians, first success (baseline / variant)",
-        &|v| {
-            v.ratio_median_first_success
-                .map(|r| format!("{r:.3}"))
-                .unwrap_or_else(|| "–".into())
-        },
-    );
-    row(
-        &mut s,
-        "ratio of medians, wall time to first success",
-        &|v| {
-            v.ratio_median_wall
-                .map(|r| format!("{r:.3}"))
-                .unwrap_or_else(|| "–".into())
-        },
-    );
-    row(
-        &mut s,
-        "P(better than baseline) on A, Mann–Whitney p",
-        &|v| match &v.metric("A").vs_baseline {
-            None => "–".into(),
-            Some(t) => format!("{:.3}, p = {}", t.prob_lower, pvalue(t.p_value)),
-        },
-    );
-    row(&mut s, "finite-time corrections per run (mean)", &|v| {
-        format!("{:.0}", v.mean_ft_corrections)
-    });
-
     // Every statistic.
     let _ = writeln!(s, "\n## Every metric\n");
     let _ = writeln!(
@@ -285,6 +191,135 @@ pub fn markdown(study: &Study, stats: &[VariantStats], meta: &Meta) -> String {
         "Also as SVG: [curves.svg](curves.svg), [a_distribution.svg](a_distribution.svg). Every run: [runs.csv](runs.csv)."
     );
     s
+}
+
+/// Variants as columns, beside the paper's single runs (few variants).
+fn side_by_side(s: &mut String, stats: &[VariantStats]) {
+    let _ = writeln!(s, "## Side by side with the paper\n");
+    let _ = write!(s, "| |");
+    for v in stats {
+        let _ = write!(s, " {} |", v.name);
+    }
+    let _ = write!(s, "\n|---|");
+    for _ in stats {
+        let _ = write!(s, "---|");
+    }
+    let _ = writeln!(s);
+    let row = |s: &mut String, label: &str, f: &dyn Fn(&VariantStats) -> String| {
+        let _ = write!(s, "| {label} |");
+        for v in stats {
+            let _ = write!(s, " {} |", f(v));
+        }
+        let _ = writeln!(s);
+    };
+    for (m, label, paper) in [
+        ("A", "A (ours, median [IQR])", "A (paper, one run)"),
+        ("B", "B (ours)", "B (paper)"),
+        ("C", "C (ours)", "C (paper)"),
+    ] {
+        row(s, label, &|v| {
+            let x = &v.metric(m).summary;
+            format!(
+                "{} [{}–{}]",
+                fmt_num(x.median),
+                fmt_num(x.q25),
+                fmt_num(x.q75)
+            )
+        });
+        row(s, paper, &|v| match &v.paper {
+            None => "–".into(),
+            Some(p) => match m {
+                "A" => p.a.to_string(),
+                "B" => p.b.to_string(),
+                _ => format!("{} = {:.3}", p.c, p.c.fraction().unwrap_or(f64::NAN)),
+            },
+        });
+        row(
+            s,
+            &format!("runs at least as good as the paper's {m}"),
+            &|v| pct(v.metric(m).share_as_good_as_paper),
+        );
+    }
+    row(s, "never a successful window", &|v| {
+        pct(Some(v.metric("A").summary.share_never))
+    });
+    row(s, "speed increase, paper's formula on median A", &|v| {
+        if v.baseline.is_none() && v.cfg.finite_time.is_none() {
+            "100% (baseline)".into()
+        } else {
+            pct(v.speed_increase_medians)
+        }
+    });
+    row(s, "speed increase in the paper", &|v| {
+        v.paper
+            .and_then(|p| p.speed_increase_pct)
+            .map(|p| format!("{p:.2}%"))
+            .unwrap_or_else(|| "–".into())
+    });
+    row(s, "median first success episode", &|v| {
+        fmt_num(v.metric("first_success_episode").summary.median)
+    });
+    row(
+        s,
+        "ratio of medians, first success (baseline / variant)",
+        &|v| {
+            v.ratio_median_first_success
+                .map(|r| format!("{r:.3}"))
+                .unwrap_or_else(|| "–".into())
+        },
+    );
+    row(s, "ratio of medians, wall time to first success", &|v| {
+        v.ratio_median_wall
+            .map(|r| format!("{r:.3}"))
+            .unwrap_or_else(|| "–".into())
+    });
+    row(
+        s,
+        "P(better than baseline) on A, Mann–Whitney p",
+        &|v| match &v.metric("A").vs_baseline {
+            None => "–".into(),
+            Some(t) => format!("{:.3}, p = {}", t.prob_lower, pvalue(t.p_value)),
+        },
+    );
+    row(s, "finite-time corrections per run (mean)", &|v| {
+        format!("{:.0}", v.mean_ft_corrections)
+    });
+}
+
+/// One row per variant (studies with many variants).
+fn one_row_per_variant(s: &mut String, stats: &[VariantStats]) {
+    let _ = writeln!(
+        s,
+        "## Every variant against its baseline
+"
+    );
+    let _ = writeln!(
+        s,
+        "| variant | baseline | A: median [IQR] | never | first success: median | speed increase (paper's formula, medians) | P(better) on A | p | corrections/run |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
+    for v in stats {
+        let a = &v.metric("A").summary;
+        let (pb, p) = match &v.metric("A").vs_baseline {
+            None => ("–".to_string(), "–".to_string()),
+            Some(t) => (format!("{:.3}", t.prob_lower), pvalue(t.p_value)),
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} [{}–{}] | {} | {} | {} | {} | {} | {:.0} |",
+            v.name,
+            v.baseline.as_deref().unwrap_or("–"),
+            fmt_num(a.median),
+            fmt_num(a.q25),
+            fmt_num(a.q75),
+            pct(Some(a.share_never)),
+            fmt_num(v.metric("first_success_episode").summary.median),
+            pct(v.speed_increase_medians),
+            pb,
+            p,
+            v.mean_ft_corrections
+        );
+    }
 }
 
 /// Tidy CSV: `variant,metric,statistic,value`, every figure of the report.

@@ -64,27 +64,85 @@ struct RawStudy {
     #[serde(default)]
     defaults: Options,
     #[serde(default)]
-    variant: Vec<RawVariant>,
+    variant: Vec<toml::Table>,
     #[serde(default)]
-    cross: BTreeMap<String, Vec<RawAxisEntry>>,
+    cross: BTreeMap<String, Vec<toml::Table>>,
 }
 
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
 struct RawVariant {
     name: String,
-    #[serde(default)]
     paper: Option<RawPaper>,
-    #[serde(flatten)]
     options: Options,
 }
 
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
 struct RawAxisEntry {
     label: Option<String>,
-    #[serde(flatten)]
     options: Options,
+}
+
+/// Options from a table's remaining keys. serde's flatten would lose which key failed, so a bad
+/// table is retried key by key to name it.
+fn options_from(file: &str, owner: &str, t: toml::Table) -> Result<Options, Error> {
+    let whole = toml::Value::Table(t.clone());
+    match Options::deserialize(whole) {
+        Ok(o) => Ok(o),
+        Err(e) => {
+            for (k, v) in t {
+                let mut one = toml::Table::new();
+                one.insert(k.clone(), v.clone());
+                if let Err(e1) = Options::deserialize(toml::Value::Table(one)) {
+                    let msg = e1.to_string();
+                    let msg = msg.trim_end();
+                    return Err(bad(file, format!("{owner}: key `{k}` = {v}: {msg}")));
+                }
+            }
+            Err(bad(file, format!("{owner}: {}", e.to_string().trim_end())))
+        }
+    }
+}
+
+fn take_string(
+    file: &str,
+    owner: &str,
+    t: &mut toml::Table,
+    key: &str,
+) -> Result<Option<String>, Error> {
+    match t.remove(key) {
+        None => Ok(None),
+        Some(toml::Value::String(s)) => Ok(Some(s)),
+        Some(v) => Err(bad(
+            file,
+            format!("{owner}: key `{key}` = {v}: expected a string"),
+        )),
+    }
+}
+
+fn raw_variant(file: &str, mut t: toml::Table) -> Result<RawVariant, Error> {
+    let name = take_string(file, "a [[variant]]", &mut t, "name")?
+        .ok_or_else(|| bad(file, "a [[variant]] has no `name`"))?;
+    let owner = format!("variant '{name}'");
+    let paper = match t.remove("paper") {
+        None => None,
+        Some(v) => Some(RawPaper::deserialize(v).map_err(|e| {
+            bad(
+                file,
+                format!("{owner}: key `paper`: {}", e.to_string().trim_end()),
+            )
+        })?),
+    };
+    let options = options_from(file, &owner, t)?;
+    Ok(RawVariant {
+        name,
+        paper,
+        options,
+    })
+}
+
+fn raw_axis_entry(file: &str, axis: &str, mut t: toml::Table) -> Result<RawAxisEntry, Error> {
+    let owner = format!("[cross] axis `{axis}`");
+    let label = take_string(file, &owner, &mut t, "label")?;
+    let options = options_from(file, &owner, t)?;
+    Ok(RawAxisEntry { label, options })
 }
 
 #[derive(Debug, Deserialize)]
@@ -137,8 +195,24 @@ pub fn load(path: &std::path::Path) -> Result<Study, Error> {
 /// Parse a study from TOML text; `file` names it in errors.
 pub fn parse(file: &str, text: &str) -> Result<Study, Error> {
     let raw: RawStudy = toml::from_str(text).map_err(|e| bad(file, e.to_string().trim_end()))?;
+    let raw_variants: Vec<RawVariant> = raw
+        .variant
+        .iter()
+        .map(|t| raw_variant(file, t.clone()))
+        .collect::<Result<_, _>>()?;
+    let raw_cross: BTreeMap<String, Vec<RawAxisEntry>> = raw
+        .cross
+        .iter()
+        .map(|(axis, entries)| {
+            let e = entries
+                .iter()
+                .map(|t| raw_axis_entry(file, axis, t.clone()))
+                .collect::<Result<Vec<_>, _>>()?;
+            Ok((axis.clone(), e))
+        })
+        .collect::<Result<_, Error>>()?;
     let mut variants = Vec::new();
-    for v in &raw.variant {
+    for v in &raw_variants {
         let cfg = v
             .options
             .over(&raw.defaults)
@@ -181,16 +255,16 @@ pub fn parse(file: &str, text: &str) -> Result<Study, Error> {
         });
     }
     // The cross product of the axes, in axis order (BTreeMap: alphabetical by axis name).
-    if !raw.cross.is_empty() {
+    if !raw_cross.is_empty() {
         let mut combos: Vec<(Vec<String>, Options)> = vec![(Vec::new(), Options::default())];
-        let count: usize = raw.cross.values().map(|a| a.len().max(1)).product();
+        let count: usize = raw_cross.values().map(|a| a.len().max(1)).product();
         if count + variants.len() > MAX_VARIANTS {
             return Err(bad(
                 file,
                 format!("[cross] makes {count} variants; at most {MAX_VARIANTS} are allowed"),
             ));
         }
-        for (axis, entries) in &raw.cross {
+        for (axis, entries) in &raw_cross {
             if entries.is_empty() {
                 return Err(bad(file, format!("[cross] axis `{axis}` is empty")));
             }
