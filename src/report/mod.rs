@@ -72,7 +72,9 @@ fn pct(x: Option<f64>) -> String {
 }
 
 fn pvalue(p: f64) -> String {
-    if p < 1e-4 {
+    if p == 0.0 {
+        "< 1e-300".into()
+    } else if p < 1e-4 {
         format!("{p:.1e}")
     } else {
         format!("{p:.4}")
