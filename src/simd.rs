@@ -371,18 +371,18 @@ impl_lanes!(
     #[inline(always)]
     fn scatter(base: &mut [f64], idx: u64x8, v: Self, mask: u32) {
         use std::arch::x86_64::*;
-        // Bounds are checked (one compare) rather than clamped: a clamped scatter would write
-        // the wrong entry silently.
-        let mut i = [0u64; 8];
-        idx.store(&mut i);
-        assert!(
-            i.iter()
-                .zip(0..8)
-                .all(|(&x, l)| mask >> l & 1 == 0 || (x as usize) < base.len())
-        );
-        // SAFETY: every enabled index is in bounds (checked above); the target has AVX-512F.
+        // Bounds are checked (one vector compare) rather than clamped: a clamped scatter would
+        // write the wrong entry silently.
+        // SAFETY: the target has AVX-512F; plain-data transmutes. The scatter runs only after every
+        // enabled index is checked to be in bounds.
         unsafe {
             let i = std::mem::transmute::<u64x8, __m512i>(idx);
+            let in_bounds = _mm512_cmplt_epu64_mask(i, _mm512_set1_epi64(base.len() as i64));
+            assert_eq!(
+                in_bounds & mask as __mmask8,
+                mask as __mmask8,
+                "scatter index out of bounds"
+            );
             let x = std::mem::transmute::<f64x8, __m512d>(v);
             _mm512_mask_i64scatter_pd::<8>(base.as_mut_ptr().cast(), mask as __mmask8, i, x);
         }
