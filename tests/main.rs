@@ -4,11 +4,13 @@
 //! * `oracle`  — the learners against a line-by-line transcription of the tutorial's loop;
 //! * `engines` — the batch (SIMD) engine against the scalar reference, lane by lane, bit for bit;
 //! * `table1`  — the paper's Table 1 and Table 3 formulas;
-//! * `cli`     — the binary as a user runs it: outputs, exit codes, no partial files.
+//! * `cli`     — the binary as a user runs it: outputs, exit codes, no partial files;
+//! * `studies` — interruption (SIGKILL, SIGINT) and --resume, shards and merge.
 
 mod cli;
 mod common;
 mod engines;
 mod golden;
 mod oracle;
+mod studies;
 mod table1;

@@ -40,6 +40,8 @@ pub enum Command {
     Table3(study::Table3Args),
     /// Run any study file (named variants of every option) with the same statistics and outputs.
     Study(study::StudyArgs),
+    /// Combine the shard folders of one study (`--shard I/N`) into its results.
+    Merge(study::MergeArgs),
     /// Measure car-steps/s of the scalar and batch environment and learners, 1 thread and all cores.
     Bench(bench::BenchArgs),
 }
@@ -52,6 +54,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Bench(a) => bench::bench(a),
         Command::Table3(a) => study::table3(a),
         Command::Study(a) => study::study(a),
+        Command::Merge(a) => study::merge(a),
     }
 }
 

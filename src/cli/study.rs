@@ -4,15 +4,42 @@ use clap::Args;
 use ftql::bench::Machine;
 use ftql::engine::parallel::Engine;
 use ftql::report::{self, Meta};
+use ftql::study::store::{self, Shard};
 use ftql::study::{self, Study, analysis, config};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
 /// Seeds per variant of a default `ftql table3` (about a minute on this project's 2-core machine).
 pub const TABLE3_DEFAULT_SEEDS: u64 = 4000;
+
+/// Chunking, resuming and sharding; shared by `table3` and `study`.
+#[derive(Debug, Args)]
+pub struct StoreArgs {
+    /// Finish the study already in --out (its finished chunks are kept; the study must be the same).
+    #[arg(long)]
+    resume: bool,
+    /// Run only slice I of N of every variant's seeds (0 <= I < N) into --out; combine the shards
+    /// with `ftql merge`.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<Shard>,
+    /// Seeds per chunk file (1..=1000000): the unit of work that an interruption can lose.
+    #[arg(long, default_value_t = store::DEFAULT_CHUNK)]
+    chunk: u64,
+}
+
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// Shard folders written by `--shard I/N`, one per shard.
+    #[arg(required = true, value_name = "DIR")]
+    dirs: Vec<PathBuf>,
+    /// Output folder for the merged results.
+    #[arg(long)]
+    out: PathBuf,
+}
 
 #[derive(Debug, Args)]
 pub struct Table3Args {
@@ -24,6 +51,8 @@ pub struct Table3Args {
     base_seed: u64,
     #[command(flatten)]
     exec: ExecArgs,
+    #[command(flatten)]
+    store: StoreArgs,
     /// Output folder.
     #[arg(long, default_value = "results/table3")]
     out: PathBuf,
@@ -42,6 +71,8 @@ pub struct StudyArgs {
     base_seed: Option<u64>,
     #[command(flatten)]
     exec: ExecArgs,
+    #[command(flatten)]
+    store: StoreArgs,
     /// Output folder. Default: results/<study name>.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -54,7 +85,12 @@ pub fn table3(a: Table3Args) -> anyhow::Result<()> {
             a.seeds
         )));
     }
-    execute(Study::table3(a.seeds, a.base_seed), &a.exec, &a.out)
+    execute(
+        Study::table3(a.seeds, a.base_seed),
+        &a.exec,
+        &a.store,
+        &a.out,
+    )
 }
 
 pub fn study(a: StudyArgs) -> anyhow::Result<()> {
@@ -74,14 +110,54 @@ pub fn study(a: StudyArgs) -> anyhow::Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&s.name));
-    execute(s, &a.exec, &out)
+    execute(s, &a.exec, &a.store, &out)
 }
 
-fn execute(study: Study, exec: &ExecArgs, out: &std::path::Path) -> anyhow::Result<()> {
+pub fn merge(a: MergeArgs) -> anyhow::Result<()> {
+    let start = Instant::now();
+    let dirs: Vec<(PathBuf, store::Manifest)> = a
+        .dirs
+        .iter()
+        .map(|d| store::manifest(d).map(|m| (d.clone(), m)))
+        .collect::<Result<_, _>>()?;
+    let study = store::study_of(&dirs[0].1)?;
+    let results = store::merge(&study, &dirs)?;
+    report::prepare_dir(&a.out)?;
+    let total_steps = results
+        .iter()
+        .flat_map(|r| r.runs.iter().map(|x| x.total_steps))
+        .sum();
+    finish(
+        &study,
+        &results,
+        &a.out,
+        start.elapsed().as_secs_f64(),
+        total_steps,
+        0,
+        "merged",
+        "-",
+    )
+}
+
+fn execute(
+    study: Study,
+    exec: &ExecArgs,
+    st: &StoreArgs,
+    out: &std::path::Path,
+) -> anyhow::Result<()> {
     let plan = exec.plan(Engine::Batch);
     study.validate(&plan)?;
-    report::prepare_dir(out)?;
-    let total = study.total_learners();
+    if !(1..=1_000_000).contains(&st.chunk) {
+        return Err(usage(format!(
+            "invalid value {} for --chunk: allowed range is 1..=1000000",
+            st.chunk
+        )));
+    }
+    let shard = st.shard.unwrap_or(Shard::WHOLE);
+    store::open(out, &study, shard, st.chunk, st.resume)?;
+    let (done, units) = store::count_done(out, &study, shard, st.chunk);
+    let (lo, hi) = shard.range(study.seeds);
+    let total = (hi - lo) * study.variants.len() as u64;
     let bar = if std::io::stderr().is_terminal() {
         ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr())
     } else {
@@ -93,6 +169,7 @@ fn execute(study: Study, exec: &ExecArgs, out: &std::path::Path) -> anyhow::Resu
         )
         .expect("valid template"),
     );
+    bar.set_position(done as u64 * st.chunk.min(hi - lo));
     let start = Instant::now();
     let steps = AtomicU64::new(0);
     let progress = |n: usize, s: u64| {
@@ -103,24 +180,85 @@ fn execute(study: Study, exec: &ExecArgs, out: &std::path::Path) -> anyhow::Resu
             total_steps as f64 / start.elapsed().as_secs_f64() / 1e6
         ));
     };
-    let results = study::run_study(&study, &plan, &progress)?;
+    // Ctrl-C: finish the chunk under way, then stop (finished chunks are already on disk).
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        let _ = ctrlc::set_handler(move || {
+            if stop.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+            eprintln!(
+                "\ninterrupt: stopping after the chunk under way (Ctrl-C again to quit at once)"
+            );
+        });
+    }
+    if done > 0 {
+        eprintln!("resuming: {done} of {units} chunks already done");
+    }
+    let outcome = store::run_units(out, &study, shard, st.chunk, &plan, &stop, &progress)?;
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
-    let total_steps = steps.load(Ordering::Relaxed);
-    let stats = analysis::analyse(&study, &results);
+    let new_steps = steps.load(Ordering::Relaxed);
+    if let store::Outcome::Interrupted { done, total } = outcome {
+        let cmd: Vec<String> = std::env::args().filter(|x| x != "--resume").collect();
+        eprintln!(
+            "interrupted: {done} of {total} chunks are saved in {}.\nresume with: {} --resume",
+            out.display(),
+            cmd.join(" ")
+        );
+        std::process::exit(130);
+    }
+    if shard.count > 1 {
+        println!(
+            "shard {}/{} complete in {:.1} s ({new_steps} car-steps, {:.1} M car-steps/s): {}\nmerge all shards with: ftql merge DIR... --out DIR",
+            shard.index,
+            shard.count,
+            wall,
+            new_steps as f64 / wall / 1e6,
+            out.display()
+        );
+        return Ok(());
+    }
+    let m = store::manifest(out)?;
+    let results = store::merge(&study, &[(out.to_path_buf(), m)])?;
     let threads = plan.threads.unwrap_or_else(rayon::current_num_threads);
+    finish(
+        &study,
+        &results,
+        out,
+        wall,
+        new_steps,
+        threads,
+        &plan.engine.to_string(),
+        &plan.width.to_string(),
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    study: &Study,
+    results: &[study::VariantRuns],
+    out: &std::path::Path,
+    wall: f64,
+    total_steps: u64,
+    threads: usize,
+    engine: &str,
+    width: &str,
+) -> anyhow::Result<()> {
+    let stats = analysis::analyse(study, results);
     let meta = Meta {
         command: std::env::args().collect::<Vec<_>>().join(" "),
         wall_secs: wall,
         total_steps,
         threads,
-        engine: plan.engine.to_string(),
-        width: plan.width.to_string(),
+        engine: engine.to_string(),
+        width: width.to_string(),
         ftql_version: env!("CARGO_PKG_VERSION"),
         git_revision: report::git_revision(),
-        machine: Machine::detect(plan.width),
+        machine: Machine::detect(ftql::simd::Width::default()),
     };
-    let files = report::write_all(out, &study, &results, &stats, &meta)?;
+    let files = report::write_all(out, study, results, &stats, &meta)?;
     for v in &stats {
         let a = &v.metric("A").summary;
         let fmt = |x: f64| {
@@ -141,12 +279,21 @@ fn execute(study: Study, exec: &ExecArgs, out: &std::path::Path) -> anyhow::Resu
         );
     }
     println!("wrote {} files to {}", files.len(), out.display());
-    println!(
-        "{} learners, {} car-steps in {:.1} s: {:.1} M car-steps/s",
-        total,
-        total_steps,
-        wall,
-        total_steps as f64 / wall / 1e6
-    );
+    if engine == "merged" {
+        println!(
+            "{} learners merged ({} car-steps) in {:.1} s",
+            study.total_learners(),
+            total_steps,
+            wall
+        );
+    } else {
+        println!(
+            "{} learners; this run computed {} car-steps in {:.1} s: {:.1} M car-steps/s",
+            study.total_learners(),
+            total_steps,
+            wall,
+            total_steps as f64 / wall.max(1e-9) / 1e6
+        );
+    }
     Ok(())
 }

@@ -17,6 +17,7 @@
 
 pub mod analysis;
 pub mod config;
+pub mod store;
 
 use crate::engine::RunOutput;
 use crate::engine::parallel::{self, Plan, RunSummary};
@@ -35,14 +36,14 @@ pub struct PaperColumn {
     pub speed_increase_pct: Option<f64>,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Variant {
     pub name: String,
     pub cfg: LearnerConfig,
     pub paper: Option<PaperColumn>,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Study {
     /// Stem of the output files (`table3.md`, ...).
     pub name: String,

@@ -1,0 +1,252 @@
+//! Studies that survive interruption and spread over machines: SIGKILL and SIGINT then `--resume`,
+//! shards and `ftql merge`, and the refusals.
+
+use crate::common::*;
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+/// runs.csv and the tidy table without wall-clock columns.
+fn outcome(dir: &Path) -> (Vec<String>, Vec<String>) {
+    let runs = std::fs::read_to_string(dir.join("runs.csv"))
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            // variant may not contain commas in table3; drop column 7 (wall_ns_to_first_success).
+            f.iter()
+                .enumerate()
+                .filter(|(i, _)| *i != 7)
+                .map(|(_, v)| *v)
+                .collect::<Vec<_>>()
+                .join(",")
+        })
+        .collect();
+    let table = std::fs::read_to_string(dir.join("table3.csv"))
+        .unwrap()
+        .lines()
+        .filter(|l| !l.contains("wall_ns"))
+        .map(str::to_string)
+        .collect();
+    (runs, table)
+}
+
+fn table3(args: &[&str]) -> std::process::Output {
+    let mut a = vec!["table3"];
+    a.extend(args);
+    ftql(&a)
+}
+
+#[test]
+fn sigkill_at_random_points_then_resume_is_identical() {
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("whole");
+    let w = whole.to_str().unwrap();
+    let o = table3(&[
+        "--seeds",
+        "48",
+        "--chunk",
+        "8",
+        "--threads",
+        "2",
+        "--out",
+        w,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let want = outcome(&whole);
+
+    let killed = dir.path().join("killed");
+    let k = killed.to_str().unwrap();
+    let args = [
+        "table3",
+        "--seeds",
+        "48",
+        "--chunk",
+        "8",
+        "--threads",
+        "1",
+        "--out",
+        k,
+    ];
+    // Kill at three points of a run that takes about a second; a kill may land at any moment,
+    // including mid-write, which atomic writes must survive.
+    for (i, ms) in [120u64, 370, 610].iter().enumerate() {
+        let mut a: Vec<&str> = args.to_vec();
+        if i > 0 {
+            a.push("--resume");
+        }
+        let mut child = Command::new(env!("CARGO_BIN_EXE_ftql"))
+            .args(&a)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(*ms));
+        let _ = child.kill(); // SIGKILL
+        let _ = child.wait();
+        // Only whole chunk files, never a partial one under a chunk name.
+        for e in std::fs::read_dir(killed.join("chunks")).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "json") {
+                let _: serde_json::Value =
+                    serde_json::from_slice(&std::fs::read(&p).unwrap()).expect("whole chunk");
+            }
+        }
+    }
+    let mut a: Vec<&str> = args.to_vec();
+    a.push("--resume");
+    let o = ftql(&a);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(outcome(&killed), want);
+}
+
+#[test]
+fn sigint_stops_cleanly_and_says_how_to_resume() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().join("int");
+    let s = d.to_str().unwrap();
+    let child = Command::new(env!("CARGO_BIN_EXE_ftql"))
+        .args([
+            "table3",
+            "--seeds",
+            "64",
+            "--chunk",
+            "4",
+            "--threads",
+            "1",
+            "--out",
+            s,
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(400));
+    let st = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    if o.status.success() {
+        return; // finished before the signal arrived: nothing to check
+    }
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(
+        err.contains("resume with:") && err.contains("--resume"),
+        "{err}"
+    );
+    let o = table3(&[
+        "--seeds",
+        "64",
+        "--chunk",
+        "4",
+        "--threads",
+        "1",
+        "--out",
+        s,
+        "--resume",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("resuming:"), "{}", stderr(&o));
+}
+
+#[test]
+fn three_shards_merge_to_the_single_machine_result_and_bad_merges_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    let o = table3(&["--seeds", "30", "--chunk", "4", "--out", &p("whole")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for i in 0..3 {
+        let o = table3(&[
+            "--seeds",
+            "30",
+            "--chunk",
+            "4",
+            "--shard",
+            &format!("{i}/3"),
+            "--out",
+            &p(&format!("s{i}")),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(stdout(&o).contains("ftql merge"), "{}", stdout(&o));
+    }
+    // Any order of the shard folders.
+    let o = ftql(&["merge", &p("s2"), &p("s0"), &p("s1"), "--out", &p("merged")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        outcome(&dir.path().join("merged")),
+        outcome(&dir.path().join("whole"))
+    );
+
+    // A shard of another study (other seeds).
+    let o = table3(&[
+        "--seeds",
+        "31",
+        "--chunk",
+        "4",
+        "--shard",
+        "2/3",
+        "--out",
+        &p("other"),
+    ]);
+    assert!(o.status.success());
+    for (args, needle) in [
+        (vec![p("s0"), p("s1")], "missing shards: 2/3"),
+        (vec![p("s0"), p("s1"), p("s1")], "given twice"),
+        (vec![p("s0"), p("s1"), p("other")], "another study"),
+        (vec![p("s0"), p("whole")], "shards of 3"),
+        (vec![p("nope")], "not a study folder"),
+    ] {
+        let out = p("refused");
+        let mut a = vec!["merge".to_string()];
+        a.extend(args.iter().cloned());
+        a.extend(["--out".into(), out.clone()]);
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        let o = ftql(&a);
+        assert_eq!(o.status.code(), Some(2), "{a:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{a:?}: {}", stderr(&o));
+        assert!(!Path::new(&out).exists(), "{a:?} wrote results");
+    }
+}
+
+#[test]
+fn resume_refuses_another_study_and_a_used_folder_needs_resume() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().join("d");
+    let s = d.to_str().unwrap();
+    assert!(table3(&["--seeds", "8", "--out", s]).status.success());
+    let o = table3(&["--seeds", "9", "--out", s, "--resume"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("different study"), "{}", stderr(&o));
+    let o = table3(&["--seeds", "8", "--out", s]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--resume"), "{}", stderr(&o));
+    let o = table3(&[
+        "--seeds",
+        "8",
+        "--out",
+        dir.path().join("fresh").to_str().unwrap(),
+        "--resume",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    for bad in ["3/3", "1/0", "x", "1/2/3"] {
+        let o = table3(&[
+            "--seeds",
+            "8",
+            "--shard",
+            bad,
+            "--out",
+            dir.path().join("z").to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        assert!(stderr(&o).contains("--shard"), "{bad}: {}", stderr(&o));
+    }
+    // A finished study resumed: nothing to do, same results.
+    let before = std::fs::read_to_string(d.join("runs.csv")).unwrap();
+    let o = table3(&["--seeds", "8", "--out", s, "--resume"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Rebuilt from the same chunks: identical, wall-clock columns included.
+    assert_eq!(before, std::fs::read_to_string(d.join("runs.csv")).unwrap());
+}
