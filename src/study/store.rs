@@ -201,8 +201,8 @@ pub fn run_units(
         .copied()
         .filter(|&(v, lo, hi)| !chunk_path(dir, v, lo, hi).exists())
         .collect();
-    let mut done = all.len() - todo.len();
-    for (v, lo, hi) in todo {
+    let already = all.len() - todo.len();
+    for (done, (v, lo, hi)) in (already..).zip(todo) {
         if stop.load(Ordering::SeqCst) {
             return Ok(Outcome::Interrupted {
                 done,
@@ -234,7 +234,6 @@ pub fn run_units(
             &chunk_path(dir, v, lo, hi),
             &serde_json::to_vec(&c).expect("chunk serialises"),
         )?;
-        done += 1;
     }
     Ok(Outcome::Complete)
 }
@@ -307,7 +306,7 @@ pub fn merge(study: &Study, dirs: &[(PathBuf, Manifest)]) -> Result<Vec<VariantR
     // Shards in index order, units in seed order: the runs come out in seed order.
     let mut ordered: Vec<&(PathBuf, Manifest)> = dirs.iter().collect();
     ordered.sort_by_key(|(_, m)| m.shard.index);
-    for v in 0..study.variants.len() {
+    for (v, variant_out) in out.iter_mut().enumerate() {
         for (d, m) in &ordered {
             let (done, total) = count_done(d, study, m.shard, m.chunk);
             if done != total {
@@ -327,8 +326,8 @@ pub fn merge(study: &Study, dirs: &[(PathBuf, Manifest)]) -> Result<Vec<VariantR
                         d.display()
                     )));
                 }
-                out[v].runs.extend(c.runs);
-                out[v].curves.extend(c.curves);
+                variant_out.runs.extend(c.runs);
+                variant_out.curves.extend(c.curves);
             }
         }
     }
