@@ -68,9 +68,16 @@ fn sigkill_at_random_points_then_resume_is_identical() {
         "--out",
         k,
     ];
-    // Kill at three points of a run that takes about a second; a kill may land at any moment,
-    // including mid-write, which atomic writes must survive.
-    for (i, ms) in [120u64, 370, 610].iter().enumerate() {
+    // Kill at three random moments of a run that takes about a second; a kill may land anywhere,
+    // including mid-write, which atomic writes must survive. The moments are printed on failure.
+    let seed = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_nanos() as u64;
+    let mut r = ftql::rng::RawXoshiro::seed_from_u64(seed);
+    let moments: Vec<u64> = (0..3).map(|_| 50 + (r.next_f64() * 800.0) as u64).collect();
+    eprintln!("SIGKILL after {moments:?} ms (seed {seed})");
+    for (i, ms) in moments.iter().enumerate() {
         let mut a: Vec<&str> = args.to_vec();
         if i > 0 {
             a.push("--resume");
@@ -97,7 +104,10 @@ fn sigkill_at_random_points_then_resume_is_identical() {
     a.push("--resume");
     let o = ftql(&a);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(outcome(&killed), want);
+    assert!(
+        outcome(&killed) == want,
+        "resumed results differ after SIGKILL at {moments:?} ms"
+    );
 }
 
 #[test]
