@@ -51,6 +51,43 @@ fn plotted(study: &Study) -> Vec<usize> {
     }
 }
 
+type Chart<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// The frame both figures share: title, margins, label areas, axes.
+fn frame<'a, DB: DrawingBackend>(
+    root: &'a DrawingArea<DB, Shift>,
+    title: String,
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+) -> Result<Chart<'a, DB>, Error> {
+    ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 26))
+        .margin(20)
+        .x_label_area_size(55)
+        .y_label_area_size(75)
+        .build_cartesian_2d(x, y)
+        .map_err(plot_err)
+}
+
+/// The legend both figures share.
+fn legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    position: SeriesLabelPosition,
+) -> Result<(), Error> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .label_font(("sans-serif", 20))
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .draw()
+        .map_err(plot_err)
+}
+
 /// (episode, q25, median, q75) per window of a variant.
 pub fn curve_quantiles(r: &VariantRuns, window: u32) -> Vec<(f64, f64, f64, f64)> {
     let windows = r.curves.first().map_or(0, |c| c.len());
@@ -86,19 +123,15 @@ fn draw_curves<DB: DrawingBackend>(
         .fold(-190.0, f64::max)
         .min(0.0)
         + 5.0;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!(
-                "{}: learning curves, median and interquartile band over {} seeds",
-                study.name, study.seeds
-            ),
-            ("sans-serif", 26),
-        )
-        .margin(20)
-        .x_label_area_size(55)
-        .y_label_area_size(75)
-        .build_cartesian_2d(0.0..x_max, -201.0..y_max)
-        .map_err(plot_err)?;
+    let mut chart = frame(
+        &root,
+        format!(
+            "{}: learning curves, median and interquartile band over {} seeds",
+            study.name, study.seeds
+        ),
+        0.0..x_max,
+        -201.0..y_max,
+    )?;
     chart
         .configure_mesh()
         .x_desc("episode")
@@ -133,14 +166,7 @@ fn draw_curves<DB: DrawingBackend>(
                 PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(4))
             });
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .label_font(("sans-serif", 20))
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .draw()
-        .map_err(plot_err)?;
+    legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
     root.present().map_err(plot_err)
 }
 
@@ -179,19 +205,15 @@ fn draw_a<DB: DrawingBackend>(
         .flat_map(|h| h.0.iter().copied())
         .fold(0.01, f64::max)
         * 1.15;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!(
-                "{}: distribution of A (first successful window) over {} seeds",
-                study.name, study.seeds
-            ),
-            ("sans-serif", 26),
-        )
-        .margin(20)
-        .x_label_area_size(55)
-        .y_label_area_size(75)
-        .build_cartesian_2d(0.0..m, 0.0..y_max)
-        .map_err(plot_err)?;
+    let mut chart = frame(
+        &root,
+        format!(
+            "{}: distribution of A (first successful window) over {} seeds",
+            study.name, study.seeds
+        ),
+        0.0..m,
+        0.0..y_max,
+    )?;
     chart
         .configure_mesh()
         .x_desc("A: end episode of the first successful window (100-episode bins; dashed: the paper's single run)")
@@ -231,14 +253,7 @@ fn draw_a<DB: DrawingBackend>(
                 PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(4))
             });
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font(("sans-serif", 20))
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .draw()
-        .map_err(plot_err)?;
+    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present().map_err(plot_err)
 }
 
