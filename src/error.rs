@@ -12,6 +12,8 @@ pub enum ConfigError {
         value: String,
         allowed: &'static str,
     },
+    #[error("--{name} applies only to --algo ftql (Algorithm 2)")]
+    OnlyForFtql { name: &'static str },
     #[error("invalid value '{value}' for --{name}: {reason}")]
     Invalid {
         name: &'static str,

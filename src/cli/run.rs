@@ -95,14 +95,7 @@ impl LearnerArgs {
 
     /// The validated learner configuration these flags describe.
     pub fn config(&self) -> anyhow::Result<LearnerConfig> {
-        self.options().to_config().map_err(|e| match e {
-            ftql::ConfigError::Invalid { name, reason, .. }
-                if reason.contains("only to algo ftql") =>
-            {
-                usage(format!("--{name} applies only to --algo ftql"))
-            }
-            e => e.into(),
-        })
+        Ok(self.options().to_config()?)
     }
 }
 
@@ -230,12 +223,7 @@ fn median(mut v: Vec<f64>) -> Option<f64> {
         return None;
     }
     v.sort_by(|a, b| a.total_cmp(b));
-    let m = v.len() / 2;
-    Some(if v.len() % 2 == 1 {
-        v[m]
-    } else {
-        0.5 * (v[m - 1] + v[m])
-    })
+    Some(ftql::stats::quantile(&v, 0.5))
 }
 
 fn summary_many(cfg: &LearnerConfig, plan: &Plan, rows: &[RunSummary], wall: f64) -> String {

@@ -112,11 +112,7 @@ impl Options {
         let finite_time = match self.algo.unwrap_or_default() {
             Algo::Ql => {
                 if let Some(k) = self.finite_time_keys().first() {
-                    return Err(ConfigError::Invalid {
-                        name: k,
-                        value: "set".into(),
-                        reason: "finite-time options apply only to algo ftql".into(),
-                    });
+                    return Err(ConfigError::OnlyForFtql { name: k });
                 }
                 None
             }

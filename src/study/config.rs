@@ -179,6 +179,12 @@ fn key_error(file: &str, variant: &str, e: ConfigError) -> Error {
             value,
             reason,
         } => format!("key `{}` ({value}): {reason}", name.replace('-', "_")),
+        ConfigError::OnlyForFtql { name } => {
+            format!(
+                "key `{}` applies only to algo = \"ftql\"",
+                name.replace('-', "_")
+            )
+        }
     };
     bad(file, format!("variant '{variant}': {msg}"))
 }

@@ -143,7 +143,8 @@ pub struct VariantRuns {
     pub curves: Vec<Vec<f32>>,
 }
 
-fn window_means(o: &RunOutput, w: usize) -> Vec<f32> {
+/// Mean return of each whole window of `w` episodes (one point of a learning curve each).
+pub(crate) fn window_means(o: &RunOutput, w: usize) -> Vec<f32> {
     o.episodes
         .chunks_exact(w)
         .map(|c| (c.iter().map(|e| e.ret).sum::<f64>() / w as f64) as f32)

@@ -213,12 +213,7 @@ pub fn run_units(
         let w = cfg.window as usize;
         let seeds: Vec<u64> = (study.base_seed + lo..study.base_seed + hi).collect();
         let rows = parallel::run_seeds_map(cfg, &seeds, plan, progress, &|o| {
-            let curve = o
-                .episodes
-                .chunks_exact(w)
-                .map(|c| (c.iter().map(|e| e.ret).sum::<f64>() / w as f64) as f32)
-                .collect::<Vec<f32>>();
-            (RunSummary::from_output(o), curve)
+            (RunSummary::from_output(o), super::window_means(o, w))
         })?;
         let (runs, curves): (Vec<RunSummary>, Vec<Vec<f32>>) = rows.into_iter().unzip();
         let wall_hdr = hdr_base64(runs.iter().filter_map(|r| r.wall_ns_to_first_success));
@@ -306,15 +301,17 @@ pub fn merge(study: &Study, dirs: &[(PathBuf, Manifest)]) -> Result<Vec<VariantR
     // Shards in index order, units in seed order: the runs come out in seed order.
     let mut ordered: Vec<&(PathBuf, Manifest)> = dirs.iter().collect();
     ordered.sort_by_key(|(_, m)| m.shard.index);
+    for (d, m) in &ordered {
+        let (done, total) = count_done(d, study, m.shard, m.chunk);
+        if done != total {
+            return Err(Error::Input(format!(
+                "{} is incomplete ({done} of {total} chunks): finish it with --resume first",
+                d.display()
+            )));
+        }
+    }
     for (v, variant_out) in out.iter_mut().enumerate() {
         for (d, m) in &ordered {
-            let (done, total) = count_done(d, study, m.shard, m.chunk);
-            if done != total {
-                return Err(Error::Input(format!(
-                    "{} is incomplete ({done} of {total} chunks): finish it with --resume first",
-                    d.display()
-                )));
-            }
             for (uv, lo, hi) in units(study, m.shard, m.chunk) {
                 if uv != v {
                     continue;
