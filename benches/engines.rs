@@ -2,7 +2,7 @@
 //! widths. Throughput is in elements = car-steps, so criterion reports car-steps/s. Inputs (cars,
 //! seeds, configs) are built outside the timed closures.
 
-use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group};
 use ftql::engine::{batch, scalar};
 use ftql::env::batch::BatchEnv;
 use ftql::env::{Action, CosKind, MountainCar, Params};
@@ -87,4 +87,11 @@ fn learner(c: &mut Criterion) {
 }
 
 criterion_group!(benches, env_step, learner);
-criterion_main!(benches);
+
+// criterion_main!'s `main`, with the embedded font registered first: criterion draws its report
+// plots through the plotters text backend this crate selects (ab_glyph), which has no system fonts.
+fn main() {
+    ftql::report::plots::register_font();
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

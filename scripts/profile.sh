@@ -6,8 +6,10 @@
 # perf (default): release build (target-cpu=native, line tables kept by [profile.release]), the
 #   workload under `perf record -e cpu-clock --call-graph dwarf` (hardware counters are not
 #   available on these VMs; cpu-clock is), then a flamegraph SVG via inferno (installed from
-#   crates.io with `cargo install inferno` if missing) and a text report of the hottest symbols
-#   and source lines.
+#   crates.io with `cargo install inferno` if missing), perf's own reports of the hottest symbols
+#   and source lines (top-symbols.txt, top-lines.txt: a call graph) and a flat report of the
+#   hottest ftql source lines (top-ftql-lines.txt, scripts/flat_lines.py: inlined frames charged
+#   to the ftql line that called them, rayon frames stepped over).
 # callgrind: instruction counts, repeatable whatever else the machine is doing. valgrind cannot
 #   execute AVX-512, so this mode builds with -C target-cpu=x86-64-v3 (AVX2) into its own target
 #   directory; counts are for that build.
@@ -43,10 +45,12 @@ perf)
         | grep -v '^#' | grep '%' | head -25 > "$out/top-symbols.txt"; } || true
     { perf report -i "$out/perf.data" --stdio --no-children --sort srcline 2>/dev/null \
         | grep -v '^#' | grep '%' | head -40 > "$out/top-lines.txt"; } || true
+    python3 scripts/flat_lines.py "$out/perf.data" target/release/ftql --title "ftql ${args[*]}" \
+        > "$out/top-ftql-lines.txt"
     echo "workload: ftql ${args[*]}"
     tail -1 "$out/workload.txt"
-    echo "wrote $out/flamegraph.svg, $out/top-symbols.txt, $out/top-lines.txt"
-    head -8 "$out/top-symbols.txt" || true
+    echo "wrote $out/flamegraph.svg, $out/top-symbols.txt, $out/top-lines.txt, $out/top-ftql-lines.txt"
+    head -16 "$out/top-ftql-lines.txt" || true
     ;;
 callgrind)
     args=("$@")

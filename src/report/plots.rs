@@ -27,7 +27,12 @@ const COLORS: [RGBColor; 8] = [
     RGBColor(23, 190, 207),
 ];
 
-fn register_font() {
+/// Registers the embedded DejaVu Sans as plotters' `sans-serif` (idempotent).
+///
+/// The crate enables plotters' `ab_glyph` text backend, which only knows fonts registered this way;
+/// Cargo unifies features, so criterion's report plots (in `cargo bench`) use the same backend and
+/// need this call too, or they fail with `FontUnavailable` on any machine.
+pub fn register_font() {
     REGISTER.call_once(|| {
         plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
             .unwrap_or_else(|_| panic!("the embedded DejaVu Sans is a valid font"));
