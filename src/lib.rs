@@ -52,6 +52,7 @@ pub mod finite_time;
 pub mod grid;
 pub mod learn;
 pub mod metrics;
+pub mod nn;
 pub mod pyfmt;
 pub mod report;
 pub mod rng;

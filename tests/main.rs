@@ -5,12 +5,14 @@
 //! * `engines` — the batch (SIMD) engine against the scalar reference, lane by lane, bit for bit;
 //! * `table1`  — the paper's Table 1 and Table 3 formulas;
 //! * `cli`     — the binary as a user runs it: outputs, exit codes, no partial files;
-//! * `studies` — interruption (SIGKILL, SIGINT) and --resume, shards and merge.
+//! * `studies` — interruption (SIGKILL, SIGINT) and --resume, shards and merge;
+//! * `nn`      — the network room against PyTorch-computed fixtures and finite differences.
 
 mod cli;
 mod common;
 mod engines;
 mod golden;
+mod nn;
 mod oracle;
 mod studies;
 mod table1;

@@ -1,0 +1,297 @@
+//! `C = (C +) A · B` in f32, the one kernel every layer, forward and backward, is made of.
+//!
+//! * `A` is `m x k`, read through arbitrary strides (`a[i * rsa + p * csa]`), so `X^T` (the weight
+//!   gradient's left factor) needs no copy;
+//! * `B` is `k x n`, row-major with leading dimension `ldb` (rows loaded as vectors);
+//! * `C` is `m x n`, row-major with leading dimension `ldc`.
+//!
+//! **Fixed summation order.** Every `C[i, j]` is `fma(A[i, k-1], B[k-1, j], ... fma(A[i, 0],
+//! B[0, j], c0))` with `c0 = C[i, j]` (accumulate) or `0`, in that order and no other, whatever the
+//! tiling, the lane width or the CPU path. So results do not depend on the shape of the call, the
+//! AVX-512 path and the portable path ([`f32::mul_add`], a correctly rounded fused multiply-add
+//! on every CPU) give the same bits, and a seed's numbers never depend on what runs beside it.
+//!
+//! **Why hand-written.** The networks here are tiny (`2 -> 256 -> 256 -> 3`, batch 128): a training
+//! step is about 34 M multiply-adds in a dozen small products, where a framework's dispatch and
+//! packing cost as much as the arithmetic. The AVX-512 micro-kernel keeps a `6 x 64` tile of `C` in
+//! 24 zmm registers, broadcasts `A` and streams rows of `B`: 24 FMAs per 4 vector loads. The
+//! measurement against PyTorch and candle that justifies it is in `results/dqn/throughput.md`.
+
+/// Rows of the register tile.
+const MR: usize = 6;
+/// Vectors of 16 lanes per tile row (64 columns).
+const NV: usize = 4;
+
+/// `C[m x n] = (accumulate ? C : 0) + A[m x k] · B[k x n]`; see the module docs for layouts.
+#[allow(clippy::too_many_arguments)]
+pub fn gemm(
+    m: usize,
+    n: usize,
+    k: usize,
+    a: &[f32],
+    rsa: usize,
+    csa: usize,
+    b: &[f32],
+    ldb: usize,
+    c: &mut [f32],
+    ldc: usize,
+    accumulate: bool,
+) {
+    if m == 0 || n == 0 {
+        return;
+    }
+    assert!(a.len() > (m - 1) * rsa + k.saturating_sub(1) * csa || k == 0);
+    assert!(k == 0 || b.len() >= (k - 1) * ldb + n);
+    assert!(c.len() >= (m - 1) * ldc + n);
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx512f"))]
+    {
+        // SAFETY: the asserts above bound every index the kernel touches; the target feature is
+        // enabled at compile time.
+        unsafe { avx512::gemm(m, n, k, a, rsa, csa, b, ldb, c, ldc, accumulate) }
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx512f")))]
+    portable(m, n, k, a, rsa, csa, b, ldb, c, ldc, accumulate)
+}
+
+/// The reference: the same order of fused multiply-adds, one element at a time.
+#[allow(clippy::too_many_arguments)]
+pub fn portable(
+    m: usize,
+    n: usize,
+    k: usize,
+    a: &[f32],
+    rsa: usize,
+    csa: usize,
+    b: &[f32],
+    ldb: usize,
+    c: &mut [f32],
+    ldc: usize,
+    accumulate: bool,
+) {
+    for i in 0..m {
+        for j in 0..n {
+            let mut acc = if accumulate { c[i * ldc + j] } else { 0.0 };
+            for p in 0..k {
+                acc = a[i * rsa + p * csa].mul_add(b[p * ldb + j], acc);
+            }
+            c[i * ldc + j] = acc;
+        }
+    }
+}
+
+#[cfg(all(target_arch = "x86_64", target_feature = "avx512f"))]
+mod avx512 {
+    use super::{MR, NV};
+    use std::arch::x86_64::*;
+
+    #[allow(clippy::too_many_arguments)]
+    pub unsafe fn gemm(
+        m: usize,
+        n: usize,
+        k: usize,
+        a: &[f32],
+        rsa: usize,
+        csa: usize,
+        b: &[f32],
+        ldb: usize,
+        c: &mut [f32],
+        ldc: usize,
+        accumulate: bool,
+    ) {
+        let (ap, bp, cp) = (a.as_ptr(), b.as_ptr(), c.as_mut_ptr());
+        // Column panels of 64 outside, row tiles inside: a panel of B (k x 64) stays in L1/L2 while
+        // every row tile streams through it.
+        let mut j = 0;
+        while j < n {
+            let cols = (n - j).min(16 * NV);
+            let mut i = 0;
+            while i < m {
+                let rows = (m - i).min(MR);
+                unsafe {
+                    let (a0, b0, c0) = (ap.add(i * rsa), bp.add(j), cp.add(i * ldc + j));
+                    match rows {
+                        6 => tile::<6>(k, a0, rsa, csa, b0, ldb, c0, ldc, cols, accumulate),
+                        5 => tile::<5>(k, a0, rsa, csa, b0, ldb, c0, ldc, cols, accumulate),
+                        4 => tile::<4>(k, a0, rsa, csa, b0, ldb, c0, ldc, cols, accumulate),
+                        3 => tile::<3>(k, a0, rsa, csa, b0, ldb, c0, ldc, cols, accumulate),
+                        2 => tile::<2>(k, a0, rsa, csa, b0, ldb, c0, ldc, cols, accumulate),
+                        _ => tile::<1>(k, a0, rsa, csa, b0, ldb, c0, ldc, cols, accumulate),
+                    }
+                }
+                i += rows;
+            }
+            j += cols;
+        }
+    }
+
+    /// Masks of the four vectors of a tile `cols` wide (1..=64).
+    #[inline(always)]
+    fn masks(cols: usize) -> [__mmask16; NV] {
+        let mut m = [0u16; NV];
+        for (v, mv) in m.iter_mut().enumerate() {
+            let lo = v * 16;
+            *mv = if cols >= lo + 16 {
+                0xffff
+            } else if cols > lo {
+                (1u16 << (cols - lo)) - 1
+            } else {
+                0
+            };
+        }
+        m
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    unsafe fn tile<const R: usize>(
+        k: usize,
+        a: *const f32,
+        rsa: usize,
+        csa: usize,
+        b: *const f32,
+        ldb: usize,
+        c: *mut f32,
+        ldc: usize,
+        cols: usize,
+        accumulate: bool,
+    ) {
+        let mk = masks(cols);
+        let nv = cols.div_ceil(16);
+        unsafe {
+            if nv == NV && cols == 16 * NV {
+                full::<R>(k, a, rsa, csa, b, ldb, c, ldc, accumulate);
+                return;
+            }
+            let mut acc = [[_mm512_setzero_ps(); NV]; R];
+            if accumulate {
+                for (r, row) in acc.iter_mut().enumerate() {
+                    for v in 0..nv {
+                        row[v] = _mm512_maskz_loadu_ps(mk[v], c.add(r * ldc + v * 16));
+                    }
+                }
+            }
+            for p in 0..k {
+                let brow = b.add(p * ldb);
+                let mut bv = [_mm512_setzero_ps(); NV];
+                for v in 0..nv {
+                    bv[v] = _mm512_maskz_loadu_ps(mk[v], brow.add(v * 16));
+                }
+                for (r, row) in acc.iter_mut().enumerate() {
+                    let av = _mm512_set1_ps(*a.add(r * rsa + p * csa));
+                    for v in 0..nv {
+                        row[v] = _mm512_fmadd_ps(av, bv[v], row[v]);
+                    }
+                }
+            }
+            for (r, row) in acc.iter().enumerate() {
+                for v in 0..nv {
+                    _mm512_mask_storeu_ps(c.add(r * ldc + v * 16), mk[v], row[v]);
+                }
+            }
+        }
+    }
+
+    /// The full `R x 64` tile: no masks, everything unrolled, so the accumulators stay in registers.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    unsafe fn full<const R: usize>(
+        k: usize,
+        a: *const f32,
+        rsa: usize,
+        csa: usize,
+        b: *const f32,
+        ldb: usize,
+        c: *mut f32,
+        ldc: usize,
+        accumulate: bool,
+    ) {
+        unsafe {
+            let mut acc = [[_mm512_setzero_ps(); NV]; R];
+            if accumulate {
+                for (r, row) in acc.iter_mut().enumerate() {
+                    for (v, x) in row.iter_mut().enumerate() {
+                        *x = _mm512_loadu_ps(c.add(r * ldc + v * 16));
+                    }
+                }
+            }
+            for p in 0..k {
+                let brow = b.add(p * ldb);
+                let bv = [
+                    _mm512_loadu_ps(brow),
+                    _mm512_loadu_ps(brow.add(16)),
+                    _mm512_loadu_ps(brow.add(32)),
+                    _mm512_loadu_ps(brow.add(48)),
+                ];
+                let ak = a.add(p * csa);
+                for (r, row) in acc.iter_mut().enumerate() {
+                    let av = _mm512_set1_ps(*ak.add(r * rsa));
+                    for (x, bx) in row.iter_mut().zip(bv) {
+                        *x = _mm512_fmadd_ps(av, bx, *x);
+                    }
+                }
+            }
+            for (r, row) in acc.iter().enumerate() {
+                for (v, x) in row.iter().enumerate() {
+                    _mm512_storeu_ps(c.add(r * ldc + v * 16), *x);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Stream;
+
+    fn rand_vec(s: &mut Stream, n: usize) -> Vec<f32> {
+        (0..n).map(|_| s.uniform(-1.0, 1.0) as f32).collect()
+    }
+
+    /// Every shape class (full tiles, row and column edges, k = 0 and 1, strided A) gives the same
+    /// bits as the one-element-at-a-time reference.
+    #[test]
+    fn kernel_equals_the_reference_bit_for_bit() {
+        let mut s = Stream::new(11);
+        let shapes = [
+            (1, 1, 1),
+            (6, 64, 7),
+            (7, 65, 3),
+            (128, 256, 2),
+            (13, 3, 256),
+            (5, 200, 0),
+            (128, 256, 256),
+            (2, 17, 128),
+        ];
+        for &(m, n, k) in &shapes {
+            for transposed in [false, true] {
+                for accumulate in [false, true] {
+                    let a = rand_vec(&mut s, m * k.max(1));
+                    let (rsa, csa) = if transposed { (1, m) } else { (k.max(1), 1) };
+                    let b = rand_vec(&mut s, k.max(1) * (n + 5));
+                    let c0 = rand_vec(&mut s, m * (n + 2));
+                    let (mut c1, mut c2) = (c0.clone(), c0.clone());
+                    gemm(m, n, k, &a, rsa, csa, &b, n + 5, &mut c1, n + 2, accumulate);
+                    portable(m, n, k, &a, rsa, csa, &b, n + 5, &mut c2, n + 2, accumulate);
+                    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(&c1), bits(&c2), "shape {m}x{n}x{k} t={transposed}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn small_product_by_hand() {
+        // [1 2; 3 4] . [5 6; 7 8] = [19 22; 43 50]
+        let (a, b) = ([1.0f32, 2.0, 3.0, 4.0], [5.0f32, 6.0, 7.0, 8.0]);
+        let mut c = [0.0f32; 4];
+        gemm(2, 2, 2, &a, 2, 1, &b, 2, &mut c, 2, false);
+        assert_eq!(c, [19.0, 22.0, 43.0, 50.0]);
+        // A transposed through strides: A^T . B = [1 3; 2 4] . B = [26 30; 38 44]
+        gemm(2, 2, 2, &a, 1, 2, &b, 2, &mut c, 2, false);
+        assert_eq!(c, [26.0, 30.0, 38.0, 44.0]);
+        // accumulate adds onto C
+        gemm(2, 2, 2, &a, 1, 2, &b, 2, &mut c, 2, true);
+        assert_eq!(c, [52.0, 60.0, 76.0, 88.0]);
+    }
+}

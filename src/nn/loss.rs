@@ -1,0 +1,50 @@
+//! Losses and gradient clipping, as PyTorch computes them.
+//!
+//! * [`huber`]: `smooth_l1_loss(x, y, beta = 1)` averaged over the batch, with its gradient;
+//! * [`clip_grad_norm`]: `clip_grad_norm_` by the global L2 norm of every gradient.
+//!
+//! ```
+//! use ftql::nn::loss::huber;
+//! let (loss, grad) = huber(&[0.5, 3.0], &[0.0, 0.0]);
+//! assert_eq!(loss, (0.125 + 2.5) / 2.0);
+//! assert_eq!(grad, vec![0.25, 0.5]);
+//! ```
+
+/// Mean Huber loss of predictions `x` against targets `y`, and `d loss / d x`.
+pub fn huber(x: &[f32], y: &[f32]) -> (f32, Vec<f32>) {
+    let n = x.len() as f32;
+    let mut loss = 0.0f32;
+    let grad = x
+        .iter()
+        .zip(y)
+        .map(|(&a, &b)| {
+            let d = a - b;
+            if d.abs() < 1.0 {
+                loss += 0.5 * d * d;
+                d / n
+            } else {
+                loss += d.abs() - 0.5;
+                d.signum() / n
+            }
+        })
+        .collect();
+    (loss / n, grad)
+}
+
+/// Scales `grads` so that their global L2 norm is at most `max_norm` (PyTorch: the coefficient is
+/// `max_norm / (norm + 1e-6)`, applied when below 1). Returns the norm before clipping. The sum of
+/// squares is taken in f64 in index order, so it is the same wherever the learner runs.
+pub fn clip_grad_norm(grads: &mut [f32], max_norm: f32) -> f32 {
+    let mut s = 0.0f64;
+    for &g in grads.iter() {
+        s += (g as f64) * (g as f64);
+    }
+    let norm = s.sqrt() as f32;
+    let coef = max_norm / (norm + 1e-6);
+    if coef < 1.0 {
+        for g in grads.iter_mut() {
+            *g *= coef;
+        }
+    }
+    norm
+}

@@ -1,0 +1,355 @@
+//! A multilayer perceptron with ReLU, and an optional dueling head (Wang et al. 2016), forward and
+//! backward over a batch, with every parameter in one flat `f32` vector.
+//!
+//! Layout: the trunk's linear layers in order, then the head, a plain linear layer or (dueling) a
+//! value layer `h -> 1` and an advantage layer `h -> outputs`. Each layer holds its weight as
+//! `[in][out]` (PyTorch's `weight.T`, so a row of the weight is a row of the output) and then its
+//! bias. One flat vector makes Adam, gradient clipping and the target copy single loops.
+//!
+//! ```
+//! use ftql::nn::{Net, NetSpec, Workspace};
+//! use ftql::rng::Stream;
+//! let spec = NetSpec::new(2, &[8, 8], 3, false);
+//! let net = Net::init(&spec, &mut Stream::new(1));
+//! let mut ws = Workspace::new(&spec, 4);
+//! let q = net.forward(&[0.1, 0.0, -0.5, 0.01, 0.3, -0.02, -1.0, 0.07], 4, &mut ws);
+//! assert_eq!(q.len(), 4 * 3);
+//! ```
+
+use super::gemm::gemm;
+use crate::rng::Stream;
+
+/// Where one linear layer lives in the flat parameter vector.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LinearSpec {
+    pub inp: usize,
+    pub out: usize,
+    /// Offset of the weight, `inp * out` values, `[in][out]`.
+    pub w: usize,
+    /// Offset of the bias, `out` values.
+    pub b: usize,
+}
+
+/// The shape of a network: input width, hidden widths (each followed by ReLU), outputs, head.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct NetSpec {
+    pub input: usize,
+    pub hidden: Vec<usize>,
+    pub outputs: usize,
+    pub dueling: bool,
+    /// Trunk layers, then the head: one layer, or (dueling) value then advantage.
+    pub layers: Vec<LinearSpec>,
+    pub n_params: usize,
+}
+
+impl NetSpec {
+    /// `hidden` must not be empty; every width at least 1.
+    pub fn new(input: usize, hidden: &[usize], outputs: usize, dueling: bool) -> Self {
+        assert!(!hidden.is_empty() && input > 0 && outputs > 0);
+        let mut layers = Vec::new();
+        let mut off = 0;
+        let mut push = |inp: usize, out: usize| {
+            layers.push(LinearSpec {
+                inp,
+                out,
+                w: off,
+                b: off + inp * out,
+            });
+            off += inp * out + out;
+        };
+        let mut prev = input;
+        for &h in hidden {
+            push(prev, h);
+            prev = h;
+        }
+        if dueling {
+            push(prev, 1);
+        }
+        push(prev, outputs);
+        NetSpec {
+            input,
+            hidden: hidden.to_vec(),
+            outputs,
+            dueling,
+            layers,
+            n_params: off,
+        }
+    }
+
+    pub fn trunk(&self) -> &[LinearSpec] {
+        &self.layers[..self.hidden.len()]
+    }
+
+    /// Multiply-adds of one forward pass for one sample.
+    pub fn macs_per_sample(&self) -> usize {
+        self.layers.iter().map(|l| l.inp * l.out).sum()
+    }
+}
+
+/// Scratch space for a forward and backward pass of up to `batch` samples.
+#[derive(Clone, Debug)]
+pub struct Workspace {
+    batch: usize,
+    /// Activations after ReLU of each trunk layer, `batch x width`.
+    acts: Vec<Vec<f32>>,
+    /// Dueling value output, `batch`.
+    value: Vec<f32>,
+    /// Head output before the dueling combination, `batch x outputs`.
+    adv: Vec<f32>,
+    /// Network output, `batch x outputs`.
+    out: Vec<f32>,
+    /// Gradient with respect to the current trunk activation, and the one below it.
+    d_act: Vec<f32>,
+    d_prev: Vec<f32>,
+    d_value: Vec<f32>,
+    d_adv: Vec<f32>,
+    /// A layer's weight as `[out][in]`, for `dx = dy . W`.
+    wt: Vec<f32>,
+}
+
+impl Workspace {
+    pub fn new(spec: &NetSpec, batch: usize) -> Self {
+        let widest = spec.hidden.iter().copied().max().unwrap_or(0);
+        let most_weights = spec.layers.iter().map(|l| l.inp * l.out).max().unwrap_or(0);
+        Workspace {
+            batch,
+            acts: spec.hidden.iter().map(|&h| vec![0.0; batch * h]).collect(),
+            value: vec![0.0; batch],
+            adv: vec![0.0; batch * spec.outputs],
+            out: vec![0.0; batch * spec.outputs],
+            d_act: vec![0.0; batch * widest],
+            d_prev: vec![0.0; batch * widest],
+            d_value: vec![0.0; batch],
+            d_adv: vec![0.0; batch * spec.outputs],
+            wt: vec![0.0; most_weights],
+        }
+    }
+}
+
+/// A network: its shape and its parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Net {
+    pub spec: NetSpec,
+    pub params: Vec<f32>,
+}
+
+/// `y[b x out] = x[b x in] . W + bias`, the bias as the accumulation's start.
+fn linear_forward(l: &LinearSpec, p: &[f32], x: &[f32], batch: usize, y: &mut [f32]) {
+    let bias = &p[l.b..l.b + l.out];
+    for row in y[..batch * l.out].chunks_exact_mut(l.out) {
+        row.copy_from_slice(bias);
+    }
+    gemm(
+        batch,
+        l.out,
+        l.inp,
+        x,
+        l.inp,
+        1,
+        &p[l.w..l.w + l.inp * l.out],
+        l.out,
+        y,
+        l.out,
+        true,
+    );
+}
+
+fn relu(v: &mut [f32]) {
+    for x in v {
+        // `max` would keep -0.0 or NaN ambiguous; PyTorch's relu maps x <= 0 (and -0.0) to 0.
+        *x = if *x > 0.0 { *x } else { 0.0 };
+    }
+}
+
+/// Gradients of one linear layer from its input `x` and output gradient `dy`: the weight as
+/// `x^T . dy`, the bias as the column sums of `dy` (in batch order). With `dx`, also
+/// `dx (+)= dy . W^T`.
+#[allow(clippy::too_many_arguments)]
+fn linear_backward(
+    l: &LinearSpec,
+    p: &[f32],
+    x: &[f32],
+    dy: &[f32],
+    batch: usize,
+    g: &mut [f32],
+    dx: Option<(&mut [f32], bool)>,
+    wt: &mut [f32],
+) {
+    gemm(
+        l.inp,
+        l.out,
+        batch,
+        x,
+        1,
+        l.inp,
+        dy,
+        l.out,
+        &mut g[l.w..l.w + l.inp * l.out],
+        l.out,
+        false,
+    );
+    let gb = &mut g[l.b..l.b + l.out];
+    gb.fill(0.0);
+    for row in dy[..batch * l.out].chunks_exact(l.out) {
+        for (s, d) in gb.iter_mut().zip(row) {
+            *s += d;
+        }
+    }
+    if let Some((dx, accumulate)) = dx {
+        let w = &p[l.w..l.w + l.inp * l.out];
+        for i in 0..l.inp {
+            for o in 0..l.out {
+                wt[o * l.inp + i] = w[i * l.out + o];
+            }
+        }
+        gemm(
+            batch, l.inp, l.out, dy, l.out, 1, wt, l.inp, dx, l.inp, accumulate,
+        );
+    }
+}
+
+impl Net {
+    /// PyTorch's `nn.Linear` default initialisation, layer by layer in layout order: the weight in
+    /// PyTorch's `[out][in]` order, then the bias, each uniform in `[-1/sqrt(in), 1/sqrt(in))`
+    /// (computed in f64 from one draw of `stream`, rounded to f32).
+    pub fn init(spec: &NetSpec, stream: &mut Stream) -> Self {
+        let mut params = vec![0.0f32; spec.n_params];
+        for l in &spec.layers {
+            let bound = 1.0 / (l.inp as f64).sqrt();
+            for o in 0..l.out {
+                for i in 0..l.inp {
+                    params[l.w + i * l.out + o] = stream.uniform(-bound, bound) as f32;
+                }
+            }
+            for o in 0..l.out {
+                params[l.b + o] = stream.uniform(-bound, bound) as f32;
+            }
+        }
+        Net {
+            spec: spec.clone(),
+            params,
+        }
+    }
+
+    /// A network with the given parameters (in layout order).
+    pub fn from_params(spec: &NetSpec, params: Vec<f32>) -> Self {
+        assert_eq!(params.len(), spec.n_params);
+        Net {
+            spec: spec.clone(),
+            params,
+        }
+    }
+
+    /// Forward pass of `batch` inputs (`batch x input`, row-major); returns `batch x outputs`.
+    /// Keeps what [`Net::backward`] needs in `ws`.
+    pub fn forward<'w>(&self, x: &[f32], batch: usize, ws: &'w mut Workspace) -> &'w [f32] {
+        forward_with(&self.spec, &self.params, x, batch, ws)
+    }
+
+    /// Gradients of every parameter (into `grads`, overwritten) given the gradient `d_out`
+    /// (`batch x outputs`) of the output of the last [`Net::forward`] on the same `x`.
+    pub fn backward(
+        &self,
+        x: &[f32],
+        batch: usize,
+        ws: &mut Workspace,
+        d_out: &[f32],
+        grads: &mut [f32],
+    ) {
+        let spec = &self.spec;
+        let p = &self.params;
+        let nt = spec.hidden.len();
+        let last_h = spec.hidden[nt - 1];
+        let Workspace {
+            acts,
+            d_act,
+            d_prev,
+            d_value,
+            d_adv,
+            wt,
+            ..
+        } = ws;
+        let top = &acts[nt - 1];
+        let d_top = &mut d_act[..batch * last_h];
+        if spec.dueling {
+            // q = v + a - mean(a): dv = sum_j dq_j, da_j = dq_j - sum_l dq_l / A.
+            let n = spec.outputs;
+            for b in 0..batch {
+                let row = &d_out[b * n..(b + 1) * n];
+                let mut s = 0.0f32;
+                for &d in row {
+                    s += d;
+                }
+                d_value[b] = s;
+                let mean = s / n as f32;
+                for (da, &d) in d_adv[b * n..(b + 1) * n].iter_mut().zip(row) {
+                    *da = d - mean;
+                }
+            }
+            let (lv, la) = (&spec.layers[nt], &spec.layers[nt + 1]);
+            linear_backward(lv, p, top, d_value, batch, grads, Some((d_top, false)), wt);
+            linear_backward(la, p, top, d_adv, batch, grads, Some((d_top, true)), wt);
+        } else {
+            let l = &spec.layers[nt];
+            linear_backward(l, p, top, d_out, batch, grads, Some((d_top, false)), wt);
+        }
+        for li in (0..nt).rev() {
+            let l = &spec.layers[li];
+            // Through the ReLU: the gradient passes where the activation is positive.
+            let d = &mut d_act[..batch * l.out];
+            for (g, &a) in d.iter_mut().zip(&acts[li][..batch * l.out]) {
+                if a <= 0.0 {
+                    *g = 0.0;
+                }
+            }
+            let x = if li == 0 { x } else { &acts[li - 1][..] };
+            if li == 0 {
+                linear_backward(l, p, x, d, batch, grads, None, wt);
+            } else {
+                let dx = &mut d_prev[..batch * l.inp];
+                linear_backward(l, p, x, d, batch, grads, Some((dx, false)), wt);
+                std::mem::swap(d_act, d_prev);
+            }
+        }
+    }
+}
+
+/// [`Net::forward`] for a parameter vector held elsewhere (a target network, a noisy draw).
+pub fn forward_with<'w>(
+    spec: &NetSpec,
+    p: &[f32],
+    x: &[f32],
+    batch: usize,
+    ws: &'w mut Workspace,
+) -> &'w [f32] {
+    assert!(batch <= ws.batch && x.len() >= batch * spec.input);
+    let nt = spec.hidden.len();
+    for li in 0..nt {
+        let l = &spec.layers[li];
+        let (below, rest) = ws.acts.split_at_mut(li);
+        let input = if li == 0 { x } else { &below[li - 1][..] };
+        let y = &mut rest[0][..batch * l.out];
+        linear_forward(l, p, input, batch, y);
+        relu(y);
+    }
+    let top = &ws.acts[nt - 1];
+    let n = spec.outputs;
+    if spec.dueling {
+        linear_forward(&spec.layers[nt], p, top, batch, &mut ws.value);
+        linear_forward(&spec.layers[nt + 1], p, top, batch, &mut ws.adv);
+        for b in 0..batch {
+            let a = &ws.adv[b * n..(b + 1) * n];
+            let mut s = 0.0f32;
+            for &x in a {
+                s += x;
+            }
+            let mean = s / n as f32;
+            for (q, &x) in ws.out[b * n..(b + 1) * n].iter_mut().zip(a) {
+                *q = (ws.value[b] + x) - mean;
+            }
+        }
+    } else {
+        linear_forward(&spec.layers[nt], p, top, batch, &mut ws.out);
+    }
+    &ws.out[..batch * n]
+}
