@@ -155,7 +155,7 @@ fn every_gradient_matches_finite_differences() {
         net.backward(&x, batch, &mut ws, &c, &mut grads);
         let h = 1e-3f32;
         let mut bad = Vec::new();
-        for i in 0..spec.n_params {
+        for (i, &g) in grads.iter().enumerate() {
             let p0 = net.params[i];
             net.params[i] = p0 + h;
             let up = loss(&net, &mut ws);
@@ -163,11 +163,8 @@ fn every_gradient_matches_finite_differences() {
             let down = loss(&net, &mut ws);
             net.params[i] = p0;
             let fd = ((up - down) / (2.0 * h as f64)) as f32;
-            if (fd - grads[i]).abs() > 2e-3 * grads[i].abs().max(1.0) {
-                bad.push(format!(
-                    "param {i}: backward {} finite difference {fd}",
-                    grads[i]
-                ));
+            if (fd - g).abs() > 2e-3 * g.abs().max(1.0) {
+                bad.push(format!("param {i}: backward {g} finite difference {fd}"));
             }
         }
         assert!(bad.is_empty(), "dueling={dueling}: {}", bad.join("; "));
