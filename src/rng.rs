@@ -69,6 +69,25 @@ impl Stream {
     pub fn action(&mut self) -> usize {
         unit_to_action(self.next_f64())
     }
+
+    /// `N` independent streams from one seed (SPEC-DEEP D8): the first is
+    /// `Xoshiro256PlusPlus::seed_from_u64(seed)` itself, each next one is the previous advanced by
+    /// `jump()` (2^128 draws), so they never overlap in any run.
+    pub fn split<const N: usize>(seed: u64) -> [Stream; N] {
+        let mut g = Xoshiro256PlusPlus::seed_from_u64(seed);
+        std::array::from_fn(|_| {
+            let s = Stream(g.clone());
+            g.jump();
+            s
+        })
+    }
+
+    /// A uniform index in `0..n`: `floor(n * u)` of a fresh `u` (n < 2^53, so every index is
+    /// reachable and the result is below n).
+    #[inline]
+    pub fn index(&mut self, n: usize) -> usize {
+        ((n as f64 * self.next_f64()) as usize).min(n - 1)
+    }
 }
 
 #[cfg(test)]

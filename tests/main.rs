@@ -6,10 +6,12 @@
 //! * `table1`  — the paper's Table 1 and Table 3 formulas;
 //! * `cli`     — the binary as a user runs it: outputs, exit codes, no partial files;
 //! * `studies` — interruption (SIGKILL, SIGINT) and --resume, shards and merge;
-//! * `nn`      — the network room against PyTorch-computed fixtures and finite differences.
+//! * `nn`      — the network room against PyTorch-computed fixtures and finite differences;
+//! * `deep`    — the DQN family: an SB3 step against PyTorch, determinism, budgets.
 
 mod cli;
 mod common;
+mod deep;
 mod engines;
 mod golden;
 mod nn;

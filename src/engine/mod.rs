@@ -7,6 +7,7 @@
 //! * [`parallel`] — many seeds over all cores with rayon, in seed order.
 
 pub mod batch;
+pub mod deep;
 pub mod parallel;
 pub mod scalar;
 

@@ -120,7 +120,7 @@ impl RunSummary {
 }
 
 /// Interval and ratio columns as the paper writes them (`680-690`, `134/215`), empty when absent.
-mod opt_display {
+pub(crate) mod opt_display {
     use serde::{Deserialize, Deserializer, Serializer};
     use std::fmt::Display;
     use std::str::FromStr;

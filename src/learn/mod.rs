@@ -16,6 +16,7 @@
 //! assert_eq!(ft.finite_time.unwrap().k, 10.0);
 //! ```
 
+pub mod deep;
 pub mod ftql;
 pub mod options;
 pub mod ql;

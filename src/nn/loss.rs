@@ -33,13 +33,21 @@ pub fn huber(x: &[f32], y: &[f32]) -> (f32, Vec<f32>) {
 
 /// Scales `grads` so that their global L2 norm is at most `max_norm` (PyTorch: the coefficient is
 /// `max_norm / (norm + 1e-6)`, applied when below 1). Returns the norm before clipping. The sum of
-/// squares is taken in f64 in index order, so it is the same wherever the learner runs.
+/// squares is taken in f64 in a fixed order (16 running sums over `i mod 16`, then added in lane
+/// order), so it is the same wherever the learner runs and vectorises.
 pub fn clip_grad_norm(grads: &mut [f32], max_norm: f32) -> f32 {
-    let mut s = 0.0f64;
-    for &g in grads.iter() {
-        s += (g as f64) * (g as f64);
+    let mut lanes = [0.0f64; 16];
+    let chunks = grads.chunks_exact(16);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for (s, &g) in lanes.iter_mut().zip(c) {
+            *s += (g as f64) * (g as f64);
+        }
     }
-    let norm = s.sqrt() as f32;
+    for (s, &g) in lanes.iter_mut().zip(tail) {
+        *s += (g as f64) * (g as f64);
+    }
+    let norm = lanes.iter().sum::<f64>().sqrt() as f32;
     let coef = max_norm / (norm + 1e-6);
     if coef < 1.0 {
         for g in grads.iter_mut() {

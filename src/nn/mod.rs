@@ -14,6 +14,7 @@ pub mod adam;
 pub mod gemm;
 pub mod loss;
 pub mod net;
+pub mod peak;
 
 pub use adam::Adam;
 pub use net::{LinearSpec, Net, NetSpec, Workspace, forward_with};

@@ -196,15 +196,25 @@ fn linear_backward(
         }
     }
     if let Some((dx, accumulate)) = dx {
-        let w = &p[l.w..l.w + l.inp * l.out];
-        for i in 0..l.inp {
-            for o in 0..l.out {
-                wt[o * l.inp + i] = w[i * l.out + o];
-            }
-        }
+        transpose(&p[l.w..l.w + l.inp * l.out], l.inp, l.out, wt);
         gemm(
             batch, l.inp, l.out, dy, l.out, 1, wt, l.inp, dx, l.inp, accumulate,
         );
+    }
+}
+
+/// `dst[c][r] = src[r][c]` for a `rows x cols` matrix, in 16 x 16 blocks (a plain double loop
+/// strides by a whole row on every write, which measured 11% of a training step).
+fn transpose(src: &[f32], rows: usize, cols: usize, dst: &mut [f32]) {
+    const T: usize = 16;
+    for r0 in (0..rows).step_by(T) {
+        for c0 in (0..cols).step_by(T) {
+            for r in r0..(r0 + T).min(rows) {
+                for c in c0..(c0 + T).min(cols) {
+                    dst[c * rows + r] = src[r * cols + c];
+                }
+            }
+        }
     }
 }
 

@@ -1,0 +1,117 @@
+//! Many deep learners over the cores: one seed per rayon task, each trained start to end on one
+//! thread ([`crate::learn::deep::dqn::run`]), results in seed order. Seeds never share data and
+//! every sum inside a run has a fixed order, so a seed's records and final weights are the same
+//! alone, beside other seeds, and at any thread count (SPEC-DEEP D8; tested).
+//!
+//! ```
+//! use ftql::engine::deep::run_seeds;
+//! use ftql::learn::deep::DeepConfig;
+//! let cfg = DeepConfig { total_steps: 1500, net: vec![8], eval_episodes: 1, ..DeepConfig::zoo() };
+//! let one = run_seeds(&cfg, &[7], Some(1), &|_| {}).unwrap();
+//! let many = run_seeds(&cfg, &[5, 6, 7], Some(2), &|_| {}).unwrap();
+//! assert_eq!(one[0].params, many[2].params);
+//! ```
+
+use super::parallel::{MAX_THREADS, opt_display};
+use crate::error::{ConfigError, Error};
+use crate::learn::deep::DeepConfig;
+use crate::learn::deep::dqn::{self, DeepRunOutput};
+use crate::metrics::{Interval, Ratio};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// One deep learner's result, as a row of `ftql run --algo dqn --seeds N --out`: the tabular
+/// row's episode columns, then the greedy evaluation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DeepSummary {
+    pub seed: u64,
+    pub first_success_episode: Option<u32>,
+    #[serde(with = "opt_display")]
+    pub a: Option<Interval>,
+    #[serde(with = "opt_display")]
+    pub b: Option<Interval>,
+    #[serde(with = "opt_display")]
+    pub c: Option<Ratio>,
+    pub steps_to_first_success: Option<u64>,
+    pub wall_ns_to_first_success: Option<u64>,
+    pub total_steps: u64,
+    pub episodes: u32,
+    pub gradient_steps: u64,
+    pub wall_ns: u64,
+    pub eval_mean_return: Option<f64>,
+    pub eval_success_rate: Option<f64>,
+}
+
+impl DeepSummary {
+    pub fn from_output(o: &DeepRunOutput) -> Self {
+        DeepSummary {
+            seed: o.seed,
+            first_success_episode: o.metrics.first_success_episode,
+            a: o.metrics.a,
+            b: o.metrics.b,
+            c: o.metrics.c,
+            steps_to_first_success: o.steps_to_first_success,
+            wall_ns_to_first_success: o.wall_ns_to_first_success,
+            total_steps: o.total_steps,
+            episodes: o.episodes.len() as u32,
+            gradient_steps: o.gradient_steps,
+            wall_ns: o.wall_ns,
+            eval_mean_return: o.eval.map(|e| e.mean_return),
+            eval_success_rate: o.eval.map(|e| e.success_rate),
+        }
+    }
+}
+
+/// Train one deep learner per seed on `threads` workers (`None`: every core) and keep `f(output)`
+/// of each, in seed order. `on_steps(n)` is called from the workers every 1000 environment steps
+/// of any learner with `n` = 1000 (for progress bars).
+pub fn run_seeds_map<T: Send>(
+    cfg: &DeepConfig,
+    seeds: &[u64],
+    threads: Option<usize>,
+    on_steps: &(dyn Fn(u64) + Sync),
+    f: &(dyn Fn(DeepRunOutput) -> T + Sync),
+) -> Result<Vec<T>, Error> {
+    cfg.validate()?;
+    if let Some(t) = threads
+        && !(1..=MAX_THREADS).contains(&t)
+    {
+        return Err(ConfigError::OutOfRange {
+            name: "threads",
+            value: t.to_string(),
+            allowed: "1..=1024",
+        }
+        .into());
+    }
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(t) = threads {
+        b = b.num_threads(t);
+    }
+    let pool = b
+        .build()
+        .map_err(|e| Error::Input(format!("cannot start {threads:?} worker threads: {e}")))?;
+    Ok(pool.install(|| {
+        seeds
+            .par_iter()
+            .with_max_len(1)
+            .map(|&s| {
+                let mut last = 0;
+                let out = dqn::run_with_progress(cfg, s, &mut |t| {
+                    on_steps(t - last);
+                    last = t;
+                });
+                f(out)
+            })
+            .collect()
+    }))
+}
+
+/// [`run_seeds_map`] keeping whole outputs.
+pub fn run_seeds(
+    cfg: &DeepConfig,
+    seeds: &[u64],
+    threads: Option<usize>,
+    on_steps: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<DeepRunOutput>, Error> {
+    run_seeds_map(cfg, seeds, threads, on_steps, &|o| o)
+}

@@ -1,0 +1,45 @@
+//! Greedy evaluation at the end of training (SPEC-DEEP D7): `eval_episodes` episodes with epsilon 0
+//! (mean weights for noisy nets), each from a start state of the evaluation stream, up to the
+//! 200-step limit. Reports the mean return and the success rate, the share of episodes that
+//! terminate (reach the goal).
+
+use super::DeepConfig;
+use super::dqn::{argmax, scale_obs};
+use crate::env::{Action, MountainCar};
+use crate::nn::{Net, Workspace};
+use crate::rng::Stream;
+use serde::Serialize;
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct EvalResult {
+    pub episodes: u32,
+    pub mean_return: f64,
+    pub success_rate: f64,
+}
+
+pub fn greedy(cfg: &DeepConfig, net: &Net, stream: &mut Stream) -> EvalResult {
+    let mut ws = Workspace::new(&net.spec, 1);
+    let mut env = MountainCar::new(cfg.env_params());
+    let (mut total, mut successes) = (0.0f64, 0u32);
+    for _ in 0..cfg.eval_episodes {
+        let mut obs = scale_obs(env.reset(stream.next_f64()), cfg.obs_scale);
+        loop {
+            let a = argmax(net.forward(&obs, 1, &mut ws));
+            let out = env.step(Action::from_index(a).expect("action in 0..3"));
+            total += out.reward;
+            if out.terminated {
+                successes += 1;
+            }
+            if out.terminated || out.truncated {
+                break;
+            }
+            obs = scale_obs(out.observation, cfg.obs_scale);
+        }
+    }
+    let n = cfg.eval_episodes.max(1) as f64;
+    EvalResult {
+        episodes: cfg.eval_episodes,
+        mean_return: total / n,
+        success_rate: successes as f64 / n,
+    }
+}

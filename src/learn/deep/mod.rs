@@ -1,0 +1,456 @@
+//! The deep learners (SPEC-DEEP): DQN, Double DQN and Dueling DQN with Stable-Baselines3's
+//! semantics, on the network room ([`crate::nn`]).
+//!
+//! * [`DeepConfig`] — every hyper-parameter, SB3's names, the rl-baselines3-zoo `MountainCar-v0`
+//!   entry as the default ([`DeepConfig::zoo`]);
+//! * [`replay`] — the circular replay buffer, uniform sampling with replacement;
+//! * [`dqn`] — the training loop of the family (plain, double and dueling are switches);
+//! * [`eval`] — greedy evaluation of the trained network (SPEC-DEEP D7).
+//!
+//! ```
+//! use ftql::learn::deep::{DeepConfig, dqn};
+//! // The zoo's DQN, shortened to 3000 steps and a tiny network for the doc test.
+//! let cfg = DeepConfig { total_steps: 3000, net: vec![16], eval_episodes: 2, ..DeepConfig::zoo() };
+//! cfg.validate().unwrap();
+//! let out = dqn::run(&cfg, 1);
+//! assert_eq!(out.total_steps, 3000);
+//! assert!(out.episodes.len() >= 15); // at most 200 steps per episode
+//! ```
+
+pub mod dqn;
+pub mod eval;
+pub mod replay;
+
+use crate::env::CosKind;
+use crate::error::{ConfigError, check_finite, check_range};
+use serde::{Deserialize, Serialize};
+
+/// Input scaling of the network (SPEC-DEEP D2).
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum ObsScale {
+    /// The f32 observation as Gymnasium returns it.
+    #[default]
+    None,
+    /// The observation box mapped to [-1, 1] (in f32).
+    Unit,
+}
+
+/// Every hyper-parameter of a DQN-family learner; names follow SB3's `DQN`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DeepConfig {
+    /// Double DQN: the online network picks the next action, the target network values it.
+    pub double: bool,
+    /// Dueling head: `Q = V + A - mean_a A`.
+    pub dueling: bool,
+    /// Hidden layer widths (each followed by ReLU).
+    pub net: Vec<usize>,
+    /// Adam learning rate.
+    pub lr: f64,
+    /// Adam epsilon (SB3's DQN passes none, so PyTorch's default 1e-8).
+    pub adam_eps: f64,
+    pub batch_size: usize,
+    pub buffer_size: usize,
+    /// Environment steps of uniform random actions before training starts.
+    pub learning_starts: u64,
+    /// Train every `train_freq` environment steps ...
+    pub train_freq: u64,
+    /// ... with this many gradient steps.
+    pub gradient_steps: u32,
+    /// Hard copy of the online network into the target every this many environment steps.
+    pub target_update_interval: u64,
+    /// Share of `total_steps` over which epsilon falls linearly from `initial_eps` to `final_eps`.
+    pub exploration_fraction: f64,
+    pub initial_eps: f64,
+    pub final_eps: f64,
+    pub gamma: f64,
+    pub max_grad_norm: f64,
+    /// Environment-step budget.
+    pub total_steps: u64,
+    /// Optional episode budget; the run stops at whichever budget comes first.
+    pub episodes: Option<u32>,
+    /// Greedy evaluation episodes at the end (0: none).
+    pub eval_episodes: u32,
+    pub obs_scale: ObsScale,
+    /// Reward of the terminating step (Gymnasium -1).
+    pub goal_reward: f64,
+    /// Window length of the A/B/C metrics.
+    pub window: u32,
+    /// Cosine of the dynamics; `libm` is Gymnasium-exact (the deep learners run the scalar env).
+    pub cos: CosKind,
+}
+
+/// Widest hidden layer accepted.
+pub const MAX_WIDTH: usize = 4096;
+/// Most hidden layers accepted.
+pub const MAX_LAYERS: usize = 8;
+
+impl DeepConfig {
+    /// rl-baselines3-zoo's tuned `MountainCar-v0` DQN (`hyperparams/dqn.yml`), value for value;
+    /// everything it does not set is SB3's `DQN` default.
+    pub fn zoo() -> Self {
+        DeepConfig {
+            double: false,
+            dueling: false,
+            net: vec![256, 256],
+            lr: 4e-3,
+            adam_eps: 1e-8,
+            batch_size: 128,
+            buffer_size: 10_000,
+            learning_starts: 1000,
+            train_freq: 16,
+            gradient_steps: 8,
+            target_update_interval: 600,
+            exploration_fraction: 0.2,
+            initial_eps: 1.0,
+            final_eps: 0.07,
+            gamma: 0.98,
+            max_grad_norm: 10.0,
+            total_steps: 120_000,
+            episodes: None,
+            eval_episodes: 100,
+            obs_scale: ObsScale::None,
+            goal_reward: -1.0,
+            window: 10,
+            cos: CosKind::Libm,
+        }
+    }
+
+    /// The algorithm's name as the CLI spells it.
+    pub fn algo_name(&self) -> &'static str {
+        match (self.double, self.dueling) {
+            (false, false) => "dqn",
+            (true, false) => "double-dqn",
+            (false, true) => "dueling-dqn",
+            (true, true) => "double-dueling-dqn",
+        }
+    }
+
+    /// SB3's `get_linear_fn(initial, final, fraction)` at `progress_remaining = 1 - t / total`.
+    pub fn epsilon_at(&self, t: u64) -> f64 {
+        let done = 1.0 - (1.0 - t as f64 / self.total_steps as f64);
+        if done > self.exploration_fraction {
+            self.final_eps
+        } else {
+            self.initial_eps
+                + done * (self.final_eps - self.initial_eps) / self.exploration_fraction
+        }
+    }
+
+    pub fn env_params(&self) -> crate::env::Params {
+        crate::env::Params {
+            goal_reward: self.goal_reward,
+            cos: self.cos,
+            ..crate::env::Params::default()
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let int = |name: &'static str, v: u64, lo: u64, hi: u64, allowed: &'static str| {
+            if (lo..=hi).contains(&v) {
+                Ok(())
+            } else {
+                Err(ConfigError::OutOfRange {
+                    name,
+                    value: v.to_string(),
+                    allowed,
+                })
+            }
+        };
+        if self.net.is_empty()
+            || self.net.len() > MAX_LAYERS
+            || self.net.iter().any(|&w| w == 0 || w > MAX_WIDTH)
+        {
+            return Err(ConfigError::Invalid {
+                name: "net",
+                value: format_net(&self.net),
+                reason:
+                    "allowed: 1 to 8 comma-separated hidden widths, each 1..=4096, e.g. 256,256"
+                        .into(),
+            });
+        }
+        check_range("lr", self.lr, |v| v > 0.0 && v <= 1.0, "0 < lr <= 1")?;
+        check_range(
+            "adam-eps",
+            self.adam_eps,
+            |v| v > 0.0 && v <= 1.0,
+            "0 < adam-eps <= 1",
+        )?;
+        int("batch-size", self.batch_size as u64, 1, 65_536, "1..=65536")?;
+        int(
+            "buffer-size",
+            self.buffer_size as u64,
+            1,
+            100_000_000,
+            "1..=100000000",
+        )?;
+        if self.batch_size > self.buffer_size {
+            return Err(ConfigError::Invalid {
+                name: "batch-size",
+                value: self.batch_size.to_string(),
+                reason: format!(
+                    "a batch cannot be larger than the replay buffer (--buffer-size {}); allowed: 1..={}",
+                    self.buffer_size, self.buffer_size
+                ),
+            });
+        }
+        int(
+            "total-steps",
+            self.total_steps,
+            1,
+            10_000_000_000,
+            "1..=10000000000",
+        )?;
+        int(
+            "learning-starts",
+            self.learning_starts,
+            0,
+            self.total_steps,
+            "0..=total-steps",
+        )?;
+        int("train-freq", self.train_freq, 1, 1_000_000, "1..=1000000")?;
+        int(
+            "gradient-steps",
+            self.gradient_steps as u64,
+            0,
+            10_000,
+            "0..=10000",
+        )?;
+        int(
+            "target-update-interval",
+            self.target_update_interval,
+            1,
+            u64::MAX,
+            "1 or more",
+        )?;
+        check_range(
+            "exploration-fraction",
+            self.exploration_fraction,
+            |v| v > 0.0 && v <= 1.0,
+            "0 < exploration-fraction <= 1",
+        )?;
+        for (name, v) in [
+            ("initial-eps", self.initial_eps),
+            ("final-eps", self.final_eps),
+        ] {
+            check_range(name, v, |v| (0.0..=1.0).contains(&v), "0 <= eps <= 1")?;
+        }
+        check_range(
+            "gamma",
+            self.gamma,
+            |v| (0.0..=1.0).contains(&v),
+            "0 <= gamma <= 1",
+        )?;
+        check_range(
+            "max-grad-norm",
+            self.max_grad_norm,
+            |v| v > 0.0,
+            "max-grad-norm > 0",
+        )?;
+        if let Some(e) = self.episodes {
+            int(
+                "episodes",
+                e as u64,
+                1,
+                crate::learn::MAX_EPISODES as u64,
+                "1..=10000000",
+            )?;
+        }
+        int(
+            "eval-episodes",
+            self.eval_episodes as u64,
+            0,
+            1_000_000,
+            "0..=1000000",
+        )?;
+        int("window", self.window as u64, 1, 1_000_000, "1..=1000000")?;
+        check_finite("goal-reward", self.goal_reward)?;
+        Ok(())
+    }
+}
+
+/// `256,256`.
+pub fn format_net(net: &[usize]) -> String {
+    net.iter()
+        .map(|w| w.to_string())
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// Parses `256,256` (the `--net` flag); names the bad part.
+pub fn parse_net(s: &str) -> Result<Vec<usize>, ConfigError> {
+    let bad = |reason: String| ConfigError::Invalid {
+        name: "net",
+        value: s.to_string(),
+        reason,
+    };
+    let net: Vec<usize> = s
+        .split(',')
+        .map(|t| {
+            t.trim().parse::<usize>().map_err(|_| {
+                bad(format!(
+                    "'{}' is not a layer width; allowed: 1 to 8 comma-separated widths, each 1..=4096, e.g. 256,256",
+                    t.trim()
+                ))
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let cfg = DeepConfig {
+        net,
+        ..DeepConfig::zoo()
+    };
+    match cfg.validate() {
+        Err(ConfigError::Invalid {
+            name: "net",
+            reason,
+            ..
+        }) => Err(bad(reason)),
+        _ => Ok(cfg.net),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn epsilon_follows_sb3_linear_schedule() {
+        let c = DeepConfig::zoo();
+        assert_eq!(c.epsilon_at(0), 1.0);
+        // Half-way through the 24000-step decay: 1 + 0.1 * (0.07 - 1) / 0.2 = 0.535.
+        assert!((c.epsilon_at(12_000) - 0.535).abs() < 1e-12);
+        assert!((c.epsilon_at(24_000) - 0.07).abs() < 1e-12);
+        assert_eq!(c.epsilon_at(24_001), 0.07);
+        assert_eq!(c.epsilon_at(120_000), 0.07);
+    }
+
+    #[test]
+    fn net_specs_are_parsed_and_refused_by_name() {
+        assert_eq!(parse_net("256,256").unwrap(), vec![256, 256]);
+        assert_eq!(parse_net(" 64 ").unwrap(), vec![64]);
+        for bad in [
+            "256,0",
+            "abc",
+            "",
+            "256,,256",
+            "5000",
+            "1,1,1,1,1,1,1,1,1",
+            "-3",
+        ] {
+            let e = parse_net(bad).unwrap_err().to_string();
+            assert!(e.contains("--net") && e.contains("allowed"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn validation_names_each_parameter() {
+        let z = DeepConfig::zoo();
+        let cases: Vec<(DeepConfig, &str)> = vec![
+            (
+                DeepConfig {
+                    lr: 0.0,
+                    ..z.clone()
+                },
+                "--lr",
+            ),
+            (
+                DeepConfig {
+                    batch_size: 0,
+                    ..z.clone()
+                },
+                "--batch-size",
+            ),
+            (
+                DeepConfig {
+                    batch_size: 20_000,
+                    ..z.clone()
+                },
+                "--batch-size",
+            ),
+            (
+                DeepConfig {
+                    buffer_size: 0,
+                    ..z.clone()
+                },
+                "--buffer-size",
+            ),
+            (
+                DeepConfig {
+                    learning_starts: 200_000,
+                    ..z.clone()
+                },
+                "--learning-starts",
+            ),
+            (
+                DeepConfig {
+                    train_freq: 0,
+                    ..z.clone()
+                },
+                "--train-freq",
+            ),
+            (
+                DeepConfig {
+                    target_update_interval: 0,
+                    ..z.clone()
+                },
+                "--target-update-interval",
+            ),
+            (
+                DeepConfig {
+                    exploration_fraction: 0.0,
+                    ..z.clone()
+                },
+                "--exploration-fraction",
+            ),
+            (
+                DeepConfig {
+                    final_eps: 1.5,
+                    ..z.clone()
+                },
+                "--final-eps",
+            ),
+            (
+                DeepConfig {
+                    gamma: f64::NAN,
+                    ..z.clone()
+                },
+                "--gamma",
+            ),
+            (
+                DeepConfig {
+                    max_grad_norm: -1.0,
+                    ..z.clone()
+                },
+                "--max-grad-norm",
+            ),
+            (
+                DeepConfig {
+                    total_steps: 0,
+                    ..z.clone()
+                },
+                "--total-steps",
+            ),
+            (
+                DeepConfig {
+                    episodes: Some(0),
+                    ..z.clone()
+                },
+                "--episodes",
+            ),
+            (
+                DeepConfig {
+                    net: vec![256, 0],
+                    ..z.clone()
+                },
+                "--net",
+            ),
+        ];
+        for (cfg, flag) in cases {
+            let e = cfg.validate().unwrap_err().to_string();
+            assert!(e.contains(flag) && e.contains("allowed"), "{flag}: {e}");
+        }
+        z.validate().unwrap();
+    }
+}
