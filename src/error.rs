@@ -14,6 +14,12 @@ pub enum ConfigError {
     },
     #[error("--{name} applies only to --algo ftql (Algorithm 2)")]
     OnlyForFtql { name: &'static str },
+    /// A key of one family of learners given to another (`algos` lists the ones it applies to).
+    #[error("--{name} applies only to --algo {algos}")]
+    OnlyFor {
+        name: &'static str,
+        algos: &'static str,
+    },
     #[error("invalid value '{value}' for --{name}: {reason}")]
     Invalid {
         name: &'static str,

@@ -178,3 +178,146 @@ fn budgets_and_training_cadence() {
     );
     assert_ne!(unit.params, out.params);
 }
+
+const TINY: &[&str] = &[
+    "--total-steps",
+    "1500",
+    "--net",
+    "8",
+    "--learning-starts",
+    "500",
+    "--eval-episodes",
+    "2",
+];
+
+#[test]
+fn cli_runs_deep_learners_with_episode_and_seed_csvs() {
+    use crate::common::{ftql, stderr, stdout};
+    let dir = tempfile::tempdir().unwrap();
+    let one = dir.path().join("one.csv");
+    let mut args = vec![
+        "run",
+        "--algo",
+        "dueling-dqn",
+        "--seed",
+        "4",
+        "--out",
+        one.to_str().unwrap(),
+    ];
+    args.extend_from_slice(TINY);
+    let o = ftql(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = stdout(&o);
+    for key in [
+        "algo=dueling-dqn",
+        "net=8",
+        "greedy evaluation (2 episodes)",
+        "env steps/s",
+    ] {
+        assert!(s.contains(key), "{key} missing from\n{s}");
+    }
+    let mut rdr = csv::Reader::from_path(&one).unwrap();
+    assert_eq!(
+        rdr.headers().unwrap().iter().collect::<Vec<_>>(),
+        ["episode", "return", "steps", "epsilon", "ft_fired", "r_ref"]
+    );
+    assert_eq!(rdr.records().count(), 7); // 1500 steps, 200 per failed episode: 7 whole episodes
+
+    let many = dir.path().join("many.csv");
+    let mut args = vec![
+        "run",
+        "--algo",
+        "dqn",
+        "--seeds",
+        "3",
+        "--seed",
+        "3",
+        "--threads",
+        "2",
+    ];
+    args.extend_from_slice(TINY);
+    args.extend_from_slice(&["--out", many.to_str().unwrap()]);
+    let o = ftql(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut rdr = csv::Reader::from_path(&many).unwrap();
+    let h: Vec<String> = rdr.headers().unwrap().iter().map(String::from).collect();
+    assert_eq!(h.last().unwrap(), "eval_success_rate");
+    assert!(h.contains(&"eval_mean_return".to_string()) && h.contains(&"a".to_string()));
+    let seeds: Vec<String> = rdr.records().map(|r| r.unwrap()[0].to_string()).collect();
+    assert_eq!(seeds, ["3", "4", "5"]);
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+}
+
+/// Every bad value is refused with exit code 2, the flag named with what is allowed, no file.
+#[test]
+fn cli_refuses_bad_deep_flags_by_name() {
+    use crate::common::{ftql, stderr};
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.csv");
+    let cases: &[(&[&str], &str)] = &[
+        (&["--algo", "dqn", "--net", "256,0"], "--net"),
+        (&["--algo", "dqn", "--net", "abc"], "--net"),
+        (&["--algo", "dqn", "--net", "5000"], "--net"),
+        (&["--algo", "dqn", "--batch-size", "20000"], "--batch-size"),
+        (
+            &[
+                "--algo",
+                "dqn",
+                "--buffer-size",
+                "64",
+                "--batch-size",
+                "128",
+            ],
+            "--batch-size",
+        ),
+        (&["--algo", "dqn", "--lr", "0"], "--lr"),
+        (&["--algo", "dqn", "--lr", "nan"], "--lr"),
+        (&["--algo", "dqn", "--gamma", "1.5"], "--gamma"),
+        (&["--algo", "dqn", "--train-freq", "0"], "--train-freq"),
+        (&["--algo", "dqn", "--total-steps", "0"], "--total-steps"),
+        (
+            &["--algo", "dqn", "--learning-starts", "200000"],
+            "--learning-starts",
+        ),
+        (
+            &["--algo", "dqn", "--target-update-interval", "0"],
+            "--target-update-interval",
+        ),
+        (
+            &["--algo", "dqn", "--exploration-fraction", "2"],
+            "--exploration-fraction",
+        ),
+        (&["--algo", "dqn", "--final-eps", "-0.1"], "--final-eps"),
+        (
+            &["--algo", "dqn", "--max-grad-norm", "0"],
+            "--max-grad-norm",
+        ),
+        (
+            &["--algo", "dqn", "--eval-episodes", "-1"],
+            "--eval-episodes",
+        ),
+        (&["--algo", "dqn", "--obs-scale", "huge"], "--obs-scale"),
+        (&["--algo", "dqn", "--preset", "atari"], "--preset"),
+        (&["--algo", "dqn", "--alpha", "0.3"], "--alpha"),
+        (&["--algo", "dqn", "--k", "1"], "--k"),
+        (&["--algo", "dqn", "--engine", "batch"], "--engine"),
+        (&["--algo", "ql", "--lr", "0.01"], "--lr"),
+        (&["--algo", "ftql", "--net", "64"], "--net"),
+        (&["--algo", "deep-q"], "--algo"),
+    ];
+    for (flags, name) in cases {
+        let mut args = vec!["run", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(flags);
+        let o = ftql(&args);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{flags:?}: {e}");
+        assert!(e.contains(name), "{flags:?} should name {name}: {e}");
+        assert!(
+            ["allowed", "possible values", "applies only", "is not in"]
+                .iter()
+                .any(|w| e.contains(w)),
+            "{flags:?} should say what is allowed: {e}"
+        );
+        assert!(!out.exists(), "{flags:?} left a file");
+    }
+}

@@ -3,6 +3,7 @@
 
 mod bench;
 mod bound;
+mod deep;
 mod replay;
 mod run;
 mod study;
@@ -27,7 +28,8 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Train one learner (Algorithm 1 or 2) and print A, B, C and time to first success.
+    /// Train a learner (Algorithm 1 or 2, or a deep learner: DQN, Double, Dueling) and print A, B, C,
+    /// time to first success and, for deep learners, the greedy evaluation.
     #[command(allow_negative_numbers = true)]
     Run(run::RunArgs),
     /// Step Mountain Car through a list of actions and print every state as CSV.

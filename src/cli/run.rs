@@ -4,7 +4,8 @@ use ftql::engine::parallel::{self, Engine, Plan, RunSummary};
 use ftql::engine::{RunOutput, batch, scalar};
 use ftql::env::CosKind;
 use ftql::grid::Grid;
-use ftql::learn::options::{Algo, Options};
+use ftql::learn::deep::ObsScale;
+use ftql::learn::options::{Algo, Learner, Options, Preset};
 use ftql::learn::{LearnerConfig, QInit, Reference, Schedule, Target};
 use ftql::metrics::cell;
 use ftql::report::atomic::AtomicFile;
@@ -12,43 +13,46 @@ use ftql::simd::Width;
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// Hyper-parameters shared by `run` and later study commands. Defaults are the paper's.
+/// Hyper-parameters shared by `run` and later study commands. Defaults are the paper's for the
+/// tabular learners and rl-baselines3-zoo's for the deep ones; a flag of the other family is refused.
 #[derive(Debug, Args)]
 pub struct LearnerArgs {
-    /// Algorithm: ql (Algorithm 1) or ftql (Algorithm 2).
+    /// Algorithm: ql (Algorithm 1), ftql (Algorithm 2), or a deep learner: dqn, double-dqn,
+    /// dueling-dqn (Stable-Baselines3 semantics).
     #[arg(long, value_enum, default_value_t = Algo::Ql)]
     pub algo: Algo,
-    /// Learning rate alpha, 0 < alpha <= 1.
-    #[arg(long, default_value_t = 0.2)]
-    pub alpha: f64,
-    /// Discount factor gamma, 0 <= gamma <= 1.
-    #[arg(long, default_value_t = 0.9)]
-    pub gamma: f64,
-    /// Initial exploration rate epsilon0, 0 <= epsilon <= 1.
-    #[arg(long, default_value_t = 0.8)]
-    pub epsilon: f64,
-    /// Number of episodes M (1..=10000000).
-    #[arg(long, default_value_t = 3000)]
-    pub episodes: u32,
-    /// Epsilon schedule: linear (epsilon -= epsilon0/M after each episode) or constant.
-    #[arg(long, value_enum, default_value_t = Schedule::Linear)]
-    pub schedule: Schedule,
-    /// Initial Q values: zero (paper) or uniform in [-1, 1) (tutorial).
-    #[arg(long, value_enum, default_value_t = QInit::Zero)]
-    pub q_init: QInit,
-    /// Reward of the terminating step (Gymnasium: -1; the paper's text: 0.5).
-    #[arg(long, default_value_t = -1.0)]
-    pub goal_reward: f64,
-    /// Discretisation: tutorial (19 x 15 rounding grid) or NxM uniform bins, e.g. 40x30.
-    #[arg(long, default_value = "tutorial")]
-    pub grid: Grid,
-    /// Window length w for A, B, C (1..=episodes).
-    #[arg(long, default_value_t = 10)]
-    pub window: u32,
-    /// Cosine of the dynamics: poly (the engines' shared polynomial, within 1e-12 of Gymnasium) or
-    /// libm (Gymnasium-exact, scalar engine only).
-    #[arg(long, default_value = "poly")]
-    pub cos: CosKind,
+    /// [ql, ftql] Learning rate alpha, 0 < alpha <= 1. Default 0.2.
+    #[arg(long)]
+    pub alpha: Option<f64>,
+    /// Discount factor gamma, 0 <= gamma <= 1. Default 0.9 (ql, ftql), 0.98 (deep, zoo).
+    #[arg(long)]
+    pub gamma: Option<f64>,
+    /// [ql, ftql] Initial exploration rate epsilon0, 0 <= epsilon <= 1. Default 0.8.
+    #[arg(long)]
+    pub epsilon: Option<f64>,
+    /// Number of episodes M (1..=10000000). Default 3000 (ql, ftql); for deep learners an optional
+    /// second budget beside --total-steps (whichever ends first).
+    #[arg(long)]
+    pub episodes: Option<u32>,
+    /// [ql, ftql] Epsilon schedule: linear (epsilon -= epsilon0/M after each episode) or constant.
+    #[arg(long, value_enum)]
+    pub schedule: Option<Schedule>,
+    /// [ql, ftql] Initial Q values: zero (paper, default) or uniform in [-1, 1) (tutorial).
+    #[arg(long, value_enum)]
+    pub q_init: Option<QInit>,
+    /// Reward of the terminating step (Gymnasium: -1, default; the paper's text: 0.5).
+    #[arg(long)]
+    pub goal_reward: Option<f64>,
+    /// [ql, ftql] Discretisation: tutorial (19 x 15 rounding grid, default) or NxM uniform bins, e.g. 40x30.
+    #[arg(long)]
+    pub grid: Option<Grid>,
+    /// Window length w for A, B, C (1..=episodes). Default 10.
+    #[arg(long)]
+    pub window: Option<u32>,
+    /// Cosine of the dynamics: poly (the engines' shared polynomial, within 1e-12 of Gymnasium;
+    /// default of ql, ftql) or libm (Gymnasium-exact; default of the deep learners; scalar engine).
+    #[arg(long)]
+    pub cos: Option<CosKind>,
     /// [ftql] Gain k of the finite-time condition, k > 0. Default 1.
     #[arg(long, help_heading = "Algorithm 2 (--algo ftql)")]
     pub k: Option<f64>,
@@ -67,6 +71,70 @@ pub struct LearnerArgs {
     /// [ftql] Reference return after a correction: corrected (R_hat) or observed (R_t).
     #[arg(long, value_enum, help_heading = "Algorithm 2 (--algo ftql)")]
     pub reference: Option<Reference>,
+    /// [deep] Named settings; zoo (rl-baselines3-zoo's tuned MountainCar-v0 DQN) is the default and
+    /// the values shown below.
+    #[arg(long, value_enum, help_heading = DEEP)]
+    pub preset: Option<Preset>,
+    /// [deep] Hidden layer widths, comma-separated (1 to 8 layers, each 1..=4096). Zoo: 256,256.
+    #[arg(long, value_parser = net_arg, help_heading = DEEP)]
+    pub net: Option<Hidden>,
+    /// [deep] Adam learning rate, 0 < lr <= 1. Zoo: 0.004.
+    #[arg(long, help_heading = DEEP)]
+    pub lr: Option<f64>,
+    /// [deep] Adam epsilon, 0 < eps <= 1. Default 1e-8 (PyTorch's; SB3's DQN passes none).
+    #[arg(long, help_heading = DEEP)]
+    pub adam_eps: Option<f64>,
+    /// [deep] Transitions per gradient step (1..=65536, at most --buffer-size). Zoo: 128.
+    #[arg(long, help_heading = DEEP)]
+    pub batch_size: Option<usize>,
+    /// [deep] Replay buffer capacity (1..=100000000). Zoo: 10000.
+    #[arg(long, help_heading = DEEP)]
+    pub buffer_size: Option<usize>,
+    /// [deep] Environment steps of random actions before training (0..=total-steps). Zoo: 1000.
+    #[arg(long, help_heading = DEEP)]
+    pub learning_starts: Option<u64>,
+    /// [deep] Train every N environment steps (1..=1000000). Zoo: 16.
+    #[arg(long, help_heading = DEEP)]
+    pub train_freq: Option<u64>,
+    /// [deep] Gradient steps per training (0..=10000). Zoo: 8.
+    #[arg(long, help_heading = DEEP)]
+    pub gradient_steps: Option<u32>,
+    /// [deep] Hard target-network copy every N environment steps (1 or more). Zoo: 600.
+    #[arg(long, help_heading = DEEP)]
+    pub target_update_interval: Option<u64>,
+    /// [deep] Share of --total-steps over which epsilon falls linearly (0 < f <= 1). Zoo: 0.2.
+    #[arg(long, help_heading = DEEP)]
+    pub exploration_fraction: Option<f64>,
+    /// [deep] Epsilon at the start, 0..=1. Default 1.
+    #[arg(long, help_heading = DEEP)]
+    pub initial_eps: Option<f64>,
+    /// [deep] Epsilon after the decay, 0..=1. Zoo: 0.07.
+    #[arg(long, help_heading = DEEP)]
+    pub final_eps: Option<f64>,
+    /// [deep] Gradient clipping by global norm, > 0. Default 10.
+    #[arg(long, help_heading = DEEP)]
+    pub max_grad_norm: Option<f64>,
+    /// [deep] Environment-step budget (1..=10000000000). Zoo: 120000.
+    #[arg(long, help_heading = DEEP)]
+    pub total_steps: Option<u64>,
+    /// [deep] Greedy evaluation episodes after training (0..=1000000). Default 100.
+    #[arg(long, help_heading = DEEP)]
+    pub eval_episodes: Option<u32>,
+    /// [deep] Network input: none (the f32 observation, default) or unit (the box mapped to [-1, 1]).
+    #[arg(long, value_enum, help_heading = DEEP)]
+    pub obs_scale: Option<ObsScale>,
+}
+
+const DEEP: &str = "Deep learners (--algo dqn, double-dqn, dueling-dqn)";
+
+/// `--net 256,256` (a newtype: clap would read a bare `Vec` as a repeated flag).
+#[derive(Clone, Debug)]
+pub struct Hidden(pub Vec<usize>);
+
+fn net_arg(s: &str) -> Result<Hidden, String> {
+    ftql::learn::deep::parse_net(s)
+        .map(Hidden)
+        .map_err(|e| e.to_string())
 }
 
 impl LearnerArgs {
@@ -74,28 +142,45 @@ impl LearnerArgs {
     pub fn options(&self) -> Options {
         Options {
             algo: Some(self.algo),
-            alpha: Some(self.alpha),
-            gamma: Some(self.gamma),
-            epsilon: Some(self.epsilon),
-            episodes: Some(self.episodes),
-            schedule: Some(self.schedule),
-            q_init: Some(self.q_init),
-            goal_reward: Some(self.goal_reward),
-            grid: Some(self.grid),
-            window: Some(self.window),
-            cos: Some(self.cos),
+            alpha: self.alpha,
+            gamma: self.gamma,
+            epsilon: self.epsilon,
+            episodes: self.episodes,
+            schedule: self.schedule,
+            q_init: self.q_init,
+            goal_reward: self.goal_reward,
+            grid: self.grid,
+            window: self.window,
+            cos: self.cos,
             k: self.k,
             r: self.r,
             r_star: self.r_star,
             eta: self.eta,
             target: self.target,
             reference: self.reference,
+            preset: self.preset,
+            net: self.net.as_ref().map(|h| h.0.clone()),
+            lr: self.lr,
+            adam_eps: self.adam_eps,
+            batch_size: self.batch_size,
+            buffer_size: self.buffer_size,
+            learning_starts: self.learning_starts,
+            train_freq: self.train_freq,
+            gradient_steps: self.gradient_steps,
+            target_update_interval: self.target_update_interval,
+            exploration_fraction: self.exploration_fraction,
+            initial_eps: self.initial_eps,
+            final_eps: self.final_eps,
+            max_grad_norm: self.max_grad_norm,
+            total_steps: self.total_steps,
+            eval_episodes: self.eval_episodes,
+            obs_scale: self.obs_scale,
         }
     }
 
-    /// The validated learner configuration these flags describe.
-    pub fn config(&self) -> anyhow::Result<LearnerConfig> {
-        Ok(self.options().to_config()?)
+    /// The validated learner these flags describe.
+    pub fn learner(&self) -> anyhow::Result<Learner> {
+        Ok(self.options().to_learner()?)
     }
 }
 
@@ -146,10 +231,10 @@ impl ExecArgs {
 pub const MAX_SEEDS: u64 = 100_000_000;
 
 pub fn run(a: RunArgs) -> anyhow::Result<()> {
-    let cfg = a.learner.config()?;
-    match a.seeds {
-        None => run_one(&a, &cfg),
-        Some(n) => run_many(&a, &cfg, n),
+    match (a.learner.learner()?, a.seeds) {
+        (Learner::Tabular(cfg), None) => run_one(&a, &cfg),
+        (Learner::Tabular(cfg), Some(n)) => run_many(&a, &cfg, n),
+        (Learner::Deep(cfg), seeds) => super::deep::run_deep(&a, &cfg, seeds),
     }
 }
 
@@ -174,22 +259,24 @@ fn run_one(a: &RunArgs, cfg: &LearnerConfig) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn run_many(a: &RunArgs, cfg: &LearnerConfig, n: u64) -> anyhow::Result<()> {
+/// Seeds `S..S+n` of `--seed S --seeds n`, checked.
+pub fn seed_range(seed: u64, n: u64) -> anyhow::Result<Vec<u64>> {
     if !(1..=MAX_SEEDS).contains(&n) {
         return Err(usage(format!(
             "invalid value {n} for --seeds: allowed range is 1..=100000000"
         )));
     }
-    let Some(last) = a.seed.checked_add(n - 1) else {
-        return Err(usage(format!(
-            "--seed {} + --seeds {n} overflows u64",
-            a.seed
-        )));
+    let Some(last) = seed.checked_add(n - 1) else {
+        return Err(usage(format!("--seed {seed} + --seeds {n} overflows u64")));
     };
+    Ok((seed..=last).collect())
+}
+
+fn run_many(a: &RunArgs, cfg: &LearnerConfig, n: u64) -> anyhow::Result<()> {
+    let seeds = seed_range(a.seed, n)?;
     let plan = a.exec.plan(Engine::Batch);
     parallel::check_plan(cfg, &plan)?;
     let mut out = a.out.as_deref().map(AtomicFile::create).transpose()?;
-    let seeds: Vec<u64> = (a.seed..=last).collect();
     let start = Instant::now();
     let rows = parallel::run_seeds(cfg, &seeds, &plan)?;
     let wall = start.elapsed().as_secs_f64();
@@ -202,7 +289,7 @@ fn run_many(a: &RunArgs, cfg: &LearnerConfig, n: u64) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn write_csv<T: serde::Serialize>(
+pub fn write_csv<T: serde::Serialize>(
     file: &mut AtomicFile,
     path: &std::path::Path,
     rows: &[T],
@@ -218,7 +305,7 @@ fn write_csv<T: serde::Serialize>(
     Ok(())
 }
 
-fn median(mut v: Vec<f64>) -> Option<f64> {
+pub fn median(mut v: Vec<f64>) -> Option<f64> {
     if v.is_empty() {
         return None;
     }

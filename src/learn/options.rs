@@ -13,6 +13,7 @@
 //! assert_eq!(cfg.finite_time.unwrap().eta, cfg.alpha); // eta defaults to alpha
 //! ```
 
+use super::deep::{DeepConfig, ObsScale};
 use super::{FiniteTime, LearnerConfig, QInit, Reference, Schedule, Target};
 use crate::env::CosKind;
 use crate::error::ConfigError;
@@ -23,14 +24,44 @@ use serde::{Deserialize, Serialize};
 #[derive(
     Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
 )]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "kebab-case")]
 pub enum Algo {
     /// Algorithm 1: tabular Q-learning.
     #[default]
     Ql,
     /// Algorithm 2: finite-time Q-learning.
     Ftql,
+    /// DQN (Mnih et al. 2015), Stable-Baselines3's semantics.
+    Dqn,
+    /// Double DQN (van Hasselt et al. 2016).
+    DoubleDqn,
+    /// Dueling DQN (Wang et al. 2016).
+    DuelingDqn,
 }
+
+impl Algo {
+    pub fn is_deep(self) -> bool {
+        matches!(self, Algo::Dqn | Algo::DoubleDqn | Algo::DuelingDqn)
+    }
+}
+
+/// Named settings of the deep learners.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Preset {
+    /// rl-baselines3-zoo's tuned MountainCar-v0 DQN (the default of the deep learners).
+    Zoo,
+}
+
+/// A validated learner of either family.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Learner {
+    Tabular(LearnerConfig),
+    Deep(DeepConfig),
+}
+
+const TABULAR_ALGOS: &str = "ql or ftql";
+const DEEP_ALGOS: &str = "dqn, double-dqn or dueling-dqn";
 
 /// Every learner option, each optional (absent = inherit, then the paper's default).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -53,6 +84,24 @@ pub struct Options {
     pub eta: Option<f64>,
     pub target: Option<Target>,
     pub reference: Option<Reference>,
+    // Deep learners (SPEC-DEEP D2-D4, D7), SB3's names.
+    pub preset: Option<Preset>,
+    pub net: Option<Vec<usize>>,
+    pub lr: Option<f64>,
+    pub adam_eps: Option<f64>,
+    pub batch_size: Option<usize>,
+    pub buffer_size: Option<usize>,
+    pub learning_starts: Option<u64>,
+    pub train_freq: Option<u64>,
+    pub gradient_steps: Option<u32>,
+    pub target_update_interval: Option<u64>,
+    pub exploration_fraction: Option<f64>,
+    pub initial_eps: Option<f64>,
+    pub final_eps: Option<f64>,
+    pub max_grad_norm: Option<f64>,
+    pub total_steps: Option<u64>,
+    pub eval_episodes: Option<u32>,
+    pub obs_scale: Option<ObsScale>,
 }
 
 macro_rules! layer {
@@ -83,8 +132,128 @@ impl Options {
             r_star,
             eta,
             target,
-            reference
+            reference,
+            preset,
+            net,
+            lr,
+            adam_eps,
+            batch_size,
+            buffer_size,
+            learning_starts,
+            train_freq,
+            gradient_steps,
+            target_update_interval,
+            exploration_fraction,
+            initial_eps,
+            final_eps,
+            max_grad_norm,
+            total_steps,
+            eval_episodes,
+            obs_scale
         )
+    }
+
+    /// The tabular-only keys that are set.
+    fn tabular_keys(&self) -> Vec<&'static str> {
+        let mut v = self.finite_time_keys();
+        for (name, set) in [
+            ("alpha", self.alpha.is_some()),
+            ("epsilon", self.epsilon.is_some()),
+            ("schedule", self.schedule.is_some()),
+            ("q-init", self.q_init.is_some()),
+            ("grid", self.grid.is_some()),
+        ] {
+            if set {
+                v.push(name);
+            }
+        }
+        v
+    }
+
+    /// The deep-only keys that are set.
+    fn deep_keys(&self) -> Vec<&'static str> {
+        let mut v = Vec::new();
+        for (name, set) in [
+            ("preset", self.preset.is_some()),
+            ("net", self.net.is_some()),
+            ("lr", self.lr.is_some()),
+            ("adam-eps", self.adam_eps.is_some()),
+            ("batch-size", self.batch_size.is_some()),
+            ("buffer-size", self.buffer_size.is_some()),
+            ("learning-starts", self.learning_starts.is_some()),
+            ("train-freq", self.train_freq.is_some()),
+            ("gradient-steps", self.gradient_steps.is_some()),
+            (
+                "target-update-interval",
+                self.target_update_interval.is_some(),
+            ),
+            ("exploration-fraction", self.exploration_fraction.is_some()),
+            ("initial-eps", self.initial_eps.is_some()),
+            ("final-eps", self.final_eps.is_some()),
+            ("max-grad-norm", self.max_grad_norm.is_some()),
+            ("total-steps", self.total_steps.is_some()),
+            ("eval-episodes", self.eval_episodes.is_some()),
+            ("obs-scale", self.obs_scale.is_some()),
+        ] {
+            if set {
+                v.push(name);
+            }
+        }
+        v
+    }
+
+    /// The validated learner, tabular or deep, with each family's defaults for every key not set:
+    /// the paper's for `ql`/`ftql`, the zoo preset's for the deep learners. A key of the other
+    /// family is refused by name.
+    pub fn to_learner(&self) -> Result<Learner, ConfigError> {
+        let algo = self.algo.unwrap_or_default();
+        if !algo.is_deep() {
+            if let Some(k) = self.deep_keys().first() {
+                return Err(ConfigError::OnlyFor {
+                    name: k,
+                    algos: DEEP_ALGOS,
+                });
+            }
+            return self.to_config().map(Learner::Tabular);
+        }
+        if let Some(k) = self.tabular_keys().first() {
+            return Err(ConfigError::OnlyFor {
+                name: k,
+                algos: TABULAR_ALGOS,
+            });
+        }
+        let z = match self.preset.unwrap_or(Preset::Zoo) {
+            Preset::Zoo => DeepConfig::zoo(),
+        };
+        let cfg = DeepConfig {
+            double: algo == Algo::DoubleDqn,
+            dueling: algo == Algo::DuelingDqn,
+            net: self.net.clone().unwrap_or(z.net),
+            lr: self.lr.unwrap_or(z.lr),
+            adam_eps: self.adam_eps.unwrap_or(z.adam_eps),
+            batch_size: self.batch_size.unwrap_or(z.batch_size),
+            buffer_size: self.buffer_size.unwrap_or(z.buffer_size),
+            learning_starts: self.learning_starts.unwrap_or(z.learning_starts),
+            train_freq: self.train_freq.unwrap_or(z.train_freq),
+            gradient_steps: self.gradient_steps.unwrap_or(z.gradient_steps),
+            target_update_interval: self
+                .target_update_interval
+                .unwrap_or(z.target_update_interval),
+            exploration_fraction: self.exploration_fraction.unwrap_or(z.exploration_fraction),
+            initial_eps: self.initial_eps.unwrap_or(z.initial_eps),
+            final_eps: self.final_eps.unwrap_or(z.final_eps),
+            gamma: self.gamma.unwrap_or(z.gamma),
+            max_grad_norm: self.max_grad_norm.unwrap_or(z.max_grad_norm),
+            total_steps: self.total_steps.unwrap_or(z.total_steps),
+            episodes: self.episodes.or(z.episodes),
+            eval_episodes: self.eval_episodes.unwrap_or(z.eval_episodes),
+            obs_scale: self.obs_scale.unwrap_or(z.obs_scale),
+            goal_reward: self.goal_reward.unwrap_or(z.goal_reward),
+            window: self.window.unwrap_or(z.window),
+            cos: self.cos.unwrap_or(z.cos),
+        };
+        cfg.validate()?;
+        Ok(Learner::Deep(cfg))
     }
 
     /// The finite-time keys that are set (they need `algo = ftql`).
@@ -105,18 +274,32 @@ impl Options {
         v
     }
 
-    /// The validated configuration, with the paper's defaults for every key not set.
+    /// The validated tabular configuration, with the paper's defaults for every key not set.
+    /// Deep algorithms and keys are refused here: see [`Options::to_learner`].
     pub fn to_config(&self) -> Result<LearnerConfig, ConfigError> {
         let d = LearnerConfig::default();
         let alpha = self.alpha.unwrap_or(d.alpha);
+        if let Some(k) = self.deep_keys().first() {
+            return Err(ConfigError::OnlyFor {
+                name: k,
+                algos: DEEP_ALGOS,
+            });
+        }
         let finite_time = match self.algo.unwrap_or_default() {
+            a if a.is_deep() => {
+                return Err(ConfigError::Invalid {
+                    name: "algo",
+                    value: format!("{a:?}").to_lowercase(),
+                    reason: "this command runs the tabular learners (ql, ftql) only".into(),
+                });
+            }
             Algo::Ql => {
                 if let Some(k) = self.finite_time_keys().first() {
                     return Err(ConfigError::OnlyForFtql { name: k });
                 }
                 None
             }
-            Algo::Ftql => {
+            _ => {
                 let p = FiniteTime::paper(1.0);
                 Some(FiniteTime {
                     k: self.k.unwrap_or(p.k),

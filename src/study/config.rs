@@ -185,6 +185,12 @@ fn key_error(file: &str, variant: &str, e: ConfigError) -> Error {
                 name.replace('-', "_")
             )
         }
+        ConfigError::OnlyFor { name, algos } => {
+            format!(
+                "key `{}` applies only to algo = {algos}",
+                name.replace('-', "_")
+            )
+        }
     };
     bad(file, format!("variant '{variant}': {msg}"))
 }

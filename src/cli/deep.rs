@@ -1,0 +1,189 @@
+//! `ftql run --algo dqn|double-dqn|dueling-dqn`: one deep learner (per-episode CSV) or many seeds
+//! (one row per seed), with a progress bar in env steps/s and ETA when stderr is a terminal.
+
+use super::run::{RunArgs, median, seed_range, write_csv};
+use super::usage;
+use ftql::engine::deep::{DeepSummary, run_seeds_map};
+use ftql::learn::deep::{DeepConfig, format_net};
+use ftql::metrics::cell;
+use ftql::report::atomic::AtomicFile;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
+use std::time::Instant;
+
+/// Every hyper-parameter on one line (CleanRL: log what ran).
+pub fn describe(c: &DeepConfig) -> String {
+    format!(
+        "algo={} net={} lr={} batch-size={} buffer-size={} learning-starts={} train-freq={} gradient-steps={} \
+         target-update-interval={} exploration-fraction={} initial-eps={} final-eps={} gamma={} max-grad-norm={} \
+         adam-eps={} total-steps={} episodes={} eval-episodes={} obs-scale={:?} goal-reward={} window={} cos={}",
+        c.algo_name(),
+        format_net(&c.net),
+        c.lr,
+        c.batch_size,
+        c.buffer_size,
+        c.learning_starts,
+        c.train_freq,
+        c.gradient_steps,
+        c.target_update_interval,
+        c.exploration_fraction,
+        c.initial_eps,
+        c.final_eps,
+        c.gamma,
+        c.max_grad_norm,
+        c.adam_eps,
+        c.total_steps,
+        c.episodes.map(|e| e.to_string()).unwrap_or_else(|| "-".into()),
+        c.eval_episodes,
+        c.obs_scale,
+        c.goal_reward,
+        c.window,
+        c.cos
+    )
+    .to_lowercase()
+}
+
+fn bar(total_steps: u64) -> ProgressBar {
+    let bar = if std::io::stderr().is_terminal() {
+        ProgressBar::with_draw_target(Some(total_steps), ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{bar:40} {human_pos}/{human_len} env steps  {per_sec}  {elapsed_precise} ETA {eta}",
+        )
+        .expect("valid template"),
+    );
+    bar
+}
+
+pub fn run_deep(a: &RunArgs, cfg: &DeepConfig, seeds: Option<u64>) -> anyhow::Result<()> {
+    if a.exec.engine.is_some() {
+        return Err(usage(
+            "--engine applies only to --algo ql or ftql: deep learners run one seed per thread",
+        ));
+    }
+    let seed_list = match seeds {
+        None => vec![a.seed],
+        Some(n) => seed_range(a.seed, n)?,
+    };
+    let mut out = a.out.as_deref().map(AtomicFile::create).transpose()?;
+    let pb = bar(cfg.total_steps * seed_list.len() as u64);
+    let start = Instant::now();
+    let keep_episodes = seeds.is_none();
+    let runs = run_seeds_map(cfg, &seed_list, a.exec.threads, &|n| pb.inc(n), &|o| {
+        let episodes = if keep_episodes {
+            o.episodes.clone()
+        } else {
+            Vec::new()
+        };
+        (DeepSummary::from_output(&o), episodes)
+    })?;
+    pb.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+    let rows: Vec<DeepSummary> = runs.iter().map(|r| r.0.clone()).collect();
+    print!("{}", summary(cfg, &rows, wall, seeds.is_some()));
+    if let (Some(file), Some(path)) = (out.as_mut(), a.out.as_ref()) {
+        if seeds.is_some() {
+            write_csv(file, path, &rows)?;
+            out.take().unwrap().commit()?;
+            println!("wrote {} seed rows to {}", rows.len(), path.display());
+        } else {
+            write_csv(file, path, &runs[0].1)?;
+            out.take().unwrap().commit()?;
+            println!(
+                "wrote {} episode rows to {}",
+                runs[0].1.len(),
+                path.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+fn summary(cfg: &DeepConfig, rows: &[DeepSummary], wall: f64, many: bool) -> String {
+    let steps: u64 = rows.iter().map(|r| r.total_steps).sum();
+    let grads: u64 = rows.iter().map(|r| r.gradient_steps).sum();
+    let never = || "never".to_string();
+    let mut s = if many {
+        format!(
+            "ftql run seeds={}..={} {}\n",
+            rows[0].seed,
+            rows[rows.len() - 1].seed,
+            describe(cfg)
+        )
+    } else {
+        format!("ftql run seed={} {}\n", rows[0].seed, describe(cfg))
+    };
+    if many {
+        let n = rows.len();
+        let succ: Vec<f64> = rows
+            .iter()
+            .filter_map(|r| r.first_success_episode.map(f64::from))
+            .collect();
+        let med = |v: Vec<f64>| median(v).map(|m| format!("{m}")).unwrap_or_else(never);
+        s.push_str(&format!(
+            "  learners reaching the top in training {} of {n} ({:.1}%)\n",
+            succ.len(),
+            100.0 * succ.len() as f64 / n as f64
+        ));
+        s.push_str(&format!(
+            "  median first success episode          {}\n",
+            med(succ)
+        ));
+        let ev = |f: fn(&DeepSummary) -> Option<f64>| rows.iter().filter_map(f).collect::<Vec<_>>();
+        s.push_str(&format!(
+            "  median greedy eval return             {}\n",
+            med(ev(|r| r.eval_mean_return))
+        ));
+        s.push_str(&format!(
+            "  median greedy eval success rate       {}\n",
+            med(ev(|r| r.eval_success_rate))
+        ));
+    } else {
+        let r = &rows[0];
+        let or_never = |s: String| if s.is_empty() { never() } else { s };
+        s.push_str(&format!(
+            "  A (first successful window)       {}\n",
+            or_never(cell(&r.a))
+        ));
+        s.push_str(&format!(
+            "  B (3 successful windows in a row) {}\n",
+            or_never(cell(&r.b))
+        ));
+        s.push_str(&format!(
+            "  C (successful windows after B)    {}\n",
+            or_never(cell(&r.c))
+        ));
+        let first = match (
+            r.first_success_episode,
+            r.steps_to_first_success,
+            r.wall_ns_to_first_success,
+        ) {
+            (Some(e), Some(st), Some(ns)) => {
+                format!("episode {e}, after {st} steps, {:.3} s", ns as f64 * 1e-9)
+            }
+            _ => never(),
+        };
+        s.push_str(&format!("  first success                     {first}\n"));
+        s.push_str(&format!(
+            "  training episodes                 {}\n",
+            r.episodes
+        ));
+        match (r.eval_mean_return, r.eval_success_rate) {
+            (Some(m), Some(sr)) => s.push_str(&format!(
+                "  greedy evaluation ({} episodes)  mean return {m:.2}, success rate {:.1}%\n",
+                cfg.eval_episodes,
+                100.0 * sr
+            )),
+            _ => s.push_str("  greedy evaluation                 none (--eval-episodes 0)\n"),
+        }
+    }
+    s.push_str(&format!(
+        "  run                               {steps} env steps, {grads} gradient steps in {wall:.2} s: {:.0} env steps/s, {:.0} gradient steps/s\n",
+        steps as f64 / wall,
+        grads as f64 / wall
+    ));
+    s
+}
