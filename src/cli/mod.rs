@@ -31,7 +31,7 @@ pub enum Command {
     /// Train a learner (Algorithm 1 or 2, or a deep learner: DQN, Double, Dueling) and print A, B, C,
     /// time to first success and, for deep learners, the greedy evaluation.
     #[command(allow_negative_numbers = true)]
-    Run(run::RunArgs),
+    Run(Box<run::RunArgs>),
     /// Step Mountain Car through a list of actions and print every state as CSV.
     #[command(allow_negative_numbers = true)]
     Replay(replay::ReplayArgs),
@@ -50,7 +50,7 @@ pub enum Command {
 
 pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Run(a) => run::run(a),
+        Command::Run(a) => run::run(*a),
         Command::Replay(a) => replay::replay(a),
         Command::Bound(a) => bound::bound(a),
         Command::Bench(a) => bench::bench(a),
