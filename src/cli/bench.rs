@@ -5,9 +5,10 @@ use ftql::simd::Width;
 
 #[derive(Debug, Args)]
 pub struct BenchArgs {
-    /// Interleaved repetitions of every workload (1..=100); medians are reported.
-    #[arg(long, default_value_t = 5)]
-    reps: usize,
+    /// Interleaved repetitions of every workload (1..=100); medians are reported. Default 5 (3 with
+    /// --deep).
+    #[arg(long)]
+    reps: Option<usize>,
     /// Threads for the "all cores" column (1..=1024). Default: every core.
     #[arg(long)]
     threads: Option<usize>,
@@ -17,16 +18,21 @@ pub struct BenchArgs {
     /// Print one JSON object instead of the table.
     #[arg(long)]
     json: bool,
+    /// Measure the deep learners instead: the f32 FMA peak, the DQN training step at the zoo's
+    /// sizes (steps/s, GFLOP/s, share of peak) and zoo runs in env steps/s, 1 thread and all cores
+    /// (about 40 s per repetition; default 3 repetitions unless --reps is given).
+    #[arg(long)]
+    deep: bool,
     /// Tiny workloads (seconds become milliseconds; numbers are not meaningful). For smoke tests.
     #[arg(long, hide = true)]
     quick: bool,
 }
 
 pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
-    if !(1..=100).contains(&a.reps) {
+    let reps = a.reps.unwrap_or(if a.deep { 3 } else { 5 });
+    if !(1..=100).contains(&reps) {
         return Err(usage(format!(
-            "invalid value {} for --reps: allowed range is 1..=100",
-            a.reps
+            "invalid value {reps} for --reps: allowed range is 1..=100"
         )));
     }
     let threads = match a.threads {
@@ -40,14 +46,31 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
             .map(|n| n.get())
             .unwrap_or(1),
     };
+    if a.deep {
+        let sizes = if a.quick {
+            bench::deep::DeepSizes::QUICK
+        } else {
+            bench::deep::DeepSizes::FULL
+        };
+        if !a.json {
+            eprintln!("measuring the FMA peak, the training step and zoo runs x {reps} reps ...");
+        }
+        let report = bench::deep::run(sizes, reps, threads)?;
+        if a.json {
+            println!("{}", serde_json::to_string_pretty(&report)?);
+        } else {
+            print!("{}", report.render());
+        }
+        return Ok(());
+    }
     let sizes = if a.quick { Sizes::QUICK } else { Sizes::FULL };
     if !a.json {
         eprintln!(
             "measuring 4 workloads x 2 thread counts x {} reps ...",
-            a.reps
+            reps
         );
     }
-    let report = bench::run(sizes, a.reps, threads, a.width)?;
+    let report = bench::run(sizes, reps, threads, a.width)?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {

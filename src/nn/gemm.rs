@@ -6,7 +6,8 @@
 //! * `C` is `m x n`, row-major with leading dimension `ldc`.
 //!
 //! **Fixed summation order.** Every `C[i, j]` is `fma(A[i, k-1], B[k-1, j], ... fma(A[i, 0],
-//! B[0, j], c0))` with `c0 = C[i, j]` (accumulate) or `0`, in that order and no other, whatever the
+//! B[0, j], c0))` with `c0` = 0, the old `C[i, j]` or `bias[j]` ([`Start`]), then optionally
+//! ReLU'd (`x > 0 ? x : 0`), in that order and no other, whatever the
 //! tiling, the lane width or the CPU path. So results do not depend on the shape of the call, the
 //! AVX-512 path and the portable path ([`f32::mul_add`], a correctly rounded fused multiply-add
 //! on every CPU) give the same bits, and a seed's numbers never depend on what runs beside it.
@@ -17,12 +18,23 @@
 //! 24 zmm registers, broadcasts `A` and streams rows of `B`: 24 FMAs per 4 vector loads. The
 //! measurement against PyTorch and candle that justifies it is in `results/dqn/throughput.md`.
 
+/// What each `C[i, j]` starts from before the multiply-adds.
+#[derive(Clone, Copy, Debug)]
+pub enum Start<'a> {
+    /// 0.
+    Zero,
+    /// The value in `C` (accumulate).
+    C,
+    /// `bias[j]` (a linear layer's bias, without a separate pass over `C`).
+    Bias(&'a [f32]),
+}
+
 /// Rows of the register tile.
 const MR: usize = 6;
 /// Vectors of 16 lanes per tile row (64 columns).
 const NV: usize = 4;
 
-/// `C[m x n] = (accumulate ? C : 0) + A[m x k] · B[k x n]`; see the module docs for layouts.
+/// `C[m x n] = relu?(start + A[m x k] · B[k x n])`; see the module docs for layouts.
 #[allow(clippy::too_many_arguments)]
 pub fn gemm(
     m: usize,
@@ -35,7 +47,8 @@ pub fn gemm(
     ldb: usize,
     c: &mut [f32],
     ldc: usize,
-    accumulate: bool,
+    start: Start,
+    relu: bool,
 ) {
     if m == 0 || n == 0 {
         return;
@@ -43,14 +56,17 @@ pub fn gemm(
     assert!(a.len() > (m - 1) * rsa + k.saturating_sub(1) * csa || k == 0);
     assert!(k == 0 || b.len() >= (k - 1) * ldb + n);
     assert!(c.len() >= (m - 1) * ldc + n);
+    if let Start::Bias(bias) = start {
+        assert!(bias.len() >= n);
+    }
     #[cfg(all(target_arch = "x86_64", target_feature = "avx512f"))]
     {
         // SAFETY: the asserts above bound every index the kernel touches; the target feature is
         // enabled at compile time.
-        unsafe { avx512::gemm(m, n, k, a, rsa, csa, b, ldb, c, ldc, accumulate) }
+        unsafe { avx512::gemm(m, n, k, a, rsa, csa, b, ldb, c, ldc, start, relu) }
     }
     #[cfg(not(all(target_arch = "x86_64", target_feature = "avx512f")))]
-    portable(m, n, k, a, rsa, csa, b, ldb, c, ldc, accumulate)
+    portable(m, n, k, a, rsa, csa, b, ldb, c, ldc, start, relu)
 }
 
 /// The reference: the same order of fused multiply-adds, one element at a time.
@@ -66,13 +82,21 @@ pub fn portable(
     ldb: usize,
     c: &mut [f32],
     ldc: usize,
-    accumulate: bool,
+    start: Start,
+    relu: bool,
 ) {
     for i in 0..m {
         for j in 0..n {
-            let mut acc = if accumulate { c[i * ldc + j] } else { 0.0 };
+            let mut acc = match start {
+                Start::Zero => 0.0,
+                Start::C => c[i * ldc + j],
+                Start::Bias(bias) => bias[j],
+            };
             for p in 0..k {
                 acc = a[i * rsa + p * csa].mul_add(b[p * ldb + j], acc);
+            }
+            if relu && !(acc > 0.0) {
+                acc = 0.0;
             }
             c[i * ldc + j] = acc;
         }
@@ -81,7 +105,7 @@ pub fn portable(
 
 #[cfg(all(target_arch = "x86_64", target_feature = "avx512f"))]
 mod avx512 {
-    use super::{MR, NV};
+    use super::{MR, NV, Start};
     use std::arch::x86_64::*;
 
     #[allow(clippy::too_many_arguments)]
@@ -96,7 +120,8 @@ mod avx512 {
         ldb: usize,
         c: &mut [f32],
         ldc: usize,
-        accumulate: bool,
+        start: Start,
+        relu: bool,
     ) {
         let (ap, bp, cp) = (a.as_ptr(), b.as_ptr(), c.as_mut_ptr());
         // Column panels of 64 outside, row tiles inside: a panel of B (k x 64) stays in L1/L2 while
@@ -109,19 +134,48 @@ mod avx512 {
                 let rows = (m - i).min(MR);
                 unsafe {
                     let (a0, b0, c0) = (ap.add(i * rsa), bp.add(j), cp.add(i * ldc + j));
+                    let o = Out {
+                        start: match start {
+                            Start::Zero => Init::Zero,
+                            Start::C => Init::C,
+                            Start::Bias(bias) => Init::Bias(bias.as_ptr().add(j)),
+                        },
+                        relu,
+                    };
                     match rows {
-                        6 => tile::<6>(k, a0, rsa, csa, b0, ldb, c0, ldc, cols, accumulate),
-                        5 => tile::<5>(k, a0, rsa, csa, b0, ldb, c0, ldc, cols, accumulate),
-                        4 => tile::<4>(k, a0, rsa, csa, b0, ldb, c0, ldc, cols, accumulate),
-                        3 => tile::<3>(k, a0, rsa, csa, b0, ldb, c0, ldc, cols, accumulate),
-                        2 => tile::<2>(k, a0, rsa, csa, b0, ldb, c0, ldc, cols, accumulate),
-                        _ => tile::<1>(k, a0, rsa, csa, b0, ldb, c0, ldc, cols, accumulate),
+                        6 => tile::<6>(k, a0, rsa, csa, b0, ldb, c0, ldc, cols, o),
+                        5 => tile::<5>(k, a0, rsa, csa, b0, ldb, c0, ldc, cols, o),
+                        4 => tile::<4>(k, a0, rsa, csa, b0, ldb, c0, ldc, cols, o),
+                        3 => tile::<3>(k, a0, rsa, csa, b0, ldb, c0, ldc, cols, o),
+                        2 => tile::<2>(k, a0, rsa, csa, b0, ldb, c0, ldc, cols, o),
+                        _ => tile::<1>(k, a0, rsa, csa, b0, ldb, c0, ldc, cols, o),
                     }
                 }
                 i += rows;
             }
             j += cols;
         }
+    }
+
+    #[derive(Clone, Copy)]
+    enum Init {
+        Zero,
+        C,
+        /// The bias at the tile's first column.
+        Bias(*const f32),
+    }
+
+    /// The start and the epilogue of a tile.
+    #[derive(Clone, Copy)]
+    struct Out {
+        start: Init,
+        relu: bool,
+    }
+
+    /// `x > 0 ? x : 0` (MAXPS returns its second operand for NaN and for two zeros).
+    #[inline(always)]
+    unsafe fn relu(x: __m512) -> __m512 {
+        unsafe { _mm512_max_ps(x, _mm512_setzero_ps()) }
     }
 
     /// Masks of the four vectors of a tile `cols` wide (1..=64).
@@ -153,21 +207,23 @@ mod avx512 {
         c: *mut f32,
         ldc: usize,
         cols: usize,
-        accumulate: bool,
+        o: Out,
     ) {
         let mk = masks(cols);
         let nv = cols.div_ceil(16);
         unsafe {
             if nv == NV && cols == 16 * NV {
-                full::<R>(k, a, rsa, csa, b, ldb, c, ldc, accumulate);
+                full::<R>(k, a, rsa, csa, b, ldb, c, ldc, o);
                 return;
             }
             let mut acc = [[_mm512_setzero_ps(); NV]; R];
-            if accumulate {
-                for (r, row) in acc.iter_mut().enumerate() {
-                    for v in 0..nv {
-                        row[v] = _mm512_maskz_loadu_ps(mk[v], c.add(r * ldc + v * 16));
-                    }
+            for (r, row) in acc.iter_mut().enumerate() {
+                for v in 0..nv {
+                    row[v] = match o.start {
+                        Init::Zero => _mm512_setzero_ps(),
+                        Init::C => _mm512_maskz_loadu_ps(mk[v], c.add(r * ldc + v * 16)),
+                        Init::Bias(bias) => _mm512_maskz_loadu_ps(mk[v], bias.add(v * 16)),
+                    };
                 }
             }
             for p in 0..k {
@@ -185,7 +241,8 @@ mod avx512 {
             }
             for (r, row) in acc.iter().enumerate() {
                 for v in 0..nv {
-                    _mm512_mask_storeu_ps(c.add(r * ldc + v * 16), mk[v], row[v]);
+                    let x = if o.relu { relu(row[v]) } else { row[v] };
+                    _mm512_mask_storeu_ps(c.add(r * ldc + v * 16), mk[v], x);
                 }
             }
         }
@@ -203,15 +260,17 @@ mod avx512 {
         ldb: usize,
         c: *mut f32,
         ldc: usize,
-        accumulate: bool,
+        o: Out,
     ) {
         unsafe {
             let mut acc = [[_mm512_setzero_ps(); NV]; R];
-            if accumulate {
-                for (r, row) in acc.iter_mut().enumerate() {
-                    for (v, x) in row.iter_mut().enumerate() {
-                        *x = _mm512_loadu_ps(c.add(r * ldc + v * 16));
-                    }
+            for (r, row) in acc.iter_mut().enumerate() {
+                for (v, x) in row.iter_mut().enumerate() {
+                    *x = match o.start {
+                        Init::Zero => _mm512_setzero_ps(),
+                        Init::C => _mm512_loadu_ps(c.add(r * ldc + v * 16)),
+                        Init::Bias(bias) => _mm512_loadu_ps(bias.add(v * 16)),
+                    };
                 }
             }
             for p in 0..k {
@@ -232,7 +291,8 @@ mod avx512 {
             }
             for (r, row) in acc.iter().enumerate() {
                 for (v, x) in row.iter().enumerate() {
-                    _mm512_storeu_ps(c.add(r * ldc + v * 16), *x);
+                    let x = if o.relu { relu(*x) } else { *x };
+                    _mm512_storeu_ps(c.add(r * ldc + v * 16), x);
                 }
             }
         }
@@ -265,14 +325,42 @@ mod tests {
         ];
         for &(m, n, k) in &shapes {
             for transposed in [false, true] {
-                for accumulate in [false, true] {
+                for (start, relu) in [(0, false), (1, false), (2, false), (2, true), (0, true)] {
                     let a = rand_vec(&mut s, m * k.max(1));
+                    let bias = rand_vec(&mut s, n);
+                    let start = [Start::Zero, Start::C, Start::Bias(&bias)][start];
                     let (rsa, csa) = if transposed { (1, m) } else { (k.max(1), 1) };
                     let b = rand_vec(&mut s, k.max(1) * (n + 5));
                     let c0 = rand_vec(&mut s, m * (n + 2));
                     let (mut c1, mut c2) = (c0.clone(), c0.clone());
-                    gemm(m, n, k, &a, rsa, csa, &b, n + 5, &mut c1, n + 2, accumulate);
-                    portable(m, n, k, &a, rsa, csa, &b, n + 5, &mut c2, n + 2, accumulate);
+                    gemm(
+                        m,
+                        n,
+                        k,
+                        &a,
+                        rsa,
+                        csa,
+                        &b,
+                        n + 5,
+                        &mut c1,
+                        n + 2,
+                        start,
+                        relu,
+                    );
+                    portable(
+                        m,
+                        n,
+                        k,
+                        &a,
+                        rsa,
+                        csa,
+                        &b,
+                        n + 5,
+                        &mut c2,
+                        n + 2,
+                        start,
+                        relu,
+                    );
                     let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                     assert_eq!(bits(&c1), bits(&c2), "shape {m}x{n}x{k} t={transposed}");
                 }
@@ -285,13 +373,29 @@ mod tests {
         // [1 2; 3 4] . [5 6; 7 8] = [19 22; 43 50]
         let (a, b) = ([1.0f32, 2.0, 3.0, 4.0], [5.0f32, 6.0, 7.0, 8.0]);
         let mut c = [0.0f32; 4];
-        gemm(2, 2, 2, &a, 2, 1, &b, 2, &mut c, 2, false);
+        gemm(2, 2, 2, &a, 2, 1, &b, 2, &mut c, 2, Start::Zero, false);
         assert_eq!(c, [19.0, 22.0, 43.0, 50.0]);
         // A transposed through strides: A^T . B = [1 3; 2 4] . B = [26 30; 38 44]
-        gemm(2, 2, 2, &a, 1, 2, &b, 2, &mut c, 2, false);
+        gemm(2, 2, 2, &a, 1, 2, &b, 2, &mut c, 2, Start::Zero, false);
         assert_eq!(c, [26.0, 30.0, 38.0, 44.0]);
-        // accumulate adds onto C
-        gemm(2, 2, 2, &a, 1, 2, &b, 2, &mut c, 2, true);
+        // Start::C adds onto C
+        gemm(2, 2, 2, &a, 1, 2, &b, 2, &mut c, 2, Start::C, false);
         assert_eq!(c, [52.0, 60.0, 76.0, 88.0]);
+        // a bias start and the ReLU epilogue: [19-100 22+1; 43-100 50+1] -> [0 23; 0 51]
+        gemm(
+            2,
+            2,
+            2,
+            &a,
+            2,
+            1,
+            &b,
+            2,
+            &mut c,
+            2,
+            Start::Bias(&[-100.0, 1.0]),
+            true,
+        );
+        assert_eq!(c, [0.0, 23.0, 0.0, 51.0]);
     }
 }

@@ -16,7 +16,7 @@
 //! assert_eq!(q.len(), 4 * 3);
 //! ```
 
-use super::gemm::gemm;
+use super::gemm::{Start, gemm};
 use crate::rng::Stream;
 
 /// Where one linear layer lives in the flat parameter vector.
@@ -133,12 +133,8 @@ pub struct Net {
     pub params: Vec<f32>,
 }
 
-/// `y[b x out] = x[b x in] . W + bias`, the bias as the accumulation's start.
-fn linear_forward(l: &LinearSpec, p: &[f32], x: &[f32], batch: usize, y: &mut [f32]) {
-    let bias = &p[l.b..l.b + l.out];
-    for row in y[..batch * l.out].chunks_exact_mut(l.out) {
-        row.copy_from_slice(bias);
-    }
+/// `y[b x out] = relu?(x[b x in] . W + bias)`, the bias as the accumulation's start.
+fn linear_forward(l: &LinearSpec, p: &[f32], x: &[f32], batch: usize, y: &mut [f32], relu: bool) {
     gemm(
         batch,
         l.out,
@@ -150,15 +146,9 @@ fn linear_forward(l: &LinearSpec, p: &[f32], x: &[f32], batch: usize, y: &mut [f
         l.out,
         y,
         l.out,
-        true,
+        Start::Bias(&p[l.b..l.b + l.out]),
+        relu,
     );
-}
-
-fn relu(v: &mut [f32]) {
-    for x in v {
-        // `max` would keep -0.0 or NaN ambiguous; PyTorch's relu maps x <= 0 (and -0.0) to 0.
-        *x = if *x > 0.0 { *x } else { 0.0 };
-    }
 }
 
 /// Gradients of one linear layer from its input `x` and output gradient `dy`: the weight as
@@ -186,6 +176,7 @@ fn linear_backward(
         l.out,
         &mut g[l.w..l.w + l.inp * l.out],
         l.out,
+        Start::Zero,
         false,
     );
     let gb = &mut g[l.b..l.b + l.out];
@@ -197,8 +188,9 @@ fn linear_backward(
     }
     if let Some((dx, accumulate)) = dx {
         transpose(&p[l.w..l.w + l.inp * l.out], l.inp, l.out, wt);
+        let start = if accumulate { Start::C } else { Start::Zero };
         gemm(
-            batch, l.inp, l.out, dy, l.out, 1, wt, l.inp, dx, l.inp, accumulate,
+            batch, l.inp, l.out, dy, l.out, 1, wt, l.inp, dx, l.inp, start, false,
         );
     }
 }
@@ -339,14 +331,14 @@ pub fn forward_with<'w>(
         let (below, rest) = ws.acts.split_at_mut(li);
         let input = if li == 0 { x } else { &below[li - 1][..] };
         let y = &mut rest[0][..batch * l.out];
-        linear_forward(l, p, input, batch, y);
-        relu(y);
+        // ReLU (PyTorch's: x <= 0, -0.0 and NaN become 0) fused into the product's store.
+        linear_forward(l, p, input, batch, y, true);
     }
     let top = &ws.acts[nt - 1];
     let n = spec.outputs;
     if spec.dueling {
-        linear_forward(&spec.layers[nt], p, top, batch, &mut ws.value);
-        linear_forward(&spec.layers[nt + 1], p, top, batch, &mut ws.adv);
+        linear_forward(&spec.layers[nt], p, top, batch, &mut ws.value, false);
+        linear_forward(&spec.layers[nt + 1], p, top, batch, &mut ws.adv, false);
         for b in 0..batch {
             let a = &ws.adv[b * n..(b + 1) * n];
             let mut s = 0.0f32;
@@ -359,7 +351,7 @@ pub fn forward_with<'w>(
             }
         }
     } else {
-        linear_forward(&spec.layers[nt], p, top, batch, &mut ws.out);
+        linear_forward(&spec.layers[nt], p, top, batch, &mut ws.out, false);
     }
     &ws.out[..batch * n]
 }

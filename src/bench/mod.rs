@@ -8,6 +8,8 @@
 //! * **scalar learner** — [`scalar::run`](crate::engine::scalar::run), Algorithm 1, paper defaults;
 //! * **batch learner** — [`batch::run`](crate::engine::batch::run), the same learners in lanes.
 
+pub mod deep;
+
 use crate::engine::{batch, parallel, scalar};
 use crate::env::batch::BatchEnv;
 use crate::env::{Action, MountainCar, Params};

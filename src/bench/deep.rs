@@ -1,0 +1,232 @@
+//! The deep workloads of `ftql bench --deep`, measured in one run with the repetitions interleaved:
+//!
+//! * **FMA peak** — the core's f32 multiply-add peak ([`crate::nn::peak`]), the denominator;
+//! * **training step** — one DQN gradient step at the zoo's sizes (`2 -> 256 -> 256 -> 3`, batch
+//!   128): target forward, online forward and backward, clipping, Adam; as steps/s and as GFLOP/s
+//!   (each multiply-add of the three passes counted as 2 flops), and their share of the peak;
+//! * **zoo run** — a DQN run with the zoo's settings cut to a shorter step budget, in environment
+//!   steps/s: one seed on one thread, and one seed per thread on every core (the "many seeds"
+//!   workload), beside SB3's 627 env steps/s on one core of this machine type (issue 8).
+
+use super::Machine;
+use crate::learn::deep::replay::{Batch, Replay};
+use crate::learn::deep::{DeepConfig, dqn};
+use crate::nn::{Net, peak};
+use crate::rng::Stream;
+use crate::simd::Width;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::time::Instant;
+
+/// SB3's DQN with the zoo's MountainCar-v0 settings, env steps/s on one core (issue 8's measure).
+pub const SB3_ENV_STEPS_PER_SEC: f64 = 627.0;
+
+#[derive(Clone, Copy, Debug)]
+pub struct DeepSizes {
+    pub peak_iters: u64,
+    pub train_steps: usize,
+    pub zoo_total_steps: u64,
+    pub zoo_net: &'static [usize],
+}
+
+impl DeepSizes {
+    pub const FULL: DeepSizes = DeepSizes {
+        peak_iters: 40_000_000,
+        train_steps: 300,
+        zoo_total_steps: 20_000,
+        zoo_net: &[256, 256],
+    };
+    pub const QUICK: DeepSizes = DeepSizes {
+        peak_iters: 100_000,
+        train_steps: 3,
+        zoo_total_steps: 1_200,
+        zoo_net: &[16, 16],
+    };
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Samples {
+    pub median: f64,
+    pub samples: Vec<f64>,
+}
+
+impl Samples {
+    fn of(v: Vec<f64>) -> Self {
+        let mut s = v.clone();
+        s.sort_by(|a, b| a.total_cmp(b));
+        Samples {
+            median: s[s.len() / 2],
+            samples: v,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct DeepReport {
+    pub peak_gflops: Samples,
+    pub peak_isa: &'static str,
+    pub train_steps_per_sec: Samples,
+    pub train_gflops: Samples,
+    /// Multiply-adds of one gradient step.
+    pub train_macs: u64,
+    pub zoo_total_steps: u64,
+    pub zoo_env_steps_per_sec_1: Samples,
+    pub zoo_env_steps_per_sec_all: Samples,
+    pub threads_all: usize,
+    pub reps: usize,
+    pub machine: Machine,
+}
+
+/// Multiply-adds of one plain-DQN gradient step: target forward and online forward of the batch,
+/// then the weight gradients of every layer and the input gradients of every layer but the first.
+pub fn train_step_macs(cfg: &DeepConfig) -> u64 {
+    let spec = dqn::net_spec(cfg);
+    let b = cfg.batch_size as u64;
+    let all: u64 = spec.layers.iter().map(|l| (l.inp * l.out) as u64).sum();
+    let first = (spec.layers[0].inp * spec.layers[0].out) as u64;
+    b * (all + all + all + (all - first))
+}
+
+fn trainer_and_batch(cfg: &DeepConfig) -> (dqn::Trainer, Replay, Batch) {
+    let spec = dqn::net_spec(cfg);
+    let tr = dqn::Trainer::new(Net::init(&spec, &mut Stream::new(1)), cfg);
+    let mut s = Stream::new(2);
+    let mut replay = Replay::new(cfg.buffer_size);
+    for _ in 0..cfg.buffer_size {
+        let o = [s.uniform(-1.2, 0.6) as f32, s.uniform(-0.07, 0.07) as f32];
+        let n = [s.uniform(-1.2, 0.6) as f32, s.uniform(-0.07, 0.07) as f32];
+        replay.push(o, s.action(), -1.0, n, s.next_f64() < 0.01);
+    }
+    let batch = Batch::new(cfg.batch_size);
+    (tr, replay, batch)
+}
+
+pub fn run(sizes: DeepSizes, reps: usize, threads_all: usize) -> Result<DeepReport, crate::Error> {
+    let cfg = DeepConfig {
+        net: sizes.zoo_net.to_vec(),
+        total_steps: sizes.zoo_total_steps,
+        eval_episodes: 0,
+        ..DeepConfig::zoo()
+    };
+    cfg.validate()?;
+    let pool = |t: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build()
+            .map_err(|e| crate::Error::Input(format!("cannot start {t} threads: {e}")))
+    };
+    let (p1, pall) = (pool(1)?, pool(threads_all)?);
+    let (mut tr, replay, mut batch) = trainer_and_batch(&cfg);
+    let mut rs = Stream::new(3);
+    let macs = train_step_macs(&cfg);
+    let (mut pk, mut steps, mut gf, mut z1, mut zall) = (vec![], vec![], vec![], vec![], vec![]);
+    let mut isa = "";
+    for _ in 0..reps.max(1) {
+        let p = peak::fma_peak(sizes.peak_iters, 3);
+        isa = p.isa;
+        pk.push(p.gflops);
+        // SAFETY: as in dqn::run: FTZ/DAZ for this thread while the closure runs.
+        let secs = unsafe {
+            no_denormals::no_denormals(|| {
+                let t = Instant::now();
+                for _ in 0..sizes.train_steps {
+                    replay.sample(&mut rs, &mut batch);
+                    tr.step(&batch);
+                }
+                t.elapsed().as_secs_f64()
+            })
+        };
+        steps.push(sizes.train_steps as f64 / secs);
+        gf.push(2.0 * macs as f64 * sizes.train_steps as f64 / secs / 1e9);
+        let zoo = |threads: usize| -> f64 {
+            let t = Instant::now();
+            let total: u64 = (0..threads as u64)
+                .into_par_iter()
+                .map(|s| dqn::run(&cfg, s).total_steps)
+                .sum();
+            total as f64 / t.elapsed().as_secs_f64()
+        };
+        z1.push(p1.install(|| zoo(1)));
+        zall.push(pall.install(|| zoo(threads_all)));
+    }
+    Ok(DeepReport {
+        peak_gflops: Samples::of(pk),
+        peak_isa: isa,
+        train_steps_per_sec: Samples::of(steps),
+        train_gflops: Samples::of(gf),
+        train_macs: macs,
+        zoo_total_steps: sizes.zoo_total_steps,
+        zoo_env_steps_per_sec_1: Samples::of(z1),
+        zoo_env_steps_per_sec_all: Samples::of(zall),
+        threads_all,
+        reps,
+        machine: Machine::detect(Width::default()),
+    })
+}
+
+impl DeepReport {
+    pub fn render(&self) -> String {
+        let peak = self.peak_gflops.median;
+        let share = self.train_gflops.median / peak;
+        let (z1, za) = (
+            self.zoo_env_steps_per_sec_1.median,
+            self.zoo_env_steps_per_sec_all.median,
+        );
+        let per_core = za / self.threads_all as f64;
+        let t = |ok: bool| if ok { "met" } else { "NOT met" };
+        let mut s = format!(
+            "ftql bench --deep: medians of {} interleaved runs\nmachine: {}, {} cores, {}\n\n",
+            self.reps,
+            self.machine.cpu,
+            self.machine.cores,
+            self.machine.target_features.join(" ")
+        );
+        s.push_str(&format!(
+            "f32 FMA peak, 1 core ({})          {:>9.1} GFLOP/s\n",
+            self.peak_isa, peak
+        ));
+        s.push_str(&format!(
+            "training step (zoo sizes, batch 128)   {:>9.1} steps/s  {:>7.1} GFLOP/s  {:>5.1}% of peak  ({:.1} M multiply-adds a step)\n",
+            self.train_steps_per_sec.median,
+            self.train_gflops.median,
+            100.0 * share,
+            self.train_macs as f64 / 1e6
+        ));
+        s.push_str(&format!(
+            "zoo run ({} steps), 1 seed, 1 thread  {:>9.0} env steps/s  ({:.2}x SB3's {SB3_ENV_STEPS_PER_SEC})\n",
+            self.zoo_total_steps,
+            z1,
+            z1 / SB3_ENV_STEPS_PER_SEC
+        ));
+        s.push_str(&format!(
+            "zoo run, {} seeds on {} threads         {:>9.0} env steps/s  ({:.0} per core, {:.2}x one thread)\n",
+            self.threads_all,
+            self.threads_all,
+            za,
+            per_core,
+            za / z1
+        ));
+        s.push_str("targets (issue 8):\n");
+        s.push_str(&format!(
+            "  one seed, one thread >= 4x SB3            {:>6.2}x  {}\n",
+            z1 / SB3_ENV_STEPS_PER_SEC,
+            t(z1 >= 4.0 * SB3_ENV_STEPS_PER_SEC)
+        ));
+        s.push_str(&format!(
+            "  many seeds per core >= one seed's rate    {:>6.2}x  {}\n",
+            per_core / z1,
+            t(per_core >= z1)
+        ));
+        s.push_str(&format!(
+            "  training step >= 50% of the FMA peak      {:>6.1}%  {}\n",
+            100.0 * share,
+            t(share >= 0.5)
+        ));
+        s.push_str(&format!(
+            "  all cores >= 1.8x one                     {:>6.2}x  {}\n",
+            za / z1,
+            t(za / z1 >= 1.8)
+        ));
+        s
+    }
+}
