@@ -95,8 +95,9 @@ pub fn portable(
             for p in 0..k {
                 acc = a[i * rsa + p * csa].mul_add(b[p * ldb + j], acc);
             }
-            if relu && !(acc > 0.0) {
-                acc = 0.0;
+            if relu {
+                // `x > 0 ? x : 0`: NaN and -0.0 become 0, as PyTorch's relu and MAXPS do.
+                acc = if acc > 0.0 { acc } else { 0.0 };
             }
             c[i * ldc + j] = acc;
         }
