@@ -380,7 +380,7 @@ fn shipped_studies_parse_and_table3_matches() {
     assert_eq!(a.plot.len(), 8);
     // Every FTQL variant has a QL baseline with the same other settings.
     for i in 0..a.variants.len() {
-        if a.variants[i].cfg.finite_time.is_some() {
+        if a.variants[i].cfg.tabular().unwrap().finite_time.is_some() {
             let b = ftql::study::analysis::baseline_of(&a, i).expect("baseline");
             assert!(a.variants[b].name.ends_with("| QL"));
         }

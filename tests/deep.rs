@@ -321,3 +321,170 @@ fn cli_refuses_bad_deep_flags_by_name() {
         assert!(!out.exists(), "{flags:?} left a file");
     }
 }
+
+/// runs.csv without the wall-clock column.
+fn runs_without_wall(dir: &std::path::Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("runs.csv"))
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            f.iter()
+                .enumerate()
+                .filter(|(i, _)| *i != 7)
+                .map(|(_, v)| *v)
+                .collect::<Vec<_>>()
+                .join(",")
+        })
+        .collect()
+}
+
+/// A study file with a tabular and a deep variant: one report with both, the deep variant's
+/// greedy evaluation in runs.csv and the statistics; shards merged and a resumed folder equal to
+/// the uninterrupted run.
+#[test]
+fn a_study_holds_tabular_and_deep_variants_and_resumes_and_merges() {
+    use crate::common::{ftql, stderr};
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("mixed.toml");
+    std::fs::write(
+        &file,
+        r#"
+name = "mixed"
+seeds = 4
+[defaults]
+episodes = 300
+alpha = 0.2        # tabular only: skipped for the deep variant
+[[variant]]
+name = "QL"
+algo = "ql"
+[[variant]]
+name = "DQN"
+algo = "dqn"
+net = [8]
+total_steps = 1500
+learning_starts = 500
+eval_episodes = 2
+"#,
+    )
+    .unwrap();
+    let run = |out: &std::path::Path, extra: &[&str]| {
+        let mut a = vec![
+            "study",
+            "--config",
+            file.to_str().unwrap(),
+            "--chunk",
+            "2",
+            "--threads",
+            "2",
+        ];
+        a.extend_from_slice(&["--out", out.to_str().unwrap()]);
+        a.extend_from_slice(extra);
+        let o = ftql(&a);
+        assert!(o.status.success(), "{extra:?}: {}", stderr(&o));
+    };
+    let whole = dir.path().join("whole");
+    run(&whole, &[]);
+    let rows = runs_without_wall(&whole);
+    assert!(
+        rows[0].ends_with("eval_mean_return,eval_success_rate"),
+        "{}",
+        rows[0]
+    );
+    assert_eq!(rows.len(), 1 + 8);
+    assert!(
+        rows[1].starts_with("QL,") && rows[1].ends_with(",,"),
+        "{}",
+        rows[1]
+    );
+    assert!(
+        rows[5].starts_with("DQN,") && !rows[5].ends_with(","),
+        "{}",
+        rows[5]
+    );
+    let md = std::fs::read_to_string(whole.join("mixed.md")).unwrap();
+    assert!(md.contains("| DQN | eval_mean_return |"), "{md}");
+    let csv = std::fs::read_to_string(whole.join("mixed.csv")).unwrap();
+    assert!(csv.contains("DQN,eval_success_rate,median,"), "{csv}");
+
+    // Two shards, merged: the same runs.
+    let (s0, s1, merged) = (
+        dir.path().join("s0"),
+        dir.path().join("s1"),
+        dir.path().join("m"),
+    );
+    run(&s0, &["--shard", "0/2"]);
+    run(&s1, &["--shard", "1/2"]);
+    let o = ftql(&[
+        "merge",
+        s0.to_str().unwrap(),
+        s1.to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(runs_without_wall(&merged), rows);
+
+    // A deep chunk lost, then --resume: recomputed, the same runs.
+    let chunks: Vec<_> = std::fs::read_dir(whole.join("chunks"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            p.file_name()
+                .unwrap()
+                .to_str()
+                .unwrap()
+                .starts_with("v00001")
+        })
+        .collect();
+    assert_eq!(chunks.len(), 2);
+    std::fs::remove_file(&chunks[1]).unwrap();
+    run(&whole, &["--resume"]);
+    assert_eq!(runs_without_wall(&whole), rows);
+}
+
+/// Deep keys in study files are validated like the flags, by key name.
+#[test]
+fn study_files_refuse_bad_deep_keys_by_name() {
+    let bad = [
+        ("net = [256, 0]", "net"),
+        ("batch_size = 20000", "batch_size"),
+        ("lr = -1.0", "lr"),
+        ("alpha = 0.5", "alpha"),
+        ("obs_scale = \"huge\"", "obs_scale"),
+    ];
+    for (line, key) in bad {
+        let text =
+            format!("name = \"t\"\nseeds = 2\n[[variant]]\nname = \"d\"\nalgo = \"dqn\"\n{line}\n");
+        let e = ftql::study::config::parse("t.toml", &text)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(key), "{line}: {e}");
+    }
+    let e = ftql::study::config::parse(
+        "t.toml",
+        "name = \"t\"\nseeds = 2\n[[variant]]\nname = \"q\"\nalgo = \"ql\"\nlr = 0.1\n",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("lr") && e.contains("applies only"), "{e}");
+}
+
+/// Runs of a step budget end after different numbers of episodes; the learning curve covers the
+/// windows every run has (it used to index past the end of the shorter runs).
+#[test]
+fn learning_curves_of_runs_of_unequal_length() {
+    let r = ftql::study::VariantRuns {
+        runs: Vec::new(),
+        curves: vec![
+            vec![-200.0, -150.0, -120.0],
+            vec![-200.0, -100.0],
+            vec![-180.0, -160.0, -90.0, -90.0],
+        ],
+        evals: Vec::new(),
+    };
+    let q = ftql::report::plots::curve_quantiles(&r, 10);
+    assert_eq!(q.len(), 2);
+    assert_eq!(q[0], (10.0, -200.0, -200.0, -190.0));
+    assert_eq!(q[1].2, -150.0);
+}

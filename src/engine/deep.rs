@@ -12,7 +12,7 @@
 //! assert_eq!(one[0].params, many[2].params);
 //! ```
 
-use super::parallel::{MAX_THREADS, opt_display};
+use super::parallel::{MAX_THREADS, RunSummary, opt_display};
 use crate::error::{ConfigError, Error};
 use crate::learn::deep::DeepConfig;
 use crate::learn::deep::dqn::{self, DeepRunOutput};
@@ -43,6 +43,21 @@ pub struct DeepSummary {
 }
 
 impl DeepSummary {
+    /// The columns a tabular run has too (a study's statistics are over these).
+    pub fn run_summary(&self) -> RunSummary {
+        RunSummary {
+            seed: self.seed,
+            first_success_episode: self.first_success_episode,
+            a: self.a,
+            b: self.b,
+            c: self.c,
+            steps_to_first_success: self.steps_to_first_success,
+            wall_ns_to_first_success: self.wall_ns_to_first_success,
+            total_steps: self.total_steps,
+            ft_corrections: 0,
+        }
+    }
+
     pub fn from_output(o: &DeepRunOutput) -> Self {
         DeepSummary {
             seed: o.seed,

@@ -53,11 +53,56 @@ pub enum Preset {
     Zoo,
 }
 
-/// A validated learner of either family.
-#[derive(Clone, Debug, PartialEq)]
+/// A validated learner of either family. Serialised untagged, so a tabular learner's JSON (in
+/// `study.json` manifests and reports) is exactly the `LearnerConfig` it was before deep learners.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
 pub enum Learner {
     Tabular(LearnerConfig),
     Deep(DeepConfig),
+}
+
+impl Learner {
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        match self {
+            Learner::Tabular(c) => c.validate(),
+            Learner::Deep(c) => c.validate(),
+        }
+    }
+
+    /// Window length of the A/B/C metrics and of the learning curves.
+    pub fn window(&self) -> u32 {
+        match self {
+            Learner::Tabular(c) => c.window,
+            Learner::Deep(c) => c.window,
+        }
+    }
+
+    /// The episode budget, when the learner has one (a deep learner may run on steps alone).
+    pub fn episodes(&self) -> Option<u32> {
+        match self {
+            Learner::Tabular(c) => Some(c.episodes),
+            Learner::Deep(c) => c.episodes,
+        }
+    }
+
+    pub fn algo_name(&self) -> &'static str {
+        match self {
+            Learner::Tabular(c) => c.algo_name(),
+            Learner::Deep(c) => c.algo_name(),
+        }
+    }
+
+    pub fn tabular(&self) -> Option<&LearnerConfig> {
+        match self {
+            Learner::Tabular(c) => Some(c),
+            Learner::Deep(_) => None,
+        }
+    }
+
+    pub fn is_deep(&self) -> bool {
+        matches!(self, Learner::Deep(_))
+    }
 }
 
 const TABULAR_ALGOS: &str = "ql or ftql";
@@ -151,6 +196,50 @@ impl Options {
             eval_episodes,
             obs_scale
         )
+    }
+
+    /// These options with the keys of the other family cleared: a study's `[defaults]` are shared
+    /// by tabular and deep variants, so each takes only the keys that apply to it (the shared ones,
+    /// `gamma`, `episodes`, `goal_reward`, `window` and `cos`, apply to both).
+    pub fn for_family(&self, deep: bool) -> Options {
+        let o = self.clone();
+        if deep {
+            return Options {
+                alpha: None,
+                epsilon: None,
+                schedule: None,
+                q_init: None,
+                grid: None,
+                k: None,
+                r: None,
+                r_star: None,
+                eta: None,
+                target: None,
+                reference: None,
+                ..o
+            };
+        }
+        // Tabular: the shared and tabular keys, every deep key left unset.
+        Options {
+            algo: o.algo,
+            alpha: o.alpha,
+            gamma: o.gamma,
+            epsilon: o.epsilon,
+            episodes: o.episodes,
+            schedule: o.schedule,
+            q_init: o.q_init,
+            goal_reward: o.goal_reward,
+            grid: o.grid,
+            window: o.window,
+            cos: o.cos,
+            k: o.k,
+            r: o.r,
+            r_star: o.r_star,
+            eta: o.eta,
+            target: o.target,
+            reference: o.reference,
+            ..Options::default()
+        }
     }
 
     /// The tabular-only keys that are set.

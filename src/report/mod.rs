@@ -246,7 +246,7 @@ fn side_by_side(s: &mut String, stats: &[VariantStats]) {
         pct(Some(v.metric("A").summary.share_never))
     });
     row(s, "speed increase, paper's formula on median A", &|v| {
-        if v.baseline.is_none() && v.cfg.finite_time.is_none() {
+        if v.baseline.is_none() && v.cfg.tabular().is_some_and(|c| c.finite_time.is_none()) {
             "100% (baseline)".into()
         } else {
             pct(v.speed_increase_medians)
@@ -413,7 +413,9 @@ pub fn runs_csv(study: &Study, results: &[VariantRuns]) -> Result<Vec<u8>, Error
         path: "runs.csv".into(),
         source,
     };
-    w.write_record([
+    // Studies with deep variants get their greedy evaluation too (empty for tabular runs).
+    let deep = study.variants.iter().any(|v| v.cfg.is_deep());
+    let mut header = vec![
         "variant",
         "seed",
         "first_success_episode",
@@ -424,12 +426,15 @@ pub fn runs_csv(study: &Study, results: &[VariantRuns]) -> Result<Vec<u8>, Error
         "wall_ns_to_first_success",
         "total_steps",
         "ft_corrections",
-    ])
-    .map_err(csv_err)?;
+    ];
+    if deep {
+        header.extend(["eval_mean_return", "eval_success_rate"]);
+    }
+    w.write_record(&header).map_err(csv_err)?;
     let opt = |x: Option<String>| x.unwrap_or_default();
     for (v, r) in study.variants.iter().zip(results) {
-        for run in &r.runs {
-            w.write_record([
+        for (k, run) in r.runs.iter().enumerate() {
+            let mut rec = vec![
                 v.name.clone(),
                 run.seed.to_string(),
                 opt(run.first_success_episode.map(|x| x.to_string())),
@@ -440,8 +445,13 @@ pub fn runs_csv(study: &Study, results: &[VariantRuns]) -> Result<Vec<u8>, Error
                 opt(run.wall_ns_to_first_success.map(|x| x.to_string())),
                 run.total_steps.to_string(),
                 run.ft_corrections.to_string(),
-            ])
-            .map_err(csv_err)?;
+            ];
+            if deep {
+                let e = r.evals.get(k).copied().flatten();
+                rec.push(opt(e.map(|e| e.mean_return.to_string())));
+                rec.push(opt(e.map(|e| e.success_rate.to_string())));
+            }
+            w.write_record(&rec).map_err(csv_err)?;
         }
     }
     w.into_inner()

@@ -94,8 +94,11 @@ fn legend<'a, DB: DrawingBackend + 'a>(
 }
 
 /// (episode, q25, median, q75) per window of a variant.
+///
+/// Runs on a step budget (deep learners) end after different numbers of episodes: the curve
+/// covers the windows that every run completed, so no point rests on a subset of the runs.
 pub fn curve_quantiles(r: &VariantRuns, window: u32) -> Vec<(f64, f64, f64, f64)> {
-    let windows = r.curves.first().map_or(0, |c| c.len());
+    let windows = r.curves.iter().map(Vec::len).min().unwrap_or(0);
     (0..windows)
         .map(|j| {
             let mut col: Vec<f64> = r.curves.iter().map(|c| c[j] as f64).collect();
@@ -115,7 +118,7 @@ fn draw_curves<DB: DrawingBackend>(
     let idx = plotted(study);
     let curves: Vec<_> = idx
         .iter()
-        .map(|&i| curve_quantiles(&results[i], study.variants[i].cfg.window))
+        .map(|&i| curve_quantiles(&results[i], study.variants[i].cfg.window()))
         .collect();
     let x_max = curves
         .iter()
@@ -142,7 +145,7 @@ fn draw_curves<DB: DrawingBackend>(
         .x_desc("episode")
         .y_desc(format!(
             "mean return of the {}-episode window",
-            study.variants[idx[0]].cfg.window
+            study.variants[idx[0]].cfg.window()
         ))
         .x_label_formatter(&|x| format!("{x:.0}"))
         .y_label_formatter(&|y| format!("{y:.0}"))
@@ -185,7 +188,14 @@ fn draw_a<DB: DrawingBackend>(
     let bin = 100.0;
     let m = idx
         .iter()
-        .map(|&i| study.variants[i].cfg.episodes)
+        .map(|&i| {
+            // A deep learner on a step budget has no episode count: its longest run's windows.
+            let v = &study.variants[i].cfg;
+            v.episodes().unwrap_or_else(|| {
+                let windows = results[i].curves.iter().map(Vec::len).max().unwrap_or(1);
+                windows as u32 * v.window()
+            })
+        })
         .max()
         .unwrap_or(1) as f64;
     let bins = (m / bin).ceil() as usize;

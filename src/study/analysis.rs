@@ -16,6 +16,7 @@
 use super::{PaperColumn, Study, VariantRuns};
 use crate::engine::parallel::RunSummary;
 use crate::learn::LearnerConfig;
+use crate::learn::options::Learner;
 use crate::metrics::speed_increase;
 use crate::stats::{self, MannWhitney, Summary, WallPercentiles};
 use serde::Serialize;
@@ -34,6 +35,9 @@ pub const METRICS: [&str; 6] = [
 pub fn lower_is_better(metric: &str) -> bool {
     metric != "C"
 }
+
+/// The greedy-evaluation metrics of deep variants (higher is better; no baseline test).
+pub const EVAL_METRICS: [&str; 2] = ["eval_mean_return", "eval_success_rate"];
 
 /// A run's value of a metric, `None` for never.
 pub fn value(r: &RunSummary, metric: &str) -> Option<f64> {
@@ -74,7 +78,7 @@ pub struct MetricStats {
 #[derive(Clone, Debug, Serialize)]
 pub struct VariantStats {
     pub name: String,
-    pub cfg: LearnerConfig,
+    pub cfg: Learner,
     pub paper: Option<PaperColumn>,
     pub baseline: Option<String>,
     pub runs: usize,
@@ -141,14 +145,16 @@ fn as_good_as_paper(runs: &[RunSummary], metric: &str, p: &PaperColumn) -> Optio
 
 /// The baseline of variant `i`: the first Algorithm 1 variant with the same settings otherwise.
 pub fn baseline_of(study: &Study, i: usize) -> Option<usize> {
-    let v = &study.variants[i];
-    v.cfg.finite_time?;
+    let v = study.variants[i].cfg.tabular()?;
+    v.finite_time?;
     study.variants.iter().position(|b| {
-        b.cfg.finite_time.is_none()
-            && LearnerConfig {
-                finite_time: None,
-                ..v.cfg
-            } == b.cfg
+        b.cfg.tabular().is_some_and(|b| {
+            b.finite_time.is_none()
+                && LearnerConfig {
+                    finite_time: None,
+                    ..*v
+                } == *b
+        })
     })
 }
 
@@ -176,7 +182,7 @@ pub fn analyse(study: &Study, results: &[VariantRuns]) -> Vec<VariantStats> {
         .enumerate()
         .map(|(i, (v, r))| {
             let base = baseline_of(study, i);
-            let metrics = METRICS
+            let mut metrics: Vec<MetricStats> = METRICS
                 .iter()
                 .enumerate()
                 .map(|(m, &metric)| MetricStats {
@@ -194,11 +200,26 @@ pub fn analyse(study: &Study, results: &[VariantRuns]) -> Vec<VariantStats> {
                     }),
                 })
                 .collect();
+            let evals: Vec<_> = r.evals.iter().flatten().collect();
+            if !evals.is_empty() {
+                let columns: [Vec<f64>; 2] = [
+                    evals.iter().map(|e| e.mean_return).collect(),
+                    evals.iter().map(|e| e.success_rate).collect(),
+                ];
+                for (k, (metric, vals)) in EVAL_METRICS.iter().zip(columns).enumerate() {
+                    metrics.push(MetricStats {
+                        metric,
+                        summary: stats::summarize(&vals, (i * 16 + METRICS.len() + k) as u64),
+                        share_as_good_as_paper: None,
+                        vs_baseline: None,
+                    });
+                }
+            }
             let (mut speed, mut ratio_first, mut ratio_wall) = (None, None, None);
             if let Some(b) = base {
                 let a = |k: usize| finite_median(&summaries[k][0]);
                 if let (Some(ab), Some(av)) = (a(b), a(i)) {
-                    let w = study.variants[b].cfg.window as f64;
+                    let w = study.variants[b].cfg.window() as f64;
                     speed = Some(1.0 + (ab - av) / (ab - w));
                 }
                 let ratio = |m: usize| match (
@@ -213,7 +234,7 @@ pub fn analyse(study: &Study, results: &[VariantRuns]) -> Vec<VariantStats> {
             }
             VariantStats {
                 name: v.name.clone(),
-                cfg: v.cfg,
+                cfg: v.cfg.clone(),
                 paper: v.paper,
                 baseline: base.map(|b| study.variants[b].name.clone()),
                 runs: r.runs.len(),
@@ -268,6 +289,7 @@ mod tests {
                 run(3, None, None),
             ],
             curves: vec![],
+            evals: vec![],
         };
         let ft = VariantRuns {
             runs: vec![
@@ -277,6 +299,7 @@ mod tests {
                 run(3, Some(690), None),
             ],
             curves: vec![],
+            evals: vec![],
         };
         let s = analyse(&study, &[ql, ft]);
         let a_ql = &s[0].metric("A").summary;

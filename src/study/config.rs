@@ -30,8 +30,18 @@
 //! ```
 //!
 //! Keys: `algo alpha gamma epsilon episodes schedule q_init goal_reward grid window cos k r r_star
-//! eta target reference`. Unknown keys, wrong types and out-of-range values are refused with the
+//! eta target reference`, and for the deep learners (`algo = "dqn"`, `"double-dqn"`,
+//! `"dueling-dqn"`) `preset net lr adam_eps batch_size buffer_size learning_starts train_freq
+//! gradient_steps target_update_interval exploration_fraction initial_eps final_eps max_grad_norm
+//! total_steps eval_episodes obs_scale` (the flags of `ftql run`, with `_` for `-`; `net` is a list,
+//! `net = [256, 256]`). Unknown keys, wrong types and out-of-range values are refused with the
 //! key, the variant and the allowed values.
+//!
+//! One study can hold tabular and deep variants side by side. A key of the other family set in a
+//! variant is refused; in `[defaults]` it is skipped for the variants it does not apply to. The
+//! shared keys (`gamma`, `episodes`, `goal_reward`, `window`, `cos`) in `[defaults]` apply to both
+//! families: the tabular default gamma is 0.9, the zoo's 0.98, so set `gamma` per variant in a
+//! mixed study.
 //!
 //! ```
 //! let s = ftql::study::config::parse("t.toml", r#"
@@ -225,10 +235,16 @@ pub fn parse(file: &str, text: &str) -> Result<Study, Error> {
         .collect::<Result<_, Error>>()?;
     let mut variants = Vec::new();
     for v in &raw_variants {
-        let cfg = v
+        let deep = v
             .options
             .over(&raw.defaults)
-            .to_config()
+            .algo
+            .unwrap_or_default()
+            .is_deep();
+        let cfg = v
+            .options
+            .over(&raw.defaults.for_family(deep))
+            .to_learner()
             .map_err(|e| key_error(file, &v.name, e))?;
         let paper = match &v.paper {
             None => None,
@@ -296,9 +312,10 @@ pub fn parse(file: &str, text: &str) -> Result<Study, Error> {
         }
         for (labels, opts) in combos {
             let name = labels.join(" | ");
+            let deep = opts.over(&raw.defaults).algo.unwrap_or_default().is_deep();
             let cfg = opts
-                .over(&raw.defaults)
-                .to_config()
+                .over(&raw.defaults.for_family(deep))
+                .to_learner()
                 .map_err(|e| key_error(file, &name, e))?;
             variants.push(Variant {
                 name,
@@ -377,7 +394,7 @@ b = [ { label = "QL", algo = "ql" }, { label = "FT", algo = "ftql", k = 10.0, et
             names,
             ["eps .8 | QL", "eps .8 | FT", "eps .2 | QL", "eps .2 | FT"]
         );
-        let ft = &s.variants[3].cfg;
+        let ft = s.variants[3].cfg.tabular().unwrap();
         assert_eq!((ft.epsilon, ft.episodes), (0.2, 100));
         assert_eq!(ft.finite_time.unwrap().eta, -0.2);
         assert_eq!(s.plot.len(), 4);

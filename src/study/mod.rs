@@ -2,13 +2,18 @@
 //! the statistics of [`analysis`] and the outputs of [`crate::report`].
 //!
 //! [`Study::table3`] is the paper's Table 3 (Algorithm 1 and Algorithm 2 with k = 10, 1, 0.1);
-//! [`config`] reads any study from a TOML file (`studies/*.toml`).
+//! [`config`] reads any study from a TOML file (`studies/*.toml`). A variant is any learner,
+//! tabular or deep ([`Learner`]); every variant gets the same episode statistics, and deep
+//! variants also their greedy evaluation.
 //!
 //! ```
 //! use ftql::study::{Study, run_study};
 //! use ftql::engine::parallel::Plan;
+//! use ftql::learn::options::Learner;
 //! let mut s = Study::table3(8, 0);
-//! for v in &mut s.variants { v.cfg.episodes = 50; v.cfg.window = 10; }
+//! for v in &mut s.variants {
+//!     if let Learner::Tabular(c) = &mut v.cfg { c.episodes = 50; c.window = 10; }
+//! }
 //! let res = run_study(&s, &Plan::default(), &|_, _| {}).unwrap();
 //! assert_eq!(res.len(), 4);
 //! assert_eq!(res[0].runs.len(), 8);
@@ -19,10 +24,12 @@ pub mod analysis;
 pub mod config;
 pub mod store;
 
-use crate::engine::RunOutput;
 use crate::engine::parallel::{self, Plan, RunSummary};
+use crate::engine::{EpisodeRecord, deep};
 use crate::error::Error;
 use crate::learn::LearnerConfig;
+use crate::learn::deep::eval::EvalResult;
+use crate::learn::options::Learner;
 use crate::metrics::{Interval, Ratio};
 use serde::{Deserialize, Serialize};
 
@@ -39,7 +46,7 @@ pub struct PaperColumn {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Variant {
     pub name: String,
-    pub cfg: LearnerConfig,
+    pub cfg: Learner,
     pub paper: Option<PaperColumn>,
 }
 
@@ -65,13 +72,13 @@ impl Study {
             c: Ratio { num: c.0, den: c.1 },
             speed_increase_pct: Some(s),
         };
-        let ft = |k: f64| LearnerConfig::paper_ftql(k);
+        let ft = |k: f64| Learner::Tabular(LearnerConfig::paper_ftql(k));
         Study {
             name: "table3".into(),
             variants: vec![
                 Variant {
                     name: "QL".into(),
-                    cfg: LearnerConfig::default(),
+                    cfg: Learner::Tabular(LearnerConfig::default()),
                     paper: Some(col((680, 690), (810, 840), (134, 215), 100.0)),
                 },
                 Variant {
@@ -121,7 +128,9 @@ impl Study {
                 return Err(Error::Input(format!("two variants are named '{}'", v.name)));
             }
             v.cfg.validate()?;
-            parallel::check_plan(&v.cfg, plan)?;
+            if let Learner::Tabular(c) = &v.cfg {
+                parallel::check_plan(c, plan)?;
+            }
         }
         for p in &self.plot {
             if !names.contains(p) {
@@ -134,21 +143,69 @@ impl Study {
     }
 }
 
-/// What a study keeps of one variant: a summary row per seed and the window-mean returns
-/// (learning curve) of each run.
+/// What a study keeps of one variant: a summary row per seed, the window-mean returns (learning
+/// curve) of each run and, for deep learners, each run's greedy evaluation.
 #[derive(Clone, Debug)]
 pub struct VariantRuns {
     pub runs: Vec<RunSummary>,
     /// `curves[run][window]`: mean return of each whole window.
     pub curves: Vec<Vec<f32>>,
+    /// One per run for deep variants (`None` with `eval_episodes = 0`); empty for tabular ones.
+    pub evals: Vec<Option<EvalResult>>,
 }
 
 /// Mean return of each whole window of `w` episodes (one point of a learning curve each).
-pub(crate) fn window_means(o: &RunOutput, w: usize) -> Vec<f32> {
-    o.episodes
+pub(crate) fn window_means(episodes: &[EpisodeRecord], w: usize) -> Vec<f32> {
+    episodes
         .chunks_exact(w)
         .map(|c| (c.iter().map(|e| e.ret).sum::<f64>() / w as f64) as f32)
         .collect()
+}
+
+/// Train one variant on `seeds`: its rows, curves and evaluations, in seed order. Tabular
+/// learners run on the plan's engine; deep learners one seed per thread on the plan's threads.
+pub fn run_variant(
+    cfg: &Learner,
+    seeds: &[u64],
+    plan: &Plan,
+    progress: &(dyn Fn(usize, u64) + Sync),
+) -> Result<VariantRuns, Error> {
+    let w = cfg.window() as usize;
+    match cfg {
+        Learner::Tabular(c) => {
+            let rows = parallel::run_seeds_map(c, seeds, plan, progress, &|o| {
+                (RunSummary::from_output(o), window_means(&o.episodes, w))
+            })?;
+            let (runs, curves) = rows.into_iter().unzip();
+            Ok(VariantRuns {
+                runs,
+                curves,
+                evals: Vec::new(),
+            })
+        }
+        Learner::Deep(c) => {
+            let rows = deep::run_seeds_map(c, seeds, plan.threads, &|n| progress(0, n), &|o| {
+                progress(1, 0);
+                let curve = window_means(&o.episodes, w);
+                (
+                    deep::DeepSummary::from_output(&o).run_summary(),
+                    curve,
+                    o.eval,
+                )
+            })?;
+            let mut v = VariantRuns {
+                runs: Vec::new(),
+                curves: Vec::new(),
+                evals: Vec::new(),
+            };
+            for (r, c, e) in rows {
+                v.runs.push(r);
+                v.curves.push(c);
+                v.evals.push(e);
+            }
+            Ok(v)
+        }
+    }
 }
 
 /// Run every variant on the study's seeds, in variant order. `progress(learners, steps)` is called
@@ -163,13 +220,6 @@ pub fn run_study(
     study
         .variants
         .iter()
-        .map(|v| {
-            let w = v.cfg.window as usize;
-            let rows = parallel::run_seeds_map(&v.cfg, &seeds, plan, progress, &|o| {
-                (RunSummary::from_output(o), window_means(o, w))
-            })?;
-            let (runs, curves) = rows.into_iter().unzip();
-            Ok(VariantRuns { runs, curves })
-        })
+        .map(|v| run_variant(&v.cfg, &seeds, plan, progress))
         .collect()
 }

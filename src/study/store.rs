@@ -12,8 +12,9 @@
 //! that a set of shard folders belongs to one study and covers every seed exactly once.
 
 use super::{Study, VariantRuns};
-use crate::engine::parallel::{self, Plan, RunSummary};
+use crate::engine::parallel::{Plan, RunSummary};
 use crate::error::Error;
+use crate::learn::deep::eval::EvalResult;
 use crate::report::atomic;
 use base64::Engine as _;
 use hdrhistogram::serialization::Serializer as _;
@@ -90,6 +91,10 @@ pub struct Chunk {
     pub hi: u64,
     pub runs: Vec<RunSummary>,
     pub curves: Vec<Vec<f32>>,
+    /// Greedy evaluations of deep runs (absent in tabular chunks, and in chunks written before
+    /// deep learners existed).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub evals: Vec<Option<EvalResult>>,
     /// hdrhistogram (V2 serialisation, base64) of the runs' wall-clock ns to first success.
     pub wall_hdr: String,
 }
@@ -209,20 +214,16 @@ pub fn run_units(
                 total: all.len(),
             });
         }
-        let cfg = &study.variants[v].cfg;
-        let w = cfg.window as usize;
         let seeds: Vec<u64> = (study.base_seed + lo..study.base_seed + hi).collect();
-        let rows = parallel::run_seeds_map(cfg, &seeds, plan, progress, &|o| {
-            (RunSummary::from_output(o), super::window_means(o, w))
-        })?;
-        let (runs, curves): (Vec<RunSummary>, Vec<Vec<f32>>) = rows.into_iter().unzip();
-        let wall_hdr = hdr_base64(runs.iter().filter_map(|r| r.wall_ns_to_first_success));
+        let r = super::run_variant(&study.variants[v].cfg, &seeds, plan, progress)?;
+        let wall_hdr = hdr_base64(r.runs.iter().filter_map(|r| r.wall_ns_to_first_success));
         let c = Chunk {
             variant: v,
             lo,
             hi,
-            runs,
-            curves,
+            runs: r.runs,
+            curves: r.curves,
+            evals: r.evals,
             wall_hdr,
         };
         atomic::write(
@@ -296,6 +297,7 @@ pub fn merge(study: &Study, dirs: &[(PathBuf, Manifest)]) -> Result<Vec<VariantR
         .map(|_| VariantRuns {
             runs: Vec::new(),
             curves: Vec::new(),
+            evals: Vec::new(),
         })
         .collect();
     // Shards in index order, units in seed order: the runs come out in seed order.
@@ -323,8 +325,15 @@ pub fn merge(study: &Study, dirs: &[(PathBuf, Manifest)]) -> Result<Vec<VariantR
                         d.display()
                     )));
                 }
+                if study.variants[v].cfg.is_deep() && c.evals.len() != c.runs.len() {
+                    return Err(Error::Input(format!(
+                        "{}: chunk {v}/{lo}-{hi} of a deep variant has no evaluations",
+                        d.display()
+                    )));
+                }
                 variant_out.runs.extend(c.runs);
                 variant_out.curves.extend(c.curves);
+                variant_out.evals.extend(c.evals);
             }
         }
     }

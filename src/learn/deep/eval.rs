@@ -8,9 +8,9 @@ use super::dqn::{argmax, scale_obs};
 use crate::env::{Action, MountainCar};
 use crate::nn::{Net, Workspace};
 use crate::rng::Stream;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EvalResult {
     pub episodes: u32,
     pub mean_return: f64,
