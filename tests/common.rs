@@ -66,3 +66,20 @@ pub fn golden() -> Vec<Vec<GoldenRow>> {
     }
     out
 }
+
+/// A study folder's runs.csv without the wall-clock column (7, `wall_ns_to_first_success`), which
+/// is the one column that differs between an interrupted, sharded or merged run and a whole one.
+pub fn runs_without_wall(dir: &std::path::Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("runs.csv"))
+        .unwrap()
+        .lines()
+        .map(|l| {
+            l.split(',')
+                .enumerate()
+                .filter(|(i, _)| *i != 7)
+                .map(|(_, v)| v)
+                .collect::<Vec<_>>()
+                .join(",")
+        })
+        .collect()
+}

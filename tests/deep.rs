@@ -322,23 +322,6 @@ fn cli_refuses_bad_deep_flags_by_name() {
     }
 }
 
-/// runs.csv without the wall-clock column.
-fn runs_without_wall(dir: &std::path::Path) -> Vec<String> {
-    std::fs::read_to_string(dir.join("runs.csv"))
-        .unwrap()
-        .lines()
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            f.iter()
-                .enumerate()
-                .filter(|(i, _)| *i != 7)
-                .map(|(_, v)| *v)
-                .collect::<Vec<_>>()
-                .join(",")
-        })
-        .collect()
-}
-
 /// A study file with a tabular and a deep variant: one report with both, the deep variant's
 /// greedy evaluation in runs.csv and the statistics; shards merged and a resumed folder equal to
 /// the uninterrupted run.
@@ -385,7 +368,7 @@ eval_episodes = 2
     };
     let whole = dir.path().join("whole");
     run(&whole, &[]);
-    let rows = runs_without_wall(&whole);
+    let rows = crate::common::runs_without_wall(&whole);
     assert!(
         rows[0].ends_with("eval_mean_return,eval_success_rate"),
         "{}",
@@ -423,7 +406,7 @@ eval_episodes = 2
         merged.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(runs_without_wall(&merged), rows);
+    assert_eq!(crate::common::runs_without_wall(&merged), rows);
 
     // A deep chunk lost, then --resume: recomputed, the same runs.
     let chunks: Vec<_> = std::fs::read_dir(whole.join("chunks"))
@@ -440,7 +423,7 @@ eval_episodes = 2
     assert_eq!(chunks.len(), 2);
     std::fs::remove_file(&chunks[1]).unwrap();
     run(&whole, &["--resume"]);
-    assert_eq!(runs_without_wall(&whole), rows);
+    assert_eq!(crate::common::runs_without_wall(&whole), rows);
 }
 
 /// Deep keys in study files are validated like the flags, by key name.

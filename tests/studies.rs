@@ -8,20 +8,7 @@ use std::time::Duration;
 
 /// runs.csv and the tidy table without wall-clock columns.
 fn outcome(dir: &Path) -> (Vec<String>, Vec<String>) {
-    let runs = std::fs::read_to_string(dir.join("runs.csv"))
-        .unwrap()
-        .lines()
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            // variant may not contain commas in table3; drop column 7 (wall_ns_to_first_success).
-            f.iter()
-                .enumerate()
-                .filter(|(i, _)| *i != 7)
-                .map(|(_, v)| *v)
-                .collect::<Vec<_>>()
-                .join(",")
-        })
-        .collect();
+    let runs = runs_without_wall(dir);
     let table = std::fs::read_to_string(dir.join("table3.csv"))
         .unwrap()
         .lines()
