@@ -195,17 +195,62 @@ fn linear_backward(
     }
 }
 
-/// `dst[c][r] = src[r][c]` for a `rows x cols` matrix, in 16 x 16 blocks (a plain double loop
-/// strides by a whole row on every write, which measured 11% of a training step).
-fn transpose(src: &[f32], rows: usize, cols: usize, dst: &mut [f32]) {
+/// `dst[c][r] = src[r][c]` for a `rows x cols` matrix, in 16 x 16 blocks: in registers with
+/// AVX-512 (a plain double loop strides by a whole row on every write, and measured 7% of a
+/// training step), element by element at the edges and without AVX-512.
+pub fn transpose(src: &[f32], rows: usize, cols: usize, dst: &mut [f32]) {
     const T: usize = 16;
+    assert!(src.len() >= rows * cols && dst.len() >= rows * cols);
     for r0 in (0..rows).step_by(T) {
         for c0 in (0..cols).step_by(T) {
+            #[cfg(all(target_arch = "x86_64", target_feature = "avx512f"))]
+            if r0 + T <= rows && c0 + T <= cols {
+                // SAFETY: the block lies inside both matrices (asserted above and checked here).
+                unsafe { block16(src, rows, cols, r0, c0, dst) };
+                continue;
+            }
             for r in r0..(r0 + T).min(rows) {
                 for c in c0..(c0 + T).min(cols) {
                     dst[c * rows + r] = src[r * cols + c];
                 }
             }
+        }
+    }
+}
+
+/// One 16 x 16 block transposed in zmm registers: 32-bit, 64-bit, then two 128-bit interleaves.
+#[cfg(all(target_arch = "x86_64", target_feature = "avx512f"))]
+unsafe fn block16(src: &[f32], rows: usize, cols: usize, r0: usize, c0: usize, dst: &mut [f32]) {
+    use std::arch::x86_64::*;
+    unsafe {
+        let mut r: [__m512; 16] =
+            std::array::from_fn(|i| _mm512_loadu_ps(src.as_ptr().add((r0 + i) * cols + c0)));
+        let mut t = [_mm512_setzero_ps(); 16];
+        for k in 0..8 {
+            t[2 * k] = _mm512_unpacklo_ps(r[2 * k], r[2 * k + 1]);
+            t[2 * k + 1] = _mm512_unpackhi_ps(r[2 * k], r[2 * k + 1]);
+        }
+        let (pd, ps) = (_mm512_castps_pd, _mm512_castpd_ps);
+        for g in 0..4 {
+            let b = 4 * g;
+            r[b] = ps(_mm512_unpacklo_pd(pd(t[b]), pd(t[b + 2])));
+            r[b + 1] = ps(_mm512_unpackhi_pd(pd(t[b]), pd(t[b + 2])));
+            r[b + 2] = ps(_mm512_unpacklo_pd(pd(t[b + 1]), pd(t[b + 3])));
+            r[b + 3] = ps(_mm512_unpackhi_pd(pd(t[b + 1]), pd(t[b + 3])));
+        }
+        for h in 0..2 {
+            for q in 0..4 {
+                let (x, y) = (r[8 * h + q], r[8 * h + q + 4]);
+                t[8 * h + q] = _mm512_shuffle_f32x4::<0x88>(x, y);
+                t[8 * h + q + 4] = _mm512_shuffle_f32x4::<0xdd>(x, y);
+            }
+        }
+        for q in 0..8 {
+            r[q] = _mm512_shuffle_f32x4::<0x88>(t[q], t[q + 8]);
+            r[q + 8] = _mm512_shuffle_f32x4::<0xdd>(t[q], t[q + 8]);
+        }
+        for (i, v) in r.iter().enumerate() {
+            _mm512_storeu_ps(dst.as_mut_ptr().add((c0 + i) * rows + r0), *v);
         }
     }
 }
@@ -354,4 +399,25 @@ pub fn forward_with<'w>(
         linear_forward(&spec.layers[nt], p, top, batch, &mut ws.out, false);
     }
     &ws.out[..batch * n]
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn transpose_blocks_and_edges() {
+        for (rows, cols) in [(256, 256), (16, 16), (37, 50), (2, 256), (256, 3), (1, 1)] {
+            let src: Vec<f32> = (0..rows * cols).map(|i| i as f32).collect();
+            let mut dst = vec![-1.0f32; rows * cols];
+            super::transpose(&src, rows, cols, &mut dst);
+            for r in 0..rows {
+                for c in 0..cols {
+                    assert_eq!(
+                        dst[c * rows + r],
+                        src[r * cols + c],
+                        "{rows}x{cols} at ({r}, {c})"
+                    );
+                }
+            }
+        }
+    }
 }
