@@ -4,6 +4,8 @@
 //! * **training step** — one DQN gradient step at the zoo's sizes (`2 -> 256 -> 256 -> 3`, batch
 //!   128): target forward, online forward and backward, clipping, Adam; as steps/s and as GFLOP/s
 //!   (each multiply-add of the three passes counted as 2 flops), and their share of the peak;
+//! * **largest product** — the 128 x 256 x 256 GEMM of the hidden layer alone, GFLOP/s: what the
+//!   kernel reaches without the rest of the step around it;
 //! * **zoo run** — a DQN run with the zoo's settings cut to a shorter step budget, in environment
 //!   steps/s: one seed on one thread, and one seed per thread on every core (the "many seeds"
 //!   workload), beside SB3's 627 env steps/s on one core of this machine type (issue 8).
@@ -69,6 +71,10 @@ pub struct DeepReport {
     pub train_gflops: Samples,
     /// Multiply-adds of one gradient step.
     pub train_macs: u64,
+    /// GFLOP/s of the largest product of a step (batch x 256 x 256) alone.
+    pub gemm_gflops: Samples,
+    /// Its shape, `m x n x k`.
+    pub gemm_shape: (usize, usize, usize),
     pub zoo_total_steps: u64,
     pub zoo_env_steps_per_sec_1: Samples,
     pub zoo_env_steps_per_sec_all: Samples,
@@ -120,6 +126,12 @@ pub fn run(sizes: DeepSizes, reps: usize, threads_all: usize) -> Result<DeepRepo
     let mut rs = Stream::new(3);
     let macs = train_step_macs(&cfg);
     let (mut pk, mut steps, mut gf, mut z1, mut zall) = (vec![], vec![], vec![], vec![], vec![]);
+    let mut gm = vec![];
+    let (gm_m, gm_k) = (cfg.batch_size, cfg.net[0]);
+    let gm_n = cfg.net[cfg.net.len() - 1];
+    let ga: Vec<f32> = (0..gm_m * gm_k).map(|i| (i % 7) as f32 * 0.1).collect();
+    let gb: Vec<f32> = (0..gm_k * gm_n).map(|i| (i % 5) as f32 * 0.1).collect();
+    let mut gc = vec![0.0f32; gm_m * gm_n];
     let mut isa = "";
     for _ in 0..reps.max(1) {
         let p = peak::fma_peak(sizes.peak_iters, 3);
@@ -137,6 +149,26 @@ pub fn run(sizes: DeepSizes, reps: usize, threads_all: usize) -> Result<DeepRepo
             })
         };
         steps.push(sizes.train_steps as f64 / secs);
+        let t = Instant::now();
+        for _ in 0..sizes.train_steps * 4 {
+            crate::nn::gemm::gemm(
+                gm_m,
+                gm_n,
+                gm_k,
+                &ga,
+                gm_k,
+                1,
+                &gb,
+                gm_n,
+                &mut gc,
+                gm_n,
+                crate::nn::gemm::Start::Zero,
+                false,
+            );
+            std::hint::black_box(&mut gc);
+        }
+        let macs_gemm = (gm_m * gm_n * gm_k * sizes.train_steps * 4) as f64;
+        gm.push(2.0 * macs_gemm / t.elapsed().as_secs_f64() / 1e9);
         gf.push(2.0 * macs as f64 * sizes.train_steps as f64 / secs / 1e9);
         let zoo = |threads: usize| -> f64 {
             let t = Instant::now();
@@ -155,6 +187,8 @@ pub fn run(sizes: DeepSizes, reps: usize, threads_all: usize) -> Result<DeepRepo
         train_steps_per_sec: Samples::of(steps),
         train_gflops: Samples::of(gf),
         train_macs: macs,
+        gemm_gflops: Samples::of(gm),
+        gemm_shape: (gm_m, gm_n, gm_k),
         zoo_total_steps: sizes.zoo_total_steps,
         zoo_env_steps_per_sec_1: Samples::of(z1),
         zoo_env_steps_per_sec_all: Samples::of(zall),
@@ -191,6 +225,15 @@ impl DeepReport {
             self.train_gflops.median,
             100.0 * share,
             self.train_macs as f64 / 1e6
+        ));
+        s.push_str(&format!(
+            "largest product alone ({})    {:>9.1} GFLOP/s  {:>5.1}% of peak\n",
+            format!(
+                "{}x{}x{}",
+                self.gemm_shape.0, self.gemm_shape.1, self.gemm_shape.2
+            ),
+            self.gemm_gflops.median,
+            100.0 * self.gemm_gflops.median / peak
         ));
         s.push_str(&format!(
             "zoo run ({} steps), 1 seed, 1 thread  {:>9.0} env steps/s  ({:.2}x SB3's {SB3_ENV_STEPS_PER_SEC})\n",
