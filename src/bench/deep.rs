@@ -226,12 +226,9 @@ impl DeepReport {
             100.0 * share,
             self.train_macs as f64 / 1e6
         ));
+        let (gm, gn, gk) = self.gemm_shape;
         s.push_str(&format!(
-            "largest product alone ({})    {:>9.1} GFLOP/s  {:>5.1}% of peak\n",
-            format!(
-                "{}x{}x{}",
-                self.gemm_shape.0, self.gemm_shape.1, self.gemm_shape.2
-            ),
+            "largest product alone ({gm}x{gn}x{gk})    {:>9.1} GFLOP/s  {:>5.1}% of peak\n",
             self.gemm_gflops.median,
             100.0 * self.gemm_gflops.median / peak
         ));
