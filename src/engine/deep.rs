@@ -12,8 +12,8 @@
 //! assert_eq!(one[0].params, many[2].params);
 //! ```
 
-use super::parallel::{MAX_THREADS, RunSummary, opt_display};
-use crate::error::{ConfigError, Error};
+use super::parallel::{Plan, RunSummary, check_threads, opt_display, pool};
+use crate::error::Error;
 use crate::learn::deep::DeepConfig;
 use crate::learn::deep::dqn::{self, DeepRunOutput};
 use crate::metrics::{Interval, Ratio};
@@ -88,23 +88,11 @@ pub fn run_seeds_map<T: Send>(
     f: &(dyn Fn(DeepRunOutput) -> T + Sync),
 ) -> Result<Vec<T>, Error> {
     cfg.validate()?;
-    if let Some(t) = threads
-        && !(1..=MAX_THREADS).contains(&t)
-    {
-        return Err(ConfigError::OutOfRange {
-            name: "threads",
-            value: t.to_string(),
-            allowed: "1..=1024",
-        }
-        .into());
-    }
-    let mut b = rayon::ThreadPoolBuilder::new();
-    if let Some(t) = threads {
-        b = b.num_threads(t);
-    }
-    let pool = b
-        .build()
-        .map_err(|e| Error::Input(format!("cannot start {threads:?} worker threads: {e}")))?;
+    check_threads(threads)?;
+    let pool = pool(&Plan {
+        threads,
+        ..Plan::default()
+    })?;
     Ok(pool.install(|| {
         seeds
             .par_iter()

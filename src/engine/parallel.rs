@@ -157,16 +157,7 @@ pub fn check_plan(cfg: &LearnerConfig, plan: &Plan) -> Result<(), Error> {
         }
         .into());
     }
-    if let Some(t) = plan.threads
-        && !(1..=MAX_THREADS).contains(&t)
-    {
-        return Err(ConfigError::OutOfRange {
-            name: "threads",
-            value: t.to_string(),
-            allowed: "1..=1024",
-        }
-        .into());
-    }
+    check_threads(plan.threads)?;
     if plan.group_chunks == 0 || plan.group_chunks > 4096 {
         return Err(ConfigError::OutOfRange {
             name: "group",
@@ -176,6 +167,19 @@ pub fn check_plan(cfg: &LearnerConfig, plan: &Plan) -> Result<(), Error> {
         .into());
     }
     Ok(())
+}
+
+/// A thread count within `1..=MAX_THREADS` (`None`: every core).
+pub fn check_threads(threads: Option<usize>) -> Result<(), Error> {
+    match threads {
+        Some(t) if !(1..=MAX_THREADS).contains(&t) => Err(ConfigError::OutOfRange {
+            name: "threads",
+            value: t.to_string(),
+            allowed: "1..=1024",
+        }
+        .into()),
+        _ => Ok(()),
+    }
 }
 
 /// A rayon pool of the plan's size.
