@@ -176,8 +176,8 @@ fn execute(
         let total_steps = steps.fetch_add(s, Ordering::Relaxed) + s;
         bar.inc(n as u64);
         bar.set_message(format!(
-            "{:.0} M car-steps/s",
-            total_steps as f64 / start.elapsed().as_secs_f64() / 1e6
+            "{} car-steps/s",
+            report::per_sec(total_steps as f64 / start.elapsed().as_secs_f64())
         ));
     };
     // Ctrl-C: finish the chunk under way, then stop (finished chunks are already on disk).
@@ -211,11 +211,11 @@ fn execute(
     }
     if shard.count > 1 {
         println!(
-            "shard {}/{} complete in {:.1} s ({new_steps} car-steps, {:.1} M car-steps/s): {}\nmerge all shards with: ftql merge DIR... --out DIR",
+            "shard {}/{} complete in {:.1} s ({new_steps} car-steps, {} car-steps/s): {}\nmerge all shards with: ftql merge DIR... --out DIR",
             shard.index,
             shard.count,
             wall,
-            new_steps as f64 / wall / 1e6,
+            report::per_sec(new_steps as f64 / wall),
             out.display()
         );
         return Ok(());
@@ -288,11 +288,11 @@ fn finish(
         );
     } else {
         println!(
-            "{} learners; this run computed {} car-steps in {:.1} s: {:.1} M car-steps/s",
+            "{} learners; this run computed {} car-steps in {:.1} s: {} car-steps/s",
             study.total_learners(),
             total_steps,
             wall,
-            total_steps as f64 / wall.max(1e-9) / 1e6
+            report::per_sec(total_steps as f64 / wall.max(1e-9))
         );
     }
     Ok(())

@@ -82,12 +82,24 @@ fn pvalue(p: f64) -> String {
 }
 
 /// The markdown report.
+/// A rate as people read it: `199.5 M`, `5.8 k` or `627` (deep learners step thousands, not
+/// millions, of cars a second).
+pub fn per_sec(x: f64) -> String {
+    if x >= 1e6 {
+        format!("{:.1} M", x / 1e6)
+    } else if x >= 1e3 {
+        format!("{:.1} k", x / 1e3)
+    } else {
+        format!("{x:.0}")
+    }
+}
+
 pub fn markdown(study: &Study, stats: &[VariantStats], meta: &Meta) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# {}: {} seeds per variant\n", study.name, study.seeds);
     let _ = writeln!(
         s,
-        "Made by `{}` (ftql {}, git {}) in {:.1} s on {} ({} cores, {} engine, {} lanes): {} car-steps, {:.1} M car-steps/s. \
+        "Made by `{}` (ftql {}, git {}) in {:.1} s on {} ({} cores, {} engine, {} lanes): {} car-steps, {} car-steps/s. \
          Seeds {}..{} for every variant.\n",
         meta.command,
         meta.ftql_version,
@@ -98,7 +110,7 @@ pub fn markdown(study: &Study, stats: &[VariantStats], meta: &Meta) -> String {
         meta.engine,
         meta.width,
         meta.total_steps,
-        meta.total_steps as f64 / meta.wall_secs / 1e6,
+        per_sec(meta.total_steps as f64 / meta.wall_secs),
         study.base_seed,
         study.base_seed + study.seeds - 1
     );
