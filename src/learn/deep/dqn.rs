@@ -184,7 +184,8 @@ pub fn run(cfg: &DeepConfig, seed: u64) -> DeepRunOutput {
 /// thread only). Adam's first moment of a parameter whose gradient stays zero (a dead ReLU unit)
 /// decays into the denormal range and sticks at the smallest denormal, where every operation on it
 /// costs a micro-code assist: with denormals kept, the zoo's training ran 1.4x slower (5.33 s vs
-/// 3.81 s for 8000 steps). Values below 1.2e-38 become 0, which no result here can see.
+/// 3.81 s for 8000 steps). Values below 1.2e-38 become 0, which no result here can see; the
+/// environment's f64 state is never near the denormal range (below 2.2e-308), so it is unchanged.
 pub fn run_with_progress(
     cfg: &DeepConfig,
     seed: u64,
