@@ -247,3 +247,112 @@ fn resume_refuses_another_study_and_a_used_folder_needs_resume() {
     // Rebuilt from the same chunks: identical, wall-clock columns included.
     assert_eq!(before, std::fs::read_to_string(d.join("runs.csv")).unwrap());
 }
+
+/// Every chunk file of a study folder, in name order.
+fn chunk_files(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut v: Vec<_> = std::fs::read_dir(dir.join("chunks"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    v.sort();
+    v
+}
+
+/// The issue's own case: one number edited in a chunk (a first success episode), a truncated
+/// chunk and a deleted one. `--resume` names the first two, recomputes all three, and the results
+/// equal the untouched run; `merge` refuses a tampered folder by name with exit code 2.
+#[test]
+fn tampered_truncated_and_missing_chunks_are_caught() {
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("whole");
+    let w = whole.to_str().unwrap();
+    let o = table3(&[
+        "--seeds",
+        "40",
+        "--chunk",
+        "20",
+        "--threads",
+        "2",
+        "--out",
+        w,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let want = outcome(&whole);
+    let chunks = chunk_files(&whole);
+    assert_eq!(chunks.len(), 8);
+
+    // Edit one digit of one number, as a stray edit or a bit flip would.
+    let text = std::fs::read_to_string(&chunks[0]).unwrap();
+    let at = text.find("\"first_success_episode\":").unwrap() + "\"first_success_episode\":".len();
+    let digit = text.as_bytes()[at];
+    let flipped = if digit == b'1' { b'2' } else { b'1' };
+    let mut bytes = text.into_bytes();
+    bytes[at] = flipped;
+    std::fs::write(&chunks[0], &bytes).unwrap();
+    // Truncate another, delete a third.
+    let t = std::fs::read(&chunks[3]).unwrap();
+    std::fs::write(&chunks[3], &t[..t.len() / 2]).unwrap();
+    std::fs::remove_file(&chunks[5]).unwrap();
+
+    // merge refuses the tampered folder, naming the file.
+    let merged = dir.path().join("merged");
+    let o = ftql(&["merge", w, "--out", merged.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("incomplete") || stderr(&o).contains("checksum"),
+        "{}",
+        stderr(&o)
+    );
+
+    let o = table3(&[
+        "--seeds",
+        "40",
+        "--chunk",
+        "20",
+        "--threads",
+        "2",
+        "--out",
+        w,
+        "--resume",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    let name = |p: &std::path::PathBuf| p.file_name().unwrap().to_str().unwrap().to_string();
+    assert!(
+        e.contains(&name(&chunks[0])) && e.contains("fails its checksum"),
+        "{e}"
+    );
+    assert!(
+        e.contains(&name(&chunks[3])) && e.contains("recomputing"),
+        "{e}"
+    );
+    assert_eq!(outcome(&whole), want);
+
+    // A folder whose every chunk is whole but one is tampered: merge names that chunk.
+    let mut bytes = std::fs::read(&chunks[2]).unwrap();
+    let at = bytes.iter().rposition(|b| b.is_ascii_digit()).unwrap();
+    bytes[at] = if bytes[at] == b'7' { b'8' } else { b'7' };
+    std::fs::write(&chunks[2], &bytes).unwrap();
+    let o = ftql(&["merge", w, "--out", merged.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&name(&chunks[2])) && stderr(&o).contains("checksum"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!merged.exists() || std::fs::read_dir(&merged).unwrap().count() == 0);
+
+    // A tampered manifest is refused on resume.
+    let m = whole.join("study.json");
+    let text = std::fs::read_to_string(&m)
+        .unwrap()
+        .replace("\"seeds\":40", "\"seeds\":41");
+    std::fs::write(&m, text).unwrap();
+    let o = table3(&["--seeds", "40", "--chunk", "20", "--out", w, "--resume"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("study.json") && stderr(&o).contains("checksum"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -155,6 +155,14 @@ fn execute(
     }
     let shard = st.shard.unwrap_or(Shard::WHOLE);
     store::open(out, &study, shard, st.chunk, st.resume)?;
+    // A chunk changed or damaged since it was written is never used: report it, recompute it.
+    for (path, why) in store::damaged_chunks(out, &study, shard, st.chunk) {
+        eprintln!("{}: {why}: recomputing it", path.display());
+        std::fs::remove_file(&path).map_err(|source| ftql::Error::Write {
+            path: path.display().to_string(),
+            source,
+        })?;
+    }
     let (done, units) = store::count_done(out, &study, shard, st.chunk);
     let (lo, hi) = shard.range(study.seeds);
     let total = (hi - lo) * study.variants.len() as u64;

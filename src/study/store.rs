@@ -10,6 +10,13 @@
 //!
 //! `--shard I/N` runs the I-th of N contiguous slices of every variant's seeds; [`merge`] checks
 //! that a set of shard folders belongs to one study and covers every seed exactly once.
+//!
+//! **Integrity.** Every chunk and the manifest are written as `{"sha256": "<hex>", "body": {..}}`,
+//! the SHA-256 of the body's exact bytes (RustCrypto's `sha2`: the standard digest, pure Rust, no
+//! build script; the files are small, so speed does not matter). A chunk that fails its check, does
+//! not parse, or does not hold the unit its name says is reported by name: `--resume` recomputes it
+//! (runs are deterministic) and `merge` refuses the folder. Results are only ever built from
+//! chunks that pass.
 
 use super::{Study, VariantRuns};
 use crate::engine::parallel::{Plan, RunSummary};
@@ -73,7 +80,7 @@ pub struct Manifest {
 impl Manifest {
     pub fn new(study: &Study, shard: Shard, chunk: u64) -> Manifest {
         Manifest {
-            format: 1,
+            format: 2,
             study: serde_json::to_value(study).expect("a study serialises"),
             shard,
             chunk,
@@ -131,13 +138,81 @@ fn hdr_base64(ns: impl Iterator<Item = u64>) -> String {
     base64::engine::general_purpose::STANDARD.encode(buf)
 }
 
+/// What a checked file holds on disk.
+#[derive(Serialize, Deserialize)]
+struct Checked<'a> {
+    sha256: String,
+    #[serde(borrow)]
+    body: &'a serde_json::value::RawValue,
+}
+
+fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    sha2::Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// `value` as a checked file's bytes.
+fn checked_bytes<T: Serialize>(value: &T) -> Vec<u8> {
+    let body = serde_json::to_string(value).expect("study files serialise");
+    let raw = serde_json::value::RawValue::from_string(body).expect("valid JSON");
+    serde_json::to_vec(&Checked {
+        sha256: sha256_hex(raw.get().as_bytes()),
+        body: &raw,
+    })
+    .expect("serialises")
+}
+
+/// Why a checked file cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum FileProblem {
+    #[error("cannot be read: {0}")]
+    Unreadable(std::io::Error),
+    #[error("is not an ftql checked file (written by an older ftql, or damaged): {0}")]
+    NotChecked(serde_json::Error),
+    #[error(
+        "fails its checksum (sha256 {found} != recorded {recorded}): it was changed after it was written"
+    )]
+    Checksum { recorded: String, found: String },
+    #[error("passes its checksum but does not parse: {0}")]
+    Parse(serde_json::Error),
+    #[error("holds another unit than its name says ({0})")]
+    Mismatch(String),
+}
+
+/// Read a checked file: the checksum first, then the body.
+fn read_checked<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T, FileProblem> {
+    let text = std::fs::read(path).map_err(FileProblem::Unreadable)?;
+    let c: Checked = serde_json::from_slice(&text).map_err(FileProblem::NotChecked)?;
+    let found = sha256_hex(c.body.get().as_bytes());
+    if found != c.sha256 {
+        return Err(FileProblem::Checksum {
+            recorded: c.sha256,
+            found,
+        });
+    }
+    serde_json::from_str(c.body.get()).map_err(FileProblem::Parse)
+}
+
 fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T, Error> {
-    let text = std::fs::read(path).map_err(|source| Error::Read {
-        path: path.display().to_string(),
-        source,
-    })?;
-    serde_json::from_slice(&text)
-        .map_err(|e| Error::Input(format!("{}: not a valid ftql file: {e}", path.display())))
+    read_checked(path).map_err(|e| Error::Input(format!("{}: {e}", path.display())))
+}
+
+/// The chunk of unit `(v, lo, hi)` in `dir`, checked: its checksum, and that it holds that unit.
+pub fn read_chunk(dir: &Path, v: usize, lo: u64, hi: u64) -> Result<Chunk, FileProblem> {
+    let c: Chunk = read_checked(&chunk_path(dir, v, lo, hi))?;
+    if c.variant != v || c.lo != lo || c.hi != hi || c.runs.len() as u64 != hi - lo {
+        return Err(FileProblem::Mismatch(format!(
+            "variant {} seeds {}..{} with {} runs, expected variant {v} seeds {lo}..{hi}",
+            c.variant,
+            c.lo,
+            c.hi,
+            c.runs.len()
+        )));
+    }
+    Ok(c)
 }
 
 /// How a run ended.
@@ -184,10 +259,7 @@ pub fn open(
         )));
     }
     crate::report::prepare_dir(&dir.join("chunks"))?;
-    atomic::write(
-        &path,
-        &serde_json::to_vec_pretty(&m).expect("manifest serialises"),
-    )
+    atomic::write(&path, &checked_bytes(&m))
 }
 
 /// Run every missing unit of the folder's shard. `stop` is polled between units.
@@ -226,12 +298,28 @@ pub fn run_units(
             evals: r.evals,
             wall_hdr,
         };
-        atomic::write(
-            &chunk_path(dir, v, lo, hi),
-            &serde_json::to_vec(&c).expect("chunk serialises"),
-        )?;
+        atomic::write(&chunk_path(dir, v, lo, hi), &checked_bytes(&c))?;
     }
     Ok(Outcome::Complete)
+}
+
+/// The chunk files of a shard that are present but cannot be used (failed checksum, unparsable,
+/// or holding another unit), with why. `--resume` reports and recomputes them.
+pub fn damaged_chunks(
+    dir: &Path,
+    study: &Study,
+    shard: Shard,
+    chunk: u64,
+) -> Vec<(PathBuf, FileProblem)> {
+    units(study, shard, chunk)
+        .into_iter()
+        .filter(|&(v, lo, hi)| chunk_path(dir, v, lo, hi).exists())
+        .filter_map(|(v, lo, hi)| {
+            read_chunk(dir, v, lo, hi)
+                .err()
+                .map(|e| (chunk_path(dir, v, lo, hi), e))
+        })
+        .collect()
 }
 
 /// Units of a shard that are present.
@@ -318,13 +406,12 @@ pub fn merge(study: &Study, dirs: &[(PathBuf, Manifest)]) -> Result<Vec<VariantR
                 if uv != v {
                     continue;
                 }
-                let c: Chunk = read_json(&chunk_path(d, v, lo, hi))?;
-                if c.variant != v || c.lo != lo || c.hi != hi || c.runs.len() as u64 != hi - lo {
-                    return Err(Error::Input(format!(
-                        "{}: chunk {v}/{lo}-{hi} is inconsistent",
-                        d.display()
-                    )));
-                }
+                let c = read_chunk(d, v, lo, hi).map_err(|e| {
+                    Error::Input(format!(
+                        "{}: {e}; refusing to merge (rerun that shard with --resume to recompute it)",
+                        chunk_path(d, v, lo, hi).display()
+                    ))
+                })?;
                 if study.variants[v].cfg.is_deep() && c.evals.len() != c.runs.len() {
                     return Err(Error::Input(format!(
                         "{}: chunk {v}/{lo}-{hi} of a deep variant has no evaluations",
