@@ -356,3 +356,64 @@ fn tampered_truncated_and_missing_chunks_are_caught() {
         stderr(&o)
     );
 }
+
+/// A second writer on a folder that another process is writing is refused at once, with the
+/// holder's pid and exit code 2; a reader (merge of a finished shard) is not blocked.
+#[test]
+fn one_writer_per_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("busy");
+    let o = out.to_str().unwrap();
+    let mut first = Command::new(env!("CARGO_BIN_EXE_ftql"))
+        .args([
+            "table3",
+            "--seeds",
+            "4000",
+            "--chunk",
+            "100",
+            "--threads",
+            "1",
+            "--out",
+            o,
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // Wait until the first writer holds the folder.
+    let lock = out.join(".lock");
+    for _ in 0..200 {
+        if std::fs::read_to_string(&lock).is_ok_and(|s| !s.is_empty()) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let t = std::time::Instant::now();
+    let second = table3(&["--seeds", "4000", "--chunk", "100", "--out", o, "--resume"]);
+    let e = stderr(&second);
+    assert_eq!(second.status.code(), Some(2), "{e}");
+    assert!(e.contains(&format!("pid {}", first.id())), "{e}");
+    assert!(t.elapsed() < Duration::from_secs(5), "refused at once");
+    first.kill().unwrap();
+    first.wait().unwrap();
+    // Killed: the kernel dropped its lock, so the next writer gets the folder at once (here it is
+    // refused for asking for another study, which is checked after the lock).
+    let next = table3(&["--seeds", "41", "--chunk", "100", "--out", o, "--resume"]);
+    assert_eq!(next.status.code(), Some(2));
+    assert!(
+        stderr(&next).contains("different study"),
+        "{}",
+        stderr(&next)
+    );
+    // A reader is not blocked: merge reads a finished shard while a writer holds its lock.
+    let shard = dir.path().join("shard");
+    let s = shard.to_str().unwrap();
+    let o1 = table3(&[
+        "--seeds", "20", "--chunk", "10", "--shard", "0/1", "--out", s,
+    ]);
+    assert!(o1.status.success(), "{}", stderr(&o1));
+    let _held = ftql::study::store::lock(&shard).unwrap();
+    let merged = dir.path().join("merged");
+    let m = ftql(&["merge", s, "--out", merged.to_str().unwrap()]);
+    assert!(m.status.success(), "{}", stderr(&m));
+}

@@ -154,7 +154,7 @@ fn execute(
         )));
     }
     let shard = st.shard.unwrap_or(Shard::WHOLE);
-    store::open(out, &study, shard, st.chunk, st.resume)?;
+    let _writer = store::open(out, &study, shard, st.chunk, st.resume)?;
     // A chunk changed or damaged since it was written is never used: report it, recompute it.
     for (path, why) in store::damaged_chunks(out, &study, shard, st.chunk) {
         eprintln!("{}: {why}: recomputing it", path.display());
