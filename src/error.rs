@@ -41,6 +41,14 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+    /// A write that failed while work was under way (disk full, file size limit, permission lost):
+    /// the environment's fault, not the input's (exit code 1).
+    #[error("could not write {path}: {source}")]
+    WriteFailed {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
     #[error("cannot read {path}: {source}")]
     Read {
         path: String,

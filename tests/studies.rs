@@ -417,3 +417,74 @@ fn one_writer_per_folder() {
     let m = ftql(&["merge", s, "--out", merged.to_str().unwrap()]);
     assert!(m.status.success(), "{}", stderr(&m));
 }
+
+/// A write that fails mid-run (here: a file-size limit, `ulimit -f`, with SIGXFSZ ignored so the
+/// write returns EFBIG) stops the study with exit code 1, naming the file and the cause; no partial
+/// file is left; `--resume` then completes it with results identical to an uninterrupted run.
+#[test]
+fn a_failed_write_stops_cleanly_and_resume_completes() {
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("whole");
+    let o = table3(&[
+        "--seeds",
+        "40",
+        "--chunk",
+        "20",
+        "--threads",
+        "2",
+        "--out",
+        whole.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let want = outcome(&whole);
+
+    let limited = dir.path().join("limited");
+    let l = limited.to_str().unwrap();
+    let script = format!(
+        "trap '' XFSZ; ulimit -f 16; exec {} table3 --seeds 40 --chunk 20 --threads 2 --out {l}",
+        env!("CARGO_BIN_EXE_ftql")
+    );
+    let o = Command::new("bash").args(["-c", &script]).output().unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.contains("could not write") && e.contains("chunks/v"),
+        "{e}"
+    );
+    assert!(
+        e.contains("File too large") && e.contains("--resume"),
+        "{e}"
+    );
+    // Nothing partial: every file left in chunks/ passes its check, no temporary files anywhere.
+    for entry in walk(&limited) {
+        let n = entry.file_name().unwrap().to_str().unwrap().to_string();
+        assert!(!n.ends_with(".tmp"), "left behind: {}", entry.display());
+    }
+    let o = table3(&[
+        "--seeds",
+        "40",
+        "--chunk",
+        "20",
+        "--threads",
+        "2",
+        "--out",
+        l,
+        "--resume",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("recomputing"), "{}", stderr(&o));
+    assert_eq!(outcome(&limited), want);
+}
+
+fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out
+}

@@ -347,7 +347,18 @@ pub fn run_units(
             evals: r.evals,
             wall_hdr,
         };
-        atomic::write(&chunk_path(dir, v, lo, hi), &checked_bytes(&c))?;
+        // Mid-run, a failed write (disk full, file size limit, permissions) is the machine's
+        // fault: stop with exit code 1, the finished chunks kept, `--resume` to finish.
+        atomic::write(&chunk_path(dir, v, lo, hi), &checked_bytes(&c)).map_err(|e| match e {
+            Error::Write { path, source } => Error::WriteFailed {
+                path: format!(
+                    "{path} ({done} of {} chunks are saved; free the space or lift the limit, then rerun with --resume)",
+                    all.len()
+                ),
+                source,
+            },
+            e => e,
+        })?;
     }
     Ok(Outcome::Complete)
 }
