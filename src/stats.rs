@@ -138,7 +138,8 @@ pub struct MannWhitney {
     pub rank_biserial: f64,
 }
 
-/// Samples up to this size without ties get the exact distribution.
+/// Samples up to this size (each) get the exact permutation distribution, ties or not; larger ones
+/// the normal approximation.
 pub const EXACT_MAX: usize = 50;
 
 pub fn mann_whitney(x: &[f64], y: &[f64]) -> MannWhitney {
@@ -153,6 +154,9 @@ pub fn mann_whitney(x: &[f64], y: &[f64]) -> MannWhitney {
     let n = all.len();
     let mut rank_sum_x = 0.0;
     let mut tie_term = 0.0;
+    // Doubled midranks of the pooled values (integers), and the doubled rank sum of x.
+    let mut doubled = Vec::with_capacity(n);
+    let mut doubled_r1 = 0u64;
     let mut i = 0;
     while i < n {
         let mut j = i;
@@ -162,8 +166,10 @@ pub fn mann_whitney(x: &[f64], y: &[f64]) -> MannWhitney {
         let t = (j - i + 1) as f64;
         let avg = (i + j) as f64 / 2.0 + 1.0;
         for item in &all[i..=j] {
+            doubled.push((i + j + 2) as u64);
             if item.1 {
                 rank_sum_x += avg;
+                doubled_r1 += (i + j + 2) as u64;
             }
         }
         tie_term += t * t * t - t;
@@ -172,30 +178,11 @@ pub fn mann_whitney(x: &[f64], y: &[f64]) -> MannWhitney {
     let nn = (n1 * n2) as f64;
     let u = rank_sum_x - (n1 * (n1 + 1)) as f64 / 2.0;
     let prob_lower = 1.0 - u / nn;
-    let (p_value, exact, z) = if tie_term == 0.0 && n1 <= EXACT_MAX && n2 <= EXACT_MAX {
-        (exact_p(u as u64, n1, n2), true, None)
+    let (p_value, exact, z) = if n1 <= EXACT_MAX && n2 <= EXACT_MAX {
+        (exact_p(&doubled, doubled_r1, n1), true, None)
     } else {
-        let mu = nn / 2.0;
-        let nf = n as f64;
-        let var = nn / 12.0 * ((nf + 1.0) - tie_term / (nf * (nf - 1.0)));
-        if var <= 0.0 {
-            (1.0, false, None)
-        } else {
-            let d = u - mu;
-            let cc = if d > 0.0 {
-                -0.5
-            } else if d < 0.0 {
-                0.5
-            } else {
-                0.0
-            };
-            let z = (d + cc) / var.sqrt();
-            (
-                (statrs::function::erf::erfc(z.abs() / std::f64::consts::SQRT_2)).min(1.0),
-                false,
-                Some(z),
-            )
-        }
+        let (p, z) = normal_p(u, n1, n2, tie_term);
+        (p, false, z)
     };
     MannWhitney {
         u,
@@ -207,33 +194,67 @@ pub fn mann_whitney(x: &[f64], y: &[f64]) -> MannWhitney {
     }
 }
 
-/// Exact two-sided p-value of U for sample sizes n1, n2 (no ties): the number of rank
-/// arrangements with U' <= min(U, n1 n2 - U), doubled, over C(n1 + n2, n1).
-fn exact_p(u: u64, n1: usize, n2: usize) -> f64 {
-    let max_u = n1 * n2;
-    // counts[i][u] for prefixes: the classic recurrence f(n1, n2, u) = f(n1-1, n2, u-n2) + f(n1, n2-1, u),
-    // computed over n2 for fixed n1 by dynamic programming on (i, j).
-    let mut f = vec![vec![vec![0f64; max_u + 1]; n2 + 1]; n1 + 1];
-    for (i, fi) in f.iter_mut().enumerate() {
-        for (j, fij) in fi.iter_mut().enumerate() {
-            if i == 0 || j == 0 {
-                fij[0] = 1.0;
+/// Two-sided p-value of U by the normal approximation, with the tie correction of the variance
+/// (`tie_term = sum(t^3 - t)` over tie groups) and a continuity correction; and z.
+fn normal_p(u: f64, n1: usize, n2: usize, tie_term: f64) -> (f64, Option<f64>) {
+    let nn = (n1 * n2) as f64;
+    let mu = nn / 2.0;
+    let nf = (n1 + n2) as f64;
+    let var = nn / 12.0 * ((nf + 1.0) - tie_term / (nf * (nf - 1.0)));
+    if var <= 0.0 {
+        return (1.0, None);
+    }
+    let d = u - mu;
+    let cc = if d > 0.0 {
+        -0.5
+    } else if d < 0.0 {
+        0.5
+    } else {
+        0.0
+    };
+    let z = (d + cc) / var.sqrt();
+    (
+        (statrs::function::erf::erfc(z.abs() / std::f64::consts::SQRT_2)).min(1.0),
+        Some(z),
+    )
+}
+
+/// Exact two-sided p-value of the permutation distribution of the rank sum, ties included:
+/// every split of the pooled values into groups of `n1` and `n2` is equally likely under the null,
+/// and `p = P(|R1 - E R1| >= |r1 - E R1|)`. Midranks are multiples of 1/2, so the work is in
+/// doubled ranks, which are integers: `ways[k][s]` counts the ways to pick `k` of the pooled values
+/// with doubled rank sum `s` (a subset-sum recurrence over the values). Without ties the
+/// distribution is symmetric and this is the classic exact test (`2 P(U <= min(U, n1 n2 - U))`).
+fn exact_p(doubled_ranks: &[u64], doubled_r1: u64, n1: usize) -> f64 {
+    let total: u64 = doubled_ranks.iter().sum();
+    let max = total as usize;
+    let mut ways = vec![vec![0f64; max + 1]; n1 + 1];
+    ways[0][0] = 1.0;
+    let mut reach = 0usize; // the largest sum reachable with the values seen so far
+    for (i, &m) in doubled_ranks.iter().enumerate() {
+        let m = m as usize;
+        reach += m;
+        for k in (1..=n1.min(i + 1)).rev() {
+            let (lower, upper) = ways.split_at_mut(k);
+            let (from, to) = (&lower[k - 1], &mut upper[0]);
+            for s in (m..=reach.min(max)).rev() {
+                to[s] += from[s - m];
             }
         }
     }
-    for i in 1..=n1 {
-        for j in 1..=n2 {
-            for uu in 0..=i * j {
-                let a = if uu >= j { f[i - 1][j][uu - j] } else { 0.0 };
-                let b = f[i][j - 1][uu];
-                f[i][j][uu] = a + b;
+    let n = doubled_ranks.len() as i64;
+    let expected = n1 as i64 * (n + 1); // 2 E[R1]
+    let dev = (doubled_r1 as i64 - expected).abs();
+    let (mut hit, mut all) = (0.0, 0.0);
+    for (s, &w) in ways[n1].iter().enumerate() {
+        if w > 0.0 {
+            all += w;
+            if (s as i64 - expected).abs() >= dev {
+                hit += w;
             }
         }
     }
-    let total: f64 = f[n1][n2].iter().sum();
-    let u_small = (u as usize).min(max_u - u as usize);
-    let tail: f64 = f[n1][n2][..=u_small].iter().sum();
-    (2.0 * tail / total).min(1.0)
+    (hit / all).min(1.0)
 }
 
 /// p50, p90, p99 and max of wall-clock nanoseconds, from an hdrhistogram (3 significant digits).
@@ -336,12 +357,16 @@ mod tests {
         // z = (8 - 32 + 0.5) / sqrt(88.4) = -2.4994; two-sided p = 2 (1 - Phi(2.4994)) = 0.01244.
         let x = [1.0, 2.0, 2.0, 3.0, 4.0, 4.0, 4.0, 5.0];
         let y = [3.0, 4.0, 5.0, 5.0, 6.0, 6.0, 7.0, 8.0];
-        let t = mann_whitney(&x, &y);
-        assert!(!t.exact);
-        assert_eq!(t.u, 8.0);
+        let (p, z) = normal_p(8.0, 8, 8, 102.0);
         let var: f64 = 64.0 / 12.0 * (17.0 - 102.0 / 240.0);
-        assert!((t.z.unwrap() - (-23.5 / var.sqrt())).abs() < 1e-12);
-        assert!((t.p_value - 0.01244).abs() < 1e-4, "{}", t.p_value);
+        assert!((z.unwrap() - (-23.5 / var.sqrt())).abs() < 1e-12);
+        assert!((p - 0.01244).abs() < 1e-4, "{p}");
+        // Samples this small get the exact permutation p instead (tests/props.rs checks it against
+        // brute force); here it is close to the approximation.
+        let t = mann_whitney(&x, &y);
+        assert!(t.exact);
+        assert_eq!(t.u, 8.0);
+        assert!((t.p_value - p).abs() < 0.005, "{} vs {p}", t.p_value);
         assert_eq!(t.prob_lower, 1.0 - 8.0 / 64.0);
         // Infinite ("never") values are ranked last, as ties among themselves.
         let u = mann_whitney(&[1.0, f64::INFINITY], &[f64::INFINITY, f64::INFINITY]);

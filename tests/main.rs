@@ -7,7 +7,8 @@
 //! * `cli`     — the binary as a user runs it: outputs, exit codes, no partial files;
 //! * `studies` — interruption (SIGKILL, SIGINT) and --resume, shards and merge;
 //! * `nn`      — the network room against PyTorch-computed fixtures and finite differences;
-//! * `deep`    — the DQN family: an SB3 step against PyTorch, determinism, budgets.
+//! * `deep`    — the DQN family: an SB3 step against PyTorch, determinism, budgets;
+//! * `props`   — property tests (proptest): engines, statistics and eq. 3.4 against references.
 
 mod cli;
 mod common;
@@ -16,5 +17,6 @@ mod engines;
 mod golden;
 mod nn;
 mod oracle;
+mod props;
 mod studies;
 mod table1;
