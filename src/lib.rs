@@ -49,6 +49,8 @@ pub mod engine;
 pub mod env;
 pub mod error;
 pub mod finite_time;
+#[doc(hidden)]
+pub mod fuzzing;
 pub mod grid;
 pub mod learn;
 pub mod metrics;

@@ -8,12 +8,14 @@
 //! * `studies` — interruption (SIGKILL, SIGINT) and --resume, shards and merge;
 //! * `nn`      — the network room against PyTorch-computed fixtures and finite differences;
 //! * `deep`    — the DQN family: an SB3 step against PyTorch, determinism, budgets;
-//! * `props`   — property tests (proptest): engines, statistics and eq. 3.4 against references.
+//! * `props`   — property tests (proptest): engines, statistics and eq. 3.4 against references;
+//! * `fuzz_regressions` — the fuzz targets' checks on the committed corpus and past crashes.
 
 mod cli;
 mod common;
 mod deep;
 mod engines;
+mod fuzz_regressions;
 mod golden;
 mod nn;
 mod oracle;

@@ -69,14 +69,7 @@ pub fn replay(a: ReplayArgs) -> anyhow::Result<()> {
 }
 
 fn parse_actions(text: &str) -> anyhow::Result<Vec<Action>> {
-    text.split(|c: char| c == ',' || c.is_whitespace())
-        .filter(|t| !t.is_empty())
-        .enumerate()
-        .map(|(i, t)| {
-            t.parse::<Action>()
-                .map_err(|e| usage(format!("action #{} : {e}", i + 1)))
-        })
-        .collect()
+    ftql::env::parse_actions(text).map_err(usage)
 }
 
 /// The whole CSV, built before anything is printed so a bad action list prints nothing.

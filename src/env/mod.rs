@@ -134,6 +134,19 @@ impl fmt::Display for Action {
     }
 }
 
+/// An action list as `ftql replay` reads it: actions `0`, `1`, `2` separated by commas and/or white
+/// space. The error names the first bad action by its position (from 1).
+pub fn parse_actions(text: &str) -> Result<Vec<Action>, String> {
+    text.split(|c: char| c == ',' || c.is_whitespace())
+        .filter(|t| !t.is_empty())
+        .enumerate()
+        .map(|(i, t)| {
+            t.parse::<Action>()
+                .map_err(|e| format!("action #{} : {e}", i + 1))
+        })
+        .collect()
+}
+
 impl FromStr for Action {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, Self::Err> {

@@ -29,11 +29,6 @@ pub enum Start<'a> {
     Bias(&'a [f32]),
 }
 
-/// Rows of the register tile.
-const MR: usize = 6;
-/// Vectors of 16 lanes per tile row (64 columns).
-const NV: usize = 4;
-
 /// `C[m x n] = relu?(start + A[m x k] · B[k x n])`; see the module docs for layouts.
 #[allow(clippy::too_many_arguments)]
 pub fn gemm(
@@ -106,8 +101,13 @@ pub fn portable(
 
 #[cfg(all(target_arch = "x86_64", target_feature = "avx512f"))]
 mod avx512 {
-    use super::{MR, NV, Start};
+    use super::Start;
     use std::arch::x86_64::*;
+
+    /// Rows of the register tile.
+    const MR: usize = 6;
+    /// Vectors of 16 lanes per tile row (64 columns).
+    const NV: usize = 4;
 
     #[allow(clippy::too_many_arguments)]
     pub unsafe fn gemm(

@@ -184,8 +184,12 @@ pub enum FileProblem {
 
 /// Read a checked file: the checksum first, then the body.
 fn read_checked<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T, FileProblem> {
-    let text = std::fs::read(path).map_err(FileProblem::Unreadable)?;
-    let c: Checked = serde_json::from_slice(&text).map_err(FileProblem::NotChecked)?;
+    from_checked_bytes(&std::fs::read(path).map_err(FileProblem::Unreadable)?)
+}
+
+/// A checked file's contents: the checksum first, then the body (public for the fuzz targets).
+pub fn from_checked_bytes<T: for<'de> Deserialize<'de>>(text: &[u8]) -> Result<T, FileProblem> {
+    let c: Checked = serde_json::from_slice(text).map_err(FileProblem::NotChecked)?;
     let found = sha256_hex(c.body.get().as_bytes());
     if found != c.sha256 {
         return Err(FileProblem::Checksum {
