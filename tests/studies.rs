@@ -342,6 +342,13 @@ fn tampered_truncated_and_missing_chunks_are_caught() {
     );
     assert!(!merged.exists() || std::fs::read_dir(&merged).unwrap().count() == 0);
 
+    // A truncated chunk (a copy cut short) is refused by merge too, by name.
+    let t = std::fs::read(&chunks[4]).unwrap();
+    std::fs::write(&chunks[4], &t[..t.len() / 3]).unwrap();
+    let o = ftql(&["merge", w, "--out", merged.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains(&name(&chunks[4])), "{}", stderr(&o));
+
     // A tampered manifest is refused on resume.
     let m = whole.join("study.json");
     let text = std::fs::read_to_string(&m)
