@@ -342,7 +342,21 @@ fn tampered_truncated_and_missing_chunks_are_caught() {
     );
     assert!(!merged.exists() || std::fs::read_dir(&merged).unwrap().count() == 0);
 
-    // A truncated chunk (a copy cut short) is refused by merge too, by name.
+    // A truncated chunk (a copy cut short) is refused by merge too, by name (after a resume has
+    // recomputed the tampered one).
+    let o = table3(&[
+        "--seeds",
+        "40",
+        "--chunk",
+        "20",
+        "--threads",
+        "2",
+        "--out",
+        w,
+        "--resume",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(outcome(&whole), want);
     let t = std::fs::read(&chunks[4]).unwrap();
     std::fs::write(&chunks[4], &t[..t.len() / 3]).unwrap();
     let o = ftql(&["merge", w, "--out", merged.to_str().unwrap()]);
