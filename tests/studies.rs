@@ -304,18 +304,22 @@ fn tampered_truncated_and_missing_chunks_are_caught() {
         stderr(&o)
     );
 
-    let o = table3(&[
-        "--seeds",
-        "40",
-        "--chunk",
-        "20",
-        "--threads",
-        "2",
-        "--out",
-        w,
-        "--resume",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let resume = || {
+        let o = table3(&[
+            "--seeds",
+            "40",
+            "--chunk",
+            "20",
+            "--threads",
+            "2",
+            "--out",
+            w,
+            "--resume",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        o
+    };
+    let o = resume();
     let e = stderr(&o);
     let name = |p: &std::path::PathBuf| p.file_name().unwrap().to_str().unwrap().to_string();
     assert!(
@@ -344,18 +348,7 @@ fn tampered_truncated_and_missing_chunks_are_caught() {
 
     // A truncated chunk (a copy cut short) is refused by merge too, by name (after a resume has
     // recomputed the tampered one).
-    let o = table3(&[
-        "--seeds",
-        "40",
-        "--chunk",
-        "20",
-        "--threads",
-        "2",
-        "--out",
-        w,
-        "--resume",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    resume();
     assert_eq!(outcome(&whole), want);
     let t = std::fs::read(&chunks[4]).unwrap();
     std::fs::write(&chunks[4], &t[..t.len() / 3]).unwrap();

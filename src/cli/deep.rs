@@ -1,11 +1,10 @@
 //! `ftql run --algo dqn|double-dqn|dueling-dqn`: one deep learner (per-episode CSV) or many seeds
 //! (one row per seed), with a progress bar in env steps/s and ETA when stderr is a terminal.
 
-use super::run::{RunArgs, median, seed_range, write_csv};
+use super::run::{RunArgs, abc_lines, median, seed_range, write_csv};
 use super::usage;
 use ftql::engine::deep::{DeepSummary, run_seeds_map};
 use ftql::learn::deep::{DeepConfig, format_net};
-use ftql::metrics::cell;
 use ftql::report::atomic::AtomicFile;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
@@ -143,19 +142,7 @@ fn summary(cfg: &DeepConfig, rows: &[DeepSummary], wall: f64, many: bool) -> Str
         ));
     } else {
         let r = &rows[0];
-        let or_never = |s: String| if s.is_empty() { never() } else { s };
-        s.push_str(&format!(
-            "  A (first successful window)       {}\n",
-            or_never(cell(&r.a))
-        ));
-        s.push_str(&format!(
-            "  B (3 successful windows in a row) {}\n",
-            or_never(cell(&r.b))
-        ));
-        s.push_str(&format!(
-            "  C (successful windows after B)    {}\n",
-            or_never(cell(&r.c))
-        ));
+        s.push_str(&abc_lines(&r.a, &r.b, &r.c));
         let first = match (
             r.first_success_episode,
             r.steps_to_first_success,

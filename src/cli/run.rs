@@ -7,7 +7,7 @@ use ftql::grid::Grid;
 use ftql::learn::deep::ObsScale;
 use ftql::learn::options::{Algo, Learner, Options, Preset};
 use ftql::learn::{LearnerConfig, QInit, Reference, Schedule, Target};
-use ftql::metrics::cell;
+use ftql::metrics::{Interval, Ratio, cell};
 use ftql::report::atomic::AtomicFile;
 use ftql::simd::Width;
 use std::path::PathBuf;
@@ -389,6 +389,17 @@ pub fn describe(cfg: &LearnerConfig) -> String {
     s
 }
 
+/// The summary's A, B and C lines ("never" where a run has none); shared with the deep learners.
+pub fn abc_lines(a: &Option<Interval>, b: &Option<Interval>, c: &Option<Ratio>) -> String {
+    let or_never = |s: String| if s.is_empty() { "never".to_string() } else { s };
+    format!(
+        "  A (first successful window)      {}\n  B (3 successful windows in a row) {}\n  C (successful windows after B)    {}\n",
+        or_never(cell(a)),
+        or_never(cell(b)),
+        or_never(cell(c))
+    )
+}
+
 fn summary(cfg: &LearnerConfig, res: &RunOutput) -> String {
     let m = &res.metrics;
     let never = || "never".to_string();
@@ -402,20 +413,8 @@ fn summary(cfg: &LearnerConfig, res: &RunOutput) -> String {
         }
         _ => never(),
     };
-    let or_never = |s: String| if s.is_empty() { never() } else { s };
     let mut out = format!("ftql run seed={} {}\n", res.seed, describe(cfg));
-    out.push_str(&format!(
-        "  A (first successful window)      {}\n",
-        or_never(cell(&m.a))
-    ));
-    out.push_str(&format!(
-        "  B (3 successful windows in a row) {}\n",
-        or_never(cell(&m.b))
-    ));
-    out.push_str(&format!(
-        "  C (successful windows after B)    {}\n",
-        or_never(cell(&m.c))
-    ));
+    out.push_str(&abc_lines(&m.a, &m.b, &m.c));
     out.push_str(&format!("  first success                     {first}\n"));
     if cfg.finite_time.is_some() {
         let fired = res.episodes.iter().filter(|e| e.ft_fired).count();
