@@ -72,12 +72,16 @@ pub fn run_deep(a: &RunArgs, cfg: &DeepConfig, seeds: Option<u64>) -> anyhow::Re
     let start = Instant::now();
     let keep_episodes = seeds.is_none();
     let runs = run_seeds_map(cfg, &seed_list, a.exec.threads, &|n| pb.inc(n), &|o| {
-        let episodes = if keep_episodes {
-            o.episodes.clone()
-        } else {
-            Vec::new()
-        };
-        (DeepSummary::from_output(&o), episodes)
+        // The summary first, then the records move out (kept only for one seed's CSV).
+        let summary = DeepSummary::from_output(&o);
+        (
+            summary,
+            if keep_episodes {
+                o.episodes
+            } else {
+                Vec::new()
+            },
+        )
     })?;
     pb.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
