@@ -38,7 +38,8 @@
 //! | [`metrics`] | A, B, C, speed increase |
 //! | [`engine`] | runners: scalar reference, SIMD batch, rayon over seeds |
 //! | [`bench`] | the throughput measurements behind `ftql bench` |
-//! | [`report`] | study outputs: markdown, CSV, JSON, figures, atomic writes |
+//! | [`report`] | study outputs: markdown, CSV, JSON, figures |
+//! | [`fsio`] | atomic file writes, below every room that writes |
 //! | [`pyfmt`] | Python-style float printing for Gymnasium cross-checks |
 //! | [`study`] | Monte-Carlo studies: variants, runs, statistics (Table 3 and any TOML study) |
 //! | [`stats`] | quantiles, bootstrap, Mann–Whitney U, hdrhistogram percentiles |
@@ -49,6 +50,7 @@ pub mod engine;
 pub mod env;
 pub mod error;
 pub mod finite_time;
+pub mod fsio;
 #[doc(hidden)]
 pub mod fuzzing;
 pub mod grid;

@@ -140,6 +140,52 @@ impl WindowMetrics {
     }
 }
 
+/// How a run did after its world changed (SPEC §8: a shift or a damaged policy after episode `E`).
+/// Only whole windows that start after the change count: windows `j >= ceil(E / w)`.
+///
+/// ```
+/// use ftql::metrics::{AfterChange, Ratio};
+/// let mut r = vec![-200.0; 60];
+/// r[4] = -150.0;  // episode 5: before the change
+/// r[44] = -150.0; // episode 45: window 4 (41-50) succeeds
+/// let m = AfterChange::from_returns(&r, 10, 25); // change after episode 25: windows 3, 4, 5
+/// assert_eq!(m.re_success, Some(50 - 25));
+/// assert_eq!(m.share, Ratio { num: 1, den: 3 });
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct AfterChange {
+    /// The change came after this episode.
+    pub at: u32,
+    /// Episodes from the change to the end of the first successful window after it.
+    pub re_success: Option<u32>,
+    /// Successful windows after the change, over all whole windows after it.
+    pub share: Ratio,
+}
+
+impl AfterChange {
+    pub fn from_returns(returns: &[f64], window: u32, at: u32) -> Self {
+        assert!(window > 0);
+        let w = window as usize;
+        let j0 = (at as usize).div_ceil(w);
+        let ok: Vec<bool> = returns
+            .chunks_exact(w)
+            .skip(j0)
+            .map(|c| c.iter().sum::<f64>() / w as f64 > FAIL_RETURN)
+            .collect();
+        AfterChange {
+            at,
+            re_success: ok
+                .iter()
+                .position(|&s| s)
+                .map(|k| ((j0 + k + 1) * w) as u32 - at),
+            share: Ratio {
+                num: ok.iter().filter(|&&s| s).count() as u32,
+                den: ok.len() as u32,
+            },
+        }
+    }
+}
+
 /// The paper's "speed increase" of a variant over QL (SPEC §6):
 /// `1 + (A_hi(QL) - A_hi(variant)) / A_lo(QL)`. 1.0 is "100%".
 pub fn speed_increase(ql: Interval, variant: Interval) -> f64 {

@@ -1,6 +1,6 @@
 //! The batch engine against the scalar reference with the same (polynomial) cos: every episode record
 //! and the final Q table of every lane, bit for bit, for every option of Algorithms 1 and 2, both
-//! lane widths, and seed counts that are not multiples of the lane width.
+//! lane widths (with every perturbation of SPEC §8 too), and seed counts that are not multiples of the lane width.
 
 use crate::oracle::configs;
 use ftql::engine::{RunOutput, batch, scalar};
@@ -32,6 +32,7 @@ fn same(a: &RunOutput, b: &RunOutput) -> Result<(), String> {
         return Err("Q tables differ".into());
     }
     if a.metrics != b.metrics
+        || a.after_change != b.after_change
         || a.steps_to_first_success != b.steps_to_first_success
         || a.total_steps != b.total_steps
     {

@@ -1,9 +1,16 @@
 //! The scalar learners against an independent, line-by-line transcription of the tutorial's Python
 //! loop (with SPEC's draw order and the closed-form r = 0.5 correction), written without any of the
 //! crate's environment, grid or learner code. Returns and the final Q table must agree to the bit.
+//!
+//! The transcription also replays SPEC §8 by hand, reading only the option values from the config:
+//! the start range, force, gravity and time limit, action noise (test, then pick), the velocity
+//! disturbance before the clamp, observation noise (position, then velocity, also at a reset), a
+//! shift from episode E + 1 and a damaged table after episode E.
 
 use ftql::engine::scalar;
 use ftql::grid::Grid;
+use ftql::learn::perturb::{EnvChanges, EnvSettings, Perturb, Shift};
+use ftql::learn::qfile::QFile;
 use ftql::learn::{FiniteTime, LearnerConfig, QInit, Reference, Schedule, Target};
 use rand_core::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -45,18 +52,35 @@ fn tutorial(cfg: &LearnerConfig, seed: u64) -> (Vec<f64>, Vec<f64>) {
     let mut q: Vec<f64> = match cfg.q_init {
         QInit::Zero => vec![0.0; np * nv * 3],
         QInit::Uniform => (0..np * nv * 3).map(|_| -1.0 + 2.0 * t.random()).collect(),
+        QInit::File => cfg.q_file.unwrap().values.to_vec(),
     };
     let reduction = cfg.epsilon / cfg.episodes as f64;
     let mut epsilon = cfg.epsilon;
     let mut r_ref: Option<f64> = None;
     let mut returns = vec![];
-    for _ in 0..cfg.episodes {
-        let mut pos = -0.6 + 0.2 * t.random();
+    for episode in 1..=cfg.episodes {
+        let e = match cfg.shift {
+            Some(sh) if episode > sh.at => sh.env,
+            _ => cfg.env,
+        };
+        // numpy: low + (high - low) * random()
+        let mut pos = e.start_low + (e.start_high - e.start_low) * t.random();
         let mut vel = 0.0f64;
-        let mut s = bins(cfg, pos, vel);
+        let see = |t: &mut Tutorial, pos: f64, vel: f64| {
+            let mut op = pos;
+            let mut ov = vel;
+            if e.obs_noise_position > 0.0 {
+                op += e.obs_noise_position * (2.0 * t.random() - 1.0);
+            }
+            if e.obs_noise_velocity > 0.0 {
+                ov += e.obs_noise_velocity * (2.0 * t.random() - 1.0);
+            }
+            bins(cfg, op, ov)
+        };
+        let mut s = see(&mut t, pos, vel);
         let mut tot = 0.0;
         let mut visits = vec![];
-        for step in 1..=200 {
+        for step in 1..=e.max_steps {
             let action = if t.random() < 1.0 - epsilon {
                 let row = &q[idx(s.0, s.1, 0)..idx(s.0, s.1, 0) + 3];
                 let mut best = 0;
@@ -69,8 +93,15 @@ fn tutorial(cfg: &LearnerConfig, seed: u64) -> (Vec<f64>, Vec<f64>) {
             } else {
                 (3.0 * t.random()).floor() as usize
             };
+            let mut executed = action;
+            if e.action_noise > 0.0 && t.random() < e.action_noise {
+                executed = (3.0 * t.random()).floor() as usize;
+            }
             // MountainCarEnv.step
-            vel += (action as f64 - 1.0) * 0.001 + (3.0 * pos).cos() * (-0.0025);
+            vel += (executed as f64 - 1.0) * e.force + (3.0 * pos).cos() * (-e.gravity);
+            if e.velocity_noise > 0.0 {
+                vel += e.velocity_noise * (2.0 * t.random() - 1.0);
+            }
             vel = vel.clamp(-0.07, 0.07);
             pos += vel;
             pos = pos.clamp(-1.2, 0.6);
@@ -79,7 +110,7 @@ fn tutorial(cfg: &LearnerConfig, seed: u64) -> (Vec<f64>, Vec<f64>) {
             }
             let terminated = pos >= 0.5 && vel >= 0.0;
             let reward = if terminated { cfg.goal_reward } else { -1.0 };
-            let s2 = bins(cfg, pos, vel);
+            let s2 = see(&mut t, pos, vel);
             if terminated {
                 q[idx(s.0, s.1, action)] = reward;
             } else {
@@ -92,7 +123,7 @@ fn tutorial(cfg: &LearnerConfig, seed: u64) -> (Vec<f64>, Vec<f64>) {
             visits.push(idx(s.0, s.1, action));
             tot += reward;
             s = s2;
-            if terminated || step == 200 {
+            if terminated || step == e.max_steps {
                 break;
             }
         }
@@ -133,8 +164,34 @@ fn tutorial(cfg: &LearnerConfig, seed: u64) -> (Vec<f64>, Vec<f64>) {
         if cfg.schedule == Schedule::Linear {
             epsilon = (epsilon - reduction).max(0.0);
         }
+        if let Some(p) = cfg.perturb
+            && p.at == episode
+        {
+            for v in q.iter_mut() {
+                *v += p.q * (2.0 * t.random() - 1.0);
+            }
+        }
     }
     (returns, q)
+}
+
+/// Default settings with some values changed (by their study-file names).
+fn env(values: &[(&str, f64)]) -> EnvSettings {
+    let text: Vec<String> = values.iter().map(|(k, v)| format!("{k}={v}")).collect();
+    EnvSettings::default().with(&changes(&text.join(",")))
+}
+
+fn changes(text: &str) -> EnvChanges {
+    text.parse().unwrap()
+}
+
+/// A table learned by 600 episodes of Algorithm 1 (seed 9), as a re-training start.
+fn learned_table() -> QFile {
+    let cfg = LearnerConfig {
+        episodes: 600,
+        ..LearnerConfig::default()
+    };
+    QFile::new("learned".into(), scalar::run(&cfg, 9).q.values().to_vec())
 }
 
 pub fn configs() -> Vec<(&'static str, LearnerConfig)> {
@@ -221,6 +278,120 @@ pub fn configs() -> Vec<(&'static str, LearnerConfig)> {
                 target: Target::Episode,
                 ..paper
             }),
+        ),
+        // SPEC §8, one option at a time, then together, then changed during training.
+        (
+            "start on the whole track",
+            LearnerConfig {
+                env: env(&[("start_low", -1.2), ("start_high", 0.5)]),
+                ..base
+            },
+        ),
+        (
+            "start at one point",
+            LearnerConfig {
+                env: env(&[("start_low", -0.5), ("start_high", -0.5)]),
+                ..base
+            },
+        ),
+        (
+            "force gravity max_steps",
+            LearnerConfig {
+                env: env(&[("force", 0.0012), ("gravity", 0.0022), ("max_steps", 150.0)]),
+                ..base
+            },
+        ),
+        (
+            "action noise 0.2",
+            LearnerConfig {
+                env: env(&[("action_noise", 0.2)]),
+                ..base
+            },
+        ),
+        (
+            "velocity noise 0.002",
+            LearnerConfig {
+                env: env(&[("velocity_noise", 0.002)]),
+                ..base
+            },
+        ),
+        (
+            "observation noise",
+            LearnerConfig {
+                env: env(&[("obs_noise_position", 0.05), ("obs_noise_velocity", 0.004)]),
+                ..base
+            },
+        ),
+        (
+            "observation noise on velocity, 12x9 grid",
+            LearnerConfig {
+                env: env(&[("obs_noise_velocity", 0.01)]),
+                grid: Grid::Uniform { n_p: 12, n_v: 9 },
+                ..base
+            },
+        ),
+        (
+            "every noise, ftql episode target",
+            LearnerConfig {
+                env: env(&[
+                    ("action_noise", 0.1),
+                    ("velocity_noise", 0.001),
+                    ("obs_noise_position", 0.02),
+                    ("obs_noise_velocity", 0.002),
+                ]),
+                ..ft(FiniteTime {
+                    target: Target::Episode,
+                    ..paper
+                })
+            },
+        ),
+        (
+            "shift at 150 to noise, force and a longer limit",
+            LearnerConfig {
+                shift: Some(Shift {
+                    at: 150,
+                    env: EnvSettings::default().with(&changes(
+                        "force=0.0008,action_noise=0.3,obs_noise_velocity=0.003,max_steps=250,start_low=-0.9",
+                    )),
+                }),
+                ..base
+            },
+        ),
+        (
+            "shift at 250 turns the noise off, ftql",
+            LearnerConfig {
+                env: env(&[("velocity_noise", 0.003), ("obs_noise_position", 0.03)]),
+                shift: Some(Shift {
+                    at: 250,
+                    env: EnvSettings::default(),
+                }),
+                ..ft(FiniteTime::paper(10.0))
+            },
+        ),
+        (
+            "damaged policy after 300",
+            LearnerConfig {
+                perturb: Some(Perturb { at: 300, q: 5.0 }),
+                ..base
+            },
+        ),
+        (
+            "damaged policy after 100, uniform init, noise, ftql",
+            LearnerConfig {
+                q_init: QInit::Uniform,
+                env: env(&[("action_noise", 0.05)]),
+                perturb: Some(Perturb { at: 100, q: 0.5 }),
+                ..ft(FiniteTime::paper(1.0))
+            },
+        ),
+        (
+            "a learned start table, re-trained with less force",
+            LearnerConfig {
+                q_init: QInit::File,
+                q_file: Some(learned_table()),
+                env: env(&[("force", 0.0009)]),
+                ..base
+            },
         ),
         // Long enough to learn, so that the condition (3.3) holds after improving episodes.
         (

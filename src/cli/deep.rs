@@ -4,8 +4,8 @@
 use super::run::{RunArgs, abc_lines, median, seed_range, write_csv};
 use super::usage;
 use ftql::engine::deep::{DeepSummary, run_seeds_map};
+use ftql::fsio::AtomicFile;
 use ftql::learn::deep::{DeepConfig, format_net};
-use ftql::report::atomic::AtomicFile;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::time::Instant;

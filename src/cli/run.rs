@@ -3,12 +3,13 @@ use clap::Args;
 use ftql::engine::parallel::{self, Engine, Plan, RunSummary};
 use ftql::engine::{RunOutput, batch, scalar};
 use ftql::env::CosKind;
+use ftql::fsio::AtomicFile;
 use ftql::grid::Grid;
 use ftql::learn::deep::ObsScale;
 use ftql::learn::options::{Algo, Learner, Options, Preset};
+use ftql::learn::perturb::EnvChanges;
 use ftql::learn::{LearnerConfig, QInit, Reference, Schedule, Target};
 use ftql::metrics::{Interval, Ratio, cell};
-use ftql::report::atomic::AtomicFile;
 use ftql::simd::Width;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -123,9 +124,55 @@ pub struct LearnerArgs {
     /// [deep] Network input: none (the f32 observation, default) or unit (the box mapped to [-1, 1]).
     #[arg(long, value_enum, help_heading = DEEP)]
     pub obs_scale: Option<ObsScale>,
+    /// Push of an action, >= 0. Default 0.001.
+    #[arg(long, help_heading = PERTURB)]
+    pub force: Option<f64>,
+    /// Gravity, >= 0. Default 0.0025.
+    #[arg(long, help_heading = PERTURB)]
+    pub gravity: Option<f64>,
+    /// Lower end of the start range, -1.2..=0.6. Default -0.6.
+    #[arg(long, allow_negative_numbers = true, help_heading = PERTURB)]
+    pub start_low: Option<f64>,
+    /// Upper end of the start range, start-low..=0.6. Default -0.4.
+    #[arg(long, allow_negative_numbers = true, help_heading = PERTURB)]
+    pub start_high: Option<f64>,
+    /// Time limit of an episode in steps, 1..=1000000. Default 200.
+    #[arg(long, help_heading = PERTURB)]
+    pub max_steps: Option<u32>,
+    /// Probability p (0..=1) that the executed action is replaced by a uniform one; the learner
+    /// updates the action it chose. Default 0.
+    #[arg(long, help_heading = PERTURB)]
+    pub action_noise: Option<f64>,
+    /// Half-width s >= 0 of a uniform velocity disturbance s(2u-1) added before the clamp. Default 0.
+    #[arg(long, help_heading = PERTURB)]
+    pub velocity_noise: Option<f64>,
+    /// Half-width >= 0 of uniform noise on the observed position (true state kept). Default 0.
+    #[arg(long, help_heading = PERTURB)]
+    pub obs_noise_position: Option<f64>,
+    /// Half-width >= 0 of uniform noise on the observed velocity (true state kept). Default 0.
+    #[arg(long, help_heading = PERTURB)]
+    pub obs_noise_velocity: Option<f64>,
+    /// Change the environment after episode E (1..episodes), with --shift.
+    #[arg(long, value_name = "E", help_heading = PERTURB)]
+    pub shift_at: Option<u32>,
+    /// The changed values, name=value[,name=value...], names: force, gravity, start_low,
+    /// start_high, max_steps, action_noise, velocity_noise, obs_noise_position, obs_noise_velocity.
+    #[arg(long, value_name = "NAME=VALUE,..", allow_hyphen_values = true, help_heading = PERTURB)]
+    pub shift: Option<EnvChanges>,
+    /// Damage the policy after episode E (1..episodes): every Q entry += S(2u-1), with --perturb-q.
+    #[arg(long, value_name = "E", help_heading = PERTURB)]
+    pub perturb_at: Option<u32>,
+    /// Size S > 0 of the damage of --perturb-at.
+    #[arg(long, value_name = "S", help_heading = PERTURB)]
+    pub perturb_q: Option<f64>,
+    /// The start table of --q-init file: float64 .npy of shape (N, M, 3) for an NxM grid
+    /// ((19, 15, 3) for the tutorial grid), C order, as numpy.save writes it.
+    #[arg(long, value_name = "FILE.npy", help_heading = PERTURB)]
+    pub q_file: Option<PathBuf>,
 }
 
 const DEEP: &str = "Deep learners (--algo dqn, double-dqn, dueling-dqn)";
+const PERTURB: &str = "Perturbations, SPEC §8 (--algo ql, ftql; all off by default)";
 
 /// `--net 256,256` (a newtype: clap would read a bare `Vec` as a repeated flag).
 #[derive(Clone, Debug)]
@@ -175,6 +222,20 @@ impl LearnerArgs {
             total_steps: self.total_steps,
             eval_episodes: self.eval_episodes,
             obs_scale: self.obs_scale,
+            force: self.force,
+            gravity: self.gravity,
+            start_low: self.start_low,
+            start_high: self.start_high,
+            max_steps: self.max_steps,
+            action_noise: self.action_noise,
+            velocity_noise: self.velocity_noise,
+            obs_noise_position: self.obs_noise_position,
+            obs_noise_velocity: self.obs_noise_velocity,
+            shift_at: self.shift_at,
+            shift: self.shift,
+            perturb_at: self.perturb_at,
+            perturb_q: self.perturb_q,
+            q_file: self.q_file.clone(),
         }
     }
 
@@ -199,6 +260,10 @@ pub struct RunArgs {
     /// Write CSV to FILE: one row per episode (one learner), or one row per seed (--seeds).
     #[arg(long, value_name = "FILE.csv")]
     pub out: Option<PathBuf>,
+    /// [ql, ftql, one learner] Save the learned Q table as a numpy .npy file (float64, shape
+    /// (N, M, 3), C order): `numpy.load` reads it, `--q-init file --q-file` starts from it.
+    #[arg(long, value_name = "FILE.npy")]
+    pub save_q: Option<PathBuf>,
 }
 
 /// How learners are run; shared by the commands that train many of them.
@@ -242,11 +307,23 @@ fn run_one(a: &RunArgs, cfg: &LearnerConfig) -> anyhow::Result<()> {
     let plan = a.exec.plan(Engine::Scalar);
     parallel::check_plan(cfg, &plan)?;
     let mut out = a.out.as_deref().map(AtomicFile::create).transpose()?;
+    // Created before the work, so an unwritable path fails at once (exit 2) and no file appears.
+    let save_q = a.save_q.as_deref().map(AtomicFile::create).transpose()?;
     let res = match plan.engine {
         Engine::Scalar => scalar::run(cfg, a.seed),
         Engine::Batch => batch::run(cfg, &[a.seed], plan.width).remove(0),
     };
     print!("{}", summary(cfg, &res));
+    if let (Some(mut file), Some(path)) = (save_q, a.save_q.as_ref()) {
+        let bytes = ftql::learn::qfile::to_npy(res.q.values(), cfg.grid)?;
+        std::io::Write::write_all(file.writer(), &bytes)?;
+        file.commit()?;
+        println!(
+            "wrote the Q table {:?} to {}",
+            ftql::learn::qfile::shape(cfg.grid),
+            path.display()
+        );
+    }
     if let (Some(file), Some(path)) = (out.as_mut(), a.out.as_ref()) {
         write_csv(file, path, &res.episodes)?;
         out.take().unwrap().commit()?;
@@ -273,6 +350,11 @@ pub fn seed_range(seed: u64, n: u64) -> anyhow::Result<Vec<u64>> {
 }
 
 fn run_many(a: &RunArgs, cfg: &LearnerConfig, n: u64) -> anyhow::Result<()> {
+    if a.save_q.is_some() {
+        return Err(usage(
+            "--save-q saves one learner's table: use it without --seeds".to_string(),
+        ));
+    }
     let seeds = seed_range(a.seed, n)?;
     let plan = a.exec.plan(Engine::Batch);
     parallel::check_plan(cfg, &plan)?;

@@ -30,10 +30,10 @@
 //! ```
 
 use super::{EpisodeRecord, RunOutput};
-use crate::env::batch::{LaneParams, episode_end, step_lanes};
-use crate::env::{CosKind, Params};
+use crate::env::batch::{LaneParams, episode_end, step_lanes_disturbed};
+use crate::env::{CosKind, Params, State};
 use crate::learn::{self, LearnerConfig, N_ACTIONS, QTable, Target, ftql::FtState};
-use crate::metrics::{WindowMetrics, is_success};
+use crate::metrics::{AfterChange, WindowMetrics, is_success};
 use crate::rng::{RawXoshiro, lanes as rng_lanes};
 use crate::simd::{Lanes, ULanes, Width};
 use std::time::Instant;
@@ -81,6 +81,17 @@ fn run_lanes<V: Lanes>(cfg: &LearnerConfig, seeds: &[u64], group_chunks: usize) 
     out
 }
 
+/// One masked draw: the lanes in `on` advance their streams and get `u` in [0, 1); the others keep
+/// their state (their value is unused).
+#[inline(always)]
+fn draw<V: Lanes>(st: &mut [V::U; 4], on: V) -> V {
+    let (x, next) = rng_lanes::next(*st);
+    for (w, nx) in st.iter_mut().zip(next) {
+        *w = V::U::select_by(on, nx, *w);
+    }
+    rng_lanes::to_unit::<V>(x)
+}
+
 /// Per-lane bookkeeping that only changes at episode ends.
 struct Lane {
     seed: u64,
@@ -121,8 +132,11 @@ struct Chunk<V: Lanes> {
 
 struct Group<'a, V: Lanes> {
     cfg: &'a LearnerConfig,
-    params: LaneParams<V>,
+    /// Per chunk: a shift during training reaches each lane at its own tick.
+    params: Vec<LaneParams<V>>,
     env: Params,
+    /// The parameters after a shift (`env` again without one).
+    shifted: Params,
     stride: usize,
     chunks: Vec<Chunk<V>>,
     q: Vec<f64>,
@@ -151,8 +165,9 @@ impl<'a, V: Lanes> Group<'a, V> {
         };
         let mut g = Group {
             cfg,
-            params: LaneParams::new(&env),
+            params: vec![LaneParams::new(&env); n_chunks],
             env,
+            shifted: cfg.shifted_env_params(),
             stride,
             chunks: vec![blank; n_chunks],
             q: vec![0.0; n_chunks * n * stride],
@@ -167,14 +182,22 @@ impl<'a, V: Lanes> Group<'a, V> {
         }
         for (j, &seed) in seeds.iter().enumerate() {
             let (c, i) = (j / n, j % n);
-            // SPEC §5 draw order: Q initialisation, then the first start position.
+            // SPEC §5 draw order: Q initialisation, then the first start position (and its
+            // observation noise, SPEC §8).
             let mut r = RawXoshiro::seed_from_u64(seed);
-            let init = learn::initial_values(cfg.grid.states(), cfg.q_init, || r.next_f64());
+            let init = cfg.initial_q(|| r.next_f64());
             g.q[j * stride..(j + 1) * stride].copy_from_slice(&init);
             let pos = env.start_position(r.next_f64());
+            let obs = env.noise.observe(
+                State {
+                    position: pos,
+                    velocity: 0.0,
+                },
+                || r.next_f64(),
+            );
             let ch = &mut g.chunks[c];
             ch.pos.lanes_mut()[i] = pos;
-            ch.state.lanes_mut()[i] = cfg.grid.state_index([pos as f32, 0.0]) as f64;
+            ch.state.lanes_mut()[i] = cfg.grid.state_index(obs) as f64;
             for w in 0..4 {
                 ch.rng[w].lanes_mut()[i] = r.s[w];
             }
@@ -195,10 +218,17 @@ impl<'a, V: Lanes> Group<'a, V> {
 
     fn run(mut self) -> Vec<RunOutput> {
         let start = Instant::now();
+        // The noise draws are compiled in only when some noise is on, so the default path stays
+        // exactly the code it was.
+        let noisy = self.cfg.noisy();
         while self.chunks.iter().any(|c| c.active != 0) {
             for c in 0..self.chunks.len() {
                 if self.chunks[c].active != 0 {
-                    self.tick(c, &start);
+                    if noisy {
+                        self.tick::<true>(c, &start);
+                    } else {
+                        self.tick::<false>(c, &start);
+                    }
                 }
             }
         }
@@ -214,6 +244,10 @@ impl<'a, V: Lanes> Group<'a, V> {
                 RunOutput {
                     seed: lane.seed,
                     metrics: WindowMetrics::from_returns(&returns, window),
+                    after_change: self
+                        .cfg
+                        .change_at()
+                        .map(|at| AfterChange::from_returns(&returns, window, at)),
                     episodes: lane.records,
                     steps_to_first_success: lane.first.map(|f| f.0),
                     wall_ns_to_first_success: lane.first.map(|f| f.1),
@@ -225,20 +259,21 @@ impl<'a, V: Lanes> Group<'a, V> {
             .collect()
     }
 
-    /// One step of the N lanes of chunk `c`.
+    /// One step of the N lanes of chunk `c`; `NOISY` adds SPEC §8's per-step draws.
     #[inline(always)]
-    fn tick(&mut self, c: usize, start: &Instant) {
+    fn tick<const NOISY: bool>(&mut self, c: usize, start: &Instant) {
         let cfg = self.cfg;
         let s = V::splat;
         // Fields are read and written in place: copying the whole chunk by value would go through
         // memcpy's narrower moves and stall store forwarding on every vector load after it.
         let Group {
-            params: p,
+            params,
             chunks,
             q,
             keep_all_visits,
             ..
         } = self;
+        let p = &params[c];
         let k = &mut chunks[c];
         let active = k.active;
 
@@ -255,7 +290,6 @@ impl<'a, V: Lanes> Group<'a, V> {
         } else {
             s(0.0)
         };
-        k.rng = st;
 
         // 2. epsilon-greedy action from the carried row Q[s, .] (argmax, ties to the lowest).
         let [q0, q1, q2] = k.row;
@@ -269,8 +303,22 @@ impl<'a, V: Lanes> Group<'a, V> {
         let qbase = k.qbase;
         let sa = qbase + state * s(3.0) + a;
 
+        // SPEC §8, in its order: the action-noise test, its pick where it fired, the velocity
+        // disturbance; each lane draws only for the options that are on for it.
+        let (push, dv) = if NOISY {
+            let on = p.action_noise.gt(s(0.0));
+            let fire = on & draw(&mut st, on).lt(p.action_noise);
+            let pick = (s(3.0) * draw(&mut st, fire)).floor();
+            let executed = V::select(fire, pick, a);
+            let von = p.velocity_noise.gt(s(0.0));
+            let d = p.velocity_noise * (s(2.0) * draw(&mut st, von) - s(1.0));
+            (executed - s(1.0), Some((d, von)))
+        } else {
+            (a - s(1.0), None)
+        };
+
         // 3. the cars.
-        let (pos, vel) = step_lanes(p, k.pos, k.vel, a - s(1.0));
+        let (pos, vel) = step_lanes_disturbed(p, k.pos, k.vel, push, dv);
         let steps = k.steps + s(1.0);
         let (term, trunc) = episode_end(p, pos, vel, steps);
         let reward = V::select(term, p.goal_reward, p.step_reward);
@@ -279,8 +327,19 @@ impl<'a, V: Lanes> Group<'a, V> {
         k.steps = steps;
         k.ret = k.ret + reward;
 
-        // 4. Bellman target from Q[s', .], then Q[s, a] for the lanes still learning.
-        let state2 = cfg.grid.state_index_lanes(pos, vel);
+        // 4. Bellman target from Q[s', .] of the observed s', then Q[s, a] for the lanes still
+        // learning. The observation noise draws come last (position, then velocity).
+        let (obs_pos, obs_vel) = if NOISY {
+            let pon = p.obs_noise_position.gt(s(0.0));
+            let op = pos + p.obs_noise_position * (s(2.0) * draw(&mut st, pon) - s(1.0));
+            let von = p.obs_noise_velocity.gt(s(0.0));
+            let ov = vel + p.obs_noise_velocity * (s(2.0) * draw(&mut st, von) - s(1.0));
+            (V::select(pon, op, pos), V::select(von, ov, vel))
+        } else {
+            (pos, vel)
+        };
+        k.rng = st;
+        let state2 = cfg.grid.state_index_lanes(obs_pos, obs_vel);
         let j0 = (qbase + state2 * s(3.0)).to_index();
         let one = V::U::splat(1);
         let r0 = V::gather(q, j0);
@@ -361,15 +420,33 @@ impl<'a, V: Lanes> Group<'a, V> {
         lane.epsilon = learn::next_epsilon(lane.epsilon, cfg);
         lane.visited.clear();
         let ch = &mut self.chunks[c];
-        if lane.records.len() as u32 == cfg.episodes {
+        let episode = lane.records.len() as u32;
+        if episode == cfg.episodes {
             ch.active &= !(1 << i);
             return;
         }
-        // Reset: one draw from the lane's stream for the start position.
+        // SPEC §8: from episode E + 1 on, the shifted environment (this lane only).
+        let shifted = cfg.shift.is_some_and(|sh| episode >= sh.at);
+        if cfg.shift.is_some_and(|sh| episode == sh.at) {
+            self.params[c].set_lane(i, &self.shifted);
+        }
+        let env = if shifted { &self.shifted } else { &self.env };
         let mut r = RawXoshiro {
             s: std::array::from_fn(|w| ch.rng[w].lanes_mut()[i]),
         };
-        let pos = self.env.start_position(r.next_f64());
+        // A damaged policy, drawn after the episode's end logic and before the start draw.
+        if let Some(p) = cfg.perturb.filter(|p| p.at == episode) {
+            p.apply(&mut self.q[j * stride..(j + 1) * stride], || r.next_f64());
+        }
+        // Reset: one draw for the start position, then the start observation's noise draws.
+        let pos = env.start_position(r.next_f64());
+        let obs = env.noise.observe(
+            State {
+                position: pos,
+                velocity: 0.0,
+            },
+            || r.next_f64(),
+        );
         for w in 0..4 {
             ch.rng[w].lanes_mut()[i] = r.s[w];
         }
@@ -378,7 +455,7 @@ impl<'a, V: Lanes> Group<'a, V> {
         ch.steps.lanes_mut()[i] = 0.0;
         ch.ret.lanes_mut()[i] = 0.0;
         ch.thr.lanes_mut()[i] = 1.0 - lane.epsilon;
-        ch.state.lanes_mut()[i] = cfg.grid.state_index([pos as f32, 0.0]) as f64;
+        ch.state.lanes_mut()[i] = cfg.grid.state_index(obs) as f64;
         self.load_row(j);
     }
 

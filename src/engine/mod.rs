@@ -12,7 +12,7 @@ pub mod parallel;
 pub mod scalar;
 
 use crate::learn::QTable;
-use crate::metrics::WindowMetrics;
+use crate::metrics::{AfterChange, WindowMetrics};
 use serde::Serialize;
 
 /// One episode of one learner (a row of `ftql run --out`).
@@ -36,6 +36,8 @@ pub struct RunOutput {
     pub seed: u64,
     pub episodes: Vec<EpisodeRecord>,
     pub metrics: WindowMetrics,
+    /// Re-success and the share of successful windows after a shift or a damage (SPEC §8).
+    pub after_change: Option<AfterChange>,
     /// Environment steps up to and including the first successful episode.
     pub steps_to_first_success: Option<u64>,
     /// Wall-clock time from the start of the run to the end of its first successful episode.

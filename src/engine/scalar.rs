@@ -1,6 +1,7 @@
 //! The scalar reference runner: Algorithm 1 or 2 (SPEC §3–4), one learner, in the exact draw order of
 //! SPEC §5: Q initialisation (if uniform), then per episode one draw for the start position, per step
-//! one draw for the epsilon test and one more only when exploring.
+//! one draw for the epsilon test and one more only when exploring; with SPEC §8's perturbations on,
+//! their draws in §8's order (each only when its option is on).
 //!
 //! ```
 //! use ftql::engine::scalar::run;
@@ -15,7 +16,7 @@
 use super::{EpisodeRecord, RunOutput};
 use crate::env::{Action, MountainCar};
 use crate::learn::{self, LearnerConfig, QTable, ftql::FtState, ql::td_update};
-use crate::metrics::{WindowMetrics, is_success};
+use crate::metrics::{AfterChange, WindowMetrics, is_success};
 use crate::rng::Stream;
 use std::time::Instant;
 
@@ -25,7 +26,7 @@ pub fn run(cfg: &LearnerConfig, seed: u64) -> RunOutput {
     let start = Instant::now();
     let mut stream = Stream::new(seed);
     let mut env = MountainCar::new(cfg.env_params());
-    let mut q = QTable::new(cfg.grid.states(), cfg.q_init, &mut stream);
+    let mut q = QTable::from_values(cfg.initial_q(|| stream.next_f64()));
     let mut ft_state = FtState::default();
     let mut epsilon = cfg.epsilon;
     let mut visited: Vec<(u32, u8)> = Vec::with_capacity(env.params().max_steps as usize);
@@ -34,14 +35,27 @@ pub fn run(cfg: &LearnerConfig, seed: u64) -> RunOutput {
     let mut first: Option<(u64, u64)> = None;
 
     for episode in 1..=cfg.episodes {
-        let obs = env.reset(stream.next_f64());
-        let mut s = cfg.grid.state_index(obs);
+        if cfg.shift.is_some_and(|sh| episode == sh.at + 1) {
+            env.set_params(cfg.shifted_env_params());
+        }
+        let noise = env.params().noise;
+        // SPEC §5/§8: the start draw, then the start observation's noise draws.
+        let pos = env.params().start_position(stream.next_f64());
+        env.reset_to(pos, 0.0);
+        let mut s = cfg
+            .grid
+            .state_index(noise.observe(env.state(), || stream.next_f64()));
         let mut ret = 0.0;
         visited.clear();
         loop {
             let a = learn::epsilon_greedy(&q, s, epsilon, &mut stream);
-            let out = env.step(Action::from_index(a).expect("action in 0..3"));
-            let s2 = cfg.grid.state_index(out.observation);
+            // SPEC §8 per step: action noise, the velocity disturbance, then observation noise.
+            let executed = noise.executed(a, || stream.next_f64());
+            let dv = noise.disturbance(|| stream.next_f64());
+            let out = env.step_with(Action::from_index(executed).expect("action in 0..3"), dv);
+            let s2 = cfg
+                .grid
+                .state_index(noise.observe(env.state(), || stream.next_f64()));
             let new_q = td_update(
                 q.get(s, a),
                 out.reward,
@@ -79,12 +93,18 @@ pub fn run(cfg: &LearnerConfig, seed: u64) -> RunOutput {
             r_ref: ft_state.r_ref,
         });
         epsilon = learn::next_epsilon(epsilon, cfg);
+        if let Some(p) = cfg.perturb.filter(|p| p.at == episode) {
+            p.apply(q.values_mut(), || stream.next_f64());
+        }
     }
     let wall_ns = start.elapsed().as_nanos() as u64;
     let returns: Vec<f64> = records.iter().map(|r| r.ret).collect();
     RunOutput {
         seed,
         metrics: WindowMetrics::from_returns(&returns, cfg.window),
+        after_change: cfg
+            .change_at()
+            .map(|at| AfterChange::from_returns(&returns, cfg.window, at)),
         episodes: records,
         steps_to_first_success: first.map(|f| f.0),
         wall_ns_to_first_success: first.map(|f| f.1),

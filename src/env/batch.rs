@@ -34,22 +34,93 @@ pub struct LaneParams<V> {
     pub max_steps: V,
     pub step_reward: V,
     pub goal_reward: V,
+    /// SPEC §8 noise levels, per lane (a shift during training may change them lane by lane).
+    pub action_noise: V,
+    pub velocity_noise: V,
+    pub obs_noise_position: V,
+    pub obs_noise_velocity: V,
 }
 
 impl<V: Lanes> LaneParams<V> {
     pub fn new(p: &Params) -> Self {
+        let [
+            force,
+            neg_gravity,
+            min_position,
+            max_position,
+            max_speed,
+            neg_max_speed,
+            goal_position,
+            goal_velocity,
+            max_steps,
+            step_reward,
+            goal_reward,
+            action_noise,
+            velocity_noise,
+            obs_noise_position,
+            obs_noise_velocity,
+        ] = Self::values(p).map(V::splat);
         LaneParams {
-            force: V::splat(p.force),
-            neg_gravity: V::splat(-p.gravity),
-            min_position: V::splat(p.min_position),
-            max_position: V::splat(p.max_position),
-            max_speed: V::splat(p.max_speed),
-            neg_max_speed: V::splat(-p.max_speed),
-            goal_position: V::splat(p.goal_position),
-            goal_velocity: V::splat(p.goal_velocity),
-            max_steps: V::splat(p.max_steps as f64),
-            step_reward: V::splat(p.step_reward),
-            goal_reward: V::splat(p.goal_reward),
+            force,
+            neg_gravity,
+            min_position,
+            max_position,
+            max_speed,
+            neg_max_speed,
+            goal_position,
+            goal_velocity,
+            max_steps,
+            step_reward,
+            goal_reward,
+            action_noise,
+            velocity_noise,
+            obs_noise_position,
+            obs_noise_velocity,
+        }
+    }
+
+    /// The fields' values for `p`, in declaration order.
+    fn values(p: &Params) -> [f64; 15] {
+        [
+            p.force,
+            -p.gravity,
+            p.min_position,
+            p.max_position,
+            p.max_speed,
+            -p.max_speed,
+            p.goal_position,
+            p.goal_velocity,
+            p.max_steps as f64,
+            p.step_reward,
+            p.goal_reward,
+            p.noise.action,
+            p.noise.velocity,
+            p.noise.obs_position,
+            p.noise.obs_velocity,
+        ]
+    }
+
+    /// Set lane `i` to `p`, the other lanes keep theirs (a shift reaches lanes one by one).
+    pub fn set_lane(&mut self, i: usize, p: &Params) {
+        let fields = [
+            &mut self.force,
+            &mut self.neg_gravity,
+            &mut self.min_position,
+            &mut self.max_position,
+            &mut self.max_speed,
+            &mut self.neg_max_speed,
+            &mut self.goal_position,
+            &mut self.goal_velocity,
+            &mut self.max_steps,
+            &mut self.step_reward,
+            &mut self.goal_reward,
+            &mut self.action_noise,
+            &mut self.velocity_noise,
+            &mut self.obs_noise_position,
+            &mut self.obs_noise_velocity,
+        ];
+        for (f, v) in fields.into_iter().zip(Self::values(p)) {
+            f.lanes_mut()[i] = v;
         }
     }
 }
@@ -58,7 +129,24 @@ impl<V: Lanes> LaneParams<V> {
 /// scalar `step_state` (whose `clamp` is `if x < lo {lo}; if x > hi {hi}`).
 #[inline(always)]
 pub fn step_lanes<V: Lanes>(p: &LaneParams<V>, pos: V, vel: V, push: V) -> (V, V) {
+    step_lanes_disturbed(p, pos, vel, push, None)
+}
+
+/// [`step_lanes`] with SPEC §8's dynamics noise: `Some((dv, on))` adds `dv` to the velocity of the
+/// lanes in mask `on`, after its update and before its clamp (as
+/// [`step_disturbed`](super::step_disturbed)).
+#[inline(always)]
+pub fn step_lanes_disturbed<V: Lanes>(
+    p: &LaneParams<V>,
+    pos: V,
+    vel: V,
+    push: V,
+    dv: Option<(V, V)>,
+) -> (V, V) {
     let mut v = vel + (push * p.force + poly_cos_lanes(V::splat(3.0) * pos) * p.neg_gravity);
+    if let Some((d, on)) = dv {
+        v = V::select(on, v + d, v);
+    }
     v = V::select(v.lt(p.neg_max_speed), p.neg_max_speed, v);
     v = V::select(v.gt(p.max_speed), p.max_speed, v);
     let mut x = pos + v;
@@ -77,10 +165,10 @@ pub fn episode_end<V: Lanes>(p: &LaneParams<V>, pos: V, vel: V, steps: V) -> (V,
     (terminated, truncated)
 }
 
-/// Start positions from one uniform draw per lane (SPEC §1: `-0.6 + 0.2 u`).
+/// Start positions from one uniform draw per lane, as [`Params::start_position`].
 #[inline(always)]
-pub fn start_positions<V: Lanes>(u: V) -> V {
-    V::splat(-0.6) + V::splat(0.2) * u
+pub fn start_positions<V: Lanes>(p: &Params, u: V) -> V {
+    V::splat(p.start_low) + V::splat(p.start_high - p.start_low) * u
 }
 
 /// A batch of independent cars driven by random actions, each with its own Xoshiro256++ stream
@@ -187,7 +275,11 @@ impl BatchEnv {
                     for (s, nx) in st[k].iter_mut().zip(next) {
                         *s = V::U::select_by(done, nx, *s);
                     }
-                    pos[k] = V::select(done, start_positions(rng_lanes::to_unit::<V>(x)), pos[k]);
+                    pos[k] = V::select(
+                        done,
+                        start_positions(&self.params, rng_lanes::to_unit::<V>(x)),
+                        pos[k],
+                    );
                     vel[k] = V::select(done, V::splat(0.0), vel[k]);
                     steps[k] = V::select(done, V::splat(0.0), steps[k]);
                 }

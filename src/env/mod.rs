@@ -20,7 +20,7 @@ pub mod cos;
 mod scalar;
 
 pub use cos::CosKind;
-pub use scalar::{MountainCar, StepOutcome, step_state};
+pub use scalar::{MountainCar, StepOutcome, step_disturbed, step_state};
 
 use crate::error::ConfigError;
 use std::fmt;
@@ -39,6 +39,11 @@ pub struct Params {
     pub goal_velocity: f64,
     /// Time limit (Gymnasium's `TimeLimit` wrapper, `max_episode_steps = 200`).
     pub max_steps: u32,
+    /// Start range of the reset, `position = start_low + (start_high - start_low) * u` (SPEC §1).
+    pub start_low: f64,
+    pub start_high: f64,
+    /// The perturbations of SPEC §8 (all off by default).
+    pub noise: Noise,
     /// Reward of every non-terminating step (Gymnasium: -1).
     pub step_reward: f64,
     /// Reward of the terminating step. Gymnasium gives -1; the paper's text says 0.5 (SPEC option
@@ -58,6 +63,9 @@ impl Default for Params {
             goal_position: 0.5,
             goal_velocity: 0.0,
             max_steps: 200,
+            start_low: -0.6,
+            start_high: -0.4,
+            noise: Noise::OFF,
             step_reward: -1.0,
             goal_reward: -1.0,
             cos: CosKind::Libm,
@@ -75,12 +83,75 @@ impl Params {
         })
     }
 
-    /// Start position of an episode from one uniform draw `u` in [0, 1): SPEC §1 writes it as
-    /// `-0.6 + 0.2 * u` (numpy's `uniform(-0.6, -0.4)` computes `0.2` as `-0.4 - -0.6`, which is
-    /// one ulp smaller; we follow SPEC's literal so every engine agrees).
+    /// Start position of an episode from one uniform draw `u` in [0, 1), as numpy's
+    /// `Generator.uniform(low, high)` computes it: `low + (high - low) * u`, the width in f64
+    /// (for the default range one ulp under 0.2; SPEC §1).
+    ///
+    /// ```
+    /// let p = ftql::env::Params::default();
+    /// assert_eq!(p.start_high - p.start_low, 0.19999999999999996);
+    /// assert_eq!(p.start_position(0.5), -0.6 + 0.19999999999999996 * 0.5);
+    /// ```
     #[inline]
     pub fn start_position(&self, u: f64) -> f64 {
-        -0.6 + 0.2 * u
+        self.start_low + (self.start_high - self.start_low) * u
+    }
+}
+
+/// The perturbations of SPEC §8 that draw from the learner's stream while it runs: action noise,
+/// a bounded velocity disturbance and observation noise. Each is off at 0 and then draws nothing.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Noise {
+    /// Probability `p` in [0, 1] that the executed action is replaced by a uniform one.
+    pub action: f64,
+    /// Half-width `s >= 0` of the disturbance `s (2u - 1)` added to the velocity before its clamp.
+    pub velocity: f64,
+    /// Half-widths of the uniform noise on the observed position and velocity (true state kept).
+    pub obs_position: f64,
+    pub obs_velocity: f64,
+}
+
+impl Noise {
+    pub const OFF: Noise = Noise {
+        action: 0.0,
+        velocity: 0.0,
+        obs_position: 0.0,
+        obs_velocity: 0.0,
+    };
+
+    pub fn is_off(&self) -> bool {
+        *self == Noise::OFF
+    }
+
+    /// The executed action after the agent chose `chosen` (SPEC §8 draw order: the test, then the
+    /// pick only when it fires; nothing when `p = 0`). `unit` yields the stream's next draw.
+    #[inline]
+    pub fn executed(&self, chosen: usize, mut unit: impl FnMut() -> f64) -> usize {
+        if self.action > 0.0 && unit() < self.action {
+            crate::rng::unit_to_action(unit())
+        } else {
+            chosen
+        }
+    }
+
+    /// The velocity disturbance of one step, `None` when off (one draw when on).
+    #[inline]
+    pub fn disturbance(&self, mut unit: impl FnMut() -> f64) -> Option<f64> {
+        (self.velocity > 0.0).then(|| self.velocity * (2.0 * unit() - 1.0))
+    }
+
+    /// What the agent sees of `state`: position, then velocity, each with its noise when on.
+    #[inline]
+    pub fn observe(&self, state: State, mut unit: impl FnMut() -> f64) -> [f32; 2] {
+        let mut p = state.position;
+        let mut v = state.velocity;
+        if self.obs_position > 0.0 {
+            p += self.obs_position * (2.0 * unit() - 1.0);
+        }
+        if self.obs_velocity > 0.0 {
+            v += self.obs_velocity * (2.0 * unit() - 1.0);
+        }
+        [p as f32, v as f32]
     }
 }
 

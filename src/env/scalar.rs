@@ -14,8 +14,18 @@ use super::{Action, Params, State};
 /// ```
 #[inline]
 pub fn step_state(p: &Params, s: State, a: Action) -> State {
+    step_disturbed(p, s, a, None)
+}
+
+/// [`step_state`] with SPEC §8's dynamics noise: `dv` is added to the velocity after its update
+/// and before its clamp.
+#[inline]
+pub fn step_disturbed(p: &Params, s: State, a: Action, dv: Option<f64>) -> State {
     let mut velocity =
         s.velocity + (a.push() * p.force + p.cos.cos(3.0 * s.position) * (-p.gravity));
+    if let Some(d) = dv {
+        velocity += d;
+    }
     velocity = velocity.clamp(-p.max_speed, p.max_speed);
     let mut position = s.position + velocity;
     position = position.clamp(p.min_position, p.max_position);
@@ -80,9 +90,19 @@ impl MountainCar {
         self.state.observation()
     }
 
+    /// Change the parameters from the next step on (SPEC §8's shift during training).
+    pub fn set_params(&mut self, params: Params) {
+        self.params = params;
+    }
+
     pub fn step(&mut self, a: Action) -> StepOutcome {
+        self.step_with(a, None)
+    }
+
+    /// [`MountainCar::step`] with a velocity disturbance `dv` ([`step_disturbed`]).
+    pub fn step_with(&mut self, a: Action, dv: Option<f64>) -> StepOutcome {
         let p = &self.params;
-        self.state = step_state(p, self.state, a);
+        self.state = step_disturbed(p, self.state, a, dv);
         self.steps += 1;
         let terminated =
             self.state.position >= p.goal_position && self.state.velocity >= p.goal_velocity;

@@ -19,12 +19,16 @@
 pub mod deep;
 pub mod ftql;
 pub mod options;
+pub mod perturb;
+pub mod qfile;
 pub mod ql;
 
 use crate::env::CosKind;
 use crate::error::{ConfigError, check_finite, check_range};
 use crate::grid::Grid;
 use crate::rng::Stream;
+use perturb::{EnvSettings, Perturb, Shift};
+use qfile::QFile;
 use serde::{Deserialize, Serialize};
 
 /// Epsilon schedule (SPEC §3).
@@ -45,6 +49,8 @@ pub enum QInit {
     Zero,
     /// Uniform in [-1, 1), drawn from the learner's stream in table order (the tutorial).
     Uniform,
+    /// A table read from a `.npy` file (`--q-file`; SPEC §8), for re-training; draws nothing.
+    File,
 }
 
 /// Which Q entries the finite-time correction moves (SPEC §4).
@@ -126,6 +132,14 @@ pub struct LearnerConfig {
     pub cos: CosKind,
     /// `Some` for Algorithm 2, `None` for Algorithm 1.
     pub finite_time: Option<FiniteTime>,
+    /// The environment trained in (SPEC §8; the paper's Mountain Car by default).
+    pub env: EnvSettings,
+    /// A change of the environment during training.
+    pub shift: Option<Shift>,
+    /// A damaged policy during training.
+    pub perturb: Option<Perturb>,
+    /// The start table of [`QInit::File`].
+    pub q_file: Option<QFile>,
 }
 
 impl Default for LearnerConfig {
@@ -144,6 +158,10 @@ impl Default for LearnerConfig {
             // `Libm` (Gymnasium-exact) is available to the scalar engine.
             cos: CosKind::Poly,
             finite_time: None,
+            env: EnvSettings::default(),
+            shift: None,
+            perturb: None,
+            q_file: None,
         }
     }
 }
@@ -197,7 +215,103 @@ impl LearnerConfig {
         if let Some(ft) = &self.finite_time {
             ft.validate()?;
         }
+        self.env.validate()?;
+        self.validate_changes()?;
+        match (self.q_init, &self.q_file) {
+            (QInit::File, None) => {
+                return Err(ConfigError::Invalid {
+                    name: "q-init",
+                    value: "file".into(),
+                    reason: "needs --q-file FILE.npy (study files: q_file = \"FILE.npy\")".into(),
+                });
+            }
+            (QInit::File, Some(f)) if f.values.len() != self.grid.states() * N_ACTIONS => {
+                return Err(ConfigError::Invalid {
+                    name: "q-file",
+                    value: f.path.to_string(),
+                    reason: format!(
+                        "holds {} values, grid {} needs {}",
+                        f.values.len(),
+                        self.grid,
+                        self.grid.states() * N_ACTIONS
+                    ),
+                });
+            }
+            (QInit::Zero | QInit::Uniform, Some(f)) => {
+                return Err(ConfigError::Invalid {
+                    name: "q-file",
+                    value: f.path.to_string(),
+                    reason: "applies only to --q-init file".into(),
+                });
+            }
+            _ => {}
+        }
         Ok(())
+    }
+
+    /// A shift or a damage must happen between the first and the last episode, one at a time.
+    fn validate_changes(&self) -> Result<(), ConfigError> {
+        let at_ok = |name: &'static str, at: u32| {
+            if (1..self.episodes).contains(&at) {
+                Ok(())
+            } else {
+                Err(ConfigError::OutOfRange {
+                    name,
+                    value: at.to_string(),
+                    allowed: "1..episodes (a change after episode E, before the last one)",
+                })
+            }
+        };
+        if let Some(sh) = &self.shift {
+            at_ok("shift-at", sh.at)?;
+            sh.env.validate().map_err(|e| ConfigError::Invalid {
+                name: "shift",
+                value: match &e {
+                    ConfigError::OutOfRange { name, value, .. } => format!("{name}={value}"),
+                    ConfigError::Invalid { name, value, .. } => format!("{name}={value}"),
+                    _ => String::new(),
+                },
+                reason: e.to_string(),
+            })?;
+        }
+        if let Some(p) = &self.perturb {
+            at_ok("perturb-at", p.at)?;
+            check_range("perturb-q", p.q, |v| v > 0.0, "> 0 (finite)")?;
+            if self.shift.is_some() {
+                return Err(ConfigError::Invalid {
+                    name: "perturb-at",
+                    value: p.at.to_string(),
+                    reason: "a run takes one change, a shift or a damaged policy, not both (the \
+                             metrics after a change count from it)"
+                        .into(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The initial Q values, in table order; `unit` supplies the stream's draws (uniform only).
+    pub fn initial_q(&self, unit: impl FnMut() -> f64) -> Vec<f64> {
+        match (self.q_init, &self.q_file) {
+            (QInit::File, Some(f)) => f.values.to_vec(),
+            (init, _) => initial_values(self.grid.states(), init, unit),
+        }
+    }
+
+    /// The episode after which the world changed (a shift or a damaged policy), if any.
+    pub fn change_at(&self) -> Option<u32> {
+        perturb::change_at(&self.shift, &self.perturb)
+    }
+
+    /// Whether any noise of SPEC §8 draws during episodes, before or after a shift.
+    pub fn noisy(&self) -> bool {
+        self.env.noisy() || self.shift.is_some_and(|s| s.env.noisy())
+    }
+
+    /// The environment parameters after the shift (or the unchanged ones without a shift).
+    pub fn shifted_env_params(&self) -> crate::env::Params {
+        let env = self.shift.map_or(self.env, |s| s.env);
+        env.params(self.goal_reward, self.cos)
     }
 
     /// Name of the algorithm, as the CLI spells it.
@@ -209,13 +323,9 @@ impl LearnerConfig {
         }
     }
 
-    /// The environment parameters this learner runs on.
+    /// The environment parameters this learner starts on.
     pub fn env_params(&self) -> crate::env::Params {
-        crate::env::Params {
-            goal_reward: self.goal_reward,
-            cos: self.cos,
-            ..crate::env::Params::default()
-        }
+        self.env.params(self.goal_reward, self.cos)
     }
 }
 
@@ -230,6 +340,7 @@ pub const N_ACTIONS: usize = 3;
 impl QTable {
     /// A new table, initialised as `init` says (drawing from `stream` for [`QInit::Uniform`]).
     pub fn new(states: usize, init: QInit, stream: &mut Stream) -> Self {
+        debug_assert!(init != QInit::File, "use LearnerConfig::initial_q");
         QTable {
             values: initial_values(states, init, || stream.next_f64()),
         }
@@ -289,6 +400,7 @@ pub fn initial_values(states: usize, init: QInit, mut unit: impl FnMut() -> f64)
         QInit::Uniform => (0..n)
             .map(|_| crate::rng::unit_to_uniform(-1.0, 1.0, unit()))
             .collect(),
+        QInit::File => panic!("a file's table comes from LearnerConfig::initial_q"),
     }
 }
 

@@ -14,6 +14,8 @@
 //! ```
 
 use super::deep::{DeepConfig, ObsScale};
+use super::perturb::{EnvChanges, EnvSettings, Perturb, Shift};
+use super::qfile::QFile;
 use super::{FiniteTime, LearnerConfig, QInit, Reference, Schedule, Target};
 use crate::env::CosKind;
 use crate::error::ConfigError;
@@ -147,6 +149,22 @@ pub struct Options {
     pub total_steps: Option<u64>,
     pub eval_episodes: Option<u32>,
     pub obs_scale: Option<ObsScale>,
+    // The perturbations of SPEC §8 (tabular learners).
+    pub force: Option<f64>,
+    pub gravity: Option<f64>,
+    pub start_low: Option<f64>,
+    pub start_high: Option<f64>,
+    pub max_steps: Option<u32>,
+    pub action_noise: Option<f64>,
+    pub velocity_noise: Option<f64>,
+    pub obs_noise_position: Option<f64>,
+    pub obs_noise_velocity: Option<f64>,
+    pub shift_at: Option<u32>,
+    pub shift: Option<EnvChanges>,
+    pub perturb_at: Option<u32>,
+    pub perturb_q: Option<f64>,
+    /// The `.npy` start table of `q_init = "file"` (in a study file, relative to the file's folder).
+    pub q_file: Option<std::path::PathBuf>,
 }
 
 macro_rules! layer {
@@ -194,7 +212,21 @@ impl Options {
             max_grad_norm,
             total_steps,
             eval_episodes,
-            obs_scale
+            obs_scale,
+            force,
+            gravity,
+            start_low,
+            start_high,
+            max_steps,
+            action_noise,
+            velocity_noise,
+            obs_noise_position,
+            obs_noise_velocity,
+            shift_at,
+            shift,
+            perturb_at,
+            perturb_q,
+            q_file
         )
     }
 
@@ -216,6 +248,20 @@ impl Options {
                 eta: None,
                 target: None,
                 reference: None,
+                force: None,
+                gravity: None,
+                start_low: None,
+                start_high: None,
+                max_steps: None,
+                action_noise: None,
+                velocity_noise: None,
+                obs_noise_position: None,
+                obs_noise_velocity: None,
+                shift_at: None,
+                shift: None,
+                perturb_at: None,
+                perturb_q: None,
+                q_file: None,
                 ..o
             };
         }
@@ -238,6 +284,20 @@ impl Options {
             eta: o.eta,
             target: o.target,
             reference: o.reference,
+            force: o.force,
+            gravity: o.gravity,
+            start_low: o.start_low,
+            start_high: o.start_high,
+            max_steps: o.max_steps,
+            action_noise: o.action_noise,
+            velocity_noise: o.velocity_noise,
+            obs_noise_position: o.obs_noise_position,
+            obs_noise_velocity: o.obs_noise_velocity,
+            shift_at: o.shift_at,
+            shift: o.shift,
+            perturb_at: o.perturb_at,
+            perturb_q: o.perturb_q,
+            q_file: o.q_file,
             ..Options::default()
         }
     }
@@ -251,6 +311,20 @@ impl Options {
             ("schedule", self.schedule.is_some()),
             ("q-init", self.q_init.is_some()),
             ("grid", self.grid.is_some()),
+            ("force", self.force.is_some()),
+            ("gravity", self.gravity.is_some()),
+            ("start-low", self.start_low.is_some()),
+            ("start-high", self.start_high.is_some()),
+            ("max-steps", self.max_steps.is_some()),
+            ("action-noise", self.action_noise.is_some()),
+            ("velocity-noise", self.velocity_noise.is_some()),
+            ("obs-noise-position", self.obs_noise_position.is_some()),
+            ("obs-noise-velocity", self.obs_noise_velocity.is_some()),
+            ("shift-at", self.shift_at.is_some()),
+            ("shift", self.shift.is_some()),
+            ("perturb-at", self.perturb_at.is_some()),
+            ("perturb-q", self.perturb_q.is_some()),
+            ("q-file", self.q_file.is_some()),
         ] {
             if set {
                 v.push(name);
@@ -400,6 +474,19 @@ impl Options {
                 })
             }
         };
+        let (env, shift, perturb) = self.perturbations()?;
+        let grid = self.grid.unwrap_or(d.grid);
+        let q_file = match &self.q_file {
+            None => None,
+            Some(path) => Some(QFile::load(path, grid).map_err(|e| ConfigError::Invalid {
+                name: "q-file",
+                value: path.display().to_string(),
+                reason: match e {
+                    crate::Error::Input(m) => m,
+                    other => other.to_string(),
+                },
+            })?),
+        };
         let cfg = LearnerConfig {
             alpha,
             gamma: self.gamma.unwrap_or(d.gamma),
@@ -408,12 +495,72 @@ impl Options {
             schedule: self.schedule.unwrap_or(d.schedule),
             q_init: self.q_init.unwrap_or(d.q_init),
             goal_reward: self.goal_reward.unwrap_or(d.goal_reward),
-            grid: self.grid.unwrap_or(d.grid),
+            grid,
             window: self.window.unwrap_or(d.window),
             cos: self.cos.unwrap_or(d.cos),
             finite_time,
+            env,
+            shift,
+            perturb,
+            q_file,
         };
         cfg.validate()?;
         Ok(cfg)
+    }
+
+    /// The environment settings, the shift and the damage these options describe.
+    fn perturbations(&self) -> Result<(EnvSettings, Option<Shift>, Option<Perturb>), ConfigError> {
+        let d = EnvSettings::default();
+        let env = EnvSettings {
+            force: self.force.unwrap_or(d.force),
+            gravity: self.gravity.unwrap_or(d.gravity),
+            start_low: self.start_low.unwrap_or(d.start_low),
+            start_high: self.start_high.unwrap_or(d.start_high),
+            max_steps: self.max_steps.unwrap_or(d.max_steps),
+            action_noise: self.action_noise.unwrap_or(d.action_noise),
+            velocity_noise: self.velocity_noise.unwrap_or(d.velocity_noise),
+            obs_noise_position: self.obs_noise_position.unwrap_or(d.obs_noise_position),
+            obs_noise_velocity: self.obs_noise_velocity.unwrap_or(d.obs_noise_velocity),
+        };
+        let shift = match (self.shift_at, &self.shift) {
+            (None, None) => None,
+            (Some(at), Some(c)) if !c.is_empty() => Some(Shift {
+                at,
+                env: env.with(c),
+            }),
+            (Some(at), _) => {
+                return Err(ConfigError::Invalid {
+                    name: "shift-at",
+                    value: at.to_string(),
+                    reason: "needs the changed values: --shift force=0.0008 (study files: shift = { force = 0.0008 })".into(),
+                });
+            }
+            (None, Some(c)) => {
+                return Err(ConfigError::Invalid {
+                    name: "shift",
+                    value: c.to_string(),
+                    reason: "needs --shift-at E, the episode after which it applies".into(),
+                });
+            }
+        };
+        let perturb = match (self.perturb_at, self.perturb_q) {
+            (None, None) => None,
+            (Some(at), Some(q)) => Some(Perturb { at, q }),
+            (Some(at), None) => {
+                return Err(ConfigError::Invalid {
+                    name: "perturb-at",
+                    value: at.to_string(),
+                    reason: "needs --perturb-q S, the size of the damage".into(),
+                });
+            }
+            (None, Some(q)) => {
+                return Err(ConfigError::Invalid {
+                    name: "perturb-q",
+                    value: q.to_string(),
+                    reason: "needs --perturb-at E, the episode after which it applies".into(),
+                });
+            }
+        };
+        Ok((env, shift, perturb))
     }
 }

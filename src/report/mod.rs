@@ -1,8 +1,7 @@
 //! Study outputs: a markdown report beside the paper's numbers, a tidy CSV and a JSON of every
 //! figure, one CSV row per run, and figures (PNG and SVG). Every file is written atomically
-//! ([`atomic`]), so a reader never sees a half-written one.
+//! ([`crate::fsio`]), so a reader never sees a half-written one.
 
-pub mod atomic;
 pub mod plots;
 
 use crate::bench::Machine;
@@ -45,7 +44,7 @@ pub fn prepare_dir(dir: &Path) -> Result<(), Error> {
         source,
     })?;
     let probe = dir.join(".ftql-write-test");
-    atomic::write(&probe, b"")?;
+    crate::fsio::write_atomic(&probe, b"")?;
     let _ = std::fs::remove_file(probe);
     Ok(())
 }
@@ -489,7 +488,7 @@ pub fn write_all(
     let mut written = Vec::new();
     let mut put = |name: String, bytes: Vec<u8>| -> Result<(), Error> {
         let p = dir.join(name);
-        atomic::write(&p, &bytes)?;
+        crate::fsio::write_atomic(&p, &bytes)?;
         written.push(p);
         Ok(())
     };

@@ -21,8 +21,8 @@
 use super::{Study, VariantRuns};
 use crate::engine::parallel::{Plan, RunSummary};
 use crate::error::Error;
+use crate::fsio::write_atomic;
 use crate::learn::deep::eval::EvalResult;
-use crate::report::atomic;
 use base64::Engine as _;
 use hdrhistogram::serialization::Serializer as _;
 use serde::{Deserialize, Serialize};
@@ -311,7 +311,7 @@ pub fn open(
         )));
     }
     crate::report::prepare_dir(&dir.join("chunks"))?;
-    atomic::write(&path, &checked_bytes(&m))?;
+    write_atomic(&path, &checked_bytes(&m))?;
     Ok(guard)
 }
 
@@ -353,7 +353,7 @@ pub fn run_units(
         };
         // Mid-run, a failed write (disk full, file size limit, permissions) is the machine's
         // fault: stop with exit code 1, the finished chunks kept, `--resume` to finish.
-        atomic::write(&chunk_path(dir, v, lo, hi), &checked_bytes(&c)).map_err(|e| match e {
+        write_atomic(&chunk_path(dir, v, lo, hi), &checked_bytes(&c)).map_err(|e| match e {
             Error::Write { path, source } => Error::WriteFailed {
                 path: format!(
                     "{path} ({done} of {} chunks are saved; free the space or lift the limit, then rerun with --resume)",

@@ -1,4 +1,5 @@
-//! Result files are written atomically: a temporary file beside the target is created *before* the
+//! File output below every room that writes (study stores, reports, Q tables): result files are
+//! written atomically: a temporary file beside the target is created *before* the
 //! work starts (so an unwritable path fails fast, with exit code 2, before any compute), filled, and
 //! renamed over the target only when complete. A failed or interrupted run never leaves a partial file
 //! under the target name.
@@ -60,7 +61,7 @@ impl AtomicFile {
 }
 
 /// Write `bytes` to `path` atomically.
-pub fn write(path: &Path, bytes: &[u8]) -> Result<(), Error> {
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     let mut f = AtomicFile::create(path)?;
     f.writer().write_all(bytes).map_err(|source| Error::Write {
         path: path.display().to_string(),

@@ -1,0 +1,351 @@
+//! SPEC §8 by hand: each perturbation changes what it should and nothing else, draws in the order
+//! §8 gives (replayed here from a bare Xoshiro256++ stream), and the reset follows numpy's
+//! `uniform(low, high)`. The engines' agreement with every option on is in `engines` and `oracle`.
+
+use ftql::engine::scalar;
+use ftql::env::{Action, MountainCar, Noise, Params, State, step_disturbed, step_state};
+use ftql::learn::LearnerConfig;
+use ftql::learn::perturb::{EnvSettings, Perturb, Shift};
+use ftql::rng::Stream;
+
+/// Draws as SPEC §5 converts them, from a stream of the same seed.
+fn units(seed: u64, n: usize) -> Vec<f64> {
+    let mut s = Stream::new(seed);
+    (0..n).map(|_| s.next_f64()).collect()
+}
+
+#[test]
+fn reset_is_numpy_uniform_with_its_f64_width() {
+    let p = Params::default();
+    // numpy: low + (high - low) * random(); high - low = 0.19999999999999996, not 0.2.
+    let width = -0.4f64 - -0.6f64;
+    assert_eq!(width.to_bits(), 0.19999999999999996f64.to_bits());
+    assert_ne!(width, 0.2);
+    for u in [0.0, 0.25, 0.5, 0.999_999_999_999_999_9, 0.123_456_789] {
+        assert_eq!(p.start_position(u).to_bits(), (-0.6 + width * u).to_bits());
+    }
+    // u = 0.7 is one of the draws where the superseded literal 0.2 gives another position.
+    assert_ne!(
+        (-0.6f64 + 0.2 * 0.7).to_bits(),
+        p.start_position(0.7).to_bits()
+    );
+    let q = Params {
+        start_low: -1.2,
+        start_high: 0.5,
+        ..p
+    };
+    assert_eq!(q.start_position(0.5), -1.2 + (0.5 - -1.2) * 0.5);
+}
+
+#[test]
+fn velocity_noise_is_added_before_the_clamp() {
+    let p = Params::default();
+    let s = State {
+        position: -0.5,
+        velocity: 0.0,
+    };
+    let plain = step_state(&p, s, Action::Right);
+    let d = 0.000_37;
+    let noisy = step_disturbed(&p, s, Action::Right, Some(d));
+    // velocity = 0 + (1 * 0.001 + cos(-1.5) * -0.0025) + d, then position += velocity.
+    let v = (0.001 + (-1.5f64).cos() * -0.0025) + d;
+    assert_eq!(noisy.velocity, v);
+    assert_eq!(noisy.position, -0.5 + v);
+    assert_eq!(plain.velocity, 0.001 + (-1.5f64).cos() * -0.0025);
+    // Before the clamp: a huge disturbance is clipped to max_speed.
+    let fast = step_disturbed(&p, s, Action::Right, Some(1.0));
+    assert_eq!(fast.velocity, p.max_speed);
+    assert_eq!(step_disturbed(&p, s, Action::Right, None), plain);
+}
+
+#[test]
+fn noise_draws_only_when_on_and_in_order() {
+    let u = units(5, 6);
+    let k = std::cell::Cell::new(0);
+    let next = || {
+        k.set(k.get() + 1);
+        u[k.get() - 1]
+    };
+    // Off: nothing drawn, the chosen action stands, the observation is the f32 state.
+    let off = Noise::OFF;
+    assert_eq!(off.executed(2, next), 2);
+    assert_eq!(off.disturbance(next), None);
+    let st = State {
+        position: -0.52,
+        velocity: 0.013,
+    };
+    assert_eq!(off.observe(st, next), [-0.52f32, 0.013f32]);
+    assert_eq!(k.get(), 0);
+    // p = 1: the test always fires, then the pick is floor(3 u').
+    let on = Noise {
+        action: 1.0,
+        velocity: 0.01,
+        obs_position: 0.1,
+        obs_velocity: 0.002,
+    };
+    assert_eq!(on.executed(2, next), (3.0 * u[1]).floor() as usize);
+    assert_eq!(on.disturbance(next), Some(0.01 * (2.0 * u[2] - 1.0)));
+    let obs = on.observe(st, next);
+    assert_eq!(obs[0], (-0.52 + 0.1 * (2.0 * u[3] - 1.0)) as f32);
+    assert_eq!(obs[1], (0.013 + 0.002 * (2.0 * u[4] - 1.0)) as f32);
+    assert_eq!(k.get(), 5);
+    // A test that does not fire takes one draw and keeps the action.
+    let rare = Noise {
+        action: 1e-300,
+        ..Noise::OFF
+    };
+    let mut n = 0;
+    assert_eq!(
+        rare.executed(0, || {
+            n += 1;
+            0.5
+        }),
+        0
+    );
+    assert_eq!(n, 1);
+}
+
+#[test]
+fn car_with_observation_noise_keeps_its_true_state() {
+    let p = Params::default();
+    let mut car = MountainCar::new(p);
+    car.reset_to(-0.5, 0.0);
+    let n = Noise {
+        obs_position: 0.2,
+        ..Noise::OFF
+    };
+    let before = car.state();
+    let seen = n.observe(car.state(), || 0.9);
+    assert_eq!(seen[0], (-0.5 + 0.2 * 0.8f64) as f32);
+    assert_eq!(car.state(), before);
+}
+
+/// 300 episodes with a 1000-step limit: the car reaches the top in most episodes, so episode
+/// lengths tell runs apart from the first episode on.
+fn base() -> LearnerConfig {
+    LearnerConfig {
+        episodes: 300,
+        env: EnvSettings {
+            max_steps: 1000,
+            ..EnvSettings::default()
+        },
+        ..LearnerConfig::default()
+    }
+}
+
+fn steps(o: &ftql::engine::RunOutput) -> Vec<u32> {
+    o.episodes.iter().map(|e| e.steps).collect()
+}
+
+#[test]
+fn each_option_changes_the_run() {
+    let reference = scalar::run(&base(), 3);
+    let d = base().env;
+    for (name, env) in [
+        ("force", EnvSettings { force: 0.0011, ..d }),
+        (
+            "gravity",
+            EnvSettings {
+                gravity: 0.0024,
+                ..d
+            },
+        ),
+        (
+            "start_low",
+            EnvSettings {
+                start_low: -0.7,
+                ..d
+            },
+        ),
+        (
+            "start_high",
+            EnvSettings {
+                start_high: -0.3,
+                ..d
+            },
+        ),
+        (
+            "max_steps",
+            EnvSettings {
+                max_steps: 400,
+                ..d
+            },
+        ),
+        (
+            "action_noise",
+            EnvSettings {
+                action_noise: 0.01,
+                ..d
+            },
+        ),
+        (
+            "velocity_noise",
+            EnvSettings {
+                velocity_noise: 1e-4,
+                ..d
+            },
+        ),
+        (
+            "obs_noise_position",
+            EnvSettings {
+                obs_noise_position: 0.01,
+                ..d
+            },
+        ),
+        (
+            "obs_noise_velocity",
+            EnvSettings {
+                obs_noise_velocity: 0.001,
+                ..d
+            },
+        ),
+    ] {
+        let cfg = LearnerConfig { env, ..base() };
+        cfg.validate().unwrap();
+        let out = scalar::run(&cfg, 3);
+        assert_ne!(steps(&out), steps(&reference), "{name}");
+        assert_ne!(out.q, reference.q, "{name}");
+    }
+    // Every noise at 0 is the plain run, to the bit.
+    let zero = LearnerConfig {
+        env: EnvSettings {
+            action_noise: 0.0,
+            velocity_noise: 0.0,
+            obs_noise_position: 0.0,
+            obs_noise_velocity: 0.0,
+            ..d
+        },
+        ..base()
+    };
+    let out = scalar::run(&zero, 3);
+    assert_eq!((steps(&out), out.q), (steps(&reference), reference.q));
+}
+
+#[test]
+fn max_steps_is_the_time_limit() {
+    let cfg = LearnerConfig {
+        env: EnvSettings {
+            max_steps: 37,
+            ..EnvSettings::default()
+        },
+        episodes: 50,
+        ..LearnerConfig::default()
+    };
+    let out = scalar::run(&cfg, 1);
+    assert!(out.episodes.iter().all(|e| e.steps <= 37));
+    assert!(out.episodes.iter().any(|e| e.steps == 37 && e.ret == -37.0));
+}
+
+#[test]
+fn a_shift_changes_only_the_episodes_after_it() {
+    let at = 120;
+    let plain = scalar::run(&base(), 4);
+    let cfg = LearnerConfig {
+        shift: Some(Shift {
+            at,
+            env: EnvSettings {
+                force: 0.0007,
+                ..base().env
+            },
+        }),
+        ..base()
+    };
+    let shifted = scalar::run(&cfg, 4);
+    let (a, b) = (steps(&plain), steps(&shifted));
+    assert_eq!(a[..at as usize], b[..at as usize]);
+    assert_ne!(a[at as usize..], b[at as usize..]);
+    let after = shifted.after_change.unwrap();
+    assert_eq!(after.at, at);
+    assert_eq!(after.share.den, (300 - at) / 10);
+    assert!(plain.after_change.is_none());
+}
+
+#[test]
+fn a_damage_adds_s_2u_minus_1_to_every_entry_in_table_order() {
+    let mut q = vec![1.0, -2.0, 0.5, 0.0];
+    let u = units(11, 4);
+    let mut s = Stream::new(11);
+    Perturb { at: 1, q: 2.5 }.apply(&mut q, || s.next_f64());
+    let want: Vec<f64> = [1.0, -2.0, 0.5, 0.0]
+        .iter()
+        .zip(&u)
+        .map(|(v, u)| v + 2.5 * (2.0 * u - 1.0))
+        .collect();
+    assert_eq!(q, want);
+}
+
+#[test]
+fn a_damage_changes_only_the_episodes_after_it() {
+    // Where the damage sits in the stream (after episode E's end logic, before E + 1's start draw)
+    // is replayed by hand in `oracle`; here: nothing before it moves, the run after it does.
+    let at = 150;
+    let plain = scalar::run(&base(), 8);
+    let cfg = LearnerConfig {
+        perturb: Some(Perturb { at, q: 3.0 }),
+        ..base()
+    };
+    cfg.validate().unwrap();
+    let damaged = scalar::run(&cfg, 8);
+    let (a, b) = (steps(&plain), steps(&damaged));
+    assert_eq!(a[..at as usize], b[..at as usize]);
+    assert_ne!(a[at as usize..], b[at as usize..]);
+    assert_ne!(plain.q, damaged.q);
+    let after = damaged.after_change.unwrap();
+    assert_eq!((after.at, after.share.den), (at, 15));
+}
+
+#[test]
+fn changes_are_refused_outside_the_run_or_together() {
+    let shift = Shift {
+        at: 100,
+        env: EnvSettings::default(),
+    };
+    let cases = [
+        (
+            LearnerConfig {
+                shift: Some(Shift { at: 300, ..shift }),
+                ..base()
+            },
+            "--shift-at",
+        ),
+        (
+            LearnerConfig {
+                perturb: Some(Perturb { at: 0, q: 1.0 }),
+                ..base()
+            },
+            "--perturb-at",
+        ),
+        (
+            LearnerConfig {
+                perturb: Some(Perturb { at: 10, q: 0.0 }),
+                ..base()
+            },
+            "--perturb-q",
+        ),
+        (
+            LearnerConfig {
+                shift: Some(shift),
+                perturb: Some(Perturb { at: 10, q: 1.0 }),
+                ..base()
+            },
+            "--perturb-at",
+        ),
+        (
+            LearnerConfig {
+                shift: Some(Shift {
+                    env: EnvSettings {
+                        action_noise: 1.5,
+                        ..EnvSettings::default()
+                    },
+                    ..shift
+                }),
+                ..base()
+            },
+            "action-noise=1.5",
+        ),
+    ];
+    for (cfg, named) in cases {
+        let e = cfg.validate().unwrap_err().to_string();
+        assert!(e.contains(named), "{e}");
+    }
+}
