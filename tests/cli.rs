@@ -278,17 +278,20 @@ fn run_seeds_is_identical_across_engines_threads_and_widths() {
         assert!(o.status.success(), "{args:?}: {}", stderr(&o));
         let mut rdr = csv::Reader::from_path(&p).unwrap();
         let h = rdr.headers().unwrap().clone();
-        let wall = h
+        let execution: Vec<usize> = h
             .iter()
-            .position(|c| c == "wall_ns_to_first_success")
-            .unwrap();
+            .enumerate()
+            .filter(|(_, c)| crate::common::EXECUTION_COLUMNS.contains(c))
+            .map(|(i, _)| i)
+            .collect();
+        assert_eq!(execution.len(), 2);
         let rows: Vec<Vec<String>> = rdr
             .records()
             .map(|r| {
                 r.unwrap()
                     .iter()
                     .enumerate()
-                    .filter(|(i, _)| *i != wall)
+                    .filter(|(i, _)| !execution.contains(i))
                     .map(|(_, v)| v.to_string())
                     .collect()
             })
@@ -307,7 +310,11 @@ fn run_seeds_is_identical_across_engines_threads_and_widths() {
             "steps_to_first_success",
             "wall_ns_to_first_success",
             "total_steps",
-            "ft_corrections"
+            "ft_corrections",
+            "change_at",
+            "re_success",
+            "after_change",
+            "group_lanes"
         ]
     );
     assert_eq!(base.len(), 21);

@@ -67,17 +67,24 @@ pub fn golden() -> Vec<Vec<GoldenRow>> {
     out
 }
 
-/// A study folder's runs.csv without the wall-clock column (7, `wall_ns_to_first_success`), which
-/// is the one column that differs between an interrupted, sharded or merged run and a whole one.
+/// Columns that say how a run was executed, not what it learned: the wall clock and the learners
+/// that shared it. They differ between an interrupted, sharded or merged run and a whole one.
+pub const EXECUTION_COLUMNS: [&str; 2] = ["wall_ns_to_first_success", "group_lanes"];
+
+/// A study folder's runs.csv without the [`EXECUTION_COLUMNS`].
 pub fn runs_without_wall(dir: &std::path::Path) -> Vec<String> {
-    std::fs::read_to_string(dir.join("runs.csv"))
-        .unwrap()
-        .lines()
+    let text = std::fs::read_to_string(dir.join("runs.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let keep: Vec<bool> = header
+        .iter()
+        .map(|h| !EXECUTION_COLUMNS.contains(h))
+        .collect();
+    text.lines()
         .map(|l| {
             l.split(',')
-                .enumerate()
-                .filter(|(i, _)| *i != 7)
-                .map(|(_, v)| v)
+                .zip(&keep)
+                .filter(|(_, k)| **k)
+                .map(|(v, _)| v)
                 .collect::<Vec<_>>()
                 .join(",")
         })

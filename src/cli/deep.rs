@@ -63,6 +63,11 @@ pub fn run_deep(a: &RunArgs, cfg: &DeepConfig, seeds: Option<u64>) -> anyhow::Re
             "--engine applies only to --algo ql or ftql: deep learners run one seed per thread",
         ));
     }
+    if a.save_q.is_some() {
+        return Err(usage(
+            "--save-q applies only to --algo ql or ftql (deep learners have no Q table)",
+        ));
+    }
     let seed_list = match seeds {
         None => vec![a.seed],
         Some(n) => seed_range(a.seed, n)?,

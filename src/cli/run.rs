@@ -7,7 +7,7 @@ use ftql::fsio::AtomicFile;
 use ftql::grid::Grid;
 use ftql::learn::deep::ObsScale;
 use ftql::learn::options::{Algo, Learner, Options, Preset};
-use ftql::learn::perturb::EnvChanges;
+use ftql::learn::perturb::{EnvChanges, EnvSettings};
 use ftql::learn::{LearnerConfig, QInit, Reference, Schedule, Target};
 use ftql::metrics::{Interval, Ratio, cell};
 use ftql::simd::Width;
@@ -468,6 +468,33 @@ pub fn describe(cfg: &LearnerConfig) -> String {
             .to_lowercase(),
         );
     }
+    // SPEC §8: only what differs from the paper's Mountain Car, so default runs read as before.
+    let d = EnvSettings::default();
+    let e = &cfg.env;
+    for (name, v, dv) in [
+        ("force", e.force, d.force),
+        ("gravity", e.gravity, d.gravity),
+        ("start-low", e.start_low, d.start_low),
+        ("start-high", e.start_high, d.start_high),
+        ("max-steps", e.max_steps as f64, d.max_steps as f64),
+        ("action-noise", e.action_noise, d.action_noise),
+        ("velocity-noise", e.velocity_noise, d.velocity_noise),
+        ("obs-noise-position", e.obs_noise_position, d.obs_noise_position),
+        ("obs-noise-velocity", e.obs_noise_velocity, d.obs_noise_velocity),
+    ] {
+        if v != dv {
+            s.push_str(&format!(" {name}={v}"));
+        }
+    }
+    if let Some(sh) = &cfg.shift {
+        s.push_str(&format!(" shift-at={} shift={:?}", sh.at, sh.env));
+    }
+    if let Some(p) = &cfg.perturb {
+        s.push_str(&format!(" perturb-at={} perturb-q={}", p.at, p.q));
+    }
+    if let Some(f) = &cfg.q_file {
+        s.push_str(&format!(" q-file={}", f.path));
+    }
     s
 }
 
@@ -498,6 +525,16 @@ fn summary(cfg: &LearnerConfig, res: &RunOutput) -> String {
     let mut out = format!("ftql run seed={} {}\n", res.seed, describe(cfg));
     out.push_str(&abc_lines(&m.a, &m.b, &m.c));
     out.push_str(&format!("  first success                     {first}\n"));
+    if let Some(c) = &res.after_change {
+        out.push_str(&format!(
+            "  after the change (episode {})     re-success in {}, successful windows {}\n",
+            c.at,
+            c.re_success
+                .map(|e| format!("{e} episodes"))
+                .unwrap_or_else(never),
+            c.share
+        ));
+    }
     if cfg.finite_time.is_some() {
         let fired = res.episodes.iter().filter(|e| e.ft_fired).count();
         out.push_str(&format!(

@@ -53,8 +53,8 @@ pub struct Table3Args {
     exec: ExecArgs,
     #[command(flatten)]
     store: StoreArgs,
-    /// Output folder.
-    #[arg(long, default_value = "results/table3")]
+    /// Output folder (the committed results/table3 is remade with an explicit --out).
+    #[arg(long, default_value = "out/table3")]
     out: PathBuf,
 }
 
@@ -73,7 +73,8 @@ pub struct StudyArgs {
     exec: ExecArgs,
     #[command(flatten)]
     store: StoreArgs,
-    /// Output folder. Default: results/<study name>.
+    /// Output folder. Default: out/<study name> (committed results are remade with an explicit
+    /// --out results/<name>).
     #[arg(long)]
     out: Option<PathBuf>,
 }
@@ -109,7 +110,7 @@ pub fn study(a: StudyArgs) -> anyhow::Result<()> {
     let out = a
         .out
         .clone()
-        .unwrap_or_else(|| PathBuf::from("results").join(&s.name));
+        .unwrap_or_else(|| PathBuf::from("out").join(&s.name));
     execute(s, &a.exec, &a.store, &out)
 }
 
@@ -267,25 +268,7 @@ fn finish(
         machine: Machine::detect(ftql::simd::Width::default()),
     };
     let files = report::write_all(out, study, results, &stats, &meta)?;
-    for v in &stats {
-        let a = &v.metric("A").summary;
-        let fmt = |x: f64| {
-            if x.is_finite() {
-                format!("{x:.0}")
-            } else {
-                "never".into()
-            }
-        };
-        println!(
-            "{:<28} median A {:>6}  never {:>5.1}%  speed increase (paper's formula on medians) {}",
-            v.name,
-            fmt(a.median),
-            100.0 * a.share_never,
-            v.speed_increase_medians
-                .map(|x| format!("{:.1}%", 100.0 * x))
-                .unwrap_or_else(|| "–".into())
-        );
-    }
+    print!("{}", report::console_table(&stats));
     println!("wrote {} files to {}", files.len(), out.display());
     if engine == "merged" {
         println!(

@@ -236,6 +236,7 @@ impl<'a, V: Lanes> Group<'a, V> {
         let stride = self.stride;
         let window = self.cfg.window;
         let q = std::mem::take(&mut self.q);
+        let group_lanes = self.lanes.len() as u32;
         self.lanes
             .into_iter()
             .enumerate()
@@ -253,6 +254,7 @@ impl<'a, V: Lanes> Group<'a, V> {
                     wall_ns_to_first_success: lane.first.map(|f| f.1),
                     total_steps: lane.total_steps,
                     wall_ns,
+                    group_lanes,
                     q: QTable::from_values(q[j * stride..(j + 1) * stride].to_vec()),
                 }
             })

@@ -55,6 +55,10 @@ impl DeepSummary {
             wall_ns_to_first_success: self.wall_ns_to_first_success,
             total_steps: self.total_steps,
             ft_corrections: 0,
+            change_at: None,
+            re_success: None,
+            after_change: None,
+            group_lanes: 1,
         }
     }
 

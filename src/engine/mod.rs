@@ -44,6 +44,8 @@ pub struct RunOutput {
     pub wall_ns_to_first_success: Option<u64>,
     pub total_steps: u64,
     pub wall_ns: u64,
+    /// Learners that shared the run's clock: the lanes of its batch group (1 on the scalar engine).
+    pub group_lanes: u32,
     pub q: QTable,
 }
 

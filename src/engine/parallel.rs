@@ -90,6 +90,22 @@ pub struct RunSummary {
     pub total_steps: u64,
     /// Episodes in which Algorithm 2's correction fired.
     pub ft_corrections: u32,
+    /// The episode after which a shift or a damage came (SPEC §8); empty without one.
+    #[serde(default)]
+    pub change_at: Option<u32>,
+    /// Episodes from the change to the end of the first successful window after it.
+    #[serde(default)]
+    pub re_success: Option<u32>,
+    /// Successful windows after the change over all windows after it, `num/den`.
+    #[serde(default, with = "opt_display")]
+    pub after_change: Option<Ratio>,
+    /// Learners that shared the wall clock (the batch group's lanes; 1 for scalar and deep runs).
+    #[serde(default = "one")]
+    pub group_lanes: u32,
+}
+
+fn one() -> u32 {
+    1
 }
 
 impl RunSummary {
@@ -104,16 +120,22 @@ impl RunSummary {
             wall_ns_to_first_success: o.wall_ns_to_first_success,
             total_steps: o.total_steps,
             ft_corrections: o.episodes.iter().filter(|e| e.ft_fired).count() as u32,
+            change_at: o.after_change.map(|c| c.at),
+            re_success: o.after_change.and_then(|c| c.re_success),
+            after_change: o.after_change.map(|c| c.share),
+            group_lanes: o.group_lanes,
         }
     }
 
-    /// Equal in every column but the wall-clock one.
+    /// Equal in every column but the execution ones (the wall clock and the learners sharing it).
     pub fn same_outcome(&self, o: &RunSummary) -> bool {
         RunSummary {
             wall_ns_to_first_success: None,
+            group_lanes: 1,
             ..self.clone()
         } == RunSummary {
             wall_ns_to_first_success: None,
+            group_lanes: 1,
             ..o.clone()
         }
     }

@@ -110,6 +110,7 @@ pub fn run(cfg: &LearnerConfig, seed: u64) -> RunOutput {
         wall_ns_to_first_success: first.map(|f| f.1),
         total_steps,
         wall_ns,
+        group_lanes: 1,
         q,
     }
 }

@@ -80,7 +80,6 @@ fn pvalue(p: f64) -> String {
     }
 }
 
-/// The markdown report.
 /// A rate as people read it: `199.5 M`, `5.8 k` or `627` (deep learners step thousands, not
 /// millions, of cars a second).
 pub fn per_sec(x: f64) -> String {
@@ -93,7 +92,13 @@ pub fn per_sec(x: f64) -> String {
     }
 }
 
-pub fn markdown(study: &Study, stats: &[VariantStats], meta: &Meta) -> String {
+/// The markdown report.
+pub fn markdown(
+    study: &Study,
+    results: &[VariantRuns],
+    stats: &[VariantStats],
+    meta: &Meta,
+) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# {}: {} seeds per variant\n", study.name, study.seeds);
     let _ = writeln!(
@@ -173,37 +178,149 @@ pub fn markdown(study: &Study, stats: &[VariantStats], meta: &Meta) -> String {
     );
     let _ = writeln!(
         s,
-        "| variant | runs | p50 | p90 | p99 | max |\n|---|---|---|---|---|---|"
+        "| variant | runs that succeeded | group clock p50 | p90 | p99 | max | per learner p50 | per learner p90 |\n|---|---|---|---|---|---|---|---|"
     );
     for v in stats {
         let w = &v.wall_to_first_success;
-        let ms = |x: u64| format!("{:.2}", x as f64 / 1e6);
+        let l = &v.wall_per_learner;
+        // No successful run: no percentiles (an empty histogram would print 0.00).
+        let ms = |x: u64| {
+            if w.count == 0 {
+                "–".to_string()
+            } else {
+                format!("{:.2}", x as f64 / 1e6)
+            }
+        };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
             v.name,
             w.count,
             ms(w.p50_ns),
             ms(w.p90_ns),
             ms(w.p99_ns),
-            ms(w.max_ns)
+            ms(w.max_ns),
+            ms(l.p50_ns),
+            ms(l.p90_ns)
         );
     }
     let _ = writeln!(
         s,
-        "\nOn the batch engine a learner's clock starts with its group of lanes, which are stepped together: \
-         compare wall times within one study, not with a single scalar run.\n"
+        "\nOn the batch engine a learner's clock starts with its group of lanes, which are stepped together: the \
+         group clock is the time the learner waited. The per-learner columns divide it by the learners in the group \
+         (the group's lanes), which is the compute one learner cost, comparable with a single scalar run.\n"
     );
     let _ = writeln!(s, "## Figures\n");
+    let co = plots::coinciding(study, results);
+    for &(figure, hidden, under) in &co {
+        let _ = writeln!(
+            s,
+            "- In `{figure}`, **{}** coincides with **{}** exactly: it is drawn dashed on top of it.",
+            study.variants[hidden].name, study.variants[under].name
+        );
+    }
+    if !co.is_empty() {
+        let _ = writeln!(s);
+    }
     let _ = writeln!(
         s,
-        "![learning curves](curves.png)\n\n![distribution of A](a_distribution.png)\n"
+        "![share of runs that have reached the top](reached_top.png)\n\n![learning curves](curves.png)\n\n![distribution of A](a_distribution.png)\n"
     );
     let _ = writeln!(
         s,
-        "Also as SVG: [curves.svg](curves.svg), [a_distribution.svg](a_distribution.svg). Every run: [runs.csv](runs.csv)."
+        "Also as SVG: [reached_top.svg](reached_top.svg), [curves.svg](curves.svg), [a_distribution.svg](a_distribution.svg). Every run: [runs.csv](runs.csv)."
     );
     s
+}
+
+/// The summary `ftql study` prints: one row per variant under column headers, widths fitted to
+/// the content.
+///
+/// Columns: median A [IQR], the share that never had a successful window, the median first
+/// success, P(better than baseline) on A with its p value, the paper's speed-increase formula on
+/// medians, and, for studies with a change, the median re-success.
+pub fn console_table(stats: &[VariantStats]) -> String {
+    let change = has_change(stats);
+    let mut header = vec![
+        "variant",
+        "median A [IQR]",
+        "never",
+        "first success",
+        "P(better) on A, p",
+        "speed increase",
+    ];
+    if change {
+        header.push("re-success [IQR]");
+    }
+    let rows: Vec<Vec<String>> = stats
+        .iter()
+        .map(|v| {
+            let mut r = vec![
+                v.name.clone(),
+                med_iqr(v, "A"),
+                pct(Some(v.metric("A").summary.share_never)),
+                fmt_num(v.metric("first_success_episode").summary.median),
+                vs_base(v, "A"),
+                pct(v.speed_increase_medians),
+            ];
+            if change {
+                r.push(med_iqr(v, "re_success"));
+            }
+            r
+        })
+        .collect();
+    let widths: Vec<usize> = (0..header.len())
+        .map(|c| {
+            rows.iter()
+                .map(|r| r[c].chars().count())
+                .chain([header[c].chars().count()])
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
+    let line = |cells: Vec<&str>| {
+        let padded: Vec<String> = cells
+            .iter()
+            .zip(&widths)
+            .map(|(c, &w)| format!("{c:<w$}"))
+            .collect();
+        padded.join("  ").trim_end().to_string() + "\n"
+    };
+    let mut s = line(header.clone());
+    s.push_str(&line(widths.iter().map(|&w| "-".repeat(w)).collect::<Vec<_>>().iter().map(String::as_str).collect()));
+    for r in &rows {
+        s.push_str(&line(r.iter().map(String::as_str).collect()));
+    }
+    s
+}
+
+/// Whether any variant has the metrics after a shift or a damage.
+fn has_change(stats: &[VariantStats]) -> bool {
+    stats.iter().any(|v| v.metric_opt("re_success").is_some())
+}
+
+/// `median [q25–q75]` of a metric, "–" when the variant does not have it.
+fn med_iqr(v: &VariantStats, m: &str) -> String {
+    match v.metric_opt(m) {
+        None => "–".into(),
+        Some(x) => {
+            let x = &x.summary;
+            format!(
+                "{} [{}–{}]",
+                fmt_num(x.median),
+                fmt_num(x.q25),
+                fmt_num(x.q75)
+            )
+        }
+    }
+}
+
+/// `P(better), p = ...` of a metric against the baseline, "–" without one.
+fn vs_base(v: &VariantStats, m: &str) -> String {
+    match v.metric_opt(m).and_then(|x| x.vs_baseline.as_ref()) {
+        None => "–".into(),
+        Some(t) => format!("{:.3}, p = {}", t.prob_lower, pvalue(t.p_value)),
+    }
 }
 
 /// Variants as columns, beside the paper's single runs (few variants).
@@ -297,6 +414,27 @@ fn side_by_side(s: &mut String, stats: &[VariantStats]) {
     row(s, "finite-time corrections per run (mean)", &|v| {
         format!("{:.0}", v.mean_ft_corrections)
     });
+    if has_change(stats) {
+        row(
+            s,
+            "re-success: episodes from the change to a successful window, median [IQR]",
+            &|v| med_iqr(v, "re_success"),
+        );
+        row(s, "never re-succeeded", &|v| {
+            pct(v.metric_opt("re_success").map(|m| m.summary.share_never))
+        });
+        row(s, "P(better than baseline) on re-success, p", &|v| {
+            vs_base(v, "re_success")
+        });
+        row(
+            s,
+            "share of successful windows after the change, median [IQR]",
+            &|v| med_iqr(v, "after_change"),
+        );
+        row(s, "P(better than baseline) on that share, p", &|v| {
+            vs_base(v, "after_change")
+        });
+    }
 }
 
 /// One row per variant (studies with many variants).
@@ -306,12 +444,33 @@ fn one_row_per_variant(s: &mut String, stats: &[VariantStats]) {
         "## Every variant against its baseline
 "
     );
+    let change = has_change(stats);
     let _ = writeln!(
         s,
-        "| variant | baseline | A: median [IQR] | never | first success: median | speed increase (paper's formula, medians) | P(better) on A | p | corrections/run |"
+        "| variant | baseline | A: median [IQR] | never | first success: median | speed increase (paper's formula, medians) | P(better) on A | p | corrections/run |{}",
+        if change {
+            " re-success: median [IQR] | never re-succeeded | P(better) on re-success, p | share after the change: median [IQR] |"
+        } else {
+            ""
+        }
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        s,
+        "|---|---|---|---|---|---|---|---|---|{}",
+        if change { "---|---|---|---|" } else { "" }
+    );
     for v in stats {
+        let extra = if change {
+            format!(
+                " {} | {} | {} | {} |",
+                med_iqr(v, "re_success"),
+                pct(v.metric_opt("re_success").map(|m| m.summary.share_never)),
+                vs_base(v, "re_success"),
+                med_iqr(v, "after_change")
+            )
+        } else {
+            String::new()
+        };
         let a = &v.metric("A").summary;
         let (pb, p) = match &v.metric("A").vs_baseline {
             None => ("–".to_string(), "–".to_string()),
@@ -319,7 +478,7 @@ fn one_row_per_variant(s: &mut String, stats: &[VariantStats]) {
         };
         let _ = writeln!(
             s,
-            "| {} | {} | {} [{}–{}] | {} | {} | {} | {} | {} | {:.0} |",
+            "| {} | {} | {} [{}–{}] | {} | {} | {} | {} | {} | {:.0} |{extra}",
             v.name,
             v.baseline.as_deref().unwrap_or("–"),
             fmt_num(a.median),
@@ -390,6 +549,10 @@ pub fn tidy_csv(stats: &[VariantStats]) -> Result<Vec<u8>, Error> {
         ] {
             put("wall_ns_to_first_success_hdr", k, Some(val as f64)).map_err(csv_err)?;
         }
+        let pl = &v.wall_per_learner;
+        for (k, val) in [("p50_ns", pl.p50_ns), ("p90_ns", pl.p90_ns)] {
+            put("wall_ns_per_learner_hdr", k, Some(val as f64)).map_err(csv_err)?;
+        }
         put(
             "variant",
             "speed_increase_medians",
@@ -441,6 +604,14 @@ pub fn runs_csv(study: &Study, results: &[VariantRuns]) -> Result<Vec<u8>, Error
     if deep {
         header.extend(["eval_mean_return", "eval_success_rate"]);
     }
+    let change = study
+        .variants
+        .iter()
+        .any(|v| v.cfg.tabular().and_then(|c| c.change_at()).is_some());
+    if change {
+        header.extend(["change_at", "re_success", "after_change"]);
+    }
+    header.push("group_lanes");
     w.write_record(&header).map_err(csv_err)?;
     let opt = |x: Option<String>| x.unwrap_or_default();
     for (v, r) in study.variants.iter().zip(results) {
@@ -462,6 +633,12 @@ pub fn runs_csv(study: &Study, results: &[VariantRuns]) -> Result<Vec<u8>, Error
                 rec.push(opt(e.map(|e| e.mean_return.to_string())));
                 rec.push(opt(e.map(|e| e.success_rate.to_string())));
             }
+            if change {
+                rec.push(opt(run.change_at.map(|x| x.to_string())));
+                rec.push(opt(run.re_success.map(|x| x.to_string())));
+                rec.push(opt(run.after_change.map(|x| x.to_string())));
+            }
+            rec.push(run.group_lanes.to_string());
             w.write_record(&rec).map_err(csv_err)?;
         }
     }
@@ -494,7 +671,7 @@ pub fn write_all(
     };
     put(
         format!("{}.md", study.name),
-        markdown(study, stats, meta).into_bytes(),
+        markdown(study, results, stats, meta).into_bytes(),
     )?;
     put(format!("{}.csv", study.name), tidy_csv(stats)?)?;
     let json = serde_json::to_vec_pretty(&JsonReport {

@@ -3,8 +3,13 @@
 //!
 //! * `curves` — the learning curve of each plotted variant: median and interquartile band of the
 //!   10-episode window return over the runs (the study's version of the paper's Figure 3);
+//! * `reached_top` — the share of runs that have reached the top (a first successful episode) by
+//!   each episode, per variant: the most direct picture of "sooner";
 //! * `a_distribution` — the distribution of A (end episode of the first successful window) per
 //!   variant, as the share of runs per 100-episode bin, with the share that never get there.
+//!
+//! A variant whose line would lie exactly on an earlier one's is drawn dashed on top of it and
+//! named in the legend (`X (= Y)`), so coinciding lines stay visible ([`coinciding`]).
 
 use crate::error::Error;
 use crate::study::analysis::value;
@@ -109,6 +114,154 @@ pub fn curve_quantiles(r: &VariantRuns, window: u32) -> Vec<(f64, f64, f64, f64)
         .collect()
 }
 
+/// The share of runs whose first success came at or before each episode `1..=m`.
+pub fn reached_top(r: &VariantRuns, m: u32) -> Vec<f64> {
+    let mut at = vec![0usize; m as usize + 1];
+    for run in &r.runs {
+        if let Some(e) = run.first_success_episode.filter(|&e| e <= m) {
+            at[e as usize] += 1;
+        }
+    }
+    let n = r.runs.len().max(1) as f64;
+    let mut acc = 0;
+    at[1..]
+        .iter()
+        .map(|&c| {
+            acc += c;
+            acc as f64 / n
+        })
+        .collect()
+}
+
+/// The longest episode axis of the plotted variants.
+fn episode_axis(study: &Study, results: &[VariantRuns], idx: &[usize]) -> u32 {
+    idx.iter()
+        .map(|&i| {
+            // A deep learner on a step budget has no episode count: its longest run's windows.
+            let v = &study.variants[i].cfg;
+            v.episodes().unwrap_or_else(|| {
+                let windows = results[i].curves.iter().map(Vec::len).max().unwrap_or(1);
+                windows as u32 * v.window()
+            })
+        })
+        .max()
+        .unwrap_or(1)
+}
+
+/// Plotted variants whose learning curve (median and band) or reached-the-top line equals an earlier
+/// plotted variant's: `(figure, hidden variant, the variant it lies on)`, by index.
+pub fn coinciding(study: &Study, results: &[VariantRuns]) -> Vec<(&'static str, usize, usize)> {
+    let idx = plotted(study);
+    let m = episode_axis(study, results, &idx);
+    let curves: Vec<_> = idx
+        .iter()
+        .map(|&i| curve_quantiles(&results[i], study.variants[i].cfg.window()))
+        .collect();
+    let tops: Vec<_> = idx.iter().map(|&i| reached_top(&results[i], m)).collect();
+    let mut out = Vec::new();
+    for k in 0..idx.len() {
+        if let Some(j) = (0..k).find(|&j| curves[j] == curves[k]) {
+            out.push(("curves", idx[k], idx[j]));
+        }
+        if let Some(j) = (0..k).find(|&j| tops[j] == tops[k]) {
+            out.push(("reached_top", idx[k], idx[j]));
+        }
+    }
+    out
+}
+
+/// A line of a figure: solid, or dashed when it lies on an earlier one (`under`).
+fn draw_line<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    pts: Vec<(f64, f64)>,
+    color: RGBColor,
+    label: String,
+    under: Option<&str>,
+) -> Result<(), Error> {
+    let label = match under {
+        Some(u) => format!("{label} (= {u}, dashed)"),
+        None => label,
+    };
+    let anno = match under {
+        None => chart
+            .draw_series(LineSeries::new(pts, color.stroke_width(3)))
+            .map_err(plot_err)?,
+        Some(_) => chart
+            .draw_series(DashedLineSeries::new(pts, 14, 10, color.stroke_width(3)))
+            .map_err(plot_err)?,
+    };
+    anno.label(label).legend(move |(x, y)| {
+        PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(4))
+    });
+    Ok(())
+}
+
+fn hidden_under(
+    study: &Study,
+    co: &[(&'static str, usize, usize)],
+    figure: &str,
+    i: usize,
+) -> Option<String> {
+    co.iter()
+        .find(|&&(f, k, _)| f == figure && k == i)
+        .map(|&(_, _, j)| study.variants[j].name.clone())
+}
+
+fn draw_reached_top<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    study: &Study,
+    results: &[VariantRuns],
+) -> Result<(), Error> {
+    root.fill(&WHITE).map_err(plot_err)?;
+    let idx = plotted(study);
+    let co = coinciding(study, results);
+    let m = episode_axis(study, results, &idx);
+    let mut chart = frame(
+        &root,
+        format!(
+            "{}: share of runs that have reached the top, over {} seeds",
+            study.name, study.seeds
+        ),
+        0.0..m as f64,
+        0.0..1.02,
+    )?;
+    chart
+        .configure_mesh()
+        .x_desc("episode")
+        .y_desc("share of runs with a successful episode so far")
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .y_label_formatter(&|y| format!("{:.0}%", 100.0 * y))
+        .label_style(("sans-serif", 18))
+        .axis_desc_style(("sans-serif", 20))
+        .draw()
+        .map_err(plot_err)?;
+    for (k, &i) in idx.iter().enumerate() {
+        let share = reached_top(&results[i], m);
+        // A step line: the share holds from one episode to the next.
+        let mut pts = vec![(0.0, 0.0)];
+        for (e, &y) in share.iter().enumerate() {
+            let x = (e + 1) as f64;
+            pts.push((x, pts.last().map_or(0.0, |p| p.1)));
+            pts.push((x, y));
+        }
+        let under = hidden_under(study, &co, "reached_top", i);
+        let label = format!(
+            "{} ({:.1}% by episode {m})",
+            study.variants[i].name,
+            100.0 * share.last().copied().unwrap_or(0.0)
+        );
+        draw_line(
+            &mut chart,
+            pts,
+            COLORS[k % COLORS.len()],
+            label,
+            under.as_deref(),
+        )?;
+    }
+    legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+    root.present().map_err(plot_err)
+}
+
 fn draw_curves<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     study: &Study,
@@ -116,6 +269,7 @@ fn draw_curves<DB: DrawingBackend>(
 ) -> Result<(), Error> {
     root.fill(&WHITE).map_err(plot_err)?;
     let idx = plotted(study);
+    let co = coinciding(study, results);
     let curves: Vec<_> = idx
         .iter()
         .map(|&i| curve_quantiles(&results[i], study.variants[i].cfg.window()))
@@ -163,16 +317,14 @@ fn draw_curves<DB: DrawingBackend>(
         chart
             .draw_series(std::iter::once(Polygon::new(band, color.mix(0.15))))
             .map_err(plot_err)?;
-        chart
-            .draw_series(LineSeries::new(
-                c.iter().map(|p| (p.0, p.2)),
-                color.stroke_width(3),
-            ))
-            .map_err(plot_err)?
-            .label(study.variants[i].name.clone())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(4))
-            });
+        let under = hidden_under(study, &co, "curves", i);
+        draw_line(
+            &mut chart,
+            c.iter().map(|p| (p.0, p.2)).collect(),
+            color,
+            study.variants[i].name.clone(),
+            under.as_deref(),
+        )?;
     }
     legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
     root.present().map_err(plot_err)
@@ -186,18 +338,7 @@ fn draw_a<DB: DrawingBackend>(
     root.fill(&WHITE).map_err(plot_err)?;
     let idx = plotted(study);
     let bin = 100.0;
-    let m = idx
-        .iter()
-        .map(|&i| {
-            // A deep learner on a step budget has no episode count: its longest run's windows.
-            let v = &study.variants[i].cfg;
-            v.episodes().unwrap_or_else(|| {
-                let windows = results[i].curves.iter().map(Vec::len).max().unwrap_or(1);
-                windows as u32 * v.window()
-            })
-        })
-        .max()
-        .unwrap_or(1) as f64;
+    let m = episode_axis(study, results, &idx) as f64;
     let bins = (m / bin).ceil() as usize;
     let hist: Vec<(Vec<f64>, f64)> = idx
         .iter()
@@ -275,6 +416,7 @@ fn draw_a<DB: DrawingBackend>(
 #[derive(Clone, Copy)]
 enum Figure {
     Curves,
+    ReachedTop,
     ADistribution,
 }
 
@@ -286,6 +428,7 @@ fn draw<DB: DrawingBackend>(
 ) -> Result<(), Error> {
     match f {
         Figure::Curves => draw_curves(root, study, results),
+        Figure::ReachedTop => draw_reached_top(root, study, results),
         Figure::ADistribution => draw_a(root, study, results),
     }
 }
@@ -327,6 +470,14 @@ pub fn all(study: &Study, results: &[VariantRuns]) -> Result<Vec<(String, Vec<u8
     Ok(vec![
         ("curves.png".into(), png(Figure::Curves, study, results)?),
         ("curves.svg".into(), svg(Figure::Curves, study, results)?),
+        (
+            "reached_top.png".into(),
+            png(Figure::ReachedTop, study, results)?,
+        ),
+        (
+            "reached_top.svg".into(),
+            svg(Figure::ReachedTop, study, results)?,
+        ),
         (
             "a_distribution.png".into(),
             png(Figure::ADistribution, study, results)?,

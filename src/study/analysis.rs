@@ -10,6 +10,10 @@
 //! | `first_success_episode` | first episode with return > -200 | lower |
 //! | `steps_to_first_success` | environment steps up to it | lower |
 //! | `wall_ns_to_first_success` | wall-clock ns up to it | lower |
+//! | `re_success` | after a shift or a damage (SPEC §8): episodes from it to the end of the first successful window after it | lower |
+//! | `after_change` | successful windows after the change over all windows after it, as a fraction | higher |
+//!
+//! The last two appear only for variants with a change.
 //!
 //! A variant's baseline is the Algorithm 1 variant with the same settings otherwise (in Table 3: QL).
 
@@ -31,9 +35,12 @@ pub const METRICS: [&str; 6] = [
     "wall_ns_to_first_success",
 ];
 
+/// The metrics after a shift or a damage (SPEC §8), for the variants that have one.
+pub const CHANGE_METRICS: [&str; 2] = ["re_success", "after_change"];
+
 /// Whether lower values of a metric are better.
 pub fn lower_is_better(metric: &str) -> bool {
-    metric != "C"
+    !matches!(metric, "C" | "after_change")
 }
 
 /// The greedy-evaluation metrics of deep variants (higher is better; no baseline test).
@@ -48,6 +55,8 @@ pub fn value(r: &RunSummary, metric: &str) -> Option<f64> {
         "first_success_episode" => r.first_success_episode.map(f64::from),
         "steps_to_first_success" => r.steps_to_first_success.map(|v| v as f64),
         "wall_ns_to_first_success" => r.wall_ns_to_first_success.map(|v| v as f64),
+        "re_success" => r.re_success.map(f64::from),
+        "after_change" => r.after_change.and_then(|c| c.fraction()),
         other => panic!("unknown metric {other}"),
     }
 }
@@ -84,8 +93,12 @@ pub struct VariantStats {
     pub runs: usize,
     pub total_steps: u64,
     pub metrics: Vec<MetricStats>,
-    /// hdrhistogram of wall-clock time to first success, over the runs that succeeded.
+    /// hdrhistogram of wall-clock time to first success, over the runs that succeeded (the clock
+    /// of the run's batch group).
     pub wall_to_first_success: WallPercentiles,
+    /// The same divided by the learners that shared the clock (the group's lanes): a per-learner
+    /// figure comparable with one scalar run.
+    pub wall_per_learner: WallPercentiles,
     /// The paper's speed-increase formula on medians of A:
     /// `1 + (med A_hi(base) - med A_hi(var)) / (med A_hi(base) - w)`.
     pub speed_increase_medians: Option<f64>,
@@ -98,6 +111,11 @@ pub struct VariantStats {
 }
 
 impl VariantStats {
+    /// A metric the variant may not have (the metrics after a change, the greedy evaluation).
+    pub fn metric_opt(&self, m: &str) -> Option<&MetricStats> {
+        self.metrics.iter().find(|x| x.metric == m)
+    }
+
     pub fn metric(&self, m: &str) -> &MetricStats {
         self.metrics
             .iter()
@@ -200,6 +218,21 @@ pub fn analyse(study: &Study, results: &[VariantRuns]) -> Vec<VariantStats> {
                     }),
                 })
                 .collect();
+            if v.cfg.tabular().and_then(|c| c.change_at()).is_some() {
+                for (k, &metric) in CHANGE_METRICS.iter().enumerate() {
+                    metrics.push(MetricStats {
+                        metric,
+                        summary: summary(&r.runs, metric, (i * 16 + 8 + k) as u64),
+                        share_as_good_as_paper: None,
+                        vs_baseline: base.map(|b| {
+                            stats::mann_whitney(
+                                &ranked(&r.runs, metric),
+                                &ranked(&results[b].runs, metric),
+                            )
+                        }),
+                    });
+                }
+            }
             let evals: Vec<_> = r.evals.iter().flatten().collect();
             if !evals.is_empty() {
                 let columns: [Vec<f64>; 2] = [
@@ -243,6 +276,10 @@ pub fn analyse(study: &Study, results: &[VariantRuns]) -> Vec<VariantStats> {
                 wall_to_first_success: stats::wall_percentiles(
                     r.runs.iter().filter_map(|x| x.wall_ns_to_first_success),
                 ),
+                wall_per_learner: stats::wall_percentiles(r.runs.iter().filter_map(|x| {
+                    x.wall_ns_to_first_success
+                        .map(|w| w / u64::from(x.group_lanes.max(1)))
+                })),
                 speed_increase_medians: speed,
                 ratio_median_first_success: ratio_first,
                 ratio_median_wall: ratio_wall,
@@ -274,6 +311,10 @@ mod tests {
             wall_ns_to_first_success: a.map(|x| x as u64 * 1000),
             total_steps: 600_000,
             ft_corrections: 0,
+            change_at: None,
+            re_success: None,
+            after_change: None,
+            group_lanes: 1,
         }
     }
 

@@ -30,7 +30,10 @@
 //! ```
 //!
 //! Keys: `algo alpha gamma epsilon episodes schedule q_init goal_reward grid window cos k r r_star
-//! eta target reference`, and for the deep learners (`algo = "dqn"`, `"double-dqn"`,
+//! eta target reference`, the perturbations of SPEC §8 `force gravity start_low start_high
+//! max_steps action_noise velocity_noise obs_noise_position obs_noise_velocity shift_at shift
+//! perturb_at perturb_q q_file` (`shift` is a table of changed values, `shift = { force = 0.0008 }`;
+//! a relative `q_file` is read from the study file's folder), and for the deep learners (`algo = "dqn"`, `"double-dqn"`,
 //! `"dueling-dqn"`) `preset net lr adam_eps batch_size buffer_size learning_starts train_freq
 //! gradient_steps target_update_interval exploration_fraction initial_eps final_eps max_grad_norm
 //! total_steps eval_episodes obs_scale` (the flags of `ftql run`, with `_` for `-`; `net` is a list,
@@ -216,20 +219,40 @@ pub fn load(path: &std::path::Path) -> Result<Study, Error> {
 
 /// Parse a study from TOML text; `file` names it in errors.
 pub fn parse(file: &str, text: &str) -> Result<Study, Error> {
-    let raw: RawStudy = toml::from_str(text).map_err(|e| bad(file, e.to_string().trim_end()))?;
-    let raw_variants: Vec<RawVariant> = raw
+    let mut raw: RawStudy =
+        toml::from_str(text).map_err(|e| bad(file, e.to_string().trim_end()))?;
+    // A relative `q_file` is read from the study file's folder, wherever ftql runs.
+    let folder = std::path::Path::new(file)
+        .parent()
+        .map(std::path::Path::to_path_buf)
+        .unwrap_or_default();
+    let resolve = |o: &mut Options| {
+        if let Some(p) = &o.q_file
+            && p.is_relative()
+        {
+            o.q_file = Some(folder.join(p));
+        }
+    };
+    resolve(&mut raw.defaults);
+    let mut raw_variants: Vec<RawVariant> = raw
         .variant
         .iter()
         .map(|t| raw_variant(file, t.clone()))
         .collect::<Result<_, _>>()?;
+    for v in &mut raw_variants {
+        resolve(&mut v.options);
+    }
     let raw_cross: BTreeMap<String, Vec<RawAxisEntry>> = raw
         .cross
         .iter()
         .map(|(axis, entries)| {
-            let e = entries
+            let mut e = entries
                 .iter()
                 .map(|t| raw_axis_entry(file, axis, t.clone()))
                 .collect::<Result<Vec<_>, _>>()?;
+            for x in &mut e {
+                resolve(&mut x.options);
+            }
             Ok((axis.clone(), e))
         })
         .collect::<Result<_, Error>>()?;
