@@ -349,3 +349,281 @@ fn changes_are_refused_outside_the_run_or_together() {
         assert!(e.contains(named), "{e}");
     }
 }
+
+mod npy {
+    use crate::common::{data, ftql, stderr, stdout};
+    use ftql::engine::scalar;
+    use ftql::grid::Grid;
+    use ftql::learn::qfile::{self, QFile};
+    use ftql::learn::{LearnerConfig, QInit};
+
+    fn formula() -> Vec<f64> {
+        (0..19 * 15 * 3).map(|i| i as f64 / 7.0).collect()
+    }
+
+    #[test]
+    fn a_file_written_by_numpy_is_read_and_ours_has_its_data_bytes_and_header() {
+        // scripts/npy_fixtures.py: numpy.save of arange(855) / 7 reshaped to (19, 15, 3).
+        let bytes = std::fs::read(data("q_numpy.npy")).unwrap();
+        assert_eq!(qfile::from_npy(&bytes, Grid::Tutorial).unwrap(), formula());
+        // Ours: the same data bytes; a header numpy reads (npyz writes the shape as
+        // `(19, 15, 3, )`, which numpy.load parses as the same tuple; checked with numpy 2.4).
+        let ours = qfile::to_npy(&formula(), Grid::Tutorial).unwrap();
+        assert_eq!(ours.len(), bytes.len());
+        let data = 855 * 8;
+        assert!(ours[ours.len() - data..] == bytes[bytes.len() - data..]);
+        assert_eq!(&ours[..8], b"\x93NUMPY\x01\x00");
+        let header_len = u16::from_le_bytes([ours[8], ours[9]]) as usize;
+        assert_eq!(
+            (10 + header_len) % 64,
+            0,
+            "numpy aligns the data to 64 bytes"
+        );
+        let header = std::str::from_utf8(&ours[10..10 + header_len]).unwrap();
+        assert!(header.starts_with("{'descr': '<f8', 'fortran_order': False, 'shape': (19, 15, 3"));
+        assert!(header.ends_with('\n'));
+    }
+
+    #[test]
+    fn files_that_do_not_fit_are_refused_by_what_is_wrong() {
+        for (file, says) in [
+            ("q_numpy_f32.npy", "not float64"),
+            ("q_numpy_fortran.npy", "Fortran order"),
+            (
+                "q_numpy_40x30.npy",
+                "(40, 30, 3) does not fit grid tutorial",
+            ),
+        ] {
+            let bytes = std::fs::read(data(file)).unwrap();
+            let e = qfile::from_npy(&bytes, Grid::Tutorial).unwrap_err();
+            assert!(e.contains(says), "{file}: {e}");
+        }
+        assert!(qfile::from_npy(b"not numpy", Grid::Tutorial).is_err());
+        let mut nan = formula();
+        nan[17] = f64::NAN;
+        let bytes = qfile::to_npy(&nan, Grid::Tutorial).unwrap();
+        assert!(
+            qfile::from_npy(&bytes, Grid::Tutorial)
+                .unwrap_err()
+                .contains("entry 17")
+        );
+    }
+
+    #[test]
+    fn save_q_then_retrain_from_it_on_the_cli() {
+        let dir = tempfile::tempdir().unwrap();
+        let q = dir.path().join("q.npy");
+        let o = ftql(&[
+            "run",
+            "--seed",
+            "2",
+            "--episodes",
+            "200",
+            "--save-q",
+            q.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(
+            stdout(&o).contains("wrote the Q table (19, 15, 3)"),
+            "{}",
+            stdout(&o)
+        );
+        let cfg = LearnerConfig {
+            episodes: 200,
+            ..LearnerConfig::default()
+        };
+        let saved = qfile::from_npy(&std::fs::read(&q).unwrap(), Grid::Tutorial).unwrap();
+        assert_eq!(saved, scalar::run(&cfg, 2).q.values());
+        // Re-train from it: the CLI's run is the library's run from the same table.
+        let out = dir.path().join("r.csv");
+        let o = ftql(&[
+            "run",
+            "--seed",
+            "3",
+            "--episodes",
+            "50",
+            "--force",
+            "0.0009",
+            "--q-init",
+            "file",
+            "--q-file",
+            q.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let lib = scalar::run(
+            &LearnerConfig {
+                episodes: 50,
+                q_init: QInit::File,
+                q_file: Some(QFile::new("q".into(), saved)),
+                env: ftql::learn::perturb::EnvSettings {
+                    force: 0.0009,
+                    ..Default::default()
+                },
+                ..LearnerConfig::default()
+            },
+            3,
+        );
+        let mut rdr = csv::Reader::from_path(&out).unwrap();
+        let returns: Vec<f64> = rdr
+            .deserialize::<std::collections::HashMap<String, String>>()
+            .map(|r| r.unwrap()["return"].parse().unwrap())
+            .collect();
+        assert_eq!(returns, lib.returns());
+    }
+
+    #[test]
+    fn bad_perturbation_flags_exit_2_name_the_flag_and_write_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("never.csv");
+        let o = out.to_str().unwrap();
+        let f32 = data("q_numpy_f32.npy");
+        let cases: Vec<(Vec<&str>, &str)> = vec![
+            (vec!["--action-noise", "1.5"], "--action-noise"),
+            (vec!["--velocity-noise", "-0.1"], "--velocity-noise"),
+            (vec!["--obs-noise-position", "nan"], "--obs-noise-position"),
+            (vec!["--obs-noise-velocity", "inf"], "--obs-noise-velocity"),
+            (vec!["--force", "-0.001"], "--force"),
+            (vec!["--gravity", "-1"], "--gravity"),
+            (vec!["--start-low", "-1.5"], "--start-low"),
+            (
+                vec!["--start-low", "-0.3", "--start-high", "-0.4"],
+                "--start-low",
+            ),
+            (vec!["--start-high", "0.7"], "--start-high"),
+            (vec!["--max-steps", "0"], "--max-steps"),
+            (vec!["--shift-at", "10"], "--shift-at"),
+            (vec!["--shift", "force=0.0008"], "--shift"),
+            (vec!["--shift-at", "10", "--shift", "mass=2"], "mass"),
+            (vec!["--shift-at", "10", "--shift", "force=-2"], "--shift"),
+            (
+                vec!["--shift-at", "3000", "--shift", "force=0.002"],
+                "--shift-at",
+            ),
+            (vec!["--perturb-at", "10"], "--perturb-at"),
+            (
+                vec!["--perturb-at", "10", "--perturb-q", "0"],
+                "--perturb-q",
+            ),
+            (vec!["--perturb-q", "1"], "--perturb-q"),
+            (vec!["--q-init", "file"], "--q-init"),
+            (vec!["--q-file", f32.to_str().unwrap()], "--q-file"),
+            (
+                vec!["--q-init", "file", "--q-file", f32.to_str().unwrap()],
+                "not float64",
+            ),
+            (
+                vec!["--q-init", "file", "--q-file", "/nonexistent/q.npy"],
+                "/nonexistent/q.npy",
+            ),
+            (vec!["--algo", "dqn", "--force", "0.002"], "--force"),
+            (vec!["--seeds", "3", "--save-q", "/tmp/x.npy"], "--save-q"),
+            (
+                vec!["--save-q", "/nonexistent/dir/q.npy"],
+                "/nonexistent/dir",
+            ),
+        ];
+        for (extra, named) in cases {
+            let mut args = vec!["run", "--episodes", "100", "--out", o];
+            args.extend(&extra);
+            let r = ftql(&args);
+            assert_eq!(r.status.code(), Some(2), "{extra:?}: {}", stderr(&r));
+            assert!(stderr(&r).contains(named), "{extra:?}: {}", stderr(&r));
+            assert!(!out.exists(), "{extra:?} left a file");
+        }
+    }
+
+    #[test]
+    fn study_files_take_every_perturbation_key() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::copy(data("q_numpy.npy"), dir.path().join("start.npy")).unwrap();
+        let study = dir.path().join("p.toml");
+        std::fs::write(
+            &study,
+            r#"
+name = "p"
+seeds = 3
+[defaults]
+episodes = 60
+[[variant]]
+name = "noisy shift"
+action_noise = 0.1
+velocity_noise = 0.001
+obs_noise_position = 0.01
+obs_noise_velocity = 0.001
+force = 0.0011
+gravity = 0.0024
+start_low = -0.7
+start_high = -0.3
+max_steps = 180
+shift_at = 30
+shift = { force = 0.0009, max_steps = 220 }
+[[variant]]
+name = "damaged"
+perturb_at = 20
+perturb_q = 1.0
+[[variant]]
+name = "from a file"
+q_init = "file"
+q_file = "start.npy"
+"#,
+        )
+        .unwrap();
+        let s = ftql::study::config::load(&study).unwrap();
+        let c = s.variants[0].cfg.tabular().unwrap();
+        assert_eq!(c.env.action_noise, 0.1);
+        let sh = c.shift.unwrap();
+        assert_eq!((sh.at, sh.env.force, sh.env.max_steps), (30, 0.0009, 220));
+        assert_eq!(
+            sh.env.gravity, 0.0024,
+            "a shift keeps what it does not change"
+        );
+        let f = s.variants[2].cfg.tabular().unwrap().q_file.unwrap();
+        assert_eq!(f.values, formula());
+        // Run it: the change metrics reach runs.csv and the report.
+        let out = dir.path().join("out");
+        let o = ftql(&[
+            "study",
+            "--config",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let runs = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+        assert!(
+            runs.lines()
+                .next()
+                .unwrap()
+                .contains("change_at,re_success,after_change")
+        );
+        let md = std::fs::read_to_string(out.join("p.md")).unwrap();
+        assert!(md.contains("re_success"), "{md}");
+        // Bad keys: named, exit 2, nothing written.
+        for (bad, named) in [
+            ("shift = { mass = 2.0 }\nshift_at = 10", "mass"),
+            ("action_noise = 2.0", "action_noise"),
+            ("perturb_at = 10", "perturb_at"),
+            ("q_init = \"file\"\nq_file = \"missing.npy\"", "missing.npy"),
+        ] {
+            let f = dir.path().join("bad.toml");
+            std::fs::write(
+                &f,
+                format!("name = \"bad\"\nseeds = 2\n[[variant]]\nname = \"v\"\n{bad}\n"),
+            )
+            .unwrap();
+            let target = dir.path().join("bad-out");
+            let o = ftql(&[
+                "study",
+                "--config",
+                f.to_str().unwrap(),
+                "--out",
+                target.to_str().unwrap(),
+            ]);
+            assert_eq!(o.status.code(), Some(2), "{bad}: {}", stderr(&o));
+            assert!(stderr(&o).contains(named), "{bad}: {}", stderr(&o));
+            assert!(!target.exists(), "{bad}");
+        }
+    }
+}

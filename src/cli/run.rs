@@ -318,11 +318,8 @@ fn run_one(a: &RunArgs, cfg: &LearnerConfig) -> anyhow::Result<()> {
         let bytes = ftql::learn::qfile::to_npy(res.q.values(), cfg.grid)?;
         std::io::Write::write_all(file.writer(), &bytes)?;
         file.commit()?;
-        println!(
-            "wrote the Q table {:?} to {}",
-            ftql::learn::qfile::shape(cfg.grid),
-            path.display()
-        );
+        let [n, m, k] = ftql::learn::qfile::shape(cfg.grid);
+        println!("wrote the Q table ({n}, {m}, {k}) to {}", path.display());
     }
     if let (Some(file), Some(path)) = (out.as_mut(), a.out.as_ref()) {
         write_csv(file, path, &res.episodes)?;
@@ -479,8 +476,16 @@ pub fn describe(cfg: &LearnerConfig) -> String {
         ("max-steps", e.max_steps as f64, d.max_steps as f64),
         ("action-noise", e.action_noise, d.action_noise),
         ("velocity-noise", e.velocity_noise, d.velocity_noise),
-        ("obs-noise-position", e.obs_noise_position, d.obs_noise_position),
-        ("obs-noise-velocity", e.obs_noise_velocity, d.obs_noise_velocity),
+        (
+            "obs-noise-position",
+            e.obs_noise_position,
+            d.obs_noise_position,
+        ),
+        (
+            "obs-noise-velocity",
+            e.obs_noise_velocity,
+            d.obs_noise_velocity,
+        ),
     ] {
         if v != dv {
             s.push_str(&format!(" {name}={v}"));

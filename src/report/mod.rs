@@ -287,7 +287,15 @@ pub fn console_table(stats: &[VariantStats]) -> String {
         padded.join("  ").trim_end().to_string() + "\n"
     };
     let mut s = line(header.clone());
-    s.push_str(&line(widths.iter().map(|&w| "-".repeat(w)).collect::<Vec<_>>().iter().map(String::as_str).collect()));
+    s.push_str(&line(
+        widths
+            .iter()
+            .map(|&w| "-".repeat(w))
+            .collect::<Vec<_>>()
+            .iter()
+            .map(String::as_str)
+            .collect(),
+    ));
     for r in &rows {
         s.push_str(&line(r.iter().map(String::as_str).collect()));
     }

@@ -190,9 +190,8 @@ fn draw_line<'a, DB: DrawingBackend + 'a>(
             .draw_series(DashedLineSeries::new(pts, 14, 10, color.stroke_width(3)))
             .map_err(plot_err)?,
     };
-    anno.label(label).legend(move |(x, y)| {
-        PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(4))
-    });
+    anno.label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(4)));
     Ok(())
 }
 
