@@ -26,14 +26,19 @@ impl AtomicFile {
                 source: std::io::Error::other("is a directory"),
             });
         }
-        let tmp = tempfile::Builder::new()
-            .prefix(".ftql-")
-            .suffix(".tmp")
-            .tempfile_in(&dir)
-            .map_err(|source| Error::Write {
-                path: target.display().to_string(),
-                source,
-            })?;
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(".ftql-").suffix(".tmp");
+        // A temporary file is private (0600); a result file is an ordinary one: 0644, as a plain
+        // `File::create` gives under the usual umask.
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            builder.permissions(std::fs::Permissions::from_mode(0o644));
+        }
+        let tmp = builder.tempfile_in(&dir).map_err(|source| Error::Write {
+            path: target.display().to_string(),
+            source,
+        })?;
         Ok(AtomicFile {
             target: target.to_path_buf(),
             tmp,

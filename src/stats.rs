@@ -267,6 +267,28 @@ pub struct WallPercentiles {
     pub max_ns: u64,
 }
 
+/// Holm's step-down adjustment of a family of p values (Holm 1979): sort ascending, multiply the
+/// i-th smallest (from 0) by `m - i`, keep the running maximum, cap at 1. Reject at level `a` where
+/// the adjusted value is `<= a`; the family-wise error rate stays at `a`.
+///
+/// ```
+/// let adj = ftql::stats::holm(&[0.01, 0.04, 0.03, 0.5]);
+/// // sorted 0.01, 0.03, 0.04, 0.5 -> 0.04, 0.09, max(0.09, 0.08), max(0.09, 0.5)
+/// assert_eq!(adj, vec![0.04, 0.09, 0.09, 0.5]);
+/// ```
+pub fn holm(p: &[f64]) -> Vec<f64> {
+    let m = p.len();
+    let mut order: Vec<usize> = (0..m).collect();
+    order.sort_by(|&a, &b| p[a].total_cmp(&p[b]));
+    let mut out = vec![0.0; m];
+    let mut running = 0.0f64;
+    for (i, &k) in order.iter().enumerate() {
+        running = running.max(((m - i) as f64 * p[k]).min(1.0));
+        out[k] = running;
+    }
+    out
+}
+
 pub fn wall_percentiles(ns: impl IntoIterator<Item = u64>) -> WallPercentiles {
     // 1 ns .. 2^50 ns (13 days), 3 significant digits.
     let mut h =

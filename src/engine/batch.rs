@@ -132,8 +132,12 @@ struct Chunk<V: Lanes> {
 
 struct Group<'a, V: Lanes> {
     cfg: &'a LearnerConfig,
-    /// Per chunk: a shift during training reaches each lane at its own tick.
-    params: Vec<LaneParams<V>>,
+    /// The parameters every lane starts with.
+    params: LaneParams<V>,
+    /// With a shift during training, per chunk (the shift reaches each lane at its own tick);
+    /// empty without one, so the default tick reads `params` as before (measured: indexing this
+    /// in every tick cost ~3% of the batch learner's instructions).
+    shifting: Vec<LaneParams<V>>,
     env: Params,
     /// The parameters after a shift (`env` again without one).
     shifted: Params,
@@ -165,7 +169,12 @@ impl<'a, V: Lanes> Group<'a, V> {
         };
         let mut g = Group {
             cfg,
-            params: vec![LaneParams::new(&env); n_chunks],
+            params: LaneParams::new(&env),
+            shifting: if cfg.shift.is_some() {
+                vec![LaneParams::new(&env); n_chunks]
+            } else {
+                Vec::new()
+            },
             env,
             shifted: cfg.shifted_env_params(),
             stride,
@@ -220,17 +229,11 @@ impl<'a, V: Lanes> Group<'a, V> {
         let start = Instant::now();
         // The noise draws are compiled in only when some noise is on, so the default path stays
         // exactly the code it was.
-        let noisy = self.cfg.noisy();
-        while self.chunks.iter().any(|c| c.active != 0) {
-            for c in 0..self.chunks.len() {
-                if self.chunks[c].active != 0 {
-                    if noisy {
-                        self.tick::<true>(c, &start);
-                    } else {
-                        self.tick::<false>(c, &start);
-                    }
-                }
-            }
+        match (self.cfg.noisy(), self.cfg.shift.is_some()) {
+            (false, false) => self.ticks::<false, false>(&start),
+            (false, true) => self.ticks::<false, true>(&start),
+            (true, false) => self.ticks::<true, false>(&start),
+            (true, true) => self.ticks::<true, true>(&start),
         }
         let wall_ns = start.elapsed().as_nanos() as u64;
         let stride = self.stride;
@@ -261,21 +264,34 @@ impl<'a, V: Lanes> Group<'a, V> {
             .collect()
     }
 
-    /// One step of the N lanes of chunk `c`; `NOISY` adds SPEC §8's per-step draws.
+    /// Every chunk, tick after tick, until every lane has finished.
+    fn ticks<const NOISY: bool, const SHIFT: bool>(&mut self, start: &Instant) {
+        while self.chunks.iter().any(|c| c.active != 0) {
+            for c in 0..self.chunks.len() {
+                if self.chunks[c].active != 0 {
+                    self.tick::<NOISY, SHIFT>(c, start);
+                }
+            }
+        }
+    }
+
+    /// One step of the N lanes of chunk `c`; `NOISY` adds SPEC §8's per-step draws, `SHIFT` reads
+    /// the per-chunk parameters of a shift during training.
     #[inline(always)]
-    fn tick<const NOISY: bool>(&mut self, c: usize, start: &Instant) {
+    fn tick<const NOISY: bool, const SHIFT: bool>(&mut self, c: usize, start: &Instant) {
         let cfg = self.cfg;
         let s = V::splat;
         // Fields are read and written in place: copying the whole chunk by value would go through
         // memcpy's narrower moves and stall store forwarding on every vector load after it.
         let Group {
             params,
+            shifting,
             chunks,
             q,
             keep_all_visits,
             ..
         } = self;
-        let p = &params[c];
+        let p = if SHIFT { &shifting[c] } else { &*params };
         let k = &mut chunks[c];
         let active = k.active;
 
@@ -430,7 +446,7 @@ impl<'a, V: Lanes> Group<'a, V> {
         // SPEC §8: from episode E + 1 on, the shifted environment (this lane only).
         let shifted = cfg.shift.is_some_and(|sh| episode >= sh.at);
         if cfg.shift.is_some_and(|sh| episode == sh.at) {
-            self.params[c].set_lane(i, &self.shifted);
+            self.shifting[c].set_lane(i, &self.shifted);
         }
         let env = if shifted { &self.shifted } else { &self.env };
         let mut r = RawXoshiro {

@@ -22,6 +22,16 @@ use std::time::Instant;
 
 /// Train one learner with `seed`. The config must have been validated.
 pub fn run(cfg: &LearnerConfig, seed: u64) -> RunOutput {
+    // The noise draws are compiled in only when some noise is on (measured: the default path
+    // lost a quarter of its speed with them checked at every step).
+    if cfg.noisy() {
+        run_with::<true>(cfg, seed)
+    } else {
+        run_with::<false>(cfg, seed)
+    }
+}
+
+fn run_with<const NOISY: bool>(cfg: &LearnerConfig, seed: u64) -> RunOutput {
     debug_assert!(cfg.validate().is_ok());
     let start = Instant::now();
     let mut stream = Stream::new(seed);
@@ -50,12 +60,24 @@ pub fn run(cfg: &LearnerConfig, seed: u64) -> RunOutput {
         loop {
             let a = learn::epsilon_greedy(&q, s, epsilon, &mut stream);
             // SPEC §8 per step: action noise, the velocity disturbance, then observation noise.
-            let executed = noise.executed(a, || stream.next_f64());
-            let dv = noise.disturbance(|| stream.next_f64());
-            let out = env.step_with(Action::from_index(executed).expect("action in 0..3"), dv);
-            let s2 = cfg
-                .grid
-                .state_index(noise.observe(env.state(), || stream.next_f64()));
+            let (executed, dv) = if NOISY {
+                let e = noise.executed(a, || stream.next_f64());
+                (e, noise.disturbance(|| stream.next_f64()))
+            } else {
+                (a, None)
+            };
+            let action = Action::from_index(executed).expect("action in 0..3");
+            let out = if NOISY {
+                env.step_with(action, dv)
+            } else {
+                env.step(action)
+            };
+            let obs = if NOISY {
+                noise.observe(env.state(), || stream.next_f64())
+            } else {
+                out.observation
+            };
+            let s2 = cfg.grid.state_index(obs);
             let new_q = td_update(
                 q.get(s, a),
                 out.reward,

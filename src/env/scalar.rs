@@ -19,7 +19,7 @@ pub fn step_state(p: &Params, s: State, a: Action) -> State {
 
 /// [`step_state`] with SPEC §8's dynamics noise: `dv` is added to the velocity after its update
 /// and before its clamp.
-#[inline]
+#[inline(always)]
 pub fn step_disturbed(p: &Params, s: State, a: Action, dv: Option<f64>) -> State {
     let mut velocity =
         s.velocity + (a.push() * p.force + p.cos.cos(3.0 * s.position) * (-p.gravity));
@@ -96,13 +96,20 @@ impl MountainCar {
     }
 
     pub fn step(&mut self, a: Action) -> StepOutcome {
-        self.step_with(a, None)
+        self.state = step_state(&self.params, self.state, a);
+        self.finish_step()
     }
 
-    /// [`MountainCar::step`] with a velocity disturbance `dv` ([`step_disturbed`]).
+    /// [`MountainCar::step`] with a velocity disturbance `dv` ([`step_disturbed`]). Kept apart
+    /// from `step` so the plain step carries no test for it (measured: ~2% of the scalar learner).
     pub fn step_with(&mut self, a: Action, dv: Option<f64>) -> StepOutcome {
+        self.state = step_disturbed(&self.params, self.state, a, dv);
+        self.finish_step()
+    }
+
+    #[inline(always)]
+    fn finish_step(&mut self) -> StepOutcome {
         let p = &self.params;
-        self.state = step_disturbed(p, self.state, a, dv);
         self.steps += 1;
         let terminated =
             self.state.position >= p.goal_position && self.state.velocity >= p.goal_velocity;

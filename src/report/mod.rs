@@ -6,7 +6,7 @@ pub mod plots;
 
 use crate::bench::Machine;
 use crate::error::Error;
-use crate::study::analysis::{METRICS, VariantStats};
+use crate::study::analysis::{METRICS, MetricStats, VariantStats};
 use crate::study::{Study, VariantRuns};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -123,7 +123,7 @@ pub fn markdown(
         "A = end episode of the first successful window (mean return > -200), B = end of the first three successful windows in a row, \
          C = share of successful windows after B. Medians with the interquartile range in brackets; \"never\" when more than that share of runs \
          never got there. P(better) is the probability that a run of the variant beats a run of its baseline (Vargha–Delaney A; 0.5 = no difference), \
-         from a two-sided Mann–Whitney U test.\n"
+         from a two-sided Mann–Whitney U test; \"Holm p\" is its p value after Holm's correction over all of this study's comparisons of that metric.\n"
     );
     if stats.len() <= 6 {
         side_by_side(&mut s, stats);
@@ -134,7 +134,7 @@ pub fn markdown(
     let _ = writeln!(s, "\n## Every metric\n");
     let _ = writeln!(
         s,
-        "| variant | metric | n | never | median | IQR | 5–95% | mean [95% bootstrap CI] | vs baseline: P(better), rank-biserial, p |"
+        "| variant | metric | n | never | median | IQR | 5–95% | mean [95% bootstrap CI] | vs baseline: P(better), rank-biserial, p, Holm p |"
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
     for v in stats {
@@ -149,10 +149,11 @@ pub fn markdown(
             let vs = match &m.vs_baseline {
                 None => "–".into(),
                 Some(t) => format!(
-                    "{:.3}, {:+.3}, {}",
+                    "{:.3}, {:+.3}, {}, {}",
                     t.prob_lower,
                     t.rank_biserial,
-                    pvalue(t.p_value)
+                    pvalue(t.p_value),
+                    m.p_holm.map(pvalue).unwrap_or_else(|| "–".into())
                 ),
             };
             let _ = writeln!(
@@ -246,7 +247,7 @@ pub fn console_table(stats: &[VariantStats]) -> String {
         "median A [IQR]",
         "never",
         "first success",
-        "P(better) on A, p",
+        "P(better) on A, Holm p",
         "speed increase",
     ];
     if change {
@@ -323,11 +324,19 @@ fn med_iqr(v: &VariantStats, m: &str) -> String {
     }
 }
 
-/// `P(better), p = ...` of a metric against the baseline, "–" without one.
+/// `P(better), Holm p = ...` of a metric against the baseline, "–" without one.
 fn vs_base(v: &VariantStats, m: &str) -> String {
-    match v.metric_opt(m).and_then(|x| x.vs_baseline.as_ref()) {
-        None => "–".into(),
-        Some(t) => format!("{:.3}, p = {}", t.prob_lower, pvalue(t.p_value)),
+    match v.metric_opt(m) {
+        Some(MetricStats {
+            vs_baseline: Some(t),
+            p_holm,
+            ..
+        }) => format!(
+            "{:.3}, p = {}",
+            t.prob_lower,
+            pvalue(p_holm.unwrap_or(t.p_value))
+        ),
+        _ => "–".into(),
     }
 }
 
@@ -413,11 +422,8 @@ fn side_by_side(s: &mut String, stats: &[VariantStats]) {
     });
     row(
         s,
-        "P(better than baseline) on A, Mann–Whitney p",
-        &|v| match &v.metric("A").vs_baseline {
-            None => "–".into(),
-            Some(t) => format!("{:.3}, p = {}", t.prob_lower, pvalue(t.p_value)),
-        },
+        "P(better than baseline) on A, Mann–Whitney p (Holm)",
+        &|v| vs_base(v, "A"),
     );
     row(s, "finite-time corrections per run (mean)", &|v| {
         format!("{:.0}", v.mean_ft_corrections)
@@ -431,7 +437,7 @@ fn side_by_side(s: &mut String, stats: &[VariantStats]) {
         row(s, "never re-succeeded", &|v| {
             pct(v.metric_opt("re_success").map(|m| m.summary.share_never))
         });
-        row(s, "P(better than baseline) on re-success, p", &|v| {
+        row(s, "P(better than baseline) on re-success, Holm p", &|v| {
             vs_base(v, "re_success")
         });
         row(
@@ -439,7 +445,7 @@ fn side_by_side(s: &mut String, stats: &[VariantStats]) {
             "share of successful windows after the change, median [IQR]",
             &|v| med_iqr(v, "after_change"),
         );
-        row(s, "P(better than baseline) on that share, p", &|v| {
+        row(s, "P(better than baseline) on that share, Holm p", &|v| {
             vs_base(v, "after_change")
         });
     }
@@ -455,9 +461,9 @@ fn one_row_per_variant(s: &mut String, stats: &[VariantStats]) {
     let change = has_change(stats);
     let _ = writeln!(
         s,
-        "| variant | baseline | A: median [IQR] | never | first success: median | speed increase (paper's formula, medians) | P(better) on A | p | corrections/run |{}",
+        "| variant | baseline | A: median [IQR] | never | first success: median | speed increase (paper's formula, medians) | P(better) on A | p (Holm) | corrections/run |{}",
         if change {
-            " re-success: median [IQR] | never re-succeeded | P(better) on re-success, p | share after the change: median [IQR] |"
+            " re-success: median [IQR] | never re-succeeded | P(better) on re-success, Holm p | share after the change: median [IQR] |"
         } else {
             ""
         }
@@ -480,9 +486,13 @@ fn one_row_per_variant(s: &mut String, stats: &[VariantStats]) {
             String::new()
         };
         let a = &v.metric("A").summary;
-        let (pb, p) = match &v.metric("A").vs_baseline {
+        let am = v.metric("A");
+        let (pb, p) = match &am.vs_baseline {
             None => ("–".to_string(), "–".to_string()),
-            Some(t) => (format!("{:.3}", t.prob_lower), pvalue(t.p_value)),
+            Some(t) => (
+                format!("{:.3}", t.prob_lower),
+                pvalue(am.p_holm.unwrap_or(t.p_value)),
+            ),
         };
         let _ = writeln!(
             s,
@@ -544,6 +554,7 @@ pub fn tidy_csv(stats: &[VariantStats]) -> Result<Vec<u8>, Error> {
                 ),
                 ("mann_whitney_u", m.vs_baseline.as_ref().map(|t| t.u)),
                 ("mann_whitney_p", m.vs_baseline.as_ref().map(|t| t.p_value)),
+                ("mann_whitney_p_holm", m.p_holm),
             ] {
                 put(m.metric, k, val).map_err(csv_err)?;
             }

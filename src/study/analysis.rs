@@ -82,6 +82,9 @@ pub struct MetricStats {
     /// Mann–Whitney U of this variant against its baseline; `prob_lower` is the probability that
     /// a run of this variant is *better* (sooner, or a higher C) than a baseline run.
     pub vs_baseline: Option<MannWhitney>,
+    /// The p value after Holm's correction over the study's comparisons of this metric (every
+    /// variant against its baseline).
+    pub p_holm: Option<f64>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -182,6 +185,40 @@ fn finite_median(s: &Summary) -> Option<f64> {
 
 /// Every statistic of every variant.
 pub fn analyse(study: &Study, results: &[VariantRuns]) -> Vec<VariantStats> {
+    let mut stats = analyse_uncorrected(study, results);
+    // Holm over each metric's family of comparisons with a baseline.
+    let mut names: Vec<&'static str> = Vec::new();
+    for v in &stats {
+        for m in &v.metrics {
+            if m.vs_baseline.is_some() && !names.contains(&m.metric) {
+                names.push(m.metric);
+            }
+        }
+    }
+    for name in names {
+        let at: Vec<(usize, usize)> = stats
+            .iter()
+            .enumerate()
+            .flat_map(|(i, v)| {
+                v.metrics
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, m)| m.metric == name && m.vs_baseline.is_some())
+                    .map(move |(k, _)| (i, k))
+            })
+            .collect();
+        let p: Vec<f64> = at
+            .iter()
+            .map(|&(i, k)| stats[i].metrics[k].vs_baseline.as_ref().unwrap().p_value)
+            .collect();
+        for (&(i, k), adj) in at.iter().zip(stats::holm(&p)) {
+            stats[i].metrics[k].p_holm = Some(adj);
+        }
+    }
+    stats
+}
+
+fn analyse_uncorrected(study: &Study, results: &[VariantRuns]) -> Vec<VariantStats> {
     let summaries: Vec<Vec<Summary>> = results
         .iter()
         .enumerate()
@@ -216,6 +253,7 @@ pub fn analyse(study: &Study, results: &[VariantRuns]) -> Vec<VariantStats> {
                             &ranked(&results[b].runs, metric),
                         )
                     }),
+                    p_holm: None,
                 })
                 .collect();
             if v.cfg.tabular().and_then(|c| c.change_at()).is_some() {
@@ -230,6 +268,7 @@ pub fn analyse(study: &Study, results: &[VariantRuns]) -> Vec<VariantStats> {
                                 &ranked(&results[b].runs, metric),
                             )
                         }),
+                        p_holm: None,
                     });
                 }
             }
@@ -245,6 +284,7 @@ pub fn analyse(study: &Study, results: &[VariantRuns]) -> Vec<VariantStats> {
                         summary: stats::summarize(&vals, (i * 16 + METRICS.len() + k) as u64),
                         share_as_good_as_paper: None,
                         vs_baseline: None,
+                        p_holm: None,
                     });
                 }
             }
