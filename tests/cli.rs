@@ -460,6 +460,8 @@ fn table3_writes_every_output() {
         "runs.csv",
         "curves.png",
         "curves.svg",
+        "reached_top.png",
+        "reached_top.svg",
         "a_distribution.png",
         "a_distribution.svg",
     ] {
@@ -494,4 +496,78 @@ fn table3_writes_every_output() {
             .collect()
     };
     assert_eq!(strip(&a), strip(&b));
+}
+
+/// What the reports must show at a glance (issue: reports that show the answer).
+#[test]
+fn reports_show_coinciding_lines_empty_wall_rows_and_a_console_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("t");
+    let r = ftql(&["table3", "--seeds", "8", "--out", out.to_str().unwrap()]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    // The console summary: a header row, a rule, one row per variant.
+    let so = stdout(&r);
+    let lines: Vec<&str> = so.lines().collect();
+    assert!(
+        lines[0].starts_with("variant") && lines[0].contains("median A [IQR]"),
+        "{so}"
+    );
+    assert!(lines[0].contains("P(better) on A, Holm p"), "{so}");
+    assert!(lines[1].starts_with("-------"), "{so}");
+    assert!(lines[2].starts_with("QL "), "{so}");
+    assert!(lines[3].starts_with("FTQL k=10 "), "{so}");
+    let md = std::fs::read_to_string(out.join("table3.md")).unwrap();
+    // FTQL never succeeds under the paper's reading: its hdr rows have no percentiles, not 0.00.
+    let row = md
+        .lines()
+        .find(|l| l.starts_with("| FTQL k=1 | 0 |"))
+        .unwrap_or_else(|| panic!("no wall row for FTQL k=1:\n{md}"));
+    assert_eq!(row, "| FTQL k=1 | 0 | – | – | – | – | – | – |");
+    assert!(md.contains("per learner p50"));
+    assert!(md.contains("group clock"));
+    // The three FTQL lines lie on one another: named, and drawn dashed.
+    assert!(
+        md.contains("In `reached_top`, **FTQL k=1** coincides with **FTQL k=10** exactly"),
+        "{md}"
+    );
+    assert!(md.contains("In `curves`, **FTQL k=0.1** coincides with **FTQL k=10**"));
+    assert!(!md.contains("**QL** coincides"));
+    let svg = std::fs::read_to_string(out.join("reached_top.svg")).unwrap();
+    assert!(svg.contains("FTQL k=1 (0.0% by episode 3000) (= FTQL k=10, dashed)"));
+    assert!(
+        svg.contains("QL (100.0% by episode 3000)"),
+        "QL reaches the top in every run"
+    );
+    // Holm p values reach the tidy CSV; group lanes reach runs.csv.
+    let csv = std::fs::read_to_string(out.join("table3.csv")).unwrap();
+    assert!(csv.contains("FTQL k=10,A,mann_whitney_p_holm,"));
+    let runs = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    assert!(runs.lines().next().unwrap().ends_with(",group_lanes"));
+}
+
+/// The README's examples run in a fresh clone: the default output folders are outside results/.
+#[test]
+fn default_outputs_go_to_out_not_results() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_ftql"))
+        .args(["table3", "--seeds", "2"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.path().join("out/table3/table3.md").exists());
+    assert!(!dir.path().join("results").exists());
+    let study = dir.path().join("s.toml");
+    std::fs::write(
+        &study,
+        "name = \"s\"\nseeds = 2\n[defaults]\nepisodes = 20\n[[variant]]\nname = \"QL\"\n",
+    )
+    .unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_ftql"))
+        .args(["study", "--config", "s.toml"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.path().join("out/s/s.md").exists());
 }

@@ -262,7 +262,11 @@ pub fn console_table(stats: &[VariantStats]) -> String {
                 pct(Some(v.metric("A").summary.share_never)),
                 fmt_num(v.metric("first_success_episode").summary.median),
                 vs_base(v, "A"),
-                pct(v.speed_increase_medians),
+                if v.baseline.is_none() {
+                    "–".into()
+                } else {
+                    pct(v.speed_increase_medians)
+                },
             ];
             if change {
                 r.push(med_iqr(v, "re_success"));
