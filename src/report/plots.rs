@@ -222,7 +222,7 @@ fn draw_reached_top<DB: DrawingBackend>(
             study.name, study.seeds
         ),
         0.0..m as f64,
-        0.0..1.02,
+        -0.02..1.02,
     )?;
     chart
         .configure_mesh()
@@ -257,7 +257,8 @@ fn draw_reached_top<DB: DrawingBackend>(
             under.as_deref(),
         )?;
     }
-    legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+    // Lower right: the lines rise from the left and end at the top.
+    legend(&mut chart, SeriesLabelPosition::LowerRight)?;
     root.present().map_err(plot_err)
 }
 
