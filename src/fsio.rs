@@ -74,3 +74,15 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     })?;
     f.commit()
 }
+
+/// Make sure `dir` exists and is writable, before any work starts.
+pub fn prepare_dir(dir: &Path) -> Result<(), Error> {
+    std::fs::create_dir_all(dir).map_err(|source| Error::Write {
+        path: dir.display().to_string(),
+        source,
+    })?;
+    let probe = dir.join(".ftql-write-test");
+    write_atomic(&probe, b"")?;
+    let _ = std::fs::remove_file(probe);
+    Ok(())
+}

@@ -331,6 +331,28 @@ fn run_seeds_is_identical_across_engines_threads_and_widths() {
     ] {
         assert_eq!(run("b.csv", extra).1, base, "{extra:?}");
     }
+    // With SPEC §8's noises and a shift on, still one answer whatever the engine, threads or width.
+    let perturbed = [
+        "--action-noise",
+        "0.1",
+        "--obs-noise-velocity",
+        "0.003",
+        "--shift-at",
+        "200",
+        "--shift",
+        "velocity_noise=0.001,force=0.0011",
+    ];
+    let (_, noisy) = run("n.csv", &[&perturbed[..], &["--threads", "1"]].concat());
+    assert_ne!(noisy, base);
+    assert!(noisy.iter().all(|r| r[8] == "200"), "change_at column");
+    for extra in [
+        &["--threads", "2"][..],
+        &["--engine", "scalar", "--threads", "2"],
+        &["--width", "x4", "--threads", "2"],
+    ] {
+        let args = [&perturbed[..], extra].concat();
+        assert_eq!(run("nb.csv", &args).1, noisy, "{args:?}");
+    }
 }
 
 #[test]

@@ -123,7 +123,7 @@ pub fn merge(a: MergeArgs) -> anyhow::Result<()> {
         .collect::<Result<_, _>>()?;
     let study = store::study_of(&dirs[0].1)?;
     let results = store::merge(&study, &dirs)?;
-    report::prepare_dir(&a.out)?;
+    ftql::fsio::prepare_dir(&a.out)?;
     let total_steps = results
         .iter()
         .flat_map(|r| r.runs.iter().map(|x| x.total_steps))

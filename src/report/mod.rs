@@ -37,18 +37,6 @@ pub fn git_revision() -> String {
         .unwrap_or_else(|| "unknown".into())
 }
 
-/// Make sure `dir` exists and is writable, before any work starts.
-pub fn prepare_dir(dir: &Path) -> Result<(), Error> {
-    std::fs::create_dir_all(dir).map_err(|source| Error::Write {
-        path: dir.display().to_string(),
-        source,
-    })?;
-    let probe = dir.join(".ftql-write-test");
-    crate::fsio::write_atomic(&probe, b"")?;
-    let _ = std::fs::remove_file(probe);
-    Ok(())
-}
-
 fn fmt_num(x: f64) -> String {
     if x.is_nan() {
         "n/a".into()

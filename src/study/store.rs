@@ -240,7 +240,7 @@ pub struct FolderLock {
 /// Take `dir`'s writer lock, or say which process holds it.
 pub fn lock(dir: &Path) -> Result<FolderLock, Error> {
     use std::io::{Read, Seek, Write};
-    crate::report::prepare_dir(dir)?;
+    crate::fsio::prepare_dir(dir)?;
     let path = dir.join(".lock");
     let werr = |source| Error::Write {
         path: path.display().to_string(),
@@ -310,7 +310,7 @@ pub fn open(
             path.display()
         )));
     }
-    crate::report::prepare_dir(&dir.join("chunks"))?;
+    crate::fsio::prepare_dir(&dir.join("chunks"))?;
     write_atomic(&path, &checked_bytes(&m))?;
     Ok(guard)
 }
