@@ -81,6 +81,20 @@ fn run_lanes<V: Lanes>(cfg: &LearnerConfig, seeds: &[u64], group_chunks: usize) 
     out
 }
 
+/// A lane's reset from its stream (SPEC §5, §8): one draw for the start position, then the start
+/// observation's noise draws. Returns the position and the observed state index (as f64).
+fn episode_start(cfg: &LearnerConfig, env: &Params, r: &mut RawXoshiro) -> (f64, f64) {
+    let position = env.start_position(r.next_f64());
+    let obs = env.noise.observe(
+        State {
+            position,
+            velocity: 0.0,
+        },
+        || r.next_f64(),
+    );
+    (position, cfg.grid.state_index(obs) as f64)
+}
+
 /// One masked draw: the lanes in `on` advance their streams and get `u` in [0, 1); the others keep
 /// their state (their value is unused).
 #[inline(always)]
@@ -196,17 +210,10 @@ impl<'a, V: Lanes> Group<'a, V> {
             let mut r = RawXoshiro::seed_from_u64(seed);
             let init = cfg.initial_q(|| r.next_f64());
             g.q[j * stride..(j + 1) * stride].copy_from_slice(&init);
-            let pos = env.start_position(r.next_f64());
-            let obs = env.noise.observe(
-                State {
-                    position: pos,
-                    velocity: 0.0,
-                },
-                || r.next_f64(),
-            );
+            let (pos, state) = episode_start(cfg, &env, &mut r);
             let ch = &mut g.chunks[c];
             ch.pos.lanes_mut()[i] = pos;
-            ch.state.lanes_mut()[i] = cfg.grid.state_index(obs) as f64;
+            ch.state.lanes_mut()[i] = state;
             for w in 0..4 {
                 ch.rng[w].lanes_mut()[i] = r.s[w];
             }
@@ -456,15 +463,7 @@ impl<'a, V: Lanes> Group<'a, V> {
         if let Some(p) = cfg.perturb.filter(|p| p.at == episode) {
             p.apply(&mut self.q[j * stride..(j + 1) * stride], || r.next_f64());
         }
-        // Reset: one draw for the start position, then the start observation's noise draws.
-        let pos = env.start_position(r.next_f64());
-        let obs = env.noise.observe(
-            State {
-                position: pos,
-                velocity: 0.0,
-            },
-            || r.next_f64(),
-        );
+        let (pos, state) = episode_start(cfg, env, &mut r);
         for w in 0..4 {
             ch.rng[w].lanes_mut()[i] = r.s[w];
         }
@@ -473,7 +472,7 @@ impl<'a, V: Lanes> Group<'a, V> {
         ch.steps.lanes_mut()[i] = 0.0;
         ch.ret.lanes_mut()[i] = 0.0;
         ch.thr.lanes_mut()[i] = 1.0 - lane.epsilon;
-        ch.state.lanes_mut()[i] = cfg.grid.state_index(obs) as f64;
+        ch.state.lanes_mut()[i] = state;
         self.load_row(j);
     }
 

@@ -20,109 +20,47 @@ use crate::rng::{RawXoshiro, lanes as rng_lanes};
 use crate::simd::{Lanes, ULanes, Width};
 use wide::{f64x4, f64x8};
 
-/// [`Params`] splatted once into lanes, outside the hot loop.
-#[derive(Clone, Copy)]
-pub struct LaneParams<V> {
-    pub force: V,
-    pub neg_gravity: V,
-    pub min_position: V,
-    pub max_position: V,
-    pub max_speed: V,
-    pub neg_max_speed: V,
-    pub goal_position: V,
-    pub goal_velocity: V,
-    pub max_steps: V,
-    pub step_reward: V,
-    pub goal_reward: V,
-    /// SPEC §8 noise levels, per lane (a shift during training may change them lane by lane).
-    pub action_noise: V,
-    pub velocity_noise: V,
-    pub obs_noise_position: V,
-    pub obs_noise_velocity: V,
+/// Defines [`LaneParams`] from one list of `field = value of p`, so the struct, its constructor
+/// and its per-lane setter cannot disagree on a field.
+macro_rules! lane_params {
+    (|$p:ident| $($(#[$doc:meta])* $field:ident = $value:expr),* $(,)?) => {
+        /// [`Params`] splatted once into lanes, outside the hot loop.
+        #[derive(Clone, Copy)]
+        pub struct LaneParams<V> {
+            $($(#[$doc])* pub $field: V,)*
+        }
+
+        impl<V: Lanes> LaneParams<V> {
+            pub fn new($p: &Params) -> Self {
+                LaneParams { $($field: V::splat($value),)* }
+            }
+
+            /// Set lane `i` to `p`, the other lanes keep theirs (a shift reaches lanes one by
+            /// one).
+            pub fn set_lane(&mut self, i: usize, $p: &Params) {
+                $(self.$field.lanes_mut()[i] = $value;)*
+            }
+        }
+    };
 }
 
-impl<V: Lanes> LaneParams<V> {
-    pub fn new(p: &Params) -> Self {
-        let [
-            force,
-            neg_gravity,
-            min_position,
-            max_position,
-            max_speed,
-            neg_max_speed,
-            goal_position,
-            goal_velocity,
-            max_steps,
-            step_reward,
-            goal_reward,
-            action_noise,
-            velocity_noise,
-            obs_noise_position,
-            obs_noise_velocity,
-        ] = Self::values(p).map(V::splat);
-        LaneParams {
-            force,
-            neg_gravity,
-            min_position,
-            max_position,
-            max_speed,
-            neg_max_speed,
-            goal_position,
-            goal_velocity,
-            max_steps,
-            step_reward,
-            goal_reward,
-            action_noise,
-            velocity_noise,
-            obs_noise_position,
-            obs_noise_velocity,
-        }
-    }
-
-    /// The fields' values for `p`, in declaration order.
-    fn values(p: &Params) -> [f64; 15] {
-        [
-            p.force,
-            -p.gravity,
-            p.min_position,
-            p.max_position,
-            p.max_speed,
-            -p.max_speed,
-            p.goal_position,
-            p.goal_velocity,
-            p.max_steps as f64,
-            p.step_reward,
-            p.goal_reward,
-            p.noise.action,
-            p.noise.velocity,
-            p.noise.obs_position,
-            p.noise.obs_velocity,
-        ]
-    }
-
-    /// Set lane `i` to `p`, the other lanes keep theirs (a shift reaches lanes one by one).
-    pub fn set_lane(&mut self, i: usize, p: &Params) {
-        let fields = [
-            &mut self.force,
-            &mut self.neg_gravity,
-            &mut self.min_position,
-            &mut self.max_position,
-            &mut self.max_speed,
-            &mut self.neg_max_speed,
-            &mut self.goal_position,
-            &mut self.goal_velocity,
-            &mut self.max_steps,
-            &mut self.step_reward,
-            &mut self.goal_reward,
-            &mut self.action_noise,
-            &mut self.velocity_noise,
-            &mut self.obs_noise_position,
-            &mut self.obs_noise_velocity,
-        ];
-        for (f, v) in fields.into_iter().zip(Self::values(p)) {
-            f.lanes_mut()[i] = v;
-        }
-    }
+lane_params! { |p|
+    force = p.force,
+    neg_gravity = -p.gravity,
+    min_position = p.min_position,
+    max_position = p.max_position,
+    max_speed = p.max_speed,
+    neg_max_speed = -p.max_speed,
+    goal_position = p.goal_position,
+    goal_velocity = p.goal_velocity,
+    max_steps = p.max_steps as f64,
+    step_reward = p.step_reward,
+    goal_reward = p.goal_reward,
+    /// SPEC §8 noise levels, per lane (a shift during training may change them lane by lane).
+    action_noise = p.noise.action,
+    velocity_noise = p.noise.velocity,
+    obs_noise_position = p.noise.obs_position,
+    obs_noise_velocity = p.noise.obs_velocity,
 }
 
 /// One physics step on N lanes; `push` is `action - 1` per lane. Same operations, same order as the
