@@ -117,11 +117,16 @@ tail -n 2 "$out"/ftql-*.out
 
 log "local run for comparison"
 "$ftql" table3 --seeds "$seeds" --out "$work/local" > /dev/null
-strip_runs() { cut -d, -f1-7,9- "$1"; }
+# Every column but the execution ones: the wall clock and the learners that shared it (a shard's
+# batch groups are not the whole run's).
+strip_runs() {
+    awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) drop[i] = ($i == "wall_ns_to_first_success" || $i == "group_lanes") }
+             { out = ""; for (i = 1; i <= NF; i++) if (!drop[i]) out = out (out == "" ? "" : ",") $i; print out }' "$1"
+}
 strip_table() { grep -v wall_ns "$1"; }
 if cmp -s <(strip_runs "$work/local/runs.csv") <(strip_runs "$out/merged/runs.csv") &&
    cmp -s <(strip_table "$work/local/table3.csv") <(strip_table "$out/merged/table3.csv"); then
-    log "PASS: the merged cluster result equals the local run ($(($(wc -l < "$out/merged/runs.csv") - 1)) runs, every column but wall-clock)"
+    log "PASS: the merged cluster result equals the local run ($(($(wc -l < "$out/merged/runs.csv") - 1)) runs, every column but the wall clock and group lanes)"
 else
     log "FAIL: the merged result differs from the local run"
     diff <(strip_runs "$work/local/runs.csv") <(strip_runs "$out/merged/runs.csv") | head
