@@ -57,6 +57,7 @@ pub mod grid;
 pub mod learn;
 pub mod metrics;
 pub mod nn;
+pub mod numpy_random;
 pub mod pyfmt;
 pub mod report;
 pub mod rng;

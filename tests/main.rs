@@ -9,6 +9,7 @@
 //! * `studies` — interruption (SIGKILL, SIGINT) and --resume, shards and merge;
 //! * `nn`      — the network room against PyTorch-computed fixtures and finite differences;
 //! * `deep`    — the DQN family: an SB3 step against PyTorch, determinism, budgets;
+//! * `numpy_random` — numpy's SeedSequence and PCG64 against numpy's own outputs;
 //! * `props`   — property tests (proptest): engines, statistics and eq. 3.4 against references;
 //! * `fuzz_regressions` — the fuzz targets' checks on the committed corpus and past crashes.
 
@@ -19,6 +20,7 @@ mod engines;
 mod fuzz_regressions;
 mod golden;
 mod nn;
+mod numpy_random;
 mod oracle;
 mod perturb;
 mod props;
