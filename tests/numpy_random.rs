@@ -29,7 +29,11 @@ fn seed_sequence_pcg64_and_uniform_equal_numpys() {
         let mut g = Pcg64::from_seed(seed);
         for (k, u) in r["uniforms"].as_array().unwrap().iter().enumerate() {
             let u: f64 = u.as_str().unwrap().parse().unwrap();
-            assert_eq!(g.uniform(-0.6, -0.4).to_bits(), u.to_bits(), "seed {seed} draw {k}");
+            assert_eq!(
+                g.uniform(-0.6, -0.4).to_bits(),
+                u.to_bits(),
+                "seed {seed} draw {k}"
+            );
         }
     }
 }

@@ -17,6 +17,7 @@
 
 pub mod batch;
 pub mod cos;
+pub mod gym;
 mod scalar;
 
 pub use cos::CosKind;

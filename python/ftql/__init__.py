@@ -1,0 +1,230 @@
+"""ftql from Python: a Gymnasium-exact Mountain Car, a vector env at SIMD speed, and the learners.
+
+>>> import gymnasium as gym, ftql
+>>> env = gym.make("ftql/MountainCar-v0")           # bit for bit gymnasium.make("MountainCar-v0")
+>>> obs, info = env.reset(seed=0)
+>>> venv = ftql.MountainCarVectorEnv(1024, mode="fast")
+>>> obs, info = venv.reset(seed=0)
+>>> rows = ftql.train(algo="ql", seeds=range(8), episodes=500)
+
+The single env follows ``gymnasium.envs.classic_control.MountainCarEnv`` (C library cos, Gymnasium's
+own seeding through ``self.np_random``); the vector env runs on ftql's batch engine with numpy's
+PCG64 reproduced in Rust, so ``reset(seed=s)`` seeds sub-env ``i`` with ``s + i`` exactly as
+``gymnasium.vector.SyncVectorEnv`` does.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Iterable, Optional
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.envs.classic_control import utils as classic_control_utils
+from gymnasium.vector import VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from . import _core
+
+__all__ = ["MountainCarEnv", "MountainCarVectorEnv", "train", "study", "__version__"]
+__version__ = _core.__version__
+
+_MIN_POSITION, _MAX_POSITION, _MAX_SPEED = -1.2, 0.6, 0.07
+_GOAL_POSITION, _FORCE, _GRAVITY = 0.5, 0.001, 0.0025
+
+
+def _reset_bounds(options: Optional[dict]) -> tuple[float, float]:
+    """Gymnasium's ``utils.maybe_parse_reset_bounds(options, -0.6, -0.4)``."""
+    return classic_control_utils.maybe_parse_reset_bounds(options, -0.6, -0.4)
+
+
+class MountainCarEnv(gym.Env):
+    """MountainCar-v0, bit for bit: each step is the library's scalar reference with the C
+    library's cos (``ftql._core.step_car``); reset draws from Gymnasium's own ``self.np_random``. Register name:
+    ``gymnasium.make("ftql/MountainCar-v0")``, which adds the 200-step ``TimeLimit`` as
+    ``gymnasium.make("MountainCar-v0")`` does.
+    """
+
+    metadata = {"render_modes": [], "render_fps": 30}
+
+    def __init__(self, render_mode: Optional[str] = None, goal_velocity: float = 0):
+        if render_mode is not None:
+            raise ValueError(
+                f"render_mode={render_mode!r} is not supported: ftql.MountainCarEnv renders nothing (use None)"
+            )
+        if not isinstance(goal_velocity, (int, float)) or not math.isfinite(goal_velocity):
+            raise ValueError(f"goal_velocity must be a finite number, got {goal_velocity!r}")
+        self.render_mode = None
+        self.min_position, self.max_position = _MIN_POSITION, _MAX_POSITION
+        self.max_speed, self.goal_position = _MAX_SPEED, _GOAL_POSITION
+        self.goal_velocity = goal_velocity
+        self.force, self.gravity = _FORCE, _GRAVITY
+        self.low = np.array([self.min_position, -self.max_speed], dtype=np.float32)
+        self.high = np.array([self.max_position, self.max_speed], dtype=np.float32)
+        self.action_space = spaces.Discrete(3)
+        self.observation_space = spaces.Box(self.low, self.high, dtype=np.float32)
+        self.state: Optional[np.ndarray] = None
+
+    def step(self, action: int):
+        if not self.action_space.contains(action):
+            raise ValueError(f"{action!r} ({type(action)}) is not a valid action: allowed are 0, 1, 2")
+        if self.state is None:
+            raise gym.error.ResetNeeded("call reset() before step()")
+        # The library's scalar reference (SPEC §1 with the C library's cos), as Gymnasium computes it.
+        position, velocity = _core.step_car(float(self.state[0]), float(self.state[1]), int(action))
+        terminated = bool(position >= self.goal_position and velocity >= self.goal_velocity)
+        self.state = np.array([position, velocity])
+        return np.array(self.state, dtype=np.float32), -1.0, terminated, False, {}
+
+    def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
+        if seed is not None and (not isinstance(seed, (int, np.integer)) or seed < 0):
+            raise ValueError(f"seed must be a non-negative int, got {seed!r}")
+        super().reset(seed=seed)
+        low, high = _reset_bounds(options)
+        self.state = np.array([self.np_random.uniform(low=low, high=high), 0])
+        return np.array(self.state, dtype=np.float32), {}
+
+    def render(self):
+        return None
+
+
+class MountainCarVectorEnv(VectorEnv):
+    """``num_envs`` MountainCar-v0 on ftql's batch engine, with Gymnasium 1.x's conventions.
+
+    - ``mode="exact"``: the C library's cos, car by car; with the same seed and actions it equals
+      ``gymnasium.vector.SyncVectorEnv`` of ``gymnasium.make("MountainCar-v0")`` in every
+      observation, reward and flag, autoreset steps included;
+    - ``mode="fast"``: the engine's polynomial cos on SIMD lanes, within 1e-12 of exact per step.
+
+    ``autoreset_mode`` is ``"next_step"`` (Gymnasium's default) or ``"same_step"`` (the final
+    observation goes to ``infos["final_obs"]`` with the mask ``infos["_final_obs"]``). With
+    ``copy=False`` (as Gymnasium's vector envs take it) ``step`` returns the env's own arrays, which
+    the next step overwrites: no allocation per call. The GIL is released while the cars step.
+    """
+
+    metadata = {"render_modes": [], "autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP}
+
+    def __init__(
+        self,
+        num_envs: int,
+        mode: str = "exact",
+        autoreset_mode: Any = "next_step",
+        goal_velocity: float = 0,
+        max_episode_steps: int = 200,
+        render_mode: Optional[str] = None,
+        copy: bool = True,
+    ):
+        if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs must be a positive int, got {num_envs!r}")
+        if mode not in ("exact", "fast"):
+            raise ValueError(f"mode must be 'exact' or 'fast', got {mode!r}")
+        names = {"next_step": "NextStep", "same_step": "SameStep"}
+        try:
+            am = gym.vector.AutoresetMode(names.get(autoreset_mode, autoreset_mode))
+        except ValueError:
+            am = None
+        if am not in (gym.vector.AutoresetMode.NEXT_STEP, gym.vector.AutoresetMode.SAME_STEP):
+            raise ValueError(
+                f"autoreset_mode must be AutoresetMode.NEXT_STEP or SAME_STEP ('next_step', 'same_step'), got {autoreset_mode!r}"
+            )
+        if render_mode is not None:
+            raise ValueError(f"render_mode={render_mode!r} is not supported (use None)")
+        if not isinstance(max_episode_steps, (int, np.integer)) or max_episode_steps < 1:
+            raise ValueError(f"max_episode_steps must be a positive int, got {max_episode_steps!r}")
+        self.num_envs = int(num_envs)
+        self.mode = mode
+        self.copy = bool(copy)
+        self.render_mode = None
+        self.metadata = dict(self.metadata, autoreset_mode=am)
+        self._same_step = am == gym.vector.AutoresetMode.SAME_STEP
+        self._core = _core.VectorCore(
+            self.num_envs, mode == "fast", self._same_step, float(goal_velocity), int(max_episode_steps)
+        )
+        low = np.array([_MIN_POSITION, -_MAX_SPEED], dtype=np.float32)
+        high = np.array([_MAX_POSITION, _MAX_SPEED], dtype=np.float32)
+        self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.single_action_space = spaces.Discrete(3)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._np_random = None
+
+    def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
+        if seed is not None and (not isinstance(seed, (int, np.integer)) or seed < 0):
+            raise ValueError(f"seed must be a non-negative int, got {seed!r}")
+        if seed is not None:
+            self._np_random, _ = gym.utils.seeding.np_random(int(seed))
+        low, high = (None, None) if options is None else _reset_bounds(options)
+        obs = self._core.reset(None if seed is None else int(seed), low, high)
+        return obs, {}
+
+    def step(self, actions):
+        a = np.asarray(actions)
+        if a.shape != (self.num_envs,):
+            raise ValueError(f"actions must have shape ({self.num_envs},), got {a.shape}")
+        if a.dtype != np.int64:
+            if not np.issubdtype(a.dtype, np.integer):
+                raise ValueError(f"actions must be integers 0, 1, 2, got dtype {a.dtype}")
+            a = a.astype(np.int64)
+        obs, rewards, terminated, truncated, final_obs, ended = self._core.step(np.ascontiguousarray(a), self.copy)
+        infos: dict = {}
+        if self._same_step and ended.any():
+            fo = np.empty(self.num_envs, dtype=object)
+            for i in np.flatnonzero(ended):
+                fo[i] = final_obs[i].copy()
+            fi = np.empty(self.num_envs, dtype=object)
+            for i in np.flatnonzero(ended):
+                fi[i] = {}
+            infos = {"final_obs": fo, "_final_obs": ended.copy(), "final_info": fi, "_final_info": ended.copy()}
+        return obs, rewards, terminated, truncated, infos
+
+    def close_extras(self, **kwargs):
+        self._core = None
+
+
+def train(algo: str = "ql", seeds: Iterable[int] = range(10), *, threads: Optional[int] = None,
+          progress: bool = False, **options):
+    """Train one learner per seed on the batch engine, as ``ftql run --seeds`` does.
+
+    Options take the study-file names (``alpha``, ``epsilon``, ``k``, ``r_star``, ``action_noise``,
+    ...) and the CLI's validation: a bad name or value raises ``ValueError`` naming it. Returns a
+    dict of numpy arrays (``seed``, ``first_success_episode``, ``a``, ``b``, ``c`` as a fraction,
+    ``steps_to_first_success``, ``total_steps``, ``ft_corrections``, ``re_success``; NaN = never)
+    and ``returns`` of shape ``(len(seeds), episodes)``; with pandas installed, ``rows`` is also
+    given as a DataFrame under ``"frame"``. Ctrl-C interrupts between slices of seeds.
+    """
+    seeds = [int(s) for s in seeds]
+    if any(s < 0 for s in seeds):
+        raise ValueError("seeds must be non-negative ints")
+    opts = dict(options)
+    opts["algo"] = algo
+    out = _core.train(seeds, opts, threads, progress)
+    try:
+        import pandas as pd
+    except ImportError:
+        return out
+    out["frame"] = pd.DataFrame({k: v for k, v in out.items() if k != "returns"})
+    return out
+
+
+def study(path, *, seeds: Optional[int] = None, threads: Optional[int] = None, progress: bool = False):
+    """Run a study file (``studies/*.toml``) as ``ftql study`` does, without writing files.
+
+    Returns ``rows`` (``variant``, ``seed``, ``first_success_episode``, ``a``, ``re_success``; NaN =
+    never) and ``stats``, the report's tidy table (``variant, metric, statistic, value``), each as a
+    dict of columns, or as pandas DataFrames when pandas is installed. A bad file raises
+    ``ValueError`` naming the key; Ctrl-C interrupts between variants.
+    """
+    out = _core.study(str(path), seeds, threads, progress)
+    stats = out.pop("stats")
+    stats["value"] = np.array([float(v) if v != "" else np.nan for v in stats["value"]])
+    rows = {k: (np.array(v) if k == "variant" else v) for k, v in out.items()}
+    try:
+        import pandas as pd
+    except ImportError:
+        return {"rows": rows, "stats": stats}
+    return {"rows": pd.DataFrame(rows), "stats": pd.DataFrame(stats)}
+
+
+gym.register(id="ftql/MountainCar-v0", entry_point="ftql:MountainCarEnv", max_episode_steps=200,
+             reward_threshold=-110.0, vector_entry_point="ftql:MountainCarVectorEnv")

@@ -1,0 +1,525 @@
+//! `ftql._core`: the thin PyO3 layer under the `ftql` Python package. The Python side
+//! (`ftql/__init__.py`) holds the Gymnasium classes; this layer moves numpy arrays in and out of
+//! the library ([`ftql::env::gym`], [`ftql::learn::options`], [`ftql::engine`]) and releases the GIL
+//! while the library works.
+
+use ftql::env::gym::{Autoreset, Mode, StepOut, VectorCars};
+use ftql::learn::options::{Learner, Options};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+fn value_error(e: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// A seed as numpy's `SeedSequence` takes it: a non-negative integer below 2**128.
+fn seed_arg(seed: Option<&Bound<'_, PyAny>>) -> PyResult<Option<u128>> {
+    match seed {
+        None => Ok(None),
+        Some(s) if s.is_none() => Ok(None),
+        Some(s) => {
+            let v: i128 = s.extract().map_err(|_| {
+                value_error(format!(
+                    "seed must be a non-negative int below 2**128, got {s}"
+                ))
+            })?;
+            if v < 0 {
+                return Err(value_error(format!("seed must be non-negative, got {v}")));
+            }
+            Ok(Some(v as u128))
+        }
+    }
+}
+
+/// `num_envs` Mountain Cars with Gymnasium 1.x's vector semantics (see `ftql.MountainCarVectorEnv`).
+#[pyclass(module = "ftql._core")]
+struct VectorCore {
+    cars: VectorCars,
+    same_step: bool,
+    /// The env's own output arrays, for `copy=False` (Gymnasium's vector-env option): overwritten
+    /// by every step, so nothing is allocated or first-touched per call.
+    own: Option<Outputs>,
+}
+
+type Outputs = (
+    Py<PyArray2<f32>>,
+    Py<PyArray1<f64>>,
+    Py<PyArray1<bool>>,
+    Py<PyArray1<bool>>,
+    Py<PyArray2<f32>>,
+    Py<PyArray1<bool>>,
+);
+
+#[pymethods]
+impl VectorCore {
+    #[new]
+    #[pyo3(signature = (num_envs, fast, same_step, goal_velocity, max_episode_steps))]
+    fn new(
+        num_envs: usize,
+        fast: bool,
+        same_step: bool,
+        goal_velocity: f64,
+        max_episode_steps: u32,
+    ) -> PyResult<Self> {
+        if num_envs == 0 || num_envs > 100_000_000 {
+            return Err(value_error(format!(
+                "num_envs must be in 1..=100000000, got {num_envs}"
+            )));
+        }
+        if !goal_velocity.is_finite() {
+            return Err(value_error(format!(
+                "goal_velocity must be finite, got {goal_velocity}"
+            )));
+        }
+        if max_episode_steps == 0 {
+            return Err(value_error("max_episode_steps must be at least 1"));
+        }
+        let mode = if fast { Mode::Fast } else { Mode::Exact };
+        let autoreset = if same_step {
+            Autoreset::SameStep
+        } else {
+            Autoreset::NextStep
+        };
+        Ok(VectorCore {
+            cars: VectorCars::new(num_envs, mode, autoreset, goal_velocity, max_episode_steps),
+            same_step,
+            own: None,
+        })
+    }
+
+    /// Reset every sub-env (sub-env `i` seeded with `seed + i`); returns the `(num_envs, 2)`
+    /// float32 observations.
+    #[pyo3(signature = (seed=None, low=None, high=None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<&Bound<'py, PyAny>>,
+        low: Option<f64>,
+        high: Option<f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let seed = seed_arg(seed)?;
+        let bounds = match (low, high) {
+            (None, None) => None,
+            (l, h) => {
+                let (l, h) = (l.unwrap_or(-0.6), h.unwrap_or(-0.4));
+                if !(l.is_finite() && h.is_finite() && l <= h) {
+                    return Err(value_error(format!(
+                        "reset bounds must be finite with low <= high, got low={l} high={h}"
+                    )));
+                }
+                Some((l, h))
+            }
+        };
+        let n = self.cars.num_envs();
+        let obs = PyArray2::<f32>::zeros(py, [n, 2], false);
+        {
+            let mut w = obs.readwrite();
+            let o = w.as_slice_mut().expect("contiguous");
+            self.cars.reset(seed, bounds, o);
+        }
+        Ok(obs)
+    }
+
+    /// One step: `(obs, rewards, terminated, truncated, final_obs, ended)`; the last two are
+    /// `None` in next-step mode. `actions` is int64 of shape `(num_envs,)`, values 0, 1, 2. With
+    /// `copy=False` the arrays are the env's own, overwritten by the next step.
+    #[allow(clippy::type_complexity)]
+    #[pyo3(signature = (actions, copy=true))]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray1<'py, i64>,
+        copy: bool,
+    ) -> PyResult<(
+        Bound<'py, PyArray2<f32>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyArray1<bool>>,
+        Option<Bound<'py, PyArray2<f32>>>,
+        Option<Bound<'py, PyArray1<bool>>>,
+    )> {
+        let n = self.cars.num_envs();
+        let a = actions.as_slice().map_err(value_error)?;
+        if a.len() != n {
+            return Err(value_error(format!(
+                "actions has {} entries, the env has num_envs = {n}",
+                a.len()
+            )));
+        }
+        if let Some(i) = a.iter().position(|&x| !(0..=2).contains(&x)) {
+            return Err(value_error(format!(
+                "actions[{i}] = {} is not a valid action: allowed are 0, 1, 2",
+                a[i]
+            )));
+        }
+        let fin_len = if self.same_step { n } else { 0 };
+        let fresh = |py: Python<'py>| {
+            // SAFETY: the step writes every entry of the first four before they reach Python
+            // (measured: zeroing them first cost ~10% at 65536 sub-envs).
+            let (obs, rew, term, trunc) = unsafe {
+                (
+                    PyArray2::<f32>::new(py, [n, 2], false),
+                    PyArray1::<f64>::new(py, n, false),
+                    PyArray1::<bool>::new(py, n, false),
+                    PyArray1::<bool>::new(py, n, false),
+                )
+            };
+            let fin = PyArray2::<f32>::zeros(py, [fin_len, 2], false);
+            let ended = PyArray1::<bool>::zeros(py, fin_len, false);
+            (obs, rew, term, trunc, fin, ended)
+        };
+        let (obs, rew, term, trunc, fin, ended) = if copy {
+            fresh(py)
+        } else {
+            let own = self.own.get_or_insert_with(|| {
+                let (a, b, c, d, e, f) = fresh(py);
+                (
+                    a.unbind(),
+                    b.unbind(),
+                    c.unbind(),
+                    d.unbind(),
+                    e.unbind(),
+                    f.unbind(),
+                )
+            });
+            (
+                own.0.bind(py).clone(),
+                own.1.bind(py).clone(),
+                own.2.bind(py).clone(),
+                own.3.bind(py).clone(),
+                own.4.bind(py).clone(),
+                own.5.bind(py).clone(),
+            )
+        };
+        {
+            let mut o = obs.readwrite();
+            let mut r = rew.readwrite();
+            let mut t = term.readwrite();
+            let mut u = trunc.readwrite();
+            let mut f = fin.readwrite();
+            let mut e = ended.readwrite();
+            let out = StepOut {
+                obs: o.as_slice_mut().expect("contiguous"),
+                rewards: r.as_slice_mut().expect("contiguous"),
+                terminated: t.as_slice_mut().expect("contiguous"),
+                truncated: u.as_slice_mut().expect("contiguous"),
+                final_obs: f.as_slice_mut().expect("contiguous"),
+                ended: e.as_slice_mut().expect("contiguous"),
+            };
+            let cars = &mut self.cars;
+            py.detach(|| cars.step(a, out));
+        }
+        if self.same_step {
+            Ok((obs, rew, term, trunc, Some(fin), Some(ended)))
+        } else {
+            Ok((obs, rew, term, trunc, None, None))
+        }
+    }
+
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.cars.num_envs()
+    }
+}
+
+/// A Python value as JSON, for the option names of study files (`alpha`, `r_star`, ...).
+fn to_json(v: &Bound<'_, PyAny>) -> PyResult<serde_json::Value> {
+    if v.is_none() {
+        return Ok(serde_json::Value::Null);
+    }
+    if let Ok(b) = v.extract::<bool>() {
+        return Ok(serde_json::Value::Bool(b));
+    }
+    if let Ok(i) = v.extract::<i64>() {
+        return Ok(serde_json::Value::from(i));
+    }
+    if let Ok(f) = v.extract::<f64>() {
+        return Ok(serde_json::Number::from_f64(f)
+            .map(serde_json::Value::Number)
+            .unwrap_or_else(|| serde_json::Value::String(f.to_string())));
+    }
+    if let Ok(s) = v.extract::<String>() {
+        return Ok(serde_json::Value::String(s));
+    }
+    if let Ok(d) = v.cast::<PyDict>() {
+        let mut m = serde_json::Map::new();
+        for (k, x) in d.iter() {
+            m.insert(k.extract::<String>()?, to_json(&x)?);
+        }
+        return Ok(serde_json::Value::Object(m));
+    }
+    if let Ok(l) = v.cast::<PyList>() {
+        return l
+            .iter()
+            .map(|x| to_json(&x))
+            .collect::<PyResult<Vec<_>>>()
+            .map(serde_json::Value::Array);
+    }
+    Err(value_error(format!("unsupported option value {v}")))
+}
+
+/// The learner that `options` (the study-file names) describe, validated as the CLI validates it.
+fn learner_from(options: &Bound<'_, PyDict>) -> PyResult<Learner> {
+    let mut m = serde_json::Map::new();
+    for (k, v) in options.iter() {
+        let key: String = k.extract()?;
+        let val = to_json(&v).map_err(|e| value_error(format!("option `{key}`: {e}")))?;
+        // One key at a time, so an error names the option (serde would name the first only).
+        let one: serde_json::Map<String, serde_json::Value> =
+            std::iter::once((key.clone(), val.clone())).collect();
+        if let Err(e) = serde_json::from_value::<Options>(serde_json::Value::Object(one)) {
+            return Err(value_error(format!("option `{key}` = {val}: {e}")));
+        }
+        m.insert(key, val);
+    }
+    let o: Options = serde_json::from_value(serde_json::Value::Object(m)).map_err(value_error)?;
+    o.to_learner()
+        .map_err(|e| value_error(e.to_string().replace("--", "")))
+}
+
+/// Train one tabular learner per seed on the batch engine; returns a dict of numpy arrays: the
+/// per-seed rows (the columns of `ftql run --seeds`) and `returns`, `(seeds, episodes)`.
+#[pyfunction]
+#[pyo3(signature = (seeds, options, threads=None, progress=false))]
+fn train<'py>(
+    py: Python<'py>,
+    seeds: Vec<u64>,
+    options: &Bound<'py, PyDict>,
+    threads: Option<usize>,
+    progress: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    if seeds.is_empty() {
+        return Err(value_error("seeds must not be empty"));
+    }
+    let learner = learner_from(options)?;
+    let cfg = match learner {
+        Learner::Tabular(c) => c,
+        Learner::Deep(_) => {
+            return Err(value_error(
+                "ftql.train runs the tabular learners (algo = 'ql' or 'ftql'); the deep learners run from the CLI",
+            ));
+        }
+    };
+    let plan = ftql::engine::parallel::Plan {
+        threads,
+        ..Default::default()
+    };
+    ftql::engine::parallel::check_plan(&cfg, &plan).map_err(value_error)?;
+    // In slices of seeds, so Ctrl-C is seen between them and a bar can move.
+    let slice = 64usize.max(seeds.len() / 100);
+    let mut rows = Vec::with_capacity(seeds.len());
+    let mut returns: Vec<Vec<f64>> = Vec::with_capacity(seeds.len());
+    let mut done = 0usize;
+    for part in seeds.chunks(slice) {
+        let out = py
+            .detach(|| {
+                ftql::engine::parallel::run_seeds_map(&cfg, part, &plan, &|_, _| {}, &|o| {
+                    (
+                        ftql::engine::parallel::RunSummary::from_output(o),
+                        o.returns(),
+                    )
+                })
+            })
+            .map_err(value_error)?;
+        for (r, ret) in out {
+            rows.push(r);
+            returns.push(ret);
+        }
+        done += part.len();
+        if progress {
+            eprint!("\rftql.train: {done}/{} learners", seeds.len());
+        }
+        if py.check_signals().is_err() {
+            if progress {
+                eprintln!();
+            }
+            return Err(PyKeyboardInterrupt::new_err(format!(
+                "interrupted after {done} of {} learners",
+                seeds.len()
+            )));
+        }
+    }
+    if progress {
+        eprintln!();
+    }
+    let d = PyDict::new(py);
+    let nan = f64::NAN;
+    let col_u = |f: &dyn Fn(&ftql::engine::parallel::RunSummary) -> Option<f64>| -> Vec<f64> {
+        rows.iter().map(|r| f(r).unwrap_or(nan)).collect()
+    };
+    d.set_item(
+        "seed",
+        PyArray1::from_vec(py, rows.iter().map(|r| r.seed).collect()),
+    )?;
+    d.set_item(
+        "first_success_episode",
+        PyArray1::from_vec(py, col_u(&|r| r.first_success_episode.map(f64::from))),
+    )?;
+    d.set_item(
+        "a",
+        PyArray1::from_vec(py, col_u(&|r| r.a.map(|a| a.hi as f64))),
+    )?;
+    d.set_item(
+        "b",
+        PyArray1::from_vec(py, col_u(&|r| r.b.map(|b| b.hi as f64))),
+    )?;
+    d.set_item(
+        "c",
+        PyArray1::from_vec(py, col_u(&|r| r.c.and_then(|c| c.fraction()))),
+    )?;
+    d.set_item(
+        "steps_to_first_success",
+        PyArray1::from_vec(py, col_u(&|r| r.steps_to_first_success.map(|v| v as f64))),
+    )?;
+    d.set_item(
+        "total_steps",
+        PyArray1::from_vec(py, rows.iter().map(|r| r.total_steps).collect()),
+    )?;
+    d.set_item(
+        "ft_corrections",
+        PyArray1::from_vec(py, rows.iter().map(|r| r.ft_corrections as u64).collect()),
+    )?;
+    d.set_item(
+        "re_success",
+        PyArray1::from_vec(py, col_u(&|r| r.re_success.map(f64::from))),
+    )?;
+    let episodes = returns.first().map_or(0, Vec::len);
+    let flat: Vec<f64> = returns.into_iter().flatten().collect();
+    let arr = PyArray1::from_vec(py, flat).reshape([rows.len(), episodes])?;
+    d.set_item("returns", arr)?;
+    Ok(d)
+}
+
+/// Run a study file as `ftql study` does (every variant on the same seeds, the batch engine),
+/// without writing files: returns the per-run rows (with a `variant` column) and the report's
+/// tidy statistics as columns `variant, metric, statistic, value`.
+#[pyfunction]
+#[pyo3(signature = (path, seeds=None, threads=None, progress=false))]
+fn study<'py>(
+    py: Python<'py>,
+    path: std::path::PathBuf,
+    seeds: Option<u64>,
+    threads: Option<usize>,
+    progress: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut s = ftql::study::config::load(&path).map_err(value_error)?;
+    if let Some(n) = seeds {
+        if !(1..=100_000_000).contains(&n) {
+            return Err(value_error(format!(
+                "seeds must be in 1..=100000000, got {n}"
+            )));
+        }
+        s.seeds = n;
+    }
+    let plan = ftql::engine::parallel::Plan {
+        threads,
+        ..Default::default()
+    };
+    s.validate(&plan).map_err(value_error)?;
+    let seed_list = s.seed_list();
+    let mut results = Vec::with_capacity(s.variants.len());
+    for (k, v) in s.variants.iter().enumerate() {
+        let r = py
+            .detach(|| ftql::study::run_variant(&v.cfg, &seed_list, &plan, &|_, _| {}))
+            .map_err(value_error)?;
+        results.push(r);
+        if progress {
+            eprint!("\rftql.study: {}/{} variants", k + 1, s.variants.len());
+        }
+        if py.check_signals().is_err() {
+            return Err(PyKeyboardInterrupt::new_err(format!(
+                "interrupted after {} of {} variants",
+                k + 1,
+                s.variants.len()
+            )));
+        }
+    }
+    if progress {
+        eprintln!();
+    }
+    let stats = ftql::study::analysis::analyse(&s, &results);
+    let d = PyDict::new(py);
+    let mut variant = Vec::new();
+    let mut seed = Vec::new();
+    let mut first = Vec::new();
+    let mut a_hi = Vec::new();
+    let mut re = Vec::new();
+    for (v, r) in s.variants.iter().zip(&results) {
+        for run in &r.runs {
+            variant.push(v.name.clone());
+            seed.push(run.seed);
+            first.push(run.first_success_episode.map_or(f64::NAN, f64::from));
+            a_hi.push(run.a.map_or(f64::NAN, |a| a.hi as f64));
+            re.push(run.re_success.map_or(f64::NAN, f64::from));
+        }
+    }
+    d.set_item("variant", variant)?;
+    d.set_item("seed", PyArray1::from_vec(py, seed))?;
+    d.set_item("first_success_episode", PyArray1::from_vec(py, first))?;
+    d.set_item("a", PyArray1::from_vec(py, a_hi))?;
+    d.set_item("re_success", PyArray1::from_vec(py, re))?;
+    let tidy = ftql::report::tidy_csv(&stats).map_err(value_error)?;
+    let mut rdr = csv_rows(&tidy);
+    let t = PyDict::new(py);
+    for (k, col) in ["variant", "metric", "statistic", "value"]
+        .iter()
+        .enumerate()
+    {
+        t.set_item(
+            *col,
+            rdr.iter_mut().map(|r| r[k].clone()).collect::<Vec<_>>(),
+        )?;
+    }
+    d.set_item("stats", t)?;
+    Ok(d)
+}
+
+/// The rows of a small CSV without quoting beyond names (the tidy table's), header dropped.
+fn csv_rows(bytes: &[u8]) -> Vec<Vec<String>> {
+    let text = String::from_utf8_lossy(bytes);
+    let mut out = Vec::new();
+    for line in text.lines().skip(1) {
+        let mut fields = Vec::new();
+        let mut cur = String::new();
+        let mut quoted = false;
+        for ch in line.chars() {
+            match ch {
+                '"' => quoted = !quoted,
+                ',' if !quoted => fields.push(std::mem::take(&mut cur)),
+                c => cur.push(c),
+            }
+        }
+        fields.push(cur);
+        out.push(fields);
+    }
+    out
+}
+
+/// One Mountain Car step of the library's scalar reference with the C library's cos (what
+/// Gymnasium computes): `(position, velocity)` after `action`.
+#[pyfunction]
+fn step_car(position: f64, velocity: f64, action: usize) -> PyResult<(f64, f64)> {
+    let a = ftql::env::Action::from_index(action).ok_or_else(|| {
+        value_error(format!(
+            "{action} is not a valid action: allowed are 0, 1, 2"
+        ))
+    })?;
+    let p = ftql::env::Params {
+        cos: ftql::env::CosKind::Libm,
+        ..Default::default()
+    };
+    let s = ftql::env::step_state(&p, ftql::env::State { position, velocity }, a);
+    Ok((s.position, s.velocity))
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<VectorCore>()?;
+    m.add_function(wrap_pyfunction!(step_car, m)?)?;
+    m.add_function(wrap_pyfunction!(train, m)?)?;
+    m.add_function(wrap_pyfunction!(study, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
