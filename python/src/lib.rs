@@ -10,6 +10,21 @@ use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
+/// A progress bar on stderr when asked (hidden otherwise), as the CLI draws its own.
+fn bar(show: bool, len: u64, what: &str) -> indicatif::ProgressBar {
+    if !show {
+        return indicatif::ProgressBar::hidden();
+    }
+    let b = indicatif::ProgressBar::new(len);
+    b.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{what} [{{elapsed_precise}}] {{bar:40}} {{pos}}/{{len}} (ETA {{eta}})"
+        ))
+        .expect("a valid template"),
+    );
+    b
+}
+
 fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
@@ -312,6 +327,7 @@ fn train<'py>(
     let mut rows = Vec::with_capacity(seeds.len());
     let mut returns: Vec<Vec<f64>> = Vec::with_capacity(seeds.len());
     let mut done = 0usize;
+    let pb = bar(progress, seeds.len() as u64, "ftql.train learners");
     for part in seeds.chunks(slice) {
         let out = py
             .detach(|| {
@@ -328,22 +344,16 @@ fn train<'py>(
             returns.push(ret);
         }
         done += part.len();
-        if progress {
-            eprint!("\rftql.train: {done}/{} learners", seeds.len());
-        }
+        pb.set_position(done as u64);
         if py.check_signals().is_err() {
-            if progress {
-                eprintln!();
-            }
+            pb.abandon();
             return Err(PyKeyboardInterrupt::new_err(format!(
                 "interrupted after {done} of {} learners",
                 seeds.len()
             )));
         }
     }
-    if progress {
-        eprintln!();
-    }
+    pb.finish();
     let d = PyDict::new(py);
     let nan = f64::NAN;
     let col_u = |f: &dyn Fn(&ftql::engine::parallel::RunSummary) -> Option<f64>| -> Vec<f64> {
@@ -420,15 +430,15 @@ fn study<'py>(
     s.validate(&plan).map_err(value_error)?;
     let seed_list = s.seed_list();
     let mut results = Vec::with_capacity(s.variants.len());
+    let pb = bar(progress, s.variants.len() as u64, "ftql.study variants");
     for (k, v) in s.variants.iter().enumerate() {
         let r = py
             .detach(|| ftql::study::run_variant(&v.cfg, &seed_list, &plan, &|_, _| {}))
             .map_err(value_error)?;
         results.push(r);
-        if progress {
-            eprint!("\rftql.study: {}/{} variants", k + 1, s.variants.len());
-        }
+        pb.set_position(k as u64 + 1);
         if py.check_signals().is_err() {
+            pb.abandon();
             return Err(PyKeyboardInterrupt::new_err(format!(
                 "interrupted after {} of {} variants",
                 k + 1,
@@ -436,9 +446,7 @@ fn study<'py>(
             )));
         }
     }
-    if progress {
-        eprintln!();
-    }
+    pb.finish();
     let stats = ftql::study::analysis::analyse(&s, &results);
     let d = PyDict::new(py);
     let mut variant = Vec::new();

@@ -398,3 +398,116 @@ impl Chunk<'_> {
         self.obs[2 * i + 1] = 0.0;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(
+        mode: Mode,
+        autoreset: Autoreset,
+        n: usize,
+        steps: usize,
+    ) -> Vec<(Vec<f64>, Vec<f64>, Vec<bool>, Vec<bool>)> {
+        let mut v = VectorCars::new(n, mode, autoreset, 0.0, 200);
+        let mut obs = vec![0f32; 2 * n];
+        v.reset(Some(11), None, &mut obs);
+        let mut out = Vec::new();
+        let (mut rew, mut t, mut u) = (vec![0.0; n], vec![false; n], vec![false; n]);
+        let (mut fin, mut ended) = (vec![0f32; 2 * n], vec![false; n]);
+        let mut rng = crate::rng::Stream::new(4);
+        for _ in 0..steps {
+            // Mostly right, so the goal is reached as well as the time limit.
+            let acts: Vec<i64> = (0..n)
+                .map(|_| {
+                    if rng.next_f64() < 0.6 {
+                        2
+                    } else {
+                        rng.action() as i64
+                    }
+                })
+                .collect();
+            let (f, e): (&mut [f32], &mut [bool]) = match autoreset {
+                Autoreset::NextStep => (&mut [], &mut []),
+                Autoreset::SameStep => (&mut fin, &mut ended),
+            };
+            v.step(
+                &acts,
+                StepOut {
+                    obs: &mut obs,
+                    rewards: &mut rew,
+                    terminated: &mut t,
+                    truncated: &mut u,
+                    final_obs: f,
+                    ended: e,
+                },
+            );
+            out.push((v.pos.clone(), v.vel.clone(), t.clone(), u.clone()));
+        }
+        out
+    }
+
+    #[test]
+    fn fast_stays_within_1e_12_of_exact_per_step() {
+        // 37 sub-envs: four lane blocks and a scalar tail.
+        for autoreset in [Autoreset::NextStep, Autoreset::SameStep] {
+            let exact = run(Mode::Exact, autoreset, 37, 700);
+            let fast = run(Mode::Fast, autoreset, 37, 700);
+            let mut ends = 0;
+            for (e, f) in exact.iter().zip(&fast) {
+                assert_eq!((&e.2, &e.3), (&f.2, &f.3), "flags");
+                ends += e.2.iter().chain(&e.3).filter(|&&b| b).count();
+                for k in 0..37 {
+                    assert!((e.0[k] - f.0[k]).abs() <= 1e-12 && (e.1[k] - f.1[k]).abs() <= 1e-12);
+                }
+            }
+            assert!(ends > 37, "autoresets exercised: {ends}");
+        }
+    }
+
+    #[test]
+    fn exact_vector_equals_one_gym_car_per_sub_env() {
+        // Next-step autoreset: the step after an end resets the car from its own generator.
+        let n = 5;
+        let mut v = VectorCars::new(n, Mode::Exact, Autoreset::NextStep, 0.0, 200);
+        let mut cars: Vec<GymCar> = (0..n).map(|_| GymCar::new(0.0, 200)).collect();
+        let mut obs = vec![0f32; 2 * n];
+        v.reset(Some(100), None, &mut obs);
+        let mut pending = vec![false; n];
+        for (i, c) in cars.iter_mut().enumerate() {
+            assert_eq!(
+                c.reset(Some(100 + i as u128), None),
+                [obs[2 * i], obs[2 * i + 1]]
+            );
+        }
+        let (mut rew, mut t, mut u) = (vec![0.0; n], vec![false; n], vec![false; n]);
+        for s in 0..1000 {
+            let acts: Vec<i64> = (0..n)
+                .map(|i| ((s * 7 + i * 3) % 5).min(2) as i64)
+                .collect();
+            v.step(
+                &acts,
+                StepOut {
+                    obs: &mut obs,
+                    rewards: &mut rew,
+                    terminated: &mut t,
+                    truncated: &mut u,
+                    final_obs: &mut [],
+                    ended: &mut [],
+                },
+            );
+            for i in 0..n {
+                let (o, r, tt, uu) = if pending[i] {
+                    (cars[i].reset(None, None), 0.0, false, false)
+                } else {
+                    cars[i].step(acts[i] as usize)
+                };
+                pending[i] = tt || uu;
+                assert_eq!(
+                    ([obs[2 * i], obs[2 * i + 1]], rew[i], t[i], u[i]),
+                    (o, r, tt, uu)
+                );
+            }
+        }
+    }
+}
