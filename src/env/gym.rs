@@ -403,12 +403,10 @@ impl Chunk<'_> {
 mod tests {
     use super::*;
 
-    fn run(
-        mode: Mode,
-        autoreset: Autoreset,
-        n: usize,
-        steps: usize,
-    ) -> Vec<(Vec<f64>, Vec<f64>, Vec<bool>, Vec<bool>)> {
+    /// Per step: positions, velocities, terminated, truncated.
+    type Trace = Vec<(Vec<f64>, Vec<f64>, Vec<bool>, Vec<bool>)>;
+
+    fn run(mode: Mode, autoreset: Autoreset, n: usize, steps: usize) -> Trace {
         let mut v = VectorCars::new(n, mode, autoreset, 0.0, 200);
         let mut obs = vec![0f32; 2 * n];
         v.reset(Some(11), None, &mut obs);
