@@ -471,3 +471,57 @@ fn learning_curves_of_runs_of_unequal_length() {
     assert_eq!(q[0], (10.0, -200.0, -200.0, -190.0));
     assert_eq!(q[1].2, -150.0);
 }
+
+/// C51 (Rainbow's distributional part) against PyTorch: CleanRL's projection and the
+/// cross-entropy loss with its gradient (`scripts/torch_c51_fixtures.py`).
+#[test]
+fn c51_projection_loss_and_gradient_match_pytorch() {
+    use ftql::learn::deep::c51::{Support, cross_entropy, project};
+    let text = std::fs::read_to_string(crate::common::data("torch_c51.json")).unwrap();
+    let v: Value = serde_json::from_str(&text).unwrap();
+    for c in v["cases"].as_array().unwrap() {
+        let s = Support::new(
+            c["v_min"].as_f64().unwrap() as f32,
+            c["v_max"].as_f64().unwrap() as f32,
+            c["atoms"].as_u64().unwrap() as usize,
+        );
+        // Our support is torch.linspace's, bit for bit.
+        assert_eq!(s.z(), f32s(&c["z"]));
+        let rewards = f32s(&c["reward"]);
+        let dones = f32s(&c["done"]);
+        let gamma_n = c["gamma_n"].as_f64().unwrap() as f32;
+        for (b, row) in c["next_pmf"].as_array().unwrap().iter().enumerate() {
+            let mut out = vec![0.0; s.atoms];
+            project(
+                &s,
+                &f32s(row),
+                rewards[b],
+                gamma_n,
+                dones[b] == 1.0,
+                &mut out,
+            );
+            let want = f32s(&c["target"][b]);
+            assert_close(
+                &format!("projection {} row {b}", s.atoms),
+                &out,
+                &want,
+                1e-6,
+            );
+            let total: f32 = out.iter().sum();
+            assert!((total - 1.0).abs() < 1e-5, "mass is kept: {total}");
+            let mut grad = vec![0.0; s.atoms];
+            let loss = cross_entropy(&f32s(&c["logits"][b]), &want, &mut grad);
+            let want_loss = c["loss"][b].as_f64().unwrap() as f32;
+            assert!(
+                (loss - want_loss).abs() <= 1e-5 * want_loss.abs().max(1.0),
+                "loss {loss} vs {want_loss}"
+            );
+            assert_close(
+                &format!("gradient row {b}"),
+                &grad,
+                &f32s(&c["grad"][b]),
+                1e-6,
+            );
+        }
+    }
+}

@@ -4,6 +4,9 @@
 //! * [`DeepConfig`] — every hyper-parameter, SB3's names, the rl-baselines3-zoo `MountainCar-v0`
 //!   entry as the default ([`DeepConfig::zoo`]);
 //! * [`replay`] — the circular replay buffer, uniform sampling with replacement;
+//! * Rainbow's parts (SPEC-DEEP D5; one file each, tested on their own, wired into the learner
+//!   next): [`sum_tree`] (prioritized replay), [`nstep`] (n-step returns), [`c51`] (the
+//!   categorical projection and its loss);
 //! * [`dqn`] — the training loop of the family (plain, double and dueling are switches);
 //! * [`eval`] — greedy evaluation of the trained network (SPEC-DEEP D7).
 //!
@@ -17,9 +20,12 @@
 //! assert!(out.episodes.len() >= 15); // at most 200 steps per episode
 //! ```
 
+pub mod c51;
 pub mod dqn;
 pub mod eval;
+pub mod nstep;
 pub mod replay;
+pub mod sum_tree;
 
 use crate::env::CosKind;
 use crate::error::{ConfigError, check_finite, check_range};
