@@ -469,7 +469,10 @@ fn study<'py>(
     d.set_item("a", PyArray1::from_vec(py, a_hi))?;
     d.set_item("re_success", PyArray1::from_vec(py, re))?;
     let tidy = ftql::report::tidy_csv(&stats).map_err(value_error)?;
-    let mut rdr = csv_rows(&tidy);
+    let rows: Vec<csv::StringRecord> = csv::Reader::from_reader(tidy.as_slice())
+        .records()
+        .collect::<Result<_, _>>()
+        .map_err(value_error)?;
     let t = PyDict::new(py);
     for (k, col) in ["variant", "metric", "statistic", "value"]
         .iter()
@@ -477,32 +480,11 @@ fn study<'py>(
     {
         t.set_item(
             *col,
-            rdr.iter_mut().map(|r| r[k].clone()).collect::<Vec<_>>(),
+            rows.iter().map(|r| r[k].to_string()).collect::<Vec<_>>(),
         )?;
     }
     d.set_item("stats", t)?;
     Ok(d)
-}
-
-/// The rows of a small CSV without quoting beyond names (the tidy table's), header dropped.
-fn csv_rows(bytes: &[u8]) -> Vec<Vec<String>> {
-    let text = String::from_utf8_lossy(bytes);
-    let mut out = Vec::new();
-    for line in text.lines().skip(1) {
-        let mut fields = Vec::new();
-        let mut cur = String::new();
-        let mut quoted = false;
-        for ch in line.chars() {
-            match ch {
-                '"' => quoted = !quoted,
-                ',' if !quoted => fields.push(std::mem::take(&mut cur)),
-                c => cur.push(c),
-            }
-        }
-        fields.push(cur);
-        out.push(fields);
-    }
-    out
 }
 
 /// One Mountain Car step of the library's scalar reference with the C library's cos (what
