@@ -82,6 +82,16 @@ impl Stream {
         })
     }
 
+    /// A standard normal draw by the Box–Muller transform (SPEC-DEEP D8's fixed method): two
+    /// draws `u1`, `u2`, then `sqrt(-2 ln(1 - u1)) cos(2 pi u2)` in f64 (`1 - u1` is in `(0, 1]`,
+    /// so the logarithm is finite). The sine half is not kept: one normal costs two draws.
+    #[inline]
+    pub fn normal(&mut self) -> f64 {
+        let u1 = self.next_f64();
+        let u2 = self.next_f64();
+        (-2.0 * (1.0 - u1).ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+
     /// A uniform index in `0..n`: `floor(n * u)` of a fresh `u` (n < 2^53, so every index is
     /// reachable and the result is below n).
     #[inline]

@@ -6,7 +6,6 @@ use ftql::engine::deep::run_seeds;
 use ftql::learn::deep::dqn::{Trainer, run};
 use ftql::learn::deep::replay::Batch;
 use ftql::learn::deep::{DeepConfig, ObsScale};
-use ftql::nn::Net;
 use serde_json::Value;
 
 fn f32s(v: &Value) -> Vec<f32> {
@@ -36,8 +35,7 @@ fn one_gradient_step_matches_sb3_in_pytorch() {
             batch_size: case["actions"].as_array().unwrap().len(),
             ..DeepConfig::zoo()
         };
-        let online = Net::from_params(&spec, params_from_torch(&spec, &case["online"]));
-        let mut tr = Trainer::new(online, &cfg);
+        let mut tr = Trainer::new(params_from_torch(&spec, &case["online"]), &cfg);
         tr.target = params_from_torch(&spec, &case["target"]);
         let mut b = Batch::new(cfg.batch_size);
         b.obs = f32s(&case["obs"]);
@@ -50,7 +48,8 @@ fn one_gradient_step_matches_sb3_in_pytorch() {
             .collect();
         b.rewards = f32s(&case["rewards"]);
         b.dones = f32s(&case["dones"]);
-        let st = tr.step(&b);
+        b.discounts = vec![cfg.gamma as f32; cfg.batch_size];
+        let st = tr.step(&b, None);
         assert_close(&format!("{name} y"), tr.targets(), &f32s(&case["y"]), 1e-6);
         assert_close(
             &format!("{name} loss"),
@@ -67,7 +66,7 @@ fn one_gradient_step_matches_sb3_in_pytorch() {
         let want = params_from_torch(&spec, &case["after"]);
         assert_close(
             &format!("{name} params after Adam"),
-            &tr.online.params,
+            &tr.params,
             &want,
             1e-5,
         );

@@ -24,5 +24,6 @@ mod numpy_random;
 mod oracle;
 mod perturb;
 mod props;
+mod rainbow;
 mod studies;
 mod table1;

@@ -11,9 +11,10 @@
 //!   workload), beside SB3's 627 env steps/s on one core of this machine type (issue 8).
 
 use super::Machine;
+use crate::learn::deep::nstep::NStep;
 use crate::learn::deep::replay::{Batch, Replay};
 use crate::learn::deep::{DeepConfig, dqn};
-use crate::nn::{Net, peak};
+use crate::nn::peak;
 use crate::rng::Stream;
 use crate::simd::Width;
 use rayon::prelude::*;
@@ -94,14 +95,25 @@ pub fn train_step_macs(cfg: &DeepConfig) -> u64 {
 }
 
 fn trainer_and_batch(cfg: &DeepConfig) -> (dqn::Trainer, Replay, Batch) {
-    let spec = dqn::net_spec(cfg);
-    let tr = dqn::Trainer::new(Net::init(&spec, &mut Stream::new(1)), cfg);
+    let tr = dqn::Trainer::new(dqn::Trainer::init(cfg, &mut Stream::new(1)), cfg);
     let mut s = Stream::new(2);
-    let mut replay = Replay::new(cfg.buffer_size);
+    let mut replay = if cfg.per {
+        Replay::prioritized(cfg.buffer_size, cfg.per_alpha, cfg.per_eps)
+    } else {
+        Replay::new(cfg.buffer_size)
+    };
     for _ in 0..cfg.buffer_size {
-        let o = [s.uniform(-1.2, 0.6) as f32, s.uniform(-0.07, 0.07) as f32];
-        let n = [s.uniform(-1.2, 0.6) as f32, s.uniform(-0.07, 0.07) as f32];
-        replay.push(o, s.action(), -1.0, n, s.next_f64() < 0.01);
+        let obs = [s.uniform(-1.2, 0.6) as f32, s.uniform(-0.07, 0.07) as f32];
+        let next_obs = [s.uniform(-1.2, 0.6) as f32, s.uniform(-0.07, 0.07) as f32];
+        replay.push(&NStep {
+            obs,
+            action: s.action(),
+            reward: -1.0,
+            next_obs,
+            done: s.next_f64() < 0.01,
+            discount: cfg.gamma as f32,
+            steps: 1,
+        });
     }
     let batch = Batch::new(cfg.batch_size);
     (tr, replay, batch)
@@ -143,7 +155,7 @@ pub fn run(sizes: DeepSizes, reps: usize, threads_all: usize) -> Result<DeepRepo
                 let t = Instant::now();
                 for _ in 0..sizes.train_steps {
                     replay.sample(&mut rs, &mut batch);
-                    tr.step(&batch);
+                    tr.step(&batch, None);
                 }
                 t.elapsed().as_secs_f64()
             })

@@ -1,4 +1,4 @@
-//! `ftql run --algo dqn|double-dqn|dueling-dqn`: one deep learner (per-episode CSV) or many seeds
+//! `ftql run --algo dqn|double-dqn|dueling-dqn|rainbow|ft-dqn|ft-rainbow`: one deep learner (per-episode CSV) or many seeds
 //! (one row per seed), with a progress bar in env steps/s and ETA when stderr is a terminal.
 
 use super::run::{RunArgs, abc_lines, median, seed_range, write_csv};
@@ -40,6 +40,45 @@ pub fn describe(c: &DeepConfig) -> String {
         c.cos
     )
     .to_lowercase()
+        + &rainbow_parts(c)
+}
+
+/// The Rainbow parts that are on, and Algorithm 2's options, in `describe`'s form.
+fn rainbow_parts(c: &DeepConfig) -> String {
+    let mut s = String::new();
+    if c.double {
+        s += " double";
+    }
+    if c.dueling {
+        s += " dueling";
+    }
+    if c.per {
+        s += &format!(
+            " per per-alpha={} per-beta0={} per-eps={}",
+            c.per_alpha, c.per_beta0, c.per_eps
+        );
+    }
+    if c.n_step > 1 {
+        s += &format!(" n-step={}", c.n_step);
+    }
+    if c.c51 {
+        s += &format!(" c51 atoms={} v-min={} v-max={}", c.atoms, c.v_min, c.v_max);
+    }
+    if c.noisy {
+        s += &format!(
+            " noisy noisy-sigma0={} noisy-layers={:?}",
+            c.noisy_sigma0, c.noisy_layers
+        )
+        .to_lowercase();
+    }
+    if let Some(ft) = &c.ft {
+        s += &format!(
+            " k={} r={} r-star={} eta={} target={:?} reference={:?}",
+            ft.k, ft.r, ft.r_star, ft.eta, ft.target, ft.reference
+        )
+        .to_lowercase();
+    }
+    s
 }
 
 fn bar(total_steps: u64) -> ProgressBar {

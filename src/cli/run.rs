@@ -5,7 +5,7 @@ use ftql::engine::{RunOutput, batch, scalar};
 use ftql::env::CosKind;
 use ftql::fsio::AtomicFile;
 use ftql::grid::Grid;
-use ftql::learn::deep::ObsScale;
+use ftql::learn::deep::{NoisyLayers, ObsScale};
 use ftql::learn::options::{Algo, Learner, Options, Preset};
 use ftql::learn::perturb::{EnvChanges, EnvSettings};
 use ftql::learn::{LearnerConfig, QInit, Reference, Schedule, Target};
@@ -19,7 +19,8 @@ use std::time::Instant;
 #[derive(Debug, Args)]
 pub struct LearnerArgs {
     /// Algorithm: ql (Algorithm 1), ftql (Algorithm 2), or a deep learner: dqn, double-dqn,
-    /// dueling-dqn (Stable-Baselines3 semantics).
+    /// dueling-dqn (Stable-Baselines3 semantics), rainbow (all six parts, tuned), ft-dqn and
+    /// ft-rainbow (with Algorithm 2's check on the replay rewards).
     #[arg(long, value_enum, default_value_t = Algo::Ql)]
     pub algo: Algo,
     /// [ql, ftql] Learning rate alpha, 0 < alpha <= 1. Default 0.2.
@@ -54,23 +55,31 @@ pub struct LearnerArgs {
     /// default of ql, ftql) or libm (Gymnasium-exact; default of the deep learners; scalar engine).
     #[arg(long)]
     pub cos: Option<CosKind>,
-    /// [ftql] Gain k of the finite-time condition, k > 0. Default 1.
-    #[arg(long, help_heading = "Algorithm 2 (--algo ftql)")]
+    /// [ftql, ft-*] Gain k of the finite-time condition, k > 0. Default 1.
+    #[arg(long, help_heading = "Algorithm 2 (--algo ftql, ft-dqn, ft-rainbow)")]
     pub k: Option<f64>,
-    /// [ftql] Exponent r, 0 < r < 1. Default 0.5.
-    #[arg(long, help_heading = "Algorithm 2 (--algo ftql)")]
+    /// [ftql, ft-*] Exponent r, 0 < r < 1. Default 0.5.
+    #[arg(long, help_heading = "Algorithm 2 (--algo ftql, ft-dqn, ft-rainbow)")]
     pub r: Option<f64>,
-    /// [ftql] Optimal return R*. Default 200 (the paper's; real returns never reach it).
-    #[arg(long, help_heading = "Algorithm 2 (--algo ftql)")]
+    /// [ftql, ft-*] Optimal return R*. Default 200 (the paper's; real returns never reach it).
+    #[arg(long, help_heading = "Algorithm 2 (--algo ftql, ft-dqn, ft-rainbow)")]
     pub r_star: Option<f64>,
-    /// [ftql] Step size eta of the correction, any finite number. Default: alpha.
-    #[arg(long, help_heading = "Algorithm 2 (--algo ftql)")]
+    /// [ftql, ft-*] Step size eta of the correction, any finite number. Default: alpha (ftql), 0.2 reward units (ft-dqn, ft-rainbow).
+    #[arg(long, help_heading = "Algorithm 2 (--algo ftql, ft-dqn, ft-rainbow)")]
     pub eta: Option<f64>,
-    /// [ftql] Entries corrected: last (the episode's last state-action pair) or episode (every visit, by 1/T).
-    #[arg(long, value_enum, help_heading = "Algorithm 2 (--algo ftql)")]
+    /// [ftql, ft-*] Entries corrected: last (the episode's last state-action pair, or its last reward) or episode (every visit or step, by 1/T).
+    #[arg(
+        long,
+        value_enum,
+        help_heading = "Algorithm 2 (--algo ftql, ft-dqn, ft-rainbow)"
+    )]
     pub target: Option<Target>,
-    /// [ftql] Reference return after a correction: corrected (R_hat) or observed (R_t).
-    #[arg(long, value_enum, help_heading = "Algorithm 2 (--algo ftql)")]
+    /// [ftql, ft-*] Reference return after a correction: corrected (R_hat) or observed (R_t).
+    #[arg(
+        long,
+        value_enum,
+        help_heading = "Algorithm 2 (--algo ftql, ft-dqn, ft-rainbow)"
+    )]
     pub reference: Option<Reference>,
     /// [deep] Named settings; zoo (rl-baselines3-zoo's tuned MountainCar-v0 DQN) is the default and
     /// the values shown below.
@@ -124,6 +133,51 @@ pub struct LearnerArgs {
     /// [deep] Network input: none (the f32 observation, default) or unit (the box mapped to [-1, 1]).
     #[arg(long, value_enum, help_heading = DEEP)]
     pub obs_scale: Option<ObsScale>,
+    /// [deep] Double DQN's target: the online network picks the next action (--double,
+    /// --double=false). On for double-dqn and rainbow.
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL", help_heading = RAINBOW)]
+    pub double: Option<bool>,
+    /// [deep] Dueling head, Q = V + A - mean A (per atom with --c51). On for dueling-dqn and rainbow.
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL", help_heading = RAINBOW)]
+    pub dueling: Option<bool>,
+    /// [deep] Prioritized replay (proportional, sum tree). On for rainbow.
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL", help_heading = RAINBOW)]
+    pub per: Option<bool>,
+    /// [deep] Priority exponent alpha, 0..=1. Default 0.5.
+    #[arg(long, help_heading = RAINBOW)]
+    pub per_alpha: Option<f64>,
+    /// [deep] Importance-sampling exponent at the start, 0..=1, annealed linearly to 1. Default 0.4.
+    #[arg(long, help_heading = RAINBOW)]
+    pub per_beta0: Option<f64>,
+    /// [deep] Added to |delta| before the exponent, 0 < eps <= 1. Default 1e-6.
+    #[arg(long, help_heading = RAINBOW)]
+    pub per_eps: Option<f64>,
+    /// [deep] n-step returns, 1..=1000 (1: the one-step target). Rainbow: 3.
+    #[arg(long, value_name = "N", help_heading = RAINBOW)]
+    pub n_step: Option<u32>,
+    /// [deep] Distributional head C51 (a softmax over --atoms returns per action). On for rainbow.
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL", help_heading = RAINBOW)]
+    pub c51: Option<bool>,
+    /// [deep] Atoms of the C51 support, 2..=1001. Default 51.
+    #[arg(long, help_heading = RAINBOW)]
+    pub atoms: Option<u32>,
+    /// [deep] Lowest atom, below --v-max. Default -1/(1 - gamma) (-50 at gamma 0.98): every
+    /// discounted return of Mountain Car lies in [-1/(1 - gamma), 0].
+    #[arg(long, allow_negative_numbers = true, help_heading = RAINBOW)]
+    pub v_min: Option<f64>,
+    /// [deep] Highest atom. Default 0 (the goal reward, if positive).
+    #[arg(long, allow_negative_numbers = true, help_heading = RAINBOW)]
+    pub v_max: Option<f64>,
+    /// [deep] Noisy nets (factorised Gaussian); epsilon is then 0 unless set. On for rainbow.
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL", help_heading = RAINBOW)]
+    pub noisy: Option<bool>,
+    /// [deep] Initial noise scale sigma0 of noisy layers (sigma = sigma0/sqrt(fan_in)), 0 < s <= 10.
+    /// Default 0.5.
+    #[arg(long, help_heading = RAINBOW)]
+    pub noisy_sigma0: Option<f64>,
+    /// [deep] Which layers are noisy: heads (the output, or value and advantage; default) or all.
+    #[arg(long, value_enum, help_heading = RAINBOW)]
+    pub noisy_layers: Option<NoisyLayers>,
     /// Push of an action, >= 0. Default 0.001.
     #[arg(long, help_heading = PERTURB)]
     pub force: Option<f64>,
@@ -171,7 +225,9 @@ pub struct LearnerArgs {
     pub q_file: Option<PathBuf>,
 }
 
-const DEEP: &str = "Deep learners (--algo dqn, double-dqn, dueling-dqn)";
+const DEEP: &str =
+    "Deep learners (--algo dqn, double-dqn, dueling-dqn, rainbow, ft-dqn, ft-rainbow)";
+const RAINBOW: &str = "Rainbow's parts, switches of any deep learner (SPEC-DEEP D5)";
 const PERTURB: &str = "Perturbations, SPEC §8 (--algo ql, ftql; all off by default)";
 
 /// `--net 256,256` (a newtype: clap would read a bare `Vec` as a repeated flag).
@@ -222,6 +278,20 @@ impl LearnerArgs {
             total_steps: self.total_steps,
             eval_episodes: self.eval_episodes,
             obs_scale: self.obs_scale,
+            double: self.double,
+            dueling: self.dueling,
+            per: self.per,
+            per_alpha: self.per_alpha,
+            per_beta0: self.per_beta0,
+            per_eps: self.per_eps,
+            n_step: self.n_step,
+            c51: self.c51,
+            atoms: self.atoms,
+            v_min: self.v_min,
+            v_max: self.v_max,
+            noisy: self.noisy,
+            noisy_sigma0: self.noisy_sigma0,
+            noisy_layers: self.noisy_layers,
             force: self.force,
             gravity: self.gravity,
             start_low: self.start_low,

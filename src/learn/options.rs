@@ -13,7 +13,7 @@
 //! assert_eq!(cfg.finite_time.unwrap().eta, cfg.alpha); // eta defaults to alpha
 //! ```
 
-use super::deep::{DeepConfig, ObsScale};
+use super::deep::{DeepConfig, NoisyLayers, ObsScale};
 use super::perturb::{EnvChanges, EnvSettings, Perturb, Shift};
 use super::qfile::QFile;
 use super::{FiniteTime, LearnerConfig, QInit, Reference, Schedule, Target};
@@ -39,11 +39,23 @@ pub enum Algo {
     DoubleDqn,
     /// Dueling DQN (Wang et al. 2016).
     DuelingDqn,
+    /// Rainbow (Hessel et al. 2018): double, dueling, prioritized replay, n-step, C51, noisy nets.
+    Rainbow,
+    /// DQN with Algorithm 2's end-of-episode check on its replay rewards (SPEC-DEEP D6).
+    FtDqn,
+    /// Rainbow with Algorithm 2's end-of-episode check (SPEC-DEEP D6).
+    FtRainbow,
 }
 
 impl Algo {
     pub fn is_deep(self) -> bool {
-        matches!(self, Algo::Dqn | Algo::DoubleDqn | Algo::DuelingDqn)
+        !matches!(self, Algo::Ql | Algo::Ftql)
+    }
+
+    /// Whether the algorithm takes Algorithm 2's options (`k`, `r`, `r-star`, `eta`, `target`,
+    /// `reference`).
+    pub fn is_finite_time(self) -> bool {
+        matches!(self, Algo::Ftql | Algo::FtDqn | Algo::FtRainbow)
     }
 }
 
@@ -88,9 +100,9 @@ impl Learner {
         }
     }
 
-    pub fn algo_name(&self) -> &'static str {
+    pub fn algo_name(&self) -> String {
         match self {
-            Learner::Tabular(c) => c.algo_name(),
+            Learner::Tabular(c) => c.algo_name().to_string(),
             Learner::Deep(c) => c.algo_name(),
         }
     }
@@ -108,7 +120,8 @@ impl Learner {
 }
 
 const TABULAR_ALGOS: &str = "ql or ftql";
-const DEEP_ALGOS: &str = "dqn, double-dqn or dueling-dqn";
+const DEEP_ALGOS: &str = "dqn, double-dqn, dueling-dqn, rainbow, ft-dqn or ft-rainbow";
+const FT_ALGOS: &str = "ftql, ft-dqn or ft-rainbow";
 
 /// Every learner option, each optional (absent = inherit, then the paper's default).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -149,6 +162,21 @@ pub struct Options {
     pub total_steps: Option<u64>,
     pub eval_episodes: Option<u32>,
     pub obs_scale: Option<ObsScale>,
+    // Rainbow's parts (SPEC-DEEP D5), each a switch of any deep learner.
+    pub double: Option<bool>,
+    pub dueling: Option<bool>,
+    pub per: Option<bool>,
+    pub per_alpha: Option<f64>,
+    pub per_beta0: Option<f64>,
+    pub per_eps: Option<f64>,
+    pub n_step: Option<u32>,
+    pub c51: Option<bool>,
+    pub atoms: Option<u32>,
+    pub v_min: Option<f64>,
+    pub v_max: Option<f64>,
+    pub noisy: Option<bool>,
+    pub noisy_sigma0: Option<f64>,
+    pub noisy_layers: Option<NoisyLayers>,
     // The perturbations of SPEC §8 (tabular learners).
     pub force: Option<f64>,
     pub gravity: Option<f64>,
@@ -213,6 +241,20 @@ impl Options {
             total_steps,
             eval_episodes,
             obs_scale,
+            double,
+            dueling,
+            per,
+            per_alpha,
+            per_beta0,
+            per_eps,
+            n_step,
+            c51,
+            atoms,
+            v_min,
+            v_max,
+            noisy,
+            noisy_sigma0,
+            noisy_layers,
             force,
             gravity,
             start_low,
@@ -234,20 +276,28 @@ impl Options {
     /// by tabular and deep variants, so each takes only the keys that apply to it (the shared ones,
     /// `gamma`, `episodes`, `goal_reward`, `window` and `cos`, apply to both).
     pub fn for_family(&self, deep: bool) -> Options {
+        self.for_algo(if deep { Algo::Dqn } else { Algo::Ql })
+    }
+
+    /// [`Options::for_family`] for `algo`'s family; the finite-time deep learners also keep
+    /// Algorithm 2's keys.
+    pub fn for_algo(&self, algo: Algo) -> Options {
         let o = self.clone();
-        if deep {
+        if algo.is_deep() {
+            let ft = algo.is_finite_time();
+            let keep = |v: Option<f64>| if ft { v } else { None };
             return Options {
                 alpha: None,
                 epsilon: None,
                 schedule: None,
                 q_init: None,
                 grid: None,
-                k: None,
-                r: None,
-                r_star: None,
-                eta: None,
-                target: None,
-                reference: None,
+                k: keep(o.k),
+                r: keep(o.r),
+                r_star: keep(o.r_star),
+                eta: keep(o.eta),
+                target: if ft { o.target } else { None },
+                reference: if ft { o.reference } else { None },
                 force: None,
                 gravity: None,
                 start_low: None,
@@ -302,9 +352,14 @@ impl Options {
         }
     }
 
-    /// The tabular-only keys that are set.
-    fn tabular_keys(&self) -> Vec<&'static str> {
-        let mut v = self.finite_time_keys();
+    /// The tabular-only keys that are set (Algorithm 2's keys among them unless `with_ft` is
+    /// false).
+    fn tabular_keys(&self, with_ft: bool) -> Vec<&'static str> {
+        let mut v = if with_ft {
+            self.finite_time_keys()
+        } else {
+            Vec::new()
+        };
         for (name, set) in [
             ("alpha", self.alpha.is_some()),
             ("epsilon", self.epsilon.is_some()),
@@ -357,6 +412,20 @@ impl Options {
             ("total-steps", self.total_steps.is_some()),
             ("eval-episodes", self.eval_episodes.is_some()),
             ("obs-scale", self.obs_scale.is_some()),
+            ("double", self.double.is_some()),
+            ("dueling", self.dueling.is_some()),
+            ("per", self.per.is_some()),
+            ("per-alpha", self.per_alpha.is_some()),
+            ("per-beta0", self.per_beta0.is_some()),
+            ("per-eps", self.per_eps.is_some()),
+            ("n-step", self.n_step.is_some()),
+            ("c51", self.c51.is_some()),
+            ("atoms", self.atoms.is_some()),
+            ("v-min", self.v_min.is_some()),
+            ("v-max", self.v_max.is_some()),
+            ("noisy", self.noisy.is_some()),
+            ("noisy-sigma0", self.noisy_sigma0.is_some()),
+            ("noisy-layers", self.noisy_layers.is_some()),
         ] {
             if set {
                 v.push(name);
@@ -379,18 +448,64 @@ impl Options {
             }
             return self.to_config().map(Learner::Tabular);
         }
-        if let Some(k) = self.tabular_keys().first() {
+        if let Some(k) = self.tabular_keys(false).first() {
             return Err(ConfigError::OnlyFor {
                 name: k,
                 algos: TABULAR_ALGOS,
             });
         }
-        let z = match self.preset.unwrap_or(Preset::Zoo) {
-            Preset::Zoo => DeepConfig::zoo(),
+        if !algo.is_finite_time()
+            && let Some(k) = self.finite_time_keys().first()
+        {
+            return Err(ConfigError::OnlyFor {
+                name: k,
+                algos: FT_ALGOS,
+            });
+        }
+        let rainbow = matches!(algo, Algo::Rainbow | Algo::FtRainbow);
+        if rainbow && self.preset.is_some() {
+            return Err(ConfigError::Invalid {
+                name: "preset",
+                value: "zoo".into(),
+                reason: "the zoo preset is DQN's; --algo rainbow is its own preset (its switches and options can still be set one by one)".into(),
+            });
+        }
+        let z = if rainbow {
+            DeepConfig::rainbow()
+        } else {
+            match self.preset.unwrap_or(Preset::Zoo) {
+                Preset::Zoo => DeepConfig::zoo(),
+            }
         };
+        let noisy = self.noisy.unwrap_or(z.noisy);
+        // With noisy nets epsilon is 0 unless set (SPEC-DEEP D4), whatever the base preset says.
+        let (initial_eps, final_eps) = match (noisy && !z.noisy, self.initial_eps, self.final_eps) {
+            (true, None, None) => (0.0, 0.0),
+            (_, i, f) => (i.unwrap_or(z.initial_eps), f.unwrap_or(z.final_eps)),
+        };
+        let gamma = self.gamma.unwrap_or(z.gamma);
+        let goal_reward = self.goal_reward.unwrap_or(z.goal_reward);
+        let (v_min, v_max) = if self.gamma.is_some() || self.goal_reward.is_some() {
+            default_support(gamma, goal_reward)
+        } else {
+            (z.v_min, z.v_max)
+        };
+        let finite_time = algo.is_finite_time().then(|| {
+            let p = FiniteTime::paper(1.0);
+            FiniteTime {
+                k: self.k.unwrap_or(p.k),
+                r: self.r.unwrap_or(p.r),
+                r_star: self.r_star.unwrap_or(p.r_star),
+                eta: self.eta.unwrap_or(p.eta),
+                target: self.target.unwrap_or(p.target),
+                reference: self.reference.unwrap_or(p.reference),
+            }
+        });
         let cfg = DeepConfig {
-            double: algo == Algo::DoubleDqn,
-            dueling: algo == Algo::DuelingDqn,
+            double: self.double.unwrap_or(z.double || algo == Algo::DoubleDqn),
+            dueling: self
+                .dueling
+                .unwrap_or(z.dueling || algo == Algo::DuelingDqn),
             net: self.net.clone().unwrap_or(z.net),
             lr: self.lr.unwrap_or(z.lr),
             adam_eps: self.adam_eps.unwrap_or(z.adam_eps),
@@ -403,17 +518,30 @@ impl Options {
                 .target_update_interval
                 .unwrap_or(z.target_update_interval),
             exploration_fraction: self.exploration_fraction.unwrap_or(z.exploration_fraction),
-            initial_eps: self.initial_eps.unwrap_or(z.initial_eps),
-            final_eps: self.final_eps.unwrap_or(z.final_eps),
-            gamma: self.gamma.unwrap_or(z.gamma),
+            initial_eps,
+            final_eps,
+            gamma,
             max_grad_norm: self.max_grad_norm.unwrap_or(z.max_grad_norm),
             total_steps: self.total_steps.unwrap_or(z.total_steps),
             episodes: self.episodes.or(z.episodes),
             eval_episodes: self.eval_episodes.unwrap_or(z.eval_episodes),
             obs_scale: self.obs_scale.unwrap_or(z.obs_scale),
-            goal_reward: self.goal_reward.unwrap_or(z.goal_reward),
+            goal_reward,
             window: self.window.unwrap_or(z.window),
             cos: self.cos.unwrap_or(z.cos),
+            per: self.per.unwrap_or(z.per),
+            per_alpha: self.per_alpha.unwrap_or(z.per_alpha),
+            per_beta0: self.per_beta0.unwrap_or(z.per_beta0),
+            per_eps: self.per_eps.unwrap_or(z.per_eps),
+            n_step: self.n_step.unwrap_or(z.n_step),
+            c51: self.c51.unwrap_or(z.c51),
+            atoms: self.atoms.unwrap_or(z.atoms),
+            v_min: self.v_min.unwrap_or(v_min),
+            v_max: self.v_max.unwrap_or(v_max),
+            noisy,
+            noisy_sigma0: self.noisy_sigma0.unwrap_or(z.noisy_sigma0),
+            noisy_layers: self.noisy_layers.unwrap_or(z.noisy_layers),
+            ft: finite_time,
         };
         cfg.validate()?;
         Ok(Learner::Deep(cfg))
@@ -458,7 +586,10 @@ impl Options {
             }
             Algo::Ql => {
                 if let Some(k) = self.finite_time_keys().first() {
-                    return Err(ConfigError::OnlyForFtql { name: k });
+                    return Err(ConfigError::OnlyFor {
+                        name: k,
+                        algos: FT_ALGOS,
+                    });
                 }
                 None
             }
@@ -563,4 +694,19 @@ impl Options {
         };
         Ok((env, shift, perturb))
     }
+}
+
+/// The C51 support that covers every discounted return of Mountain Car under `gamma`: a step's
+/// reward is -1 (the goal step's `goal_reward`), so a value lies in `[-1/(1 - gamma), 0]` (raised
+/// to `goal_reward` when it is positive); with `gamma = 1`, `[-200, 0]`, the time limit's worst
+/// return (truncated steps bootstrap, so values beyond it are possible and clipped). This is also
+/// the support of the `rainbow` preset: `[-50, 0]` at its gamma 0.98.
+pub fn default_support(gamma: f64, goal_reward: f64) -> (f64, f64) {
+    // Rounded to 1e-9 so that gamma = 0.98 gives -50, not -49.99999999999996.
+    let v_min = if gamma < 1.0 {
+        -((1.0 / (1.0 - gamma)).min(1e9) * 1e9).round() / 1e9
+    } else {
+        -200.0
+    };
+    (v_min.min(goal_reward.min(0.0)), goal_reward.max(0.0))
 }

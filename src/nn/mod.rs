@@ -14,6 +14,7 @@ pub mod adam;
 pub mod gemm;
 pub mod loss;
 pub mod net;
+pub mod noisy;
 pub mod peak;
 
 pub use adam::Adam;

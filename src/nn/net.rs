@@ -31,11 +31,18 @@ pub struct LinearSpec {
 }
 
 /// The shape of a network: input width, hidden widths (each followed by ReLU), outputs, head.
+///
+/// The outputs are `actions x atoms`, action-major: one value per action (`atoms = 1`), or one
+/// logit per atom of each action's return distribution (C51). A dueling head then has a value
+/// layer of `atoms` outputs and combines per atom: `q[a][z] = v[z] + adv[a][z] - mean_a adv[a][z]`.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct NetSpec {
     pub input: usize,
     pub hidden: Vec<usize>,
+    /// `actions * atoms`.
     pub outputs: usize,
+    pub actions: usize,
+    pub atoms: usize,
     pub dueling: bool,
     /// Trunk layers, then the head: one layer, or (dueling) value then advantage.
     pub layers: Vec<LinearSpec>,
@@ -43,9 +50,21 @@ pub struct NetSpec {
 }
 
 impl NetSpec {
-    /// `hidden` must not be empty; every width at least 1.
+    /// `hidden` must not be empty; every width at least 1. One output per action.
     pub fn new(input: usize, hidden: &[usize], outputs: usize, dueling: bool) -> Self {
-        assert!(!hidden.is_empty() && input > 0 && outputs > 0);
+        Self::distributional(input, hidden, outputs, 1, dueling)
+    }
+
+    /// `atoms` outputs per action (C51's logits).
+    pub fn distributional(
+        input: usize,
+        hidden: &[usize],
+        actions: usize,
+        atoms: usize,
+        dueling: bool,
+    ) -> Self {
+        assert!(!hidden.is_empty() && input > 0 && actions > 0 && atoms > 0);
+        let outputs = actions * atoms;
         let mut layers = Vec::new();
         let mut off = 0;
         let mut push = |inp: usize, out: usize| {
@@ -63,13 +82,15 @@ impl NetSpec {
             prev = h;
         }
         if dueling {
-            push(prev, 1);
+            push(prev, atoms);
         }
         push(prev, outputs);
         NetSpec {
             input,
             hidden: hidden.to_vec(),
             outputs,
+            actions,
+            atoms,
             dueling,
             layers,
             n_params: off,
@@ -92,7 +113,7 @@ pub struct Workspace {
     batch: usize,
     /// Activations after ReLU of each trunk layer, `batch x width`.
     acts: Vec<Vec<f32>>,
-    /// Dueling value output, `batch`.
+    /// Dueling value output, `batch x atoms`.
     value: Vec<f32>,
     /// Head output before the dueling combination, `batch x outputs`.
     adv: Vec<f32>,
@@ -114,12 +135,12 @@ impl Workspace {
         Workspace {
             batch,
             acts: spec.hidden.iter().map(|&h| vec![0.0; batch * h]).collect(),
-            value: vec![0.0; batch],
+            value: vec![0.0; batch * spec.atoms],
             adv: vec![0.0; batch * spec.outputs],
             out: vec![0.0; batch * spec.outputs],
             d_act: vec![0.0; batch * widest],
             d_prev: vec![0.0; batch * widest],
-            d_value: vec![0.0; batch],
+            d_value: vec![0.0; batch * spec.atoms],
             d_adv: vec![0.0; batch * spec.outputs],
             wt: vec![0.0; most_weights],
         }
@@ -303,60 +324,73 @@ impl Net {
         d_out: &[f32],
         grads: &mut [f32],
     ) {
-        let spec = &self.spec;
-        let p = &self.params;
-        let nt = spec.hidden.len();
-        let last_h = spec.hidden[nt - 1];
-        let Workspace {
-            acts,
-            d_act,
-            d_prev,
-            d_value,
-            d_adv,
-            wt,
-            ..
-        } = ws;
-        let top = &acts[nt - 1];
-        let d_top = &mut d_act[..batch * last_h];
-        if spec.dueling {
-            // q = v + a - mean(a): dv = sum_j dq_j, da_j = dq_j - sum_l dq_l / A.
-            let n = spec.outputs;
-            for b in 0..batch {
-                let row = &d_out[b * n..(b + 1) * n];
+        backward_with(&self.spec, &self.params, x, batch, ws, d_out, grads)
+    }
+}
+
+/// [`Net::backward`] for a parameter vector held elsewhere (a noisy draw of the weights).
+pub fn backward_with(
+    spec: &NetSpec,
+    p: &[f32],
+    x: &[f32],
+    batch: usize,
+    ws: &mut Workspace,
+    d_out: &[f32],
+    grads: &mut [f32],
+) {
+    let nt = spec.hidden.len();
+    let last_h = spec.hidden[nt - 1];
+    let Workspace {
+        acts,
+        d_act,
+        d_prev,
+        d_value,
+        d_adv,
+        wt,
+        ..
+    } = ws;
+    let top = &acts[nt - 1];
+    let d_top = &mut d_act[..batch * last_h];
+    if spec.dueling {
+        // q = v + a - mean(a), per atom: dv = sum_a dq_a, da_a = dq_a - sum_b dq_b / A.
+        let (n, na, nz) = (spec.outputs, spec.actions, spec.atoms);
+        for b in 0..batch {
+            let row = &d_out[b * n..(b + 1) * n];
+            for z in 0..nz {
                 let mut s = 0.0f32;
-                for &d in row {
-                    s += d;
+                for a in 0..na {
+                    s += row[a * nz + z];
                 }
-                d_value[b] = s;
-                let mean = s / n as f32;
-                for (da, &d) in d_adv[b * n..(b + 1) * n].iter_mut().zip(row) {
-                    *da = d - mean;
+                d_value[b * nz + z] = s;
+                let mean = s / na as f32;
+                for a in 0..na {
+                    d_adv[b * n + a * nz + z] = row[a * nz + z] - mean;
                 }
             }
-            let (lv, la) = (&spec.layers[nt], &spec.layers[nt + 1]);
-            linear_backward(lv, p, top, d_value, batch, grads, Some((d_top, false)), wt);
-            linear_backward(la, p, top, d_adv, batch, grads, Some((d_top, true)), wt);
-        } else {
-            let l = &spec.layers[nt];
-            linear_backward(l, p, top, d_out, batch, grads, Some((d_top, false)), wt);
         }
-        for li in (0..nt).rev() {
-            let l = &spec.layers[li];
-            // Through the ReLU: the gradient passes where the activation is positive.
-            let d = &mut d_act[..batch * l.out];
-            for (g, &a) in d.iter_mut().zip(&acts[li][..batch * l.out]) {
-                if a <= 0.0 {
-                    *g = 0.0;
-                }
+        let (lv, la) = (&spec.layers[nt], &spec.layers[nt + 1]);
+        linear_backward(lv, p, top, d_value, batch, grads, Some((d_top, false)), wt);
+        linear_backward(la, p, top, d_adv, batch, grads, Some((d_top, true)), wt);
+    } else {
+        let l = &spec.layers[nt];
+        linear_backward(l, p, top, d_out, batch, grads, Some((d_top, false)), wt);
+    }
+    for li in (0..nt).rev() {
+        let l = &spec.layers[li];
+        // Through the ReLU: the gradient passes where the activation is positive.
+        let d = &mut d_act[..batch * l.out];
+        for (g, &a) in d.iter_mut().zip(&acts[li][..batch * l.out]) {
+            if a <= 0.0 {
+                *g = 0.0;
             }
-            let x = if li == 0 { x } else { &acts[li - 1][..] };
-            if li == 0 {
-                linear_backward(l, p, x, d, batch, grads, None, wt);
-            } else {
-                let dx = &mut d_prev[..batch * l.inp];
-                linear_backward(l, p, x, d, batch, grads, Some((dx, false)), wt);
-                std::mem::swap(d_act, d_prev);
-            }
+        }
+        let x = if li == 0 { x } else { &acts[li - 1][..] };
+        if li == 0 {
+            linear_backward(l, p, x, d, batch, grads, None, wt);
+        } else {
+            let dx = &mut d_prev[..batch * l.inp];
+            linear_backward(l, p, x, d, batch, grads, Some((dx, false)), wt);
+            std::mem::swap(d_act, d_prev);
         }
     }
 }
@@ -384,15 +418,19 @@ pub fn forward_with<'w>(
     if spec.dueling {
         linear_forward(&spec.layers[nt], p, top, batch, &mut ws.value, false);
         linear_forward(&spec.layers[nt + 1], p, top, batch, &mut ws.adv, false);
+        let (na, nz) = (spec.actions, spec.atoms);
         for b in 0..batch {
             let a = &ws.adv[b * n..(b + 1) * n];
-            let mut s = 0.0f32;
-            for &x in a {
-                s += x;
-            }
-            let mean = s / n as f32;
-            for (q, &x) in ws.out[b * n..(b + 1) * n].iter_mut().zip(a) {
-                *q = (ws.value[b] + x) - mean;
+            let q = &mut ws.out[b * n..(b + 1) * n];
+            for z in 0..nz {
+                let mut s = 0.0f32;
+                for k in 0..na {
+                    s += a[k * nz + z];
+                }
+                let mean = s / na as f32;
+                for k in 0..na {
+                    q[k * nz + z] = (ws.value[b * nz + z] + a[k * nz + z]) - mean;
+                }
             }
         }
     } else {

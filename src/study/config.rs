@@ -258,15 +258,10 @@ pub fn parse(file: &str, text: &str) -> Result<Study, Error> {
         .collect::<Result<_, Error>>()?;
     let mut variants = Vec::new();
     for v in &raw_variants {
-        let deep = v
-            .options
-            .over(&raw.defaults)
-            .algo
-            .unwrap_or_default()
-            .is_deep();
+        let algo = v.options.over(&raw.defaults).algo.unwrap_or_default();
         let cfg = v
             .options
-            .over(&raw.defaults.for_family(deep))
+            .over(&raw.defaults.for_algo(algo))
             .to_learner()
             .map_err(|e| key_error(file, &v.name, e))?;
         let paper = match &v.paper {
@@ -335,9 +330,9 @@ pub fn parse(file: &str, text: &str) -> Result<Study, Error> {
         }
         for (labels, opts) in combos {
             let name = labels.join(" | ");
-            let deep = opts.over(&raw.defaults).algo.unwrap_or_default().is_deep();
+            let algo = opts.over(&raw.defaults).algo.unwrap_or_default();
             let cfg = opts
-                .over(&raw.defaults.for_family(deep))
+                .over(&raw.defaults.for_algo(algo))
                 .to_learner()
                 .map_err(|e| key_error(file, &name, e))?;
             variants.push(Variant {

@@ -71,10 +71,22 @@ pub fn project(
     done: bool,
     out: &mut [f32],
 ) {
+    project_with(s, &s.z(), next_pmf, reward, discount, done, out)
+}
+
+/// [`project`] with the atoms `z` (`s.z()`) computed once by the caller.
+pub fn project_with(
+    s: &Support,
+    z: &[f32],
+    next_pmf: &[f32],
+    reward: f32,
+    discount: f32,
+    done: bool,
+    out: &mut [f32],
+) {
     assert_eq!(next_pmf.len(), s.atoms);
     assert_eq!(out.len(), s.atoms);
     out.fill(0.0);
-    let z = s.z();
     let delta = s.delta();
     let not_done = if done { 0.0f32 } else { 1.0 };
     let top = (s.atoms - 1) as f32;

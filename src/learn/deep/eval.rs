@@ -4,9 +4,8 @@
 //! terminate (reach the goal).
 
 use super::DeepConfig;
-use super::dqn::{argmax, scale_obs};
+use super::dqn::{Trainer, scale_obs};
 use crate::env::{Action, MountainCar};
-use crate::nn::{Net, Workspace};
 use crate::rng::Stream;
 use serde::{Deserialize, Serialize};
 
@@ -17,14 +16,14 @@ pub struct EvalResult {
     pub success_rate: f64,
 }
 
-pub fn greedy(cfg: &DeepConfig, net: &Net, stream: &mut Stream) -> EvalResult {
-    let mut ws = Workspace::new(&net.spec, 1);
+/// Greedy episodes of the trainer's mean network (C51: the largest mean of the distributions).
+pub fn greedy(cfg: &DeepConfig, tr: &mut Trainer, stream: &mut Stream) -> EvalResult {
     let mut env = MountainCar::new(cfg.env_params());
     let (mut total, mut successes) = (0.0f64, 0u32);
     for _ in 0..cfg.eval_episodes {
         let mut obs = scale_obs(env.reset(stream.next_f64()), cfg.obs_scale);
         loop {
-            let a = argmax(net.forward(&obs, 1, &mut ws));
+            let a = tr.act(&obs, None);
             let out = env.step(Action::from_index(a).expect("action in 0..3"));
             total += out.reward;
             if out.terminated {

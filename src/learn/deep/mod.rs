@@ -23,12 +23,16 @@
 pub mod c51;
 pub mod dqn;
 pub mod eval;
+pub mod finite_time;
 pub mod nstep;
+pub mod per;
 pub mod replay;
 pub mod sum_tree;
 
 use crate::env::CosKind;
 use crate::error::{ConfigError, check_finite, check_range};
+use crate::learn::FiniteTime;
+pub use crate::nn::noisy::NoisyLayers;
 use serde::{Deserialize, Serialize};
 
 /// Input scaling of the network (SPEC-DEEP D2).
@@ -44,8 +48,11 @@ pub enum ObsScale {
     Unit,
 }
 
-/// Every hyper-parameter of a DQN-family learner; names follow SB3's `DQN`.
+/// Every hyper-parameter of a DQN-family learner; names follow SB3's `DQN` and, for Rainbow's
+/// parts, SPEC-DEEP D5. A key missing from a serialised config takes [`DeepConfig::zoo`]'s value,
+/// so manifests written before a part existed still read.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct DeepConfig {
     /// Double DQN: the online network picks the next action, the target network values it.
     pub double: bool,
@@ -86,6 +93,33 @@ pub struct DeepConfig {
     pub window: u32,
     /// Cosine of the dynamics; `libm` is Gymnasium-exact (the deep learners run the scalar env).
     pub cos: CosKind,
+    /// Prioritized replay (Schaul et al. 2016, proportional; [`per`]).
+    pub per: bool,
+    /// Priority exponent: priorities are `(|delta| + per_eps)^per_alpha`.
+    pub per_alpha: f64,
+    /// Importance-sampling exponent at the start, annealed linearly to 1 over `total_steps`.
+    pub per_beta0: f64,
+    pub per_eps: f64,
+    /// n-step returns ([`nstep`]); 1 is the one-step target.
+    pub n_step: u32,
+    /// The distributional head (C51, [`c51`]).
+    pub c51: bool,
+    pub atoms: u32,
+    pub v_min: f64,
+    pub v_max: f64,
+    /// Noisy nets (Fortunato et al. 2018, factorised; [`crate::nn::noisy`]).
+    pub noisy: bool,
+    pub noisy_sigma0: f64,
+    pub noisy_layers: NoisyLayers,
+    /// Algorithm 2's end-of-episode check on the episode return (SPEC-DEEP D6: `ft-dqn`,
+    /// `ft-rainbow`; [`finite_time`]).
+    pub ft: Option<FiniteTime>,
+}
+
+impl Default for DeepConfig {
+    fn default() -> Self {
+        Self::zoo()
+    }
 }
 
 /// Widest hidden layer accepted.
@@ -121,17 +155,86 @@ impl DeepConfig {
             goal_reward: -1.0,
             window: 10,
             cos: CosKind::Libm,
+            per: false,
+            per_alpha: 0.5,
+            per_beta0: 0.4,
+            per_eps: 1e-6,
+            n_step: 1,
+            c51: false,
+            atoms: 51,
+            v_min: -50.0,
+            v_max: 0.0,
+            noisy: false,
+            noisy_sigma0: 0.5,
+            noisy_layers: NoisyLayers::Heads,
+            ft: None,
         }
     }
 
-    /// The algorithm's name as the CLI spells it.
-    pub fn algo_name(&self) -> &'static str {
-        match (self.double, self.dueling) {
-            (false, false) => "dqn",
-            (true, false) => "double-dqn",
-            (false, true) => "dueling-dqn",
-            (true, true) => "double-dueling-dqn",
+    /// Rainbow (Hessel et al. 2018): all six parts on, with the settings the tuning study chose
+    /// for MountainCar-v0 with its 200-step limit (`results/rainbow-tuning/`).
+    pub fn rainbow() -> Self {
+        DeepConfig {
+            double: true,
+            dueling: true,
+            per: true,
+            n_step: 3,
+            c51: true,
+            noisy: true,
+            ..Self::zoo()
         }
+    }
+
+    /// Whether every one of Rainbow's six parts is on.
+    pub fn is_rainbow(&self) -> bool {
+        self.double && self.dueling && self.per && self.n_step > 1 && self.c51 && self.noisy
+    }
+
+    /// The algorithm's name as the CLI spells it: a preset's name when the switches are a preset's,
+    /// else `dqn` followed by the parts that are on (`dqn+per+n3`).
+    pub fn algo_name(&self) -> String {
+        let ft = if self.ft.is_some() { "ft-" } else { "" };
+        let rainbow_only = self.per || self.n_step > 1 || self.c51 || self.noisy;
+        let base = if self.is_rainbow() {
+            "rainbow".to_string()
+        } else if !rainbow_only {
+            match (self.double, self.dueling) {
+                (false, false) => "dqn",
+                (true, false) => "double-dqn",
+                (false, true) => "dueling-dqn",
+                (true, true) => "double-dueling-dqn",
+            }
+            .to_string()
+        } else {
+            let mut s = String::from("dqn");
+            for (on, part) in [
+                (self.double, "+double".to_string()),
+                (self.dueling, "+dueling".to_string()),
+                (self.per, "+per".to_string()),
+                (self.n_step > 1, format!("+n{}", self.n_step)),
+                (self.c51, "+c51".to_string()),
+                (self.noisy, "+noisy".to_string()),
+            ] {
+                if on {
+                    s.push_str(&part);
+                }
+            }
+            s
+        };
+        format!("{ft}{base}")
+    }
+
+    /// The C51 support, when the head is distributional.
+    pub fn support(&self) -> Option<c51::Support> {
+        self.c51
+            .then(|| c51::Support::new(self.v_min as f32, self.v_max as f32, self.atoms as usize))
+    }
+
+    /// Importance-sampling exponent after `t` environment steps: `beta0` rising linearly to 1 at
+    /// `total_steps`.
+    pub fn beta_at(&self, t: u64) -> f64 {
+        let frac = (t as f64 / self.total_steps as f64).min(1.0);
+        self.per_beta0 + frac * (1.0 - self.per_beta0)
     }
 
     /// SB3's `get_linear_fn(initial, final, fraction)` at `progress_remaining = 1 - t / total`.
@@ -273,6 +376,47 @@ impl DeepConfig {
         )?;
         int("window", self.window as u64, 1, 1_000_000, "1..=1000000")?;
         check_finite("goal-reward", self.goal_reward)?;
+        check_range(
+            "per-alpha",
+            self.per_alpha,
+            |v| (0.0..=1.0).contains(&v),
+            "0 <= per-alpha <= 1",
+        )?;
+        check_range(
+            "per-beta0",
+            self.per_beta0,
+            |v| (0.0..=1.0).contains(&v),
+            "0 <= per-beta0 <= 1",
+        )?;
+        check_range(
+            "per-eps",
+            self.per_eps,
+            |v| v > 0.0 && v <= 1.0,
+            "0 < per-eps <= 1",
+        )?;
+        int("n-step", self.n_step as u64, 1, 1000, "1..=1000")?;
+        int("atoms", self.atoms as u64, 2, 1001, "2..=1001")?;
+        check_finite("v-min", self.v_min)?;
+        check_finite("v-max", self.v_max)?;
+        if self.v_min >= self.v_max {
+            return Err(ConfigError::Invalid {
+                name: "v-min",
+                value: self.v_min.to_string(),
+                reason: format!(
+                    "the support needs v-min < v-max (--v-max {}); allowed: below v-max",
+                    self.v_max
+                ),
+            });
+        }
+        check_range(
+            "noisy-sigma0",
+            self.noisy_sigma0,
+            |v| v > 0.0 && v <= 10.0,
+            "0 < noisy-sigma0 <= 10",
+        )?;
+        if let Some(ft) = &self.ft {
+            ft.validate()?;
+        }
         Ok(())
     }
 }

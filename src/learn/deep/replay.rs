@@ -1,24 +1,33 @@
 //! The replay buffer (SB3's `ReplayBuffer` with `handle_timeout_termination`): a circular buffer of
-//! `(obs, action, reward, next_obs, terminated)`, struct of arrays, f32 as SB3 stores them. A step
-//! truncated by the time limit is stored with `terminated = false`, so its target bootstraps from
-//! the stored next observation (the last of the episode, not the next episode's first).
+//! `(obs, action, reward, next_obs, done, discount)`, struct of arrays, f32 as SB3 stores them.
+//! `done` is `terminated` (no bootstrap); a step truncated by the time limit is stored with
+//! `done = false`, so its target bootstraps from the stored next observation. `discount` is the
+//! bootstrap factor `gamma^k` of the stored window (`gamma` for one-step transitions, SPEC-DEEP D5
+//! for n-step ones, [`super::nstep`]).
 //!
 //! Sampling is uniform with replacement over the filled part (SB3: `randint(0, upper, size)`), one
-//! draw of the replay stream per index ([`Stream::index`]).
+//! draw of the replay stream per index ([`Stream::index`]), or, with prioritized replay
+//! ([`Replay::prioritized`]), proportional to priority ([`super::per`]).
 //!
 //! ```
+//! use ftql::learn::deep::nstep::NStep;
 //! use ftql::learn::deep::replay::{Batch, Replay};
 //! use ftql::rng::Stream;
+//! let step = |x: f32, done: bool| NStep {
+//!     obs: [x, 0.0], action: 1, reward: -1.0, next_obs: [x + 0.1, 0.0], done, discount: 0.98, steps: 1,
+//! };
 //! let mut r = Replay::new(2);
-//! r.push([0.0, 0.0], 1, -1.0, [0.1, 0.0], false);
-//! r.push([0.1, 0.0], 2, -1.0, [0.2, 0.0], false);
-//! r.push([0.2, 0.0], 0, -1.0, [0.3, 0.0], true); // overwrites the oldest
+//! r.push(&step(0.0, false));
+//! r.push(&step(0.1, false));
+//! r.push(&step(0.2, true)); // overwrites the oldest
 //! assert_eq!(r.len(), 2);
 //! let mut b = Batch::new(4);
 //! r.sample(&mut Stream::new(1), &mut b);
 //! assert!(b.obs.chunks(2).all(|o| o[0] == 0.1 || o[0] == 0.2));
 //! ```
 
+use super::nstep::NStep;
+use super::per::Prioritized;
 use crate::rng::Stream;
 
 #[derive(Clone, Debug)]
@@ -31,6 +40,8 @@ pub struct Replay {
     actions: Vec<u8>,
     rewards: Vec<f32>,
     dones: Vec<f32>,
+    discounts: Vec<f32>,
+    per: Option<Prioritized>,
 }
 
 /// A sampled batch, contiguous for the network.
@@ -42,6 +53,11 @@ pub struct Batch {
     pub actions: Vec<usize>,
     pub rewards: Vec<f32>,
     pub dones: Vec<f32>,
+    pub discounts: Vec<f32>,
+    /// Importance weights (prioritized replay; all 1 otherwise, and unused).
+    pub weights: Vec<f32>,
+    /// Whether `weights` apply (the batch came from prioritized replay).
+    pub weighted: bool,
     /// Buffer slots the batch came from.
     pub slots: Vec<usize>,
 }
@@ -55,6 +71,9 @@ impl Batch {
             actions: vec![0; size],
             rewards: vec![0.0; size],
             dones: vec![0.0; size],
+            discounts: vec![0.0; size],
+            weights: vec![1.0; size],
+            weighted: false,
             slots: vec![0; size],
         }
     }
@@ -72,7 +91,21 @@ impl Replay {
             actions: vec![0; cap],
             rewards: vec![0.0; cap],
             dones: vec![0.0; cap],
+            discounts: vec![0.0; cap],
+            per: None,
         }
+    }
+
+    /// A buffer with prioritized replay (`alpha`, `eps` as [`Prioritized`]).
+    pub fn prioritized(cap: usize, alpha: f64, eps: f64) -> Self {
+        Replay {
+            per: Some(Prioritized::new(cap, alpha, eps)),
+            ..Replay::new(cap)
+        }
+    }
+
+    pub fn capacity(&self) -> usize {
+        self.cap
     }
 
     pub fn len(&self) -> usize {
@@ -84,20 +117,9 @@ impl Replay {
     }
 
     /// Stores one transition in the next slot (overwriting the oldest when full); returns the slot.
-    pub fn push(
-        &mut self,
-        obs: [f32; 2],
-        action: usize,
-        reward: f32,
-        next_obs: [f32; 2],
-        terminated: bool,
-    ) -> usize {
+    pub fn push(&mut self, t: &NStep) -> usize {
         let i = self.pos;
-        self.obs[2 * i..2 * i + 2].copy_from_slice(&obs);
-        self.next_obs[2 * i..2 * i + 2].copy_from_slice(&next_obs);
-        self.actions[i] = action as u8;
-        self.rewards[i] = reward;
-        self.dones[i] = if terminated { 1.0 } else { 0.0 };
+        self.write(i, t);
         self.pos += 1;
         if self.pos == self.cap {
             self.pos = 0;
@@ -106,19 +128,83 @@ impl Replay {
         i
     }
 
-    /// Fills `b` with `b.size` transitions drawn uniformly with replacement.
-    pub fn sample(&self, stream: &mut Stream, b: &mut Batch) {
+    /// Overwrites slot `i` (a transition whose reward changed, SPEC-DEEP D6); with prioritized
+    /// replay it gets the largest priority, as a new one does.
+    pub fn write(&mut self, i: usize, t: &NStep) {
+        self.obs[2 * i..2 * i + 2].copy_from_slice(&t.obs);
+        self.next_obs[2 * i..2 * i + 2].copy_from_slice(&t.next_obs);
+        self.actions[i] = t.action as u8;
+        self.rewards[i] = t.reward;
+        self.dones[i] = if t.done { 1.0 } else { 0.0 };
+        self.discounts[i] = t.discount;
+        if let Some(p) = &mut self.per {
+            p.add(i);
+        }
+    }
+
+    /// What slot `i` holds (`steps` is not stored and reads 0).
+    pub fn slot(&self, i: usize) -> NStep {
+        NStep {
+            obs: [self.obs[2 * i], self.obs[2 * i + 1]],
+            action: self.actions[i] as usize,
+            reward: self.rewards[i],
+            next_obs: [self.next_obs[2 * i], self.next_obs[2 * i + 1]],
+            done: self.dones[i] == 1.0,
+            discount: self.discounts[i],
+            steps: 0,
+        }
+    }
+
+    /// The reward stored in slot `i`.
+    pub fn reward(&self, i: usize) -> f32 {
+        self.rewards[i]
+    }
+
+    /// Fills `b` with `b.size` transitions: uniform with replacement, or by priority with
+    /// importance exponent `beta` (ignored without prioritized replay).
+    pub fn sample_with(&self, stream: &mut Stream, b: &mut Batch, beta: f64) {
         let n = self.len();
         assert!(n > 0, "sampling an empty replay buffer");
+        match &self.per {
+            Some(p) => {
+                p.sample(stream, n, beta, &mut b.slots, &mut b.weights);
+                b.weighted = true;
+            }
+            None => {
+                for k in 0..b.size {
+                    b.slots[k] = stream.index(n);
+                }
+                b.weighted = false;
+            }
+        }
         for k in 0..b.size {
-            let i = stream.index(n);
-            b.slots[k] = i;
+            let i = b.slots[k];
             b.obs[2 * k..2 * k + 2].copy_from_slice(&self.obs[2 * i..2 * i + 2]);
             b.next_obs[2 * k..2 * k + 2].copy_from_slice(&self.next_obs[2 * i..2 * i + 2]);
             b.actions[k] = self.actions[i] as usize;
             b.rewards[k] = self.rewards[i];
             b.dones[k] = self.dones[i];
+            b.discounts[k] = self.discounts[i];
         }
+    }
+
+    /// Uniform sampling ([`Replay::sample_with`] without priorities).
+    pub fn sample(&self, stream: &mut Stream, b: &mut Batch) {
+        self.sample_with(stream, b, 1.0)
+    }
+
+    /// New priorities from the errors of the batch's samples, in batch order (no-op without
+    /// prioritized replay).
+    pub fn update_priorities(&mut self, slots: &[usize], errors: &[f32]) {
+        if let Some(p) = &mut self.per {
+            for (&s, &e) in slots.iter().zip(errors) {
+                p.update(s, e as f64);
+            }
+        }
+    }
+
+    pub fn priorities(&self) -> Option<&Prioritized> {
+        self.per.as_ref()
     }
 }
 
@@ -130,13 +216,15 @@ mod tests {
     fn circular_overwrite_and_uniform_sampling() {
         let mut r = Replay::new(3);
         for i in 0..5 {
-            r.push(
-                [i as f32, 0.0],
-                i % 3,
-                -(i as f32),
-                [i as f32 + 0.5, 0.0],
-                i == 4,
-            );
+            r.push(&NStep {
+                obs: [i as f32, 0.0],
+                action: i % 3,
+                reward: -(i as f32),
+                next_obs: [i as f32 + 0.5, 0.0],
+                done: i == 4,
+                discount: 0.5 + i as f32,
+                steps: 1,
+            });
         }
         // Slots hold transitions 3, 4, 2 (0 and 1 were overwritten).
         assert_eq!(r.len(), 3);
@@ -150,6 +238,7 @@ mod tests {
             assert_eq!(b.next_obs[2 * k], i as f32 + 0.5);
             assert_eq!(b.actions[k], i % 3);
             assert_eq!(b.dones[k], if i == 4 { 1.0 } else { 0.0 });
+            assert_eq!(b.discounts[k], 0.5 + i as f32);
         }
         assert_eq!(counts[0] + counts[1], 0);
         for c in &counts[2..] {
@@ -158,5 +247,6 @@ mod tests {
         // The draws are the replay stream's indices, one per sample.
         let mut s = Stream::new(5);
         assert!(b.slots.iter().all(|&slot| slot == s.index(3)));
+        assert!(!b.weighted);
     }
 }
