@@ -573,3 +573,76 @@ fn cli_runs_rainbow_and_switches_its_parts() {
     let (head, _) = go("dqn", &["--per", "--n-step", "2"], "e.csv");
     assert!(head.contains("algo=dqn+per+n2"), "{head}");
 }
+
+/// One gradient step with Rainbow's arithmetic against PyTorch (`scripts/torch_rainbow_fixtures.py`):
+/// C51's target distribution (double or not), the per-atom dueling head, per-sample n-step
+/// discounts, importance weights, the weighted loss, the per-sample errors that set priorities,
+/// clipping and Adam.
+#[test]
+fn one_rainbow_gradient_step_matches_pytorch() {
+    use crate::nn::params_from_torch;
+    use ftql::learn::deep::dqn::{Trainer, net_spec};
+    use ftql::learn::deep::replay::Batch;
+    let text = std::fs::read_to_string(crate::common::data("torch_rainbow.json")).unwrap();
+    let v: Value = serde_json::from_str(&text).unwrap();
+    for c in v["cases"].as_array().unwrap() {
+        let name = c["name"].as_str().unwrap();
+        let actions: Vec<usize> = c["actions"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|a| a.as_u64().unwrap() as usize)
+            .collect();
+        let cfg = DeepConfig {
+            c51: c["c51"].as_bool().unwrap(),
+            double: c["double"].as_bool().unwrap(),
+            dueling: c["dueling"].as_bool().unwrap(),
+            atoms: c["atoms"].as_u64().unwrap() as u32,
+            v_min: c["v_min"].as_f64().unwrap(),
+            v_max: c["v_max"].as_f64().unwrap(),
+            per: true,
+            net: vec![6, 5],
+            batch_size: actions.len(),
+            lr: 4e-3,
+            adam_eps: 1e-8,
+            max_grad_norm: 10.0,
+            ..DeepConfig::zoo()
+        };
+        cfg.validate().unwrap();
+        let spec = net_spec(&cfg);
+        let mut tr = Trainer::new(params_from_torch(&spec, &c["online"]), &cfg);
+        tr.target = params_from_torch(&spec, &c["target"]);
+        let mut b = Batch::new(cfg.batch_size);
+        b.obs = floats(&c["obs"]);
+        b.next_obs = floats(&c["next_obs"]);
+        b.actions = actions;
+        b.rewards = floats(&c["rewards"]);
+        b.dones = floats(&c["dones"]);
+        b.discounts = floats(&c["discounts"]);
+        b.weights = floats(&c["weights"]);
+        b.weighted = true;
+        let st = tr.step(&b, None);
+        let want_loss = c["loss"].as_f64().unwrap() as f32;
+        assert_close(&format!("{name}: loss"), &[st.loss], &[want_loss], 1e-5);
+        assert_close(
+            &format!("{name}: errors"),
+            tr.errors(),
+            &floats(&c["errors"]),
+            1e-5,
+        );
+        let norm = c["grad_norm"].as_f64().unwrap() as f32;
+        assert_close(
+            &format!("{name}: grad norm"),
+            &[st.grad_norm],
+            &[norm],
+            1e-5,
+        );
+        let want = params_from_torch(&spec, &c["after"]);
+        assert_close(
+            &format!("{name}: params after Adam"),
+            &tr.params,
+            &want,
+            1e-5,
+        );
+    }
+}

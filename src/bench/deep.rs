@@ -8,7 +8,13 @@
 //!   kernel reaches without the rest of the step around it;
 //! * **zoo run** — a DQN run with the zoo's settings cut to a shorter step budget, in environment
 //!   steps/s: one seed on one thread, and one seed per thread on every core (the "many seeds"
-//!   workload), beside SB3's 627 env steps/s on one core of this machine type (issue 8).
+//!   workload), beside SB3's 627 env steps/s on one core of this machine type (issue 8);
+//! * **Rainbow training step** — one gradient step of the `rainbow` preset at the zoo's sizes
+//!   (trunk `2 -> 256 -> 256`, a dueling C51 head of noisy layers with 51 atoms, batch 128):
+//!   prioritized sampling, noise for the online and the target network, the double C51 target and
+//!   its projection, the weighted cross-entropy, backward, clipping, Adam, priority updates;
+//! * **Rainbow run** — the `rainbow` preset cut to the zoo run's step budget, one seed on one
+//!   thread, in environment steps/s.
 
 use super::Machine;
 use crate::learn::deep::nstep::NStep;
@@ -30,6 +36,7 @@ pub struct DeepSizes {
     pub train_steps: usize,
     pub zoo_total_steps: u64,
     pub zoo_net: &'static [usize],
+    pub rainbow_atoms: u32,
 }
 
 impl DeepSizes {
@@ -38,12 +45,14 @@ impl DeepSizes {
         train_steps: 300,
         zoo_total_steps: 20_000,
         zoo_net: &[256, 256],
+        rainbow_atoms: 51,
     };
     pub const QUICK: DeepSizes = DeepSizes {
         peak_iters: 100_000,
         train_steps: 3,
         zoo_total_steps: 1_200,
         zoo_net: &[16, 16],
+        rainbow_atoms: 11,
     };
 }
 
@@ -80,6 +89,8 @@ pub struct DeepReport {
     pub zoo_env_steps_per_sec_1: Samples,
     pub zoo_env_steps_per_sec_all: Samples,
     pub threads_all: usize,
+    pub rainbow_train_steps_per_sec: Samples,
+    pub rainbow_env_steps_per_sec_1: Samples,
     pub reps: usize,
     pub machine: Machine,
 }
@@ -135,6 +146,17 @@ pub fn run(sizes: DeepSizes, reps: usize, threads_all: usize) -> Result<DeepRepo
     };
     let (p1, pall) = (pool(1)?, pool(threads_all)?);
     let (mut tr, replay, mut batch) = trainer_and_batch(&cfg);
+    let rcfg = DeepConfig {
+        net: sizes.zoo_net.to_vec(),
+        total_steps: sizes.zoo_total_steps,
+        eval_episodes: 0,
+        atoms: sizes.rainbow_atoms,
+        ..DeepConfig::rainbow()
+    };
+    rcfg.validate()?;
+    let (mut rtr, mut rreplay, mut rbatch) = trainer_and_batch(&rcfg);
+    let mut noise = Stream::new(4);
+    let (mut rsteps, mut r1) = (vec![], vec![]);
     let mut rs = Stream::new(3);
     let macs = train_step_macs(&cfg);
     let (mut pk, mut steps, mut gf, mut z1, mut zall) = (vec![], vec![], vec![], vec![], vec![]);
@@ -161,6 +183,19 @@ pub fn run(sizes: DeepSizes, reps: usize, threads_all: usize) -> Result<DeepRepo
             })
         };
         steps.push(sizes.train_steps as f64 / secs);
+        // SAFETY: as above.
+        let secs = unsafe {
+            no_denormals::no_denormals(|| {
+                let t = Instant::now();
+                for _ in 0..sizes.train_steps {
+                    rreplay.sample_with(&mut rs, &mut rbatch, 0.4);
+                    rtr.step(&rbatch, Some(&mut noise));
+                    rreplay.update_priorities(&rbatch.slots, rtr.errors());
+                }
+                t.elapsed().as_secs_f64()
+            })
+        };
+        rsteps.push(sizes.train_steps as f64 / secs);
         let t = Instant::now();
         for _ in 0..sizes.train_steps * 4 {
             crate::nn::gemm::gemm(
@@ -192,6 +227,9 @@ pub fn run(sizes: DeepSizes, reps: usize, threads_all: usize) -> Result<DeepRepo
         };
         z1.push(p1.install(|| zoo(1)));
         zall.push(pall.install(|| zoo(threads_all)));
+        let t = Instant::now();
+        let n = dqn::run(&rcfg, 0).total_steps;
+        r1.push(n as f64 / t.elapsed().as_secs_f64());
     }
     Ok(DeepReport {
         peak_gflops: Samples::of(pk),
@@ -205,6 +243,8 @@ pub fn run(sizes: DeepSizes, reps: usize, threads_all: usize) -> Result<DeepRepo
         zoo_env_steps_per_sec_1: Samples::of(z1),
         zoo_env_steps_per_sec_all: Samples::of(zall),
         threads_all,
+        rainbow_train_steps_per_sec: Samples::of(rsteps),
+        rainbow_env_steps_per_sec_1: Samples::of(r1),
         reps,
         machine: Machine::detect(Width::default()),
     })
@@ -257,6 +297,19 @@ impl DeepReport {
             za,
             per_core,
             za / z1
+        ));
+        let r1 = self.rainbow_env_steps_per_sec_1.median;
+        s.push_str(&format!(
+            "Rainbow training step (same sizes)     {:>9.1} steps/s  ({:.2}x the DQN step's time)\n",
+            self.rainbow_train_steps_per_sec.median,
+            self.train_steps_per_sec.median / self.rainbow_train_steps_per_sec.median
+        ));
+        s.push_str(&format!(
+            "Rainbow run ({} steps), 1 seed, 1 thread {:>7.0} env steps/s  ({:.2}x SB3's DQN rate, {:.2}x ours)\n",
+            self.zoo_total_steps,
+            r1,
+            r1 / SB3_ENV_STEPS_PER_SEC,
+            r1 / z1
         ));
         s.push_str("targets (issue 8):\n");
         s.push_str(&format!(
