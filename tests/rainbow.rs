@@ -646,3 +646,79 @@ fn one_rainbow_gradient_step_matches_pytorch() {
         );
     }
 }
+
+/// Greedy evaluation under SPEC §8's perturbations (Table 2's robustness): a study file's runs.csv
+/// has the columns for tabular and deep variants; a tabular row is the evaluation of the table the
+/// scalar reference learns for that seed, a deep row the one `ftql run` prints.
+#[test]
+fn robustness_columns_in_a_study_match_the_learners() {
+    use crate::common::{ftql, stderr};
+    use ftql::learn::robustness::evaluate_table;
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("rob.toml");
+    std::fs::write(
+        &file,
+        "name = \"rob\"\nseeds = 2\n[defaults]\nrobustness = true\neval_episodes = 15\n\
+         [[variant]]\nname = \"QL\"\nalgo = \"ql\"\nepisodes = 400\n\
+         [[variant]]\nname = \"Rainbow\"\nalgo = \"rainbow\"\nnet = [8]\natoms = 11\ntotal_steps = 900\n\
+         learning_starts = 300\nbatch_size = 16\nbuffer_size = 300\n",
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let o = ftql(&[
+        "study",
+        "--config",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("{name}"))
+    };
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 4);
+    let ql = ftql::learn::LearnerConfig {
+        episodes: 400,
+        eval_episodes: 15,
+        robustness: true,
+        ..Default::default()
+    };
+    for r in &rows {
+        for name in [
+            "eval_success_rate",
+            "eval_success_action_noise",
+            "eval_success_gravity",
+        ] {
+            let v: f64 = r[col(name)].parse().unwrap();
+            assert!((0.0..=1.0).contains(&v), "{name} {v}");
+        }
+        if r[0] == "QL" {
+            let seed: u64 = r[1].parse().unwrap();
+            let e = evaluate_table(&ql, &ftql::engine::scalar::run(&ql, seed).q, seed);
+            assert_eq!(
+                r[col("eval_mean_return")].parse::<f64>().unwrap(),
+                e.mean_return
+            );
+            let rs = e.robust_success.unwrap();
+            assert_eq!(r[col("eval_success_force")].parse::<f64>().unwrap(), rs[2]);
+        }
+    }
+    // Robustness without evaluation episodes is refused by name.
+    let o = ftql(&[
+        "run",
+        "--algo",
+        "dqn",
+        "--robustness",
+        "--eval-episodes",
+        "0",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--robustness"), "{}", stderr(&o));
+}

@@ -214,6 +214,20 @@ fn summary(cfg: &DeepConfig, rows: &[DeepSummary], wall: f64, many: bool) -> Str
             )),
             _ => s.push_str("  greedy evaluation                 none (--eval-episodes 0)\n"),
         }
+        if let (Some(a), Some(v), Some(f), Some(g)) = (
+            r.eval_success_action_noise,
+            r.eval_success_velocity_noise,
+            r.eval_success_force,
+            r.eval_success_gravity,
+        ) {
+            s.push_str(&format!(
+                "  under perturbations (success)     action noise 0.1 {:.1}%, velocity noise 0.001 {:.1}%, force 0.0008 {:.1}%, gravity 0.0028 {:.1}%\n",
+                100.0 * a,
+                100.0 * v,
+                100.0 * f,
+                100.0 * g
+            ));
+        }
     }
     s.push_str(&format!(
         "  run                               {steps} env steps, {grads} gradient steps in {wall:.2} s: {:.0} env steps/s, {:.0} gradient steps/s\n",

@@ -127,9 +127,14 @@ pub struct LearnerArgs {
     /// [deep] Environment-step budget (1..=10000000000). Zoo: 120000.
     #[arg(long, help_heading = DEEP)]
     pub total_steps: Option<u64>,
-    /// [deep] Greedy evaluation episodes after training (0..=1000000). Default 100.
-    #[arg(long, help_heading = DEEP)]
+    /// Greedy evaluation episodes of the final policy (0..=1000000), from start states of a
+    /// separate stream. Default 100 (deep), 0 (ql, ftql; 100 with --robustness).
+    #[arg(long)]
     pub eval_episodes: Option<u32>,
+    /// Also evaluate the final policy, without retraining, under action noise 0.1, velocity noise
+    /// 0.001, force 0.0008 and gravity 0.0028 (SPEC §8; success rate under each).
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL")]
+    pub robustness: Option<bool>,
     /// [deep] Network input: none (the f32 observation, default) or unit (the box mapped to [-1, 1]).
     #[arg(long, value_enum, help_heading = DEEP)]
     pub obs_scale: Option<ObsScale>,
@@ -292,6 +297,7 @@ impl LearnerArgs {
             noisy: self.noisy,
             noisy_sigma0: self.noisy_sigma0,
             noisy_layers: self.noisy_layers,
+            robustness: self.robustness,
             force: self.force,
             gravity: self.gravity,
             start_low: self.start_low,
@@ -384,6 +390,24 @@ fn run_one(a: &RunArgs, cfg: &LearnerConfig) -> anyhow::Result<()> {
         Engine::Batch => batch::run(cfg, &[a.seed], plan.width).remove(0),
     };
     print!("{}", summary(cfg, &res));
+    if cfg.eval_episodes > 0 {
+        let e = ftql::learn::robustness::evaluate_table(cfg, &res.q, a.seed);
+        println!(
+            "  greedy evaluation ({} episodes)  mean return {:.2}, success rate {:.1}%",
+            e.episodes,
+            e.mean_return,
+            100.0 * e.success_rate
+        );
+        if let Some(r) = e.robust_success {
+            println!(
+                "  under perturbations (success)     action noise 0.1 {:.1}%, velocity noise 0.001 {:.1}%, force 0.0008 {:.1}%, gravity 0.0028 {:.1}%",
+                100.0 * r[0],
+                100.0 * r[1],
+                100.0 * r[2],
+                100.0 * r[3]
+            );
+        }
+    }
     if let (Some(mut file), Some(path)) = (save_q, a.save_q.as_ref()) {
         let bytes = ftql::learn::qfile::to_npy(res.q.values(), cfg.grid)?;
         std::io::Write::write_all(file.writer(), &bytes)?;
@@ -420,6 +444,11 @@ fn run_many(a: &RunArgs, cfg: &LearnerConfig, n: u64) -> anyhow::Result<()> {
     if a.save_q.is_some() {
         return Err(usage(
             "--save-q saves one learner's table: use it without --seeds".to_string(),
+        ));
+    }
+    if cfg.eval_episodes > 0 {
+        return Err(usage(
+            "--eval-episodes/--robustness of tabular learners: use them for one learner (without --seeds) or in a study file, whose runs.csv has the evaluation columns".to_string(),
         ));
     }
     let seeds = seed_range(a.seed, n)?;

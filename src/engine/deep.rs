@@ -40,6 +40,15 @@ pub struct DeepSummary {
     pub wall_ns: u64,
     pub eval_mean_return: Option<f64>,
     pub eval_success_rate: Option<f64>,
+    /// Success rates under the robustness suite (`--robustness`), in its order.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eval_success_action_noise: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eval_success_velocity_noise: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eval_success_force: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eval_success_gravity: Option<f64>,
 }
 
 impl DeepSummary {
@@ -63,6 +72,7 @@ impl DeepSummary {
     }
 
     pub fn from_output(o: &DeepRunOutput) -> Self {
+        let robust = |k: usize| o.eval.and_then(|e| e.robust_success).map(|r| r[k]);
         DeepSummary {
             seed: o.seed,
             first_success_episode: o.metrics.first_success_episode,
@@ -77,6 +87,10 @@ impl DeepSummary {
             wall_ns: o.wall_ns,
             eval_mean_return: o.eval.map(|e| e.mean_return),
             eval_success_rate: o.eval.map(|e| e.success_rate),
+            eval_success_action_noise: robust(0),
+            eval_success_velocity_noise: robust(1),
+            eval_success_force: robust(2),
+            eval_success_gravity: robust(3),
         }
     }
 }

@@ -22,6 +22,7 @@ pub mod options;
 pub mod perturb;
 pub mod qfile;
 pub mod ql;
+pub mod robustness;
 
 use crate::env::CosKind;
 use crate::error::{ConfigError, check_finite, check_range};
@@ -140,6 +141,20 @@ pub struct LearnerConfig {
     pub perturb: Option<Perturb>,
     /// The start table of [`QInit::File`].
     pub q_file: Option<QFile>,
+    /// Greedy evaluation episodes of the final table (0: none; [`robustness`]).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub eval_episodes: u32,
+    /// Also evaluate the final table under [`robustness::SUITE`]'s perturbations.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub robustness: bool,
+}
+
+fn is_zero(v: &u32) -> bool {
+    *v == 0
+}
+
+fn is_false(v: &bool) -> bool {
+    !*v
 }
 
 impl Default for LearnerConfig {
@@ -162,6 +177,8 @@ impl Default for LearnerConfig {
             shift: None,
             perturb: None,
             q_file: None,
+            eval_episodes: 0,
+            robustness: false,
         }
     }
 }
@@ -245,6 +262,20 @@ impl LearnerConfig {
                 });
             }
             _ => {}
+        }
+        if self.eval_episodes > 1_000_000 {
+            return Err(ConfigError::OutOfRange {
+                name: "eval-episodes",
+                value: self.eval_episodes.to_string(),
+                allowed: "0..=1000000",
+            });
+        }
+        if self.robustness && self.eval_episodes == 0 {
+            return Err(ConfigError::Invalid {
+                name: "robustness",
+                value: "true".into(),
+                reason: "needs --eval-episodes of at least 1".into(),
+            });
         }
         Ok(())
     }

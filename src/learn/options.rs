@@ -117,6 +117,23 @@ impl Learner {
     pub fn is_deep(&self) -> bool {
         matches!(self, Learner::Deep(_))
     }
+
+    /// Whether each run carries an evaluation slot (deep learners always; tabular ones with
+    /// `eval_episodes > 0`).
+    pub fn has_evals(&self) -> bool {
+        match self {
+            Learner::Tabular(c) => c.eval_episodes > 0,
+            Learner::Deep(_) => true,
+        }
+    }
+
+    /// Whether the evaluation includes the robustness suite.
+    pub fn robustness(&self) -> bool {
+        match self {
+            Learner::Tabular(c) => c.robustness,
+            Learner::Deep(c) => c.robustness,
+        }
+    }
 }
 
 const TABULAR_ALGOS: &str = "ql or ftql";
@@ -177,6 +194,8 @@ pub struct Options {
     pub noisy: Option<bool>,
     pub noisy_sigma0: Option<f64>,
     pub noisy_layers: Option<NoisyLayers>,
+    /// Evaluate the final policy under SPEC §8's perturbations too (both families).
+    pub robustness: Option<bool>,
     // The perturbations of SPEC §8 (tabular learners).
     pub force: Option<f64>,
     pub gravity: Option<f64>,
@@ -255,6 +274,7 @@ impl Options {
             noisy,
             noisy_sigma0,
             noisy_layers,
+            robustness,
             force,
             gravity,
             start_low,
@@ -348,6 +368,8 @@ impl Options {
             perturb_at: o.perturb_at,
             perturb_q: o.perturb_q,
             q_file: o.q_file,
+            eval_episodes: o.eval_episodes,
+            robustness: o.robustness,
             ..Options::default()
         }
     }
@@ -410,7 +432,6 @@ impl Options {
             ("final-eps", self.final_eps.is_some()),
             ("max-grad-norm", self.max_grad_norm.is_some()),
             ("total-steps", self.total_steps.is_some()),
-            ("eval-episodes", self.eval_episodes.is_some()),
             ("obs-scale", self.obs_scale.is_some()),
             ("double", self.double.is_some()),
             ("dueling", self.dueling.is_some()),
@@ -542,6 +563,7 @@ impl Options {
             noisy_sigma0: self.noisy_sigma0.unwrap_or(z.noisy_sigma0),
             noisy_layers: self.noisy_layers.unwrap_or(z.noisy_layers),
             ft: finite_time,
+            robustness: self.robustness.unwrap_or(z.robustness),
         };
         cfg.validate()?;
         Ok(Learner::Deep(cfg))
@@ -634,6 +656,14 @@ impl Options {
             shift,
             perturb,
             q_file,
+            eval_episodes: self
+                .eval_episodes
+                .unwrap_or(if self.robustness == Some(true) {
+                    100
+                } else {
+                    0
+                }),
+            robustness: self.robustness.unwrap_or(false),
         };
         cfg.validate()?;
         Ok(cfg)

@@ -599,7 +599,8 @@ pub fn runs_csv(study: &Study, results: &[VariantRuns]) -> Result<Vec<u8>, Error
         source,
     };
     // Studies with deep variants get their greedy evaluation too (empty for tabular runs).
-    let deep = study.variants.iter().any(|v| v.cfg.is_deep());
+    let deep = study.variants.iter().any(|v| v.cfg.has_evals());
+    let robust = study.variants.iter().any(|v| v.cfg.robustness());
     let mut header = vec![
         "variant",
         "seed",
@@ -614,6 +615,13 @@ pub fn runs_csv(study: &Study, results: &[VariantRuns]) -> Result<Vec<u8>, Error
     ];
     if deep {
         header.extend(["eval_mean_return", "eval_success_rate"]);
+    }
+    let robust_names: Vec<String> = crate::learn::robustness::SUITE
+        .iter()
+        .map(|c| format!("eval_success_{}", c.name))
+        .collect();
+    if robust {
+        header.extend(robust_names.iter().map(|s| s.as_str()));
     }
     let change = study
         .variants
@@ -643,6 +651,17 @@ pub fn runs_csv(study: &Study, results: &[VariantRuns]) -> Result<Vec<u8>, Error
                 let e = r.evals.get(k).copied().flatten();
                 rec.push(opt(e.map(|e| e.mean_return.to_string())));
                 rec.push(opt(e.map(|e| e.success_rate.to_string())));
+            }
+            if robust {
+                let r = r
+                    .evals
+                    .get(k)
+                    .copied()
+                    .flatten()
+                    .and_then(|e| e.robust_success);
+                for j in 0..robust_names.len() {
+                    rec.push(opt(r.map(|r| r[j].to_string())));
+                }
             }
             if change {
                 rec.push(opt(run.change_at.map(|x| x.to_string())));

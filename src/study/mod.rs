@@ -150,7 +150,8 @@ pub struct VariantRuns {
     pub runs: Vec<RunSummary>,
     /// `curves[run][window]`: mean return of each whole window.
     pub curves: Vec<Vec<f32>>,
-    /// One per run for deep variants (`None` with `eval_episodes = 0`); empty for tabular ones.
+    /// One per run for deep variants (`None` with `eval_episodes = 0`) and for tabular ones with
+    /// `eval_episodes > 0`; empty for other tabular ones.
     pub evals: Vec<Option<EvalResult>>,
 }
 
@@ -174,14 +175,27 @@ pub fn run_variant(
     match cfg {
         Learner::Tabular(c) => {
             let rows = parallel::run_seeds_map(c, seeds, plan, progress, &|o| {
-                (RunSummary::from_output(o), window_means(&o.episodes, w))
+                let eval = (c.eval_episodes > 0)
+                    .then(|| crate::learn::robustness::evaluate_table(c, &o.q, o.seed));
+                (
+                    RunSummary::from_output(o),
+                    window_means(&o.episodes, w),
+                    eval,
+                )
             })?;
-            let (runs, curves) = rows.into_iter().unzip();
-            Ok(VariantRuns {
-                runs,
-                curves,
+            let mut v = VariantRuns {
+                runs: Vec::new(),
+                curves: Vec::new(),
                 evals: Vec::new(),
-            })
+            };
+            for (r, cv, e) in rows {
+                v.runs.push(r);
+                v.curves.push(cv);
+                if c.eval_episodes > 0 {
+                    v.evals.push(e);
+                }
+            }
+            Ok(v)
         }
         Learner::Deep(c) => {
             let rows = deep::run_seeds_map(c, seeds, plan.threads, &|n| progress(0, n), &|o| {

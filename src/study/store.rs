@@ -476,9 +476,9 @@ pub fn merge(study: &Study, dirs: &[(PathBuf, Manifest)]) -> Result<Vec<VariantR
                         chunk_path(d, v, lo, hi).display()
                     ))
                 })?;
-                if study.variants[v].cfg.is_deep() && c.evals.len() != c.runs.len() {
+                if study.variants[v].cfg.has_evals() && c.evals.len() != c.runs.len() {
                     return Err(Error::Input(format!(
-                        "{}: chunk {v}/{lo}-{hi} of a deep variant has no evaluations",
+                        "{}: chunk {v}/{lo}-{hi} of an evaluated variant has no evaluations",
                         d.display()
                     )));
                 }

@@ -1,11 +1,13 @@
 //! Greedy evaluation at the end of training (SPEC-DEEP D7): `eval_episodes` episodes with epsilon 0
 //! (mean weights for noisy nets), each from a start state of the evaluation stream, up to the
 //! 200-step limit. Reports the mean return and the success rate, the share of episodes that
-//! terminate (reach the goal).
+//! terminate (reach the goal); with `robustness`, also the success rate under each perturbation of
+//! [`crate::learn::robustness::SUITE`], without retraining.
 
 use super::DeepConfig;
 use super::dqn::{Trainer, scale_obs};
-use crate::env::{Action, MountainCar};
+use crate::learn::perturb::EnvSettings;
+use crate::learn::robustness;
 use crate::rng::Stream;
 use serde::{Deserialize, Serialize};
 
@@ -14,31 +16,20 @@ pub struct EvalResult {
     pub episodes: u32,
     pub mean_return: f64,
     pub success_rate: f64,
+    /// Success rates under [`robustness::SUITE`]'s perturbations, in its order.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust_success: Option<[f64; 4]>,
 }
 
 /// Greedy episodes of the trainer's mean network (C51: the largest mean of the distributions).
 pub fn greedy(cfg: &DeepConfig, tr: &mut Trainer, stream: &mut Stream) -> EvalResult {
-    let mut env = MountainCar::new(cfg.env_params());
-    let (mut total, mut successes) = (0.0f64, 0u32);
-    for _ in 0..cfg.eval_episodes {
-        let mut obs = scale_obs(env.reset(stream.next_f64()), cfg.obs_scale);
-        loop {
-            let a = tr.act(&obs, None);
-            let out = env.step(Action::from_index(a).expect("action in 0..3"));
-            total += out.reward;
-            if out.terminated {
-                successes += 1;
-            }
-            if out.terminated || out.truncated {
-                break;
-            }
-            obs = scale_obs(out.observation, cfg.obs_scale);
-        }
-    }
-    let n = cfg.eval_episodes.max(1) as f64;
-    EvalResult {
-        episodes: cfg.eval_episodes,
-        mean_return: total / n,
-        success_rate: successes as f64 / n,
-    }
+    robustness::evaluate(
+        &EnvSettings::default(),
+        cfg.goal_reward,
+        cfg.cos,
+        cfg.eval_episodes,
+        cfg.robustness,
+        stream,
+        &mut |obs| tr.act(&scale_obs(obs, cfg.obs_scale), None),
+    )
 }

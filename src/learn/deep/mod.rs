@@ -86,6 +86,8 @@ pub struct DeepConfig {
     pub episodes: Option<u32>,
     /// Greedy evaluation episodes at the end (0: none).
     pub eval_episodes: u32,
+    /// Also evaluate under [`crate::learn::robustness::SUITE`]'s perturbations.
+    pub robustness: bool,
     pub obs_scale: ObsScale,
     /// Reward of the terminating step (Gymnasium -1).
     pub goal_reward: f64,
@@ -151,6 +153,7 @@ impl DeepConfig {
             total_steps: 120_000,
             episodes: None,
             eval_episodes: 100,
+            robustness: false,
             obs_scale: ObsScale::None,
             goal_reward: -1.0,
             window: 10,
@@ -416,6 +419,13 @@ impl DeepConfig {
         )?;
         if let Some(ft) = &self.ft {
             ft.validate()?;
+        }
+        if self.robustness && self.eval_episodes == 0 {
+            return Err(ConfigError::Invalid {
+                name: "robustness",
+                value: "true".into(),
+                reason: "needs --eval-episodes of at least 1".into(),
+            });
         }
         Ok(())
     }
