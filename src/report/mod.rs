@@ -215,6 +215,12 @@ pub fn markdown(
         s,
         "![share of runs that have reached the top](reached_top.png)\n\n![learning curves](curves.png)\n\n![distribution of A](a_distribution.png)\n"
     );
+    if plots::steps_from_returns(study) {
+        let _ = writeln!(
+            s,
+            "![learning curves against environment steps](curves_steps.png)\n\nEnvironment steps are counted from the returns: every step earns -1.\n"
+        );
+    }
     let _ = writeln!(
         s,
         "Also as SVG: [reached_top.svg](reached_top.svg), [curves.svg](curves.svg), [a_distribution.svg](a_distribution.svg). Every run: [runs.csv](runs.csv)."

@@ -114,6 +114,58 @@ pub fn curve_quantiles(r: &VariantRuns, window: u32) -> Vec<(f64, f64, f64, f64)
         .collect()
 }
 
+/// (environment steps, q25, median, q75) of a variant's window means, on 150 points of an axis of
+/// environment steps that every run covers.
+///
+/// Every step of Mountain Car with the goal reward -1 earns -1, so a window's steps are minus its
+/// return: `w * -mean`. The curve is only drawn when that holds ([`steps_from_returns`]).
+pub fn curve_by_steps(r: &VariantRuns, window: u32) -> Vec<(f64, f64, f64, f64)> {
+    let ends: Vec<Vec<f64>> = r
+        .curves
+        .iter()
+        .map(|c| {
+            let mut acc = 0.0;
+            c.iter()
+                .map(|&m| {
+                    acc += -(m as f64) * window as f64;
+                    acc
+                })
+                .collect()
+        })
+        .collect();
+    let x_max = ends
+        .iter()
+        .map(|e| e.last().copied().unwrap_or(0.0))
+        .fold(f64::INFINITY, f64::min);
+    if !x_max.is_finite() || x_max <= 0.0 {
+        return Vec::new();
+    }
+    (1..=150)
+        .map(|k| {
+            let x = x_max * k as f64 / 150.0;
+            let mut col: Vec<f64> = ends
+                .iter()
+                .zip(&r.curves)
+                .map(|(e, c)| {
+                    let j = e.partition_point(|&s| s < x).min(c.len() - 1);
+                    c[j] as f64
+                })
+                .collect();
+            col.sort_by(|a, b| a.total_cmp(b));
+            let q = |p| crate::stats::quantile(&col, p);
+            (x, q(0.25), q(0.5), q(0.75))
+        })
+        .collect()
+}
+
+/// Whether a study's window returns give its environment steps (every plotted variant has the
+/// goal reward -1, so each step earns -1).
+pub fn steps_from_returns(study: &Study) -> bool {
+    plotted(study)
+        .iter()
+        .all(|&i| study.variants[i].cfg.goal_reward() == -1.0)
+}
+
 /// The share of runs whose first success came at or before each episode `1..=m`.
 pub fn reached_top(r: &VariantRuns, m: u32) -> Vec<f64> {
     let mut at = vec![0usize; m as usize + 1];
@@ -266,13 +318,21 @@ fn draw_curves<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     study: &Study,
     results: &[VariantRuns],
+    by_steps: bool,
 ) -> Result<(), Error> {
     root.fill(&WHITE).map_err(plot_err)?;
     let idx = plotted(study);
     let co = coinciding(study, results);
     let curves: Vec<_> = idx
         .iter()
-        .map(|&i| curve_quantiles(&results[i], study.variants[i].cfg.window()))
+        .map(|&i| {
+            let w = study.variants[i].cfg.window();
+            if by_steps {
+                curve_by_steps(&results[i], w)
+            } else {
+                curve_quantiles(&results[i], w)
+            }
+        })
         .collect();
     let x_max = curves
         .iter()
@@ -296,12 +356,22 @@ fn draw_curves<DB: DrawingBackend>(
     )?;
     chart
         .configure_mesh()
-        .x_desc("episode")
+        .x_desc(if by_steps {
+            "environment steps"
+        } else {
+            "episode"
+        })
         .y_desc(format!(
             "mean return of the {}-episode window",
             study.variants[idx[0]].cfg.window()
         ))
-        .x_label_formatter(&|x| format!("{x:.0}"))
+        .x_label_formatter(&|x| {
+            if *x >= 10_000.0 {
+                format!("{:.0}k", x / 1000.0)
+            } else {
+                format!("{x:.0}")
+            }
+        })
         .y_label_formatter(&|y| format!("{y:.0}"))
         .label_style(("sans-serif", 18))
         .axis_desc_style(("sans-serif", 20))
@@ -416,6 +486,7 @@ fn draw_a<DB: DrawingBackend>(
 #[derive(Clone, Copy)]
 enum Figure {
     Curves,
+    CurvesSteps,
     ReachedTop,
     ADistribution,
 }
@@ -427,7 +498,8 @@ fn draw<DB: DrawingBackend>(
     results: &[VariantRuns],
 ) -> Result<(), Error> {
     match f {
-        Figure::Curves => draw_curves(root, study, results),
+        Figure::Curves => draw_curves(root, study, results, false),
+        Figure::CurvesSteps => draw_curves(root, study, results, true),
         Figure::ReachedTop => draw_reached_top(root, study, results),
         Figure::ADistribution => draw_a(root, study, results),
     }
@@ -467,7 +539,18 @@ fn svg(f: Figure, study: &Study, results: &[VariantRuns]) -> Result<Vec<u8>, Err
 /// Every figure as (file name, bytes).
 pub fn all(study: &Study, results: &[VariantRuns]) -> Result<Vec<(String, Vec<u8>)>, Error> {
     register_font();
-    Ok(vec![
+    let mut steps = Vec::new();
+    if steps_from_returns(study) {
+        steps.push((
+            "curves_steps.png".into(),
+            png(Figure::CurvesSteps, study, results)?,
+        ));
+        steps.push((
+            "curves_steps.svg".into(),
+            svg(Figure::CurvesSteps, study, results)?,
+        ));
+    }
+    let mut figures = vec![
         ("curves.png".into(), png(Figure::Curves, study, results)?),
         ("curves.svg".into(), svg(Figure::Curves, study, results)?),
         (
@@ -486,5 +569,7 @@ pub fn all(study: &Study, results: &[VariantRuns]) -> Result<Vec<(String, Vec<u8
             "a_distribution.svg".into(),
             svg(Figure::ADistribution, study, results)?,
         ),
-    ])
+    ];
+    figures.extend(steps);
+    Ok(figures)
 }
