@@ -414,6 +414,19 @@ fn shipped_studies_parse_and_table3_matches() {
             assert!(a.variants[b].name.ends_with("| QL"));
         }
     }
+    // Every shipped study parses and validates.
+    for e in std::fs::read_dir(&root).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            let s =
+                ftql::study::config::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            assert!(!s.variants.is_empty(), "{}", p.display());
+        }
+    }
+    // The deep studies name what they say they run.
+    let f = ftql::study::config::load(&root.join("figure4.toml")).unwrap();
+    let names: Vec<String> = f.variants.iter().map(|v| v.cfg.algo_name()).collect();
+    assert!(names.contains(&"rainbow".to_string()) && names.contains(&"ft-rainbow".to_string()));
 }
 
 /// A bad study file: exit 2, the key named, nothing written.
