@@ -3,6 +3,7 @@
 //! * [`gemm`] — the one hand-written kernel, `C = A · B` in f32 with a fixed summation order;
 //! * [`net`] — an MLP with ReLU and an optional dueling head, forward and backward, PyTorch's
 //!   default initialisation, every parameter in one flat vector;
+//! * [`noisy`] — factorised Gaussian noisy layers over the same layout (Fortunato et al. 2018);
 //! * [`adam`] — Adam with PyTorch's update rule;
 //! * [`loss`] — Huber (`smooth_l1_loss`) and global-norm gradient clipping.
 //!

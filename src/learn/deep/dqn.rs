@@ -1,4 +1,5 @@
-//! The DQN family (Mnih et al. 2015; Double: van Hasselt et al. 2016; Dueling: Wang et al. 2016),
+//! The DQN family (Mnih et al. 2015; Double: van Hasselt et al. 2016; Dueling: Wang et al. 2016;
+//! Rainbow: Hessel et al. 2018),
 //! with the training loop of Stable-Baselines3's `DQN` (`off_policy_algorithm.py`, `dqn.py`),
 //! step for step:
 //!
@@ -13,8 +14,16 @@
 //!    `a* = argmax Q_target(s')` (plain) or `argmax Q_online(s')` (double), Huber loss on
 //!    `Q_online(s, a)`, global-norm clipping, Adam.
 //!
+//! Rainbow's parts change these steps where they are switched on (SPEC-DEEP D5): step 2 stores
+//! the n-step window of each step once it closes ([`NStepQueue`]); step 4 samples by priority and
+//! sets the sampled slots' priorities from their errors ([`super::per`]), and computes C51's
+//! projected target and weighted cross-entropy ([`super::c51`]) instead of the Huber loss; noisy
+//! nets draw fresh noise for each gradient step (online, then target) and for each step where the
+//! network acts. With a finite-time check (`ft-dqn`, `ft-rainbow`), each episode's end runs
+//! Algorithm 2's check on its return and corrects the stored rewards ([`super::finite_time`]).
+//!
 //! Random streams (SPEC-DEEP D8): [`Stream::split`] of the seed into environment, network
-//! initialisation, replay sampling, noise (unused here) and evaluation streams.
+//! initialisation, replay sampling, noise and evaluation streams.
 //!
 //! ```
 //! use ftql::learn::deep::{DeepConfig, dqn};

@@ -1,14 +1,18 @@
 //! The deep learners (SPEC-DEEP): DQN, Double DQN and Dueling DQN with Stable-Baselines3's
-//! semantics, on the network room ([`crate::nn`]).
+//! semantics, Rainbow's parts as switches, and the finite-time deep learners, on the network room
+//! ([`crate::nn`]).
 //!
 //! * [`DeepConfig`] — every hyper-parameter, SB3's names, the rl-baselines3-zoo `MountainCar-v0`
-//!   entry as the default ([`DeepConfig::zoo`]);
-//! * [`replay`] — the circular replay buffer, uniform sampling with replacement;
-//! * Rainbow's parts (SPEC-DEEP D5; one file each, tested on their own, wired into the learner
-//!   next): [`sum_tree`] (prioritized replay), [`nstep`] (n-step returns), [`c51`] (the
-//!   categorical projection and its loss);
-//! * [`dqn`] — the training loop of the family (plain, double and dueling are switches);
-//! * [`eval`] — greedy evaluation of the trained network (SPEC-DEEP D7).
+//!   entry as the default ([`DeepConfig::zoo`]) and the tuned Rainbow ([`DeepConfig::rainbow`]);
+//! * [`replay`] — the circular replay buffer, uniform or prioritized sampling;
+//! * Rainbow's parts (SPEC-DEEP D5; one file each, each checkable against its paper):
+//!   [`per`] and [`sum_tree`] (prioritized replay), [`nstep`] (n-step returns), [`c51`] (the
+//!   categorical projection and its loss); the noisy layers and the dueling head live in the
+//!   network room ([`crate::nn::noisy`], [`crate::nn::net`]);
+//! * [`finite_time`] — Algorithm 2's check on the replay rewards (SPEC-DEEP D6);
+//! * [`dqn`] — the training loop of the family (every part is a switch);
+//! * [`eval`] — greedy evaluation of the trained network (SPEC-DEEP D7), also under SPEC §8's
+//!   perturbations ([`crate::learn::robustness`]).
 //!
 //! ```
 //! use ftql::learn::deep::{DeepConfig, dqn};
