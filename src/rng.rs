@@ -105,6 +105,24 @@ mod tests {
     use super::*;
 
     #[test]
+    fn normal_draws_are_box_muller_and_standard() {
+        let mut a = Stream::new(11);
+        let mut b = Stream::new(11);
+        let (u1, u2) = (b.next_f64(), b.next_f64());
+        let want = (-2.0 * (1.0 - u1).ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
+        assert_eq!(a.normal(), want);
+        let n = 200_000;
+        let xs: Vec<f64> = (0..n).map(|_| a.normal()).collect();
+        let mean = xs.iter().sum::<f64>() / n as f64;
+        let var = xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / n as f64;
+        // Standard errors: 1/sqrt(n) = 0.0022 for the mean, sqrt(2/n) = 0.0032 for the variance.
+        assert!(mean.abs() < 0.01, "{mean}");
+        assert!((var - 1.0).abs() < 0.015, "{var}");
+        let beyond2 = xs.iter().filter(|x| x.abs() > 2.0).count() as f64 / n as f64;
+        assert!((beyond2 - 0.0455).abs() < 0.003, "{beyond2}");
+    }
+
+    #[test]
     fn conversions_cover_their_ranges() {
         assert_eq!(u64_to_unit(0), 0.0);
         let top = u64_to_unit(u64::MAX);

@@ -424,9 +424,21 @@ fn shipped_studies_parse_and_table3_matches() {
         }
     }
     // The deep studies name what they say they run.
-    let f = ftql::study::config::load(&root.join("figure4.toml")).unwrap();
-    let names: Vec<String> = f.variants.iter().map(|v| v.cfg.algo_name()).collect();
-    assert!(names.contains(&"rainbow".to_string()) && names.contains(&"ft-rainbow".to_string()));
+    let names = |f: &str| -> Vec<String> {
+        let s = ftql::study::config::load(&root.join(f)).unwrap();
+        s.variants.iter().map(|v| v.cfg.algo_name()).collect()
+    };
+    let five = "dqn+double+dueling+per+n3+c51".to_string();
+    let t2 = names("table2.toml");
+    assert!(
+        t2.contains(&"rainbow".to_string()) && t2.contains(&five),
+        "{t2:?}"
+    );
+    assert!(
+        t2.contains(&format!("ft-{five}")) && t2.contains(&"ft-dqn".to_string()),
+        "{t2:?}"
+    );
+    assert!(names("figure4.toml").contains(&format!("ft-{five}")));
 }
 
 /// A bad study file: exit 2, the key named, nothing written.
