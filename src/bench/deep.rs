@@ -184,7 +184,7 @@ pub fn run(sizes: DeepSizes, reps: usize, threads_all: usize) -> Result<DeepRepo
         };
         steps.push(sizes.train_steps as f64 / secs);
         // SAFETY: as above.
-        let secs = unsafe {
+        let rsecs = unsafe {
             no_denormals::no_denormals(|| {
                 let t = Instant::now();
                 for _ in 0..sizes.train_steps {
@@ -195,7 +195,7 @@ pub fn run(sizes: DeepSizes, reps: usize, threads_all: usize) -> Result<DeepRepo
                 t.elapsed().as_secs_f64()
             })
         };
-        rsteps.push(sizes.train_steps as f64 / secs);
+        rsteps.push(sizes.train_steps as f64 / rsecs);
         let t = Instant::now();
         for _ in 0..sizes.train_steps * 4 {
             crate::nn::gemm::gemm(

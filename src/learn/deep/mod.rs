@@ -178,8 +178,11 @@ impl DeepConfig {
         }
     }
 
-    /// Rainbow (Hessel et al. 2018): all six parts on, with the settings the tuning study chose
-    /// for MountainCar-v0 with its 200-step limit (`results/rainbow-tuning/`).
+    /// Rainbow (Hessel et al. 2018): all six parts on, each at its paper's defaults, on the zoo's
+    /// DQN settings (the one public configuration known to learn MountainCar-v0 with its 200-step
+    /// limit). The tuning study (`results/rainbow-tuning/`) found no six-part setting that learns
+    /// this task: with noisy nets no run ever reached the top, so none beat this starting point.
+    /// Without them (`noisy: false`) every run learned, as fast as the zoo's DQN.
     pub fn rainbow() -> Self {
         DeepConfig {
             double: true,
