@@ -1,0 +1,89 @@
+#!/usr/bin/env python3
+"""The paper's Table 2 beside our numbers (results/table2/README.md), from a study's runs.csv.
+
+    python3 scripts/table2.py results/table2 > results/table2/table.md
+
+Per row: the paper's words, then the median and a distribution-free 95% interval of the median
+(order statistics: for n runs, the ranks k and n + 1 - k with the largest k whose binomial
+coverage is at least 95%; "never" counts as later than any run) for the first successful episode,
+the environment steps and the wall time to it (per learner: a tabular batch group's clock divided
+by its lanes); then the median greedy success rate, plain and under each perturbation, with its
+interval. Standard library only.
+"""
+import csv
+import math
+import pathlib
+import sys
+
+PAPER = {
+    "QL": ("Slow (especially in large state-action spaces)",
+           "Moderate (sensitive to learning rate, exploration strategy, and reward scaling)"),
+    "FTQL paper k=10": ("Faster than QL (finite-time constraints)",
+                        "Highest (dynamic hyperparameter tuning, noise resilience)"),
+    "DQN": ("Faster (neural network approximates Q-values)",
+            "Moderate-High (stabilized by experience replay and target networks)"),
+    "Double DQN": ("Faster (reduces than DQN overestimation bias)",
+                   "High (mitigates DQN's overestimation issues)"),
+    "Dueling DQN": ("Fast (separates state value and advantage functions)",
+                    "High (robust to state-value changes)"),
+    "Rainbow": ("Fastest among DQN", "Highest (most robust DQN variant)"),
+}
+INF = float("inf")
+
+
+def ci_ranks(n):
+    """Largest k with P(B(n, 1/2) < k) * 2 <= 0.05: the interval is (x_(k), x_(n+1-k))."""
+    best = None
+    for k in range(1, n // 2 + 1):
+        tail = sum(math.comb(n, i) for i in range(k)) / 2 ** n
+        if 2 * tail <= 0.05:
+            best = k
+    return best
+
+
+def median_ci(xs):
+    xs = sorted(xs)
+    n = len(xs)
+    if n == 0:
+        return None
+    med = xs[n // 2] if n % 2 else (xs[n // 2 - 1] + xs[n // 2]) / 2
+    k = ci_ranks(n)
+    lo, hi = (xs[k - 1], xs[n - k]) if k else (-INF, INF)
+    return med, lo, hi
+
+
+def fmt(t, scale=1.0, dec=0, unit=""):
+    if t is None:
+        return "–"
+    f = lambda x: "never" if x == INF else ("?" if x == -INF else f"{x * scale:,.{dec}f}{unit}")
+    return f"{f(t[0])} [{f(t[1])}–{f(t[2])}]"
+
+
+def main():
+    d = pathlib.Path(sys.argv[1])
+    rows = list(csv.DictReader(open(d / "runs.csv")))
+    names = list(dict.fromkeys(r["variant"] for r in rows))
+    num = lambda r, k: INF if r.get(k, "") == "" else float(r[k])
+    print("| row | the paper: convergence speed | our first success: episode | env steps | wall s per learner | never | the paper: robustness | greedy success: plain | action noise 0.1 | velocity noise 0.001 | force 0.0008 | gravity 0.0028 |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for name in names:
+        rs = [r for r in rows if r["variant"] == name]
+        words = PAPER.get(name, ("–", "–"))
+        ep = median_ci([num(r, "first_success_episode") for r in rs])
+        st = median_ci([num(r, "steps_to_first_success") for r in rs])
+        wall = median_ci([num(r, "wall_ns_to_first_success") / float(r.get("group_lanes") or 1) for r in rs])
+        never = sum(1 for r in rs if r["first_success_episode"] == "")
+        ev = lambda k: median_ci([float(r[k]) for r in rs if r.get(k, "") != ""])
+        cols = [fmt(ev(k), 100, 0, "%")
+                for k in ["eval_success_rate", "eval_success_action_noise", "eval_success_velocity_noise",
+                          "eval_success_force", "eval_success_gravity"]]
+        print(f"| {name} | {words[0]} | {fmt(ep)} | {fmt(st)} | {fmt(wall, 1e-9, 2)} | {never}/{len(rs)} | {words[1]} | " + " | ".join(cols) + " |")
+    n = len([r for r in rows if r["variant"] == names[0]])
+    k = ci_ranks(n)
+    ranks = f"ranks {k} and {n + 1 - k} of {n}" if k else f"none exists for {n} runs: '?'"
+    print(f"\nMedians over {n} seeds; brackets: the 95% interval of the median from order statistics "
+          f"({ranks}). 'never' sorts after every success.")
+
+
+if __name__ == "__main__":
+    main()
