@@ -77,7 +77,7 @@ def main():
         cols = [fmt(ev(k), 100, 0, "%")
                 for k in ["eval_success_rate", "eval_success_action_noise", "eval_success_velocity_noise",
                           "eval_success_force", "eval_success_gravity"]]
-        print(f"| {name} | {words[0]} | {fmt(ep)} | {fmt(st)} | {fmt(wall, 1e-9, 2)} | {never}/{len(rs)} | {words[1]} | " + " | ".join(cols) + " |")
+        print(f"| {name} | {words[0]} | {fmt(ep)} | {fmt(st)} | {fmt(wall, 1e-9, 3)} | {never}/{len(rs)} | {words[1]} | " + " | ".join(cols) + " |")
     n = len([r for r in rows if r["variant"] == names[0]])
     k = ci_ranks(n)
     ranks = f"ranks {k} and {n + 1 - k} of {n}" if k else f"none exists for {n} runs: '?'"
