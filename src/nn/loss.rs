@@ -1,6 +1,7 @@
 //! Losses and gradient clipping, as PyTorch computes them.
 //!
-//! * [`huber`]: `smooth_l1_loss(x, y, beta = 1)` averaged over the batch, with its gradient;
+//! * [`huber`]: `smooth_l1_loss(x, y, beta = 1)` averaged over the batch, with its gradient
+//!   ([`huber_weighted`] with per-sample weights);
 //! * [`clip_grad_norm`]: `clip_grad_norm_` by the global L2 norm of every gradient.
 //!
 //! ```
@@ -12,19 +13,28 @@
 
 /// Mean Huber loss of predictions `x` against targets `y`, and `d loss / d x`.
 pub fn huber(x: &[f32], y: &[f32]) -> (f32, Vec<f32>) {
+    huber_weighted(x, y, None)
+}
+
+/// [`huber`] with per-sample weights `w` (prioritized replay's importance weights):
+/// `(w * smooth_l1_loss(x, y, reduction="none")).mean()` and its gradient. Without weights every
+/// factor is 1, which changes no bit of [`huber`]'s result.
+pub fn huber_weighted(x: &[f32], y: &[f32], w: Option<&[f32]>) -> (f32, Vec<f32>) {
     let n = x.len() as f32;
     let mut loss = 0.0f32;
     let grad = x
         .iter()
         .zip(y)
-        .map(|(&a, &b)| {
+        .enumerate()
+        .map(|(k, (&a, &b))| {
+            let w = w.map_or(1.0, |w| w[k]);
             let d = a - b;
             if d.abs() < 1.0 {
-                loss += 0.5 * d * d;
-                d / n
+                loss += w * (0.5 * d * d);
+                w * d / n
             } else {
-                loss += d.abs() - 0.5;
-                d.signum() / n
+                loss += w * (d.abs() - 0.5);
+                w * d.signum() / n
             }
         })
         .collect();

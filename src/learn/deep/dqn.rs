@@ -42,7 +42,7 @@ use crate::engine::EpisodeRecord;
 use crate::env::{Action, MountainCar};
 use crate::learn::ftql::FtState;
 use crate::metrics::{WindowMetrics, is_success};
-use crate::nn::loss::{clip_grad_norm, huber};
+use crate::nn::loss::{clip_grad_norm, huber_weighted};
 use crate::nn::net::backward_with;
 use crate::nn::noisy::{Noise, NoisyNet};
 use crate::nn::{Adam, Net, NetSpec, Workspace, forward_with};
@@ -139,6 +139,12 @@ pub struct Trainer {
     on_pmf: Vec<f32>,
     projected: Vec<f32>,
     q: Vec<f32>,
+}
+
+/// The weights a pass runs on: this step's noisy draw `eff`, or the plain layout's part of the
+/// parameter vector `full` (the means, which are the whole network without noise).
+fn weights_in_use<'a>(noisy: bool, eff: &'a [f32], full: &'a [f32], n_plain: usize) -> &'a [f32] {
+    if noisy { eff } else { &full[..n_plain] }
 }
 
 /// Softmax of each action's logits (C51), in place into `pmf`; PyTorch's max-subtracted form.
@@ -334,16 +340,8 @@ impl Trainer {
     fn scalar_loss(&mut self, b: &Batch, noisy: bool) -> f32 {
         let spec = &self.spec;
         let (n, na) = (b.size, spec.outputs);
-        let online: &[f32] = if noisy {
-            &self.eff
-        } else {
-            &self.params[..spec.n_params]
-        };
-        let target: &[f32] = if noisy {
-            &self.eff_target
-        } else {
-            &self.target[..spec.n_params]
-        };
+        let online = weights_in_use(noisy, &self.eff, &self.params, spec.n_params);
+        let target = weights_in_use(noisy, &self.eff_target, &self.target, spec.n_params);
         let q_next = forward_with(spec, target, &b.next_obs, n, &mut self.ws_target);
         if self.double {
             let q_on = forward_with(spec, online, &b.next_obs, n, &mut self.ws);
@@ -367,11 +365,8 @@ impl Trainer {
         for ((e, &y), &c) in self.errors.iter_mut().zip(&self.y[..n]).zip(&chosen) {
             *e = (y - c).abs();
         }
-        let (loss, dl) = if b.weighted {
-            weighted_huber(&chosen, &self.y[..n], &b.weights[..n])
-        } else {
-            huber(&chosen, &self.y[..n])
-        };
+        let weights = b.weighted.then(|| &b.weights[..n]);
+        let (loss, dl) = huber_weighted(&chosen, &self.y[..n], weights);
         self.d_out[..n * na].fill(0.0);
         for (k, &d) in dl.iter().enumerate() {
             self.d_out[k * na + b.actions[k]] = d;
@@ -385,16 +380,8 @@ impl Trainer {
     fn c51_loss(&mut self, b: &Batch, noisy: bool, (sup, z): &(Support, Vec<f32>)) -> f32 {
         let spec = &self.spec;
         let (n, no, na, nz) = (b.size, spec.outputs, spec.actions, spec.atoms);
-        let online: &[f32] = if noisy {
-            &self.eff
-        } else {
-            &self.params[..spec.n_params]
-        };
-        let target: &[f32] = if noisy {
-            &self.eff_target
-        } else {
-            &self.target[..spec.n_params]
-        };
+        let online = weights_in_use(noisy, &self.eff, &self.params, spec.n_params);
+        let target = weights_in_use(noisy, &self.eff_target, &self.target, spec.n_params);
         let logits_next = forward_with(spec, target, &b.next_obs, n, &mut self.ws_target);
         softmax_rows(logits_next, nz, &mut self.pmf[..n * no]);
         if self.double {
@@ -440,29 +427,6 @@ impl Trainer {
         }
         loss / n as f32
     }
-}
-
-/// The importance-weighted mean Huber loss `mean(w_i huber(x_i - y_i))` and its gradient
-/// (`(weights * smooth_l1_loss(x, y, reduction="none")).mean()`).
-fn weighted_huber(x: &[f32], y: &[f32], w: &[f32]) -> (f32, Vec<f32>) {
-    let n = x.len() as f32;
-    let mut loss = 0.0f32;
-    let grad = x
-        .iter()
-        .zip(y)
-        .zip(w)
-        .map(|((&a, &b), &w)| {
-            let d = a - b;
-            if d.abs() < 1.0 {
-                loss += w * (0.5 * d * d);
-                w * d / n
-            } else {
-                loss += w * (d.abs() - 0.5);
-                w * d.signum() / n
-            }
-        })
-        .collect();
-    (loss / n, grad)
 }
 
 /// The network shape a config trains: input 2, the hidden widths, 3 actions (each with `atoms`
