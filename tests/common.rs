@@ -90,3 +90,21 @@ pub fn runs_without_wall(dir: &std::path::Path) -> Vec<String> {
         })
         .collect()
 }
+
+/// Each `ftql run --out OUT FLAGS...` of `cases` exits 2, names the flag given beside it, says what
+/// is allowed (one of `allowed` in its message) and leaves no `out` file.
+pub fn assert_run_refused(out: &std::path::Path, cases: &[(&[&str], &str)], allowed: &[&str]) {
+    for (flags, name) in cases {
+        let mut args = vec!["run", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(flags);
+        let o = ftql(&args);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{flags:?}: {e}");
+        assert!(e.contains(name), "{flags:?} should name {name}: {e}");
+        assert!(
+            allowed.iter().any(|w| e.contains(w)),
+            "{flags:?} should say what is allowed: {e}"
+        );
+        assert!(!out.exists(), "{flags:?} left a file");
+    }
+}

@@ -250,7 +250,6 @@ fn cli_runs_deep_learners_with_episode_and_seed_csvs() {
 /// Every bad value is refused with exit code 2, the flag named with what is allowed, no file.
 #[test]
 fn cli_refuses_bad_deep_flags_by_name() {
-    use crate::common::{ftql, stderr};
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("x.csv");
     let cases: &[(&[&str], &str)] = &[
@@ -304,21 +303,11 @@ fn cli_refuses_bad_deep_flags_by_name() {
         (&["--algo", "ftql", "--net", "64"], "--net"),
         (&["--algo", "deep-q"], "--algo"),
     ];
-    for (flags, name) in cases {
-        let mut args = vec!["run", "--out", out.to_str().unwrap()];
-        args.extend_from_slice(flags);
-        let o = ftql(&args);
-        let e = stderr(&o);
-        assert_eq!(o.status.code(), Some(2), "{flags:?}: {e}");
-        assert!(e.contains(name), "{flags:?} should name {name}: {e}");
-        assert!(
-            ["allowed", "possible values", "applies only", "is not in"]
-                .iter()
-                .any(|w| e.contains(w)),
-            "{flags:?} should say what is allowed: {e}"
-        );
-        assert!(!out.exists(), "{flags:?} left a file");
-    }
+    crate::common::assert_run_refused(
+        &out,
+        cases,
+        &["allowed", "possible values", "applies only", "is not in"],
+    );
 }
 
 /// A study file with a tabular and a deep variant: one report with both, the deep variant's

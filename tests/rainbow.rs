@@ -426,7 +426,6 @@ fn the_default_support_covers_the_returns() {
 /// what is allowed, and write no file.
 #[test]
 fn cli_refuses_bad_rainbow_flags_by_name() {
-    use crate::common::{ftql, stderr};
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("x.csv");
     let cases: &[(&[&str], &str)] = &[
@@ -461,28 +460,18 @@ fn cli_refuses_bad_rainbow_flags_by_name() {
         (&["--algo", "ftql", "--n-step", "3"], "--n-step"),
         (&["--algo", "ql", "--c51"], "--c51"),
     ];
-    for (flags, name) in cases {
-        let mut args = vec!["run", "--out", out.to_str().unwrap()];
-        args.extend_from_slice(flags);
-        let o = ftql(&args);
-        let e = stderr(&o);
-        assert_eq!(o.status.code(), Some(2), "{flags:?}: {e}");
-        assert!(e.contains(name), "{flags:?} should name {name}: {e}");
-        assert!(
-            [
-                "allowed",
-                "possible values",
-                "applies only",
-                "is not in",
-                "needs",
-                "invalid value"
-            ]
-            .iter()
-            .any(|w| e.contains(w)),
-            "{flags:?} should say what is allowed: {e}"
-        );
-        assert!(!out.exists(), "{flags:?} left a file");
-    }
+    crate::common::assert_run_refused(
+        &out,
+        cases,
+        &[
+            "allowed",
+            "possible values",
+            "applies only",
+            "is not in",
+            "needs",
+            "invalid value",
+        ],
+    );
     // The same keys in a study file.
     for (line, key) in [
         ("per_alpha = 2.0", "per_alpha"),
