@@ -405,6 +405,43 @@ fn finite_time_corrections_rewrite_the_replay_as_if_from_the_start() {
     }
 }
 
+/// Who explores (SPEC-DEEP D4, and the tuned preset): the `rainbow` preset's noise alone
+/// (epsilon 0); `rainbow --noisy=false` gets the zoo's epsilon back, since nothing else would
+/// explore; noisy nets on a DQN turn epsilon off; an epsilon that is set always wins.
+#[test]
+fn epsilon_is_off_exactly_when_the_noise_explores() {
+    use ftql::learn::options::{Algo, Learner, Options};
+    let eps = |algo: Algo, noisy: Option<bool>, initial: Option<f64>| {
+        let o = Options {
+            algo: Some(algo),
+            noisy,
+            initial_eps: initial,
+            ..Options::default()
+        };
+        match o.to_learner().unwrap() {
+            Learner::Deep(c) => (c.initial_eps, c.final_eps, c.noisy),
+            Learner::Tabular(_) => unreachable!(),
+        }
+    };
+    let zoo = DeepConfig::zoo();
+    assert_eq!(eps(Algo::Rainbow, None, None), (0.0, 0.0, true));
+    assert_eq!(eps(Algo::FtRainbow, None, None), (0.0, 0.0, true));
+    let rainbow_off = eps(Algo::Rainbow, Some(false), None);
+    assert_eq!(rainbow_off, (zoo.initial_eps, zoo.final_eps, false));
+    assert_eq!(rainbow_off.1, 0.07);
+    assert_eq!(eps(Algo::Dqn, Some(true), None), (0.0, 0.0, true));
+    assert_eq!(eps(Algo::Dqn, None, None), (1.0, 0.07, false));
+    assert_eq!(eps(Algo::Rainbow, None, Some(0.5)), (0.5, 0.0, true));
+    assert_eq!(eps(Algo::Dqn, Some(true), Some(0.5)), (0.5, 0.07, true));
+    // The preset's tuned training schedule (results/rainbow-tuning/), the rest the zoo's.
+    let r = DeepConfig::rainbow();
+    assert_eq!((r.train_freq, r.gradient_steps, r.lr), (4, 1, 1e-3));
+    assert_eq!(
+        (r.batch_size, r.buffer_size, r.net.clone()),
+        (128, 10_000, vec![256, 256])
+    );
+}
+
 /// C51's support follows gamma and the goal reward when not set (SPEC-DEEP D5: it must cover
 /// Mountain Car's returns).
 #[test]

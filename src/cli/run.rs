@@ -88,7 +88,7 @@ pub struct LearnerArgs {
     /// [deep] Hidden layer widths, comma-separated (1 to 8 layers, each 1..=4096). Zoo: 256,256.
     #[arg(long, value_parser = net_arg, help_heading = DEEP)]
     pub net: Option<Hidden>,
-    /// [deep] Adam learning rate, 0 < lr <= 1. Zoo: 0.004.
+    /// [deep] Adam learning rate, 0 < lr <= 1. Zoo: 0.004; rainbow: 0.001.
     #[arg(long, help_heading = DEEP)]
     pub lr: Option<f64>,
     /// [deep] Adam epsilon, 0 < eps <= 1. Default 1e-8 (PyTorch's; SB3's DQN passes none).
@@ -103,10 +103,10 @@ pub struct LearnerArgs {
     /// [deep] Environment steps of random actions before training (0..=total-steps). Zoo: 1000.
     #[arg(long, help_heading = DEEP)]
     pub learning_starts: Option<u64>,
-    /// [deep] Train every N environment steps (1..=1000000). Zoo: 16.
+    /// [deep] Train every N environment steps (1..=1000000). Zoo: 16; rainbow: 4.
     #[arg(long, help_heading = DEEP)]
     pub train_freq: Option<u64>,
-    /// [deep] Gradient steps per training (0..=10000). Zoo: 8.
+    /// [deep] Gradient steps per training (0..=10000). Zoo: 8; rainbow: 1.
     #[arg(long, help_heading = DEEP)]
     pub gradient_steps: Option<u32>,
     /// [deep] Hard target-network copy every N environment steps (1 or more). Zoo: 600.
@@ -115,10 +115,10 @@ pub struct LearnerArgs {
     /// [deep] Share of --total-steps over which epsilon falls linearly (0 < f <= 1). Zoo: 0.2.
     #[arg(long, help_heading = DEEP)]
     pub exploration_fraction: Option<f64>,
-    /// [deep] Epsilon at the start, 0..=1. Default 1.
+    /// [deep] Epsilon at the start, 0..=1. Default 1; 0 with noisy nets (rainbow).
     #[arg(long, help_heading = DEEP)]
     pub initial_eps: Option<f64>,
-    /// [deep] Epsilon after the decay, 0..=1. Zoo: 0.07.
+    /// [deep] Epsilon after the decay, 0..=1. Zoo: 0.07; 0 with noisy nets (rainbow).
     #[arg(long, help_heading = DEEP)]
     pub final_eps: Option<f64>,
     /// [deep] Gradient clipping by global norm, > 0. Default 10.
@@ -173,7 +173,8 @@ pub struct LearnerArgs {
     /// [deep] Highest atom. Default 0 (the goal reward, if positive).
     #[arg(long, allow_negative_numbers = true, help_heading = RAINBOW)]
     pub v_max: Option<f64>,
-    /// [deep] Noisy nets (factorised Gaussian); epsilon is then 0 unless set. On for rainbow.
+    /// [deep] Noisy nets (factorised Gaussian); epsilon is then 0 unless set. On for rainbow; rainbow
+    /// --noisy=false explores with the zoo's epsilon instead.
     #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL", help_heading = RAINBOW)]
     pub noisy: Option<bool>,
     /// [deep] Initial noise scale sigma0 of noisy layers (sigma = sigma0/sqrt(fan_in)), 0 < s <= 10.

@@ -507,10 +507,16 @@ impl Options {
             }
         };
         let noisy = self.noisy.unwrap_or(z.noisy);
-        // With noisy nets epsilon is 0 unless set (SPEC-DEEP D4), whatever the base preset says.
-        let (initial_eps, final_eps) = match (noisy && !z.noisy, self.initial_eps, self.final_eps) {
-            (true, None, None) => (0.0, 0.0),
-            (_, i, f) => (i.unwrap_or(z.initial_eps), f.unwrap_or(z.final_eps)),
+        // With noisy nets epsilon is 0 unless set (SPEC-DEEP D4), whatever the base preset says;
+        // noisy nets switched off a noisy preset (`rainbow --noisy=false`) bring back the zoo's
+        // epsilon schedule, since nothing else would explore.
+        let (initial_eps, final_eps) = match (noisy, z.noisy, self.initial_eps, self.final_eps) {
+            (true, false, None, None) => (0.0, 0.0),
+            (false, true, None, None) => {
+                let zoo = DeepConfig::zoo();
+                (zoo.initial_eps, zoo.final_eps)
+            }
+            (_, _, i, f) => (i.unwrap_or(z.initial_eps), f.unwrap_or(z.final_eps)),
         };
         let gamma = self.gamma.unwrap_or(z.gamma);
         let goal_reward = self.goal_reward.unwrap_or(z.goal_reward);

@@ -180,9 +180,15 @@ impl DeepConfig {
 
     /// Rainbow (Hessel et al. 2018): all six parts on, each at its paper's defaults, on the zoo's
     /// DQN settings (the one public configuration known to learn MountainCar-v0 with its 200-step
-    /// limit). The tuning study (`results/rainbow-tuning/`) found no six-part setting that learns
-    /// this task: with noisy nets no run ever reached the top, so none beat this starting point.
-    /// Without them (`noisy: false`) every run learned, as fast as the zoo's DQN.
+    /// limit) with three changes, tuned in the open (`results/rainbow-tuning/`):
+    /// - Rainbow's replay period, one gradient step every 4 environment steps (the zoo takes 8
+    ///   every 16), at `lr` 1e-3 (the zoo's 4e-3): with the zoo's schedule, or one step every 2,
+    ///   no run with noisy nets ever reached the top;
+    /// - epsilon 0: the noise alone explores, as in Rainbow (and SPEC-DEEP D4's rule for noisy
+    ///   nets).
+    ///
+    /// Over 10 fresh seeds it first succeeded at episode 54 (median), against the zoo DQN's 132.5
+    /// on the same seeds, with 100% median greedy success.
     pub fn rainbow() -> Self {
         DeepConfig {
             double: true,
@@ -191,6 +197,11 @@ impl DeepConfig {
             n_step: 3,
             c51: true,
             noisy: true,
+            train_freq: 4,
+            gradient_steps: 1,
+            lr: 1e-3,
+            initial_eps: 0.0,
+            final_eps: 0.0,
             ..Self::zoo()
         }
     }
