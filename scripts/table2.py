@@ -8,7 +8,11 @@ Per row: the paper's words, then the median and a distribution-free 95% interval
 coverage is at least 95%; "never" counts as later than any run) for the first successful episode,
 the environment steps and the wall time to it (per learner: a tabular batch group's clock divided
 by its lanes); then the median greedy success rate, plain and under each perturbation, with its
-interval. Standard library only.
+interval. Then the comparisons between deep learners (PAIRS): for first success (sooner is better,
+"never" worst), plain greedy success and greedy success under force 0.0008 (higher is better), the
+probability that a run of the first beats a run of the second (ties half) and a two-sided
+Mann-Whitney p value (normal approximation with the tie correction), uncorrected and with Holm's
+correction over every test printed. Standard library only.
 """
 import csv
 import math
@@ -29,6 +33,56 @@ PAPER = {
     "Rainbow": ("Fastest among DQN", "Highest (most robust DQN variant)"),
 }
 INF = float("inf")
+
+# (first, second): does the first differ from the second?
+PAIRS = [
+    ("FT-DQN k=10", "DQN"),
+    ("FT-Rainbow k=10", "Rainbow"),
+    ("Rainbow", "DQN"),
+    ("Rainbow", "Rainbow without noisy nets"),
+    ("Dueling DQN", "DQN"),
+    ("Double DQN", "DQN"),
+]
+# (column, label, whether lower is better)
+TESTS = [
+    ("first_success_episode", "first success", True),
+    ("eval_success_rate", "plain greedy success", False),
+    ("eval_success_force", "force 0.0008", False),
+]
+
+
+def mann_whitney(xs, ys, lower_better):
+    """P(a run of xs beats a run of ys), ties half, and the two-sided normal-approximation p."""
+    n1, n2 = len(xs), len(ys)
+    if lower_better:
+        xs, ys = [-x for x in xs], [-y for y in ys]
+    u = sum((x > y) + 0.5 * (x == y) for x in xs for y in ys)
+    pooled = sorted(xs + ys)
+    n = n1 + n2
+    ties = 0
+    i = 0
+    while i < n:
+        j = i
+        while j < n and pooled[j] == pooled[i]:
+            j += 1
+        t = j - i
+        ties += t ** 3 - t
+        i = j
+    var = n1 * n2 / 12 * ((n + 1) - ties / (n * (n - 1)))
+    if var <= 0:
+        return u / (n1 * n2), 1.0
+    z = (u - n1 * n2 / 2) / math.sqrt(var)
+    return u / (n1 * n2), math.erfc(abs(z) / math.sqrt(2))
+
+
+def holm(ps):
+    """Holm's step-down adjusted p values, in the order given."""
+    order = sorted(range(len(ps)), key=lambda i: ps[i])
+    adj, running = [0.0] * len(ps), 0.0
+    for rank, i in enumerate(order):
+        running = max(running, min(1.0, (len(ps) - rank) * ps[i]))
+        adj[i] = running
+    return adj
 
 
 def ci_ranks(n):
@@ -83,6 +137,30 @@ def main():
     ranks = f"ranks {k} and {n + 1 - k} of {n}" if k else f"none exists for {n} runs: '?'"
     print(f"\nMedians over {n} seeds; brackets: the 95% interval of the median from order statistics "
           f"({ranks}). 'never' sorts after every success.")
+    comparisons(rows, names, num)
+
+
+def comparisons(rows, names, num):
+    pairs = [(a, b) for a, b in PAIRS if a in names and b in names]
+    if not pairs:
+        return
+    cells = []
+    for a, b in pairs:
+        for col, _, lower in TESTS:
+            xs = [num(r, col) for r in rows if r["variant"] == a]
+            ys = [num(r, col) for r in rows if r["variant"] == b]
+            cells.append(mann_whitney(xs, ys, lower))
+    adj = holm([p for _, p in cells])
+    print(f"\n## Comparisons between deep learners ({len(cells)} tests)\n")
+    print("| pair | " + " | ".join(f"{label}: P(better), p, Holm p" for _, label, _ in TESTS) + " |")
+    print("|---|" + "---|" * len(TESTS))
+    for i, (a, b) in enumerate(pairs):
+        row = cells[i * len(TESTS):(i + 1) * len(TESTS)]
+        h = adj[i * len(TESTS):(i + 1) * len(TESTS)]
+        print(f"| {a} vs {b} | " + " | ".join(f"{pb:.2f}, {p:.3g}, {hp:.3g}" for (pb, p), hp in zip(row, h)) + " |")
+    print("\nP(better): the probability that a run of the first learner beats a run of the second "
+          "(sooner, or higher success; ties count half). p: two-sided Mann-Whitney, normal "
+          "approximation with the tie correction; Holm p: corrected over every test in this table.")
 
 
 if __name__ == "__main__":

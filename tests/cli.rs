@@ -435,10 +435,23 @@ fn shipped_studies_parse_and_table3_matches() {
         "{t2:?}"
     );
     assert!(
-        t2.contains(&format!("ft-{five}")) && t2.contains(&"ft-dqn".to_string()),
+        t2.contains(&"ft-rainbow".to_string()) && t2.contains(&"ft-dqn".to_string()),
         "{t2:?}"
     );
-    assert!(names("figure4.toml").contains(&format!("ft-{five}")));
+    let f4 = names("figure4.toml");
+    assert!(
+        f4.contains(&"rainbow".to_string()) && f4.contains(&"ft-rainbow".to_string()),
+        "{f4:?}"
+    );
+    let ftc = names("table2-ft-corrections.toml");
+    assert_eq!(ftc, ["ft-dqn", "ft-rainbow"]);
+    // Stage 5 of the tuning study is the preset itself, beside the zoo's DQN.
+    let s5 = ftql::study::config::load(&root.join("rainbow-tuning-5.toml")).unwrap();
+    let preset = ftql::learn::deep::DeepConfig::rainbow();
+    assert!(s5.variants.iter().any(|v| match &v.cfg {
+        ftql::learn::options::Learner::Deep(c) => c == &preset,
+        _ => false,
+    }));
 }
 
 /// A bad study file: exit 2, the key named, nothing written.

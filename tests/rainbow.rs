@@ -304,6 +304,12 @@ fn every_switch_is_deterministic_alone_batched_and_at_any_thread_count() {
                 "{name}: R_ref recorded"
             );
         }
+        // The summary row (runs.csv, `ftql run --seeds`) counts the episodes that fired.
+        let fired = alone.episodes.iter().filter(|e| e.ft_fired).count() as u32;
+        let row = ftql::engine::deep::DeepSummary::from_output(&alone);
+        assert_eq!(row.ft_corrections, fired, "{name}");
+        assert_eq!(row.run_summary().ft_corrections, fired, "{name}");
+        assert_eq!(fired > 0, cfg.ft.is_some(), "{name}");
     }
 }
 

@@ -206,6 +206,12 @@ fn summary(cfg: &DeepConfig, rows: &[DeepSummary], wall: f64, many: bool) -> Str
             "  training episodes                 {}\n",
             r.episodes
         ));
+        if cfg.ft.is_some() {
+            s.push_str(&format!(
+                "  finite-time corrections           {} of {} episodes\n",
+                r.ft_corrections, r.episodes
+            ));
+        }
         match (r.eval_mean_return, r.eval_success_rate) {
             (Some(m), Some(sr)) => s.push_str(&format!(
                 "  greedy evaluation ({} episodes)  mean return {m:.2}, success rate {:.1}%\n",

@@ -35,6 +35,9 @@ pub struct DeepSummary {
     pub steps_to_first_success: Option<u64>,
     pub wall_ns_to_first_success: Option<u64>,
     pub total_steps: u64,
+    /// Episodes whose end fired Algorithm 2's correction (ft-dqn, ft-rainbow; 0 otherwise).
+    #[serde(default)]
+    pub ft_corrections: u32,
     pub episodes: u32,
     pub gradient_steps: u64,
     pub wall_ns: u64,
@@ -63,7 +66,7 @@ impl DeepSummary {
             steps_to_first_success: self.steps_to_first_success,
             wall_ns_to_first_success: self.wall_ns_to_first_success,
             total_steps: self.total_steps,
-            ft_corrections: 0,
+            ft_corrections: self.ft_corrections,
             change_at: None,
             re_success: None,
             after_change: None,
@@ -82,6 +85,7 @@ impl DeepSummary {
             steps_to_first_success: o.steps_to_first_success,
             wall_ns_to_first_success: o.wall_ns_to_first_success,
             total_steps: o.total_steps,
+            ft_corrections: o.episodes.iter().filter(|e| e.ft_fired).count() as u32,
             episodes: o.episodes.len() as u32,
             gradient_steps: o.gradient_steps,
             wall_ns: o.wall_ns,
