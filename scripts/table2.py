@@ -15,6 +15,7 @@ Mann-Whitney p value (normal approximation with the tie correction), uncorrected
 correction over every test printed. Standard library only.
 """
 import csv
+import itertools
 import math
 import pathlib
 import sys
@@ -57,17 +58,8 @@ def mann_whitney(xs, ys, lower_better):
     if lower_better:
         xs, ys = [-x for x in xs], [-y for y in ys]
     u = sum((x > y) + 0.5 * (x == y) for x in xs for y in ys)
-    pooled = sorted(xs + ys)
     n = n1 + n2
-    ties = 0
-    i = 0
-    while i < n:
-        j = i
-        while j < n and pooled[j] == pooled[i]:
-            j += 1
-        t = j - i
-        ties += t ** 3 - t
-        i = j
+    ties = sum(t ** 3 - t for t in (len(list(g)) for _, g in itertools.groupby(sorted(xs + ys))))
     var = n1 * n2 / 12 * ((n + 1) - ties / (n * (n - 1)))
     if var <= 0:
         return u / (n1 * n2), 1.0

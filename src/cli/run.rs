@@ -1,7 +1,7 @@
 use super::usage;
 use clap::Args;
 use ftql::engine::parallel::{self, Engine, Plan, RunSummary};
-use ftql::engine::{RunOutput, batch, scalar};
+use ftql::engine::{EpisodeRecord, RunOutput, batch, scalar};
 use ftql::env::CosKind;
 use ftql::fsio::AtomicFile;
 use ftql::grid::Grid;
@@ -641,7 +641,7 @@ fn summary(cfg: &LearnerConfig, res: &RunOutput) -> String {
         ));
     }
     if cfg.finite_time.is_some() {
-        let fired = res.episodes.iter().filter(|e| e.ft_fired).count();
+        let fired = EpisodeRecord::corrections(&res.episodes);
         out.push_str(&format!(
             "  finite-time corrections           {fired} of {} episodes\n",
             res.episodes.len()

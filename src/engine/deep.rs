@@ -12,6 +12,7 @@
 //! assert_eq!(one[0].params, many[2].params);
 //! ```
 
+use super::EpisodeRecord;
 use super::parallel::{Plan, RunSummary, check_threads, opt_display, pool};
 use crate::error::Error;
 use crate::learn::deep::DeepConfig;
@@ -85,7 +86,7 @@ impl DeepSummary {
             steps_to_first_success: o.steps_to_first_success,
             wall_ns_to_first_success: o.wall_ns_to_first_success,
             total_steps: o.total_steps,
-            ft_corrections: o.episodes.iter().filter(|e| e.ft_fired).count() as u32,
+            ft_corrections: EpisodeRecord::corrections(&o.episodes),
             episodes: o.episodes.len() as u32,
             gradient_steps: o.gradient_steps,
             wall_ns: o.wall_ns,

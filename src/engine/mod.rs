@@ -30,6 +30,14 @@ pub struct EpisodeRecord {
     pub r_ref: Option<f64>,
 }
 
+impl EpisodeRecord {
+    /// How many of `episodes` ended with Algorithm 2's correction firing (a run's
+    /// `ft_corrections`; 0 for learners without the check).
+    pub fn corrections(episodes: &[EpisodeRecord]) -> u32 {
+        episodes.iter().filter(|e| e.ft_fired).count() as u32
+    }
+}
+
 /// Everything one learner's run produced.
 #[derive(Clone, Debug)]
 pub struct RunOutput {

@@ -16,7 +16,7 @@
 //! }
 //! ```
 
-use super::{RunOutput, batch, scalar};
+use super::{EpisodeRecord, RunOutput, batch, scalar};
 use crate::env::CosKind;
 use crate::error::{ConfigError, Error};
 use crate::learn::LearnerConfig;
@@ -119,7 +119,7 @@ impl RunSummary {
             steps_to_first_success: o.steps_to_first_success,
             wall_ns_to_first_success: o.wall_ns_to_first_success,
             total_steps: o.total_steps,
-            ft_corrections: o.episodes.iter().filter(|e| e.ft_fired).count() as u32,
+            ft_corrections: EpisodeRecord::corrections(&o.episodes),
             change_at: o.after_change.map(|c| c.at),
             re_success: o.after_change.and_then(|c| c.re_success),
             after_change: o.after_change.map(|c| c.share),
