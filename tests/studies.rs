@@ -66,7 +66,10 @@ fn sigkill_at_random_points_then_resume_is_identical() {
     eprintln!("SIGKILL after {moments:?} ms (seed {seed})");
     for (i, ms) in moments.iter().enumerate() {
         let mut a: Vec<&str> = args.to_vec();
-        if i > 0 {
+        // Resume only once a study.json is there, as the Slurm script does: a kill that lands
+        // before the first writer wrote it (a loaded machine can take 50 ms to get there) leaves
+        // nothing to resume, and `--resume` is then rightly refused.
+        if i > 0 && killed.join("study.json").exists() {
             a.push("--resume");
         }
         let mut child = Command::new(env!("CARGO_BIN_EXE_ftql"))
@@ -88,7 +91,9 @@ fn sigkill_at_random_points_then_resume_is_identical() {
         }
     }
     let mut a: Vec<&str> = args.to_vec();
-    a.push("--resume");
+    if killed.join("study.json").exists() {
+        a.push("--resume");
+    }
     let o = ftql(&a);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
@@ -118,7 +123,19 @@ fn sigint_stops_cleanly_and_says_how_to_resume() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(400));
+    // Signal once the first chunk is on disk: by then the Ctrl-C handler is installed (it is set
+    // after study.json is written, before the first chunk), however loaded the machine is.
+    let started = std::time::Instant::now();
+    while std::fs::read_dir(d.join("chunks"))
+        .map(|r| r.count() == 0)
+        .unwrap_or(true)
+    {
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "no chunk was ever written"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
     let st = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
@@ -394,20 +411,29 @@ fn one_writer_per_folder() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    // Wait until the first writer holds the folder.
+    // Wait until the first writer holds the folder and has written its study.json (it takes the
+    // lock first; killed in between, it would leave no study to resume, which is right but not
+    // what this test checks). A loaded 2-core CI machine can take seconds to get there.
     let lock = out.join(".lock");
-    for _ in 0..200 {
-        if std::fs::read_to_string(&lock).is_ok_and(|s| !s.is_empty()) {
-            break;
-        }
+    let started = std::time::Instant::now();
+    while !(std::fs::read_to_string(&lock).is_ok_and(|s| !s.is_empty())
+        && out.join("study.json").exists())
+    {
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "the first writer never took the folder"
+        );
         std::thread::sleep(Duration::from_millis(10));
     }
-    let t = std::time::Instant::now();
     let second = table3(&["--seeds", "4000", "--chunk", "100", "--out", o, "--resume"]);
     let e = stderr(&second);
     assert_eq!(second.status.code(), Some(2), "{e}");
     assert!(e.contains(&format!("pid {}", first.id())), "{e}");
-    assert!(t.elapsed() < Duration::from_secs(5), "refused at once");
+    // Refused at once, not after waiting for the lock: the first writer is still running.
+    assert!(
+        first.try_wait().unwrap().is_none(),
+        "the second writer waited for the first to finish"
+    );
     first.kill().unwrap();
     first.wait().unwrap();
     // Killed: the kernel dropped its lock, so the next writer gets the folder at once (here it is
