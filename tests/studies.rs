@@ -24,6 +24,18 @@ fn table3(args: &[&str]) -> std::process::Output {
     ftql(&a)
 }
 
+/// Poll `ready` every 5 ms until it holds, failing after 60 s: a child's progress is awaited by
+/// what it has written, never by a fixed sleep, so a loaded machine cannot race the test.
+fn wait_for(what: &str, ready: impl Fn() -> bool) {
+    let started = std::time::Instant::now();
+    while !ready() {
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "waited 60 s for {what}"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
 #[test]
 fn sigkill_at_random_points_then_resume_is_identical() {
     let dir = tempfile::tempdir().unwrap();
@@ -125,17 +137,9 @@ fn sigint_stops_cleanly_and_says_how_to_resume() {
         .unwrap();
     // Signal once the first chunk is on disk: by then the Ctrl-C handler is installed (it is set
     // after study.json is written, before the first chunk), however loaded the machine is.
-    let started = std::time::Instant::now();
-    while std::fs::read_dir(d.join("chunks"))
-        .map(|r| r.count() == 0)
-        .unwrap_or(true)
-    {
-        assert!(
-            started.elapsed() < Duration::from_secs(60),
-            "no chunk was ever written"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    wait_for("a first chunk", || {
+        std::fs::read_dir(d.join("chunks")).is_ok_and(|mut r| r.next().is_some())
+    });
     let st = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
@@ -415,16 +419,10 @@ fn one_writer_per_folder() {
     // lock first; killed in between, it would leave no study to resume, which is right but not
     // what this test checks). A loaded 2-core CI machine can take seconds to get there.
     let lock = out.join(".lock");
-    let started = std::time::Instant::now();
-    while !(std::fs::read_to_string(&lock).is_ok_and(|s| !s.is_empty())
-        && out.join("study.json").exists())
-    {
-        assert!(
-            started.elapsed() < Duration::from_secs(60),
-            "the first writer never took the folder"
-        );
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    wait_for("the first writer to take the folder", || {
+        std::fs::read_to_string(&lock).is_ok_and(|s| !s.is_empty())
+            && out.join("study.json").exists()
+    });
     let second = table3(&["--seeds", "4000", "--chunk", "100", "--out", o, "--resume"]);
     let e = stderr(&second);
     assert_eq!(second.status.code(), Some(2), "{e}");
