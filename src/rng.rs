@@ -41,6 +41,13 @@ pub fn unit_to_action(u: f64) -> usize {
     (3.0 * u).floor() as usize
 }
 
+/// `floor(n * u)`: a uniform index in `0..n` from one `u` in [0, 1) (SPEC-ENVS E3's exploring
+/// draw; for n = 3 the same as [`unit_to_action`]).
+#[inline]
+pub fn unit_to_index(u: f64, n: usize) -> usize {
+    (n as f64 * u).floor() as usize
+}
+
 /// One learner's stream.
 #[derive(Clone, Debug)]
 pub struct Stream(Xoshiro256PlusPlus);

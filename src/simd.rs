@@ -171,6 +171,36 @@ pub trait Lanes:
     }
 }
 
+/// A number the environments' dynamics are written over once: `f64` for the scalar reference and
+/// any [`Lanes`] type for the batch engines, so the two cannot drift apart (ultraviolet's "scalar
+/// and wide from one definition"). Only what both compute identically is here: IEEE `+ - * /`,
+/// negation and constants.
+pub trait Real:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+{
+    /// A constant (a splat for lanes).
+    fn c(x: f64) -> Self;
+}
+
+impl Real for f64 {
+    #[inline(always)]
+    fn c(x: f64) -> Self {
+        x
+    }
+}
+
+impl<V: Lanes> Real for V {
+    #[inline(always)]
+    fn c(x: f64) -> Self {
+        V::splat(x)
+    }
+}
+
 macro_rules! impl_lanes {
     ($f:ident, $u:ident, $n:literal, $name:literal $(, $native:item)*) => {
         impl ULanes for $u {

@@ -1,6 +1,7 @@
 //! One integration-test binary (ripgrep style). Modules:
 //!
 //! * `golden`  — the environment against Gymnasium MountainCar-v0 recordings (tests/data/);
+//! * `classic` — CartPole-v1 and Acrobot-v1 against Gymnasium recordings (tests/data/);
 //! * `oracle`  — the learners against a line-by-line transcription of the tutorial's loop;
 //! * `perturb` — SPEC §8's options by hand: what each changes, draw order, the numpy reset;
 //! * `engines` — the batch (SIMD) engine against the scalar reference, lane by lane, bit for bit;
@@ -13,6 +14,7 @@
 //! * `props`   — property tests (proptest): engines, statistics and eq. 3.4 against references;
 //! * `fuzz_regressions` — the fuzz targets' checks on the committed corpus and past crashes.
 
+mod classic;
 mod cli;
 mod common;
 mod deep;

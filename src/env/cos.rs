@@ -1,7 +1,10 @@
-//! The two cosines an engine may use (SPEC §1).
+//! The two trigonometries an engine may use (SPEC §1, SPEC-ENVS E1): Mountain Car needs `cos`,
+//! CartPole and Acrobot `sin` and `cos`.
 //!
-//! * [`CosKind::Libm`] — the C library's `cos` (Rust's `f64::cos`). The scalar environment with it
-//!   reproduces Gymnasium bit for bit.
+//! * [`CosKind::Libm`] — the C library's `sin` and `cos` (Rust's `f64::sin`/`f64::cos`; numpy's
+//!   float64 `np.sin`/`np.cos` equal them on this project's machines: 0 mismatches in 300,000
+//!   draws, checked with numpy 2.4.6). The scalar environments with it reproduce Gymnasium bit for
+//!   bit.
 //! * [`CosKind::Poly`] — [`poly_cos`], a polynomial written out with plain `*` and `+` in a fixed order
 //!   (no fused multiply-add, no table, no libm). SIMD lanes cannot call libm, and `wide`'s own `cos`
 //!   is documented as not deterministic across versions and platforms, so the batch engine and the
@@ -19,7 +22,7 @@
 use std::fmt;
 use std::str::FromStr;
 
-/// Which cosine the dynamics use.
+/// Which trigonometry (cos, and sin where an environment needs it) the dynamics use.
 #[derive(
     Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
 )]
@@ -38,6 +41,27 @@ impl CosKind {
         match self {
             CosKind::Libm => x.cos(),
             CosKind::Poly => poly_cos(x),
+        }
+    }
+
+    #[inline]
+    pub fn sin(self, x: f64) -> f64 {
+        match self {
+            CosKind::Libm => x.sin(),
+            CosKind::Poly => poly_sin(x),
+        }
+    }
+
+    /// `x**2` as Python computes it on floats: the C library's `pow(x, 2.0)` under `Libm` (it
+    /// differs from `x * x` in the last bit for about 0.09% of inputs on this project's machines,
+    /// measured with CPython 3.11 and numpy 2.4.6; Acrobot's dynamics square with it), `x * x`
+    /// under `Poly`, which the lanes share.
+    #[inline]
+    pub fn square(self, x: f64) -> f64 {
+        match self {
+            // black_box keeps LLVM from folding pow(x, 2.0) into x * x.
+            CosKind::Libm => x.powf(std::hint::black_box(2.0)),
+            CosKind::Poly => x * x,
         }
     }
 }
@@ -132,6 +156,61 @@ pub fn poly_cos_lanes<V: crate::simd::Lanes>(x: V) -> V {
     V::select(odd.eq(s(0.0)), c, -c)
 }
 
+/// Taylor coefficients of sin in `z = r^2` after the factor `r`, `b_j = (-1)^j / (2j + 1)!`,
+/// j = 0..=11. On |r| <= pi/2 the first omitted term is below 1e-21.
+pub(crate) const B: [f64; 12] = [
+    1.0,
+    -1.0 / 6.0,
+    1.0 / 120.0,
+    -1.0 / 5_040.0,
+    1.0 / 362_880.0,
+    -1.0 / 39_916_800.0,
+    1.0 / 6_227_020_800.0,
+    -1.0 / 1_307_674_368_000.0,
+    1.0 / 355_687_428_096_000.0,
+    -1.0 / 121_645_100_408_832_000.0,
+    1.0 / 51_090_942_171_709_440_000.0,
+    -1.0 / 25_852_016_738_884_976_640_000.0,
+];
+
+/// Deterministic sine for |x| < 2^19, the twin of [`poly_cos`]: the same reduction `x = n pi + r`,
+/// then `sin x = (-1)^n r P(r^2)` with P the Taylor polynomial of `sin r / r`, by Estrin's scheme.
+/// Absolute error below 4e-16 on the domain CartPole and Acrobot reach (tested against libm on
+/// [-8, 8]).
+///
+/// [`poly_sin_lanes`] is its lane-wise twin; change both together.
+#[inline]
+pub fn poly_sin(x: f64) -> f64 {
+    let n = (x * INV_PI + ROUND_MAGIC) - ROUND_MAGIC;
+    let r = (x - n * PI_1) - n * PI_1T;
+    let z = r * r;
+    let (z2, b) = (z * z, |i: usize| B[2 * i] + B[2 * i + 1] * z);
+    let z4 = z2 * z2;
+    let c0 = b(0) + b(1) * z2;
+    let c1 = b(2) + b(3) * z2;
+    let c2 = b(4) + b(5) * z2;
+    let c = r * ((c0 + c1 * z4) + c2 * (z4 * z4));
+    let odd = n - 2.0 * ((n * 0.5 + ROUND_MAGIC) - ROUND_MAGIC);
+    if odd != 0.0 { -c } else { c }
+}
+
+/// [`poly_sin`] on N lanes, bit for bit.
+#[inline(always)]
+pub fn poly_sin_lanes<V: crate::simd::Lanes>(x: V) -> V {
+    let s = V::splat;
+    let n = (x * s(INV_PI) + s(ROUND_MAGIC)) - s(ROUND_MAGIC);
+    let r = (x - n * s(PI_1)) - n * s(PI_1T);
+    let z = r * r;
+    let (z2, b) = (z * z, |i: usize| s(B[2 * i]) + s(B[2 * i + 1]) * z);
+    let z4 = z2 * z2;
+    let c0 = b(0) + b(1) * z2;
+    let c1 = b(2) + b(3) * z2;
+    let c2 = b(4) + b(5) * z2;
+    let c = r * ((c0 + c1 * z4) + c2 * (z4 * z4));
+    let odd = n - s(2.0) * ((n * s(0.5) + s(ROUND_MAGIC)) - s(ROUND_MAGIC));
+    V::select(odd.eq(s(0.0)), c, -c)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -157,6 +236,30 @@ mod tests {
         }
         eprintln!("poly cos: worst |poly - libm| = {worst:e}");
         assert_eq!(bad, 0);
+    }
+
+    /// As `poly_cos_tracks_libm`, for the sine (CartPole's and Acrobot's angles and their sums lie
+    /// well inside [-8, 8]).
+    #[test]
+    fn poly_sin_tracks_libm() {
+        let mut bad = 0;
+        let mut worst: f64 = 0.0;
+        let n = 200_000;
+        for i in 0..=n {
+            let x = -8.0 + 16.0 * (i as f64) / (n as f64);
+            let (p, l) = (poly_sin(x), x.sin());
+            worst = worst.max((p - l).abs());
+            if (p - l).abs() > 2.0 * f64::EPSILON {
+                bad += 1;
+                if bad < 10 {
+                    eprintln!("x={x:e} poly={p:e} libm={l:e}");
+                }
+            }
+        }
+        eprintln!("poly sin: worst |poly - libm| = {worst:e}");
+        assert_eq!(bad, 0);
+        assert_eq!(poly_sin(0.0), 0.0);
+        assert!((poly_sin(1e-300) - 1e-300).abs() == 0.0);
     }
 
     #[test]
@@ -187,6 +290,10 @@ mod lane_tests {
             poly_cos_lanes(V::load(&xs)).store(&mut out);
             for j in 0..V::N {
                 bad += (out[j].to_bits() != poly_cos(xs[j]).to_bits()) as u32;
+            }
+            poly_sin_lanes(V::load(&xs)).store(&mut out);
+            for j in 0..V::N {
+                bad += (out[j].to_bits() != poly_sin(xs[j]).to_bits()) as u32;
             }
         }
         assert_eq!(bad, 0);

@@ -15,7 +15,7 @@
 //! ```
 
 use super::Params;
-use super::cos::poly_cos_lanes;
+use crate::env::cos::poly_cos_lanes;
 use crate::rng::{RawXoshiro, lanes as rng_lanes};
 use crate::simd::{Lanes, ULanes, Width};
 use wide::{f64x4, f64x8};

@@ -1,0 +1,275 @@
+//! Any environment on N lanes, driven by random actions: the workload the throughput anchors
+//! (Gymnasium's vector envs, envpool, gymnax) measure, for every [`Environment`].
+//!
+//! One car per seed, each with its own Xoshiro256++ stream (SPEC §5): per step one draw for the
+//! action `floor(n_actions * u)`, then the dynamics-noise draw when the environment has one on;
+//! when an episode ends (terminated, or the time limit), the reset draws of E1, in state order.
+//! The step is the environment's lane step ([`Environment::step_lanes`]); resets run the scalar
+//! reset lane by lane (an episode is tens to hundreds of steps, so they are rare). The scalar
+//! oracle is [`random_scalar`]; every lane equals it bit for bit with the polynomial trigonometry
+//! (tested for every environment, both widths).
+//!
+//! ```
+//! use ftql::env::{batch_env::BatchEnv, cartpole::CartPole, CosKind, Environment};
+//! use ftql::simd::Width;
+//! let mut env = BatchEnv::new(CartPole::default().with_trig(CosKind::Poly), &[1, 2, 3]);
+//! assert_eq!(env.run_random(Width::X4, 100), 300); // padding lanes not counted
+//! assert!(env.episodes() > 0); // random pushes drop the pole within ~20 steps
+//! ```
+
+use super::spec::{Environment, Vector};
+use crate::rng::{RawXoshiro, lanes as rng_lanes, unit_to_index};
+use crate::simd::{Lanes, ULanes, Width};
+use wide::{f64x4, f64x8};
+
+/// Independent lane vectors stepped side by side (the dependency chain of one step is long; K
+/// chains give the out-of-order core work to overlap). Mountain Car's measured best, kept for all.
+pub const INTERLEAVE: usize = 4;
+
+/// A batch of cars of environment `E`. See the module docs.
+pub struct BatchEnv<E: Environment> {
+    env: E,
+    cars: usize,
+    /// `state[c][lane]`: one array per state component (struct of arrays), padded to 8 lanes.
+    state: Vec<Vec<f64>>,
+    steps: Vec<f64>,
+    rng: [Vec<u64>; 4],
+    episodes: u64,
+}
+
+impl<E: Environment> BatchEnv<E> {
+    /// One car per seed, each reset from its stream. The lanes compute the polynomial
+    /// trigonometry whatever `env.trig()` says; the scalar oracle follows `env.trig()`.
+    pub fn new(env: E, seeds: &[u64]) -> Self {
+        let padded = seeds.len().div_ceil(8) * 8;
+        let dim = E::STATE_NAMES.len();
+        let mut b = BatchEnv {
+            env,
+            cars: seeds.len(),
+            state: vec![vec![0.0; padded]; dim],
+            steps: vec![0.0; padded],
+            rng: std::array::from_fn(|_| vec![0; padded]),
+            episodes: 0,
+        };
+        for i in 0..padded {
+            // Padding lanes run a stream too (their cars are never counted or reported).
+            let mut r =
+                RawXoshiro::seed_from_u64(seeds.get(i).copied().unwrap_or(u64::MAX - i as u64));
+            let s = env.reset(&mut || r.next_f64());
+            for (c, v) in s.as_ref().iter().enumerate() {
+                b.state[c][i] = *v;
+            }
+            for w in 0..4 {
+                b.rng[w][i] = r.s[w];
+            }
+        }
+        b
+    }
+
+    /// The state of car `i`.
+    pub fn state(&self, i: usize) -> E::State {
+        let mut s = E::State::splat(0.0);
+        for (c, v) in s.as_mut().iter_mut().enumerate() {
+            *v = self.state[c][i];
+        }
+        s
+    }
+
+    pub fn cars(&self) -> usize {
+        self.cars
+    }
+
+    /// Episodes finished so far, over every lane including padding.
+    pub fn episodes(&self) -> u64 {
+        self.episodes
+    }
+
+    /// Step every car `ticks` times with random actions; returns the car-steps taken by real cars.
+    pub fn run_random(&mut self, width: Width, ticks: usize) -> u64 {
+        match width {
+            Width::X4 => self.run_lanes::<f64x4>(ticks),
+            Width::X8 => self.run_lanes::<f64x8>(ticks),
+        }
+    }
+
+    fn run_lanes<V: Lanes>(&mut self, ticks: usize) -> u64 {
+        let n = V::N;
+        let len = self.steps.len();
+        let mut c = 0;
+        while c + INTERLEAVE * n <= len {
+            self.run_group::<V, INTERLEAVE>(c, ticks);
+            c += INTERLEAVE * n;
+        }
+        while c < len {
+            self.run_group::<V, 1>(c, ticks);
+            c += n;
+        }
+        (ticks * self.cars) as u64
+    }
+
+    #[inline(always)]
+    fn run_group<V: Lanes, const K: usize>(&mut self, c: usize, ticks: usize) {
+        let p = self.env.lane_params::<V>();
+        let n = V::N;
+        let noisy = self.env.dynamics_noisy();
+        let n_actions = V::splat(E::N_ACTIONS as f64);
+        let max_steps = V::splat(self.env.max_steps() as f64);
+        let mut st: [E::LaneState<V>; K] = std::array::from_fn(|k| {
+            let mut s = E::LaneState::<V>::splat(V::splat(0.0));
+            for (comp, v) in s.as_mut().iter_mut().enumerate() {
+                *v = V::load(&self.state[comp][c + k * n..]);
+            }
+            s
+        });
+        let mut steps: [V; K] = std::array::from_fn(|k| V::load(&self.steps[c + k * n..]));
+        let mut rng: [[V::U; 4]; K] =
+            std::array::from_fn(|k| std::array::from_fn(|w| V::U::load(&self.rng[w][c + k * n..])));
+        let mut episodes = 0u64;
+        for _ in 0..ticks {
+            for k in 0..K {
+                let (x, next) = rng_lanes::next(rng[k]);
+                rng[k] = next;
+                let action = (n_actions * rng_lanes::to_unit::<V>(x)).floor();
+                let dyn_u = noisy.then(|| {
+                    let (x, next) = rng_lanes::next(rng[k]);
+                    rng[k] = next;
+                    (
+                        rng_lanes::to_unit::<V>(x),
+                        V::from_bits(V::U::splat(u64::MAX)),
+                    )
+                });
+                let term = E::step_lanes(&p, &mut st[k], action, dyn_u);
+                steps[k] = steps[k] + V::splat(1.0);
+                let done = term | (!term & steps[k].ge(max_steps));
+                let mut bits = done.bitmask();
+                if bits != 0 {
+                    episodes += bits.count_ones() as u64;
+                    while bits != 0 {
+                        let i = bits.trailing_zeros() as usize;
+                        bits &= bits - 1;
+                        self.reset_lane(&mut st[k], &mut steps[k], &mut rng[k], i);
+                    }
+                }
+            }
+        }
+        for k in 0..K {
+            let o = c + k * n;
+            for (comp, v) in st[k].as_ref().iter().enumerate() {
+                v.store(&mut self.state[comp][o..]);
+            }
+            steps[k].store(&mut self.steps[o..]);
+            for (w, v) in rng[k].iter().enumerate() {
+                v.store(&mut self.rng[w][o..]);
+            }
+        }
+        self.episodes += episodes;
+    }
+
+    /// Lane `i`'s reset from its stream, in scalar code.
+    #[cold]
+    fn reset_lane<V: Lanes>(
+        &self,
+        st: &mut E::LaneState<V>,
+        steps: &mut V,
+        rng: &mut [V::U; 4],
+        i: usize,
+    ) {
+        let mut r = RawXoshiro {
+            s: std::array::from_fn(|w| rng[w].lanes_mut()[i]),
+        };
+        let s = self.env.reset(&mut || r.next_f64());
+        for (v, x) in st.as_mut().iter_mut().zip(s.as_ref()) {
+            v.lanes_mut()[i] = *x;
+        }
+        steps.lanes_mut()[i] = 0.0;
+        for (w, v) in rng.iter_mut().enumerate() {
+            v.lanes_mut()[i] = r.s[w];
+        }
+    }
+}
+
+/// The scalar oracle of [`BatchEnv`]: one car with `seed`, `ticks` random steps with the same
+/// draws and resets; returns the final state and the episodes finished.
+pub fn random_scalar<E: Environment>(env: &E, seed: u64, ticks: usize) -> (E::State, u64) {
+    let mut r = RawXoshiro::seed_from_u64(seed);
+    let mut s = env.reset(&mut || r.next_f64());
+    let (mut steps, mut episodes) = (0u32, 0u64);
+    for _ in 0..ticks {
+        let a = unit_to_index(r.next_f64(), E::N_ACTIONS);
+        let dyn_u = env.dynamics_noisy().then(|| r.next_f64());
+        s = env.step(&s, a, dyn_u);
+        steps += 1;
+        if env.terminated(&s) || steps >= env.max_steps() {
+            episodes += 1;
+            steps = 0;
+            s = env.reset(&mut || r.next_f64());
+        }
+    }
+    (s, episodes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::{CosKind, Params, acrobot::Acrobot, cartpole::CartPole};
+
+    /// Every lane against the scalar oracle with the same stream: bit for bit, after many
+    /// episodes, run in two calls (state round-trips through memory).
+    fn matches_scalar<E: Environment>(env: E, width: Width, cars: usize, ticks: usize) {
+        let env = env.with_trig(CosKind::Poly);
+        let seeds: Vec<u64> = (0..cars as u64).map(|i| 7 * i + 3).collect();
+        let mut batch = BatchEnv::new(env, &seeds);
+        batch.run_random(width, ticks / 2);
+        batch.run_random(width, ticks - ticks / 2);
+        let mut bad = 0;
+        let mut episodes = 0;
+        for (i, &seed) in seeds.iter().enumerate() {
+            let (s, e) = random_scalar(&env, seed, ticks);
+            episodes += e;
+            let got = batch.state(i);
+            let same = s
+                .as_ref()
+                .iter()
+                .zip(got.as_ref())
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+            if !same {
+                bad += 1;
+                eprintln!("{} seed {seed}: scalar {s:?} lanes {got:?}", E::NAME);
+            }
+        }
+        assert_eq!(bad, 0, "{} {width:?}", E::NAME);
+        assert!(
+            episodes > cars as u64,
+            "{}: the test must cross resets",
+            E::NAME
+        );
+    }
+
+    #[test]
+    fn every_environment_lanes_equal_scalar() {
+        for w in [Width::X4, Width::X8] {
+            matches_scalar(Params::default(), w, 13, 1500);
+            matches_scalar(CartPole::default(), w, 13, 700);
+            matches_scalar(Acrobot::default(), w, 13, 1200);
+        }
+    }
+
+    #[test]
+    fn dynamics_noise_lanes_equal_scalar() {
+        let mc = Params {
+            noise: crate::env::Noise {
+                velocity: 0.001,
+                ..crate::env::Noise::OFF
+            },
+            ..Params::default()
+        };
+        let ac = Acrobot {
+            torque_noise_max: 0.3,
+            ..Acrobot::default()
+        };
+        for w in [Width::X4, Width::X8] {
+            matches_scalar(mc, w, 11, 900);
+            matches_scalar(ac, w, 11, 1100);
+        }
+    }
+}

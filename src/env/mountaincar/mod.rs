@@ -1,0 +1,335 @@
+//! Mountain Car, with the semantics of Gymnasium's `MountainCar-v0`
+//! (`gymnasium/envs/classic_control/mountain_car.py`, v0.29–1.x; Moore 1990). Its [`Params`]
+//! implement [`Environment`] (at the bottom of this file); the hand-tuned kernels the engines
+//! have always run are its lanes ([`batch`]).
+//!
+//! The physics is kept as a pure function of `(params, state, action)` ([`step_state`]), apart from the
+//! bookkeeping an episode needs (step counter, time limit, reward), which lives in [`MountainCar`].
+//! That split is what lets the batch engine reuse the same definition lane by lane.
+//!
+//! ```
+//! use ftql::env::{Action, MountainCar, Params};
+//! let mut car = MountainCar::new(Params::default());
+//! car.reset_to(-0.5, 0.0);
+//! let out = car.step(Action::Right);
+//! assert_eq!(out.reward, -1.0);
+//! assert!(!out.terminated && !out.truncated);
+//! assert!(car.state().velocity > 0.0);
+//! ```
+
+pub mod batch;
+pub mod gym;
+mod scalar;
+
+pub use super::CosKind;
+pub use scalar::{MountainCar, StepOutcome, step_disturbed, step_state};
+
+use super::spec::Environment;
+use crate::simd::Lanes;
+
+use crate::error::ConfigError;
+use std::fmt;
+use std::str::FromStr;
+
+/// Fixed physical constants and episode rules. Kept apart from [`State`] so one `Params` can drive
+/// thousands of cars (gymnax/envpool style).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Params {
+    pub force: f64,
+    pub gravity: f64,
+    pub min_position: f64,
+    pub max_position: f64,
+    pub max_speed: f64,
+    pub goal_position: f64,
+    pub goal_velocity: f64,
+    /// Time limit (Gymnasium's `TimeLimit` wrapper, `max_episode_steps = 200`).
+    pub max_steps: u32,
+    /// Start range of the reset, `position = start_low + (start_high - start_low) * u` (SPEC §1).
+    pub start_low: f64,
+    pub start_high: f64,
+    /// The perturbations of SPEC §8 (all off by default).
+    pub noise: Noise,
+    /// Reward of every non-terminating step (Gymnasium: -1).
+    pub step_reward: f64,
+    /// Reward of the terminating step. Gymnasium gives -1; the paper's text says 0.5 (SPEC option
+    /// `goal_reward`).
+    pub goal_reward: f64,
+    pub cos: CosKind,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            force: 0.001,
+            gravity: 0.0025,
+            min_position: -1.2,
+            max_position: 0.6,
+            max_speed: 0.07,
+            goal_position: 0.5,
+            goal_velocity: 0.0,
+            max_steps: 200,
+            start_low: -0.6,
+            start_high: -0.4,
+            noise: Noise::OFF,
+            step_reward: -1.0,
+            goal_reward: -1.0,
+            cos: CosKind::Libm,
+        }
+    }
+}
+
+impl Params {
+    /// Defaults with a different reward for the terminating step.
+    pub fn with_goal_reward(goal_reward: f64) -> Result<Self, ConfigError> {
+        crate::error::check_finite("goal-reward", goal_reward)?;
+        Ok(Params {
+            goal_reward,
+            ..Params::default()
+        })
+    }
+
+    /// Start position of an episode from one uniform draw `u` in [0, 1), as numpy's
+    /// `Generator.uniform(low, high)` computes it: `low + (high - low) * u`, the width in f64
+    /// (for the default range one ulp under 0.2; SPEC §1).
+    ///
+    /// ```
+    /// let p = ftql::env::Params::default();
+    /// assert_eq!(p.start_high - p.start_low, 0.19999999999999996);
+    /// assert_eq!(p.start_position(0.5), -0.6 + 0.19999999999999996 * 0.5);
+    /// ```
+    #[inline]
+    pub fn start_position(&self, u: f64) -> f64 {
+        self.start_low + (self.start_high - self.start_low) * u
+    }
+}
+
+/// The perturbations of SPEC §8 that draw from the learner's stream while it runs: action noise,
+/// a bounded velocity disturbance and observation noise. Each is off at 0 and then draws nothing.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Noise {
+    /// Probability `p` in [0, 1] that the executed action is replaced by a uniform one.
+    pub action: f64,
+    /// Half-width `s >= 0` of the disturbance `s (2u - 1)` added to the velocity before its clamp.
+    pub velocity: f64,
+    /// Half-widths of the uniform noise on the observed position and velocity (true state kept).
+    pub obs_position: f64,
+    pub obs_velocity: f64,
+}
+
+impl Noise {
+    pub const OFF: Noise = Noise {
+        action: 0.0,
+        velocity: 0.0,
+        obs_position: 0.0,
+        obs_velocity: 0.0,
+    };
+
+    pub fn is_off(&self) -> bool {
+        *self == Noise::OFF
+    }
+
+    /// The executed action after the agent chose `chosen` (SPEC §8 draw order: the test, then the
+    /// pick only when it fires; nothing when `p = 0`). `unit` yields the stream's next draw.
+    #[inline]
+    pub fn executed(&self, chosen: usize, mut unit: impl FnMut() -> f64) -> usize {
+        if self.action > 0.0 && unit() < self.action {
+            crate::rng::unit_to_action(unit())
+        } else {
+            chosen
+        }
+    }
+
+    /// The velocity disturbance of one step, `None` when off (one draw when on).
+    #[inline]
+    pub fn disturbance(&self, mut unit: impl FnMut() -> f64) -> Option<f64> {
+        (self.velocity > 0.0).then(|| self.velocity * (2.0 * unit() - 1.0))
+    }
+
+    /// What the agent sees of `state`: position, then velocity, each with its noise when on.
+    #[inline]
+    pub fn observe(&self, state: State, mut unit: impl FnMut() -> f64) -> [f32; 2] {
+        let mut p = state.position;
+        let mut v = state.velocity;
+        if self.obs_position > 0.0 {
+            p += self.obs_position * (2.0 * unit() - 1.0);
+        }
+        if self.obs_velocity > 0.0 {
+            v += self.obs_velocity * (2.0 * unit() - 1.0);
+        }
+        [p as f32, v as f32]
+    }
+}
+
+/// Physical state, in f64 as Gymnasium keeps it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct State {
+    pub position: f64,
+    pub velocity: f64,
+}
+
+impl State {
+    /// What the agent sees: Gymnasium returns the state as `float32`.
+    #[inline]
+    pub fn observation(&self) -> [f32; 2] {
+        [self.position as f32, self.velocity as f32]
+    }
+}
+
+/// The three discrete actions of MountainCar-v0.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum Action {
+    Left = 0,
+    Idle = 1,
+    Right = 2,
+}
+
+impl Action {
+    pub const ALL: [Action; 3] = [Action::Left, Action::Idle, Action::Right];
+
+    #[inline]
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// `action - 1` as Gymnasium computes it (an int times a float in Python).
+    #[inline]
+    pub fn push(self) -> f64 {
+        (self as i32 - 1) as f64
+    }
+
+    #[inline]
+    pub fn from_index(i: usize) -> Option<Action> {
+        Action::ALL.get(i).copied()
+    }
+}
+
+impl fmt::Display for Action {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", *self as u8)
+    }
+}
+
+/// An action list as `ftql replay` reads it: actions `0`, `1`, `2` separated by commas and/or white
+/// space. The error names the first bad action by its position (from 1).
+pub fn parse_actions(text: &str) -> Result<Vec<Action>, String> {
+    text.split(|c: char| c == ',' || c.is_whitespace())
+        .filter(|t| !t.is_empty())
+        .enumerate()
+        .map(|(i, t)| {
+            t.parse::<Action>()
+                .map_err(|e| format!("action #{} : {e}", i + 1))
+        })
+        .collect()
+}
+
+impl FromStr for Action {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim() {
+            "0" => Ok(Action::Left),
+            "1" => Ok(Action::Idle),
+            "2" => Ok(Action::Right),
+            other => Err(format!(
+                "unknown action '{other}': allowed actions are 0, 1, 2"
+            )),
+        }
+    }
+}
+
+impl Environment for Params {
+    const NAME: &'static str = "mountaincar";
+    const GYM_ID: &'static str = "MountainCar-v0";
+    const N_ACTIONS: usize = 3;
+    const STATE_NAMES: &'static [&'static str] = &["position", "velocity"];
+    const OBS_NAMES: &'static [&'static str] = &["position", "velocity"];
+    type State = [f64; 2];
+    type Obs = [f64; 2];
+    type LaneState<V: Lanes> = [V; 2];
+    type LaneObs<V: Lanes> = [V; 2];
+    type LaneParams<V: Lanes> = batch::LaneParams<V>;
+
+    fn max_steps(&self) -> u32 {
+        self.max_steps
+    }
+
+    fn trig(&self) -> CosKind {
+        self.cos
+    }
+
+    fn with_trig(self, cos: CosKind) -> Self {
+        Params { cos, ..self }
+    }
+
+    /// One draw for the position, velocity 0 (SPEC §1).
+    fn reset(&self, unit: &mut dyn FnMut() -> f64) -> [f64; 2] {
+        [self.start_position(unit()), 0.0]
+    }
+
+    #[inline]
+    fn step(&self, s: &[f64; 2], action: usize, dyn_u: Option<f64>) -> [f64; 2] {
+        let a = Action::from_index(action).expect("action in 0..3");
+        let dv = dyn_u.map(|u| self.noise.velocity * (2.0 * u - 1.0));
+        let st = step_disturbed(
+            self,
+            State {
+                position: s[0],
+                velocity: s[1],
+            },
+            a,
+            dv,
+        );
+        [st.position, st.velocity]
+    }
+
+    #[inline]
+    fn terminated(&self, s: &[f64; 2]) -> bool {
+        s[0] >= self.goal_position && s[1] >= self.goal_velocity
+    }
+
+    fn rewards(&self) -> (f64, f64) {
+        (self.step_reward, self.goal_reward)
+    }
+
+    #[inline]
+    fn observe(&self, s: &[f64; 2]) -> [f64; 2] {
+        *s
+    }
+
+    fn dynamics_noisy(&self) -> bool {
+        self.noise.velocity > 0.0
+    }
+
+    /// SPEC §6, the paper's rule: a return above -200. Under the default reward and time limit
+    /// this is E2's "terminated before the time limit" (a car that reaches the top on the 200th
+    /// step returns -200 and does not count, as in every committed result).
+    fn success(&self, ret: f64, _terminated: bool, _steps: u32) -> bool {
+        crate::metrics::is_success(ret)
+    }
+
+    fn fail_return(&self) -> f64 {
+        crate::metrics::FAIL_RETURN
+    }
+
+    fn lane_params<V: Lanes>(&self) -> batch::LaneParams<V> {
+        batch::LaneParams::new(self)
+    }
+
+    #[inline(always)]
+    fn step_lanes<V: Lanes>(
+        p: &batch::LaneParams<V>,
+        s: &mut [V; 2],
+        action: V,
+        dyn_u: Option<(V, V)>,
+    ) -> V {
+        let dv = dyn_u.map(|(u, on)| (p.velocity_noise * (V::splat(2.0) * u - V::splat(1.0)), on));
+        let (x, v) = batch::step_lanes_disturbed(p, s[0], s[1], action - V::splat(1.0), dv);
+        *s = [x, v];
+        x.ge(p.goal_position) & v.ge(p.goal_velocity)
+    }
+
+    #[inline(always)]
+    fn observe_lanes<V: Lanes>(_p: &batch::LaneParams<V>, s: &[V; 2]) -> [V; 2] {
+        *s
+    }
+}

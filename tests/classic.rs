@@ -1,0 +1,218 @@
+//! CartPole-v1 and Acrobot-v1 against Gymnasium's own trajectories
+//! (`tests/data/*-gymnasium.csv`, made by `scripts/gym_classic_fixtures.py`): every state bit for
+//! bit, every observation, reward and flag, with the C library's trigonometry; and the polynomial
+//! trigonometry within a documented distance of them.
+
+use crate::common::data;
+use ftql::env::acrobot::Acrobot;
+use ftql::env::cartpole::CartPole;
+use ftql::env::{CosKind, Environment, Vector};
+
+/// One fixture row: the action, state, observation, reward and flags of a step (step 0: reset).
+struct Row {
+    traj: u32,
+    policy: String,
+    step: u32,
+    action: usize,
+    state: Vec<f64>,
+    obs: Vec<f64>,
+    reward: f64,
+    terminated: bool,
+    truncated: bool,
+}
+
+fn fixture<E: Environment>(file: &str) -> Vec<Vec<Row>> {
+    let mut rdr = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .from_path(data(file))
+        .unwrap();
+    let header: Vec<String> = rdr.headers().unwrap().iter().map(str::to_string).collect();
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let states: Vec<usize> = E::STATE_NAMES.iter().map(|n| col(n)).collect();
+    let obs: Vec<usize> = E::OBS_NAMES
+        .iter()
+        .map(|n| col(&format!("obs_{n}")))
+        .collect();
+    let (ra, rr, rt, rtr) = (
+        col("action"),
+        col("reward"),
+        col("terminated"),
+        col("truncated"),
+    );
+    let mut out: Vec<Vec<Row>> = Vec::new();
+    for rec in rdr.records() {
+        let r = rec.unwrap();
+        let f = |i: usize| r[i].parse::<f64>().unwrap();
+        let step: u32 = r[col("step")].parse().unwrap();
+        let row = Row {
+            traj: r[col("traj")].parse().unwrap(),
+            policy: r[col("policy")].to_string(),
+            step,
+            action: if step == 0 { 0 } else { r[ra].parse().unwrap() },
+            state: states.iter().map(|&i| f(i)).collect(),
+            obs: obs.iter().map(|&i| f(i)).collect(),
+            reward: if step == 0 { 0.0 } else { f(rr) },
+            terminated: step > 0 && &r[rt] == "1",
+            truncated: step > 0 && &r[rtr] == "1",
+        };
+        if step == 0 {
+            out.push(Vec::new());
+        }
+        out.last_mut().unwrap().push(row);
+    }
+    out
+}
+
+fn to_state<E: Environment>(v: &[f64]) -> E::State {
+    let mut s = E::State::splat(0.0);
+    s.as_mut().copy_from_slice(v);
+    s
+}
+
+/// Steps `env` through every trajectory of `file` and counts each disagreement with Gymnasium
+/// (printing the first few); returns (failures, reset observations off by one f32 ulp, steps).
+fn replay<E: Environment>(env: E, file: &str) -> (u32, u32, usize) {
+    let mut failures = 0;
+    let mut reset_ulps = 0;
+    let mut steps = 0;
+    let mut fail = |what: String| {
+        failures += 1;
+        if failures <= 10 {
+            eprintln!("{}: {what}", E::NAME);
+        }
+    };
+    for traj in fixture::<E>(file) {
+        let first = &traj[0];
+        let mut s = to_state::<E>(&first.state);
+        // The reset observation: bit for bit, except Acrobot's float32-trig one (module docs).
+        for (i, (&ours, &gym)) in env.observe(&s).as_ref().iter().zip(&first.obs).enumerate() {
+            let (a, b) = (ours as f32, gym as f32);
+            if a != b {
+                if (a.to_bits() as i64 - b.to_bits() as i64).abs() == 1 {
+                    reset_ulps += 1;
+                } else {
+                    fail(format!("traj {} reset obs[{i}] {a} != {b}", first.traj));
+                }
+            }
+        }
+        for row in &traj[1..] {
+            s = env.step(&s, row.action, None);
+            steps += 1;
+            let term = env.terminated(&s);
+            let (step_r, goal_r) = env.rewards();
+            let reward = if term { goal_r } else { step_r };
+            let same_state = s
+                .as_ref()
+                .iter()
+                .zip(&row.state)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+            let obs = env.observe(&s);
+            let same_obs = obs
+                .as_ref()
+                .iter()
+                .zip(&row.obs)
+                .all(|(&a, &b)| a as f32 == b as f32);
+            // Gymnasium's TimeLimit sets truncated on the last step, terminating or not.
+            let truncated = row.step >= env.max_steps();
+            let checks = [
+                ("state", same_state),
+                ("obs", same_obs),
+                ("reward", reward == row.reward),
+                ("terminated", term == row.terminated),
+                ("truncated", truncated == row.truncated),
+            ];
+            for (name, ok) in checks {
+                if !ok {
+                    fail(format!(
+                        "traj {} ({}) step {}: {name} differs: ours {:?} gym {:?}",
+                        row.traj,
+                        row.policy,
+                        row.step,
+                        s.as_ref(),
+                        row.state
+                    ));
+                }
+            }
+        }
+    }
+    (failures, reset_ulps, steps)
+}
+
+#[test]
+fn fixtures_cover_both_endings() {
+    fn ends<E: Environment>(file: &str) -> (usize, usize, usize) {
+        let t = fixture::<E>(file);
+        let last = |f: fn(&Row) -> bool| t.iter().filter(|tr| f(tr.last().unwrap())).count();
+        (t.len(), last(|r| r.terminated), last(|r| r.truncated))
+    }
+    let (n, term, trunc) = ends::<CartPole>("cartpole-v1-gymnasium.csv");
+    assert_eq!(n, 24);
+    assert!(term >= 8 && trunc >= 8, "{term} {trunc}");
+    let (n, term, trunc) = ends::<Acrobot>("acrobot-v1-gymnasium.csv");
+    assert_eq!(n, 18);
+    assert!(term >= 6 && trunc >= 6, "{term} {trunc}");
+}
+
+#[test]
+fn cartpole_libm_reproduces_gymnasium_bit_for_bit() {
+    let (failures, ulps, steps) = replay(CartPole::default(), "cartpole-v1-gymnasium.csv");
+    assert!(steps > 4000);
+    assert_eq!((failures, ulps), (0, 0));
+}
+
+#[test]
+fn acrobot_libm_reproduces_gymnasium_bit_for_bit() {
+    let (failures, ulps, steps) = replay(Acrobot::default(), "acrobot-v1-gymnasium.csv");
+    assert!(steps > 3000);
+    assert_eq!(failures, 0);
+    // At most one of the 4 trigonometric components of each of the 12 float32 resets.
+    assert!(
+        ulps <= 4,
+        "{ulps} reset components one f32 ulp off numpy's float32 trig"
+    );
+}
+
+/// The reset draws of E1 from ftql's stream: the box, in state order, Acrobot's cast to f32.
+#[test]
+fn resets_draw_one_uniform_per_component_in_order() {
+    let us = [0.0, 0.25, 0.5, 0.999];
+    let mut it = us.iter().copied();
+    let s = CartPole::default().reset(&mut || it.next().unwrap());
+    let want: Vec<f64> = us.iter().map(|u| -0.05 + (0.05 - -0.05) * u).collect();
+    assert_eq!(s.to_vec(), want);
+    let mut it = us.iter().copied();
+    let s = Acrobot::default().reset(&mut || it.next().unwrap());
+    let want: Vec<f64> = us
+        .iter()
+        .map(|u| (-0.1 + (0.1 - -0.1) * u) as f32 as f64)
+        .collect();
+    assert_eq!(s.to_vec(), want);
+    assert!(s.iter().all(|&x| x as f32 as f64 == x));
+}
+
+/// With the lanes' polynomial trigonometry the scalar step stays within a small distance of
+/// Gymnasium over every recorded trajectory (it cannot be bit for bit: the polynomial differs from
+/// libm in the last bits). The measured worst distance is printed; the bound is what E1 allows.
+#[test]
+fn poly_trig_tracks_gymnasium() {
+    fn worst<E: Environment>(file: &str, horizon: u32) -> f64 {
+        let env = E::default().with_trig(CosKind::Poly);
+        let mut worst: f64 = 0.0;
+        for traj in fixture::<E>(file) {
+            let mut s = to_state::<E>(&traj[0].state);
+            for row in traj[1..].iter().take_while(|r| r.step <= horizon) {
+                s = env.step(&s, row.action, None);
+                for (a, b) in s.as_ref().iter().zip(&row.state) {
+                    worst = worst.max((a - b).abs());
+                }
+            }
+        }
+        worst
+    }
+    // Both tasks are chaotic over hundreds of steps, so the distance is bounded over the first 50
+    // steps, where rounding differences have not yet grown.
+    let cp = worst::<CartPole>("cartpole-v1-gymnasium.csv", 50);
+    let ac = worst::<Acrobot>("acrobot-v1-gymnasium.csv", 50);
+    eprintln!("poly vs libm over 50 steps: cartpole {cp:e}, acrobot {ac:e}");
+    assert!(cp < 1e-12 && ac < 1e-9, "{cp:e} {ac:e}");
+}
