@@ -1,16 +1,24 @@
-//! Discretisation of the observation into a Q-table row (SPEC §2).
+//! Discretisation of the observation into a Q-table row (SPEC §2, SPEC-ENVS E3).
 //!
-//! The default, [`Grid::Tutorial`], is the widely copied tutorial's rounding grid, reproduced with its
-//! numpy dtypes: `round((obs - low) * [10, 100])` where `obs` and `low` are float32 arrays (so the
-//! subtraction happens in f32), the product is float64 (an int64 array promotes it), and `np.round`
-//! rounds half to even. That gives 19 position bins x 15 velocity bins.
+//! Mountain Car's default, [`Grid::Tutorial`], is the widely copied tutorial's rounding grid,
+//! reproduced with its numpy dtypes: `round((obs - low) * [10, 100])` where `obs` and `low` are
+//! float32 arrays (so the subtraction happens in f32), the product is float64 (an int64 array
+//! promotes it), and `np.round` rounds half to even. That gives 19 position bins x 15 velocity
+//! bins.
+//!
+//! Every environment takes a [`Grid::Uniform`] grid, one count per observation dimension
+//! (`6x6x12x12`): `floor((f64(obs_i) - low_i) / (high_i - low_i) * n_i)` clamped to
+//! `[0, n_i - 1]`, the row index in C order over the dimensions. The bounds are the
+//! environment's ([`Environment::grid_bounds`](crate::env::Environment::grid_bounds)) unless
+//! given; [`Discretiser`] is a grid resolved against them, what the engines call.
 //!
 //! ```
 //! use ftql::grid::Grid;
 //! let g = Grid::Tutorial;
 //! assert_eq!(g.dims(), (19, 15));
 //! assert_eq!(g.bins([-0.5, 0.0]), (7, 7));
-//! assert_eq!("40x30".parse::<Grid>().unwrap(), Grid::Uniform { n_p: 40, n_v: 30 });
+//! assert_eq!("40x30".parse::<Grid>().unwrap(), Grid::uniform(&[40, 30]).unwrap());
+//! assert_eq!("6x6x12x12".parse::<Grid>().unwrap().shape(), vec![6, 6, 12, 12]);
 //! ```
 
 use crate::error::ConfigError;
@@ -23,32 +31,93 @@ const HIGH_P: f32 = 0.6;
 const LOW_V: f32 = -0.07;
 const HIGH_V: f32 = 0.07;
 
-/// The largest N or M a uniform grid may have (a 1000 x 1000 x 3 table is 24 MB per learner).
+/// The largest count one dimension of a uniform grid may have.
 pub const MAX_BINS: usize = 1000;
+/// The most observation dimensions a grid may have (Acrobot's 6).
+pub const MAX_DIMS: usize = 6;
+/// The most discrete states of a grid (a 2,000,000 x 3 table is 48 MB per learner).
+pub const MAX_STATES: usize = 2_000_000;
+
+/// The bin counts of a uniform grid, one per observation dimension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Bins {
+    n: [u16; MAX_DIMS],
+    len: u8,
+}
+
+impl Bins {
+    pub fn as_vec(&self) -> Vec<usize> {
+        self.n[..self.len as usize]
+            .iter()
+            .map(|&x| x as usize)
+            .collect()
+    }
+}
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Grid {
-    /// The tutorial's 19 x 15 rounding grid.
+    /// The tutorial's 19 x 15 rounding grid (Mountain Car only).
     Tutorial,
-    /// `n_p` x `n_v` equal-width bins over the observation box, truncating:
-    /// `floor((x - low) / (high - low) * N)` clamped to `N - 1`, computed in f64 from the f32
-    /// observation.
-    Uniform { n_p: usize, n_v: usize },
+    /// Equal-width bins over the observation box, truncating:
+    /// `floor((x - low) / (high - low) * N)` clamped to `[0, N - 1]`, computed in f64 from the f32
+    /// observation, one count per dimension.
+    Uniform(Bins),
 }
 
 impl Grid {
-    /// (position bins, velocity bins).
+    /// A uniform grid with these counts (1..=1000 each, 1..=6 dimensions, at most 2,000,000
+    /// states).
+    pub fn uniform(counts: &[usize]) -> Result<Grid, ConfigError> {
+        let text = counts
+            .iter()
+            .map(|c| c.to_string())
+            .collect::<Vec<_>>()
+            .join("x");
+        let bad = |reason: &str| ConfigError::Invalid {
+            name: "grid",
+            value: text.clone(),
+            reason: reason.to_string(),
+        };
+        if counts.is_empty() || counts.len() > MAX_DIMS {
+            return Err(bad(
+                "a grid has 1 to 6 dimensions, one count per observation dimension",
+            ));
+        }
+        if counts.iter().any(|&n| !(1..=MAX_BINS).contains(&n)) {
+            return Err(bad("each count must be in 1..=1000"));
+        }
+        if counts.iter().product::<usize>() > MAX_STATES {
+            return Err(bad("at most 2000000 states (the product of the counts)"));
+        }
+        let mut n = [1u16; MAX_DIMS];
+        for (d, &c) in n.iter_mut().zip(counts) {
+            *d = c as u16;
+        }
+        Ok(Grid::Uniform(Bins {
+            n,
+            len: counts.len() as u8,
+        }))
+    }
+
+    /// The bin count of each dimension (the tutorial's `[19, 15]`).
+    pub fn shape(&self) -> Vec<usize> {
+        match self {
+            Grid::Tutorial => vec![19, 15],
+            Grid::Uniform(b) => b.as_vec(),
+        }
+    }
+
+    /// Mountain Car's (position bins, velocity bins); panics for a grid of another dimension.
     pub fn dims(&self) -> (usize, usize) {
-        match *self {
-            Grid::Tutorial => (19, 15),
-            Grid::Uniform { n_p, n_v } => (n_p, n_v),
+        match self.shape()[..] {
+            [a, b] => (a, b),
+            _ => panic!("grid {self} is not two-dimensional"),
         }
     }
 
     /// Number of discrete states.
     pub fn states(&self) -> usize {
-        let (a, b) = self.dims();
-        a * b
+        self.shape().iter().product()
     }
 
     /// (bin_p, bin_v) of an observation.
@@ -59,10 +128,13 @@ impl Grid {
                 tutorial_bin(obs[0], LOW_P, 10.0),
                 tutorial_bin(obs[1], LOW_V, 100.0),
             ),
-            Grid::Uniform { n_p, n_v } => (
-                uniform_bin(obs[0], LOW_P, HIGH_P, n_p),
-                uniform_bin(obs[1], LOW_V, HIGH_V, n_v),
-            ),
+            Grid::Uniform(_) => {
+                let (n_p, n_v) = self.dims();
+                (
+                    uniform_bin(obs[0], LOW_P as f64, HIGH_P as f64, n_p),
+                    uniform_bin(obs[1], LOW_V as f64, HIGH_V as f64, n_v),
+                )
+            }
         }
     }
 
@@ -93,7 +165,8 @@ impl Grid {
                     15.0,
                 )
             }
-            Grid::Uniform { n_p, n_v } => {
+            Grid::Uniform(_) => {
+                let (n_p, n_v) = self.dims();
                 let (op, ov) = (position.round_f32(), velocity.round_f32());
                 let bin = |x: V, low: f32, high: f32, n: usize| {
                     let (low, high, nf) = (s(low as f64), s(high as f64), s(n as f64));
@@ -125,17 +198,163 @@ fn tutorial_bin(x: f32, low: f32, scale: f64) -> usize {
 }
 
 #[inline]
-fn uniform_bin(x: f32, low: f32, high: f32, n: usize) -> usize {
-    let (x, low, high) = (x as f64, low as f64, high as f64);
-    let b = ((x - low) / (high - low) * n as f64).floor();
+fn uniform_bin(x: f32, low: f64, high: f64, n: usize) -> usize {
+    let b = ((x as f64 - low) / (high - low) * n as f64).floor();
     (b.max(0.0) as usize).min(n - 1)
+}
+
+/// Lower and upper bounds of a uniform grid, one pair per observation dimension.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Bounds {
+    pub low: [f64; MAX_DIMS],
+    pub high: [f64; MAX_DIMS],
+    pub len: u8,
+}
+
+impl Bounds {
+    /// Bounds from two lists of the same length; each `low < high`, finite.
+    pub fn new(low: &[f64], high: &[f64]) -> Result<Bounds, ConfigError> {
+        let bad = |name: &'static str, value: String, reason: String| ConfigError::Invalid {
+            name,
+            value,
+            reason,
+        };
+        if low.len() != high.len() || low.is_empty() || low.len() > MAX_DIMS {
+            return Err(bad(
+                "grid-high",
+                format!("{high:?}"),
+                format!(
+                    "needs as many values as --grid-low ({}), one per observation dimension",
+                    low.len()
+                ),
+            ));
+        }
+        for (i, (&l, &h)) in low.iter().zip(high).enumerate() {
+            if !(l.is_finite() && h.is_finite() && l < h) {
+                return Err(bad(
+                    "grid-low",
+                    format!("{l}"),
+                    format!("dimension {i}: low must be below high ({h}), both finite"),
+                ));
+            }
+        }
+        let mut b = Bounds {
+            low: [0.0; MAX_DIMS],
+            high: [1.0; MAX_DIMS],
+            len: low.len() as u8,
+        };
+        b.low[..low.len()].copy_from_slice(low);
+        b.high[..high.len()].copy_from_slice(high);
+        Ok(b)
+    }
+}
+
+/// A grid resolved against an environment's observation bounds: the discretisation the engines
+/// run, on the observation before its f32 cast (the cast is taken here, as the agent sees it).
+#[derive(Clone, Copy, Debug)]
+pub struct Discretiser {
+    grid: Grid,
+    dims: usize,
+    n: [f64; MAX_DIMS],
+    low: [f64; MAX_DIMS],
+    high: [f64; MAX_DIMS],
+}
+
+impl Discretiser {
+    /// `grid` over `bounds` (ignored by the tutorial grid). The dimensions must agree (checked
+    /// by the learner's validation).
+    pub fn new(grid: Grid, bounds: &Bounds) -> Discretiser {
+        let shape = grid.shape();
+        let mut n = [1.0; MAX_DIMS];
+        for (d, &c) in n.iter_mut().zip(&shape) {
+            *d = c as f64;
+        }
+        Discretiser {
+            grid,
+            dims: shape.len(),
+            n,
+            low: bounds.low,
+            high: bounds.high,
+        }
+    }
+
+    /// The Q-table row of an observation (before its f32 cast).
+    #[inline]
+    pub fn index(&self, obs: &[f64]) -> usize {
+        match self.grid {
+            Grid::Tutorial => self.grid.state_index([obs[0] as f32, obs[1] as f32]),
+            Grid::Uniform(_) => {
+                let mut row = 0;
+                for (i, &x) in obs.iter().enumerate().take(self.dims) {
+                    let n = self.n[i] as usize;
+                    row = row * n + uniform_bin(x as f32, self.low[i], self.high[i], n);
+                }
+                row
+            }
+        }
+    }
+
+    /// Mountain Car's box, as its grids have always used it: the float32 bounds of Gymnasium's
+    /// observation space.
+    pub fn mountaincar_bounds() -> Bounds {
+        Bounds::new(
+            &[LOW_P as f64, LOW_V as f64],
+            &[HIGH_P as f64, HIGH_V as f64],
+        )
+        .expect("valid bounds")
+    }
+
+    /// The grid this discretises with.
+    pub fn grid(&self) -> Grid {
+        self.grid
+    }
+
+    /// Rows of the Q table.
+    pub fn states(&self) -> usize {
+        self.grid.states()
+    }
+}
+
+impl Discretiser {
+    #[doc(hidden)]
+    pub fn dims(&self) -> usize {
+        match self.grid {
+            Grid::Tutorial => 2,
+            Grid::Uniform(_) => self.dims,
+        }
+    }
+
+    /// [`Discretiser::index`] on N lanes, as f64 integers, bit-identical to it (the tutorial
+    /// grid is [`Grid::state_index_lanes`]).
+    #[inline(always)]
+    pub fn index_lanes<V: Lanes>(&self, obs: &[V]) -> V {
+        if self.grid == Grid::Tutorial {
+            return self.grid.state_index_lanes(obs[0], obs[1]);
+        }
+        let s = V::splat;
+        let bin = |i: usize| {
+            let (low, high, nf) = (s(self.low[i]), s(self.high[i]), s(self.n[i]));
+            let b = ((obs[i].round_f32() - low) / (high - low) * nf).floor();
+            let b = V::select(b.lt(s(0.0)), s(0.0), b);
+            let top = s(self.n[i] - 1.0);
+            V::select(b.gt(top), top, b)
+        };
+        let mut row = bin(0);
+        for i in 1..self.dims.min(obs.len()) {
+            row = row * s(self.n[i]) + bin(i);
+        }
+        row
+    }
 }
 
 impl fmt::Display for Grid {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Grid::Tutorial => f.write_str("tutorial"),
-            Grid::Uniform { n_p, n_v } => write!(f, "{n_p}x{n_v}"),
+            Grid::Uniform(b) => {
+                let parts: Vec<String> = b.as_vec().iter().map(|n| n.to_string()).collect();
+                f.write_str(&parts.join("x"))
+            }
         }
     }
 }
@@ -151,23 +370,29 @@ impl FromStr for Grid {
         if s == "tutorial" {
             return Ok(Grid::Tutorial);
         }
-        let (a, b) = s
-            .split_once(['x', 'X'])
-            .ok_or_else(|| bad("allowed values are 'tutorial' or NxM, e.g. 40x30"))?;
-        let parse = |t: &str| -> Result<usize, ConfigError> {
-            let n: usize = t
-                .trim()
-                .parse()
-                .map_err(|_| bad("N and M must be whole numbers, e.g. 40x30"))?;
-            if (1..=MAX_BINS).contains(&n) {
-                Ok(n)
-            } else {
-                Err(bad("N and M must each be in 1..=1000"))
-            }
-        };
-        Ok(Grid::Uniform {
-            n_p: parse(a)?,
-            n_v: parse(b)?,
+        let parts: Vec<&str> = s.split(['x', 'X']).collect();
+        if parts.len() < 2 {
+            return Err(bad(
+                "allowed values are 'tutorial' or counts per dimension, e.g. 40x30 or 6x6x12x12",
+            ));
+        }
+        let counts = parts
+            .iter()
+            .map(|t| {
+                let n: usize = t
+                    .trim()
+                    .parse()
+                    .map_err(|_| bad("the counts must be whole numbers, e.g. 40x30"))?;
+                if (1..=MAX_BINS).contains(&n) {
+                    Ok(n)
+                } else {
+                    Err(bad("each count must be in 1..=1000"))
+                }
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Grid::uniform(&counts).map_err(|e| match e {
+            ConfigError::Invalid { reason, .. } => bad(&reason),
+            other => other,
         })
     }
 }
@@ -207,7 +432,7 @@ mod tests {
 
     #[test]
     fn uniform_grid_truncates_and_clamps() {
-        let g = Grid::Uniform { n_p: 4, n_v: 2 };
+        let g = Grid::uniform(&[4, 2]).unwrap();
         assert_eq!(g.bins([-1.2, -0.07]), (0, 0));
         assert_eq!(g.bins([0.6, 0.07]), (3, 1));
         assert_eq!(g.bins([-0.3, 0.0]), (2, 1));
@@ -244,8 +469,8 @@ mod tests {
         }
         for g in [
             Grid::Tutorial,
-            Grid::Uniform { n_p: 7, n_v: 11 },
-            Grid::Uniform { n_p: 1, n_v: 1 },
+            Grid::uniform(&[7, 11]).unwrap(),
+            Grid::uniform(&[1, 1]).unwrap(),
         ] {
             check::<f64x4>(g);
             check::<f64x8>(g);
@@ -254,7 +479,17 @@ mod tests {
 
     #[test]
     fn bad_grids_name_the_problem() {
-        for s in ["", "10", "0x5", "5x0", "axb", "1001x2", "-3x4"] {
+        for s in [
+            "",
+            "10",
+            "0x5",
+            "5x0",
+            "axb",
+            "1001x2",
+            "-3x4",
+            "2x2x2x2x2x2x2",
+            "1000x1000x3",
+        ] {
             let e = s.parse::<Grid>().unwrap_err().to_string();
             assert!(e.contains("--grid"), "{s}: {e}");
         }

@@ -1,8 +1,10 @@
 //! The paper's Table 3 metrics for one run (SPEC §6).
 //!
 //! Episodes are numbered from 1; window `j` (from 0) holds episodes `w j + 1 ..= w (j + 1)`, and a
-//! window is *successful* when its mean return is above -200 (the car reached the top at least once
-//! in it, under the default reward). Only whole windows count.
+//! window is *successful* when it holds at least one successful episode (SPEC-ENVS E2: on Mountain
+//! Car a return above -200, which under the default reward and time limit is the paper's "mean
+//! return above -200"; CartPole: 500 steps without falling; Acrobot: terminated). Only whole
+//! windows count.
 //!
 //! * **A** — the first successful window, written as the paper does, `680-690` for window 68;
 //! * **B** — the first window that starts three successful windows in a row, `810-840`;
@@ -109,13 +111,18 @@ pub struct WindowMetrics {
 }
 
 impl WindowMetrics {
+    /// Mountain Car's metrics from its returns (an episode succeeds when its return is above
+    /// -200).
     pub fn from_returns(returns: &[f64], window: u32) -> Self {
+        let ok: Vec<bool> = returns.iter().map(|&r| is_success(r)).collect();
+        Self::from_successes(&ok, window)
+    }
+
+    /// The metrics from each episode's success (E2).
+    pub fn from_successes(success: &[bool], window: u32) -> Self {
         assert!(window > 0);
         let w = window as usize;
-        let ok: Vec<bool> = returns
-            .chunks_exact(w)
-            .map(|c| c.iter().sum::<f64>() / w as f64 > FAIL_RETURN)
-            .collect();
+        let ok: Vec<bool> = success.chunks_exact(w).map(|c| c.contains(&true)).collect();
         let interval = |j: usize, len: usize| Interval::new((j * w) as u32, ((j + len) * w) as u32);
         let a = ok.iter().position(|&s| s).map(|j| interval(j, 1));
         let jb = ok.windows(3).position(|t| t.iter().all(|&s| s));
@@ -129,10 +136,7 @@ impl WindowMetrics {
         });
         WindowMetrics {
             window,
-            first_success_episode: returns
-                .iter()
-                .position(|&r| is_success(r))
-                .map(|i| i as u32 + 1),
+            first_success_episode: success.iter().position(|&s| s).map(|i| i as u32 + 1),
             a,
             b,
             c,
@@ -163,14 +167,21 @@ pub struct AfterChange {
 }
 
 impl AfterChange {
+    /// Mountain Car's, from its returns.
     pub fn from_returns(returns: &[f64], window: u32, at: u32) -> Self {
+        let ok: Vec<bool> = returns.iter().map(|&r| is_success(r)).collect();
+        Self::from_successes(&ok, window, at)
+    }
+
+    /// From each episode's success (E2).
+    pub fn from_successes(success: &[bool], window: u32, at: u32) -> Self {
         assert!(window > 0);
         let w = window as usize;
         let j0 = (at as usize).div_ceil(w);
-        let ok: Vec<bool> = returns
+        let ok: Vec<bool> = success
             .chunks_exact(w)
             .skip(j0)
-            .map(|c| c.iter().sum::<f64>() / w as f64 > FAIL_RETURN)
+            .map(|c| c.contains(&true))
             .collect();
         AfterChange {
             at,

@@ -4,7 +4,7 @@
 
 use crate::oracle::configs;
 use ftql::engine::{RunOutput, batch, scalar};
-use ftql::env::CosKind;
+use ftql::env::{CosKind, EnvKind};
 use ftql::learn::LearnerConfig;
 use ftql::simd::Width;
 
@@ -80,5 +80,194 @@ fn batch_results_do_not_depend_on_how_seeds_are_grouped() {
         .collect();
     for (a, b) in all.iter().zip(&one_by_one) {
         same(a, b).unwrap();
+    }
+}
+
+/// Tabular configurations on CartPole-v1 and Acrobot-v1 (SPEC-ENVS E3, E5): the paper's defaults,
+/// Algorithm 2 under each R* reading (CartPole's 500 is reachable, so the condition sometimes
+/// holds), every-visit corrections, uniform initialisation, gamma 0.99, other grids and bounds,
+/// action, observation and torque noise, and a damaged policy.
+fn env_configs() -> Vec<(String, LearnerConfig)> {
+    use ftql::learn::options::{Algo, Options};
+    let mut out = Vec::new();
+    for env in [EnvKind::CartPole, EnvKind::Acrobot] {
+        let base = Options {
+            env: Some(env),
+            episodes: Some(120),
+            ..Options::default()
+        };
+        let r_star = if env == EnvKind::CartPole { 500.0 } else { 0.0 };
+        let variants: Vec<(&str, Options)> = vec![
+            ("ql", Options::default()),
+            (
+                "ftql k=10 R*=upper bound",
+                Options {
+                    algo: Some(Algo::Ftql),
+                    k: Some(10.0),
+                    r_star: Some(r_star),
+                    ..Options::default()
+                },
+            ),
+            (
+                "ftql k=1 R*=200 every visit, observed",
+                Options {
+                    algo: Some(Algo::Ftql),
+                    target: Some(ftql::learn::Target::Episode),
+                    reference: Some(ftql::learn::Reference::Observed),
+                    ..Options::default()
+                },
+            ),
+            (
+                "ql uniform init gamma 0.99",
+                Options {
+                    q_init: Some(ftql::learn::QInit::Uniform),
+                    gamma: Some(0.99),
+                    ..Options::default()
+                },
+            ),
+            (
+                "ql time limit 40",
+                Options {
+                    max_steps: Some(40),
+                    ..Options::default()
+                },
+            ),
+            (
+                "ql noisy",
+                Options {
+                    action_noise: Some(0.1),
+                    obs_noise: Some(if env == EnvKind::CartPole {
+                        vec![0.01, 0.0, 0.002, 0.05]
+                    } else {
+                        vec![0.0, 0.02, 0.0, 0.0, 0.1, 0.3]
+                    }),
+                    torque_noise_max: (env == EnvKind::Acrobot).then_some(0.2),
+                    ..Options::default()
+                },
+            ),
+            (
+                "ql damaged at 60, other grid and box",
+                Options {
+                    perturb_at: Some(60),
+                    perturb_q: Some(2.0),
+                    grid: Some(if env == EnvKind::CartPole {
+                        "3x5x7x9".parse().unwrap()
+                    } else {
+                        "3x3x3x3x5x5".parse().unwrap()
+                    }),
+                    grid_low: Some(vec![-1.0; env.obs_dims()]),
+                    grid_high: Some(vec![1.0; env.obs_dims()]),
+                    ..Options::default()
+                },
+            ),
+        ];
+        for (name, o) in variants {
+            let cfg = o.over(&base).to_config().expect(name);
+            out.push((format!("{env} {name}"), cfg));
+        }
+    }
+    out
+}
+
+#[test]
+fn every_environment_batch_equals_scalar() {
+    let mut failures = 0;
+    let seeds: Vec<u64> = (0..11).map(|i| 2000 + 13 * i).collect();
+    let mut successes = std::collections::BTreeMap::new();
+    for (name, cfg) in env_configs() {
+        let reference: Vec<RunOutput> = seeds.iter().map(|&s| scalar::run(&cfg, s)).collect();
+        let wins = reference
+            .iter()
+            .flat_map(|r| &r.episodes)
+            .filter(|e| e.success)
+            .count();
+        *successes.entry(cfg.task.kind().to_string()).or_insert(0) += wins;
+        for width in [Width::X4, Width::X8] {
+            for chunks in [1, 4] {
+                let got = batch::run_grouped(&cfg, &seeds, width, chunks);
+                for (g, r) in got.iter().zip(&reference) {
+                    if let Err(e) = same(g, r) {
+                        failures += 1;
+                        eprintln!("{name} {width} x{chunks} seed {}: {e}", r.seed);
+                    }
+                }
+            }
+        }
+    }
+    assert_eq!(failures, 0);
+    // The metrics are exercised: episodes succeed on both tasks.
+    assert!(
+        successes.values().all(|&n| n > 0) && successes.len() == 2,
+        "{successes:?}"
+    );
+}
+
+/// E2's success rule, episode by episode: CartPole succeeds by lasting the 500 steps, Acrobot by
+/// terminating; the metrics count exactly those episodes.
+#[test]
+fn success_follows_each_environments_rule() {
+    for (name, cfg) in env_configs()
+        .into_iter()
+        .filter(|(n, _)| n.ends_with(" ql"))
+    {
+        let out = scalar::run(&cfg, 7);
+        for e in &out.episodes {
+            let want = match cfg.task.kind() {
+                EnvKind::CartPole => e.steps == 500 && e.ret == 500.0,
+                EnvKind::Acrobot => e.steps < 500 || e.ret > -500.0,
+                EnvKind::MountainCar => unreachable!(),
+            };
+            assert_eq!(e.success, want, "{name} episode {}: {e:?}", e.episode);
+        }
+        let first = out
+            .episodes
+            .iter()
+            .position(|e| e.success)
+            .map(|i| i as u32 + 1);
+        assert_eq!(out.metrics.first_success_episode, first, "{name}");
+    }
+}
+
+/// The same rows at 1 and 2 threads, batch and scalar engines, for every environment.
+#[test]
+fn every_environment_is_independent_of_threads_and_engine() {
+    use ftql::engine::parallel::{Engine, Plan, run_seeds};
+    let seeds: Vec<u64> = (0..37).collect();
+    for (name, cfg) in env_configs().into_iter().take(2) {
+        let a = run_seeds(
+            &cfg,
+            &seeds,
+            &Plan {
+                threads: Some(1),
+                ..Plan::default()
+            },
+        )
+        .unwrap();
+        let b = run_seeds(
+            &cfg,
+            &seeds,
+            &Plan {
+                threads: Some(2),
+                ..Plan::default()
+            },
+        )
+        .unwrap();
+        let c = run_seeds(
+            &cfg,
+            &seeds,
+            &Plan {
+                threads: Some(2),
+                engine: Engine::Scalar,
+                ..Plan::default()
+            },
+        )
+        .unwrap();
+        for ((x, y), z) in a.iter().zip(&b).zip(&c) {
+            assert!(
+                x.same_outcome(y) && x.same_outcome(z),
+                "{name} seed {}",
+                x.seed
+            );
+        }
     }
 }

@@ -32,7 +32,8 @@ fn bins(cfg: &LearnerConfig, p: f64, v: f64) -> (usize, usize) {
             (((op - (-1.2f32)) as f64) * 10.0).round_ties_even() as usize,
             (((ov - (-0.07f32)) as f64) * 100.0).round_ties_even() as usize,
         ),
-        Grid::Uniform { n_p, n_v } => {
+        Grid::Uniform(_) => {
+            let (n_p, n_v) = cfg.grid.dims();
             let b = |x: f32, lo: f32, hi: f32, n: usize| {
                 (((x as f64 - lo as f64) / (hi as f64 - lo as f64) * n as f64).floor() as usize)
                     .min(n - 1)
@@ -233,7 +234,7 @@ pub fn configs() -> Vec<(&'static str, LearnerConfig)> {
         (
             "ql 12x9 grid",
             LearnerConfig {
-                grid: Grid::Uniform { n_p: 12, n_v: 9 },
+                grid: Grid::uniform(&[12, 9]).unwrap(),
                 ..base
             },
         ),
@@ -326,7 +327,7 @@ pub fn configs() -> Vec<(&'static str, LearnerConfig)> {
             "observation noise on velocity, 12x9 grid",
             LearnerConfig {
                 env: env(&[("obs_noise_velocity", 0.01)]),
-                grid: Grid::Uniform { n_p: 12, n_v: 9 },
+                grid: Grid::uniform(&[12, 9]).unwrap(),
                 ..base
             },
         ),

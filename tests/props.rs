@@ -62,7 +62,9 @@ fn config() -> impl Strategy<Value = LearnerConfig> {
                     },
                     q_init: if uni { QInit::Uniform } else { QInit::Zero },
                     goal_reward: if goal { 0.5 } else { -1.0 },
-                    grid: grid.map_or(Grid::Tutorial, |(n_p, n_v)| Grid::Uniform { n_p, n_v }),
+                    grid: grid.map_or(Grid::Tutorial, |(n_p, n_v)| {
+                        Grid::uniform(&[n_p, n_v]).unwrap()
+                    }),
                     window: window.min(episodes),
                     finite_time: ft,
                     ..LearnerConfig::default()

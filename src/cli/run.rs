@@ -2,7 +2,7 @@ use super::usage;
 use clap::Args;
 use ftql::engine::parallel::{self, Engine, Plan, RunSummary};
 use ftql::engine::{EpisodeRecord, RunOutput, batch, scalar};
-use ftql::env::CosKind;
+use ftql::env::{CosKind, EnvKind};
 use ftql::fsio::AtomicFile;
 use ftql::grid::Grid;
 use ftql::learn::deep::{NoisyLayers, ObsScale};
@@ -226,9 +226,86 @@ pub struct LearnerArgs {
     #[arg(long, value_name = "S", help_heading = PERTURB)]
     pub perturb_q: Option<f64>,
     /// The start table of --q-init file: float64 .npy of shape (N, M, 3) for an NxM grid
-    /// ((19, 15, 3) for the tutorial grid), C order, as numpy.save writes it.
+    /// ((19, 15, 3) for the tutorial grid; in general the grid's counts then the actions), C
+    /// order, as numpy.save writes it.
     #[arg(long, value_name = "FILE.npy", help_heading = PERTURB)]
     pub q_file: Option<PathBuf>,
+    /// The environment: mountaincar (MountainCar-v0, the paper's, default), cartpole (CartPole-v1)
+    /// or acrobot (Acrobot-v1). The tabular learners run on every one; the deep learners on
+    /// mountaincar.
+    #[arg(long, value_enum, help_heading = ENVS)]
+    pub env: Option<EnvKind>,
+    /// [ql, ftql] Lower bounds of a uniform grid's box, one per observation dimension,
+    /// comma-separated. Default: the environment's (CartPole -2.4,-3,-0.2095,-3.5; Acrobot the
+    /// observation space's).
+    #[arg(long, value_name = "LOW,..", value_parser = list_arg, allow_hyphen_values = true, help_heading = ENVS)]
+    pub grid_low: Option<FloatList>,
+    /// [ql, ftql] Upper bounds of a uniform grid's box (see --grid-low).
+    #[arg(long, value_name = "HIGH,..", value_parser = list_arg, allow_hyphen_values = true, help_heading = ENVS)]
+    pub grid_high: Option<FloatList>,
+    /// [cartpole, acrobot] Half-widths >= 0 of uniform noise on each observed dimension,
+    /// comma-separated (true state kept). Default 0.
+    #[arg(long, value_name = "S,..", value_parser = list_arg, help_heading = ENVS)]
+    pub obs_noise: Option<FloatList>,
+    /// [cartpole] Mass of the cart, > 0. Default 1.0. (--gravity: default 9.8 on cartpole.)
+    #[arg(long, help_heading = ENVS)]
+    pub masscart: Option<f64>,
+    /// [cartpole] Mass of the pole, > 0. Default 0.1.
+    #[arg(long, help_heading = ENVS)]
+    pub masspole: Option<f64>,
+    /// [cartpole] Half the pole's length, > 0. Default 0.5.
+    #[arg(long, help_heading = ENVS)]
+    pub length: Option<f64>,
+    /// [cartpole] Force of a push, >= 0. Default 10.0.
+    #[arg(long, help_heading = ENVS)]
+    pub force_mag: Option<f64>,
+    /// [cartpole] Seconds per step, 0 < tau <= 1. Default 0.02.
+    #[arg(long, help_heading = ENVS)]
+    pub tau: Option<f64>,
+    /// [acrobot] Length of link 1, > 0. Default 1.0.
+    #[arg(long, help_heading = ENVS)]
+    pub link_length_1: Option<f64>,
+    /// [acrobot] Length of link 2, > 0 (Gymnasium draws with it; the dynamics do not use it).
+    /// Default 1.0.
+    #[arg(long, help_heading = ENVS)]
+    pub link_length_2: Option<f64>,
+    /// [acrobot] Mass of link 1, > 0. Default 1.0.
+    #[arg(long, help_heading = ENVS)]
+    pub link_mass_1: Option<f64>,
+    /// [acrobot] Mass of link 2, > 0. Default 1.0.
+    #[arg(long, help_heading = ENVS)]
+    pub link_mass_2: Option<f64>,
+    /// [acrobot] Centre of mass of link 1, > 0. Default 0.5.
+    #[arg(long, help_heading = ENVS)]
+    pub link_com_pos_1: Option<f64>,
+    /// [acrobot] Centre of mass of link 2, > 0. Default 0.5.
+    #[arg(long, help_heading = ENVS)]
+    pub link_com_pos_2: Option<f64>,
+    /// [acrobot] Moment of inertia of both links, > 0. Default 1.0.
+    #[arg(long, help_heading = ENVS)]
+    pub link_moi: Option<f64>,
+    /// [acrobot] Half-width >= 0 of the uniform torque noise added after the action (one draw
+    /// per step from the learner's stream). Default 0.
+    #[arg(long, help_heading = ENVS)]
+    pub torque_noise_max: Option<f64>,
+}
+
+const ENVS: &str = "Environments (--env; a parameter of another environment is refused)";
+
+/// A comma-separated list of numbers (a newtype: clap would read a bare `Vec` as a repeated
+/// flag).
+#[derive(Clone, Debug)]
+pub struct FloatList(pub Vec<f64>);
+
+fn list_arg(s: &str) -> Result<FloatList, String> {
+    s.split(',')
+        .map(|t| {
+            t.trim().parse::<f64>().map_err(|_| {
+                format!("'{t}' is not a number (a list is comma-separated, e.g. 0.1,0.2)")
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map(FloatList)
 }
 
 const DEEP: &str =
@@ -313,6 +390,23 @@ impl LearnerArgs {
             perturb_at: self.perturb_at,
             perturb_q: self.perturb_q,
             q_file: self.q_file.clone(),
+            env: self.env,
+            grid_low: self.grid_low.as_ref().map(|l| l.0.clone()),
+            grid_high: self.grid_high.as_ref().map(|l| l.0.clone()),
+            obs_noise: self.obs_noise.as_ref().map(|l| l.0.clone()),
+            masscart: self.masscart,
+            masspole: self.masspole,
+            length: self.length,
+            force_mag: self.force_mag,
+            tau: self.tau,
+            link_length_1: self.link_length_1,
+            link_length_2: self.link_length_2,
+            link_mass_1: self.link_mass_1,
+            link_mass_2: self.link_mass_2,
+            link_com_pos_1: self.link_com_pos_1,
+            link_com_pos_2: self.link_com_pos_2,
+            link_moi: self.link_moi,
+            torque_noise_max: self.torque_noise_max,
         }
     }
 
@@ -413,8 +507,15 @@ fn run_one(a: &RunArgs, cfg: &LearnerConfig) -> anyhow::Result<()> {
         let bytes = ftql::learn::qfile::to_npy(res.q.values(), cfg.grid)?;
         std::io::Write::write_all(file.writer(), &bytes)?;
         file.commit()?;
-        let [n, m, k] = ftql::learn::qfile::shape(cfg.grid);
-        println!("wrote the Q table ({n}, {m}, {k}) to {}", path.display());
+        let shape: Vec<String> = ftql::learn::qfile::shape(cfg.grid, cfg.n_actions())
+            .iter()
+            .map(|n| n.to_string())
+            .collect();
+        println!(
+            "wrote the Q table ({}) to {}",
+            shape.join(", "),
+            path.display()
+        );
     }
     if let (Some(file), Some(path)) = (out.as_mut(), a.out.as_ref()) {
         write_csv(file, path, &res.episodes)?;

@@ -1,16 +1,20 @@
 //! The batch learner: one independent learner (seed) per SIMD lane, Algorithm 1 or 2 with every
-//! option, bit-identical lane by lane to [`scalar::run`](super::scalar::run) with the same cos.
+//! option, on any environment, bit-identical lane by lane to [`scalar::run`](super::scalar::run)
+//! with the same trigonometry.
 //!
-//! Layout: struct of arrays. Each lane has a car (position, velocity, step counter), a return, an
-//! epsilon threshold, a Xoshiro256++ state (four u64 arrays), a current state index and its own Q
-//! table in one flat `Vec<f64>`. One *tick* steps every lane once:
+//! Layout: struct of arrays. Each lane has a car (the environment's state, a step counter), a
+//! return, an epsilon threshold, a Xoshiro256++ state (four u64 arrays), a current state index and
+//! its own Q table in one flat `Vec<f64>`. One *tick* steps every lane once:
 //!
 //! 1. draw `u` for all lanes (vectorised streams); explorers draw again, masked;
-//! 2. gather `Q[s, .]` per lane, argmax and the epsilon-greedy action by selects;
-//! 3. step the cars ([`step_lanes`]), end-of-episode masks;
+//! 2. the carried row `Q[s, .]` per lane, argmax and the epsilon-greedy action by selects;
+//! 3. step the cars ([`Environment::step_lanes`]), end-of-episode masks;
 //! 4. discretise, gather `Q[s', .]`, the Bellman target by selects; store `Q[s, a]` per lane;
 //! 5. lanes whose episode ended run the per-episode logic (finite-time check and correction, the
 //!    epsilon schedule, metrics, reset) in scalar code shared with the reference engine.
+//!
+//! The environment is a type parameter, so each task compiles to its own kernel: Mountain Car's is
+//! the arithmetic this engine always ran (its committed results come out bit for bit, tested).
 //!
 //! Lanes never interact, so a *group* of `K x N` lanes is run to completion before the next group
 //! starts: its state stays in L1/L2, and the K chunks of N lanes stepped one after the other in a
@@ -30,10 +34,10 @@
 //! ```
 
 use super::{EpisodeRecord, RunOutput};
-use crate::env::batch::{LaneParams, episode_end, step_lanes_disturbed};
-use crate::env::{CosKind, Params, State};
-use crate::learn::{self, LearnerConfig, N_ACTIONS, QTable, Target, ftql::FtState};
-use crate::metrics::{AfterChange, WindowMetrics, is_success};
+use crate::env::{CosKind, Environment, Vector, observe_noisy};
+use crate::grid::Discretiser;
+use crate::learn::{self, LearnerConfig, MAX_ACTIONS, QTable, TabularEnv, Target, ftql::FtState};
+use crate::metrics::{AfterChange, WindowMetrics};
 use crate::rng::{RawXoshiro, lanes as rng_lanes};
 use crate::simd::{Lanes, ULanes, Width};
 use std::time::Instant;
@@ -58,13 +62,13 @@ pub fn run_grouped(
     assert_eq!(
         cfg.cos,
         CosKind::Poly,
-        "the batch engine computes cos with the shared polynomial"
+        "the batch engine computes trigonometry with the shared polynomial"
     );
     assert!(group_chunks > 0);
-    match width {
-        Width::X4 => run_lanes::<f64x4>(cfg, seeds, group_chunks),
-        Width::X8 => run_lanes::<f64x8>(cfg, seeds, group_chunks),
-    }
+    crate::with_env!(cfg.task.kind(), E => match width {
+        Width::X4 => run_lanes::<f64x4, E>(cfg, seeds, group_chunks),
+        Width::X8 => run_lanes::<f64x8, E>(cfg, seeds, group_chunks),
+    })
 }
 
 /// Lanes per group for a width.
@@ -72,27 +76,29 @@ pub fn group_lanes(width: Width) -> usize {
     GROUP_CHUNKS * width.lanes()
 }
 
-fn run_lanes<V: Lanes>(cfg: &LearnerConfig, seeds: &[u64], group_chunks: usize) -> Vec<RunOutput> {
+fn run_lanes<V: Lanes, E: TabularEnv>(
+    cfg: &LearnerConfig,
+    seeds: &[u64],
+    group_chunks: usize,
+) -> Vec<RunOutput> {
     let g = group_chunks * V::N;
     let mut out = Vec::with_capacity(seeds.len());
     for group in seeds.chunks(g) {
-        out.extend(Group::<V>::new(cfg, group).run());
+        out.extend(Group::<V, E>::new(cfg, group).run());
     }
     out
 }
 
-/// A lane's reset from its stream (SPEC §5, §8): one draw for the start position, then the start
-/// observation's noise draws. Returns the position and the observed state index (as f64).
-fn episode_start(cfg: &LearnerConfig, env: &Params, r: &mut RawXoshiro) -> (f64, f64) {
-    let position = env.start_position(r.next_f64());
-    let obs = env.noise.observe(
-        State {
-            position,
-            velocity: 0.0,
-        },
-        || r.next_f64(),
-    );
-    (position, cfg.grid.state_index(obs) as f64)
+/// A lane's reset from its stream (SPEC §5, §8): the reset draws, then the start observation's
+/// noise draws. Returns the state and the observed state index (as f64).
+fn episode_start<E: Environment>(
+    grid: &Discretiser,
+    env: &E,
+    r: &mut RawXoshiro,
+) -> (E::State, f64) {
+    let state = env.reset(&mut || r.next_f64());
+    let obs = observe_noisy(env, &state, || r.next_f64());
+    (state, grid.index(obs.as_ref()) as f64)
 }
 
 /// One masked draw: the lanes in `on` advance their streams and get `u` in [0, 1); the others keep
@@ -118,13 +124,68 @@ struct Lane {
     visited: Vec<(u32, u8)>,
 }
 
+/// The environment as the lanes read it: its physics and the engine's own per-lane values (time
+/// limit, rewards, SPEC §8 noise levels), each settable lane by lane for a shift.
+#[derive(Clone, Copy)]
+struct LaneEnv<V: Lanes, E: Environment> {
+    p: E::LaneParams<V>,
+    max_steps: V,
+    step_reward: V,
+    goal_reward: V,
+    action_noise: V,
+    /// All-ones in the lanes whose environment draws a dynamics-noise `u` each step.
+    dyn_on: V,
+    obs_noise: E::LaneObs<V>,
+}
+
+impl<V: Lanes, E: Environment> LaneEnv<V, E> {
+    fn new(env: &E) -> Self {
+        let (step_reward, goal_reward) = env.rewards();
+        let mut obs_noise = E::LaneObs::<V>::splat(V::splat(0.0));
+        for (v, &x) in obs_noise.as_mut().iter_mut().zip(env.obs_noise().as_ref()) {
+            *v = V::splat(x);
+        }
+        LaneEnv {
+            p: env.lane_params(),
+            max_steps: V::splat(env.max_steps() as f64),
+            step_reward: V::splat(step_reward),
+            goal_reward: V::splat(goal_reward),
+            action_noise: V::splat(env.action_noise()),
+            dyn_on: V::mask_from_bits(if env.dynamics_noisy() { u32::MAX } else { 0 }),
+            obs_noise,
+        }
+    }
+
+    fn set_lane(&mut self, i: usize, env: &E) {
+        let one = Self::new(env);
+        env.set_lane(&mut self.p, i);
+        for (v, x) in [
+            (&mut self.max_steps, one.max_steps),
+            (&mut self.step_reward, one.step_reward),
+            (&mut self.goal_reward, one.goal_reward),
+            (&mut self.action_noise, one.action_noise),
+            (&mut self.dyn_on, one.dyn_on),
+        ] {
+            v.lanes_mut()[i] = x.lane(i);
+        }
+        for (v, x) in self
+            .obs_noise
+            .as_mut()
+            .iter_mut()
+            .zip(one.obs_noise.as_ref())
+        {
+            v.lanes_mut()[i] = x.lane(i);
+        }
+    }
+}
+
 /// The state of N lanes, one vector per quantity (an array-of-structs-of-arrays layout): a tick
 /// copies one `Chunk` into registers and writes it back once, so the hot loop neither reloads
 /// vector pointers nor bounds-checks a dozen slices.
 #[derive(Clone, Copy)]
-struct Chunk<V: Lanes> {
-    pos: V,
-    vel: V,
+struct Chunk<V: Lanes, E: Environment> {
+    /// The cars.
+    car: E::LaneState<V>,
     /// Steps taken in the current episode.
     steps: V,
     ret: V,
@@ -136,61 +197,73 @@ struct Chunk<V: Lanes> {
     qbase: V,
     /// Flat index in `q` of the lane's last (state, action) pair.
     last: V,
-    /// `Q[state, 0..3]`, carried from tick to tick: the row gathered for `s'` becomes the next
-    /// tick's row (patched when `s' == s`), so a tick never gathers what it has just written.
-    row: [V; 3],
+    /// `Q[state, 0..actions]`, carried from tick to tick: the row gathered for `s'` becomes the
+    /// next tick's row (patched when `s' == s`), so a tick never gathers what it has just written.
+    row: [V; MAX_ACTIONS],
     rng: [V::U; 4],
     /// Bit i: lane i is still learning.
     active: u32,
 }
 
-struct Group<'a, V: Lanes> {
+struct Group<'a, V: Lanes, E: TabularEnv> {
     cfg: &'a LearnerConfig,
-    /// The parameters every lane starts with.
-    params: LaneParams<V>,
+    grid: Discretiser,
+    /// The environment every lane starts with.
+    lanes_env: LaneEnv<V, E>,
     /// With a shift during training, per chunk (the shift reaches each lane at its own tick);
-    /// empty without one, so the default tick reads `params` as before (measured: indexing this
-    /// in every tick cost ~3% of the batch learner's instructions).
-    shifting: Vec<LaneParams<V>>,
-    env: Params,
-    /// The parameters after a shift (`env` again without one).
-    shifted: Params,
+    /// empty without one, so the default tick reads `lanes_env` as before (measured: indexing
+    /// this in every tick cost ~3% of the batch learner's instructions).
+    shifting: Vec<LaneEnv<V, E>>,
+    env: E,
+    /// The environment after a shift (`env` again without one).
+    shifted: E,
     stride: usize,
-    chunks: Vec<Chunk<V>>,
+    chunks: Vec<Chunk<V, E>>,
     q: Vec<f64>,
     lanes: Vec<Lane>,
     keep_all_visits: bool,
 }
 
-impl<'a, V: Lanes> Group<'a, V> {
+impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
+    /// Actions of the environment, as the lanes count them.
+    const A: usize = {
+        assert!(
+            E::N_ACTIONS <= MAX_ACTIONS,
+            "raise MAX_ACTIONS for this environment"
+        );
+        E::N_ACTIONS
+    };
+
     fn new(cfg: &'a LearnerConfig, seeds: &[u64]) -> Self {
         let n = V::N;
         let n_chunks = seeds.len().div_ceil(n);
-        let stride = cfg.grid.states() * N_ACTIONS;
-        let env = cfg.env_params();
+        let stride = cfg.grid.states() * Self::A;
+        let env: E = cfg.env_for(false);
+        let grid = cfg.discretiser::<E>();
         let blank = Chunk {
-            pos: V::splat(-0.5),
-            vel: V::splat(0.0),
+            car: E::LaneState::<V>::splat(V::splat(0.0)),
             steps: V::splat(0.0),
             ret: V::splat(0.0),
             thr: V::splat(1.0 - cfg.epsilon),
             state: V::splat(0.0),
             qbase: V::splat(0.0),
             last: V::splat(0.0),
-            row: [V::splat(0.0); 3],
+            row: [V::splat(0.0); MAX_ACTIONS],
             rng: [V::U::splat(0); 4],
             active: 0,
         };
+        let lanes_env = LaneEnv::new(&env);
         let mut g = Group {
             cfg,
-            params: LaneParams::new(&env),
+            grid,
+            lanes_env,
             shifting: if cfg.shift.is_some() {
-                vec![LaneParams::new(&env); n_chunks]
+                vec![lanes_env; n_chunks]
             } else {
                 Vec::new()
             },
             env,
-            shifted: cfg.shifted_env_params(),
+            shifted: cfg.env_for(true),
             stride,
             chunks: vec![blank; n_chunks],
             q: vec![0.0; n_chunks * n * stride],
@@ -205,14 +278,16 @@ impl<'a, V: Lanes> Group<'a, V> {
         }
         for (j, &seed) in seeds.iter().enumerate() {
             let (c, i) = (j / n, j % n);
-            // SPEC §5 draw order: Q initialisation, then the first start position (and its
-            // observation noise, SPEC §8).
+            // SPEC §5 draw order: Q initialisation, then the first reset (and its observation
+            // noise, SPEC §8).
             let mut r = RawXoshiro::seed_from_u64(seed);
             let init = cfg.initial_q(|| r.next_f64());
             g.q[j * stride..(j + 1) * stride].copy_from_slice(&init);
-            let (pos, state) = episode_start(cfg, &env, &mut r);
+            let (car, state) = episode_start(&g.grid, &env, &mut r);
             let ch = &mut g.chunks[c];
-            ch.pos.lanes_mut()[i] = pos;
+            for (v, x) in ch.car.as_mut().iter_mut().zip(car.as_ref()) {
+                v.lanes_mut()[i] = *x;
+            }
             ch.state.lanes_mut()[i] = state;
             for w in 0..4 {
                 ch.rng[w].lanes_mut()[i] = r.s[w];
@@ -226,7 +301,7 @@ impl<'a, V: Lanes> Group<'a, V> {
                 epsilon: cfg.epsilon,
                 total_steps: 0,
                 first: None,
-                visited: Vec::with_capacity(env.max_steps as usize),
+                visited: Vec::with_capacity(env.max_steps() as usize),
             });
         }
         g
@@ -251,21 +326,21 @@ impl<'a, V: Lanes> Group<'a, V> {
             .into_iter()
             .enumerate()
             .map(|(j, lane)| {
-                let returns: Vec<f64> = lane.records.iter().map(|r| r.ret).collect();
+                let successes: Vec<bool> = lane.records.iter().map(|r| r.success).collect();
                 RunOutput {
                     seed: lane.seed,
-                    metrics: WindowMetrics::from_returns(&returns, window),
+                    metrics: WindowMetrics::from_successes(&successes, window),
                     after_change: self
                         .cfg
                         .change_at()
-                        .map(|at| AfterChange::from_returns(&returns, window, at)),
+                        .map(|at| AfterChange::from_successes(&successes, window, at)),
                     episodes: lane.records,
                     steps_to_first_success: lane.first.map(|f| f.0),
                     wall_ns_to_first_success: lane.first.map(|f| f.1),
                     total_steps: lane.total_steps,
                     wall_ns,
                     group_lanes,
-                    q: QTable::from_values(q[j * stride..(j + 1) * stride].to_vec()),
+                    q: QTable::with_actions(q[j * stride..(j + 1) * stride].to_vec(), Self::A),
                 }
             })
             .collect()
@@ -283,22 +358,24 @@ impl<'a, V: Lanes> Group<'a, V> {
     }
 
     /// One step of the N lanes of chunk `c`; `NOISY` adds SPEC §8's per-step draws, `SHIFT` reads
-    /// the per-chunk parameters of a shift during training.
+    /// the per-chunk environment of a shift during training.
     #[inline(always)]
     fn tick<const NOISY: bool, const SHIFT: bool>(&mut self, c: usize, start: &Instant) {
         let cfg = self.cfg;
         let s = V::splat;
+        let na = Self::A;
         // Fields are read and written in place: copying the whole chunk by value would go through
         // memcpy's narrower moves and stall store forwarding on every vector load after it.
         let Group {
-            params,
+            lanes_env,
             shifting,
             chunks,
             q,
             keep_all_visits,
+            grid,
             ..
         } = self;
-        let p = if SHIFT { &shifting[c] } else { &*params };
+        let le = if SHIFT { &shifting[c] } else { &*lanes_env };
         let k = &mut chunks[c];
         let active = k.active;
 
@@ -311,73 +388,84 @@ impl<'a, V: Lanes> Group<'a, V> {
             for (w, w2) in st.iter_mut().zip(st2) {
                 *w = V::U::select_by(explore, w2, *w);
             }
-            (s(3.0) * rng_lanes::to_unit::<V>(x2)).floor()
+            (s(na as f64) * rng_lanes::to_unit::<V>(x2)).floor()
         } else {
             s(0.0)
         };
 
         // 2. epsilon-greedy action from the carried row Q[s, .] (argmax, ties to the lowest).
-        let [q0, q1, q2] = k.row;
-        let m01 = q1.gt(q0);
-        let best01 = V::select(m01, q1, q0);
-        let m2 = q2.gt(best01);
-        let a_greedy = V::select(m2, s(2.0), V::select(m01, s(1.0), s(0.0)));
+        let row = k.row;
+        let mut best = row[0];
+        let mut a_greedy = s(0.0);
+        for (kk, &r) in row.iter().enumerate().take(na).skip(1) {
+            let m = r.gt(best);
+            best = V::select(m, r, best);
+            a_greedy = V::select(m, s(kk as f64), a_greedy);
+        }
         let a = V::select(greedy, a_greedy, a_rand);
-        let q_sa = V::select(a.eq(s(0.0)), q0, V::select(a.eq(s(1.0)), q1, q2));
+        let mut q_sa = row[na - 1];
+        for kk in (0..na - 1).rev() {
+            q_sa = V::select(a.eq(s(kk as f64)), row[kk], q_sa);
+        }
         let state = k.state;
         let qbase = k.qbase;
-        let sa = qbase + state * s(3.0) + a;
+        let sa = qbase + state * s(na as f64) + a;
 
-        // SPEC §8, in its order: the action-noise test, its pick where it fired, the velocity
-        // disturbance; each lane draws only for the options that are on for it.
-        let (push, dv) = if NOISY {
-            let on = p.action_noise.gt(s(0.0));
-            let fire = on & draw(&mut st, on).lt(p.action_noise);
-            let pick = (s(3.0) * draw(&mut st, fire)).floor();
+        // SPEC §8, in its order: the action-noise test, its pick where it fired, the dynamics
+        // noise; each lane draws only for the options that are on for it.
+        let (act, dyn_u) = if NOISY {
+            let on = le.action_noise.gt(s(0.0));
+            let fire = on & draw(&mut st, on).lt(le.action_noise);
+            let pick = (s(na as f64) * draw(&mut st, fire)).floor();
             let executed = V::select(fire, pick, a);
-            let von = p.velocity_noise.gt(s(0.0));
-            let d = p.velocity_noise * (s(2.0) * draw(&mut st, von) - s(1.0));
-            (executed - s(1.0), Some((d, von)))
+            let u = draw(&mut st, le.dyn_on);
+            (executed, Some((u, le.dyn_on)))
         } else {
-            (a - s(1.0), None)
+            (a, None)
         };
 
         // 3. the cars.
-        let (pos, vel) = step_lanes_disturbed(p, k.pos, k.vel, push, dv);
+        let term = E::step_lanes(&le.p, &mut k.car, act, dyn_u);
         let steps = k.steps + s(1.0);
-        let (term, trunc) = episode_end(p, pos, vel, steps);
-        let reward = V::select(term, p.goal_reward, p.step_reward);
-        k.pos = pos;
-        k.vel = vel;
+        let trunc = !term & steps.ge(le.max_steps);
+        let reward = V::select(term, le.goal_reward, le.step_reward);
         k.steps = steps;
         k.ret = k.ret + reward;
 
         // 4. Bellman target from Q[s', .] of the observed s', then Q[s, a] for the lanes still
-        // learning. The observation noise draws come last (position, then velocity).
-        let (obs_pos, obs_vel) = if NOISY {
-            let pon = p.obs_noise_position.gt(s(0.0));
-            let op = pos + p.obs_noise_position * (s(2.0) * draw(&mut st, pon) - s(1.0));
-            let von = p.obs_noise_velocity.gt(s(0.0));
-            let ov = vel + p.obs_noise_velocity * (s(2.0) * draw(&mut st, von) - s(1.0));
-            (V::select(pon, op, pos), V::select(von, ov, vel))
-        } else {
-            (pos, vel)
-        };
+        // learning. The observation noise draws come last, in observation order.
+        let mut obs = E::observe_lanes(&le.p, &k.car);
+        if NOISY {
+            for (o, &sd) in obs.as_mut().iter_mut().zip(le.obs_noise.as_ref()) {
+                let on = sd.gt(s(0.0));
+                let noisy = *o + sd * (s(2.0) * draw(&mut st, on) - s(1.0));
+                *o = V::select(on, noisy, *o);
+            }
+        }
         k.rng = st;
-        let state2 = cfg.grid.state_index_lanes(obs_pos, obs_vel);
-        let j0 = (qbase + state2 * s(3.0)).to_index();
+        let state2 = grid.index_lanes(obs.as_ref());
+        let j0 = (qbase + state2 * s(na as f64)).to_index();
         let one = V::U::splat(1);
-        let r0 = V::gather(q, j0);
-        let r1 = V::gather(q, j0 + one);
-        let r2 = V::gather(q, j0 + one + one);
-        let m = V::select(r1.gt(r0), r1, r0);
-        let max_next = V::select(r2.gt(m), r2, m);
+        let mut r = [s(0.0); MAX_ACTIONS];
+        let mut idx = j0;
+        for (kk, rk) in r.iter_mut().enumerate().take(na) {
+            if kk > 0 {
+                idx = idx + one;
+            }
+            *rk = V::gather(q, idx);
+        }
+        let mut max_next = r[0];
+        for &rk in r.iter().take(na).skip(1) {
+            max_next = V::select(rk.gt(max_next), rk, max_next);
+        }
         let td = q_sa + s(cfg.alpha) * ((reward + s(cfg.gamma) * max_next) - q_sa);
         let new_q = V::select(term, reward, td);
         V::scatter(q, sa.to_index(), new_q, active);
         let same = state2.eq(state);
-        let patch = |kk: f64, r: V| V::select(same & a.eq(s(kk)), new_q, r);
-        k.row = [patch(0.0, r0), patch(1.0, r1), patch(2.0, r2)];
+        for (kk, rk) in r.iter_mut().enumerate().take(na) {
+            *rk = V::select(same & a.eq(s(kk as f64)), new_q, *rk);
+        }
+        k.row = r;
         k.last = sa;
         k.state = state2;
         if *keep_all_visits {
@@ -385,11 +473,12 @@ impl<'a, V: Lanes> Group<'a, V> {
         }
 
         // 5. episode ends.
+        let term_bits = term.bitmask();
         let mut ended = (term | trunc).bitmask() & active;
         while ended != 0 {
             let i = ended.trailing_zeros() as usize;
             ended &= ended - 1;
-            self.end_episode(c * V::N + i, start);
+            self.end_episode(c * V::N + i, term_bits >> i & 1 == 1, start);
         }
     }
 
@@ -407,7 +496,7 @@ impl<'a, V: Lanes> Group<'a, V> {
 
     /// The per-episode logic of lane `j`: the same calls, in the same order, as the scalar runner.
     #[cold]
-    fn end_episode(&mut self, j: usize, start: &Instant) {
+    fn end_episode(&mut self, j: usize, terminated: bool, start: &Instant) {
         let cfg = self.cfg;
         let (c, i) = (j / V::N, j % V::N);
         let stride = self.stride;
@@ -423,29 +512,37 @@ impl<'a, V: Lanes> Group<'a, V> {
         {
             let table = &mut self.q[j * stride..(j + 1) * stride];
             if self.keep_all_visits {
-                learn::ftql::apply(table, &corr, &lane.visited);
+                learn::ftql::apply(table, Self::A, &corr, &lane.visited);
             } else {
                 let flat = last - j * stride;
-                let pair = ((flat / N_ACTIONS) as u32, (flat % N_ACTIONS) as u8);
-                learn::ftql::apply(table, &corr, &[pair]);
+                let pair = ((flat / Self::A) as u32, (flat % Self::A) as u8);
+                learn::ftql::apply(table, Self::A, &corr, &[pair]);
             }
             ft_fired = true;
         }
-        if lane.first.is_none() && is_success(ret) {
+        let episode = lane.records.len() as u32 + 1;
+        let was_shifted = cfg.shift.is_some_and(|sh| episode > sh.at);
+        let env_now = if was_shifted {
+            &self.shifted
+        } else {
+            &self.env
+        };
+        let success = env_now.success(ret, terminated, steps);
+        if lane.first.is_none() && success {
             lane.first = Some((lane.total_steps, start.elapsed().as_nanos() as u64));
         }
         lane.records.push(EpisodeRecord {
-            episode: lane.records.len() as u32 + 1,
+            episode,
             ret,
             steps,
             epsilon: lane.epsilon,
             ft_fired,
             r_ref: lane.ft.r_ref,
+            success,
         });
         lane.epsilon = learn::next_epsilon(lane.epsilon, cfg);
         lane.visited.clear();
         let ch = &mut self.chunks[c];
-        let episode = lane.records.len() as u32;
         if episode == cfg.episodes {
             ch.active &= !(1 << i);
             return;
@@ -463,12 +560,13 @@ impl<'a, V: Lanes> Group<'a, V> {
         if let Some(p) = cfg.perturb.filter(|p| p.at == episode) {
             p.apply(&mut self.q[j * stride..(j + 1) * stride], || r.next_f64());
         }
-        let (pos, state) = episode_start(cfg, env, &mut r);
+        let (car, state) = episode_start(&self.grid, env, &mut r);
         for w in 0..4 {
             ch.rng[w].lanes_mut()[i] = r.s[w];
         }
-        ch.pos.lanes_mut()[i] = pos;
-        ch.vel.lanes_mut()[i] = 0.0;
+        for (v, x) in ch.car.as_mut().iter_mut().zip(car.as_ref()) {
+            v.lanes_mut()[i] = *x;
+        }
         ch.steps.lanes_mut()[i] = 0.0;
         ch.ret.lanes_mut()[i] = 0.0;
         ch.thr.lanes_mut()[i] = 1.0 - lane.epsilon;
@@ -480,8 +578,8 @@ impl<'a, V: Lanes> Group<'a, V> {
     fn load_row(&mut self, j: usize) {
         let (c, i) = (j / V::N, j % V::N);
         let ch = &mut self.chunks[c];
-        let b = j * self.stride + ch.state.lanes_mut()[i] as usize * N_ACTIONS;
-        for k in 0..N_ACTIONS {
+        let b = j * self.stride + ch.state.lanes_mut()[i] as usize * Self::A;
+        for k in 0..Self::A {
             ch.row[k].lanes_mut()[i] = self.q[b + k];
         }
     }

@@ -28,6 +28,10 @@ pub struct EpisodeRecord {
     pub ft_fired: bool,
     /// The reference return after the episode (empty for Algorithm 1).
     pub r_ref: Option<f64>,
+    /// Whether the episode was a success (SPEC-ENVS E2). Not a column of `ftql run --out`: it
+    /// follows from the return and the steps.
+    #[serde(skip)]
+    pub success: bool,
 }
 
 impl EpisodeRecord {
@@ -60,6 +64,11 @@ pub struct RunOutput {
 impl RunOutput {
     pub fn returns(&self) -> Vec<f64> {
         self.episodes.iter().map(|e| e.ret).collect()
+    }
+
+    /// Each episode's success (E2).
+    pub fn successes(&self) -> Vec<bool> {
+        self.episodes.iter().map(|e| e.success).collect()
     }
 
     /// Car-steps per second over the whole run.

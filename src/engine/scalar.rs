@@ -1,7 +1,9 @@
-//! The scalar reference runner: Algorithm 1 or 2 (SPEC §3–4), one learner, in the exact draw order of
-//! SPEC §5: Q initialisation (if uniform), then per episode one draw for the start position, per step
-//! one draw for the epsilon test and one more only when exploring; with SPEC §8's perturbations on,
-//! their draws in §8's order (each only when its option is on).
+//! The scalar reference runner: Algorithm 1 or 2 (SPEC §3–4), one learner on any environment, in
+//! the exact draw order of SPEC §5: Q initialisation (if uniform), then per episode the reset's
+//! draws (one per state component, E1; Mountain Car's one), per step one draw for the epsilon test
+//! and one more only when exploring; with SPEC §8's perturbations on, their draws in §8's order
+//! (each only when its option is on): action noise, dynamics noise, observation noise per
+//! dimension in observation order.
 //!
 //! ```
 //! use ftql::engine::scalar::run;
@@ -14,96 +16,107 @@
 //! ```
 
 use super::{EpisodeRecord, RunOutput};
-use crate::env::{Action, MountainCar};
-use crate::learn::{self, LearnerConfig, QTable, ftql::FtState, ql::td_update};
-use crate::metrics::{AfterChange, WindowMetrics, is_success};
+use crate::env::{executed_action, observe_noisy};
+use crate::learn::{self, LearnerConfig, QTable, TabularEnv, ftql::FtState, ql::td_update};
+use crate::metrics::{AfterChange, WindowMetrics};
 use crate::rng::Stream;
 use std::time::Instant;
 
 /// Train one learner with `seed`. The config must have been validated.
 pub fn run(cfg: &LearnerConfig, seed: u64) -> RunOutput {
+    crate::with_env!(cfg.task.kind(), E => run_env::<E>(cfg, seed))
+}
+
+/// [`run`] on environment `E` (the config's task must be `E`).
+pub fn run_env<E: TabularEnv>(cfg: &LearnerConfig, seed: u64) -> RunOutput {
     // The noise draws are compiled in only when some noise is on (measured: the default path
     // lost a quarter of its speed with them checked at every step).
     if cfg.noisy() {
-        run_with::<true>(cfg, seed)
+        run_with::<E, true>(cfg, seed)
     } else {
-        run_with::<false>(cfg, seed)
+        run_with::<E, false>(cfg, seed)
     }
 }
 
-fn run_with<const NOISY: bool>(cfg: &LearnerConfig, seed: u64) -> RunOutput {
+fn run_with<E: TabularEnv, const NOISY: bool>(cfg: &LearnerConfig, seed: u64) -> RunOutput {
     debug_assert!(cfg.validate().is_ok());
     let start = Instant::now();
     let mut stream = Stream::new(seed);
-    let mut env = MountainCar::new(cfg.env_params());
-    let mut q = QTable::from_values(cfg.initial_q(|| stream.next_f64()));
+    let mut env: E = cfg.env_for(false);
+    let grid = cfg.discretiser::<E>();
+    let mut q = QTable::with_actions(cfg.initial_q(|| stream.next_f64()), E::N_ACTIONS);
     let mut ft_state = FtState::default();
     let mut epsilon = cfg.epsilon;
-    let mut visited: Vec<(u32, u8)> = Vec::with_capacity(env.params().max_steps as usize);
+    let mut visited: Vec<(u32, u8)> = Vec::with_capacity(env.max_steps() as usize);
     let mut records = Vec::with_capacity(cfg.episodes as usize);
     let mut total_steps = 0u64;
     let mut first: Option<(u64, u64)> = None;
+    let (step_reward, goal_reward) = env.rewards();
 
     for episode in 1..=cfg.episodes {
         if cfg.shift.is_some_and(|sh| episode == sh.at + 1) {
-            env.set_params(cfg.shifted_env_params());
+            env = cfg.env_for(true);
         }
-        let noise = env.params().noise;
-        // SPEC §5/§8: the start draw, then the start observation's noise draws.
-        let pos = env.params().start_position(stream.next_f64());
-        env.reset_to(pos, 0.0);
-        let mut s = cfg
-            .grid
-            .state_index(noise.observe(env.state(), || stream.next_f64()));
+        let max_steps = env.max_steps();
+        // SPEC §5/§8: the reset draws, then the start observation's noise draws.
+        let mut state = env.reset(&mut || stream.next_f64());
+        let obs = if NOISY {
+            observe_noisy(&env, &state, || stream.next_f64())
+        } else {
+            env.observe(&state)
+        };
+        let mut s = grid.index(obs.as_ref());
         let mut ret = 0.0;
+        let mut steps = 0u32;
+        let mut terminated;
         visited.clear();
         loop {
             let a = learn::epsilon_greedy(&q, s, epsilon, &mut stream);
-            // SPEC §8 per step: action noise, the velocity disturbance, then observation noise.
-            let (executed, dv) = if NOISY {
-                let e = noise.executed(a, || stream.next_f64());
-                (e, noise.disturbance(|| stream.next_f64()))
+            // SPEC §8 per step: action noise, the dynamics noise, then observation noise.
+            let (act, dyn_u) = if NOISY {
+                let e = executed_action(&env, a, || stream.next_f64());
+                (e, env.dynamics_noisy().then(|| stream.next_f64()))
             } else {
                 (a, None)
             };
-            let action = Action::from_index(executed).expect("action in 0..3");
-            let out = if NOISY {
-                env.step_with(action, dv)
-            } else {
-                env.step(action)
-            };
+            state = env.step(&state, act, dyn_u);
+            steps += 1;
+            terminated = env.terminated(&state);
+            // SPEC §1: a step that terminates is never also reported as truncated.
+            let truncated = !terminated && steps >= max_steps;
+            let reward = if terminated { goal_reward } else { step_reward };
             let obs = if NOISY {
-                noise.observe(env.state(), || stream.next_f64())
+                observe_noisy(&env, &state, || stream.next_f64())
             } else {
-                out.observation
+                env.observe(&state)
             };
-            let s2 = cfg.grid.state_index(obs);
+            let s2 = grid.index(obs.as_ref());
             let new_q = td_update(
                 q.get(s, a),
-                out.reward,
+                reward,
                 q.max(s2),
-                out.terminated,
+                terminated,
                 cfg.alpha,
                 cfg.gamma,
             );
             q.set(s, a, new_q);
             visited.push((s as u32, a as u8));
-            ret += out.reward;
+            ret += reward;
             s = s2;
-            if out.terminated || out.truncated {
+            if terminated || truncated {
                 break;
             }
         }
-        let steps = env.steps();
         total_steps += steps as u64;
         let mut ft_fired = false;
         if let Some(ft) = &cfg.finite_time
             && let Some(c) = ft_state.end_episode(ft, ret, steps)
         {
-            learn::ftql::apply(q.values_mut(), &c, &visited);
+            learn::ftql::apply(q.values_mut(), E::N_ACTIONS, &c, &visited);
             ft_fired = true;
         }
-        if first.is_none() && is_success(ret) {
+        let success = env.success(ret, terminated, steps);
+        if first.is_none() && success {
             first = Some((total_steps, start.elapsed().as_nanos() as u64));
         }
         records.push(EpisodeRecord {
@@ -113,6 +126,7 @@ fn run_with<const NOISY: bool>(cfg: &LearnerConfig, seed: u64) -> RunOutput {
             epsilon,
             ft_fired,
             r_ref: ft_state.r_ref,
+            success,
         });
         epsilon = learn::next_epsilon(epsilon, cfg);
         if let Some(p) = cfg.perturb.filter(|p| p.at == episode) {
@@ -120,13 +134,13 @@ fn run_with<const NOISY: bool>(cfg: &LearnerConfig, seed: u64) -> RunOutput {
         }
     }
     let wall_ns = start.elapsed().as_nanos() as u64;
-    let returns: Vec<f64> = records.iter().map(|r| r.ret).collect();
+    let successes: Vec<bool> = records.iter().map(|r| r.success).collect();
     RunOutput {
         seed,
-        metrics: WindowMetrics::from_returns(&returns, cfg.window),
+        metrics: WindowMetrics::from_successes(&successes, cfg.window),
         after_change: cfg
             .change_at()
-            .map(|at| AfterChange::from_returns(&returns, cfg.window, at)),
+            .map(|at| AfterChange::from_successes(&successes, cfg.window, at)),
         episodes: records,
         steps_to_first_success: first.map(|f| f.0),
         wall_ns_to_first_success: first.map(|f| f.1),

@@ -8,16 +8,27 @@ use std::str::FromStr;
 
 /// Which environment (`--env`, `env = "..."` in study files).
 #[derive(
-    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    Hash,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
 )]
 #[serde(rename_all = "lowercase")]
 pub enum EnvKind {
     /// Gymnasium's `MountainCar-v0` (the paper's task).
     #[default]
     #[serde(rename = "mountaincar")]
+    #[value(name = "mountaincar")]
     MountainCar,
     /// Gymnasium's `CartPole-v1`.
     #[serde(rename = "cartpole")]
+    #[value(name = "cartpole")]
     CartPole,
     /// Gymnasium's `Acrobot-v1`.
     Acrobot,
@@ -38,6 +49,11 @@ impl EnvKind {
 
     pub fn n_actions(self) -> usize {
         crate::with_env!(self, E => <E as super::Environment>::N_ACTIONS)
+    }
+
+    /// Observation dimensions.
+    pub fn obs_dims(self) -> usize {
+        crate::with_env!(self, E => <E as super::Environment>::OBS_NAMES.len())
     }
 }
 

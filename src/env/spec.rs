@@ -22,6 +22,8 @@
 //! ```
 
 use super::CosKind;
+use crate::error::{ConfigError, check_finite, check_range};
+use crate::grid::{Bounds, Grid};
 use crate::simd::Lanes;
 #[cfg(doc)]
 use crate::simd::Real;
@@ -95,10 +97,22 @@ pub trait Environment: Copy + Default + Debug + PartialEq + Send + Sync + 'stati
     /// The return of an episode that fails at the time limit (the "never" line of the figures):
     /// Mountain Car -200, Acrobot -500; CartPole fails by falling, any return below 500.
     fn fail_return(&self) -> f64;
+    /// The box of a uniform grid by default (E3).
+    fn grid_bounds(&self) -> Bounds;
+    /// The grid of the tabular learners by default (E3).
+    fn default_grid(&self) -> Grid;
+    /// SPEC §8's action noise `p`: after the agent chose, one draw; if below `p`, a second draw
+    /// picks the executed action uniformly (0: off, draws nothing).
+    fn action_noise(&self) -> f64;
+    /// SPEC §8's observation noise, the half-width per observation dimension (0: off).
+    fn obs_noise(&self) -> Self::Obs;
 
     /// The lanes' copy of the parameters (splatted once, outside the hot loop).
     type LaneParams<V: Lanes>: Copy + Send + Sync;
     fn lane_params<V: Lanes>(&self) -> Self::LaneParams<V>;
+    /// Set lane `i` of `p` to this environment's values, the other lanes keep theirs (a shift
+    /// during training reaches lanes one by one).
+    fn set_lane<V: Lanes>(&self, p: &mut Self::LaneParams<V>, i: usize);
     /// One step on N lanes, the same operations as [`Environment::step`] with the polynomial
     /// trigonometry; `action` holds small integers as f64; `dyn_u` the lanes' draws and the mask
     /// of the lanes that drew. Returns the terminated mask.
@@ -116,4 +130,84 @@ pub trait Environment: Copy + Default + Debug + PartialEq + Send + Sync + 'stati
 /// The f32 observation the agent sees (Gymnasium's `float32` array).
 pub fn obs_f32<E: Environment>(obs: &E::Obs) -> Vec<f32> {
     obs.as_ref().iter().map(|&x| x as f32).collect()
+}
+
+/// What the agent sees of `state` (before the f32 cast), with SPEC §8's observation noise drawn
+/// in observation order for the dimensions that have it (nothing drawn when off).
+#[inline]
+pub fn observe_noisy<E: Environment>(
+    env: &E,
+    state: &E::State,
+    mut unit: impl FnMut() -> f64,
+) -> E::Obs {
+    let mut obs = env.observe(state);
+    for (x, &s) in obs.as_mut().iter_mut().zip(env.obs_noise().as_ref()) {
+        if s > 0.0 {
+            *x += s * (2.0 * unit() - 1.0);
+        }
+    }
+    obs
+}
+
+/// The executed action after the agent chose `chosen` (SPEC §8: the test, then the pick
+/// `floor(n_actions * u)` only when it fires; nothing drawn when `p = 0`).
+#[inline]
+pub fn executed_action<E: Environment>(
+    env: &E,
+    chosen: usize,
+    mut unit: impl FnMut() -> f64,
+) -> usize {
+    let p = env.action_noise();
+    if p > 0.0 && unit() < p {
+        crate::rng::unit_to_index(unit(), E::N_ACTIONS)
+    } else {
+        chosen
+    }
+}
+
+/// Checks shared by the environments' parameter validation: each value finite and inside its
+/// range (the error names the key and the range), the start box non-empty, the time limit and the
+/// noises in range.
+pub(crate) fn check_common(
+    max_steps: u32,
+    start_low: &[f64],
+    start_high: &[f64],
+    action_noise: f64,
+    obs_noise: &[f64],
+) -> Result<(), ConfigError> {
+    if !(1..=1_000_000).contains(&max_steps) {
+        return Err(ConfigError::OutOfRange {
+            name: "max-steps",
+            value: max_steps.to_string(),
+            allowed: "1..=1000000",
+        });
+    }
+    for (&l, &h) in start_low.iter().zip(start_high) {
+        check_finite("start-low", l)?;
+        check_finite("start-high", h)?;
+        if l > h {
+            return Err(ConfigError::Invalid {
+                name: "start-low",
+                value: l.to_string(),
+                reason: format!("the start range is empty: start-low must be <= start-high ({h})"),
+            });
+        }
+    }
+    check_range(
+        "action-noise",
+        action_noise,
+        |v| (0.0..=1.0).contains(&v),
+        "0 <= p <= 1",
+    )?;
+    for &s in obs_noise {
+        check_range("obs-noise", s, |v| v >= 0.0, ">= 0 (finite) per dimension")?;
+    }
+    Ok(())
+}
+
+/// Whether any of SPEC §8's per-step noises of `env` is on (each then draws from the stream).
+pub fn draws_noise<E: Environment>(env: &E) -> bool {
+    env.action_noise() > 0.0
+        || env.dynamics_noisy()
+        || env.obs_noise().as_ref().iter().any(|&s| s > 0.0)
 }

@@ -33,7 +33,7 @@
 
 #[cfg(doc)]
 use super::QTable;
-use super::{FiniteTime, N_ACTIONS, Reference, Target};
+use super::{FiniteTime, Reference, Target};
 use crate::finite_time::{condition_holds, corrected_return};
 
 /// A correction of line 13 to apply to the Q table.
@@ -83,11 +83,12 @@ impl FtState {
     }
 }
 
-/// Apply a correction to one learner's table (`q` in [`QTable`] layout, `states x 3`). `visited`
-/// holds the episode's `(state, action)` pairs in visit order; only the last is needed for
-/// [`Target::Last`]. Both engines call this, so the correction is the same arithmetic everywhere.
-pub fn apply(q: &mut [f64], c: &Correction, visited: &[(u32, u8)]) {
-    let idx = |&(s, a): &(u32, u8)| s as usize * N_ACTIONS + a as usize;
+/// Apply a correction to one learner's table (`q` in [`QTable`] layout, `states x actions`).
+/// `visited` holds the episode's `(state, action)` pairs in visit order; only the last is needed
+/// for [`Target::Last`]. Both engines call this, so the correction is the same arithmetic
+/// everywhere.
+pub fn apply(q: &mut [f64], actions: usize, c: &Correction, visited: &[(u32, u8)]) {
+    let idx = |&(s, a): &(u32, u8)| s as usize * actions + a as usize;
     match c.target {
         Target::Last => {
             if let Some(p) = visited.last() {
@@ -150,7 +151,7 @@ mod tests {
         assert_eq!(st.r_ref, Some(c.r_hat));
 
         let mut q = QTable::new(4, QInit::Zero, &mut Stream::new(0));
-        apply(q.values_mut(), &c, &[(0, 1), (2, 2), (3, 0)]);
+        apply(q.values_mut(), 3, &c, &[(0, 1), (2, 2), (3, 0)]);
         assert_eq!(q.get(3, 0), c.per_pair);
         assert_eq!(q.values().iter().filter(|v| **v != 0.0).count(), 1);
     }
@@ -168,7 +169,7 @@ mod tests {
         assert_eq!(st.r_ref, Some(-200.0));
         let mut q = QTable::new(4, QInit::Zero, &mut Stream::new(0));
         // State 1 action 2 is visited twice: corrected twice.
-        apply(q.values_mut(), &c, &[(1, 2), (0, 0), (1, 2), (3, 1)]);
+        apply(q.values_mut(), 3, &c, &[(1, 2), (0, 0), (1, 2), (3, 1)]);
         assert_eq!(q.get(1, 2), c.per_pair + c.per_pair);
         assert_eq!(q.get(0, 0), c.per_pair);
         assert_eq!(q.get(3, 1), c.per_pair);

@@ -24,9 +24,11 @@ pub mod qfile;
 pub mod ql;
 pub mod robustness;
 
-use crate::env::CosKind;
+use crate::env::acrobot::Acrobot;
+use crate::env::cartpole::CartPole;
+use crate::env::{CosKind, EnvKind, Environment};
 use crate::error::{ConfigError, check_finite, check_range};
-use crate::grid::Grid;
+use crate::grid::{Bounds, Discretiser, Grid};
 use crate::rng::Stream;
 use perturb::{EnvSettings, Perturb, Shift};
 use qfile::QFile;
@@ -112,6 +114,78 @@ impl FiniteTime {
     }
 }
 
+/// The environment a tabular learner trains in (SPEC-ENVS E1, E5). Mountain Car's parameters are
+/// [`LearnerConfig::env`] (as they have always been); the other tasks carry theirs here.
+/// Serialised as `{"name": "cartpole", ...parameters}` and left out for Mountain Car, so Mountain
+/// Car's study manifests read as before.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "name", rename_all = "lowercase")]
+pub enum Task {
+    #[default]
+    #[serde(rename = "mountaincar")]
+    MountainCar,
+    #[serde(rename = "cartpole")]
+    CartPole(CartPole),
+    Acrobot(Acrobot),
+}
+
+impl Task {
+    pub fn kind(&self) -> EnvKind {
+        match self {
+            Task::MountainCar => EnvKind::MountainCar,
+            Task::CartPole(_) => EnvKind::CartPole,
+            Task::Acrobot(_) => EnvKind::Acrobot,
+        }
+    }
+
+    /// The default parameters of `kind`.
+    pub fn of(kind: EnvKind) -> Task {
+        match kind {
+            EnvKind::MountainCar => Task::MountainCar,
+            EnvKind::CartPole => Task::CartPole(CartPole::default()),
+            EnvKind::Acrobot => Task::Acrobot(Acrobot::default()),
+        }
+    }
+
+    pub fn is_mountaincar(&self) -> bool {
+        *self == Task::MountainCar
+    }
+}
+
+/// An environment a tabular learner can be configured for: its parameters from a
+/// [`LearnerConfig`] (with the config's trigonometry), before or after a shift.
+pub trait TabularEnv: Environment {
+    fn from_config(cfg: &LearnerConfig, shifted: bool) -> Self;
+}
+
+impl TabularEnv for crate::env::Params {
+    fn from_config(cfg: &LearnerConfig, shifted: bool) -> Self {
+        if shifted {
+            cfg.shifted_env_params()
+        } else {
+            cfg.env_params()
+        }
+    }
+}
+
+impl TabularEnv for CartPole {
+    fn from_config(cfg: &LearnerConfig, _shifted: bool) -> Self {
+        match cfg.task {
+            Task::CartPole(p) => p.with_trig(cfg.cos),
+            other => panic!("a {} learner has no CartPole parameters", other.kind()),
+        }
+    }
+}
+
+impl TabularEnv for Acrobot {
+    fn from_config(cfg: &LearnerConfig, _shifted: bool) -> Self {
+        match cfg.task {
+            Task::Acrobot(p) => p.with_trig(cfg.cos),
+            other => panic!("a {} learner has no Acrobot parameters", other.kind()),
+        }
+    }
+}
+
 /// Everything that defines one learner's run, except its seed.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LearnerConfig {
@@ -147,6 +221,12 @@ pub struct LearnerConfig {
     /// Also evaluate the final table under [`robustness::SUITE`]'s perturbations.
     #[serde(default, skip_serializing_if = "is_false")]
     pub robustness: bool,
+    /// The environment (Mountain Car unless set; its parameters are `env`).
+    #[serde(default, skip_serializing_if = "Task::is_mountaincar")]
+    pub task: Task,
+    /// The box of a uniform grid, when not the environment's ([`Environment::grid_bounds`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grid_bounds: Option<Bounds>,
 }
 
 fn is_zero(v: &u32) -> bool {
@@ -179,6 +259,8 @@ impl Default for LearnerConfig {
             q_file: None,
             eval_episodes: 0,
             robustness: false,
+            task: Task::MountainCar,
+            grid_bounds: None,
         }
     }
 }
@@ -229,6 +311,7 @@ impl LearnerConfig {
             });
         }
         check_finite("goal-reward", self.goal_reward)?;
+        self.validate_grid()?;
         if let Some(ft) = &self.finite_time {
             ft.validate()?;
         }
@@ -242,7 +325,7 @@ impl LearnerConfig {
                     reason: "needs --q-file FILE.npy (study files: q_file = \"FILE.npy\")".into(),
                 });
             }
-            (QInit::File, Some(f)) if f.values.len() != self.grid.states() * N_ACTIONS => {
+            (QInit::File, Some(f)) if f.values.len() != self.grid.states() * self.n_actions() => {
                 return Err(ConfigError::Invalid {
                     name: "q-file",
                     value: f.path.to_string(),
@@ -250,7 +333,7 @@ impl LearnerConfig {
                         "holds {} values, grid {} needs {}",
                         f.values.len(),
                         self.grid,
-                        self.grid.states() * N_ACTIONS
+                        self.grid.states() * self.n_actions()
                     ),
                 });
             }
@@ -278,6 +361,72 @@ impl LearnerConfig {
             });
         }
         Ok(())
+    }
+
+    /// The grid must fit the environment's observation: the tutorial grid is Mountain Car's, a
+    /// uniform grid has one count per observation dimension, and so do its bounds.
+    fn validate_grid(&self) -> Result<(), ConfigError> {
+        let kind = self.task.kind();
+        let dims = crate::with_env!(kind, E => E::OBS_NAMES.len());
+        let names = crate::with_env!(kind, E => E::OBS_NAMES.join(", "));
+        let shape = self.grid.shape();
+        if self.grid == Grid::Tutorial && kind != EnvKind::MountainCar {
+            return Err(ConfigError::Invalid {
+                name: "grid",
+                value: "tutorial".into(),
+                reason: format!(
+                    "the tutorial grid is Mountain Car's; --env {kind} takes {dims} counts ({names}), e.g. {}",
+                    crate::with_env!(kind, E => E::default().default_grid())
+                ),
+            });
+        }
+        if shape.len() != dims {
+            return Err(ConfigError::Invalid {
+                name: "grid",
+                value: self.grid.to_string(),
+                reason: format!(
+                    "--env {kind} observes {dims} dimensions ({names}): give {dims} counts, e.g. {}",
+                    crate::with_env!(kind, E => E::default().default_grid())
+                ),
+            });
+        }
+        if let Some(b) = &self.grid_bounds {
+            if self.grid == Grid::Tutorial {
+                return Err(ConfigError::Invalid {
+                    name: "grid-low",
+                    value: format!("{:?}", &b.low[..b.len as usize]),
+                    reason: "the tutorial grid has fixed bins; bounds apply to a uniform grid"
+                        .into(),
+                });
+            }
+            if b.len as usize != dims {
+                return Err(ConfigError::Invalid {
+                    name: "grid-low",
+                    value: format!("{:?}", &b.low[..b.len as usize]),
+                    reason: format!("--env {kind} needs {dims} bounds ({names})"),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Actions of the environment.
+    pub fn n_actions(&self) -> usize {
+        self.task.kind().n_actions()
+    }
+
+    /// The environment's parameters for this learner, before (`shifted = false`) or after a
+    /// shift.
+    pub fn env_for<E: TabularEnv>(&self, shifted: bool) -> E {
+        E::from_config(self, shifted)
+    }
+
+    /// The grid resolved against the environment's bounds (or the configured ones).
+    pub fn discretiser<E: TabularEnv>(&self) -> Discretiser {
+        let bounds = self
+            .grid_bounds
+            .unwrap_or_else(|| self.env_for::<E>(false).grid_bounds());
+        Discretiser::new(self.grid, &bounds)
     }
 
     /// A shift or a damage must happen between the first and the last episode, one at a time.
@@ -325,7 +474,7 @@ impl LearnerConfig {
     pub fn initial_q(&self, unit: impl FnMut() -> f64) -> Vec<f64> {
         match (self.q_init, &self.q_file) {
             (QInit::File, Some(f)) => f.values.to_vec(),
-            (init, _) => initial_values(self.grid.states(), init, unit),
+            (init, _) => initial_values(self.grid.states() * self.n_actions(), init, unit),
         }
     }
 
@@ -336,7 +485,10 @@ impl LearnerConfig {
 
     /// Whether any noise of SPEC §8 draws during episodes, before or after a shift.
     pub fn noisy(&self) -> bool {
-        self.env.noisy() || self.shift.is_some_and(|s| s.env.noisy())
+        let task = crate::with_env!(self.task.kind(), E => {
+            crate::env::draws_noise(&self.env_for::<E>(false))
+        });
+        task || self.env.noisy() || self.shift.is_some_and(|s| s.env.noisy())
     }
 
     /// The environment parameters after the shift (or the unchanged ones without a shift).
@@ -360,46 +512,63 @@ impl LearnerConfig {
     }
 }
 
-/// The Q table, `states x 3` in C order (numpy's `Q[bin_p, bin_v, action]`).
+/// The Q table, `states x actions` in C order (numpy's `Q[bin_p, bin_v, action]` for Mountain
+/// Car).
 #[derive(Clone, Debug, PartialEq)]
 pub struct QTable {
     values: Vec<f64>,
+    actions: usize,
 }
 
+/// Mountain Car's actions (the tables of the paper's task).
 pub const N_ACTIONS: usize = 3;
+/// The most actions a tabular learner's lanes carry (the batch engine's row of Q values).
+pub const MAX_ACTIONS: usize = 3;
 
 impl QTable {
-    /// A new table, initialised as `init` says (drawing from `stream` for [`QInit::Uniform`]).
+    /// A new Mountain Car table, initialised as `init` says (drawing from `stream` for
+    /// [`QInit::Uniform`]).
     pub fn new(states: usize, init: QInit, stream: &mut Stream) -> Self {
         debug_assert!(init != QInit::File, "use LearnerConfig::initial_q");
         QTable {
-            values: initial_values(states, init, || stream.next_f64()),
+            values: initial_values(states * N_ACTIONS, init, || stream.next_f64()),
+            actions: N_ACTIONS,
         }
     }
 
+    /// A Mountain Car table (3 actions) from its values.
     pub fn from_values(values: Vec<f64>) -> Self {
-        assert_eq!(values.len() % N_ACTIONS, 0);
-        QTable { values }
+        Self::with_actions(values, N_ACTIONS)
+    }
+
+    /// A table of `actions` actions from its values.
+    pub fn with_actions(values: Vec<f64>, actions: usize) -> Self {
+        assert!(actions > 0 && values.len().is_multiple_of(actions));
+        QTable { values, actions }
+    }
+
+    pub fn actions(&self) -> usize {
+        self.actions
     }
 
     #[inline]
     pub fn row(&self, s: usize) -> &[f64] {
-        &self.values[s * N_ACTIONS..(s + 1) * N_ACTIONS]
+        &self.values[s * self.actions..(s + 1) * self.actions]
     }
 
     #[inline]
     pub fn get(&self, s: usize, a: usize) -> f64 {
-        self.values[s * N_ACTIONS + a]
+        self.values[s * self.actions + a]
     }
 
     #[inline]
     pub fn set(&mut self, s: usize, a: usize, v: f64) {
-        self.values[s * N_ACTIONS + a] = v;
+        self.values[s * self.actions + a] = v;
     }
 
     #[inline]
     pub fn add(&mut self, s: usize, a: usize, dv: f64) {
-        self.values[s * N_ACTIONS + a] += dv;
+        self.values[s * self.actions + a] += dv;
     }
 
     pub fn values(&self) -> &[f64] {
@@ -410,22 +579,22 @@ impl QTable {
         &mut self.values
     }
 
-    /// `max_a Q[s, a]`, as [`max3`].
+    /// `max_a Q[s, a]`, as [`max_of`].
     #[inline]
     pub fn max(&self, s: usize) -> f64 {
-        max3(self.row(s))
+        max_of(self.row(s))
     }
 
     /// `argmax_a Q[s, a]`, ties to the lowest index as numpy's argmax.
     #[inline]
     pub fn argmax(&self, s: usize) -> usize {
-        argmax3(self.row(s))
+        argmax(self.row(s))
     }
 }
 
-/// Initial Q values in table order; `unit` supplies the learner's uniform draws (uniform init only).
-pub fn initial_values(states: usize, init: QInit, mut unit: impl FnMut() -> f64) -> Vec<f64> {
-    let n = states * N_ACTIONS;
+/// `n` initial Q values in table order; `unit` supplies the learner's uniform draws (uniform init
+/// only).
+pub fn initial_values(n: usize, init: QInit, mut unit: impl FnMut() -> f64) -> Vec<f64> {
     match init {
         QInit::Zero => vec![0.0; n],
         QInit::Uniform => (0..n)
@@ -435,36 +604,38 @@ pub fn initial_values(states: usize, init: QInit, mut unit: impl FnMut() -> f64)
     }
 }
 
-/// Argmax of three values, ties to the lowest index (numpy). NaN never occurs: updates are finite.
+/// Argmax of a row, ties to the lowest index (numpy). NaN never occurs: updates are finite.
 #[inline]
-pub fn argmax3(r: &[f64]) -> usize {
+pub fn argmax(r: &[f64]) -> usize {
     let mut best = 0;
-    if r[1] > r[best] {
-        best = 1;
-    }
-    if r[2] > r[best] {
-        best = 2;
+    for k in 1..r.len() {
+        if r[k] > r[best] {
+            best = k;
+        }
     }
     best
 }
 
-/// Max of three values by the same comparisons as [`argmax3`] (`f64::max` may return either zero
-/// for `max(0.0, -0.0)`; this never does, so every engine gets the same bits).
+/// Max of a row by the same comparisons as [`argmax`] (`f64::max` may return either zero for
+/// `max(0.0, -0.0)`; this never does, so every engine gets the same bits).
 #[inline]
-pub fn max3(r: &[f64]) -> f64 {
-    let m = if r[1] > r[0] { r[1] } else { r[0] };
-    if r[2] > m { r[2] } else { m }
+pub fn max_of(r: &[f64]) -> f64 {
+    let mut m = r[0];
+    for &x in &r[1..] {
+        m = if x > m { x } else { m };
+    }
+    m
 }
 
-/// Epsilon-greedy choice (SPEC §3): draw `u`; greedy if `u < 1 - epsilon`, else a fresh draw picks a
-/// uniform action.
+/// Epsilon-greedy choice (SPEC §3, E3): draw `u`; greedy if `u < 1 - epsilon`, else a fresh draw
+/// picks a uniform action, `floor(n_actions * u)`.
 #[inline]
 pub fn epsilon_greedy(q: &QTable, s: usize, epsilon: f64, stream: &mut Stream) -> usize {
     let u = stream.next_f64();
     if u < 1.0 - epsilon {
         q.argmax(s)
     } else {
-        stream.action()
+        crate::rng::unit_to_index(stream.next_f64(), q.actions())
     }
 }
 
@@ -483,9 +654,12 @@ mod tests {
 
     #[test]
     fn argmax_ties_go_to_lowest_action() {
-        assert_eq!(argmax3(&[0.0, 0.0, 0.0]), 0);
-        assert_eq!(argmax3(&[-1.0, 2.0, 2.0]), 1);
-        assert_eq!(argmax3(&[-1.0, -2.0, -0.5]), 2);
+        assert_eq!(argmax(&[0.0, 0.0, 0.0]), 0);
+        assert_eq!(argmax(&[-1.0, 2.0, 2.0]), 1);
+        assert_eq!(argmax(&[-1.0, -2.0, -0.5]), 2);
+        assert_eq!(argmax(&[3.0, 3.0]), 0);
+        assert_eq!(max_of(&[0.0, -0.0]).to_bits(), 0.0f64.to_bits());
+        assert_eq!(max_of(&[-0.0, 0.0]).to_bits(), (-0.0f64).to_bits());
     }
 
     #[test]

@@ -16,8 +16,10 @@
 use super::deep::{DeepConfig, NoisyLayers, ObsScale};
 use super::perturb::{EnvChanges, EnvSettings, Perturb, Shift};
 use super::qfile::QFile;
-use super::{FiniteTime, LearnerConfig, QInit, Reference, Schedule, Target};
-use crate::env::CosKind;
+use super::{FiniteTime, LearnerConfig, QInit, Reference, Schedule, Target, Task};
+use crate::env::acrobot::Acrobot;
+use crate::env::cartpole::CartPole;
+use crate::env::{CosKind, EnvKind, Environment};
 use crate::error::ConfigError;
 use crate::grid::Grid;
 use serde::{Deserialize, Serialize};
@@ -71,6 +73,9 @@ pub enum Preset {
 /// `study.json` manifests and reports) is exactly the `LearnerConfig` it was before deep learners.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
+// A study holds one of these per variant, so the size difference (a tabular config carries every
+// environment's parameters) costs nothing worth a box.
+#[allow(clippy::large_enum_variant)]
 pub enum Learner {
     Tabular(LearnerConfig),
     Deep(DeepConfig),
@@ -220,7 +225,56 @@ pub struct Options {
     pub perturb_q: Option<f64>,
     /// The `.npy` start table of `q_init = "file"` (in a study file, relative to the file's folder).
     pub q_file: Option<std::path::PathBuf>,
+    /// The environment (SPEC-ENVS E1; Mountain Car by default).
+    pub env: Option<EnvKind>,
+    /// A uniform grid's box, one value per observation dimension (default: the environment's).
+    pub grid_low: Option<Vec<f64>>,
+    pub grid_high: Option<Vec<f64>>,
+    /// SPEC §8's observation noise per observation dimension (CartPole, Acrobot; Mountain Car
+    /// names its two `obs_noise_position` and `obs_noise_velocity`).
+    pub obs_noise: Option<Vec<f64>>,
+    // CartPole-v1's parameters (E5), Gymnasium's names.
+    pub masscart: Option<f64>,
+    pub masspole: Option<f64>,
+    pub length: Option<f64>,
+    pub force_mag: Option<f64>,
+    pub tau: Option<f64>,
+    // Acrobot-v1's parameters (E5), Gymnasium's names (lower case).
+    pub link_length_1: Option<f64>,
+    pub link_length_2: Option<f64>,
+    pub link_mass_1: Option<f64>,
+    pub link_mass_2: Option<f64>,
+    pub link_com_pos_1: Option<f64>,
+    pub link_com_pos_2: Option<f64>,
+    pub link_moi: Option<f64>,
+    pub torque_noise_max: Option<f64>,
 }
+
+/// The keys that belong to one environment only, with the environments that take each.
+const ENV_KEYS: &[(&str, &[EnvKind])] = &[
+    ("force", &[EnvKind::MountainCar]),
+    ("gravity", &[EnvKind::MountainCar, EnvKind::CartPole]),
+    ("velocity-noise", &[EnvKind::MountainCar]),
+    ("obs-noise-position", &[EnvKind::MountainCar]),
+    ("obs-noise-velocity", &[EnvKind::MountainCar]),
+    ("goal-reward", &[EnvKind::MountainCar]),
+    ("shift", &[EnvKind::MountainCar]),
+    ("shift-at", &[EnvKind::MountainCar]),
+    ("obs-noise", &[EnvKind::CartPole, EnvKind::Acrobot]),
+    ("masscart", &[EnvKind::CartPole]),
+    ("masspole", &[EnvKind::CartPole]),
+    ("length", &[EnvKind::CartPole]),
+    ("force-mag", &[EnvKind::CartPole]),
+    ("tau", &[EnvKind::CartPole]),
+    ("link-length-1", &[EnvKind::Acrobot]),
+    ("link-length-2", &[EnvKind::Acrobot]),
+    ("link-mass-1", &[EnvKind::Acrobot]),
+    ("link-mass-2", &[EnvKind::Acrobot]),
+    ("link-com-pos-1", &[EnvKind::Acrobot]),
+    ("link-com-pos-2", &[EnvKind::Acrobot]),
+    ("link-moi", &[EnvKind::Acrobot]),
+    ("torque-noise-max", &[EnvKind::Acrobot]),
+];
 
 macro_rules! layer {
     ($top:expr, $base:expr, $($f:ident),*) => {
@@ -296,8 +350,159 @@ impl Options {
             shift,
             perturb_at,
             perturb_q,
-            q_file
+            q_file,
+            env,
+            grid_low,
+            grid_high,
+            obs_noise,
+            masscart,
+            masspole,
+            length,
+            force_mag,
+            tau,
+            link_length_1,
+            link_length_2,
+            link_mass_1,
+            link_mass_2,
+            link_com_pos_1,
+            link_com_pos_2,
+            link_moi,
+            torque_noise_max
         )
+    }
+
+    /// The environment-specific keys that are set, by their CLI names.
+    fn env_keys_set(&self) -> Vec<&'static str> {
+        let set = [
+            self.force.is_some(),
+            self.gravity.is_some(),
+            self.velocity_noise.is_some(),
+            self.obs_noise_position.is_some(),
+            self.obs_noise_velocity.is_some(),
+            self.goal_reward.is_some(),
+            self.shift.is_some(),
+            self.shift_at.is_some(),
+            self.obs_noise.is_some(),
+            self.masscart.is_some(),
+            self.masspole.is_some(),
+            self.length.is_some(),
+            self.force_mag.is_some(),
+            self.tau.is_some(),
+            self.link_length_1.is_some(),
+            self.link_length_2.is_some(),
+            self.link_mass_1.is_some(),
+            self.link_mass_2.is_some(),
+            self.link_com_pos_1.is_some(),
+            self.link_com_pos_2.is_some(),
+            self.link_moi.is_some(),
+            self.torque_noise_max.is_some(),
+        ];
+        ENV_KEYS
+            .iter()
+            .zip(set)
+            .filter(|(_, s)| *s)
+            .map(|((k, _), _)| *k)
+            .collect()
+    }
+
+    /// Refuse a key of another environment, naming it, the environment and the keys it takes.
+    fn check_env_keys(&self, env: EnvKind) -> Result<(), ConfigError> {
+        for key in self.env_keys_set() {
+            let (_, envs) = ENV_KEYS.iter().find(|(k, _)| *k == key).expect("listed");
+            if !envs.contains(&env) {
+                let own: Vec<&str> = ENV_KEYS
+                    .iter()
+                    .filter(|(_, e)| e.contains(&env))
+                    .map(|(k, _)| *k)
+                    .collect();
+                let owners: Vec<String> = envs.iter().map(|e| e.to_string()).collect();
+                return Err(ConfigError::Invalid {
+                    name: key,
+                    value: "(set)".into(),
+                    reason: format!(
+                        "--{key} is a parameter of {}, not of --env {env}; --env {env} takes {} \
+                         (and start-low, start-high, max-steps, action-noise)",
+                        owners.join(" and "),
+                        own.iter()
+                            .map(|k| format!("--{k}"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// CartPole or Acrobot with these options over Gymnasium's defaults (a scalar start range
+    /// applies to every state component).
+    fn task(&self, env: EnvKind) -> Result<Task, ConfigError> {
+        let start = |low: &mut [f64; 4], high: &mut [f64; 4]| {
+            if let Some(l) = self.start_low {
+                *low = [l; 4];
+            }
+            if let Some(h) = self.start_high {
+                *high = [h; 4];
+            }
+        };
+        let obs_noise = |out: &mut [f64]| -> Result<(), ConfigError> {
+            if let Some(v) = &self.obs_noise {
+                if v.len() != out.len() {
+                    return Err(ConfigError::Invalid {
+                        name: "obs-noise",
+                        value: format!("{v:?}"),
+                        reason: format!(
+                            "--env {env} observes {} dimensions: give one half-width each",
+                            out.len()
+                        ),
+                    });
+                }
+                out.copy_from_slice(v);
+            }
+            Ok(())
+        };
+        let task = match env {
+            EnvKind::MountainCar => Task::MountainCar,
+            EnvKind::CartPole => {
+                let d = CartPole::default();
+                let mut p = CartPole {
+                    gravity: self.gravity.unwrap_or(d.gravity),
+                    masscart: self.masscart.unwrap_or(d.masscart),
+                    masspole: self.masspole.unwrap_or(d.masspole),
+                    length: self.length.unwrap_or(d.length),
+                    force_mag: self.force_mag.unwrap_or(d.force_mag),
+                    tau: self.tau.unwrap_or(d.tau),
+                    max_steps: self.max_steps.unwrap_or(d.max_steps),
+                    action_noise: self.action_noise.unwrap_or(d.action_noise),
+                    ..d
+                };
+                start(&mut p.start_low, &mut p.start_high);
+                obs_noise(&mut p.obs_noise)?;
+                p.validate()?;
+                Task::CartPole(p)
+            }
+            EnvKind::Acrobot => {
+                let d = Acrobot::default();
+                let mut p = Acrobot {
+                    link_length_1: self.link_length_1.unwrap_or(d.link_length_1),
+                    link_length_2: self.link_length_2.unwrap_or(d.link_length_2),
+                    link_mass_1: self.link_mass_1.unwrap_or(d.link_mass_1),
+                    link_mass_2: self.link_mass_2.unwrap_or(d.link_mass_2),
+                    link_com_pos_1: self.link_com_pos_1.unwrap_or(d.link_com_pos_1),
+                    link_com_pos_2: self.link_com_pos_2.unwrap_or(d.link_com_pos_2),
+                    link_moi: self.link_moi.unwrap_or(d.link_moi),
+                    torque_noise_max: self.torque_noise_max.unwrap_or(d.torque_noise_max),
+                    max_steps: self.max_steps.unwrap_or(d.max_steps),
+                    action_noise: self.action_noise.unwrap_or(d.action_noise),
+                    ..d
+                };
+                start(&mut p.start_low, &mut p.start_high);
+                obs_noise(&mut p.obs_noise)?;
+                p.validate()?;
+                Task::Acrobot(p)
+            }
+        };
+        Ok(task)
     }
 
     /// These options with the keys of the other family cleared: a study's `[defaults]` are shared
@@ -340,6 +545,22 @@ impl Options {
                 perturb_at: None,
                 perturb_q: None,
                 q_file: None,
+                grid_low: None,
+                grid_high: None,
+                obs_noise: None,
+                masscart: None,
+                masspole: None,
+                length: None,
+                force_mag: None,
+                tau: None,
+                link_length_1: None,
+                link_length_2: None,
+                link_mass_1: None,
+                link_mass_2: None,
+                link_com_pos_1: None,
+                link_com_pos_2: None,
+                link_moi: None,
+                torque_noise_max: None,
                 ..o
             };
         }
@@ -378,6 +599,23 @@ impl Options {
             q_file: o.q_file,
             eval_episodes: o.eval_episodes,
             robustness: o.robustness,
+            env: o.env,
+            grid_low: o.grid_low,
+            grid_high: o.grid_high,
+            obs_noise: o.obs_noise,
+            masscart: o.masscart,
+            masspole: o.masspole,
+            length: o.length,
+            force_mag: o.force_mag,
+            tau: o.tau,
+            link_length_1: o.link_length_1,
+            link_length_2: o.link_length_2,
+            link_mass_1: o.link_mass_1,
+            link_mass_2: o.link_mass_2,
+            link_com_pos_1: o.link_com_pos_1,
+            link_com_pos_2: o.link_com_pos_2,
+            link_moi: o.link_moi,
+            torque_noise_max: o.torque_noise_max,
             ..Options::default()
         }
     }
@@ -410,6 +648,22 @@ impl Options {
             ("perturb-at", self.perturb_at.is_some()),
             ("perturb-q", self.perturb_q.is_some()),
             ("q-file", self.q_file.is_some()),
+            ("grid-low", self.grid_low.is_some()),
+            ("grid-high", self.grid_high.is_some()),
+            ("obs-noise", self.obs_noise.is_some()),
+            ("masscart", self.masscart.is_some()),
+            ("masspole", self.masspole.is_some()),
+            ("length", self.length.is_some()),
+            ("force-mag", self.force_mag.is_some()),
+            ("tau", self.tau.is_some()),
+            ("link-length-1", self.link_length_1.is_some()),
+            ("link-length-2", self.link_length_2.is_some()),
+            ("link-mass-1", self.link_mass_1.is_some()),
+            ("link-mass-2", self.link_mass_2.is_some()),
+            ("link-com-pos-1", self.link_com_pos_1.is_some()),
+            ("link-com-pos-2", self.link_com_pos_2.is_some()),
+            ("link-moi", self.link_moi.is_some()),
+            ("torque-noise-max", self.torque_noise_max.is_some()),
         ] {
             if set {
                 v.push(name);
@@ -481,6 +735,15 @@ impl Options {
             return Err(ConfigError::OnlyFor {
                 name: k,
                 algos: TABULAR_ALGOS,
+            });
+        }
+        if let Some(env) = self.env.filter(|e| *e != EnvKind::MountainCar) {
+            return Err(ConfigError::Invalid {
+                name: "env",
+                value: env.to_string(),
+                reason: "the deep learners run on mountaincar only in this version; the tabular \
+                         learners (ql, ftql) run on every environment"
+                    .into(),
             });
         }
         if !algo.is_finite_time()
@@ -641,17 +904,52 @@ impl Options {
                 })
             }
         };
-        let (env, shift, perturb) = self.perturbations()?;
-        let grid = self.grid.unwrap_or(d.grid);
+        let kind = self.env.unwrap_or_default();
+        self.check_env_keys(kind)?;
+        let task = self.task(kind)?;
+        let (env, shift, perturb) = if kind == EnvKind::MountainCar {
+            self.perturbations()?
+        } else {
+            // The other tasks carry their settings in `task`; only the damaged policy applies.
+            let (_, _, perturb) = Options {
+                start_low: None,
+                start_high: None,
+                max_steps: None,
+                action_noise: None,
+                ..self.clone()
+            }
+            .perturbations()?;
+            (EnvSettings::default(), None, perturb)
+        };
+        let grid = self
+            .grid
+            .unwrap_or_else(|| crate::with_env!(kind, E => E::default().default_grid()));
+        let grid_bounds = match (&self.grid_low, &self.grid_high) {
+            (None, None) => None,
+            (Some(l), Some(h)) => Some(crate::grid::Bounds::new(l, h)?),
+            (Some(_), None) | (None, Some(_)) => {
+                return Err(ConfigError::Invalid {
+                    name: if self.grid_low.is_some() {
+                        "grid-low"
+                    } else {
+                        "grid-high"
+                    },
+                    value: "(set)".into(),
+                    reason: "a grid's box needs both --grid-low and --grid-high".into(),
+                });
+            }
+        };
         let q_file = match &self.q_file {
             None => None,
-            Some(path) => Some(QFile::load(path, grid).map_err(|e| ConfigError::Invalid {
-                name: "q-file",
-                value: path.display().to_string(),
-                reason: match e {
-                    crate::Error::Input(m) => m,
-                    other => other.to_string(),
-                },
+            Some(path) => Some(QFile::load(path, grid, kind.n_actions()).map_err(|e| {
+                ConfigError::Invalid {
+                    name: "q-file",
+                    value: path.display().to_string(),
+                    reason: match e {
+                        crate::Error::Input(m) => m,
+                        other => other.to_string(),
+                    },
+                }
             })?),
         };
         let cfg = LearnerConfig {
@@ -678,6 +976,8 @@ impl Options {
                     0
                 }),
             robustness: self.robustness.unwrap_or(false),
+            task,
+            grid_bounds,
         };
         cfg.validate()?;
         Ok(cfg)

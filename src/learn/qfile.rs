@@ -1,5 +1,6 @@
 //! Q tables as numpy `.npy` files (SPEC §8 "A learned start"): float64, shape `(N, M, 3)` for an
-//! `N x M` grid (`(19, 15, 3)` for the tutorial's), C order, so `numpy.load` reads what `ftql run
+//! `N x M` grid (`(19, 15, 3)` for the tutorial's; in general the grid's counts, then the
+//! environment's actions: `(6, 6, 12, 12, 2)` for CartPole's default), C order, so `numpy.load` reads what `ftql run
 //! --save-q` writes and `--q-init file --q-file` reads what numpy saves. The format is handled by
 //! the `npyz` crate.
 //!
@@ -29,19 +30,21 @@ fn shape_text(s: &[u64]) -> String {
     }
 }
 
-/// The shape of a grid's table, `(N, M, 3)`.
-pub fn shape(grid: Grid) -> [u64; 3] {
-    let (n, m) = grid.dims();
-    [n as u64, m as u64, N_ACTIONS as u64]
+/// The shape of a grid's table of `actions` actions, `(N, M, ..., actions)`.
+pub fn shape(grid: Grid, actions: usize) -> Vec<u64> {
+    let mut s: Vec<u64> = grid.shape().iter().map(|&n| n as u64).collect();
+    s.push(actions as u64);
+    s
 }
 
-/// A table as `.npy` bytes.
+/// A table as `.npy` bytes (its actions: `q.len() / grid.states()`).
 pub fn to_npy(q: &[f64], grid: Grid) -> std::io::Result<Vec<u8>> {
-    assert_eq!(q.len(), grid.states() * N_ACTIONS);
+    assert_eq!(q.len() % grid.states(), 0);
+    let actions = q.len() / grid.states();
     let mut out = Vec::with_capacity(128 + 8 * q.len());
     let mut w = npyz::WriteOptions::new()
         .default_dtype()
-        .shape(&shape(grid))
+        .shape(&shape(grid, actions))
         .writer(&mut out)
         .begin_nd()?;
     w.extend(q.iter().copied())?;
@@ -49,12 +52,18 @@ pub fn to_npy(q: &[f64], grid: Grid) -> std::io::Result<Vec<u8>> {
     Ok(out)
 }
 
-/// A table from `.npy` bytes, checked against the grid: float64, C order, shape `(N, M, 3)`,
-/// every value finite. The error says what was found and what was expected.
+/// A Mountain Car table from `.npy` bytes ([`from_npy_for`] with 3 actions).
 pub fn from_npy(bytes: &[u8], grid: Grid) -> Result<Vec<f64>, String> {
+    from_npy_for(bytes, grid, N_ACTIONS)
+}
+
+/// A table from `.npy` bytes, checked against the grid and the actions: float64, C order, shape
+/// `(N, M, ..., actions)`, every value finite. The error says what was found and what was
+/// expected.
+pub fn from_npy_for(bytes: &[u8], grid: Grid, actions: usize) -> Result<Vec<f64>, String> {
     let npy = npyz::NpyFile::new(bytes).map_err(|e| format!("not a .npy file: {e}"))?;
-    let want = shape(grid);
-    if npy.shape() != want {
+    let want = shape(grid, actions);
+    if npy.shape() != want.as_slice() {
         return Err(format!(
             "shape {} does not fit grid {grid}: expected {}",
             shape_text(npy.shape()),
@@ -104,14 +113,14 @@ pub struct QFile {
 }
 
 impl QFile {
-    /// Read `path` for `grid`; errors name the file.
-    pub fn load(path: &Path, grid: Grid) -> Result<QFile, Error> {
+    /// Read `path` for `grid` and `actions`; errors name the file.
+    pub fn load(path: &Path, grid: Grid, actions: usize) -> Result<QFile, Error> {
         let bytes = std::fs::read(path).map_err(|source| Error::Read {
             path: path.display().to_string(),
             source,
         })?;
-        let values =
-            from_npy(&bytes, grid).map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
+        let values = from_npy_for(&bytes, grid, actions)
+            .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
         Ok(QFile::new(path.display().to_string(), values))
     }
 

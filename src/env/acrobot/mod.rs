@@ -29,8 +29,9 @@
 //! assert_eq!(env.rewards(), (-1.0, 0.0));
 //! ```
 
-use super::spec::Environment;
+use super::spec::{Environment, check_common};
 use super::{CosKind, poly_cos_lanes, poly_sin_lanes};
+use crate::error::{ConfigError, check_range};
 use crate::simd::{Lanes, Real};
 use std::f64::consts::PI;
 
@@ -55,6 +56,12 @@ pub struct Acrobot {
     /// The reset box, per state component (Gymnasium: uniform(-0.1, 0.1) for each).
     pub start_low: [f64; 4],
     pub start_high: [f64; 4],
+    /// SPEC §8's action noise (0: off).
+    pub action_noise: f64,
+    /// SPEC §8's observation noise per observation dimension (0: off).
+    pub obs_noise: [f64; 6],
+    /// Not serialised: a learner's `cos` option sets it.
+    #[serde(skip)]
     pub trig: CosKind,
 }
 
@@ -75,6 +82,8 @@ impl Default for Acrobot {
             max_steps: 500,
             start_low: [-0.1; 4],
             start_high: [0.1; 4],
+            action_noise: 0.0,
+            obs_noise: [0.0; 6],
             trig: CosKind::Libm,
         }
     }
@@ -101,6 +110,35 @@ pub struct LaneParams<T> {
 }
 
 impl Acrobot {
+    /// Every parameter in range; the error names it (E5, exit 2 at the CLI).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let pos = |v: f64| v > 0.0;
+        for (name, v) in [
+            ("link-length-1", self.link_length_1),
+            ("link-length-2", self.link_length_2),
+            ("link-mass-1", self.link_mass_1),
+            ("link-mass-2", self.link_mass_2),
+            ("link-com-pos-1", self.link_com_pos_1),
+            ("link-com-pos-2", self.link_com_pos_2),
+            ("link-moi", self.link_moi),
+        ] {
+            check_range(name, v, pos, "> 0 (finite)")?;
+        }
+        check_range(
+            "torque-noise-max",
+            self.torque_noise_max,
+            |v| v >= 0.0,
+            ">= 0 (finite)",
+        )?;
+        check_common(
+            self.max_steps,
+            &self.start_low,
+            &self.start_high,
+            self.action_noise,
+            &self.obs_noise,
+        )
+    }
+
     pub fn consts<T: Real>(&self) -> LaneParams<T> {
         LaneParams {
             m1: T::c(self.link_mass_1),
@@ -347,8 +385,51 @@ impl Environment for Acrobot {
         -(self.max_steps as f64)
     }
 
+    /// E3's default box (the observation space's bounds).
+    fn grid_bounds(&self) -> crate::grid::Bounds {
+        // The observation space's float32 box.
+        let v1 = self.max_vel_1 as f32 as f64;
+        let v2 = self.max_vel_2 as f32 as f64;
+        crate::grid::Bounds::new(
+            &[-1.0, -1.0, -1.0, -1.0, -v1, -v2],
+            &[1.0, 1.0, 1.0, 1.0, v1, v2],
+        )
+        .expect("valid bounds")
+    }
+
+    fn default_grid(&self) -> crate::grid::Grid {
+        crate::grid::Grid::uniform(&[6; 6]).expect("valid grid")
+    }
+
+    fn action_noise(&self) -> f64 {
+        self.action_noise
+    }
+
+    fn obs_noise(&self) -> Self::Obs {
+        self.obs_noise
+    }
+
     fn lane_params<V: Lanes>(&self) -> LaneParams<V> {
         self.consts::<V>()
+    }
+
+    fn set_lane<V: Lanes>(&self, p: &mut LaneParams<V>, i: usize) {
+        let d = self.consts::<f64>();
+        for (v, x) in [
+            (&mut p.m1, d.m1),
+            (&mut p.m2, d.m2),
+            (&mut p.l1, d.l1),
+            (&mut p.lc1, d.lc1),
+            (&mut p.lc2, d.lc2),
+            (&mut p.i1, d.i1),
+            (&mut p.i2, d.i2),
+            (&mut p.max_vel_1, d.max_vel_1),
+            (&mut p.max_vel_2, d.max_vel_2),
+            (&mut p.dt, d.dt),
+            (&mut p.torque_noise_max, d.torque_noise_max),
+        ] {
+            v.lanes_mut()[i] = x;
+        }
     }
 
     #[inline(always)]

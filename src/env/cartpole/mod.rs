@@ -16,8 +16,9 @@
 //! assert!(s[1] < 0.0 && s[3] > 0.0); // the cart goes left, the pole tips right
 //! ```
 
-use super::spec::Environment;
+use super::spec::{Environment, check_common};
 use super::{CosKind, poly_cos_lanes, poly_sin_lanes};
+use crate::error::{ConfigError, check_range};
 use crate::simd::{Lanes, Real};
 
 /// CartPole-v1's parameters, named as Gymnasium names them (E5).
@@ -37,6 +38,12 @@ pub struct CartPole {
     /// The reset box, per state component (Gymnasium: uniform(-0.05, 0.05) for each).
     pub start_low: [f64; 4],
     pub start_high: [f64; 4],
+    /// SPEC §8's action noise (0: off).
+    pub action_noise: f64,
+    /// SPEC §8's observation noise per observation dimension (0: off).
+    pub obs_noise: [f64; 4],
+    /// Not serialised: a learner's `cos` option sets it.
+    #[serde(skip)]
     pub trig: CosKind,
 }
 
@@ -54,6 +61,8 @@ impl Default for CartPole {
             max_steps: 500,
             start_low: [-0.05; 4],
             start_high: [0.05; 4],
+            action_noise: 0.0,
+            obs_noise: [0.0; 4],
             trig: CosKind::Libm,
         }
     }
@@ -74,6 +83,24 @@ pub struct Derived<T> {
 }
 
 impl CartPole {
+    /// Every parameter in range; the error names it (E5, exit 2 at the CLI).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let pos = |v: f64| v > 0.0;
+        check_range("gravity", self.gravity, |v| v >= 0.0, ">= 0 (finite)")?;
+        check_range("masscart", self.masscart, pos, "> 0 (finite)")?;
+        check_range("masspole", self.masspole, pos, "> 0 (finite)")?;
+        check_range("length", self.length, pos, "> 0 (finite)")?;
+        check_range("force-mag", self.force_mag, |v| v >= 0.0, ">= 0 (finite)")?;
+        check_range("tau", self.tau, |v| v > 0.0 && v <= 1.0, "0 < tau <= 1")?;
+        check_common(
+            self.max_steps,
+            &self.start_low,
+            &self.start_high,
+            self.action_noise,
+            &self.obs_noise,
+        )
+    }
+
     pub fn derived<T: Real>(&self) -> Derived<T> {
         Derived {
             gravity: T::c(self.gravity),
@@ -174,8 +201,43 @@ impl Environment for CartPole {
         self.max_steps as f64
     }
 
+    /// E3's default box.
+    fn grid_bounds(&self) -> crate::grid::Bounds {
+        crate::grid::Bounds::new(&[-2.4, -3.0, -0.2095, -3.5], &[2.4, 3.0, 0.2095, 3.5])
+            .expect("valid bounds")
+    }
+
+    fn default_grid(&self) -> crate::grid::Grid {
+        crate::grid::Grid::uniform(&[6, 6, 12, 12]).expect("valid grid")
+    }
+
+    fn action_noise(&self) -> f64 {
+        self.action_noise
+    }
+
+    fn obs_noise(&self) -> Self::Obs {
+        self.obs_noise
+    }
+
     fn lane_params<V: Lanes>(&self) -> Derived<V> {
         self.derived::<V>()
+    }
+
+    fn set_lane<V: Lanes>(&self, p: &mut Derived<V>, i: usize) {
+        let d = self.derived::<f64>();
+        for (v, x) in [
+            (&mut p.gravity, d.gravity),
+            (&mut p.masspole, d.masspole),
+            (&mut p.total_mass, d.total_mass),
+            (&mut p.length, d.length),
+            (&mut p.polemass_length, d.polemass_length),
+            (&mut p.force_mag, d.force_mag),
+            (&mut p.tau, d.tau),
+            (&mut p.x_threshold, d.x_threshold),
+            (&mut p.theta_threshold, d.theta_threshold),
+        ] {
+            v.lanes_mut()[i] = x;
+        }
     }
 
     #[inline(always)]

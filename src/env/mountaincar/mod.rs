@@ -311,8 +311,28 @@ impl Environment for Params {
         crate::metrics::FAIL_RETURN
     }
 
+    fn grid_bounds(&self) -> crate::grid::Bounds {
+        crate::grid::Discretiser::mountaincar_bounds()
+    }
+
+    fn default_grid(&self) -> crate::grid::Grid {
+        crate::grid::Grid::Tutorial
+    }
+
+    fn action_noise(&self) -> f64 {
+        self.noise.action
+    }
+
+    fn obs_noise(&self) -> [f64; 2] {
+        [self.noise.obs_position, self.noise.obs_velocity]
+    }
+
     fn lane_params<V: Lanes>(&self) -> batch::LaneParams<V> {
         batch::LaneParams::new(self)
+    }
+
+    fn set_lane<V: Lanes>(&self, p: &mut batch::LaneParams<V>, i: usize) {
+        p.set_lane(i, self);
     }
 
     #[inline(always)]

@@ -538,6 +538,7 @@ fn train(cfg: &DeepConfig, seed: u64, progress: &mut dyn FnMut(u64)) -> DeepRunO
                 epsilon,
                 ft_fired: fired.unwrap_or(false),
                 r_ref: ft_state.r_ref.filter(|_| cfg.ft.is_some()),
+                success: is_success(ret),
             });
             ret = 0.0;
             obs = scale_obs(env.reset(env_s.next_f64()), cfg.obs_scale);
