@@ -1,70 +1,82 @@
-//! `cargo bench`: car-steps/s of the environment and the learners, scalar vs batch, both lane
-//! widths. Throughput is in elements = car-steps, so criterion reports car-steps/s. Inputs (cars,
-//! seeds, configs) are built outside the timed closures.
+//! `cargo bench`: steps/s of every environment and of the learners on it, scalar vs batch, both
+//! lane widths. Throughput is in elements = environment steps, so criterion reports steps/s.
+//! Inputs (cars, seeds, configs) are built outside the timed closures. Benchmark ids read
+//! `env_step/<env>/...` and `learner/<env>/...`.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group};
 use ftql::engine::{batch, scalar};
-use ftql::env::batch::BatchEnv;
-use ftql::env::{Action, CosKind, MountainCar, Params};
-use ftql::learn::LearnerConfig;
-use ftql::rng::Stream;
+use ftql::env::batch_env::BatchEnv;
+use ftql::env::{CosKind, EnvKind, Environment};
+use ftql::learn::{LearnerConfig, Task};
+use ftql::rng::{Stream, unit_to_index};
 use ftql::simd::Width;
 use std::hint::black_box;
 use std::time::Duration;
 
-fn env_step(c: &mut Criterion) {
-    let p = Params {
-        cos: CosKind::Poly,
-        ..Params::default()
-    };
-    let mut g = c.benchmark_group("env_step");
+/// One car of `E` stepped through pre-drawn random actions (reset to the start box's middle when
+/// an episode ends, so the timed loop draws nothing), and a batch of 4096 random-action cars.
+fn env_step_of<E: Environment>(c: &mut Criterion) {
+    let mut g = c.benchmark_group(format!("env_step/{}", E::NAME));
     g.measurement_time(Duration::from_secs(3)).sample_size(20);
-
     let steps = 100_000u64;
     g.throughput(Throughput::Elements(steps));
-    for cos in [CosKind::Libm, CosKind::Poly] {
-        let params = Params { cos, ..p };
+    for trig in [CosKind::Libm, CosKind::Poly] {
+        let env = E::default().with_trig(trig);
         let mut s = Stream::new(1);
-        let mut env = MountainCar::new(params);
-        env.reset(s.next_f64());
-        let actions: Vec<Action> = (0..steps)
-            .map(|_| Action::from_index(s.action()).unwrap())
+        let start = env.reset(|| 0.5);
+        let actions: Vec<usize> = (0..steps)
+            .map(|_| unit_to_index(s.next_f64(), E::N_ACTIONS))
             .collect();
-        g.bench_function(BenchmarkId::new("scalar", cos), |b| {
+        g.bench_function(BenchmarkId::new("scalar", trig), |b| {
             b.iter(|| {
+                let mut st = start;
+                let mut n = 0;
                 for &a in &actions {
-                    let out = env.step(a);
-                    if out.terminated || out.truncated {
-                        env.reset_to(-0.5, 0.0);
+                    st = env.step(&st, a, None);
+                    n += 1;
+                    if env.terminated(&st) || n >= env.max_steps() {
+                        st = start;
+                        n = 0;
                     }
                 }
-                black_box(env.state())
+                black_box(st)
             })
         });
     }
-
     let cars = 4096usize;
     let ticks = 100usize;
     g.throughput(Throughput::Elements((cars * ticks) as u64));
+    let env = E::default().with_trig(CosKind::Poly);
     for width in [Width::X4, Width::X8] {
         let seeds: Vec<u64> = (0..cars as u64).collect();
-        let mut env = BatchEnv::new(p, &seeds);
+        let mut b_env = BatchEnv::new(env, &seeds);
         g.bench_function(BenchmarkId::new("batch", width), |b| {
-            b.iter(|| black_box(env.run_random(width, ticks)))
+            b.iter(|| black_box(b_env.run_random(width, ticks)))
         });
     }
     g.finish();
 }
 
-fn learner(c: &mut Criterion) {
+fn env_step(c: &mut Criterion) {
+    env_step_of::<ftql::env::Params>(c);
+    env_step_of::<ftql::env::cartpole::CartPole>(c);
+    env_step_of::<ftql::env::acrobot::Acrobot>(c);
+}
+
+/// Algorithm 1 with the paper's defaults on `kind`, 300 episodes: one scalar learner, and 64 in
+/// lanes of each width.
+fn learner_on(c: &mut Criterion, kind: EnvKind) {
     let cfg = LearnerConfig {
         episodes: 300,
+        task: Task::of(kind),
+        grid: ftql::with_env!(kind, E => E::default().default_grid()),
         ..LearnerConfig::default()
     };
-    let mut g = c.benchmark_group("learner");
+    cfg.validate().expect("valid config");
+    let mut g = c.benchmark_group(format!("learner/{kind}"));
     g.measurement_time(Duration::from_secs(4)).sample_size(10);
 
-    // Learner runs are whole runs; their car-steps are counted once, beforehand.
+    // Learner runs are whole runs; their steps are counted once, beforehand.
     let seed = 3u64;
     let steps = scalar::run(&cfg, seed).total_steps;
     g.throughput(Throughput::Elements(steps));
@@ -84,6 +96,12 @@ fn learner(c: &mut Criterion) {
         });
     }
     g.finish();
+}
+
+fn learner(c: &mut Criterion) {
+    for kind in EnvKind::ALL {
+        learner_on(c, kind);
+    }
 }
 
 criterion_group!(benches, env_step, learner);

@@ -108,16 +108,22 @@ impl Grid {
     }
 
     /// Mountain Car's (position bins, velocity bins); panics for a grid of another dimension.
+    /// Allocation-free: the tutorial grid's row index calls it on every step.
+    #[inline]
     pub fn dims(&self) -> (usize, usize) {
-        match self.shape()[..] {
-            [a, b] => (a, b),
+        match self {
+            Grid::Tutorial => (19, 15),
+            Grid::Uniform(b) if b.len == 2 => (b.n[0] as usize, b.n[1] as usize),
             _ => panic!("grid {self} is not two-dimensional"),
         }
     }
 
     /// Number of discrete states.
     pub fn states(&self) -> usize {
-        self.shape().iter().product()
+        match self {
+            Grid::Tutorial => 19 * 15,
+            Grid::Uniform(b) => b.n[..b.len as usize].iter().map(|&n| n as usize).product(),
+        }
     }
 
     /// (bin_p, bin_v) of an observation.

@@ -216,3 +216,134 @@ fn poly_trig_tracks_gymnasium() {
     eprintln!("poly vs libm over 50 steps: cartpole {cp:e}, acrobot {ac:e}");
     assert!(cp < 1e-12 && ac < 1e-9, "{cp:e} {ac:e}");
 }
+
+/// `ftql replay --env`: one CSV row per step, floats as Python's repr, equal to what Gymnasium
+/// prints for the same state and actions (expected rows produced by Gymnasium 1.4.0, inline).
+#[test]
+fn replay_prints_gymnasiums_states() {
+    use crate::common::{ftql, stdout};
+    let o = ftql(&[
+        "replay",
+        "--env",
+        "cartpole",
+        "--state",
+        "0.01,0,0.02,0",
+        "--actions",
+        "1,0,1",
+    ]);
+    assert_eq!(o.status.code(), Some(0));
+    assert_eq!(
+        stdout(&o),
+        "step,action,x,x_dot,theta,theta_dot,reward,terminated,truncated\n\
+         0,,0.01,0.0,0.02,0.0,,,\n\
+         1,1,0.01,0.19482949686643772,0.02,-0.28630619039102573,1.0,0,0\n\
+         2,0,0.013896589937328754,-0.0005718895051174955,0.014273876192179485,0.01261687871222339,1.0,0,0\n\
+         3,1,0.013885152147226404,0.19434247786356748,0.014526213766423953,-0.2755285113392109,1.0,0,0\n"
+    );
+    let o = ftql(&[
+        "replay",
+        "--env",
+        "acrobot",
+        "--state",
+        "0,0,0,0",
+        "--actions",
+        "2 2",
+    ]);
+    assert_eq!(
+        stdout(&o),
+        "step,action,theta1,theta2,dtheta1,dtheta2,reward,terminated,truncated\n\
+         0,,0.0,0.0,0.0,0.0,,,\n\
+         1,2,-0.013262967177227795,0.03428722934738544,-0.12866185280996106,0.33450108998660194,-1.0,0,0\n\
+         2,2,-0.0484896538093726,0.12748779480535294,-0.2132848732767469,0.5754630640496233,-1.0,0,0\n"
+    );
+}
+
+/// Bad input names the option, the environment and what is allowed, exits 2, writes nothing.
+#[test]
+fn options_of_another_environment_are_refused() {
+    use crate::common::{assert_run_refused, ftql, stderr};
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("runs.csv");
+    assert_run_refused(
+        &out,
+        &[
+            (&["--env", "cartpole", "--force", "0.002"], "--force"),
+            (
+                &["--env", "cartpole", "--velocity-noise", "0.1"],
+                "--velocity-noise",
+            ),
+            (&["--env", "acrobot", "--gravity", "9"], "--gravity"),
+            (&["--env", "mountaincar", "--masscart", "2"], "--masscart"),
+            (
+                &["--env", "cartpole", "--link-mass-1", "2"],
+                "--link-mass-1",
+            ),
+            (
+                &["--env", "cartpole", "--goal-reward", "0.5"],
+                "--goal-reward",
+            ),
+        ],
+        &[
+            "--env cartpole takes",
+            "--env acrobot takes",
+            "--env mountaincar takes",
+        ],
+    );
+    assert_run_refused(
+        &out,
+        &[
+            (&["--env", "cartpole", "--grid", "6x6"], "--grid"),
+            (&["--env", "acrobot", "--grid", "tutorial"], "--grid"),
+            (&["--grid", "2x2x2"], "--grid"),
+        ],
+        &["observes", "tutorial grid is Mountain Car's"],
+    );
+    assert_run_refused(
+        &out,
+        &[
+            (
+                &[
+                    "--env",
+                    "cartpole",
+                    "--start-low",
+                    "0.1",
+                    "--start-high",
+                    "0",
+                ],
+                "start-low",
+            ),
+            (&["--env", "cartpole", "--masspole", "0"], "masspole"),
+            (
+                &["--env", "acrobot", "--torque-noise-max", "-1"],
+                "torque-noise-max",
+            ),
+            (
+                &["--env", "cartpole", "--obs-noise", "0.1,0.1"],
+                "obs-noise",
+            ),
+            (
+                &[
+                    "--env",
+                    "cartpole",
+                    "--grid-low",
+                    "0,0,0,0",
+                    "--grid-high",
+                    "1,1,1,-1",
+                ],
+                "grid-low",
+            ),
+            (&["--env", "cartpole", "--grid-low", "0,0,0,0"], "grid-low"),
+        ],
+        &[
+            "allowed",
+            "start range is empty",
+            "dimensions",
+            "below high",
+            "needs both",
+        ],
+    );
+    let o = ftql(&["run", "--env", "pendulum", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("mountaincar"), "{}", stderr(&o));
+    assert!(!out.exists());
+}

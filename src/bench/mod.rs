@@ -1,20 +1,20 @@
 //! Throughput measurement behind `ftql bench`: car-steps per second of the four workloads the
 //! project is judged by, each on one thread and on every core, measured in one run with the
-//! repetitions interleaved (so a noisy neighbour hits all of them alike) and reported as medians.
+//! repetitions interleaved (so a noisy neighbour hits all of them alike) and reported as medians,
+//! on any environment (`--env`; "car-steps" are environment steps).
 //!
-//! * **scalar env** — one Mountain Car per thread stepped with random actions (the shared
-//!   polynomial cos, as the batch engine);
-//! * **batch env** — [`BatchEnv`](crate::env::batch::BatchEnv), random actions, auto-reset;
+//! * **scalar env** — one car per thread stepped with random actions (the shared polynomial
+//!   trigonometry, as the batch engine): [`random_scalar`](crate::env::batch_env::random_scalar);
+//! * **batch env** — [`BatchEnv`](crate::env::batch_env::BatchEnv), random actions, auto-reset;
 //! * **scalar learner** — [`scalar::run`](crate::engine::scalar::run), Algorithm 1, paper defaults;
 //! * **batch learner** — [`batch::run`](crate::engine::batch::run), the same learners in lanes.
 
 pub mod deep;
 
 use crate::engine::{batch, parallel, scalar};
-use crate::env::batch::BatchEnv;
-use crate::env::{Action, MountainCar, Params};
-use crate::learn::LearnerConfig;
-use crate::rng::Stream;
+use crate::env::batch_env::{BatchEnv, random_scalar};
+use crate::env::{CosKind, EnvKind};
+use crate::learn::{LearnerConfig, TabularEnv, Task};
 use crate::simd::Width;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -80,6 +80,8 @@ impl Machine {
 /// The whole report (`ftql bench --json` prints it).
 #[derive(Clone, Debug, Serialize)]
 pub struct Report {
+    /// The environment measured.
+    pub env: EnvKind,
     pub scalar_env: Measure,
     pub batch_env: Measure,
     pub scalar_learner: Measure,
@@ -146,8 +148,19 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// Run the four workloads `reps` times each, on 1 thread and on `threads_all`.
+/// Run the four workloads on `env`, `reps` times each, on 1 thread and on `threads_all`.
 pub fn run(
+    env: EnvKind,
+    sizes: Sizes,
+    reps: usize,
+    threads_all: usize,
+    width: Width,
+) -> Result<Report, crate::Error> {
+    crate::with_env!(env, E => run_env::<E>(env, sizes, reps, threads_all, width))
+}
+
+fn run_env<E: TabularEnv>(
+    kind: EnvKind,
     sizes: Sizes,
     reps: usize,
     threads_all: usize,
@@ -163,14 +176,23 @@ pub fn run(
     let (p1, pall) = (p1?, pall?);
     let cfg = LearnerConfig {
         episodes: sizes.episodes,
+        task: Task::of(kind),
+        grid: E::default().default_grid(),
         ..LearnerConfig::default()
     };
-    let env_params = cfg.env_params();
+    let env_params: E = cfg.env_for::<E>(false).with_trig(CosKind::Poly);
 
     let scalar_env = |threads: usize| -> u64 {
         (0..threads as u64)
             .into_par_iter()
-            .map(|t| scalar_env_work(env_params, t, sizes.scalar_env_steps))
+            .map(|t| {
+                std::hint::black_box(random_scalar(
+                    &env_params,
+                    t,
+                    sizes.scalar_env_steps as usize,
+                ));
+                sizes.scalar_env_steps
+            })
             .sum()
     };
     let batch_env = |threads: usize| -> u64 {
@@ -239,6 +261,7 @@ pub fn run(
     let mut m = m.into_iter();
     let mut next = || m.next().expect("four workloads");
     Ok(Report {
+        env: kind,
         scalar_env: next(),
         batch_env: next(),
         scalar_learner: next(),
@@ -250,27 +273,14 @@ pub fn run(
     })
 }
 
-/// One car, random actions, `steps` steps (auto-reset), as the anchors measure Gymnasium.
-fn scalar_env_work(p: Params, seed: u64, steps: u64) -> u64 {
-    let mut s = Stream::new(seed);
-    let mut env = MountainCar::new(p);
-    env.reset(s.next_f64());
-    for _ in 0..steps {
-        let out = env.step(Action::from_index(s.action()).expect("0..3"));
-        if out.terminated || out.truncated {
-            env.reset(s.next_f64());
-        }
-    }
-    std::hint::black_box(env.state());
-    steps
-}
-
 impl Report {
     /// The human-readable table.
     pub fn render(&self) -> String {
         let m = |x: f64| format!("{:>10.1} M", x / 1e6);
         let mut s = format!(
-            "ftql bench: car-steps/s, median of {} interleaved runs\nmachine: {}, {} cores, {}, lanes {}\n\n",
+            "ftql bench --env {} ({}): car-steps/s, median of {} interleaved runs\nmachine: {}, {} cores, {}, lanes {}\n\n",
+            self.env,
+            self.env.gym_id(),
             self.reps,
             self.machine.cpu,
             self.machine.cores,
@@ -303,6 +313,9 @@ impl Report {
             r.env_batch_over_scalar, r.learner_batch_over_scalar
         ));
         let t = |ok: bool| if ok { "met" } else { "NOT met" };
+        if self.env != EnvKind::MountainCar {
+            return s;
+        }
         s.push_str("targets (issue 3):\n");
         s.push_str(&format!(
             "  batch env, all cores >= 1000 M/s      {:>8.1} M  {}\n",

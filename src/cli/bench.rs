@@ -1,6 +1,7 @@
 use super::usage;
 use clap::Args;
 use ftql::bench::{self, Sizes};
+use ftql::env::EnvKind;
 use ftql::simd::Width;
 
 #[derive(Debug, Args)]
@@ -15,6 +16,9 @@ pub struct BenchArgs {
     /// SIMD lane width of the batch workloads.
     #[arg(long, value_enum, default_value_t = Width::default())]
     width: Width,
+    /// The environment of the workloads: mountaincar (default), cartpole or acrobot.
+    #[arg(long, value_enum, default_value_t = EnvKind::MountainCar)]
+    env: EnvKind,
     /// Print one JSON object instead of the table.
     #[arg(long)]
     json: bool,
@@ -47,6 +51,11 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
             .unwrap_or(1),
     };
     if a.deep {
+        if a.env != EnvKind::MountainCar {
+            return Err(usage(
+                "--deep measures the deep learners on mountaincar only in this version",
+            ));
+        }
         let sizes = if a.quick {
             bench::deep::DeepSizes::QUICK
         } else {
@@ -70,7 +79,7 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
             reps
         );
     }
-    let report = bench::run(sizes, reps, threads, a.width)?;
+    let report = bench::run(a.env, sizes, reps, threads, a.width)?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {

@@ -1,51 +1,133 @@
 use super::usage;
 use clap::Args;
-use ftql::env::{Action, CosKind, MountainCar, Params};
+use ftql::env::{Action, CosKind, EnvKind, Environment, MountainCar, Params, Vector};
 use ftql::pyfmt::py_repr;
 use std::io::{IsTerminal, Read, Write};
 use std::path::PathBuf;
 
 #[derive(Debug, Args)]
 pub struct ReplayArgs {
-    /// Start position, in [-1.2, 0.6].
+    /// The environment: mountaincar (default), cartpole or acrobot.
+    #[arg(long, value_enum, default_value_t = EnvKind::MountainCar)]
+    env: EnvKind,
+    /// The start state, comma-separated in Gymnasium's order: cartpole x,x_dot,theta,theta_dot;
+    /// acrobot theta1,theta2,dtheta1,dtheta2; mountaincar position,velocity (or --position).
+    #[arg(long, value_name = "A,B,..", allow_hyphen_values = true, conflicts_with_all = ["position", "velocity"])]
+    state: Option<String>,
+    /// [mountaincar] Start position, in [-1.2, 0.6].
     #[arg(long)]
-    position: f64,
-    /// Start velocity, in [-0.07, 0.07].
-    #[arg(long, default_value_t = 0.0)]
-    velocity: f64,
-    /// Actions (0 left, 1 idle, 2 right), separated by commas or spaces, e.g. 0,2,1.
+    position: Option<f64>,
+    /// [mountaincar] Start velocity, in [-0.07, 0.07]. Default 0.
+    #[arg(long)]
+    velocity: Option<f64>,
+    /// Actions (mountaincar: 0 left, 1 idle, 2 right; cartpole: 0 left, 1 right; acrobot: torque
+    /// -1, 0, +1 as 0, 1, 2), separated by commas or spaces, e.g. 0,2,1.
     #[arg(long, conflicts_with = "actions_file")]
     actions: Option<String>,
     /// Read the actions from a file (commas, spaces or newlines). Without --actions or
     /// --actions-file they are read from standard input.
     #[arg(long, value_name = "FILE")]
     actions_file: Option<PathBuf>,
-    /// Cosine of the dynamics: libm (Gymnasium-exact) or poly.
+    /// Trigonometry of the dynamics: libm (Gymnasium-exact) or poly (the engines' polynomial).
     #[arg(long, default_value = "libm")]
     cos: CosKind,
-    /// Reward of the terminating step.
-    #[arg(long, default_value_t = -1.0)]
-    goal_reward: f64,
+    /// [mountaincar] Reward of the terminating step. Default -1.
+    #[arg(long)]
+    goal_reward: Option<f64>,
 }
 
 pub fn replay(a: ReplayArgs) -> anyhow::Result<()> {
-    let p = Params {
-        cos: a.cos,
-        ..Params::with_goal_reward(a.goal_reward)?
+    if a.env != EnvKind::MountainCar {
+        for (set, flag) in [
+            (a.position.is_some(), "position"),
+            (a.velocity.is_some(), "velocity"),
+            (a.goal_reward.is_some(), "goal-reward"),
+        ] {
+            if set {
+                return Err(usage(format!(
+                    "--{flag} is Mountain Car's; --env {} starts from --state {}",
+                    a.env,
+                    ftql::with_env!(a.env, E => E::STATE_NAMES.join(","))
+                )));
+            }
+        }
+    }
+    let state: Option<Vec<f64>> = match &a.state {
+        None => None,
+        Some(t) => Some(parse_state(a.env, t)?),
     };
-    if !(a.position.is_finite() && (p.min_position..=p.max_position).contains(&a.position)) {
+    let text = read_actions(&a)?;
+    let out = if a.env == EnvKind::MountainCar {
+        let p = Params {
+            cos: a.cos,
+            ..Params::with_goal_reward(a.goal_reward.unwrap_or(-1.0))?
+        };
+        let (position, velocity) = match &state {
+            Some(s) => (s[0], s[1]),
+            None => (
+                a.position.ok_or_else(|| {
+                    usage("give the start state: --position P [--velocity V] or --state P,V")
+                })?,
+                a.velocity.unwrap_or(0.0),
+            ),
+        };
+        if !(position.is_finite() && (p.min_position..=p.max_position).contains(&position)) {
+            return Err(usage(format!(
+                "invalid value {position} for --position: allowed range is [-1.2, 0.6]"
+            )));
+        }
+        if !(velocity.is_finite() && (-p.max_speed..=p.max_speed).contains(&velocity)) {
+            return Err(usage(format!(
+                "invalid value {velocity} for --velocity: allowed range is [-0.07, 0.07]"
+            )));
+        }
+        let actions = parse_actions(&text)?;
+        render(p, position, velocity, &actions)?
+    } else {
+        let state = state.ok_or_else(|| {
+            usage(format!(
+                "give the start state: --state {}",
+                ftql::with_env!(a.env, E => E::STATE_NAMES.join(","))
+            ))
+        })?;
+        ftql::with_env!(a.env, E => render_env(E::default().with_trig(a.cos), &state, &text)?)
+    };
+    print!("{out}");
+    std::io::stdout().flush()?;
+    Ok(())
+}
+
+/// A start state of `env`: one finite number per state component.
+fn parse_state(env: EnvKind, text: &str) -> anyhow::Result<Vec<f64>> {
+    let names = ftql::with_env!(env, E => E::STATE_NAMES);
+    let v: Vec<f64> = text
+        .split(',')
+        .map(|t| t.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| {
+            usage(format!(
+                "invalid value '{text}' for --state: numbers separated by commas"
+            ))
+        })?;
+    if v.len() != names.len() {
         return Err(usage(format!(
-            "invalid value {} for --position: allowed range is [-1.2, 0.6]",
-            a.position
+            "invalid value '{text}' for --state: --env {env} has {} components ({})",
+            names.len(),
+            names.join(",")
         )));
     }
-    if !(a.velocity.is_finite() && (-p.max_speed..=p.max_speed).contains(&a.velocity)) {
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
         return Err(usage(format!(
-            "invalid value {} for --velocity: allowed range is [-0.07, 0.07]",
-            a.velocity
+            "invalid value {} for --state component {}: must be finite",
+            v[i], names[i]
         )));
     }
-    let text = match (&a.actions, &a.actions_file) {
+    Ok(v)
+}
+
+/// The actions' text from --actions, --actions-file or standard input.
+fn read_actions(a: &ReplayArgs) -> anyhow::Result<String> {
+    Ok(match (&a.actions, &a.actions_file) {
         (Some(s), _) => s.clone(),
         (None, Some(f)) => std::fs::read_to_string(f).map_err(|source| ftql::Error::Read {
             path: f.display().to_string(),
@@ -61,11 +143,67 @@ pub fn replay(a: ReplayArgs) -> anyhow::Result<()> {
             std::io::stdin().read_to_string(&mut s)?;
             s
         }
+    })
+}
+
+/// [`render`] for any environment: `step,action,` the state by Gymnasium's names, then
+/// `reward,terminated,truncated` (the engines' rule: a terminating step is not truncated).
+fn render_env<E: Environment>(env: E, start: &[f64], text: &str) -> anyhow::Result<String> {
+    let n = E::N_ACTIONS;
+    let actions: Vec<usize> = text
+        .split(|c: char| c == ',' || c.is_whitespace())
+        .filter(|t| !t.is_empty())
+        .enumerate()
+        .map(|(i, t)| {
+            t.parse::<usize>().ok().filter(|&a| a < n).ok_or_else(|| {
+                usage(format!(
+                    "action #{} : unknown action '{t}': allowed actions are 0..{} for --env {}",
+                    i + 1,
+                    n - 1,
+                    E::NAME
+                ))
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let mut state = E::State::splat(0.0);
+    state.as_mut().copy_from_slice(start);
+    let names = E::STATE_NAMES.join(",");
+    let row = |s: &E::State| {
+        s.as_ref()
+            .iter()
+            .map(|&x| py_repr(x))
+            .collect::<Vec<_>>()
+            .join(",")
     };
-    let actions = parse_actions(&text)?;
-    print!("{}", render(p, a.position, a.velocity, &actions)?);
-    std::io::stdout().flush()?;
-    Ok(())
+    let mut out = format!("step,action,{names},reward,terminated,truncated\n");
+    out.push_str(&format!("0,,{},,,\n", row(&state)));
+    let (step_r, goal_r) = env.rewards();
+    for (i, &a) in actions.iter().enumerate() {
+        state = env.step(&state, a, None);
+        let steps = i as u32 + 1;
+        let terminated = env.terminated(&state);
+        let truncated = !terminated && steps >= env.max_steps();
+        let reward = if terminated { goal_r } else { step_r };
+        out.push_str(&format!(
+            "{steps},{a},{},{},{},{}\n",
+            row(&state),
+            py_repr(reward),
+            terminated as u8,
+            truncated as u8
+        ));
+        if (terminated || truncated) && i + 1 < actions.len() {
+            return Err(usage(format!(
+                "{} actions given, but the episode ended at step {steps} ({}); drop the rest",
+                actions.len(),
+                if terminated {
+                    "terminated"
+                } else {
+                    "truncated"
+                }
+            )));
+        }
+    }
+    Ok(out)
 }
 
 fn parse_actions(text: &str) -> anyhow::Result<Vec<Action>> {

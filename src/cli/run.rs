@@ -642,8 +642,15 @@ fn summary_many(cfg: &LearnerConfig, plan: &Plan, rows: &[RunSummary], wall: f64
 
 /// One-line description of every hyper-parameter (CleanRL: log what ran).
 pub fn describe(cfg: &LearnerConfig) -> String {
+    let kind = cfg.task.kind();
+    // Mountain Car's line reads as it always has; another task is named first and has no goal
+    // reward option.
+    let (env, goal) = match kind {
+        EnvKind::MountainCar => (String::new(), format!(" goal-reward={}", cfg.goal_reward)),
+        other => (format!("env={other} "), String::new()),
+    };
     let mut s = format!(
-        "algo={} alpha={} gamma={} epsilon={} episodes={} schedule={:?} q-init={:?} goal-reward={} grid={} window={} cos={}",
+        "{env}algo={} alpha={} gamma={} epsilon={} episodes={} schedule={:?} q-init={:?}{goal} grid={} window={} cos={}",
         cfg.algo_name(),
         cfg.alpha,
         cfg.gamma,
@@ -651,20 +658,42 @@ pub fn describe(cfg: &LearnerConfig) -> String {
         cfg.episodes,
         cfg.schedule,
         cfg.q_init,
-        cfg.goal_reward,
         cfg.grid,
         cfg.window,
         cfg.cos
     )
     .to_lowercase();
-    if let Some(ft) = &cfg.finite_time {
-        s.push_str(
-            &format!(
-                " k={} r={} r-star={} eta={} target={:?} reference={:?}",
-                ft.k, ft.r, ft.r_star, ft.eta, ft.target, ft.reference
-            )
-            .to_lowercase(),
-        );
+    if let Some(b) = &cfg.grid_bounds {
+        let n = b.len as usize;
+        s.push_str(&format!(
+            " grid-low={:?} grid-high={:?}",
+            &b.low[..n],
+            &b.high[..n]
+        ));
+    }
+    // The other tasks' parameters, those that differ from Gymnasium's, as name=value.
+    let diff = |p: serde_json::Value, d: serde_json::Value| -> String {
+        let (Some(p), Some(d)) = (p.as_object(), d.as_object()) else {
+            return String::new();
+        };
+        p.iter()
+            .filter(|(k, v)| d.get(*k) != Some(*v))
+            .map(|(k, v)| format!(" {}={v}", k.replace('_', "-")))
+            .collect()
+    };
+    let json = |v: Result<serde_json::Value, serde_json::Error>| v.unwrap_or_default();
+    match &cfg.task {
+        ftql::learn::Task::MountainCar => {}
+        ftql::learn::Task::CartPole(p) => s.push_str(&diff(
+            json(serde_json::to_value(p)),
+            json(serde_json::to_value(
+                ftql::env::cartpole::CartPole::default(),
+            )),
+        )),
+        ftql::learn::Task::Acrobot(p) => s.push_str(&diff(
+            json(serde_json::to_value(p)),
+            json(serde_json::to_value(ftql::env::acrobot::Acrobot::default())),
+        )),
     }
     // SPEC §8: only what differs from the paper's Mountain Car, so default runs read as before.
     let d = EnvSettings::default();

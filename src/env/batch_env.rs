@@ -4,10 +4,10 @@
 //! One car per seed, each with its own Xoshiro256++ stream (SPEC §5): per step one draw for the
 //! action `floor(n_actions * u)`, then the dynamics-noise draw when the environment has one on;
 //! when an episode ends (terminated, or the time limit), the reset draws of E1, in state order.
-//! The step is the environment's lane step ([`Environment::step_lanes`]); resets run the scalar
-//! reset lane by lane (an episode is tens to hundreds of steps, so they are rare). The scalar
-//! oracle is [`random_scalar`]; every lane equals it bit for bit with the polynomial trigonometry
-//! (tested for every environment, both widths).
+//! The step is the environment's lane step ([`Environment::step_lanes`]), the reset its lane
+//! reset ([`Environment::reset_lanes`]), masked to the lanes that finished. The scalar oracle is
+//! [`random_scalar`]; every lane equals it bit for bit with the polynomial trigonometry (tested
+//! for every environment, both widths).
 //!
 //! ```
 //! use ftql::env::{batch_env::BatchEnv, cartpole::CartPole, CosKind, Environment};
@@ -93,25 +93,34 @@ impl<E: Environment> BatchEnv<E> {
     }
 
     fn run_lanes<V: Lanes>(&mut self, ticks: usize) -> u64 {
+        // The dynamics-noise draw is compiled in only when it is on, so the plain kernel carries
+        // no test for it (a runtime `Option` in the step cost ~7% of Mountain Car's steps/s).
+        if self.env.dynamics_noisy() {
+            self.run_chunks::<V, true>(ticks)
+        } else {
+            self.run_chunks::<V, false>(ticks)
+        }
+    }
+
+    fn run_chunks<V: Lanes, const NOISY: bool>(&mut self, ticks: usize) -> u64 {
         let n = V::N;
         let len = self.steps.len();
         let mut c = 0;
         while c + INTERLEAVE * n <= len {
-            self.run_group::<V, INTERLEAVE>(c, ticks);
+            self.run_group::<V, INTERLEAVE, NOISY>(c, ticks);
             c += INTERLEAVE * n;
         }
         while c < len {
-            self.run_group::<V, 1>(c, ticks);
+            self.run_group::<V, 1, NOISY>(c, ticks);
             c += n;
         }
         (ticks * self.cars) as u64
     }
 
     #[inline(always)]
-    fn run_group<V: Lanes, const K: usize>(&mut self, c: usize, ticks: usize) {
+    fn run_group<V: Lanes, const K: usize, const NOISY: bool>(&mut self, c: usize, ticks: usize) {
         let p = self.env.lane_params::<V>();
         let n = V::N;
-        let noisy = self.env.dynamics_noisy();
         let n_actions = V::splat(E::N_ACTIONS as f64);
         let max_steps = V::splat(self.env.max_steps() as f64);
         let mut st: [E::LaneState<V>; K] = std::array::from_fn(|k| {
@@ -130,7 +139,7 @@ impl<E: Environment> BatchEnv<E> {
                 let (x, next) = rng_lanes::next(rng[k]);
                 rng[k] = next;
                 let action = (n_actions * rng_lanes::to_unit::<V>(x)).floor();
-                let dyn_u = noisy.then(|| {
+                let dyn_u = NOISY.then(|| {
                     let (x, next) = rng_lanes::next(rng[k]);
                     rng[k] = next;
                     (
@@ -141,14 +150,21 @@ impl<E: Environment> BatchEnv<E> {
                 let term = E::step_lanes(&p, &mut st[k], action, dyn_u);
                 steps[k] = steps[k] + V::splat(1.0);
                 let done = term | (!term & steps[k].ge(max_steps));
-                let mut bits = done.bitmask();
-                if bits != 0 {
-                    episodes += bits.count_ones() as u64;
-                    while bits != 0 {
-                        let i = bits.trailing_zeros() as usize;
-                        bits &= bits - 1;
-                        self.reset_lane(&mut st[k], &mut steps[k], &mut rng[k], i);
+                if done.any() {
+                    episodes += done.bitmask().count_ones() as u64;
+                    // The reset of every lane that finished, vectorised: each of its draws
+                    // advances only those lanes' streams.
+                    let fresh = self.env.reset_lanes(&mut || {
+                        let (x, next) = rng_lanes::next(rng[k]);
+                        for (s, nx) in rng[k].iter_mut().zip(next) {
+                            *s = V::U::select_by(done, nx, *s);
+                        }
+                        rng_lanes::to_unit::<V>(x)
+                    });
+                    for (v, f) in st[k].as_mut().iter_mut().zip(fresh.as_ref()) {
+                        *v = V::select(done, *f, *v);
                     }
+                    steps[k] = V::select(done, V::splat(0.0), steps[k]);
                 }
             }
         }
@@ -163,28 +179,6 @@ impl<E: Environment> BatchEnv<E> {
             }
         }
         self.episodes += episodes;
-    }
-
-    /// Lane `i`'s reset from its stream, in scalar code.
-    #[cold]
-    fn reset_lane<V: Lanes>(
-        &self,
-        st: &mut E::LaneState<V>,
-        steps: &mut V,
-        rng: &mut [V::U; 4],
-        i: usize,
-    ) {
-        let mut r = RawXoshiro {
-            s: std::array::from_fn(|w| rng[w].lanes_mut()[i]),
-        };
-        let s = self.env.reset(&mut || r.next_f64());
-        for (v, x) in st.as_mut().iter_mut().zip(s.as_ref()) {
-            v.lanes_mut()[i] = *x;
-        }
-        steps.lanes_mut()[i] = 0.0;
-        for (w, v) in rng.iter_mut().enumerate() {
-            v.lanes_mut()[i] = r.s[w];
-        }
     }
 }
 

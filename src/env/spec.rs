@@ -75,7 +75,7 @@ pub trait Environment: Copy + Default + Debug + PartialEq + Send + Sync + 'stati
     fn with_trig(self, trig: CosKind) -> Self;
     /// The reset, from the learner's stream: one draw per state component in state order
     /// (E1; Mountain Car draws one, SPEC §1).
-    fn reset(&self, unit: &mut dyn FnMut() -> f64) -> Self::State;
+    fn reset(&self, unit: impl FnMut() -> f64) -> Self::State;
     /// One step of the physics. `dyn_u` is the draw of the environment's dynamics noise (SPEC §8:
     /// Mountain Car's velocity noise, Acrobot's torque noise), `Some` exactly when
     /// [`Environment::dynamics_noisy`].
@@ -122,6 +122,10 @@ pub trait Environment: Copy + Default + Debug + PartialEq + Send + Sync + 'stati
         action: V,
         dyn_u: Option<(V, V)>,
     ) -> V;
+    /// [`Environment::reset`] on N lanes: `draw` yields the next uniform draw of every lane (the
+    /// caller decides which lanes' streams advance), called as often, and for the same
+    /// components, as the scalar reset draws.
+    fn reset_lanes<V: Lanes>(&self, draw: impl FnMut() -> V) -> Self::LaneState<V>;
     /// The observation on N lanes (before the f32 cast), as [`Environment::observe`].
     fn observe_lanes<V: Lanes>(p: &Self::LaneParams<V>, s: &Self::LaneState<V>)
     -> Self::LaneObs<V>;

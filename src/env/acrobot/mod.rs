@@ -329,7 +329,7 @@ impl Environment for Acrobot {
     }
 
     /// uniform(low, high) per component, then Gymnasium's `.astype(np.float32)`.
-    fn reset(&self, unit: &mut dyn FnMut() -> f64) -> [f64; 4] {
+    fn reset(&self, mut unit: impl FnMut() -> f64) -> [f64; 4] {
         std::array::from_fn(|i| {
             (self.start_low[i] + (self.start_high[i] - self.start_low[i]) * unit()) as f32 as f64
         })
@@ -452,6 +452,14 @@ impl Environment for Acrobot {
             bound_lanes(ns[3], -p.max_vel_2, p.max_vel_2),
         ];
         (-poly_cos_lanes(s[0]) - poly_cos_lanes(s[1] + s[0])).gt(V::splat(1.0))
+    }
+
+    fn reset_lanes<V: Lanes>(&self, mut draw: impl FnMut() -> V) -> [V; 4] {
+        std::array::from_fn(|i| {
+            (V::splat(self.start_low[i])
+                + V::splat(self.start_high[i] - self.start_low[i]) * draw())
+            .round_f32()
+        })
     }
 
     #[inline(always)]

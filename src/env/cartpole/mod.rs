@@ -157,7 +157,7 @@ impl Environment for CartPole {
         CartPole { trig, ..self }
     }
 
-    fn reset(&self, unit: &mut dyn FnMut() -> f64) -> [f64; 4] {
+    fn reset(&self, mut unit: impl FnMut() -> f64) -> [f64; 4] {
         std::array::from_fn(|i| {
             self.start_low[i] + (self.start_high[i] - self.start_low[i]) * unit()
         })
@@ -255,6 +255,12 @@ impl Environment for CartPole {
             | x.gt(p.x_threshold)
             | theta.lt(-p.theta_threshold)
             | theta.gt(p.theta_threshold)
+    }
+
+    fn reset_lanes<V: Lanes>(&self, mut draw: impl FnMut() -> V) -> [V; 4] {
+        std::array::from_fn(|i| {
+            V::splat(self.start_low[i]) + V::splat(self.start_high[i] - self.start_low[i]) * draw()
+        })
     }
 
     #[inline(always)]

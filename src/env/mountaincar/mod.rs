@@ -262,7 +262,7 @@ impl Environment for Params {
     }
 
     /// One draw for the position, velocity 0 (SPEC §1).
-    fn reset(&self, unit: &mut dyn FnMut() -> f64) -> [f64; 2] {
+    fn reset(&self, mut unit: impl FnMut() -> f64) -> [f64; 2] {
         [self.start_position(unit()), 0.0]
     }
 
@@ -346,6 +346,10 @@ impl Environment for Params {
         let (x, v) = batch::step_lanes_disturbed(p, s[0], s[1], action - V::splat(1.0), dv);
         *s = [x, v];
         x.ge(p.goal_position) & v.ge(p.goal_velocity)
+    }
+
+    fn reset_lanes<V: Lanes>(&self, mut draw: impl FnMut() -> V) -> [V; 2] {
+        [batch::start_positions(self, draw()), V::splat(0.0)]
     }
 
     #[inline(always)]
