@@ -347,3 +347,97 @@ fn options_of_another_environment_are_refused() {
     assert!(stderr(&o).contains("mountaincar"), "{}", stderr(&o));
     assert!(!out.exists());
 }
+
+/// A study file takes `env` in `[defaults]` and per variant; each variant's rows equal what
+/// `ftql run --env ... --seeds` computes for the same seeds.
+#[test]
+fn studies_run_every_environment() {
+    use crate::common::{EXECUTION_COLUMNS, ftql, stderr};
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("envs.toml");
+    std::fs::write(
+        &file,
+        "name = \"envs\"\nseeds = 5\nbase_seed = 3\n\n[defaults]\nenv = \"cartpole\"\nepisodes = 60\n\n\
+         [[variant]]\nname = \"QL cartpole\"\nalgo = \"ql\"\nmax_steps = 40\n\n\
+         [[variant]]\nname = \"FTQL acrobot\"\nalgo = \"ftql\"\nenv = \"acrobot\"\nk = 10\nr_star = 0\n",
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let o = ftql(&[
+        "study",
+        "--config",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let rows = |path: &std::path::Path| -> Vec<Vec<String>> {
+        let mut r = csv::Reader::from_path(path).unwrap();
+        let h: Vec<String> = r.headers().unwrap().iter().map(str::to_string).collect();
+        let keep: Vec<usize> = (0..h.len())
+            .filter(|&i| !EXECUTION_COLUMNS.contains(&h[i].as_str()) && h[i] != "variant")
+            .collect();
+        r.records()
+            .map(|x| {
+                keep.iter()
+                    .map(|&i| x.as_ref().unwrap()[i].to_string())
+                    .collect()
+            })
+            .collect()
+    };
+    let study = rows(&out.join("runs.csv"));
+    assert_eq!(study.len(), 10);
+    for (variant, args) in [
+        (0, vec!["--env", "cartpole", "--max-steps", "40"]),
+        (
+            1,
+            vec![
+                "--env", "acrobot", "--algo", "ftql", "--k", "10", "--r-star", "0",
+            ],
+        ),
+    ] {
+        let csv = dir.path().join(format!("run{variant}.csv"));
+        let mut a = vec![
+            "run",
+            "--seeds",
+            "5",
+            "--seed",
+            "3",
+            "--episodes",
+            "60",
+            "--out",
+        ];
+        a.push(csv.to_str().unwrap());
+        a.extend(args);
+        let o = ftql(&a);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let run = rows(&csv);
+        let n = run[0].len();
+        let study_rows: Vec<Vec<String>> = study[variant * 5..variant * 5 + 5]
+            .iter()
+            .map(|r| r[..n].to_vec())
+            .collect();
+        assert_eq!(run, study_rows, "variant {variant}");
+    }
+    // A key of another environment is refused with the file and the variant named.
+    std::fs::write(
+        &file,
+        "name = \"bad\"\nseeds = 2\n[defaults]\nenv = \"acrobot\"\n[[variant]]\nname = \"X\"\nalgo = \"ql\"\nmasscart = 2.0\n",
+    )
+    .unwrap();
+    let bad = dir.path().join("bad");
+    let o = ftql(&[
+        "study",
+        "--config",
+        file.to_str().unwrap(),
+        "--out",
+        bad.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("masscart") && stderr(&o).contains("acrobot"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!bad.exists());
+}

@@ -51,6 +51,35 @@ impl EnvKind {
         crate::with_env!(self, E => <E as super::Environment>::N_ACTIONS)
     }
 
+    /// What a successful episode is (E2), for reports.
+    pub fn success_rule(self) -> &'static str {
+        match self {
+            EnvKind::MountainCar => "the car reached the top: a return above -200",
+            EnvKind::CartPole => "the pole stayed up for the 500 steps of the time limit",
+            EnvKind::Acrobot => "the tip swung above the bar before the time limit",
+        }
+    }
+
+    /// What a first success is called in figure titles.
+    pub fn success_phrase(self) -> &'static str {
+        match self {
+            EnvKind::MountainCar => "reached the top",
+            EnvKind::CartPole => "balanced the pole for 500 steps",
+            EnvKind::Acrobot => "swung up",
+        }
+    }
+
+    /// The reward every step earns when it is the same for every step but perhaps the last:
+    /// Mountain Car -1 (under the goal reward -1), CartPole +1; Acrobot's terminating step earns
+    /// 0, so its steps do not follow from its return.
+    pub fn reward_per_step(self) -> Option<f64> {
+        match self {
+            EnvKind::MountainCar => Some(-1.0),
+            EnvKind::CartPole => Some(1.0),
+            EnvKind::Acrobot => None,
+        }
+    }
+
     /// Observation dimensions.
     pub fn obs_dims(self) -> usize {
         crate::with_env!(self, E => <E as super::Environment>::OBS_NAMES.len())

@@ -132,6 +132,14 @@ impl Learner {
         }
     }
 
+    /// The environment the learner runs on (the deep learners: Mountain Car).
+    pub fn env(&self) -> EnvKind {
+        match self {
+            Learner::Tabular(c) => c.task.kind(),
+            Learner::Deep(_) => EnvKind::MountainCar,
+        }
+    }
+
     /// Reward of the terminating step.
     pub fn goal_reward(&self) -> f64 {
         match self {

@@ -108,10 +108,14 @@ pub fn markdown(
     );
     let _ = writeln!(
         s,
-        "A = end episode of the first successful window (mean return > -200), B = end of the first three successful windows in a row, \
+        "A = end episode of the first successful window (one that holds a successful episode: {}), B = end of the first three successful windows in a row, \
          C = share of successful windows after B. Medians with the interquartile range in brackets; \"never\" when more than that share of runs \
          never got there. P(better) is the probability that a run of the variant beats a run of its baseline (Vargha–Delaney A; 0.5 = no difference), \
-         from a two-sided Mann–Whitney U test; \"Holm p\" is its p value after Holm's correction over all of this study's comparisons of that metric.\n"
+         from a two-sided Mann–Whitney U test; \"Holm p\" is its p value after Holm's correction over all of this study's comparisons of that metric.\n",
+        plots::study_env(study).map_or(
+            "each variant's environment's rule",
+            crate::env::EnvKind::success_rule
+        )
     );
     if stats.len() <= 6 {
         side_by_side(&mut s, stats);
@@ -213,12 +217,12 @@ pub fn markdown(
     }
     let _ = writeln!(
         s,
-        "![share of runs that have reached the top](reached_top.png)\n\n![learning curves](curves.png)\n\n![distribution of A](a_distribution.png)\n"
+        "![share of runs that have had a first success](reached_top.png)\n\n![learning curves](curves.png)\n\n![distribution of A](a_distribution.png)\n"
     );
-    if plots::steps_from_returns(study) {
+    if let Some(reward) = plots::steps_from_returns(study) {
         let _ = writeln!(
             s,
-            "![learning curves against environment steps](curves_steps.png)\n\nEnvironment steps are counted from the returns: every step earns -1.\n"
+            "![learning curves against environment steps](curves_steps.png)\n\nEnvironment steps are counted from the returns: every step earns {reward}.\n"
         );
     }
     let _ = writeln!(

@@ -11,6 +11,7 @@
 //! A variant whose line would lie exactly on an earlier one's is drawn dashed on top of it and
 //! named in the legend (`X (= Y)`), so coinciding lines stay visible ([`coinciding`]).
 
+use crate::env::EnvKind;
 use crate::error::Error;
 use crate::study::analysis::value;
 use crate::study::{Study, VariantRuns};
@@ -117,9 +118,10 @@ pub fn curve_quantiles(r: &VariantRuns, window: u32) -> Vec<(f64, f64, f64, f64)
 /// (environment steps, q25, median, q75) of a variant's window means, on 150 points of an axis of
 /// environment steps that every run covers.
 ///
-/// Every step of Mountain Car with the goal reward -1 earns -1, so a window's steps are minus its
-/// return: `w * -mean`. The curve is only drawn when that holds ([`steps_from_returns`]).
-pub fn curve_by_steps(r: &VariantRuns, window: u32) -> Vec<(f64, f64, f64, f64)> {
+/// Every step of Mountain Car with the goal reward -1 earns -1 (CartPole's +1), so a window's
+/// steps are its return over that reward: `w * mean / reward`. The curve is only drawn when that
+/// holds ([`steps_from_returns`], which gives the reward).
+pub fn curve_by_steps(r: &VariantRuns, window: u32, reward: f64) -> Vec<(f64, f64, f64, f64)> {
     let ends: Vec<Vec<f64>> = r
         .curves
         .iter()
@@ -127,7 +129,7 @@ pub fn curve_by_steps(r: &VariantRuns, window: u32) -> Vec<(f64, f64, f64, f64)>
             let mut acc = 0.0;
             c.iter()
                 .map(|&m| {
-                    acc += -(m as f64) * window as f64;
+                    acc += m as f64 / reward * window as f64;
                     acc
                 })
                 .collect()
@@ -158,12 +160,26 @@ pub fn curve_by_steps(r: &VariantRuns, window: u32) -> Vec<(f64, f64, f64, f64)>
         .collect()
 }
 
-/// Whether a study's window returns give its environment steps (every plotted variant has the
-/// goal reward -1, so each step earns -1).
-pub fn steps_from_returns(study: &Study) -> bool {
-    plotted(study)
-        .iter()
-        .all(|&i| study.variants[i].cfg.goal_reward() == -1.0)
+/// The reward of every step when a study's window returns give its environment steps: every
+/// plotted variant on the same environment, with one reward for every step (Mountain Car under the
+/// goal reward -1: -1; CartPole: +1). `None` otherwise (Acrobot's last step earns 0).
+pub fn steps_from_returns(study: &Study) -> Option<f64> {
+    let idx = plotted(study);
+    let env = study.variants[*idx.first()?].cfg.env();
+    let same = idx.iter().all(|&i| {
+        let cfg = &study.variants[i].cfg;
+        cfg.env() == env && (env != EnvKind::MountainCar || cfg.goal_reward() == -1.0)
+    });
+    if same { env.reward_per_step() } else { None }
+}
+
+/// The environment every plotted variant runs on, if they share one.
+pub fn study_env(study: &Study) -> Option<EnvKind> {
+    let idx = plotted(study);
+    let env = study.variants[*idx.first()?].cfg.env();
+    idx.iter()
+        .all(|&i| study.variants[i].cfg.env() == env)
+        .then_some(env)
 }
 
 /// The share of runs whose first success came at or before each episode `1..=m`.
@@ -270,8 +286,10 @@ fn draw_reached_top<DB: DrawingBackend>(
     let mut chart = frame(
         &root,
         format!(
-            "{}: share of runs that have reached the top, over {} seeds",
-            study.name, study.seeds
+            "{}: share of runs that have {}, over {} seeds",
+            study.name,
+            study_env(study).map_or("had a successful episode", EnvKind::success_phrase),
+            study.seeds
         ),
         0.0..m as f64,
         -0.02..1.02,
@@ -328,7 +346,8 @@ fn draw_curves<DB: DrawingBackend>(
         .map(|&i| {
             let w = study.variants[i].cfg.window();
             if by_steps {
-                curve_by_steps(&results[i], w)
+                let reward = steps_from_returns(study).expect("drawn only when steps follow");
+                curve_by_steps(&results[i], w, reward)
             } else {
                 curve_quantiles(&results[i], w)
             }
@@ -338,13 +357,24 @@ fn draw_curves<DB: DrawingBackend>(
         .iter()
         .flat_map(|c| c.last().map(|p| p.0))
         .fold(1.0, f64::max);
-    let y_max = curves
+    // Mountain Car keeps the axis its figures have always had ([-201, top + 5], the top at most
+    // 0); another environment's axis spans its bands with a margin.
+    let (lo, hi) = curves
         .iter()
         .flatten()
-        .map(|p| p.3)
-        .fold(-190.0, f64::max)
-        .min(0.0)
-        + 5.0;
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p.1), hi.max(p.3))
+        });
+    let y_range = match study_env(study) {
+        Some(EnvKind::MountainCar) | None if hi <= 0.0 || !hi.is_finite() => {
+            -201.0..hi.max(-190.0).min(0.0) + 5.0
+        }
+        _ if lo.is_finite() => {
+            let pad = ((hi - lo) * 0.03).max(1.0);
+            lo - pad..hi + pad
+        }
+        _ => -201.0..5.0,
+    };
     let mut chart = frame(
         &root,
         format!(
@@ -352,7 +382,7 @@ fn draw_curves<DB: DrawingBackend>(
             study.name, study.seeds
         ),
         0.0..x_max,
-        -201.0..y_max,
+        y_range,
     )?;
     chart
         .configure_mesh()
@@ -540,7 +570,7 @@ fn svg(f: Figure, study: &Study, results: &[VariantRuns]) -> Result<Vec<u8>, Err
 pub fn all(study: &Study, results: &[VariantRuns]) -> Result<Vec<(String, Vec<u8>)>, Error> {
     register_font();
     let mut steps = Vec::new();
-    if steps_from_returns(study) {
+    if steps_from_returns(study).is_some() {
         steps.push((
             "curves_steps.png".into(),
             png(Figure::CurvesSteps, study, results)?,
