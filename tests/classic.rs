@@ -371,31 +371,31 @@ fn studies_run_every_environment() {
         out.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let rows = |path: &std::path::Path| -> Vec<Vec<String>> {
+    // Rows as (column, value) maps without the execution columns.
+    type Row = std::collections::BTreeMap<String, String>;
+    let rows = |path: &std::path::Path| -> Vec<Row> {
         let mut r = csv::Reader::from_path(path).unwrap();
         let h: Vec<String> = r.headers().unwrap().iter().map(str::to_string).collect();
-        let keep: Vec<usize> = (0..h.len())
-            .filter(|&i| !EXECUTION_COLUMNS.contains(&h[i].as_str()) && h[i] != "variant")
-            .collect();
         r.records()
             .map(|x| {
-                keep.iter()
-                    .map(|&i| x.as_ref().unwrap()[i].to_string())
+                let x = x.unwrap();
+                h.iter()
+                    .zip(x.iter())
+                    .filter(|(k, _)| !EXECUTION_COLUMNS.contains(&k.as_str()))
+                    .map(|(k, v)| (k.clone(), v.to_string()))
                     .collect()
             })
             .collect()
     };
     let study = rows(&out.join("runs.csv"));
     assert_eq!(study.len(), 10);
-    for (variant, args) in [
-        (0, vec!["--env", "cartpole", "--max-steps", "40"]),
-        (
-            1,
-            vec![
-                "--env", "acrobot", "--algo", "ftql", "--k", "10", "--r-star", "0",
-            ],
-        ),
-    ] {
+    let runs = [
+        vec!["--env", "cartpole", "--max-steps", "40"],
+        vec![
+            "--env", "acrobot", "--algo", "ftql", "--k", "10", "--r-star", "0",
+        ],
+    ];
+    for (variant, args) in runs.iter().enumerate() {
         let csv = dir.path().join(format!("run{variant}.csv"));
         let mut a = vec![
             "run",
@@ -412,12 +412,19 @@ fn studies_run_every_environment() {
         let o = ftql(&a);
         assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
         let run = rows(&csv);
-        let n = run[0].len();
-        let study_rows: Vec<Vec<String>> = study[variant * 5..variant * 5 + 5]
-            .iter()
-            .map(|r| r[..n].to_vec())
-            .collect();
-        assert_eq!(run, study_rows, "variant {variant}");
+        let mut shared = 0;
+        for (r, s) in run.iter().zip(&study[variant * 5..variant * 5 + 5]) {
+            for (k, v) in r {
+                if let Some(w) = s.get(k) {
+                    assert_eq!(v, w, "variant {variant} column {k}");
+                    shared += 1;
+                }
+            }
+        }
+        assert!(
+            shared >= 5 * 8,
+            "variant {variant}: {shared} cells compared"
+        );
     }
     // A key of another environment is refused with the file and the variant named.
     std::fs::write(

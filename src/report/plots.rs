@@ -367,7 +367,7 @@ fn draw_curves<DB: DrawingBackend>(
         });
     let y_range = match study_env(study) {
         Some(EnvKind::MountainCar) | None if hi <= 0.0 || !hi.is_finite() => {
-            -201.0..hi.max(-190.0).min(0.0) + 5.0
+            -201.0..hi.clamp(-190.0, 0.0) + 5.0
         }
         _ if lo.is_finite() => {
             let pad = ((hi - lo) * 0.03).max(1.0);
