@@ -55,7 +55,7 @@ impl<E: Environment> BatchEnv<E> {
             // Padding lanes run a stream too (their cars are never counted or reported).
             let mut r =
                 RawXoshiro::seed_from_u64(seeds.get(i).copied().unwrap_or(u64::MAX - i as u64));
-            let s = env.reset(&mut || r.next_f64());
+            let s = env.reset(|| r.next_f64());
             for (c, v) in s.as_ref().iter().enumerate() {
                 b.state[c][i] = *v;
             }
@@ -185,18 +185,32 @@ impl<E: Environment> BatchEnv<E> {
 /// The scalar oracle of [`BatchEnv`]: one car with `seed`, `ticks` random steps with the same
 /// draws and resets; returns the final state and the episodes finished.
 pub fn random_scalar<E: Environment>(env: &E, seed: u64, ticks: usize) -> (E::State, u64) {
+    // As in the lanes, the dynamics-noise draw is compiled in only when it is on.
+    if env.dynamics_noisy() {
+        random_scalar_with::<E, true>(env, seed, ticks)
+    } else {
+        random_scalar_with::<E, false>(env, seed, ticks)
+    }
+}
+
+fn random_scalar_with<E: Environment, const NOISY: bool>(
+    env: &E,
+    seed: u64,
+    ticks: usize,
+) -> (E::State, u64) {
     let mut r = RawXoshiro::seed_from_u64(seed);
-    let mut s = env.reset(&mut || r.next_f64());
+    let mut s = env.reset(|| r.next_f64());
     let (mut steps, mut episodes) = (0u32, 0u64);
+    let max_steps = env.max_steps();
     for _ in 0..ticks {
         let a = unit_to_index(r.next_f64(), E::N_ACTIONS);
-        let dyn_u = env.dynamics_noisy().then(|| r.next_f64());
+        let dyn_u = if NOISY { Some(r.next_f64()) } else { None };
         s = env.step(&s, a, dyn_u);
         steps += 1;
-        if env.terminated(&s) || steps >= env.max_steps() {
+        if env.terminated(&s) || steps >= max_steps {
             episodes += 1;
             steps = 0;
-            s = env.reset(&mut || r.next_f64());
+            s = env.reset(|| r.next_f64());
         }
     }
     (s, episodes)
