@@ -20,6 +20,9 @@ pub enum ConfigError {
         name: &'static str,
         algos: &'static str,
     },
+    /// A key given without the other it needs, or to the wrong environment: no value to blame.
+    #[error("--{name}: {reason}")]
+    Misplaced { name: &'static str, reason: String },
     #[error("invalid value '{value}' for --{name}: {reason}")]
     Invalid {
         name: &'static str,

@@ -513,3 +513,119 @@ fn c51_projection_loss_and_gradient_match_pytorch() {
         }
     }
 }
+
+/// SPEC-ENVS E4: rl-baselines3-zoo 2.9.2's DQN settings for CartPole-v1 and Acrobot-v1, value for
+/// value as the SPEC lists them, and Rainbow's schedule with each environment's gamma and budget.
+#[test]
+fn new_environments_take_the_zoo_presets() {
+    use ftql::env::EnvKind;
+    let c = DeepConfig::zoo_for(EnvKind::CartPole);
+    assert_eq!(
+        (
+            c.total_steps,
+            c.lr,
+            c.batch_size,
+            c.buffer_size,
+            c.learning_starts,
+            c.gamma
+        ),
+        (50_000, 2.3e-3, 64, 100_000, 1000, 0.99)
+    );
+    assert_eq!(
+        (
+            c.target_update_interval,
+            c.train_freq,
+            c.gradient_steps,
+            c.exploration_fraction
+        ),
+        (10, 256, 128, 0.16)
+    );
+    assert_eq!(
+        (c.final_eps, c.net.clone(), c.env),
+        (0.04, vec![256, 256], EnvKind::CartPole)
+    );
+    let a = DeepConfig::zoo_for(EnvKind::Acrobot);
+    assert_eq!(
+        (
+            a.total_steps,
+            a.lr,
+            a.batch_size,
+            a.buffer_size,
+            a.learning_starts,
+            a.gamma
+        ),
+        (100_000, 6.3e-4, 128, 50_000, 0, 0.99)
+    );
+    assert_eq!(
+        (
+            a.target_update_interval,
+            a.train_freq,
+            a.gradient_steps,
+            a.exploration_fraction
+        ),
+        (250, 4, -1, 0.12)
+    );
+    assert_eq!((a.final_eps, a.net.clone()), (0.1, vec![256, 256]));
+    // C51's support covers each task's discounted returns at gamma 0.99.
+    assert_eq!((c.v_min, c.v_max), (0.0, 100.0));
+    assert_eq!((a.v_min, a.v_max), (-100.0, 0.0));
+    let r = DeepConfig::rainbow_for(EnvKind::Acrobot);
+    let mc = DeepConfig::rainbow();
+    assert_eq!(
+        (r.gamma, r.total_steps, r.train_freq, r.lr),
+        (0.99, 100_000, mc.train_freq, mc.lr)
+    );
+    assert!(r.is_rainbow());
+    assert_eq!(DeepConfig::zoo_for(EnvKind::MountainCar), DeepConfig::zoo());
+    assert_eq!(
+        DeepConfig::rainbow_for(EnvKind::MountainCar),
+        DeepConfig::rainbow()
+    );
+}
+
+/// The deep learners on CartPole and Acrobot: the network takes the environment's observation
+/// width and actions; a seed is the same alone and batched at 1 or 2 threads; SB3's
+/// `gradient_steps = -1` takes as many gradient steps as environment steps; success follows E2.
+#[test]
+fn deep_learners_run_on_every_environment() {
+    use ftql::env::EnvKind;
+    use ftql::learn::deep::dqn::net_spec;
+    for env in [EnvKind::CartPole, EnvKind::Acrobot] {
+        let cfg = DeepConfig {
+            net: vec![16],
+            total_steps: 1200,
+            learning_starts: 200,
+            batch_size: 16,
+            buffer_size: 500,
+            train_freq: 4,
+            gradient_steps: -1,
+            target_update_interval: 100,
+            eval_episodes: 2,
+            ..DeepConfig::zoo_for(env)
+        };
+        cfg.validate().unwrap();
+        let spec = net_spec(&cfg);
+        assert_eq!(
+            (spec.input, spec.actions),
+            (env.obs_dims(), env.n_actions())
+        );
+        let alone = run_seeds(&cfg, &[5], Some(1), &|_| {}).unwrap().remove(0);
+        let batched = run_seeds(&cfg, &[4, 5, 6], Some(2), &|_| {}).unwrap();
+        assert_eq!(alone.episodes, batched[1].episodes, "{env}");
+        assert_eq!(alone.params, batched[1].params, "{env}");
+        assert_eq!(alone.eval, batched[1].eval, "{env}");
+        assert_ne!(batched[0].params, batched[1].params, "{env}");
+        // Trainings at t = 204, 208, ..., 1200 (t > learning_starts), 4 gradient steps each.
+        assert_eq!(alone.gradient_steps, 4 * ((1200 - 200) / 4), "{env}");
+        for e in &alone.episodes {
+            let want = match env {
+                EnvKind::CartPole => e.steps == 500,
+                _ => e.steps < 500,
+            };
+            assert_eq!(e.success, want, "{env} {e:?}");
+        }
+        let ev = alone.eval.unwrap();
+        assert_eq!(ev.episodes, 2);
+        assert!((0.0..=1.0).contains(&ev.success_rate));
+    }
+}

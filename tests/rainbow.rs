@@ -326,10 +326,10 @@ fn finite_time_corrections_rewrite_the_replay_as_if_from_the_start() {
     // An episode of 7 steps, truncated, rewards -1 except a -0.5 in the middle.
     let steps: Vec<Transition> = (0..7)
         .map(|k| Transition {
-            obs: [k as f32, 0.0],
+            obs: ftql::learn::deep::nstep::obs(&[k as f32, 0.0]),
             action: k % 3,
             reward: if k == 3 { -0.5 } else { -1.0 },
-            next_obs: [k as f32 + 1.0, 0.0],
+            next_obs: ftql::learn::deep::nstep::obs(&[k as f32 + 1.0, 0.0]),
             terminated: false,
             truncated: k == 6,
         })
@@ -452,7 +452,7 @@ fn epsilon_is_off_exactly_when_the_noise_explores() {
 /// Mountain Car's returns).
 #[test]
 fn the_default_support_covers_the_returns() {
-    use ftql::learn::options::default_support;
+    use ftql::learn::deep::c51::default_support;
     assert_eq!(default_support(0.98, -1.0), (-50.0, 0.0));
     let r = DeepConfig::rainbow();
     assert_eq!((r.v_min, r.v_max), default_support(r.gamma, r.goal_reward));

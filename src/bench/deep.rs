@@ -105,6 +105,8 @@ pub fn train_step_macs(cfg: &DeepConfig) -> u64 {
     b * (all + all + all + (all - first))
 }
 
+use crate::learn::deep::nstep::obs as ftql_obs;
+
 fn trainer_and_batch(cfg: &DeepConfig) -> (dqn::Trainer, Replay, Batch) {
     let tr = dqn::Trainer::new(dqn::Trainer::init(cfg, &mut Stream::new(1)), cfg);
     let mut s = Stream::new(2);
@@ -117,10 +119,10 @@ fn trainer_and_batch(cfg: &DeepConfig) -> (dqn::Trainer, Replay, Batch) {
         let obs = [s.uniform(-1.2, 0.6) as f32, s.uniform(-0.07, 0.07) as f32];
         let next_obs = [s.uniform(-1.2, 0.6) as f32, s.uniform(-0.07, 0.07) as f32];
         replay.push(&NStep {
-            obs,
+            obs: ftql_obs(&obs),
             action: s.action(),
             reward: -1.0,
-            next_obs,
+            next_obs: ftql_obs(&next_obs),
             done: s.next_f64() < 0.01,
             discount: cfg.gamma as f32,
             steps: 1,

@@ -12,7 +12,12 @@ use std::time::Instant;
 
 /// Every hyper-parameter on one line (CleanRL: log what ran).
 pub fn describe(c: &DeepConfig) -> String {
-    format!(
+    let env = if c.env.is_mountaincar() {
+        String::new()
+    } else {
+        format!("env={} ", c.env)
+    };
+    env + &format!(
         "algo={} net={} lr={} batch-size={} buffer-size={} learning-starts={} train-freq={} gradient-steps={} \
          target-update-interval={} exploration-fraction={} initial-eps={} final-eps={} gamma={} max-grad-norm={} \
          adam-eps={} total-steps={} episodes={} eval-episodes={} obs-scale={:?} goal-reward={} window={} cos={}",

@@ -106,9 +106,10 @@ pub struct LearnerArgs {
     /// [deep] Train every N environment steps (1..=1000000). Zoo: 16; rainbow: 4.
     #[arg(long, help_heading = DEEP)]
     pub train_freq: Option<u64>,
-    /// [deep] Gradient steps per training (0..=10000). Zoo: 8; rainbow: 1.
+    /// [deep] Gradient steps per training (0..=10000, or -1: as many as the environment steps
+    /// since the last training, SB3's -1). Zoo: 8 (cartpole 128, acrobot -1); rainbow: 1.
     #[arg(long, help_heading = DEEP)]
-    pub gradient_steps: Option<u32>,
+    pub gradient_steps: Option<i64>,
     /// [deep] Hard target-network copy every N environment steps (1 or more). Zoo: 600.
     #[arg(long, help_heading = DEEP)]
     pub target_update_interval: Option<u64>,

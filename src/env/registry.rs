@@ -39,6 +39,10 @@ impl EnvKind {
     /// The allowed names, for error messages.
     pub const NAMES: &'static str = "mountaincar, cartpole, acrobot";
 
+    pub fn is_mountaincar(&self) -> bool {
+        *self == EnvKind::MountainCar
+    }
+
     pub fn name(self) -> &'static str {
         crate::with_env!(self, E => <E as super::Environment>::NAME)
     }

@@ -13,6 +13,7 @@
 //! assert_eq!(cfg.finite_time.unwrap().eta, cfg.alpha); // eta defaults to alpha
 //! ```
 
+use super::deep::c51::default_support_for;
 use super::deep::{DeepConfig, NoisyLayers, ObsScale};
 use super::perturb::{EnvChanges, EnvSettings, Perturb, Shift};
 use super::qfile::QFile;
@@ -191,7 +192,7 @@ pub struct Options {
     pub buffer_size: Option<usize>,
     pub learning_starts: Option<u64>,
     pub train_freq: Option<u64>,
-    pub gradient_steps: Option<u32>,
+    pub gradient_steps: Option<i64>,
     pub target_update_interval: Option<u64>,
     pub exploration_fraction: Option<f64>,
     pub initial_eps: Option<f64>,
@@ -424,11 +425,10 @@ impl Options {
                     .map(|(k, _)| *k)
                     .collect();
                 let owners: Vec<String> = envs.iter().map(|e| e.to_string()).collect();
-                return Err(ConfigError::Invalid {
+                return Err(ConfigError::Misplaced {
                     name: key,
-                    value: "(set)".into(),
                     reason: format!(
-                        "--{key} is a parameter of {}, not of --env {env}; --env {env} takes {} \
+                        "a parameter of {}, not of --env {env}; --env {env} takes {} \
                          (and start-low, start-high, max-steps, action-noise)",
                         owners.join(" and "),
                         own.iter()
@@ -746,13 +746,17 @@ impl Options {
             });
         }
         if let Some(env) = self.env.filter(|e| *e != EnvKind::MountainCar) {
-            return Err(ConfigError::Invalid {
-                name: "env",
-                value: env.to_string(),
-                reason: "the deep learners run on mountaincar only in this version; the tabular \
-                         learners (ql, ftql) run on every environment"
-                    .into(),
-            });
+            self.check_env_keys(env)?;
+            if self.robustness == Some(true) {
+                return Err(ConfigError::Invalid {
+                    name: "robustness",
+                    value: "true".into(),
+                    reason: format!(
+                        "the robustness suite is Mountain Car's; --env {env} evaluates greedily \
+                         without it in this version"
+                    ),
+                });
+            }
         }
         if !algo.is_finite_time()
             && let Some(k) = self.finite_time_keys().first()
@@ -770,11 +774,12 @@ impl Options {
                 reason: "the zoo preset is DQN's; --algo rainbow is its own preset (its switches and options can still be set one by one)".into(),
             });
         }
+        let env = self.env.unwrap_or_default();
         let z = if rainbow {
-            DeepConfig::rainbow()
+            DeepConfig::rainbow_for(env)
         } else {
             match self.preset.unwrap_or(Preset::Zoo) {
-                Preset::Zoo => DeepConfig::zoo(),
+                Preset::Zoo => DeepConfig::zoo_for(env),
             }
         };
         let noisy = self.noisy.unwrap_or(z.noisy);
@@ -792,7 +797,7 @@ impl Options {
         let gamma = self.gamma.unwrap_or(z.gamma);
         let goal_reward = self.goal_reward.unwrap_or(z.goal_reward);
         let (v_min, v_max) = if self.gamma.is_some() || self.goal_reward.is_some() {
-            default_support(gamma, goal_reward)
+            default_support_for(env, gamma, goal_reward)
         } else {
             (z.v_min, z.v_max)
         };
@@ -849,6 +854,7 @@ impl Options {
             noisy_layers: self.noisy_layers.unwrap_or(z.noisy_layers),
             ft: finite_time,
             robustness: self.robustness.unwrap_or(z.robustness),
+            env,
         };
         cfg.validate()?;
         Ok(Learner::Deep(cfg))
@@ -936,13 +942,12 @@ impl Options {
             (None, None) => None,
             (Some(l), Some(h)) => Some(crate::grid::Bounds::new(l, h)?),
             (Some(_), None) | (None, Some(_)) => {
-                return Err(ConfigError::Invalid {
+                return Err(ConfigError::Misplaced {
                     name: if self.grid_low.is_some() {
                         "grid-low"
                     } else {
                         "grid-high"
                     },
-                    value: "(set)".into(),
                     reason: "a grid's box needs both --grid-low and --grid-high".into(),
                 });
             }
@@ -1046,19 +1051,4 @@ impl Options {
         };
         Ok((env, shift, perturb))
     }
-}
-
-/// The C51 support that covers every discounted return of Mountain Car under `gamma`: a step's
-/// reward is -1 (the goal step's `goal_reward`), so a value lies in `[-1/(1 - gamma), 0]` (raised
-/// to `goal_reward` when it is positive); with `gamma = 1`, `[-200, 0]`, the time limit's worst
-/// return (truncated steps bootstrap, so values beyond it are possible and clipped). This is also
-/// the support of the `rainbow` preset: `[-50, 0]` at its gamma 0.98.
-pub fn default_support(gamma: f64, goal_reward: f64) -> (f64, f64) {
-    // Rounded to 1e-9 so that gamma = 0.98 gives -50, not -49.99999999999996.
-    let v_min = if gamma < 1.0 {
-        -((1.0 / (1.0 - gamma)).min(1e9) * 1e9).round() / 1e9
-    } else {
-        -200.0
-    };
-    (v_min.min(goal_reward.min(0.0)), goal_reward.max(0.0))
 }

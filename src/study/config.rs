@@ -192,6 +192,13 @@ fn key_error(file: &str, variant: &str, e: ConfigError) -> Error {
             value,
             reason,
         } => format!("key `{}` ({value}): {reason}", name.replace('-', "_")),
+        ConfigError::Misplaced { name, reason } => {
+            format!(
+                "key `{}`: {}",
+                name.replace('-', "_"),
+                reason.replace("--", "")
+            )
+        }
         ConfigError::OnlyForFtql { name } => {
             format!(
                 "key `{}` applies only to algo = \"ftql\"",

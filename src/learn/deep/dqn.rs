@@ -35,18 +35,18 @@
 use super::c51::{Support, cross_entropy, project_with};
 use super::eval::{self, EvalResult};
 use super::finite_time::EpisodeLog;
-use super::nstep::{NStepQueue, Transition};
+use super::nstep::{self, MAX_OBS, NStepQueue, Obs, Transition};
 use super::replay::{Batch, Replay};
 use super::{DeepConfig, ObsScale};
 use crate::engine::EpisodeRecord;
-use crate::env::{Action, MountainCar};
+use crate::env::Environment;
 use crate::learn::ftql::FtState;
-use crate::metrics::{WindowMetrics, is_success};
+use crate::metrics::WindowMetrics;
 use crate::nn::loss::{clip_grad_norm, huber_weighted};
 use crate::nn::net::backward_with;
 use crate::nn::noisy::{Noise, NoisyNet};
 use crate::nn::{Adam, Net, NetSpec, Workspace, forward_with};
-use crate::rng::Stream;
+use crate::rng::{Stream, unit_to_index};
 use std::time::Instant;
 
 /// Everything one deep learner's run produced.
@@ -71,15 +71,59 @@ impl DeepRunOutput {
     }
 }
 
-/// The network input for an observation (SPEC-DEEP D2).
-pub fn scale_obs(obs: [f32; 2], scale: ObsScale) -> [f32; 2] {
-    match scale {
-        ObsScale::None => obs,
-        ObsScale::Unit => {
-            let (lo, hi) = ([-1.2f32, -0.07], [0.6f32, 0.07]);
-            std::array::from_fn(|i| (obs[i] - lo[i]) / (hi[i] - lo[i]) * 2.0 - 1.0)
+/// The network input for an observation (SPEC-DEEP D2): as it is, or its box mapped to [-1, 1]
+/// in f32 (Mountain Car's observation space; another environment's grid box,
+/// [`Environment::grid_bounds`]).
+#[derive(Clone, Copy, Debug)]
+pub struct ObsScaler {
+    scale: ObsScale,
+    dim: usize,
+    lo: Obs,
+    hi: Obs,
+}
+
+impl ObsScaler {
+    pub fn new<E: Environment>(env: &E, scale: ObsScale) -> Self {
+        let b = env.grid_bounds();
+        let mut lo = [0.0; MAX_OBS];
+        let mut hi = [0.0; MAX_OBS];
+        for i in 0..E::OBS_NAMES.len() {
+            lo[i] = b.low[i] as f32;
+            hi[i] = b.high[i] as f32;
+        }
+        ObsScaler {
+            scale,
+            dim: E::OBS_NAMES.len(),
+            lo,
+            hi,
         }
     }
+
+    /// Mountain Car's.
+    pub fn mountaincar(scale: ObsScale) -> Self {
+        Self::new(&crate::env::Params::default(), scale)
+    }
+
+    /// The input for an observation (its first `dim` components).
+    pub fn apply(&self, obs: &[f32]) -> Obs {
+        let mut o = nstep::obs(&obs[..self.dim]);
+        if self.scale == ObsScale::Unit {
+            for ((x, lo), hi) in o.iter_mut().zip(self.lo).zip(self.hi).take(self.dim) {
+                *x = (*x - lo) / (hi - lo) * 2.0 - 1.0;
+            }
+        }
+        o
+    }
+
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+}
+
+/// Mountain Car's network input for an observation (SPEC-DEEP D2).
+pub fn scale_obs(obs: [f32; 2], scale: ObsScale) -> [f32; 2] {
+    let o = ObsScaler::mountaincar(scale).apply(&obs);
+    [o[0], o[1]]
 }
 
 /// Argmax with ties to the lowest index (PyTorch's and numpy's argmax).
@@ -252,7 +296,7 @@ impl Trainer {
 
     /// The greedy action for one observation. With noisy nets `noise` gives a fresh draw for
     /// this step; without it (evaluation) the mean network acts.
-    pub fn act(&mut self, obs: &[f32; 2], noise: Option<&mut Stream>) -> usize {
+    pub fn act(&mut self, obs: &[f32], noise: Option<&mut Stream>) -> usize {
         let spec = &self.spec;
         let p: &[f32] = match (&self.noisy, noise) {
             (Some(net), Some(stream)) => {
@@ -268,7 +312,7 @@ impl Trainer {
             }
             _ => &self.params[..spec.n_params],
         };
-        let out = forward_with(spec, p, obs, 1, &mut self.ws);
+        let out = forward_with(spec, p, &obs[..spec.input], 1, &mut self.ws);
         match &self.support {
             None => argmax(out),
             Some((_, z)) => {
@@ -429,11 +473,17 @@ impl Trainer {
     }
 }
 
-/// The network shape a config trains: input 2, the hidden widths, 3 actions (each with `atoms`
-/// logits under C51).
+/// The network shape a config trains: the environment's observation width (Mountain Car 2), the
+/// hidden widths, its actions (each with `atoms` logits under C51).
 pub fn net_spec(cfg: &DeepConfig) -> NetSpec {
     let atoms = if cfg.c51 { cfg.atoms as usize } else { 1 };
-    NetSpec::distributional(2, &cfg.net, crate::learn::N_ACTIONS, atoms, cfg.dueling)
+    NetSpec::distributional(
+        cfg.env.obs_dims(),
+        &cfg.net,
+        cfg.env.n_actions(),
+        atoms,
+        cfg.dueling,
+    )
 }
 
 /// Train one learner with `seed`. The config must have been validated.
@@ -460,17 +510,63 @@ pub fn run_with_progress(
 }
 
 fn train(cfg: &DeepConfig, seed: u64, progress: &mut dyn FnMut(u64)) -> DeepRunOutput {
+    crate::with_env!(cfg.env, E => train_on::<E>(cfg, seed, progress))
+}
+
+/// The environment a deep config trains on: Mountain Car with its goal reward, the others as
+/// Gymnasium registers them; the config's trigonometry.
+pub trait DeepEnv: Environment {
+    fn from_deep(cfg: &DeepConfig) -> Self;
+}
+
+impl DeepEnv for crate::env::Params {
+    fn from_deep(cfg: &DeepConfig) -> Self {
+        cfg.env_params()
+    }
+}
+
+impl DeepEnv for crate::env::cartpole::CartPole {
+    fn from_deep(cfg: &DeepConfig) -> Self {
+        Self::default().with_trig(cfg.cos)
+    }
+}
+
+impl DeepEnv for crate::env::acrobot::Acrobot {
+    fn from_deep(cfg: &DeepConfig) -> Self {
+        Self::default().with_trig(cfg.cos)
+    }
+}
+
+/// The observation as the network takes it.
+pub(crate) fn input<E: Environment>(env: &E, state: &E::State, scaler: &ObsScaler) -> Obs {
+    let obs = env.observe(state);
+    let mut o = [0.0f32; MAX_OBS];
+    for (x, &v) in o.iter_mut().zip(obs.as_ref()) {
+        *x = v as f32;
+    }
+    scaler.apply(&o)
+}
+
+fn train_on<E: DeepEnv>(
+    cfg: &DeepConfig,
+    seed: u64,
+    progress: &mut dyn FnMut(u64),
+) -> DeepRunOutput {
     debug_assert!(cfg.validate().is_ok());
     let start = Instant::now();
     let [mut env_s, mut init_s, mut replay_s, mut noise_s, mut eval_s] = Stream::split::<5>(seed);
     let mut tr = Trainer::new(Trainer::init(cfg, &mut init_s), cfg);
+    let dim = E::OBS_NAMES.len();
     let mut replay = if cfg.per {
-        Replay::prioritized(cfg.buffer_size, cfg.per_alpha, cfg.per_eps)
+        Replay::prioritized_with_dim(cfg.buffer_size, dim, cfg.per_alpha, cfg.per_eps)
     } else {
-        Replay::new(cfg.buffer_size)
+        Replay::with_dim(cfg.buffer_size, dim)
     };
-    let mut batch = Batch::new(cfg.batch_size);
-    let mut env = MountainCar::new(cfg.env_params());
+    let mut batch = Batch::with_dim(cfg.batch_size, dim);
+    let env = E::from_deep(cfg);
+    let scaler = ObsScaler::new(&env, cfg.obs_scale);
+    let (step_reward, goal_reward) = env.rewards();
+    let max_steps = env.max_steps();
     let mut queue = NStepQueue::new(cfg.n_step as usize, cfg.gamma);
     let mut log = EpisodeLog::default();
     let mut ft_state = FtState::default();
@@ -481,7 +577,9 @@ fn train(cfg: &DeepConfig, seed: u64, progress: &mut dyn FnMut(u64)) -> DeepRunO
     let mut t = 0u64;
     let mut gradient_steps = 0u64;
     let mut ret = 0.0f64;
-    let mut obs = scale_obs(env.reset(env_s.next_f64()), cfg.obs_scale);
+    let mut state = env.reset(|| env_s.next_f64());
+    let mut steps = 0u32;
+    let mut obs = input(&env, &state, &scaler);
     let max_episodes = cfg.episodes.unwrap_or(u32::MAX);
 
     while t < cfg.total_steps && (records.len() as u32) < max_episodes {
@@ -491,21 +589,26 @@ fn train(cfg: &DeepConfig, seed: u64, progress: &mut dyn FnMut(u64)) -> DeepRunO
         let a = if t < cfg.learning_starts
             || (epsilon > 0.0 || !cfg.noisy) && env_s.next_f64() < epsilon
         {
-            env_s.action()
+            unit_to_index(env_s.next_f64(), E::N_ACTIONS)
         } else {
             tr.act(&obs, cfg.noisy.then_some(&mut noise_s))
         };
-        let out = env.step(Action::from_index(a).expect("action in 0..3"));
+        state = env.step(&state, a, None);
+        steps += 1;
         t += 1;
-        ret += out.reward;
-        let next = scale_obs(out.observation, cfg.obs_scale);
+        let terminated = env.terminated(&state);
+        // SPEC §1: a step that terminates is never also reported as truncated.
+        let truncated = !terminated && steps >= max_steps;
+        let reward = if terminated { goal_reward } else { step_reward };
+        ret += reward;
+        let next = input(&env, &state, &scaler);
         let step = Transition {
             obs,
             action: a,
-            reward: out.reward as f32,
+            reward: reward as f32,
             next_obs: next,
-            terminated: out.terminated,
-            truncated: out.truncated,
+            terminated,
+            truncated,
         };
         if cfg.ft.is_some() {
             log.step(step);
@@ -516,8 +619,9 @@ fn train(cfg: &DeepConfig, seed: u64, progress: &mut dyn FnMut(u64)) -> DeepRunO
                 log.stored(w, slot);
             }
         }
-        if out.terminated || out.truncated {
-            if first.is_none() && is_success(ret) {
+        if terminated || truncated {
+            let success = env.success(ret, terminated, steps);
+            if first.is_none() && success {
                 first = Some((t, start.elapsed().as_nanos() as u64));
             }
             let fired = cfg.ft.as_ref().map(|ft| {
@@ -534,14 +638,16 @@ fn train(cfg: &DeepConfig, seed: u64, progress: &mut dyn FnMut(u64)) -> DeepRunO
             records.push(EpisodeRecord {
                 episode: records.len() as u32 + 1,
                 ret,
-                steps: env.steps(),
+                steps,
                 epsilon,
                 ft_fired: fired.unwrap_or(false),
                 r_ref: ft_state.r_ref.filter(|_| cfg.ft.is_some()),
-                success: is_success(ret),
+                success,
             });
             ret = 0.0;
-            obs = scale_obs(env.reset(env_s.next_f64()), cfg.obs_scale);
+            state = env.reset(|| env_s.next_f64());
+            steps = 0;
+            obs = input(&env, &state, &scaler);
         } else {
             obs = next;
         }
@@ -551,7 +657,7 @@ fn train(cfg: &DeepConfig, seed: u64, progress: &mut dyn FnMut(u64)) -> DeepRunO
         epsilon = cfg.epsilon_at(t);
         if t.is_multiple_of(cfg.train_freq) && t > cfg.learning_starts && !replay.is_empty() {
             let beta = cfg.beta_at(t);
-            for _ in 0..cfg.gradient_steps {
+            for _ in 0..cfg.gradient_steps_per_train() {
                 replay.sample_with(&mut replay_s, &mut batch, beta);
                 tr.step(&batch, cfg.noisy.then_some(&mut noise_s));
                 replay.update_priorities(&batch.slots, tr.errors());
@@ -563,10 +669,10 @@ fn train(cfg: &DeepConfig, seed: u64, progress: &mut dyn FnMut(u64)) -> DeepRunO
         }
     }
     let eval = (cfg.eval_episodes > 0).then(|| eval::greedy(cfg, &mut tr, &mut eval_s));
-    let returns: Vec<f64> = records.iter().map(|r| r.ret).collect();
+    let successes: Vec<bool> = records.iter().map(|r| r.success).collect();
     DeepRunOutput {
         seed,
-        metrics: WindowMetrics::from_returns(&returns, cfg.window),
+        metrics: WindowMetrics::from_successes(&successes, cfg.window),
         episodes: records,
         steps_to_first_success: first.map(|f| f.0),
         wall_ns_to_first_success: first.map(|f| f.1),

@@ -21,7 +21,7 @@
 //! st.r_ref = Some(-200.0);
 //! let mut q = NStepQueue::new(1, 0.98);
 //! for k in 0..3 {
-//!     let t = Transition { obs: [0.0; 2], action: 0, reward: -1.0, next_obs: [0.0; 2],
+//!     let t = Transition { obs: [0.0; 6], action: 0, reward: -1.0, next_obs: [0.0; 6],
 //!                          terminated: false, truncated: k == 2 };
 //!     log.step(t);
 //!     for w in q.push(t) {

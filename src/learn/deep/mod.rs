@@ -34,9 +34,11 @@ pub mod replay;
 pub mod sum_tree;
 
 use crate::env::CosKind;
+use crate::env::EnvKind;
 use crate::error::{ConfigError, check_finite, check_range};
 use crate::learn::FiniteTime;
 pub use crate::nn::noisy::NoisyLayers;
+use c51::default_support_for;
 use serde::{Deserialize, Serialize};
 
 /// Input scaling of the network (SPEC-DEEP D2).
@@ -74,8 +76,9 @@ pub struct DeepConfig {
     pub learning_starts: u64,
     /// Train every `train_freq` environment steps ...
     pub train_freq: u64,
-    /// ... with this many gradient steps.
-    pub gradient_steps: u32,
+    /// ... with this many gradient steps; -1 is SB3's "as many as the environment steps since
+    /// the last training" (with one environment, `train_freq`).
+    pub gradient_steps: i64,
     /// Hard copy of the online network into the target every this many environment steps.
     pub target_update_interval: u64,
     /// Share of `total_steps` over which epsilon falls linearly from `initial_eps` to `final_eps`.
@@ -120,6 +123,9 @@ pub struct DeepConfig {
     /// Algorithm 2's end-of-episode check on the episode return (SPEC-DEEP D6: `ft-dqn`,
     /// `ft-rainbow`; [`finite_time`]).
     pub ft: Option<FiniteTime>,
+    /// The environment (SPEC-ENVS E4; left out of Mountain Car's manifests, which read as before).
+    #[serde(skip_serializing_if = "EnvKind::is_mountaincar")]
+    pub env: EnvKind,
 }
 
 impl Default for DeepConfig {
@@ -175,6 +181,74 @@ impl DeepConfig {
             noisy_sigma0: 0.5,
             noisy_layers: NoisyLayers::Heads,
             ft: None,
+            env: EnvKind::MountainCar,
+        }
+    }
+
+    /// rl-baselines3-zoo 2.9.2's tuned DQN for `env` (`hyperparams/dqn.yml`, SPEC-ENVS E4);
+    /// Mountain Car's is [`DeepConfig::zoo`]. C51's support covers the environment's discounted
+    /// returns ([`default_support_for`]).
+    pub fn zoo_for(env: EnvKind) -> Self {
+        let z = Self::zoo();
+        let c = match env {
+            EnvKind::MountainCar => return z,
+            EnvKind::CartPole => DeepConfig {
+                total_steps: 50_000,
+                lr: 2.3e-3,
+                batch_size: 64,
+                buffer_size: 100_000,
+                learning_starts: 1000,
+                gamma: 0.99,
+                target_update_interval: 10,
+                train_freq: 256,
+                gradient_steps: 128,
+                exploration_fraction: 0.16,
+                final_eps: 0.04,
+                net: vec![256, 256],
+                env,
+                ..z
+            },
+            EnvKind::Acrobot => DeepConfig {
+                total_steps: 100_000,
+                lr: 6.3e-4,
+                batch_size: 128,
+                buffer_size: 50_000,
+                learning_starts: 0,
+                gamma: 0.99,
+                target_update_interval: 250,
+                train_freq: 4,
+                gradient_steps: -1,
+                exploration_fraction: 0.12,
+                final_eps: 0.1,
+                net: vec![256, 256],
+                env,
+                ..z
+            },
+        };
+        let (v_min, v_max) = default_support_for(env, c.gamma, c.goal_reward);
+        DeepConfig { v_min, v_max, ..c }
+    }
+
+    /// [`DeepConfig::rainbow`]'s schedule on `env`, with the environment's gamma, budget and C51
+    /// support (SPEC-ENVS E4; not tuned on the new tasks).
+    pub fn rainbow_for(env: EnvKind) -> Self {
+        let z = Self::zoo_for(env);
+        DeepConfig {
+            gamma: z.gamma,
+            total_steps: z.total_steps,
+            v_min: z.v_min,
+            v_max: z.v_max,
+            env,
+            ..Self::rainbow()
+        }
+    }
+
+    /// Gradient steps per training (SB3's -1 resolved).
+    pub fn gradient_steps_per_train(&self) -> u64 {
+        if self.gradient_steps < 0 {
+            self.train_freq
+        } else {
+            self.gradient_steps as u64
         }
     }
 
@@ -269,6 +343,7 @@ impl DeepConfig {
         }
     }
 
+    /// Mountain Car's parameters for this learner.
     pub fn env_params(&self) -> crate::env::Params {
         crate::env::Params {
             goal_reward: self.goal_reward,
@@ -341,13 +416,13 @@ impl DeepConfig {
             "0..=total-steps",
         )?;
         int("train-freq", self.train_freq, 1, 1_000_000, "1..=1000000")?;
-        int(
-            "gradient-steps",
-            self.gradient_steps as u64,
-            0,
-            10_000,
-            "0..=10000",
-        )?;
+        if !(-1..=10_000).contains(&self.gradient_steps) {
+            return Err(ConfigError::OutOfRange {
+                name: "gradient-steps",
+                value: self.gradient_steps.to_string(),
+                allowed: "-1 (SB3's: as many as environment steps since the last training) or 0..=10000",
+            });
+        }
         int(
             "target-update-interval",
             self.target_update_interval,

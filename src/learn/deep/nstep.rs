@@ -11,9 +11,9 @@
 //! buffer's type).
 //!
 //! ```
-//! use ftql::learn::deep::nstep::{NStepQueue, Transition};
+//! use ftql::learn::deep::nstep::{NStepQueue, Transition, obs};
 //! let t = |r: f32, next: f32, terminated: bool| Transition {
-//!     obs: [0.0, 0.0], action: 2, reward: r, next_obs: [next, 0.0], terminated, truncated: false,
+//!     obs: obs(&[0.0, 0.0]), action: 2, reward: r, next_obs: obs(&[next, 0.0]), terminated, truncated: false,
 //! };
 //! let mut q = NStepQueue::new(3, 0.5);
 //! assert!(q.push(t(1.0, 1.0, false)).is_empty());
@@ -31,13 +31,27 @@
 
 use std::collections::VecDeque;
 
+/// The widest observation a deep learner takes (Acrobot's 6).
+pub const MAX_OBS: usize = 6;
+
+/// An observation as the learner stores it: the environment's components first, zeros after
+/// (the replay buffer keeps only the environment's width).
+pub type Obs = [f32; MAX_OBS];
+
+/// `v` padded with zeros to an [`Obs`].
+pub fn obs(v: &[f32]) -> Obs {
+    let mut o = [0.0; MAX_OBS];
+    o[..v.len()].copy_from_slice(v);
+    o
+}
+
 /// One environment step as the learner sees it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Transition {
-    pub obs: [f32; 2],
+    pub obs: Obs,
     pub action: usize,
     pub reward: f32,
-    pub next_obs: [f32; 2],
+    pub next_obs: Obs,
     pub terminated: bool,
     pub truncated: bool,
 }
@@ -46,10 +60,10 @@ pub struct Transition {
 /// whether the target bootstraps (`done` = no), and the bootstrap discount `gamma^k`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NStep {
-    pub obs: [f32; 2],
+    pub obs: Obs,
     pub action: usize,
     pub reward: f32,
-    pub next_obs: [f32; 2],
+    pub next_obs: Obs,
     pub done: bool,
     pub discount: f32,
     /// Steps the window covers (`1..=n`).
@@ -134,10 +148,10 @@ mod tests {
 
     fn step(r: f32, next: f32, terminated: bool, truncated: bool) -> Transition {
         Transition {
-            obs: [next - 1.0, 0.0],
+            obs: obs(&[next - 1.0, 0.0]),
             action: 1,
             reward: r,
-            next_obs: [next, 0.0],
+            next_obs: obs(&[next, 0.0]),
             terminated,
             truncated,
         }

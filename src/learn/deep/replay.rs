@@ -10,11 +10,11 @@
 //! ([`Replay::prioritized`]), proportional to priority ([`super::per`]).
 //!
 //! ```
-//! use ftql::learn::deep::nstep::NStep;
+//! use ftql::learn::deep::nstep::{NStep, obs};
 //! use ftql::learn::deep::replay::{Batch, Replay};
 //! use ftql::rng::Stream;
 //! let step = |x: f32, done: bool| NStep {
-//!     obs: [x, 0.0], action: 1, reward: -1.0, next_obs: [x + 0.1, 0.0], done, discount: 0.98, steps: 1,
+//!     obs: obs(&[x, 0.0]), action: 1, reward: -1.0, next_obs: obs(&[x + 0.1, 0.0]), done, discount: 0.98, steps: 1,
 //! };
 //! let mut r = Replay::new(2);
 //! r.push(&step(0.0, false));
@@ -26,13 +26,15 @@
 //! assert!(b.obs.chunks(2).all(|o| o[0] == 0.1 || o[0] == 0.2));
 //! ```
 
-use super::nstep::NStep;
+use super::nstep::{MAX_OBS, NStep, obs};
 use super::per::Prioritized;
 use crate::rng::Stream;
 
 #[derive(Clone, Debug)]
 pub struct Replay {
     cap: usize,
+    /// Observation width (the environment's).
+    dim: usize,
     pos: usize,
     full: bool,
     obs: Vec<f32>,
@@ -48,6 +50,8 @@ pub struct Replay {
 #[derive(Clone, Debug)]
 pub struct Batch {
     pub size: usize,
+    /// Observation width.
+    pub dim: usize,
     pub obs: Vec<f32>,
     pub next_obs: Vec<f32>,
     pub actions: Vec<usize>,
@@ -63,11 +67,18 @@ pub struct Batch {
 }
 
 impl Batch {
+    /// A batch of Mountain Car's 2-wide observations.
     pub fn new(size: usize) -> Self {
+        Self::with_dim(size, 2)
+    }
+
+    /// A batch of `dim`-wide observations.
+    pub fn with_dim(size: usize, dim: usize) -> Self {
         Batch {
             size,
-            obs: vec![0.0; 2 * size],
-            next_obs: vec![0.0; 2 * size],
+            dim,
+            obs: vec![0.0; dim * size],
+            next_obs: vec![0.0; dim * size],
             actions: vec![0; size],
             rewards: vec![0.0; size],
             dones: vec![0.0; size],
@@ -80,14 +91,21 @@ impl Batch {
 }
 
 impl Replay {
+    /// A buffer of Mountain Car's 2-wide observations.
     pub fn new(cap: usize) -> Self {
-        assert!(cap > 0);
+        Self::with_dim(cap, 2)
+    }
+
+    /// A buffer of `dim`-wide observations (at most [`MAX_OBS`]).
+    pub fn with_dim(cap: usize, dim: usize) -> Self {
+        assert!(cap > 0 && (1..=MAX_OBS).contains(&dim));
         Replay {
             cap,
+            dim,
             pos: 0,
             full: false,
-            obs: vec![0.0; 2 * cap],
-            next_obs: vec![0.0; 2 * cap],
+            obs: vec![0.0; dim * cap],
+            next_obs: vec![0.0; dim * cap],
             actions: vec![0; cap],
             rewards: vec![0.0; cap],
             dones: vec![0.0; cap],
@@ -96,11 +114,17 @@ impl Replay {
         }
     }
 
-    /// A buffer with prioritized replay (`alpha`, `eps` as [`Prioritized`]).
+    /// A buffer with prioritized replay (`alpha`, `eps` as [`Prioritized`]), 2-wide
+    /// observations.
     pub fn prioritized(cap: usize, alpha: f64, eps: f64) -> Self {
+        Self::prioritized_with_dim(cap, 2, alpha, eps)
+    }
+
+    /// [`Replay::prioritized`] of `dim`-wide observations.
+    pub fn prioritized_with_dim(cap: usize, dim: usize, alpha: f64, eps: f64) -> Self {
         Replay {
             per: Some(Prioritized::new(cap, alpha, eps)),
-            ..Replay::new(cap)
+            ..Replay::with_dim(cap, dim)
         }
     }
 
@@ -131,8 +155,9 @@ impl Replay {
     /// Overwrites slot `i` (a transition whose reward changed, SPEC-DEEP D6); with prioritized
     /// replay it gets the largest priority, as a new one does.
     pub fn write(&mut self, i: usize, t: &NStep) {
-        self.obs[2 * i..2 * i + 2].copy_from_slice(&t.obs);
-        self.next_obs[2 * i..2 * i + 2].copy_from_slice(&t.next_obs);
+        let d = self.dim;
+        self.obs[d * i..d * i + d].copy_from_slice(&t.obs[..d]);
+        self.next_obs[d * i..d * i + d].copy_from_slice(&t.next_obs[..d]);
         self.actions[i] = t.action as u8;
         self.rewards[i] = t.reward;
         self.dones[i] = if t.done { 1.0 } else { 0.0 };
@@ -145,10 +170,10 @@ impl Replay {
     /// What slot `i` holds (`steps` is not stored and reads 0).
     pub fn slot(&self, i: usize) -> NStep {
         NStep {
-            obs: [self.obs[2 * i], self.obs[2 * i + 1]],
+            obs: obs(&self.obs[self.dim * i..self.dim * (i + 1)]),
             action: self.actions[i] as usize,
             reward: self.rewards[i],
-            next_obs: [self.next_obs[2 * i], self.next_obs[2 * i + 1]],
+            next_obs: obs(&self.next_obs[self.dim * i..self.dim * (i + 1)]),
             done: self.dones[i] == 1.0,
             discount: self.discounts[i],
             steps: 0,
@@ -179,8 +204,9 @@ impl Replay {
         }
         for k in 0..b.size {
             let i = b.slots[k];
-            b.obs[2 * k..2 * k + 2].copy_from_slice(&self.obs[2 * i..2 * i + 2]);
-            b.next_obs[2 * k..2 * k + 2].copy_from_slice(&self.next_obs[2 * i..2 * i + 2]);
+            let d = self.dim;
+            b.obs[d * k..d * k + d].copy_from_slice(&self.obs[d * i..d * i + d]);
+            b.next_obs[d * k..d * k + d].copy_from_slice(&self.next_obs[d * i..d * i + d]);
             b.actions[k] = self.actions[i] as usize;
             b.rewards[k] = self.rewards[i];
             b.dones[k] = self.dones[i];
@@ -217,10 +243,10 @@ mod tests {
         let mut r = Replay::new(3);
         for i in 0..5 {
             r.push(&NStep {
-                obs: [i as f32, 0.0],
+                obs: obs(&[i as f32, 0.0]),
                 action: i % 3,
                 reward: -(i as f32),
-                next_obs: [i as f32 + 0.5, 0.0],
+                next_obs: obs(&[i as f32 + 0.5, 0.0]),
                 done: i == 4,
                 discount: 0.5 + i as f32,
                 steps: 1,
