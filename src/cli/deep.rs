@@ -1,7 +1,8 @@
 //! `ftql run --algo dqn|double-dqn|dueling-dqn|rainbow|ft-dqn|ft-rainbow`: one deep learner (per-episode CSV) or many seeds
 //! (one row per seed), with a progress bar in env steps/s and ETA when stderr is a terminal.
 
-use super::run::{RunArgs, abc_lines, median, seed_range, write_csv};
+use super::args::RunArgs;
+use super::output::{abc_lines, median, seed_range, write_csv};
 use super::usage;
 use ftql::engine::deep::{DeepSummary, run_seeds_map};
 use ftql::fsio::AtomicFile;

@@ -1,9 +1,11 @@
 //! Subcommands, one file each. Every flag is documented once, here or in its file, and `--help` is
 //! generated from those doc comments.
 
+mod args;
 mod bench;
 mod bound;
 mod deep;
+mod output;
 mod replay;
 mod run;
 mod study;
@@ -31,7 +33,7 @@ pub enum Command {
     /// Train a learner (Algorithm 1 or 2, or a deep learner: DQN, Double, Dueling) and print A, B, C,
     /// time to first success and, for deep learners, the greedy evaluation.
     #[command(allow_negative_numbers = true)]
-    Run(Box<run::RunArgs>),
+    Run(Box<args::RunArgs>),
     /// Step Mountain Car through a list of actions and print every state as CSV.
     #[command(allow_negative_numbers = true)]
     Replay(replay::ReplayArgs),

@@ -1,4 +1,4 @@
-use super::run::ExecArgs;
+use super::args::ExecArgs;
 use super::usage;
 use clap::Args;
 use ftql::bench::Machine;

@@ -31,10 +31,69 @@
 //! }
 //! ```
 
-#[cfg(doc)]
-use super::QTable;
-use super::{FiniteTime, Reference, Target};
+use crate::error::{ConfigError, check_finite, check_range};
 use crate::finite_time::{condition_holds, corrected_return};
+#[cfg(doc)]
+use crate::learn::QTable;
+use serde::{Deserialize, Serialize};
+
+/// Which Q entries the finite-time correction moves (SPEC §4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Target {
+    /// The last state-action pair of the episode (Algorithm 2, line 13).
+    Last,
+    /// Every visited pair, once per visit, by `1/T` of the correction.
+    Episode,
+}
+
+/// What the reference return becomes after a correction (SPEC §4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Reference {
+    /// `R_ref = R_hat` (the text's "update R").
+    Corrected,
+    /// `R_ref = R_t`, the observed return.
+    Observed,
+}
+
+/// Parameters of Algorithm 2 on top of Algorithm 1's.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FiniteTime {
+    /// Gain of the finite-time condition, `k > 0`.
+    pub k: f64,
+    /// Exponent, `0 < r < 1`.
+    pub r: f64,
+    /// Optimal return `R*` (the paper: 200).
+    pub r_star: f64,
+    /// Step size of the correction (any finite number; default = alpha).
+    pub eta: f64,
+    pub target: Target,
+    pub reference: Reference,
+}
+
+impl FiniteTime {
+    /// The paper's setting for a given `k`: r = 0.5, R* = 200, eta = alpha = 0.2, last pair,
+    /// corrected reference.
+    pub fn paper(k: f64) -> Self {
+        FiniteTime {
+            k,
+            r: 0.5,
+            r_star: 200.0,
+            eta: 0.2,
+            target: Target::Last,
+            reference: Reference::Corrected,
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check_range("k", self.k, |v| v > 0.0, "k > 0 (finite)")?;
+        check_range("r", self.r, |v| v > 0.0 && v < 1.0, "0 < r < 1")?;
+        check_finite("r-star", self.r_star)?;
+        check_finite("eta", self.eta)?;
+        Ok(())
+    }
+}
 
 /// A correction of line 13 to apply to the Q table.
 #[derive(Clone, Copy, Debug, PartialEq)]

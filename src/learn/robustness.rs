@@ -30,10 +30,22 @@
 //! ```
 
 use crate::env::{Action, CosKind, MountainCar};
-use crate::learn::deep::eval::EvalResult;
 use crate::learn::perturb::EnvSettings;
 use crate::learn::{LearnerConfig, QTable};
 use crate::rng::Stream;
+use serde::{Deserialize, Serialize};
+
+/// A greedy evaluation's result: its episodes, mean return and success rate, and with the
+/// robustness suite the success rate under each of [`SUITE`]'s perturbations.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvalResult {
+    pub episodes: u32,
+    pub mean_return: f64,
+    pub success_rate: f64,
+    /// Success rates under [`SUITE`]'s perturbations, in its order.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust_success: Option<[f64; 4]>,
+}
 
 /// One perturbation of the evaluation suite.
 #[derive(Clone, Copy, Debug, PartialEq)]

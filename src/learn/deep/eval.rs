@@ -6,22 +6,14 @@
 //! share of successful episodes by E2's rule.
 
 use super::DeepConfig;
-use super::dqn::{DeepEnv, ObsScaler, Trainer, input, scale_obs};
+use super::observe::{DeepEnv, ObsScaler, input, scale_obs};
+use super::trainer::Trainer;
 use crate::env::EnvKind;
 use crate::learn::perturb::EnvSettings;
 use crate::learn::robustness;
 use crate::rng::Stream;
-use serde::{Deserialize, Serialize};
 
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct EvalResult {
-    pub episodes: u32,
-    pub mean_return: f64,
-    pub success_rate: f64,
-    /// Success rates under [`robustness::SUITE`]'s perturbations, in its order.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub robust_success: Option<[f64; 4]>,
-}
+pub use crate::learn::robustness::EvalResult;
 
 /// Greedy episodes of the trainer's mean network (C51: the largest mean of the distributions).
 pub fn greedy(cfg: &DeepConfig, tr: &mut Trainer, stream: &mut Stream) -> EvalResult {

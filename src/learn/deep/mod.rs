@@ -29,9 +29,11 @@ pub mod dqn;
 pub mod eval;
 pub mod finite_time;
 pub mod nstep;
+pub mod observe;
 pub mod per;
 pub mod replay;
 pub mod sum_tree;
+pub mod trainer;
 
 use crate::env::CosKind;
 use crate::env::EnvKind;

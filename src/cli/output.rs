@@ -1,0 +1,55 @@
+//! Output helpers shared by the training commands (tabular and deep): seed ranges, CSV files,
+//! medians and the A/B/C lines of a summary.
+
+use super::args::MAX_SEEDS;
+use super::usage;
+use ftql::fsio::AtomicFile;
+use ftql::metrics::{Interval, Ratio, cell};
+
+/// Seeds `S..S+n` of `--seed S --seeds n`, checked.
+pub fn seed_range(seed: u64, n: u64) -> anyhow::Result<Vec<u64>> {
+    if !(1..=MAX_SEEDS).contains(&n) {
+        return Err(usage(format!(
+            "invalid value {n} for --seeds: allowed range is 1..=100000000"
+        )));
+    }
+    let Some(last) = seed.checked_add(n - 1) else {
+        return Err(usage(format!("--seed {seed} + --seeds {n} overflows u64")));
+    };
+    Ok((seed..=last).collect())
+}
+
+pub fn write_csv<T: serde::Serialize>(
+    file: &mut AtomicFile,
+    path: &std::path::Path,
+    rows: &[T],
+) -> anyhow::Result<()> {
+    let mut w = csv::Writer::from_writer(file.writer());
+    for r in rows {
+        w.serialize(r).map_err(|source| ftql::Error::Csv {
+            path: path.display().to_string(),
+            source,
+        })?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+pub fn median(mut v: Vec<f64>) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(|a, b| a.total_cmp(b));
+    Some(ftql::stats::quantile(&v, 0.5))
+}
+
+/// The summary's A, B and C lines ("never" where a run has none); shared with the deep learners.
+pub fn abc_lines(a: &Option<Interval>, b: &Option<Interval>, c: &Option<Ratio>) -> String {
+    let or_never = |s: String| if s.is_empty() { "never".to_string() } else { s };
+    format!(
+        "  A (first successful window)      {}\n  B (3 successful windows in a row) {}\n  C (successful windows after B)    {}\n",
+        or_never(cell(a)),
+        or_never(cell(b)),
+        or_never(cell(c))
+    )
+}

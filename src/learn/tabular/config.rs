@@ -1,0 +1,557 @@
+//! The configuration of a tabular learner (Algorithms 1 and 2 on any environment): every option
+//! of SPEC §3–§5 and §8 and SPEC-ENVS E3, its validation, and the environment it trains in.
+
+use super::table::{QInit, initial_values};
+use crate::env::acrobot::Acrobot;
+use crate::env::cartpole::CartPole;
+use crate::env::{CosKind, EnvKind, Environment};
+use crate::error::{ConfigError, check_finite, check_range};
+use crate::grid::{Bounds, Discretiser, Grid};
+use crate::learn::ftql::FiniteTime;
+use crate::learn::perturb::{self, EnvSettings, Perturb, Shift};
+use crate::learn::qfile::QFile;
+use serde::{Deserialize, Serialize};
+
+/// Epsilon schedule (SPEC §3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Schedule {
+    /// After each episode `epsilon -= epsilon0 / M`, never below 0 (the tutorial's decay).
+    Linear,
+    /// Epsilon stays at its initial value.
+    Constant,
+}
+
+/// The environment a tabular learner trains in (SPEC-ENVS E1, E5). Mountain Car's parameters are
+/// [`LearnerConfig::env`] (as they have always been); the other tasks carry theirs here.
+/// Serialised as `{"name": "cartpole", ...parameters}` and left out for Mountain Car, so Mountain
+/// Car's study manifests read as before.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "name", rename_all = "lowercase")]
+pub enum Task {
+    #[default]
+    #[serde(rename = "mountaincar")]
+    MountainCar,
+    #[serde(rename = "cartpole")]
+    CartPole(CartPole),
+    Acrobot(Acrobot),
+}
+
+impl Task {
+    pub fn kind(&self) -> EnvKind {
+        match self {
+            Task::MountainCar => EnvKind::MountainCar,
+            Task::CartPole(_) => EnvKind::CartPole,
+            Task::Acrobot(_) => EnvKind::Acrobot,
+        }
+    }
+
+    /// The default parameters of `kind`.
+    pub fn of(kind: EnvKind) -> Task {
+        match kind {
+            EnvKind::MountainCar => Task::MountainCar,
+            EnvKind::CartPole => Task::CartPole(CartPole::default()),
+            EnvKind::Acrobot => Task::Acrobot(Acrobot::default()),
+        }
+    }
+
+    pub fn is_mountaincar(&self) -> bool {
+        *self == Task::MountainCar
+    }
+}
+
+/// An environment a tabular learner can be configured for: its parameters from a
+/// [`LearnerConfig`] (with the config's trigonometry), before or after a shift.
+pub trait TabularEnv: Environment {
+    fn from_config(cfg: &LearnerConfig, shifted: bool) -> Self;
+}
+
+impl TabularEnv for crate::env::Params {
+    fn from_config(cfg: &LearnerConfig, shifted: bool) -> Self {
+        if shifted {
+            cfg.shifted_env_params()
+        } else {
+            cfg.env_params()
+        }
+    }
+}
+
+impl TabularEnv for CartPole {
+    fn from_config(cfg: &LearnerConfig, _shifted: bool) -> Self {
+        match cfg.task {
+            Task::CartPole(p) => p.with_trig(cfg.cos),
+            other => panic!("a {} learner has no CartPole parameters", other.kind()),
+        }
+    }
+}
+
+impl TabularEnv for Acrobot {
+    fn from_config(cfg: &LearnerConfig, _shifted: bool) -> Self {
+        match cfg.task {
+            Task::Acrobot(p) => p.with_trig(cfg.cos),
+            other => panic!("a {} learner has no Acrobot parameters", other.kind()),
+        }
+    }
+}
+
+/// Everything that defines one learner's run, except its seed.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LearnerConfig {
+    /// Learning rate, `0 < alpha <= 1`.
+    pub alpha: f64,
+    /// Discount, `0 <= gamma <= 1`.
+    pub gamma: f64,
+    /// Initial exploration rate epsilon0, `0 <= epsilon <= 1`.
+    pub epsilon: f64,
+    /// Episodes M, at least 1.
+    pub episodes: u32,
+    pub schedule: Schedule,
+    pub q_init: QInit,
+    /// Reward of the terminating step (Gymnasium -1; paper's text 0.5).
+    pub goal_reward: f64,
+    pub grid: Grid,
+    /// Window length w of the A/B/C metrics, at least 1.
+    pub window: u32,
+    pub cos: CosKind,
+    /// `Some` for Algorithm 2, `None` for Algorithm 1.
+    pub finite_time: Option<FiniteTime>,
+    /// The environment trained in (SPEC §8; the paper's Mountain Car by default).
+    pub env: EnvSettings,
+    /// A change of the environment during training.
+    pub shift: Option<Shift>,
+    /// A damaged policy during training.
+    pub perturb: Option<Perturb>,
+    /// The start table of [`QInit::File`].
+    pub q_file: Option<QFile>,
+    /// Greedy evaluation episodes of the final table (0: none; [`robustness`]).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub eval_episodes: u32,
+    /// Also evaluate the final table under [`robustness::SUITE`]'s perturbations.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub robustness: bool,
+    /// The environment (Mountain Car unless set; its parameters are `env`).
+    #[serde(default, skip_serializing_if = "Task::is_mountaincar")]
+    pub task: Task,
+    /// The box of a uniform grid, when not the environment's ([`Environment::grid_bounds`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grid_bounds: Option<Bounds>,
+}
+
+fn is_zero(v: &u32) -> bool {
+    *v == 0
+}
+
+fn is_false(v: &bool) -> bool {
+    !*v
+}
+
+impl Default for LearnerConfig {
+    fn default() -> Self {
+        LearnerConfig {
+            alpha: 0.2,
+            gamma: 0.9,
+            epsilon: 0.8,
+            episodes: 3000,
+            schedule: Schedule::Linear,
+            q_init: QInit::Zero,
+            goal_reward: -1.0,
+            grid: Grid::Tutorial,
+            window: 10,
+            // The engines' shared polynomial, so every engine agrees bit for bit by default;
+            // `Libm` (Gymnasium-exact) is available to the scalar engine.
+            cos: CosKind::Poly,
+            finite_time: None,
+            env: EnvSettings::default(),
+            shift: None,
+            perturb: None,
+            q_file: None,
+            eval_episodes: 0,
+            robustness: false,
+            task: Task::MountainCar,
+            grid_bounds: None,
+        }
+    }
+}
+
+/// Upper limit on episodes per run (keeps per-episode records of a run below ~1 GB).
+pub const MAX_EPISODES: u32 = 10_000_000;
+
+impl LearnerConfig {
+    /// Algorithm 2 on the paper's hyper-parameters with gain `k`.
+    pub fn paper_ftql(k: f64) -> Self {
+        LearnerConfig {
+            finite_time: Some(FiniteTime::paper(k)),
+            ..LearnerConfig::default()
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check_range(
+            "alpha",
+            self.alpha,
+            |v| v > 0.0 && v <= 1.0,
+            "0 < alpha <= 1",
+        )?;
+        check_range(
+            "gamma",
+            self.gamma,
+            |v| (0.0..=1.0).contains(&v),
+            "0 <= gamma <= 1",
+        )?;
+        check_range(
+            "epsilon",
+            self.epsilon,
+            |v| (0.0..=1.0).contains(&v),
+            "0 <= epsilon <= 1",
+        )?;
+        if !(1..=MAX_EPISODES).contains(&self.episodes) {
+            return Err(ConfigError::OutOfRange {
+                name: "episodes",
+                value: self.episodes.to_string(),
+                allowed: "1..=10000000",
+            });
+        }
+        if self.window == 0 || self.window > self.episodes {
+            return Err(ConfigError::OutOfRange {
+                name: "window",
+                value: self.window.to_string(),
+                allowed: "1..=episodes",
+            });
+        }
+        check_finite("goal-reward", self.goal_reward)?;
+        self.validate_grid()?;
+        if let Some(ft) = &self.finite_time {
+            ft.validate()?;
+        }
+        self.env.validate()?;
+        self.validate_changes()?;
+        match (self.q_init, &self.q_file) {
+            (QInit::File, None) => {
+                return Err(ConfigError::Invalid {
+                    name: "q-init",
+                    value: "file".into(),
+                    reason: "needs --q-file FILE.npy (study files: q_file = \"FILE.npy\")".into(),
+                });
+            }
+            (QInit::File, Some(f)) if f.values.len() != self.grid.states() * self.n_actions() => {
+                return Err(ConfigError::Invalid {
+                    name: "q-file",
+                    value: f.path.to_string(),
+                    reason: format!(
+                        "holds {} values, grid {} needs {}",
+                        f.values.len(),
+                        self.grid,
+                        self.grid.states() * self.n_actions()
+                    ),
+                });
+            }
+            (QInit::Zero | QInit::Uniform, Some(f)) => {
+                return Err(ConfigError::Invalid {
+                    name: "q-file",
+                    value: f.path.to_string(),
+                    reason: "applies only to --q-init file".into(),
+                });
+            }
+            _ => {}
+        }
+        if self.eval_episodes > 1_000_000 {
+            return Err(ConfigError::OutOfRange {
+                name: "eval-episodes",
+                value: self.eval_episodes.to_string(),
+                allowed: "0..=1000000",
+            });
+        }
+        if self.robustness && self.eval_episodes == 0 {
+            return Err(ConfigError::Invalid {
+                name: "robustness",
+                value: "true".into(),
+                reason: "needs --eval-episodes of at least 1".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// The grid must fit the environment's observation: the tutorial grid is Mountain Car's, a
+    /// uniform grid has one count per observation dimension, and so do its bounds.
+    fn validate_grid(&self) -> Result<(), ConfigError> {
+        let kind = self.task.kind();
+        let dims = crate::with_env!(kind, E => E::OBS_NAMES.len());
+        let names = crate::with_env!(kind, E => E::OBS_NAMES.join(", "));
+        let shape = self.grid.shape();
+        if self.grid == Grid::Tutorial && kind != EnvKind::MountainCar {
+            return Err(ConfigError::Invalid {
+                name: "grid",
+                value: "tutorial".into(),
+                reason: format!(
+                    "the tutorial grid is Mountain Car's; --env {kind} takes {dims} counts ({names}), e.g. {}",
+                    crate::with_env!(kind, E => E::default().default_grid())
+                ),
+            });
+        }
+        if shape.len() != dims {
+            return Err(ConfigError::Invalid {
+                name: "grid",
+                value: self.grid.to_string(),
+                reason: format!(
+                    "--env {kind} observes {dims} dimensions ({names}): give {dims} counts, e.g. {}",
+                    crate::with_env!(kind, E => E::default().default_grid())
+                ),
+            });
+        }
+        if let Some(b) = &self.grid_bounds {
+            if self.grid == Grid::Tutorial {
+                return Err(ConfigError::Invalid {
+                    name: "grid-low",
+                    value: format!("{:?}", &b.low[..b.len as usize]),
+                    reason: "the tutorial grid has fixed bins; bounds apply to a uniform grid"
+                        .into(),
+                });
+            }
+            if b.len as usize != dims {
+                return Err(ConfigError::Invalid {
+                    name: "grid-low",
+                    value: format!("{:?}", &b.low[..b.len as usize]),
+                    reason: format!("--env {kind} needs {dims} bounds ({names})"),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Actions of the environment.
+    pub fn n_actions(&self) -> usize {
+        self.task.kind().n_actions()
+    }
+
+    /// The environment's parameters for this learner, before (`shifted = false`) or after a
+    /// shift.
+    pub fn env_for<E: TabularEnv>(&self, shifted: bool) -> E {
+        E::from_config(self, shifted)
+    }
+
+    /// The grid resolved against the environment's bounds (or the configured ones).
+    pub fn discretiser<E: TabularEnv>(&self) -> Discretiser {
+        let bounds = self
+            .grid_bounds
+            .unwrap_or_else(|| self.env_for::<E>(false).grid_bounds());
+        Discretiser::new(self.grid, &bounds)
+    }
+
+    /// A shift or a damage must happen between the first and the last episode, one at a time.
+    fn validate_changes(&self) -> Result<(), ConfigError> {
+        let at_ok = |name: &'static str, at: u32| {
+            if (1..self.episodes).contains(&at) {
+                Ok(())
+            } else {
+                Err(ConfigError::OutOfRange {
+                    name,
+                    value: at.to_string(),
+                    allowed: "1..episodes (a change after episode E, before the last one)",
+                })
+            }
+        };
+        if let Some(sh) = &self.shift {
+            at_ok("shift-at", sh.at)?;
+            sh.env.validate().map_err(|e| ConfigError::Invalid {
+                name: "shift",
+                value: match &e {
+                    ConfigError::OutOfRange { name, value, .. } => format!("{name}={value}"),
+                    ConfigError::Invalid { name, value, .. } => format!("{name}={value}"),
+                    _ => String::new(),
+                },
+                reason: e.to_string(),
+            })?;
+        }
+        if let Some(p) = &self.perturb {
+            at_ok("perturb-at", p.at)?;
+            check_range("perturb-q", p.q, |v| v > 0.0, "> 0 (finite)")?;
+            if self.shift.is_some() {
+                return Err(ConfigError::Invalid {
+                    name: "perturb-at",
+                    value: p.at.to_string(),
+                    reason: "a run takes one change, a shift or a damaged policy, not both (the \
+                             metrics after a change count from it)"
+                        .into(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The initial Q values, in table order; `unit` supplies the stream's draws (uniform only).
+    pub fn initial_q(&self, unit: impl FnMut() -> f64) -> Vec<f64> {
+        match (self.q_init, &self.q_file) {
+            (QInit::File, Some(f)) => f.values.to_vec(),
+            (init, _) => initial_values(self.grid.states() * self.n_actions(), init, unit),
+        }
+    }
+
+    /// The episode after which the world changed (a shift or a damaged policy), if any.
+    pub fn change_at(&self) -> Option<u32> {
+        perturb::change_at(&self.shift, &self.perturb)
+    }
+
+    /// Whether any noise of SPEC §8 draws during episodes, before or after a shift.
+    pub fn noisy(&self) -> bool {
+        let task = crate::with_env!(self.task.kind(), E => {
+            crate::env::draws_noise(&self.env_for::<E>(false))
+        });
+        task || self.env.noisy() || self.shift.is_some_and(|s| s.env.noisy())
+    }
+
+    /// The environment parameters after the shift (or the unchanged ones without a shift).
+    pub fn shifted_env_params(&self) -> crate::env::Params {
+        let env = self.shift.map_or(self.env, |s| s.env);
+        env.params(self.goal_reward, self.cos)
+    }
+
+    /// Name of the algorithm, as the CLI spells it.
+    pub fn algo_name(&self) -> &'static str {
+        if self.finite_time.is_some() {
+            "ftql"
+        } else {
+            "ql"
+        }
+    }
+
+    /// The environment parameters this learner starts on.
+    pub fn env_params(&self) -> crate::env::Params {
+        self.env.params(self.goal_reward, self.cos)
+    }
+}
+
+/// Epsilon for the next episode.
+#[inline]
+pub fn next_epsilon(epsilon: f64, cfg: &LearnerConfig) -> f64 {
+    match cfg.schedule {
+        Schedule::Constant => epsilon,
+        Schedule::Linear => (epsilon - cfg.epsilon / cfg.episodes as f64).max(0.0),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::learn::tabular::table::*;
+    use crate::rng::Stream;
+
+    #[test]
+    fn argmax_ties_go_to_lowest_action() {
+        assert_eq!(argmax(&[0.0, 0.0, 0.0]), 0);
+        assert_eq!(argmax(&[-1.0, 2.0, 2.0]), 1);
+        assert_eq!(argmax(&[-1.0, -2.0, -0.5]), 2);
+        assert_eq!(argmax(&[3.0, 3.0]), 0);
+        assert_eq!(max_of(&[0.0, -0.0]).to_bits(), 0.0f64.to_bits());
+        assert_eq!(max_of(&[-0.0, 0.0]).to_bits(), (-0.0f64).to_bits());
+    }
+
+    #[test]
+    fn linear_schedule_reaches_zero_and_stays() {
+        let cfg = LearnerConfig {
+            episodes: 4,
+            ..LearnerConfig::default()
+        };
+        let mut e = cfg.epsilon;
+        let mut seen = vec![e];
+        for _ in 0..6 {
+            e = next_epsilon(e, &cfg);
+            seen.push(e);
+        }
+        assert!((seen[1] - 0.6).abs() < 1e-15 && (seen[2] - 0.4).abs() < 1e-15);
+        assert!(seen[4] >= 0.0 && seen[4] < 1e-15);
+        assert_eq!(seen[6], 0.0);
+    }
+
+    #[test]
+    fn uniform_init_draws_table_order_from_the_stream() {
+        let mut s = Stream::new(3);
+        let q = QTable::new(2, QInit::Uniform, &mut s);
+        let mut t = Stream::new(3);
+        for i in 0..6 {
+            assert_eq!(q.values()[i], -1.0 + 2.0 * t.next_f64());
+        }
+    }
+
+    #[test]
+    fn validation_names_each_parameter() {
+        let base = LearnerConfig::paper_ftql(1.0);
+        let cases: Vec<(LearnerConfig, &str)> = vec![
+            (LearnerConfig { alpha: 0.0, ..base }, "--alpha"),
+            (LearnerConfig { alpha: 1.5, ..base }, "--alpha"),
+            (
+                LearnerConfig {
+                    gamma: -0.1,
+                    ..base
+                },
+                "--gamma",
+            ),
+            (
+                LearnerConfig {
+                    epsilon: 1.1,
+                    ..base
+                },
+                "--epsilon",
+            ),
+            (
+                LearnerConfig {
+                    epsilon: f64::NAN,
+                    ..base
+                },
+                "--epsilon",
+            ),
+            (
+                LearnerConfig {
+                    episodes: 0,
+                    ..base
+                },
+                "--episodes",
+            ),
+            (LearnerConfig { window: 0, ..base }, "--window"),
+            (
+                LearnerConfig {
+                    goal_reward: f64::INFINITY,
+                    ..base
+                },
+                "--goal-reward",
+            ),
+        ];
+        for (cfg, flag) in cases {
+            let e = cfg.validate().unwrap_err().to_string();
+            assert!(e.contains(flag), "{e}");
+            assert!(e.contains("allowed"), "{e}");
+        }
+        for (ft, flag) in [
+            (
+                FiniteTime {
+                    k: 0.0,
+                    ..FiniteTime::paper(1.0)
+                },
+                "--k",
+            ),
+            (
+                FiniteTime {
+                    r: 1.0,
+                    ..FiniteTime::paper(1.0)
+                },
+                "--r",
+            ),
+            (
+                FiniteTime {
+                    r_star: f64::NAN,
+                    ..FiniteTime::paper(1.0)
+                },
+                "--r-star",
+            ),
+            (
+                FiniteTime {
+                    eta: f64::NEG_INFINITY,
+                    ..FiniteTime::paper(1.0)
+                },
+                "--eta",
+            ),
+        ] {
+            let e = ft.validate().unwrap_err().to_string();
+            assert!(e.contains(flag), "{e}");
+        }
+    }
+}
