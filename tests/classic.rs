@@ -448,3 +448,62 @@ fn studies_run_every_environment() {
     );
     assert!(!bad.exists());
 }
+
+/// A shift during training on CartPole: from episode E + 1 the changed parameters apply (here a
+/// 15-step time limit, so success means lasting 15 steps), the table and epsilon carry on, and the
+/// re-success metrics count from the shift. A key of another environment is refused by name.
+#[test]
+fn shifts_change_the_new_tasks_mid_training() {
+    use ftql::engine::scalar;
+    use ftql::learn::options::Options;
+    let cfg = Options {
+        env: Some(ftql::env::EnvKind::CartPole),
+        episodes: Some(80),
+        shift_at: Some(30),
+        shift: Some("max_steps=15,masspole=0.2".parse().unwrap()),
+        ..Options::default()
+    }
+    .to_config()
+    .unwrap();
+    let out = scalar::run(&cfg, 4);
+    assert!(out.episodes[..30].iter().any(|e| e.steps > 15));
+    assert!(out.episodes[30..].iter().all(|e| e.steps <= 15));
+    // A success is an episode that lasted the new limit (one that falls on its 15th step is not).
+    let wins: Vec<_> = out.episodes[30..].iter().filter(|e| e.success).collect();
+    assert!(wins.len() > 10 && wins.iter().all(|e| e.steps == 15));
+    assert_eq!(out.after_change.unwrap().at, 30);
+    let dir = tempfile::tempdir().unwrap();
+    crate::common::assert_run_refused(
+        &dir.path().join("x.csv"),
+        &[
+            (
+                &[
+                    "--env",
+                    "cartpole",
+                    "--shift-at",
+                    "5",
+                    "--shift",
+                    "force=0.1",
+                ],
+                "force",
+            ),
+            (
+                &[
+                    "--env",
+                    "acrobot",
+                    "--shift-at",
+                    "5",
+                    "--shift",
+                    "masspole=0.2",
+                ],
+                "masspole",
+            ),
+            (&["--shift-at", "5", "--shift", "link_moi=2"], "link_moi"),
+            (
+                &["--env", "cartpole", "--shift-at", "5", "--shift", "tau=0"],
+                "tau",
+            ),
+        ],
+        &["not a parameter of --env", "allowed"],
+    );
+}

@@ -126,6 +126,23 @@ fn env_configs() -> Vec<(String, LearnerConfig)> {
                 },
             ),
             (
+                "ftql shifted at 50",
+                Options {
+                    algo: Some(Algo::Ftql),
+                    shift_at: Some(50),
+                    shift: Some(
+                        if env == EnvKind::CartPole {
+                            "masspole=0.3,length=0.7,max_steps=60,action_noise=0.05"
+                        } else {
+                            "link_mass_2=1.5,torque_noise_max=0.2,max_steps=300"
+                        }
+                        .parse()
+                        .unwrap(),
+                    ),
+                    ..Options::default()
+                },
+            ),
+            (
                 "ql time limit 40",
                 Options {
                     max_steps: Some(40),

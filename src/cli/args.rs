@@ -214,8 +214,11 @@ pub struct LearnerArgs {
     /// Change the environment after episode E (1..episodes), with --shift.
     #[arg(long, value_name = "E", help_heading = PERTURB)]
     pub shift_at: Option<u32>,
-    /// The changed values, name=value[,name=value...], names: force, gravity, start_low,
-    /// start_high, max_steps, action_noise, velocity_noise, obs_noise_position, obs_noise_velocity.
+    /// The changed values, name=value[,name=value...]. Mountain Car: force, gravity, start_low,
+    /// start_high, max_steps, action_noise, velocity_noise, obs_noise_position,
+    /// obs_noise_velocity; CartPole: gravity, masscart, masspole, length, force_mag, tau; Acrobot:
+    /// link_length_1, link_length_2, link_mass_1, link_mass_2, link_com_pos_1, link_com_pos_2,
+    /// link_moi, torque_noise_max; both also start_low, start_high, max_steps, action_noise.
     #[arg(long, value_name = "NAME=VALUE,..", allow_hyphen_values = true, help_heading = PERTURB)]
     pub shift: Option<EnvChanges>,
     /// Damage the policy after episode E (1..episodes): every Q entry += S(2u-1), with --perturb-q.

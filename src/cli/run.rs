@@ -232,8 +232,19 @@ pub fn describe(cfg: &LearnerConfig) -> String {
             s.push_str(&format!(" {name}={v}"));
         }
     }
-    if let Some(sh) = &cfg.shift {
-        s.push_str(&format!(" shift-at={} shift={:?}", sh.at, sh.env));
+    match (&cfg.shift, &cfg.shifted_task) {
+        (Some(sh), Some(t)) => {
+            // The shifted parameters that differ from the task's own.
+            let after = serde_json::to_value(t).unwrap_or_default();
+            let before = serde_json::to_value(cfg.task).unwrap_or_default();
+            s.push_str(&format!(
+                " shift-at={} shift=[{}]",
+                sh.at,
+                diff(after, before).trim()
+            ));
+        }
+        (Some(sh), None) => s.push_str(&format!(" shift-at={} shift={:?}", sh.at, sh.env)),
+        _ => {}
     }
     if let Some(p) = &cfg.perturb {
         s.push_str(&format!(" perturb-at={} perturb-q={}", p.at, p.q));

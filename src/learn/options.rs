@@ -259,6 +259,96 @@ pub struct Options {
     pub torque_noise_max: Option<f64>,
 }
 
+/// `task` after the changes `c` of a shift during training (CartPole's and Acrobot's keys, and the
+/// generic ones), validated; a key of another environment is refused by name.
+fn shifted(task: Task, c: &EnvChanges) -> Result<Task, ConfigError> {
+    let bad = |key: &str, env: EnvKind| ConfigError::Invalid {
+        name: "shift",
+        value: c.to_string(),
+        reason: format!("{key} is not a parameter of --env {env}"),
+    };
+    let kind = task.kind();
+    if let Some(k) = c.mountaincar_keys().first() {
+        return Err(bad(k, kind));
+    }
+    let set = |name: &str| {
+        c.task_keys()
+            .into_iter()
+            .find(|(k, _)| *k == name)
+            .and_then(|(_, v)| v)
+    };
+    let start = |low: &mut [f64; 4], high: &mut [f64; 4]| {
+        if let Some(l) = c.start_low {
+            *low = [l; 4];
+        }
+        if let Some(h) = c.start_high {
+            *high = [h; 4];
+        }
+    };
+    let own: &[&str] = match kind {
+        EnvKind::CartPole => &["masscart", "masspole", "length", "force_mag", "tau"],
+        EnvKind::Acrobot => &[
+            "link_length_1",
+            "link_length_2",
+            "link_mass_1",
+            "link_mass_2",
+            "link_com_pos_1",
+            "link_com_pos_2",
+            "link_moi",
+            "torque_noise_max",
+        ],
+        EnvKind::MountainCar => &[],
+    };
+    if let Some((k, _)) = c
+        .task_keys()
+        .into_iter()
+        .find(|(k, v)| v.is_some() && !own.contains(k))
+    {
+        return Err(bad(k, kind));
+    }
+    let out = match task {
+        Task::CartPole(p) => {
+            let mut q = CartPole {
+                gravity: c.gravity.unwrap_or(p.gravity),
+                masscart: set("masscart").unwrap_or(p.masscart),
+                masspole: set("masspole").unwrap_or(p.masspole),
+                length: set("length").unwrap_or(p.length),
+                force_mag: set("force_mag").unwrap_or(p.force_mag),
+                tau: set("tau").unwrap_or(p.tau),
+                max_steps: c.max_steps.unwrap_or(p.max_steps),
+                action_noise: c.action_noise.unwrap_or(p.action_noise),
+                ..p
+            };
+            start(&mut q.start_low, &mut q.start_high);
+            q.validate()?;
+            Task::CartPole(q)
+        }
+        Task::Acrobot(p) => {
+            if c.gravity.is_some() {
+                return Err(bad("gravity", kind));
+            }
+            let mut q = Acrobot {
+                link_length_1: set("link_length_1").unwrap_or(p.link_length_1),
+                link_length_2: set("link_length_2").unwrap_or(p.link_length_2),
+                link_mass_1: set("link_mass_1").unwrap_or(p.link_mass_1),
+                link_mass_2: set("link_mass_2").unwrap_or(p.link_mass_2),
+                link_com_pos_1: set("link_com_pos_1").unwrap_or(p.link_com_pos_1),
+                link_com_pos_2: set("link_com_pos_2").unwrap_or(p.link_com_pos_2),
+                link_moi: set("link_moi").unwrap_or(p.link_moi),
+                torque_noise_max: set("torque_noise_max").unwrap_or(p.torque_noise_max),
+                max_steps: c.max_steps.unwrap_or(p.max_steps),
+                action_noise: c.action_noise.unwrap_or(p.action_noise),
+                ..p
+            };
+            start(&mut q.start_low, &mut q.start_high);
+            q.validate()?;
+            Task::Acrobot(q)
+        }
+        Task::MountainCar => Task::MountainCar,
+    };
+    Ok(out)
+}
+
 /// The keys that belong to one environment only, with the environments that take each.
 const ENV_KEYS: &[(&str, &[EnvKind])] = &[
     ("force", &[EnvKind::MountainCar]),
@@ -267,8 +357,6 @@ const ENV_KEYS: &[(&str, &[EnvKind])] = &[
     ("obs-noise-position", &[EnvKind::MountainCar]),
     ("obs-noise-velocity", &[EnvKind::MountainCar]),
     ("goal-reward", &[EnvKind::MountainCar]),
-    ("shift", &[EnvKind::MountainCar]),
-    ("shift-at", &[EnvKind::MountainCar]),
     ("obs-noise", &[EnvKind::CartPole, EnvKind::Acrobot]),
     ("masscart", &[EnvKind::CartPole]),
     ("masspole", &[EnvKind::CartPole]),
@@ -389,8 +477,6 @@ impl Options {
             self.obs_noise_position.is_some(),
             self.obs_noise_velocity.is_some(),
             self.goal_reward.is_some(),
-            self.shift.is_some(),
-            self.shift_at.is_some(),
             self.obs_noise.is_some(),
             self.masscart.is_some(),
             self.masspole.is_some(),
@@ -921,19 +1007,44 @@ impl Options {
         let kind = self.env.unwrap_or_default();
         self.check_env_keys(kind)?;
         let task = self.task(kind)?;
-        let (env, shift, perturb) = if kind == EnvKind::MountainCar {
-            self.perturbations()?
+        let (env, shift, perturb, shifted_task) = if kind == EnvKind::MountainCar {
+            if let Some(k) = self
+                .shift
+                .and_then(|c| c.task_keys().into_iter().find(|(_, v)| v.is_some()))
+            {
+                return Err(ConfigError::Invalid {
+                    name: "shift",
+                    value: self.shift.map(|c| c.to_string()).unwrap_or_default(),
+                    reason: format!("{} is not a parameter of --env mountaincar", k.0),
+                });
+            }
+            let (env, shift, perturb) = self.perturbations()?;
+            (env, shift, perturb, None)
         } else {
-            // The other tasks carry their settings in `task`; only the damaged policy applies.
-            let (_, _, perturb) = Options {
+            // The other tasks carry their settings in `task`, and a shift's in `shifted_task`;
+            // the pairing rules of shift-at / shift and of the damage are Mountain Car's.
+            let (_, shift, perturb) = Options {
                 start_low: None,
                 start_high: None,
                 max_steps: None,
                 action_noise: None,
+                gravity: None,
+                shift: self.shift.map(|_| EnvChanges {
+                    max_steps: Some(200),
+                    ..EnvChanges::default()
+                }),
                 ..self.clone()
             }
             .perturbations()?;
-            (EnvSettings::default(), None, perturb)
+            let shifted = match (&shift, &self.shift) {
+                (Some(_), Some(c)) => Some(shifted(task, c)?),
+                _ => None,
+            };
+            let shift = shift.map(|s| Shift {
+                env: EnvSettings::default(),
+                ..s
+            });
+            (EnvSettings::default(), shift, perturb, shifted)
         };
         let grid = self
             .grid
@@ -991,6 +1102,7 @@ impl Options {
             robustness: self.robustness.unwrap_or(false),
             task,
             grid_bounds,
+            shifted_task,
         };
         cfg.validate()?;
         Ok(cfg)

@@ -177,15 +177,79 @@ pub struct EnvChanges {
     pub velocity_noise: Option<f64>,
     pub obs_noise_position: Option<f64>,
     pub obs_noise_velocity: Option<f64>,
+    // CartPole's and Acrobot's parameters (SPEC-ENVS E5); Mountain Car refuses them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub masscart: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub masspole: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub length: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force_mag: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tau: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link_length_1: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link_length_2: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link_mass_1: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link_mass_2: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link_com_pos_1: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link_com_pos_2: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link_moi: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub torque_noise_max: Option<f64>,
 }
 
 /// The names a change may use.
 pub const CHANGE_KEYS: &str = "force, gravity, start_low, start_high, max_steps, action_noise, \
-                               velocity_noise, obs_noise_position, obs_noise_velocity";
+                               velocity_noise, obs_noise_position, obs_noise_velocity (mountaincar); \
+                               gravity, masscart, masspole, length, force_mag, tau (cartpole); \
+                               link_length_1, link_length_2, link_mass_1, link_mass_2, \
+                               link_com_pos_1, link_com_pos_2, link_moi, torque_noise_max (acrobot); \
+                               start_low, start_high, max_steps, action_noise (every environment)";
 
 impl EnvChanges {
     pub fn is_empty(&self) -> bool {
         *self == EnvChanges::default()
+    }
+
+    /// CartPole's and Acrobot's keys, by name (`None` where not changed).
+    pub fn task_keys(&self) -> [(&'static str, Option<f64>); 13] {
+        [
+            ("masscart", self.masscart),
+            ("masspole", self.masspole),
+            ("length", self.length),
+            ("force_mag", self.force_mag),
+            ("tau", self.tau),
+            ("link_length_1", self.link_length_1),
+            ("link_length_2", self.link_length_2),
+            ("link_mass_1", self.link_mass_1),
+            ("link_mass_2", self.link_mass_2),
+            ("link_com_pos_1", self.link_com_pos_1),
+            ("link_com_pos_2", self.link_com_pos_2),
+            ("link_moi", self.link_moi),
+            ("torque_noise_max", self.torque_noise_max),
+        ]
+    }
+
+    /// Mountain Car's own keys that are set.
+    pub fn mountaincar_keys(&self) -> Vec<&'static str> {
+        [
+            ("force", self.force.is_some()),
+            ("velocity_noise", self.velocity_noise.is_some()),
+            ("obs_noise_position", self.obs_noise_position.is_some()),
+            ("obs_noise_velocity", self.obs_noise_velocity.is_some()),
+        ]
+        .into_iter()
+        .filter(|(_, s)| *s)
+        .map(|(k, _)| k)
+        .collect()
     }
 }
 
@@ -219,6 +283,19 @@ impl FromStr for EnvChanges {
                 "velocity_noise" => c.velocity_noise = Some(f()?),
                 "obs_noise_position" => c.obs_noise_position = Some(f()?),
                 "obs_noise_velocity" => c.obs_noise_velocity = Some(f()?),
+                "masscart" => c.masscart = Some(f()?),
+                "masspole" => c.masspole = Some(f()?),
+                "length" => c.length = Some(f()?),
+                "force_mag" => c.force_mag = Some(f()?),
+                "tau" => c.tau = Some(f()?),
+                "link_length_1" => c.link_length_1 = Some(f()?),
+                "link_length_2" => c.link_length_2 = Some(f()?),
+                "link_mass_1" => c.link_mass_1 = Some(f()?),
+                "link_mass_2" => c.link_mass_2 = Some(f()?),
+                "link_com_pos_1" => c.link_com_pos_1 = Some(f()?),
+                "link_com_pos_2" => c.link_com_pos_2 = Some(f()?),
+                "link_moi" => c.link_moi = Some(f()?),
+                "torque_noise_max" => c.torque_noise_max = Some(f()?),
                 other => {
                     return Err(format!(
                         "unknown name '{other}' in '{item}': allowed names are {CHANGE_KEYS}"
@@ -256,6 +333,9 @@ impl fmt::Display for EnvChanges {
             "obs_noise_velocity",
             self.obs_noise_velocity.map(|v| v.to_string()),
         );
+        for (k, v) in self.task_keys() {
+            push(k, v.map(|v| v.to_string()));
+        }
         write!(f, "{}", parts.join(","))
     }
 }

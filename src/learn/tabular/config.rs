@@ -77,8 +77,8 @@ impl TabularEnv for crate::env::Params {
 }
 
 impl TabularEnv for CartPole {
-    fn from_config(cfg: &LearnerConfig, _shifted: bool) -> Self {
-        match cfg.task {
+    fn from_config(cfg: &LearnerConfig, shifted: bool) -> Self {
+        match cfg.task_for(shifted) {
             Task::CartPole(p) => p.with_trig(cfg.cos),
             other => panic!("a {} learner has no CartPole parameters", other.kind()),
         }
@@ -86,8 +86,8 @@ impl TabularEnv for CartPole {
 }
 
 impl TabularEnv for Acrobot {
-    fn from_config(cfg: &LearnerConfig, _shifted: bool) -> Self {
-        match cfg.task {
+    fn from_config(cfg: &LearnerConfig, shifted: bool) -> Self {
+        match cfg.task_for(shifted) {
             Task::Acrobot(p) => p.with_trig(cfg.cos),
             other => panic!("a {} learner has no Acrobot parameters", other.kind()),
         }
@@ -135,6 +135,10 @@ pub struct LearnerConfig {
     /// The box of a uniform grid, when not the environment's ([`Environment::grid_bounds`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub grid_bounds: Option<Bounds>,
+    /// CartPole's or Acrobot's parameters after a shift (`shift` gives its episode; Mountain
+    /// Car's shifted settings are `shift.env`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shifted_task: Option<Task>,
 }
 
 fn is_zero(v: &u32) -> bool {
@@ -169,6 +173,7 @@ impl Default for LearnerConfig {
             robustness: false,
             task: Task::MountainCar,
             grid_bounds: None,
+            shifted_task: None,
         }
     }
 }
@@ -318,6 +323,14 @@ impl LearnerConfig {
         Ok(())
     }
 
+    /// The task before (`shifted = false`) or after a shift.
+    pub fn task_for(&self, shifted: bool) -> Task {
+        match (shifted, self.shifted_task) {
+            (true, Some(t)) => t,
+            _ => self.task,
+        }
+    }
+
     /// Actions of the environment.
     pub fn n_actions(&self) -> usize {
         self.task.kind().n_actions()
@@ -395,6 +408,7 @@ impl LearnerConfig {
     pub fn noisy(&self) -> bool {
         let task = crate::with_env!(self.task.kind(), E => {
             crate::env::draws_noise(&self.env_for::<E>(false))
+                || crate::env::draws_noise(&self.env_for::<E>(true))
         });
         task || self.env.noisy() || self.shift.is_some_and(|s| s.env.noisy())
     }
