@@ -9,6 +9,8 @@ __version__: str
 
 def step_car(position: float, velocity: float, action: int) -> tuple[float, float]: ...
 
+def step_classic(env: str, state: list[float], action: int) -> tuple[list[float], bool, list[float]]: ...
+
 class VectorCore:
     num_envs: int
     def __init__(self, num_envs: int, fast: bool, same_step: bool, goal_velocity: float,
