@@ -507,3 +507,30 @@ fn shifts_change_the_new_tasks_mid_training() {
         &["not a parameter of --env", "allowed"],
     );
 }
+
+/// A per-component start range (E5): each component drawn in its own box, in state order.
+#[test]
+fn start_ranges_per_component() {
+    use ftql::learn::Task;
+    use ftql::learn::options::Options;
+    let cfg = Options {
+        env: Some(ftql::env::EnvKind::CartPole),
+        start_low: Some("-0.2,0,0.1,-0.01".parse().unwrap()),
+        start_high: Some("0.2,0,0.1,0.01".parse().unwrap()),
+        ..Options::default()
+    }
+    .to_config()
+    .unwrap();
+    let Task::CartPole(p) = cfg.task else {
+        panic!()
+    };
+    assert_eq!(
+        (p.start_low, p.start_high),
+        ([-0.2, 0.0, 0.1, -0.01], [0.2, 0.0, 0.1, 0.01])
+    );
+    let mut us = [0.25, 0.5, 0.75, 1.0 - 1e-9].into_iter();
+    let s = p.reset(|| us.next().unwrap());
+    assert_eq!((s[1], s[2]), (0.0, 0.1));
+    assert_eq!(s[0], -0.2 + (0.2 - -0.2) * 0.25);
+    assert!(s[3] < 0.01 && s[3] > 0.0099);
+}

@@ -6,7 +6,7 @@ use ftql::engine::parallel::{Engine, Plan};
 use ftql::env::{CosKind, EnvKind};
 use ftql::grid::Grid;
 use ftql::learn::deep::{NoisyLayers, ObsScale};
-use ftql::learn::options::{Algo, Learner, Options, Preset};
+use ftql::learn::options::{Algo, Learner, Options, Preset, StartBound};
 use ftql::learn::perturb::EnvChanges;
 use ftql::learn::{QInit, Reference, Schedule, Target};
 use ftql::simd::Width;
@@ -189,12 +189,14 @@ pub struct LearnerArgs {
     /// Gravity, >= 0. Default 0.0025.
     #[arg(long, help_heading = PERTURB)]
     pub gravity: Option<f64>,
-    /// Lower end of the start range, -1.2..=0.6. Default -0.6.
-    #[arg(long, allow_negative_numbers = true, help_heading = PERTURB)]
-    pub start_low: Option<f64>,
-    /// Upper end of the start range, start-low..=0.6. Default -0.4.
-    #[arg(long, allow_negative_numbers = true, help_heading = PERTURB)]
-    pub start_high: Option<f64>,
+    /// Lower end of the start range, -1.2..=0.6. Default -0.6. CartPole and Acrobot: one value for
+    /// every state component or one per component, comma-separated (default -0.05, -0.1).
+    #[arg(long, allow_negative_numbers = true, allow_hyphen_values = true, help_heading = PERTURB)]
+    pub start_low: Option<StartBound>,
+    /// Upper end of the start range, start-low..=0.6. Default -0.4. CartPole and Acrobot: as
+    /// --start-low (default 0.05, 0.1).
+    #[arg(long, allow_negative_numbers = true, allow_hyphen_values = true, help_heading = PERTURB)]
+    pub start_high: Option<StartBound>,
     /// Time limit of an episode in steps, 1..=1000000. Default 200.
     #[arg(long, help_heading = PERTURB)]
     pub max_steps: Option<u32>,
@@ -380,8 +382,8 @@ impl LearnerArgs {
             robustness: self.robustness,
             force: self.force,
             gravity: self.gravity,
-            start_low: self.start_low,
-            start_high: self.start_high,
+            start_low: self.start_low.clone(),
+            start_high: self.start_high.clone(),
             max_steps: self.max_steps,
             action_noise: self.action_noise,
             velocity_noise: self.velocity_noise,

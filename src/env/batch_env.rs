@@ -193,6 +193,8 @@ pub fn random_scalar<E: Environment>(env: &E, seed: u64, ticks: usize) -> (E::St
     }
 }
 
+// Out of line (it runs once per workload), so that callgrind can count the scalar env workload.
+#[inline(never)]
 fn random_scalar_with<E: Environment, const NOISY: bool>(
     env: &E,
     seed: u64,

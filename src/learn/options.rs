@@ -221,8 +221,10 @@ pub struct Options {
     // The perturbations of SPEC §8 (tabular learners).
     pub force: Option<f64>,
     pub gravity: Option<f64>,
-    pub start_low: Option<f64>,
-    pub start_high: Option<f64>,
+    /// The start range: one value for every state component, or one per component (CartPole and
+    /// Acrobot; Mountain Car draws only its position).
+    pub start_low: Option<StartBound>,
+    pub start_high: Option<StartBound>,
     pub max_steps: Option<u32>,
     pub action_noise: Option<f64>,
     pub velocity_noise: Option<f64>,
@@ -347,6 +349,49 @@ fn shifted(task: Task, c: &EnvChanges) -> Result<Task, ConfigError> {
         Task::MountainCar => Task::MountainCar,
     };
     Ok(out)
+}
+
+/// A bound of the start range (SPEC-ENVS E5): one value for every drawn state component
+/// (`start_low = -0.1`, `--start-low -0.1`) or one per component (`start_low = [-0.1, 0, 0, 0]`,
+/// `--start-low -0.1,0,0,0`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum StartBound {
+    One(f64),
+    Each(Vec<f64>),
+}
+
+impl StartBound {
+    /// The bound of each of `n` components; `name` names the key in the error.
+    pub fn per_component(&self, name: &'static str, n: usize) -> Result<Vec<f64>, ConfigError> {
+        match self {
+            StartBound::One(v) => Ok(vec![*v; n]),
+            StartBound::Each(v) if v.len() == n => Ok(v.clone()),
+            StartBound::Each(v) => Err(ConfigError::Invalid {
+                name,
+                value: format!("{v:?}"),
+                reason: format!(
+                    "one value for every component, or {n} (one per drawn state component)"
+                ),
+            }),
+        }
+    }
+}
+
+impl std::str::FromStr for StartBound {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let v = s
+            .split(',')
+            .map(|t| t.trim().parse::<f64>())
+            .collect::<Result<Vec<f64>, _>>()
+            .map_err(|_| format!("'{s}' is not a number or a comma-separated list of numbers"))?;
+        Ok(if v.len() == 1 {
+            StartBound::One(v[0])
+        } else {
+            StartBound::Each(v)
+        })
+    }
 }
 
 /// The keys that belong to one environment only, with the environments that take each.
@@ -528,16 +573,17 @@ impl Options {
         Ok(())
     }
 
-    /// CartPole or Acrobot with these options over Gymnasium's defaults (a scalar start range
+    /// CartPole or Acrobot with these options over Gymnasium's defaults (a single start bound
     /// applies to every state component).
     fn task(&self, env: EnvKind) -> Result<Task, ConfigError> {
-        let start = |low: &mut [f64; 4], high: &mut [f64; 4]| {
-            if let Some(l) = self.start_low {
-                *low = [l; 4];
+        let start = |low: &mut [f64; 4], high: &mut [f64; 4]| -> Result<(), ConfigError> {
+            if let Some(l) = &self.start_low {
+                low.copy_from_slice(&l.per_component("start-low", 4)?);
             }
-            if let Some(h) = self.start_high {
-                *high = [h; 4];
+            if let Some(h) = &self.start_high {
+                high.copy_from_slice(&h.per_component("start-high", 4)?);
             }
+            Ok(())
         };
         let obs_noise = |out: &mut [f64]| -> Result<(), ConfigError> {
             if let Some(v) = &self.obs_noise {
@@ -570,7 +616,7 @@ impl Options {
                     action_noise: self.action_noise.unwrap_or(d.action_noise),
                     ..d
                 };
-                start(&mut p.start_low, &mut p.start_high);
+                start(&mut p.start_low, &mut p.start_high)?;
                 obs_noise(&mut p.obs_noise)?;
                 p.validate()?;
                 Task::CartPole(p)
@@ -590,7 +636,7 @@ impl Options {
                     action_noise: self.action_noise.unwrap_or(d.action_noise),
                     ..d
                 };
-                start(&mut p.start_low, &mut p.start_high);
+                start(&mut p.start_low, &mut p.start_high)?;
                 obs_noise(&mut p.obs_noise)?;
                 p.validate()?;
                 Task::Acrobot(p)
@@ -1114,8 +1160,14 @@ impl Options {
         let env = EnvSettings {
             force: self.force.unwrap_or(d.force),
             gravity: self.gravity.unwrap_or(d.gravity),
-            start_low: self.start_low.unwrap_or(d.start_low),
-            start_high: self.start_high.unwrap_or(d.start_high),
+            start_low: match &self.start_low {
+                Some(b) => b.per_component("start-low", 1)?[0],
+                None => d.start_low,
+            },
+            start_high: match &self.start_high {
+                Some(b) => b.per_component("start-high", 1)?[0],
+                None => d.start_high,
+            },
             max_steps: self.max_steps.unwrap_or(d.max_steps),
             action_noise: self.action_noise.unwrap_or(d.action_noise),
             velocity_noise: self.velocity_noise.unwrap_or(d.velocity_noise),
