@@ -19,6 +19,7 @@
 //! }
 //! ```
 
+use crate::simd::Real;
 use std::fmt;
 use std::str::FromStr;
 
@@ -120,40 +121,48 @@ pub(crate) const A: [f64; 12] = [
 /// because every engine is latency-bound on the position -> cos -> velocity chain). Absolute error
 /// below 4e-16.
 ///
-/// Every operation here has a lane-wise twin, [`poly_cos_lanes`]; change both together (the
-/// scalar-vs-SIMD tests will tell you if you forget).
+/// [`poly_cos_lanes`] runs the same reduction and polynomial (written once over [`Real`]); only
+/// the sign flip is a branch here and a select there (the scalar-vs-SIMD tests check the bits).
 #[inline]
 pub fn poly_cos(x: f64) -> f64 {
-    let n = (x * INV_PI + ROUND_MAGIC) - ROUND_MAGIC;
-    let r = (x - n * PI_1) - n * PI_1T;
-    let z = r * r;
-    let (z2, b) = (z * z, |i: usize| A[2 * i] + A[2 * i + 1] * z);
+    let (n, r) = reduce(x);
+    let c = estrin(r * r, &A);
+    if odd(n) != 0.0 { -c } else { c }
+}
+
+/// `x = n pi + r` with `n` the nearest integer to `x / pi` (ties to even, by the 1.5 * 2^52 trick)
+/// and `r` by Cody–Waite's two-part pi. Written once over [`Real`] for the scalar and the lanes.
+#[inline(always)]
+fn reduce<T: Real>(x: T) -> (T, T) {
+    let n = (x * T::c(INV_PI) + T::c(ROUND_MAGIC)) - T::c(ROUND_MAGIC);
+    let r = (x - n * T::c(PI_1)) - n * T::c(PI_1T);
+    (n, r)
+}
+
+/// The polynomial `sum_j a_j z^j`, j = 0..=11, by Estrin's scheme (8 dependent operations deep).
+#[inline(always)]
+fn estrin<T: Real>(z: T, a: &[f64; 12]) -> T {
+    let (z2, b) = (z * z, |i: usize| T::c(a[2 * i]) + T::c(a[2 * i + 1]) * z);
     let z4 = z2 * z2;
     let c0 = b(0) + b(1) * z2;
     let c1 = b(2) + b(3) * z2;
     let c2 = b(4) + b(5) * z2;
-    let c = (c0 + c1 * z4) + c2 * (z4 * z4);
-    // n odd -> negate: n - 2 round(n / 2) is +-1 for odd n, 0 for even n.
-    let odd = n - 2.0 * ((n * 0.5 + ROUND_MAGIC) - ROUND_MAGIC);
-    if odd != 0.0 { -c } else { c }
+    (c0 + c1 * z4) + c2 * (z4 * z4)
+}
+
+/// `n - 2 round(n / 2)`: +-1 for odd `n`, 0 for even `n` (the sign flip of the quadrant).
+#[inline(always)]
+fn odd<T: Real>(n: T) -> T {
+    n - T::c(2.0) * ((n * T::c(0.5) + T::c(ROUND_MAGIC)) - T::c(ROUND_MAGIC))
 }
 
 /// [`poly_cos`] on N lanes: the same operations in the same order, so every lane equals the scalar
 /// result bit for bit (tested in `tests`, and through whole learner runs in the engine tests).
 #[inline(always)]
 pub fn poly_cos_lanes<V: crate::simd::Lanes>(x: V) -> V {
-    let s = V::splat;
-    let n = (x * s(INV_PI) + s(ROUND_MAGIC)) - s(ROUND_MAGIC);
-    let r = (x - n * s(PI_1)) - n * s(PI_1T);
-    let z = r * r;
-    let (z2, b) = (z * z, |i: usize| s(A[2 * i]) + s(A[2 * i + 1]) * z);
-    let z4 = z2 * z2;
-    let c0 = b(0) + b(1) * z2;
-    let c1 = b(2) + b(3) * z2;
-    let c2 = b(4) + b(5) * z2;
-    let c = (c0 + c1 * z4) + c2 * (z4 * z4);
-    let odd = n - s(2.0) * ((n * s(0.5) + s(ROUND_MAGIC)) - s(ROUND_MAGIC));
-    V::select(odd.eq(s(0.0)), c, -c)
+    let (n, r) = reduce(x);
+    let c = estrin(r * r, &A);
+    V::select(odd(n).eq(V::splat(0.0)), c, -c)
 }
 
 /// Taylor coefficients of sin in `z = r^2` after the factor `r`, `b_j = (-1)^j / (2j + 1)!`,
@@ -178,37 +187,20 @@ pub(crate) const B: [f64; 12] = [
 /// Absolute error below 4e-16 on the domain CartPole and Acrobot reach (tested against libm on
 /// [-8, 8]).
 ///
-/// [`poly_sin_lanes`] is its lane-wise twin; change both together.
+/// [`poly_sin_lanes`] is its lane-wise twin, sharing the reduction and the polynomial.
 #[inline]
 pub fn poly_sin(x: f64) -> f64 {
-    let n = (x * INV_PI + ROUND_MAGIC) - ROUND_MAGIC;
-    let r = (x - n * PI_1) - n * PI_1T;
-    let z = r * r;
-    let (z2, b) = (z * z, |i: usize| B[2 * i] + B[2 * i + 1] * z);
-    let z4 = z2 * z2;
-    let c0 = b(0) + b(1) * z2;
-    let c1 = b(2) + b(3) * z2;
-    let c2 = b(4) + b(5) * z2;
-    let c = r * ((c0 + c1 * z4) + c2 * (z4 * z4));
-    let odd = n - 2.0 * ((n * 0.5 + ROUND_MAGIC) - ROUND_MAGIC);
-    if odd != 0.0 { -c } else { c }
+    let (n, r) = reduce(x);
+    let c = r * estrin(r * r, &B);
+    if odd(n) != 0.0 { -c } else { c }
 }
 
 /// [`poly_sin`] on N lanes, bit for bit.
 #[inline(always)]
 pub fn poly_sin_lanes<V: crate::simd::Lanes>(x: V) -> V {
-    let s = V::splat;
-    let n = (x * s(INV_PI) + s(ROUND_MAGIC)) - s(ROUND_MAGIC);
-    let r = (x - n * s(PI_1)) - n * s(PI_1T);
-    let z = r * r;
-    let (z2, b) = (z * z, |i: usize| s(B[2 * i]) + s(B[2 * i + 1]) * z);
-    let z4 = z2 * z2;
-    let c0 = b(0) + b(1) * z2;
-    let c1 = b(2) + b(3) * z2;
-    let c2 = b(4) + b(5) * z2;
-    let c = r * ((c0 + c1 * z4) + c2 * (z4 * z4));
-    let odd = n - s(2.0) * ((n * s(0.5) + s(ROUND_MAGIC)) - s(ROUND_MAGIC));
-    V::select(odd.eq(s(0.0)), c, -c)
+    let (n, r) = reduce(x);
+    let c = r * estrin(r * r, &B);
+    V::select(odd(n).eq(V::splat(0.0)), c, -c)
 }
 
 #[cfg(test)]
