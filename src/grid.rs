@@ -150,46 +150,21 @@ impl Grid {
         let (p, v) = self.bins(obs);
         p * self.dims().1 + v
     }
+}
 
-    /// [`Grid::state_index`] on N lanes of f64 *states* (the f32 observation is taken here), as
-    /// f64 integers, bit-identical to the scalar version: the tutorial's subtraction is done in
-    /// f32 ([`Lanes::f32_sub`]), and `round_ties_even` of a non-negative value below 2^51 is
-    /// `(x + 2^52) - 2^52`.
-    #[inline(always)]
-    pub fn state_index_lanes<V: Lanes>(&self, position: V, velocity: V) -> V {
-        let s = V::splat;
-        let (bp, bv, n_v) = match *self {
-            Grid::Tutorial => {
-                let bin = |x: V, low: f32, scale: f64| {
-                    let d = x.f32_sub(low) * s(scale);
-                    let r = (d + s(ROUND_MAGIC)) - s(ROUND_MAGIC);
-                    V::select(r.lt(s(0.0)), s(0.0), r)
-                };
-                (
-                    bin(position, LOW_P, 10.0),
-                    bin(velocity, LOW_V, 100.0),
-                    15.0,
-                )
-            }
-            Grid::Uniform(_) => {
-                let (n_p, n_v) = self.dims();
-                let (op, ov) = (position.round_f32(), velocity.round_f32());
-                let bin = |x: V, low: f32, high: f32, n: usize| {
-                    let (low, high, nf) = (s(low as f64), s(high as f64), s(n as f64));
-                    let b = ((x - low) / (high - low) * nf).floor();
-                    let b = V::select(b.lt(s(0.0)), s(0.0), b);
-                    let top = s((n - 1) as f64);
-                    V::select(b.gt(top), top, b)
-                };
-                (
-                    bin(op, LOW_P, HIGH_P, n_p),
-                    bin(ov, LOW_V, HIGH_V, n_v),
-                    n_v as f64,
-                )
-            }
-        };
-        bp * s(n_v) + bv
-    }
+/// The tutorial grid's row index on N lanes of f64 *states* (the f32 observation is taken here),
+/// as f64 integers, bit-identical to [`Grid::state_index`]: the tutorial's subtraction is done in
+/// f32 ([`Lanes::f32_sub`]), and `round_ties_even` of a non-negative value below 2^51 is
+/// `(x + 2^52) - 2^52`. Uniform grids go through [`Discretiser::index_lanes`].
+#[inline(always)]
+fn tutorial_index_lanes<V: Lanes>(position: V, velocity: V) -> V {
+    let s = V::splat;
+    let bin = |x: V, low: f32, scale: f64| {
+        let d = x.f32_sub(low) * s(scale);
+        let r = (d + s(ROUND_MAGIC)) - s(ROUND_MAGIC);
+        V::select(r.lt(s(0.0)), s(0.0), r)
+    };
+    bin(position, LOW_P, 10.0) * s(15.0) + bin(velocity, LOW_V, 100.0)
 }
 
 /// 2^52: `(x + 2^52) - 2^52` rounds a non-negative `x < 2^51` to the nearest integer, ties to even.
@@ -310,32 +285,11 @@ impl Discretiser {
         .expect("valid bounds")
     }
 
-    /// The grid this discretises with.
-    pub fn grid(&self) -> Grid {
-        self.grid
-    }
-
-    /// Rows of the Q table.
-    pub fn states(&self) -> usize {
-        self.grid.states()
-    }
-}
-
-impl Discretiser {
-    #[doc(hidden)]
-    pub fn dims(&self) -> usize {
-        match self.grid {
-            Grid::Tutorial => 2,
-            Grid::Uniform(_) => self.dims,
-        }
-    }
-
-    /// [`Discretiser::index`] on N lanes, as f64 integers, bit-identical to it (the tutorial
-    /// grid is [`Grid::state_index_lanes`]).
+    /// [`Discretiser::index`] on N lanes, as f64 integers, bit-identical to it.
     #[inline(always)]
     pub fn index_lanes<V: Lanes>(&self, obs: &[V]) -> V {
         if self.grid == Grid::Tutorial {
-            return self.grid.state_index_lanes(obs[0], obs[1]);
+            return tutorial_index_lanes(obs[0], obs[1]);
         }
         let s = V::splat;
         let bin = |i: usize| {
@@ -445,12 +399,14 @@ mod tests {
         assert_eq!(g.state_index([0.6, 0.07]), 7);
     }
 
-    /// Lane discretisation against the scalar one on a dense sweep of states, including values
-    /// that sit on bin edges after f32 rounding.
+    /// Lane discretisation against the scalar one on a dense sweep of Mountain Car states,
+    /// including values that sit on bin edges after f32 rounding: the lanes equal the
+    /// discretiser's scalar index, which equals the grid's own rule (`Grid::state_index`).
     #[test]
     fn lanes_match_scalar_state_index() {
         use wide::{f64x4, f64x8};
         fn check<V: Lanes>(g: Grid) {
+            let d = Discretiser::new(g, &Discretiser::mountaincar_bounds());
             let mut bad = 0;
             let mut ps = vec![0.0; V::N];
             let mut vs = vec![0.0; V::N];
@@ -465,10 +421,11 @@ mod tests {
                         vs[l] = -0.07 + 0.005 * (k % 29) as f64;
                     }
                 }
-                let got = g.state_index_lanes(V::load(&ps), V::load(&vs));
+                let got = d.index_lanes(&[V::load(&ps), V::load(&vs)]);
                 for l in 0..V::N {
-                    let want = g.state_index([ps[l] as f32, vs[l] as f32]) as f64;
-                    bad += (got.lane(l) != want) as u32;
+                    let want = g.state_index([ps[l] as f32, vs[l] as f32]);
+                    assert_eq!(d.index(&[ps[l], vs[l]]), want, "{g}");
+                    bad += (got.lane(l) != want as f64) as u32;
                 }
             }
             assert_eq!(bad, 0, "{g}");

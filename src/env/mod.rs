@@ -39,4 +39,4 @@ pub use mountaincar::{
     step_disturbed, step_state,
 };
 pub use registry::EnvKind;
-pub use spec::{Environment, Vector, draws_noise, executed_action, obs_f32, observe_noisy};
+pub use spec::{Environment, Vector, draws_noise, executed_action, observe_noisy};

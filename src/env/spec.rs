@@ -94,9 +94,6 @@ pub trait Environment: Copy + Default + Debug + PartialEq + Send + Sync + 'stati
     /// E2: whether an episode with return `ret` that ended after `steps` steps (by termination
     /// when `terminated`) is a success.
     fn success(&self, ret: f64, terminated: bool, steps: u32) -> bool;
-    /// The return of an episode that fails at the time limit (the "never" line of the figures):
-    /// Mountain Car -200, Acrobot -500; CartPole fails by falling, any return below 500.
-    fn fail_return(&self) -> f64;
     /// The box of a uniform grid by default (E3).
     fn grid_bounds(&self) -> Bounds;
     /// The grid of the tabular learners by default (E3).
@@ -129,11 +126,6 @@ pub trait Environment: Copy + Default + Debug + PartialEq + Send + Sync + 'stati
     /// The observation on N lanes (before the f32 cast), as [`Environment::observe`].
     fn observe_lanes<V: Lanes>(p: &Self::LaneParams<V>, s: &Self::LaneState<V>)
     -> Self::LaneObs<V>;
-}
-
-/// The f32 observation the agent sees (Gymnasium's `float32` array).
-pub fn obs_f32<E: Environment>(obs: &E::Obs) -> Vec<f32> {
-    obs.as_ref().iter().map(|&x| x as f32).collect()
 }
 
 /// What the agent sees of `state` (before the f32 cast), with SPEC §8's observation noise drawn

@@ -1067,29 +1067,18 @@ impl Options {
             let (env, shift, perturb) = self.perturbations()?;
             (env, shift, perturb, None)
         } else {
-            // The other tasks carry their settings in `task`, and a shift's in `shifted_task`;
-            // the pairing rules of shift-at / shift and of the damage are Mountain Car's.
-            let (_, shift, perturb) = Options {
-                start_low: None,
-                start_high: None,
-                max_steps: None,
-                action_noise: None,
-                gravity: None,
-                shift: self.shift.map(|_| EnvChanges {
-                    max_steps: Some(200),
-                    ..EnvChanges::default()
-                }),
-                ..self.clone()
-            }
-            .perturbations()?;
-            let shifted = match (&shift, &self.shift) {
-                (Some(_), Some(c)) => Some(shifted(task, c)?),
-                _ => None,
+            // The other tasks carry their settings in `task`, and a shift's in `shifted_task`.
+            let (shift, shifted) = match self.shift_changes()? {
+                Some((at, c)) => (
+                    Some(Shift {
+                        at,
+                        env: EnvSettings::default(),
+                    }),
+                    Some(shifted(task, c)?),
+                ),
+                None => (None, None),
             };
-            let shift = shift.map(|s| Shift {
-                env: EnvSettings::default(),
-                ..s
-            });
+            let perturb = self.damage()?;
             (EnvSettings::default(), shift, perturb, shifted)
         };
         let grid = self
@@ -1174,45 +1163,48 @@ impl Options {
             obs_noise_position: self.obs_noise_position.unwrap_or(d.obs_noise_position),
             obs_noise_velocity: self.obs_noise_velocity.unwrap_or(d.obs_noise_velocity),
         };
-        let shift = match (self.shift_at, &self.shift) {
-            (None, None) => None,
-            (Some(at), Some(c)) if !c.is_empty() => Some(Shift {
-                at,
-                env: env.with(c),
-            }),
-            (Some(at), _) => {
-                return Err(ConfigError::Invalid {
-                    name: "shift-at",
-                    value: at.to_string(),
-                    reason: "needs the changed values: --shift force=0.0008 (study files: shift = { force = 0.0008 })".into(),
-                });
-            }
-            (None, Some(c)) => {
-                return Err(ConfigError::Invalid {
-                    name: "shift",
-                    value: c.to_string(),
-                    reason: "needs --shift-at E, the episode after which it applies".into(),
-                });
-            }
-        };
-        let perturb = match (self.perturb_at, self.perturb_q) {
-            (None, None) => None,
-            (Some(at), Some(q)) => Some(Perturb { at, q }),
-            (Some(at), None) => {
-                return Err(ConfigError::Invalid {
-                    name: "perturb-at",
-                    value: at.to_string(),
-                    reason: "needs --perturb-q S, the size of the damage".into(),
-                });
-            }
-            (None, Some(q)) => {
-                return Err(ConfigError::Invalid {
-                    name: "perturb-q",
-                    value: q.to_string(),
-                    reason: "needs --perturb-at E, the episode after which it applies".into(),
-                });
-            }
-        };
+        let shift = self.shift_changes()?.map(|(at, c)| Shift {
+            at,
+            env: env.with(c),
+        });
+        let perturb = self.damage()?;
         Ok((env, shift, perturb))
+    }
+
+    /// The episode and the changes of a shift during training, checked as a pair: `shift_at`
+    /// needs non-empty changes, and changes need `shift_at`.
+    fn shift_changes(&self) -> Result<Option<(u32, &EnvChanges)>, ConfigError> {
+        match (self.shift_at, &self.shift) {
+            (None, None) => Ok(None),
+            (Some(at), Some(c)) if !c.is_empty() => Ok(Some((at, c))),
+            (Some(at), _) => Err(ConfigError::Invalid {
+                name: "shift-at",
+                value: at.to_string(),
+                reason: "needs the changed values: --shift force=0.0008 (study files: shift = { force = 0.0008 })".into(),
+            }),
+            (None, Some(c)) => Err(ConfigError::Invalid {
+                name: "shift",
+                value: c.to_string(),
+                reason: "needs --shift-at E, the episode after which it applies".into(),
+            }),
+        }
+    }
+
+    /// The damaged policy, checked as a pair (`perturb_at` with `perturb_q`).
+    fn damage(&self) -> Result<Option<Perturb>, ConfigError> {
+        match (self.perturb_at, self.perturb_q) {
+            (None, None) => Ok(None),
+            (Some(at), Some(q)) => Ok(Some(Perturb { at, q })),
+            (Some(at), None) => Err(ConfigError::Invalid {
+                name: "perturb-at",
+                value: at.to_string(),
+                reason: "needs --perturb-q S, the size of the damage".into(),
+            }),
+            (None, Some(q)) => Err(ConfigError::Invalid {
+                name: "perturb-q",
+                value: q.to_string(),
+                reason: "needs --perturb-at E, the episode after which it applies".into(),
+            }),
+        }
     }
 }

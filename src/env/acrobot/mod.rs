@@ -381,10 +381,6 @@ impl Environment for Acrobot {
         terminated
     }
 
-    fn fail_return(&self) -> f64 {
-        -(self.max_steps as f64)
-    }
-
     /// E3's default box (the observation space's bounds).
     fn grid_bounds(&self) -> crate::grid::Bounds {
         // The observation space's float32 box.

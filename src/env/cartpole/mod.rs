@@ -197,10 +197,6 @@ impl Environment for CartPole {
         !terminated && steps >= self.max_steps
     }
 
-    fn fail_return(&self) -> f64 {
-        self.max_steps as f64
-    }
-
     /// E3's default box.
     fn grid_bounds(&self) -> crate::grid::Bounds {
         crate::grid::Bounds::new(&[-2.4, -3.0, -0.2095, -3.5], &[2.4, 3.0, 0.2095, 3.5])

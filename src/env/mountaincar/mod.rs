@@ -307,10 +307,6 @@ impl Environment for Params {
         crate::metrics::is_success(ret)
     }
 
-    fn fail_return(&self) -> f64 {
-        crate::metrics::FAIL_RETURN
-    }
-
     fn grid_bounds(&self) -> crate::grid::Bounds {
         crate::grid::Discretiser::mountaincar_bounds()
     }

@@ -50,10 +50,6 @@ impl ObsScaler {
         }
         o
     }
-
-    pub fn dim(&self) -> usize {
-        self.dim
-    }
 }
 
 /// Mountain Car's network input for an observation (SPEC-DEEP D2).
