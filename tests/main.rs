@@ -27,5 +27,6 @@ mod oracle;
 mod perturb;
 mod props;
 mod rainbow;
+mod robust_envs;
 mod studies;
 mod table1;

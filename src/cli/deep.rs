@@ -139,7 +139,11 @@ pub fn run_deep(a: &RunArgs, cfg: &DeepConfig, seeds: Option<u64>) -> anyhow::Re
     print!("{}", summary(cfg, &rows, wall, seeds.is_some()));
     if let (Some(file), Some(path)) = (out.as_mut(), a.out.as_ref()) {
         if seeds.is_some() {
-            write_csv(file, path, &rows)?;
+            let bytes = DeepSummary::to_csv(&rows, cfg.env).map_err(|source| ftql::Error::Csv {
+                path: path.display().to_string(),
+                source,
+            })?;
+            std::io::Write::write_all(file.writer(), &bytes)?;
             out.take().unwrap().commit()?;
             println!("wrote {} seed rows to {}", rows.len(), path.display());
         } else {
@@ -226,18 +230,10 @@ fn summary(cfg: &DeepConfig, rows: &[DeepSummary], wall: f64, many: bool) -> Str
             )),
             _ => s.push_str("  greedy evaluation                 none (--eval-episodes 0)\n"),
         }
-        if let (Some(a), Some(v), Some(f), Some(g)) = (
-            r.eval_success_action_noise,
-            r.eval_success_velocity_noise,
-            r.eval_success_force,
-            r.eval_success_gravity,
-        ) {
+        if let Some(r) = &r.robust_success {
             s.push_str(&format!(
-                "  under perturbations (success)     action noise 0.1 {:.1}%, velocity noise 0.001 {:.1}%, force 0.0008 {:.1}%, gravity 0.0028 {:.1}%\n",
-                100.0 * a,
-                100.0 * v,
-                100.0 * f,
-                100.0 * g
+                "  under perturbations (success)     {}\n",
+                ftql::learn::robustness::describe(cfg.env, r)
             ));
         }
     }

@@ -43,11 +43,8 @@ fn run_one(a: &RunArgs, cfg: &LearnerConfig) -> anyhow::Result<()> {
         );
         if let Some(r) = e.robust_success {
             println!(
-                "  under perturbations (success)     action noise 0.1 {:.1}%, velocity noise 0.001 {:.1}%, force 0.0008 {:.1}%, gravity 0.0028 {:.1}%",
-                100.0 * r[0],
-                100.0 * r[1],
-                100.0 * r[2],
-                100.0 * r[3]
+                "  under perturbations (success)     {}",
+                ftql::learn::robustness::describe(cfg.task.kind(), &r)
             );
         }
     }

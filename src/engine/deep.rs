@@ -14,9 +14,11 @@
 
 use super::EpisodeRecord;
 use super::parallel::{Plan, RunSummary, check_threads, opt_display, pool};
+use crate::env::EnvKind;
 use crate::error::Error;
 use crate::learn::deep::DeepConfig;
 use crate::learn::deep::dqn::{self, DeepRunOutput};
+use crate::learn::robustness::suite;
 use crate::metrics::{Interval, Ratio};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -44,15 +46,10 @@ pub struct DeepSummary {
     pub wall_ns: u64,
     pub eval_mean_return: Option<f64>,
     pub eval_success_rate: Option<f64>,
-    /// Success rates under the robustness suite (`--robustness`), in its order.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub eval_success_action_noise: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub eval_success_velocity_noise: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub eval_success_force: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub eval_success_gravity: Option<f64>,
+    /// Success rates under the environment's robustness suite (`--robustness`), in its order:
+    /// written after the other columns under the suite's names ([`DeepSummary::to_csv`]).
+    #[serde(skip)]
+    pub robust_success: Option<[f64; 4]>,
 }
 
 impl DeepSummary {
@@ -76,7 +73,6 @@ impl DeepSummary {
     }
 
     pub fn from_output(o: &DeepRunOutput) -> Self {
-        let robust = |k: usize| o.eval.and_then(|e| e.robust_success).map(|r| r[k]);
         DeepSummary {
             seed: o.seed,
             first_success_episode: o.metrics.first_success_episode,
@@ -92,11 +88,39 @@ impl DeepSummary {
             wall_ns: o.wall_ns,
             eval_mean_return: o.eval.map(|e| e.mean_return),
             eval_success_rate: o.eval.map(|e| e.success_rate),
-            eval_success_action_noise: robust(0),
-            eval_success_velocity_noise: robust(1),
-            eval_success_force: robust(2),
-            eval_success_gravity: robust(3),
+            robust_success: o.eval.and_then(|e| e.robust_success),
         }
+    }
+
+    /// `rows` as `ftql run --seeds --out` writes them: the serialised columns, then (when the
+    /// rows have them) the success rates under `env`'s robustness suite, named by its columns.
+    pub fn to_csv(rows: &[DeepSummary], env: EnvKind) -> Result<Vec<u8>, csv::Error> {
+        let mut plain = csv::Writer::from_writer(Vec::new());
+        for r in rows {
+            plain.serialize(r)?;
+        }
+        let plain = plain.into_inner().map_err(|e| e.into_error())?;
+        if rows.iter().all(|r| r.robust_success.is_none()) {
+            return Ok(plain);
+        }
+        // serde writes the struct's columns; the suite's are appended record by record.
+        let mut read = csv::Reader::from_reader(plain.as_slice());
+        let mut out = csv::Writer::from_writer(Vec::new());
+        let mut header = read.headers()?.clone();
+        for c in suite(env) {
+            header.push_field(c.column);
+        }
+        out.write_record(&header)?;
+        for (rec, r) in read.records().zip(rows) {
+            let mut rec = rec?;
+            for k in 0..4 {
+                // Formatted as serde formats the other columns' floats (`1.0`, not `1`).
+                let v = r.robust_success.map(|v| serde_json::to_string(&v[k]));
+                rec.push_field(&v.transpose().expect("a finite rate").unwrap_or_default());
+            }
+            out.write_record(&rec)?;
+        }
+        out.into_inner().map_err(|e| e.into_error().into())
     }
 }
 

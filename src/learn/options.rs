@@ -133,11 +133,11 @@ impl Learner {
         }
     }
 
-    /// The environment the learner runs on (the deep learners: Mountain Car).
+    /// The environment the learner runs on.
     pub fn env(&self) -> EnvKind {
         match self {
             Learner::Tabular(c) => c.task.kind(),
-            Learner::Deep(_) => EnvKind::MountainCar,
+            Learner::Deep(c) => c.env,
         }
     }
 
@@ -259,96 +259,6 @@ pub struct Options {
     pub link_com_pos_2: Option<f64>,
     pub link_moi: Option<f64>,
     pub torque_noise_max: Option<f64>,
-}
-
-/// `task` after the changes `c` of a shift during training (CartPole's and Acrobot's keys, and the
-/// generic ones), validated; a key of another environment is refused by name.
-fn shifted(task: Task, c: &EnvChanges) -> Result<Task, ConfigError> {
-    let bad = |key: &str, env: EnvKind| ConfigError::Invalid {
-        name: "shift",
-        value: c.to_string(),
-        reason: format!("{key} is not a parameter of --env {env}"),
-    };
-    let kind = task.kind();
-    if let Some(k) = c.mountaincar_keys().first() {
-        return Err(bad(k, kind));
-    }
-    let set = |name: &str| {
-        c.task_keys()
-            .into_iter()
-            .find(|(k, _)| *k == name)
-            .and_then(|(_, v)| v)
-    };
-    let start = |low: &mut [f64; 4], high: &mut [f64; 4]| {
-        if let Some(l) = c.start_low {
-            *low = [l; 4];
-        }
-        if let Some(h) = c.start_high {
-            *high = [h; 4];
-        }
-    };
-    let own: &[&str] = match kind {
-        EnvKind::CartPole => &["masscart", "masspole", "length", "force_mag", "tau"],
-        EnvKind::Acrobot => &[
-            "link_length_1",
-            "link_length_2",
-            "link_mass_1",
-            "link_mass_2",
-            "link_com_pos_1",
-            "link_com_pos_2",
-            "link_moi",
-            "torque_noise_max",
-        ],
-        EnvKind::MountainCar => &[],
-    };
-    if let Some((k, _)) = c
-        .task_keys()
-        .into_iter()
-        .find(|(k, v)| v.is_some() && !own.contains(k))
-    {
-        return Err(bad(k, kind));
-    }
-    let out = match task {
-        Task::CartPole(p) => {
-            let mut q = CartPole {
-                gravity: c.gravity.unwrap_or(p.gravity),
-                masscart: set("masscart").unwrap_or(p.masscart),
-                masspole: set("masspole").unwrap_or(p.masspole),
-                length: set("length").unwrap_or(p.length),
-                force_mag: set("force_mag").unwrap_or(p.force_mag),
-                tau: set("tau").unwrap_or(p.tau),
-                max_steps: c.max_steps.unwrap_or(p.max_steps),
-                action_noise: c.action_noise.unwrap_or(p.action_noise),
-                ..p
-            };
-            start(&mut q.start_low, &mut q.start_high);
-            q.validate()?;
-            Task::CartPole(q)
-        }
-        Task::Acrobot(p) => {
-            if c.gravity.is_some() {
-                return Err(bad("gravity", kind));
-            }
-            let mut q = Acrobot {
-                link_length_1: set("link_length_1").unwrap_or(p.link_length_1),
-                link_length_2: set("link_length_2").unwrap_or(p.link_length_2),
-                link_mass_1: set("link_mass_1").unwrap_or(p.link_mass_1),
-                link_mass_2: set("link_mass_2").unwrap_or(p.link_mass_2),
-                link_com_pos_1: set("link_com_pos_1").unwrap_or(p.link_com_pos_1),
-                link_com_pos_2: set("link_com_pos_2").unwrap_or(p.link_com_pos_2),
-                link_moi: set("link_moi").unwrap_or(p.link_moi),
-                torque_noise_max: set("torque_noise_max").unwrap_or(p.torque_noise_max),
-                max_steps: c.max_steps.unwrap_or(p.max_steps),
-                action_noise: c.action_noise.unwrap_or(p.action_noise),
-                ..p
-            };
-            start(&mut q.start_low, &mut q.start_high);
-            q.validate()?;
-            Task::Acrobot(q)
-        }
-        Task::MountainCar => Task::MountainCar,
-    };
-    Ok(out)
 }
 
 /// A bound of the start range (SPEC-ENVS E5): one value for every drawn state component
@@ -879,16 +789,6 @@ impl Options {
         }
         if let Some(env) = self.env.filter(|e| *e != EnvKind::MountainCar) {
             self.check_env_keys(env)?;
-            if self.robustness == Some(true) {
-                return Err(ConfigError::Invalid {
-                    name: "robustness",
-                    value: "true".into(),
-                    reason: format!(
-                        "the robustness suite is Mountain Car's; --env {env} evaluates greedily \
-                         without it in this version"
-                    ),
-                });
-            }
         }
         if !algo.is_finite_time()
             && let Some(k) = self.finite_time_keys().first()
@@ -1074,7 +974,7 @@ impl Options {
                         at,
                         env: EnvSettings::default(),
                     }),
-                    Some(shifted(task, c)?),
+                    Some(task.changed(c)?),
                 ),
                 None => (None, None),
             };

@@ -1,13 +1,14 @@
-//! Greedy evaluation of a trained policy, in the paper's Mountain Car and under SPEC §8's
+//! Greedy evaluation of a trained policy, in its task and under SPEC §8's and SPEC-ENVS E5's
 //! perturbations without retraining: the robustness columns of the paper's Table 2, measured.
 //!
-//! [`greedy`] runs `episodes` episodes of a policy (a function of the observation) from start
-//! states of an evaluation stream, with the draws of SPEC §5/§8 in their order (start, start
-//! observation's noise; per step the action noise, the velocity disturbance, the observation's
-//! noise), and reports the mean return and the success rate (the share of episodes that reach
-//! the goal within the time limit). [`SUITE`] is the fixed set of perturbations every learner is
-//! evaluated under, each one at the middle level of the uncertainty study
-//! (`studies/uncertainty.toml`):
+//! [`greedy`] (Mountain Car) and [`greedy_env`] (any environment) run `episodes` episodes of a
+//! policy (a function of the observation) from start states of an evaluation stream, with the
+//! draws in the training engines' order (the reset, the start observation's noise; per step the
+//! action noise, the dynamics noise, the observation's noise), and report the mean return and the
+//! success rate (E2's rule: Mountain Car and Acrobot reach the goal within the time limit,
+//! CartPole balances to it). [`suite`] is the fixed set of four perturbations every learner of an
+//! environment is evaluated under. Mountain Car's ([`SUITE`]) are the middle levels of the
+//! uncertainty study (`studies/uncertainty.toml`):
 //!
 //! | name | change |
 //! |---|---|
@@ -16,7 +17,25 @@
 //! | `force` | force 0.0008 (-20%) |
 //! | `gravity` | gravity 0.0028 (+12%) |
 //!
-//! Every condition starts from the same state of the evaluation stream, so the start positions of
+//! CartPole's and Acrobot's are the same kinds of change in the parameters E5 names, so a row of
+//! Table 2 reads alike on every task: the same action noise, an actuator made weaker or noisier,
+//! heavier physics, and start states from twice Gymnasium's range (states the learner rarely
+//! trained from):
+//!
+//! | env | name | change |
+//! |---|---|---|
+//! | CartPole | `action_noise` | the executed action is a uniform one with probability 0.1 |
+//! | CartPole | `force_mag` | `force_mag` 8 (-20%, as Mountain Car's `force`) |
+//! | CartPole | `gravity` | `gravity` 10.976 (+12%, as Mountain Car's `gravity`) |
+//! | CartPole | `wide_start` | every state component drawn from ±0.1 instead of ±0.05 |
+//! | Acrobot | `action_noise` | the executed action is a uniform one with probability 0.1 |
+//! | Acrobot | `torque_noise` | `torque_noise_max` 0.2: a uniform ±0.2 on the ±1 torque (Gymnasium's own knob) |
+//! | Acrobot | `link_mass_2` | the lower link 20% heavier (1.2): the same torque swings more mass |
+//! | Acrobot | `wide_start` | every state component drawn from ±0.2 instead of ±0.1 |
+//!
+//! (Acrobot has no gravity parameter: Gymnasium fixes g = 9.8 inside its dynamics.)
+//!
+//! Every condition starts from the same state of the evaluation stream, so the start states of
 //! its episodes are the plain evaluation's as long as no noise draw comes between them.
 //!
 //! ```
@@ -29,9 +48,11 @@
 //! assert_eq!((e.success_rate, e.mean_return), (0.0, -200.0));
 //! ```
 
-use crate::env::{Action, CosKind, MountainCar};
+use crate::env::{
+    Action, CosKind, EnvKind, Environment, MountainCar, executed_action, observe_noisy,
+};
 use crate::learn::perturb::EnvSettings;
-use crate::learn::{LearnerConfig, QTable};
+use crate::learn::{LearnerConfig, QTable, TabularEnv, Task};
 use crate::rng::Stream;
 use serde::{Deserialize, Serialize};
 
@@ -52,29 +73,116 @@ pub struct EvalResult {
 pub struct Condition {
     /// Column-name part (`eval_success_<name>`).
     pub name: &'static str,
+    /// The `runs.csv` column of its success rate, `eval_success_<name>`.
+    pub column: &'static str,
+    /// How a summary line names it.
+    pub label: &'static str,
     /// What changes, as `--shift` spells it.
     pub changes: &'static str,
 }
 
-/// The perturbations every evaluated learner meets, in column order.
+/// Mountain Car's perturbations, in column order.
 pub const SUITE: [Condition; 4] = [
     Condition {
         name: "action_noise",
+        column: "eval_success_action_noise",
+        label: "action noise 0.1",
         changes: "action_noise=0.1",
     },
     Condition {
         name: "velocity_noise",
+        column: "eval_success_velocity_noise",
+        label: "velocity noise 0.001",
         changes: "velocity_noise=0.001",
     },
     Condition {
         name: "force",
+        column: "eval_success_force",
+        label: "force 0.0008",
         changes: "force=0.0008",
     },
     Condition {
         name: "gravity",
+        column: "eval_success_gravity",
+        label: "gravity 0.0028",
         changes: "gravity=0.0028",
     },
 ];
+
+/// CartPole-v1's perturbations (see the module docs), in column order.
+pub const CARTPOLE_SUITE: [Condition; 4] = [
+    Condition {
+        name: "action_noise",
+        column: "eval_success_action_noise",
+        label: "action noise 0.1",
+        changes: "action_noise=0.1",
+    },
+    Condition {
+        name: "force_mag",
+        column: "eval_success_force_mag",
+        label: "force_mag 8",
+        changes: "force_mag=8",
+    },
+    Condition {
+        name: "gravity",
+        column: "eval_success_gravity",
+        label: "gravity 10.976",
+        changes: "gravity=10.976",
+    },
+    Condition {
+        name: "wide_start",
+        column: "eval_success_wide_start",
+        label: "start ±0.1",
+        changes: "start_low=-0.1,start_high=0.1",
+    },
+];
+
+/// Acrobot-v1's perturbations (see the module docs), in column order.
+pub const ACROBOT_SUITE: [Condition; 4] = [
+    Condition {
+        name: "action_noise",
+        column: "eval_success_action_noise",
+        label: "action noise 0.1",
+        changes: "action_noise=0.1",
+    },
+    Condition {
+        name: "torque_noise",
+        column: "eval_success_torque_noise",
+        label: "torque noise 0.2",
+        changes: "torque_noise_max=0.2",
+    },
+    Condition {
+        name: "link_mass_2",
+        column: "eval_success_link_mass_2",
+        label: "link_mass_2 1.2",
+        changes: "link_mass_2=1.2",
+    },
+    Condition {
+        name: "wide_start",
+        column: "eval_success_wide_start",
+        label: "start ±0.2",
+        changes: "start_low=-0.2,start_high=0.2",
+    },
+];
+
+/// The perturbations every learner of `env` is evaluated under, in column order.
+pub fn suite(env: EnvKind) -> &'static [Condition; 4] {
+    match env {
+        EnvKind::MountainCar => &SUITE,
+        EnvKind::CartPole => &CARTPOLE_SUITE,
+        EnvKind::Acrobot => &ACROBOT_SUITE,
+    }
+}
+
+/// The summary line's list of success rates under `env`'s suite (`r` in its order).
+pub fn describe(env: EnvKind, r: &[f64; 4]) -> String {
+    let parts: Vec<String> = suite(env)
+        .iter()
+        .zip(r)
+        .map(|(c, x)| format!("{} {:.1}%", c.label, 100.0 * x))
+        .collect();
+    parts.join(", ")
+}
 
 /// `base` with condition `c` applied.
 pub fn perturbed(base: &EnvSettings, c: &Condition) -> EnvSettings {
@@ -143,12 +251,92 @@ pub fn evaluate(
     e
 }
 
+/// `episodes` greedy episodes of `policy` (a function of the observation before its f32 cast) in
+/// `env`, any environment, with the training engines' draws from `stream`; success by E2's rule.
+pub fn greedy_env<E: Environment>(
+    env: &E,
+    episodes: u32,
+    stream: &mut Stream,
+    policy: &mut dyn FnMut(&[f64]) -> usize,
+) -> EvalResult {
+    let (step_reward, goal_reward) = env.rewards();
+    let (mut total, mut successes) = (0.0f64, 0u32);
+    for _ in 0..episodes {
+        let mut state = env.reset(|| stream.next_f64());
+        let mut obs = observe_noisy(env, &state, || stream.next_f64());
+        let (mut steps, mut ret) = (0u32, 0.0f64);
+        loop {
+            let a = executed_action(env, policy(obs.as_ref()), || stream.next_f64());
+            let dyn_u = env.dynamics_noisy().then(|| stream.next_f64());
+            state = env.step(&state, a, dyn_u);
+            steps += 1;
+            let terminated = env.terminated(&state);
+            ret += if terminated { goal_reward } else { step_reward };
+            if terminated || steps >= env.max_steps() {
+                successes += env.success(ret, terminated, steps) as u32;
+                break;
+            }
+            obs = observe_noisy(env, &state, || stream.next_f64());
+        }
+        total += ret;
+    }
+    let n = episodes.max(1) as f64;
+    EvalResult {
+        episodes,
+        mean_return: total / n,
+        success_rate: successes as f64 / n,
+        robust_success: None,
+    }
+}
+
+/// [`evaluate`] on CartPole or Acrobot: the plain evaluation in `task`, then (with `robustness`)
+/// the success rate under each condition of [`suite`], every one from a copy of `stream` as it
+/// was at the start.
+pub fn evaluate_task<E: TabularEnv>(
+    task: &Task,
+    cos: CosKind,
+    episodes: u32,
+    robustness: bool,
+    stream: &mut Stream,
+    policy: &mut dyn FnMut(&[f64]) -> usize,
+) -> EvalResult {
+    let start = stream.clone();
+    let mut e = greedy_env(&E::from_task(task, cos), episodes, stream, policy);
+    if robustness {
+        let conditions = suite(task.kind());
+        e.robust_success = Some(std::array::from_fn(|k| {
+            let changes = conditions[k]
+                .changes
+                .parse()
+                .expect("the suite's changes parse");
+            let t = task
+                .changed(&changes)
+                .expect("the suite's changes are valid");
+            greedy_env(&E::from_task(&t, cos), episodes, &mut start.clone(), policy).success_rate
+        }));
+    }
+    e
+}
+
 /// The evaluation of a tabular learner's final table `q` (greedy, ties to the lowest action), in
 /// the environment it trained in (before any shift), from the evaluation stream of SPEC-DEEP D8
 /// (the fifth split of the seed), so a tabular and a deep learner with the same seed start their
-/// plain evaluation episodes from the same positions.
+/// plain evaluation episodes from the same states.
 pub fn evaluate_table(cfg: &LearnerConfig, q: &QTable, seed: u64) -> EvalResult {
     let [.., mut stream] = Stream::split::<5>(seed);
+    if !cfg.task.is_mountaincar() {
+        return crate::with_env!(cfg.task.kind(), E => {
+            let grid = cfg.discretiser::<E>();
+            evaluate_task::<E>(
+                &cfg.task,
+                cfg.cos,
+                cfg.eval_episodes,
+                cfg.robustness,
+                &mut stream,
+                &mut |obs| q.argmax(grid.index(obs)),
+            )
+        });
+    }
     evaluate(
         &cfg.env,
         cfg.goal_reward,

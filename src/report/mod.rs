@@ -626,12 +626,13 @@ pub fn runs_csv(study: &Study, results: &[VariantRuns]) -> Result<Vec<u8>, Error
     if deep {
         header.extend(["eval_mean_return", "eval_success_rate"]);
     }
-    let robust_names: Vec<String> = crate::learn::robustness::SUITE
-        .iter()
-        .map(|c| format!("eval_success_{}", c.name))
-        .collect();
+    let robust_names: Vec<&str> =
+        crate::learn::robustness::suite(study.robust_env().unwrap_or_default())
+            .iter()
+            .map(|c| c.column)
+            .collect();
     if robust {
-        header.extend(robust_names.iter().map(|s| s.as_str()));
+        header.extend(robust_names.iter().copied());
     }
     let change = study
         .variants

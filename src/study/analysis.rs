@@ -46,14 +46,6 @@ pub fn lower_is_better(metric: &str) -> bool {
 /// The greedy-evaluation metrics of deep variants (higher is better; no baseline test).
 pub const EVAL_METRICS: [&str; 2] = ["eval_mean_return", "eval_success_rate"];
 
-/// The success rates under [`crate::learn::robustness::SUITE`], in its order.
-pub const ROBUST_METRICS: [&str; 4] = [
-    "eval_success_action_noise",
-    "eval_success_velocity_noise",
-    "eval_success_force",
-    "eval_success_gravity",
-];
-
 /// A run's value of a metric, `None` for never.
 pub fn value(r: &RunSummary, metric: &str) -> Option<f64> {
     match metric {
@@ -297,7 +289,8 @@ fn analyse_uncorrected(study: &Study, results: &[VariantRuns]) -> Vec<VariantSta
                 }
                 let robust: Vec<[f64; 4]> = evals.iter().filter_map(|e| e.robust_success).collect();
                 if !robust.is_empty() {
-                    for (k, metric) in ROBUST_METRICS.iter().enumerate() {
+                    let suite = crate::learn::robustness::suite(study.variants[i].cfg.env());
+                    for (k, metric) in suite.iter().map(|c| c.column).enumerate() {
                         let vals: Vec<f64> = robust.iter().map(|r| r[k]).collect();
                         metrics.push(MetricStats {
                             metric,

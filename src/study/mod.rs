@@ -111,6 +111,15 @@ impl Study {
         self.seeds * self.variants.len() as u64
     }
 
+    /// The environment of the variants evaluated under the robustness suite, whose conditions
+    /// name `runs.csv`'s columns (`None`: no variant is).
+    pub fn robust_env(&self) -> Option<crate::env::EnvKind> {
+        self.variants
+            .iter()
+            .find(|v| v.cfg.robustness())
+            .map(|v| v.cfg.env())
+    }
+
     /// Check every variant and the seed range.
     pub fn validate(&self, plan: &Plan) -> Result<(), Error> {
         if self.seeds == 0 || self.base_seed.checked_add(self.seeds).is_none() {
@@ -128,6 +137,19 @@ impl Study {
                 return Err(Error::Input(format!("two variants are named '{}'", v.name)));
             }
             v.cfg.validate()?;
+            if let Some(env) = self.robust_env()
+                && v.cfg.robustness()
+                && v.cfg.env() != env
+            {
+                return Err(Error::Input(format!(
+                    "variant '{}' is evaluated under the robustness suite of {}, another variant \
+                     under {}'s: each environment has its own perturbations (runs.csv's columns), \
+                     so run one study per environment",
+                    v.name,
+                    v.cfg.env(),
+                    env
+                )));
+            }
             if let Learner::Tabular(c) = &v.cfg {
                 parallel::check_plan(c, plan)?;
             }

@@ -84,9 +84,14 @@ impl DeepEnv for crate::env::acrobot::Acrobot {
 
 /// The observation as the network takes it.
 pub fn input<E: Environment>(env: &E, state: &E::State, scaler: &ObsScaler) -> Obs {
-    let obs = env.observe(state);
+    input_obs(env.observe(state).as_ref(), scaler)
+}
+
+/// The network's input for an observation before its f32 cast (the evaluation's, which may be
+/// noisy).
+pub fn input_obs(obs: &[f64], scaler: &ObsScaler) -> Obs {
     let mut o = [0.0f32; MAX_OBS];
-    for (x, &v) in o.iter_mut().zip(obs.as_ref()) {
+    for (x, &v) in o.iter_mut().zip(obs) {
         *x = v as f32;
     }
     scaler.apply(&o)

@@ -8,7 +8,7 @@ use crate::env::{CosKind, EnvKind, Environment};
 use crate::error::{ConfigError, check_finite, check_range};
 use crate::grid::{Bounds, Discretiser, Grid};
 use crate::learn::ftql::FiniteTime;
-use crate::learn::perturb::{self, EnvSettings, Perturb, Shift};
+use crate::learn::perturb::{self, EnvChanges, EnvSettings, Perturb, Shift};
 use crate::learn::qfile::QFile;
 use serde::{Deserialize, Serialize};
 
@@ -58,12 +58,107 @@ impl Task {
     pub fn is_mountaincar(&self) -> bool {
         *self == Task::MountainCar
     }
+
+    /// The task after the changes `c` (a shift during training, a condition of the robustness
+    /// suite: CartPole's and Acrobot's keys, and the generic ones), validated; a key of another
+    /// environment is refused by name.
+    pub fn changed(self, c: &EnvChanges) -> Result<Task, ConfigError> {
+        let task = self;
+        let bad = |key: &str, env: EnvKind| ConfigError::Invalid {
+            name: "shift",
+            value: c.to_string(),
+            reason: format!("{key} is not a parameter of --env {env}"),
+        };
+        let kind = task.kind();
+        if let Some(k) = c.mountaincar_keys().first() {
+            return Err(bad(k, kind));
+        }
+        let set = |name: &str| {
+            c.task_keys()
+                .into_iter()
+                .find(|(k, _)| *k == name)
+                .and_then(|(_, v)| v)
+        };
+        let start = |low: &mut [f64; 4], high: &mut [f64; 4]| {
+            if let Some(l) = c.start_low {
+                *low = [l; 4];
+            }
+            if let Some(h) = c.start_high {
+                *high = [h; 4];
+            }
+        };
+        let own: &[&str] = match kind {
+            EnvKind::CartPole => &["masscart", "masspole", "length", "force_mag", "tau"],
+            EnvKind::Acrobot => &[
+                "link_length_1",
+                "link_length_2",
+                "link_mass_1",
+                "link_mass_2",
+                "link_com_pos_1",
+                "link_com_pos_2",
+                "link_moi",
+                "torque_noise_max",
+            ],
+            EnvKind::MountainCar => &[],
+        };
+        if let Some((k, _)) = c
+            .task_keys()
+            .into_iter()
+            .find(|(k, v)| v.is_some() && !own.contains(k))
+        {
+            return Err(bad(k, kind));
+        }
+        let out = match task {
+            Task::CartPole(p) => {
+                let mut q = CartPole {
+                    gravity: c.gravity.unwrap_or(p.gravity),
+                    masscart: set("masscart").unwrap_or(p.masscart),
+                    masspole: set("masspole").unwrap_or(p.masspole),
+                    length: set("length").unwrap_or(p.length),
+                    force_mag: set("force_mag").unwrap_or(p.force_mag),
+                    tau: set("tau").unwrap_or(p.tau),
+                    max_steps: c.max_steps.unwrap_or(p.max_steps),
+                    action_noise: c.action_noise.unwrap_or(p.action_noise),
+                    ..p
+                };
+                start(&mut q.start_low, &mut q.start_high);
+                q.validate()?;
+                Task::CartPole(q)
+            }
+            Task::Acrobot(p) => {
+                if c.gravity.is_some() {
+                    return Err(bad("gravity", kind));
+                }
+                let mut q = Acrobot {
+                    link_length_1: set("link_length_1").unwrap_or(p.link_length_1),
+                    link_length_2: set("link_length_2").unwrap_or(p.link_length_2),
+                    link_mass_1: set("link_mass_1").unwrap_or(p.link_mass_1),
+                    link_mass_2: set("link_mass_2").unwrap_or(p.link_mass_2),
+                    link_com_pos_1: set("link_com_pos_1").unwrap_or(p.link_com_pos_1),
+                    link_com_pos_2: set("link_com_pos_2").unwrap_or(p.link_com_pos_2),
+                    link_moi: set("link_moi").unwrap_or(p.link_moi),
+                    torque_noise_max: set("torque_noise_max").unwrap_or(p.torque_noise_max),
+                    max_steps: c.max_steps.unwrap_or(p.max_steps),
+                    action_noise: c.action_noise.unwrap_or(p.action_noise),
+                    ..p
+                };
+                start(&mut q.start_low, &mut q.start_high);
+                q.validate()?;
+                Task::Acrobot(q)
+            }
+            Task::MountainCar => Task::MountainCar,
+        };
+        Ok(out)
+    }
 }
 
 /// An environment a tabular learner can be configured for: its parameters from a
 /// [`LearnerConfig`] (with the config's trigonometry), before or after a shift.
 pub trait TabularEnv: Environment {
     fn from_config(cfg: &LearnerConfig, shifted: bool) -> Self;
+    /// The parameters `task` carries, with trigonometry `cos` (CartPole and Acrobot; Mountain
+    /// Car's live in [`LearnerConfig::env`], so its `task` carries none).
+    fn from_task(task: &Task, cos: CosKind) -> Self;
 }
 
 impl TabularEnv for crate::env::Params {
@@ -74,22 +169,34 @@ impl TabularEnv for crate::env::Params {
             cfg.env_params()
         }
     }
+
+    fn from_task(task: &Task, _: CosKind) -> Self {
+        panic!("a {} task carries no Mountain Car parameters", task.kind())
+    }
 }
 
 impl TabularEnv for CartPole {
     fn from_config(cfg: &LearnerConfig, shifted: bool) -> Self {
-        match cfg.task_for(shifted) {
-            Task::CartPole(p) => p.with_trig(cfg.cos),
-            other => panic!("a {} learner has no CartPole parameters", other.kind()),
+        Self::from_task(&cfg.task_for(shifted), cfg.cos)
+    }
+
+    fn from_task(task: &Task, cos: CosKind) -> Self {
+        match task {
+            Task::CartPole(p) => p.with_trig(cos),
+            other => panic!("a {} task has no CartPole parameters", other.kind()),
         }
     }
 }
 
 impl TabularEnv for Acrobot {
     fn from_config(cfg: &LearnerConfig, shifted: bool) -> Self {
-        match cfg.task_for(shifted) {
-            Task::Acrobot(p) => p.with_trig(cfg.cos),
-            other => panic!("a {} learner has no Acrobot parameters", other.kind()),
+        Self::from_task(&cfg.task_for(shifted), cfg.cos)
+    }
+
+    fn from_task(task: &Task, cos: CosKind) -> Self {
+        match task {
+            Task::Acrobot(p) => p.with_trig(cos),
+            other => panic!("a {} task has no Acrobot parameters", other.kind()),
         }
     }
 }
