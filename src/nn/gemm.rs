@@ -60,7 +60,23 @@ pub fn gemm(
         // enabled at compile time.
         unsafe { avx512::gemm(m, n, k, a, rsa, csa, b, ldb, c, ldc, start, relu) }
     }
-    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx512f")))]
+    #[cfg(all(
+        target_arch = "x86_64",
+        target_feature = "avx2",
+        target_feature = "fma",
+        not(target_feature = "avx512f")
+    ))]
+    {
+        // SAFETY: as above; AVX2 and FMA are enabled at compile time.
+        unsafe { avx2::gemm(m, n, k, a, rsa, csa, b, ldb, c, ldc, start, relu) }
+    }
+    #[cfg(not(all(
+        target_arch = "x86_64",
+        any(
+            target_feature = "avx512f",
+            all(target_feature = "avx2", target_feature = "fma")
+        )
+    )))]
     portable(m, n, k, a, rsa, csa, b, ldb, c, ldc, start, relu)
 }
 
@@ -294,6 +310,204 @@ mod avx512 {
                 for (v, x) in row.iter().enumerate() {
                     let x = if o.relu { relu(*x) } else { *x };
                     _mm512_storeu_ps(c.add(r * ldc + v * 16), x);
+                }
+            }
+        }
+    }
+}
+
+/// The AVX-512 kernel's scheme on 8-lane ymm registers, for CPUs without AVX-512 (AMD EPYC
+/// before Zen 4, most Intel client parts): a 6 x 16 register tile (12 accumulators, two B
+/// vectors and a broadcast: 15 of the 16 ymm registers). Each lane runs the reference's chain of
+/// fused multiply-adds over k in the same order, so the bits are the portable kernel's (tested).
+/// Measured on an AMD EPYC (AVX2, no AVX-512): the portable kernel trained the CartPole zoo DQN at
+/// 16 gradient steps a second, far below the AVX-512 machine's 1,334; see results/dqn/.
+#[cfg(all(
+    target_arch = "x86_64",
+    target_feature = "avx2",
+    target_feature = "fma",
+    not(target_feature = "avx512f")
+))]
+mod avx2 {
+    use super::Start;
+    use std::arch::x86_64::*;
+
+    /// Rows of the register tile.
+    const MR: usize = 6;
+    /// Vectors of 8 lanes per tile row.
+    const NV: usize = 2;
+    /// Columns of the register tile.
+    const W: usize = 8 * NV;
+
+    #[allow(clippy::too_many_arguments)]
+    pub unsafe fn gemm(
+        m: usize,
+        n: usize,
+        k: usize,
+        a: &[f32],
+        rsa: usize,
+        csa: usize,
+        b: &[f32],
+        ldb: usize,
+        c: &mut [f32],
+        ldc: usize,
+        start: Start,
+        relu: bool,
+    ) {
+        let (ap, bp, cp) = (a.as_ptr(), b.as_ptr(), c.as_mut_ptr());
+        let mut j = 0;
+        while j < n {
+            let cols = (n - j).min(W);
+            let mut i = 0;
+            while i < m {
+                let rows = (m - i).min(MR);
+                unsafe {
+                    let (a0, b0, c0) = (ap.add(i * rsa), bp.add(j), cp.add(i * ldc + j));
+                    let o = Out {
+                        start: match start {
+                            Start::Zero => Init::Zero,
+                            Start::C => Init::C,
+                            Start::Bias(bias) => Init::Bias(bias.as_ptr().add(j)),
+                        },
+                        relu,
+                    };
+                    match rows {
+                        6 => tile::<6>(k, a0, rsa, csa, b0, ldb, c0, ldc, cols, o),
+                        5 => tile::<5>(k, a0, rsa, csa, b0, ldb, c0, ldc, cols, o),
+                        4 => tile::<4>(k, a0, rsa, csa, b0, ldb, c0, ldc, cols, o),
+                        3 => tile::<3>(k, a0, rsa, csa, b0, ldb, c0, ldc, cols, o),
+                        2 => tile::<2>(k, a0, rsa, csa, b0, ldb, c0, ldc, cols, o),
+                        _ => tile::<1>(k, a0, rsa, csa, b0, ldb, c0, ldc, cols, o),
+                    }
+                }
+                i += rows;
+            }
+            j += cols;
+        }
+    }
+
+    #[derive(Clone, Copy)]
+    enum Init {
+        Zero,
+        C,
+        /// The bias at the tile's first column.
+        Bias(*const f32),
+    }
+
+    #[derive(Clone, Copy)]
+    struct Out {
+        start: Init,
+        relu: bool,
+    }
+
+    /// `x > 0 ? x : 0` (MAXPS returns its second operand for NaN and for two zeros).
+    #[inline(always)]
+    unsafe fn relu(x: __m256) -> __m256 {
+        unsafe { _mm256_max_ps(x, _mm256_setzero_ps()) }
+    }
+
+    /// The lanes of vector `v` that lie inside a tile `cols` wide (sign bit set).
+    #[inline(always)]
+    unsafe fn mask(cols: usize, v: usize) -> __m256i {
+        unsafe {
+            let lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+            _mm256_cmpgt_epi32(_mm256_set1_epi32(cols as i32 - 8 * v as i32), lanes)
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    unsafe fn tile<const R: usize>(
+        k: usize,
+        a: *const f32,
+        rsa: usize,
+        csa: usize,
+        b: *const f32,
+        ldb: usize,
+        c: *mut f32,
+        ldc: usize,
+        cols: usize,
+        o: Out,
+    ) {
+        unsafe {
+            if cols == W {
+                full::<R>(k, a, rsa, csa, b, ldb, c, ldc, o);
+                return;
+            }
+            let nv = cols.div_ceil(8);
+            let mk = [mask(cols, 0), mask(cols, 1)];
+            let mut acc = [[_mm256_setzero_ps(); NV]; R];
+            for (r, row) in acc.iter_mut().enumerate() {
+                for v in 0..nv {
+                    row[v] = match o.start {
+                        Init::Zero => _mm256_setzero_ps(),
+                        Init::C => _mm256_maskload_ps(c.add(r * ldc + v * 8), mk[v]),
+                        Init::Bias(bias) => _mm256_maskload_ps(bias.add(v * 8), mk[v]),
+                    };
+                }
+            }
+            for p in 0..k {
+                let brow = b.add(p * ldb);
+                let mut bv = [_mm256_setzero_ps(); NV];
+                for v in 0..nv {
+                    bv[v] = _mm256_maskload_ps(brow.add(v * 8), mk[v]);
+                }
+                for (r, row) in acc.iter_mut().enumerate() {
+                    let av = _mm256_set1_ps(*a.add(r * rsa + p * csa));
+                    for v in 0..nv {
+                        row[v] = _mm256_fmadd_ps(av, bv[v], row[v]);
+                    }
+                }
+            }
+            for (r, row) in acc.iter().enumerate() {
+                for v in 0..nv {
+                    let x = if o.relu { relu(row[v]) } else { row[v] };
+                    _mm256_maskstore_ps(c.add(r * ldc + v * 8), mk[v], x);
+                }
+            }
+        }
+    }
+
+    /// The full `R x 16` tile: no masks, so the accumulators stay in registers.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    unsafe fn full<const R: usize>(
+        k: usize,
+        a: *const f32,
+        rsa: usize,
+        csa: usize,
+        b: *const f32,
+        ldb: usize,
+        c: *mut f32,
+        ldc: usize,
+        o: Out,
+    ) {
+        unsafe {
+            let mut acc = [[_mm256_setzero_ps(); NV]; R];
+            for (r, row) in acc.iter_mut().enumerate() {
+                for (v, x) in row.iter_mut().enumerate() {
+                    *x = match o.start {
+                        Init::Zero => _mm256_setzero_ps(),
+                        Init::C => _mm256_loadu_ps(c.add(r * ldc + v * 8)),
+                        Init::Bias(bias) => _mm256_loadu_ps(bias.add(v * 8)),
+                    };
+                }
+            }
+            for p in 0..k {
+                let brow = b.add(p * ldb);
+                let bv = [_mm256_loadu_ps(brow), _mm256_loadu_ps(brow.add(8))];
+                let ak = a.add(p * csa);
+                for (r, row) in acc.iter_mut().enumerate() {
+                    let av = _mm256_set1_ps(*ak.add(r * rsa));
+                    for (x, bx) in row.iter_mut().zip(bv) {
+                        *x = _mm256_fmadd_ps(av, bx, *x);
+                    }
+                }
+            }
+            for (r, row) in acc.iter().enumerate() {
+                for (v, x) in row.iter().enumerate() {
+                    let x = if o.relu { relu(*x) } else { *x };
+                    _mm256_storeu_ps(c.add(r * ldc + v * 8), x);
                 }
             }
         }
