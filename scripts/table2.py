@@ -2,6 +2,10 @@
 """The paper's Table 2 beside our numbers (results/table2/README.md), from a study's runs.csv.
 
     python3 scripts/table2.py results/table2 > results/table2/table.md
+    python3 scripts/table2.py results/cartpole/table2 > results/cartpole/table2/table.md
+
+The perturbation columns are the study's `eval_success_*` columns, whichever environment's suite
+(src/learn/robustness.rs) they come from.
 
 Per row: the paper's words, then the median and a distribution-free 95% interval of the median
 (order statistics: for n runs, the ranks k and n + 1 - k with the largest k whose binomial
@@ -9,7 +13,8 @@ coverage is at least 95%; "never" counts as later than any run) for the first su
 the environment steps and the wall time to it (per learner: a tabular batch group's clock divided
 by its lanes); then the median greedy success rate, plain and under each perturbation, with its
 interval. Then the comparisons between deep learners (PAIRS): for first success (sooner is better,
-"never" worst), plain greedy success and greedy success under force 0.0008 (higher is better), the
+"never" worst), plain greedy success and greedy success under the weaker actuator (Mountain Car's
+force 0.0008, CartPole's force_mag 8, Acrobot's heavier lower link; higher is better), the
 probability that a run of the first beats a run of the second (ties half) and a two-sided
 Mann-Whitney p value (normal approximation with the tie correction), uncorrected and with Holm's
 correction over every test printed. Standard library only.
@@ -44,12 +49,35 @@ PAIRS = [
     ("Dueling DQN", "DQN"),
     ("Double DQN", "DQN"),
 ]
-# (column, label, whether lower is better)
-TESTS = [
-    ("first_success_episode", "first success", True),
-    ("eval_success_rate", "plain greedy success", False),
-    ("eval_success_force", "force 0.0008", False),
+# Algorithm 2 against QL at the same gamma, in studies that have a gamma 0.99 pair of rows (the
+# other environments'), tested on their own.
+TABULAR_PAIRS = [
+    ("FTQL paper k=10", "QL"),
+    ("FTQL paper k=10 g0.99", "QL g0.99"),
 ]
+# The perturbation columns of each environment's suite, as the table names them.
+LABELS = {
+    "eval_success_action_noise": "action noise 0.1",
+    "eval_success_velocity_noise": "velocity noise 0.001",
+    "eval_success_force": "force 0.0008",
+    "eval_success_gravity": "gravity 0.0028",
+    "eval_success_force_mag": "force_mag 8",
+    "eval_success_wide_start": "start ×2",
+    "eval_success_torque_noise": "torque noise 0.2",
+    "eval_success_link_mass_2": "link_mass_2 1.2",
+}
+# The weaker actuator of each suite, the third test.
+ACTUATOR = ["eval_success_force", "eval_success_force_mag", "eval_success_link_mass_2"]
+
+
+def tests(header):
+    """(column, label, whether lower is better) of the comparisons."""
+    act = next(c for c in ACTUATOR if c in header)
+    return [
+        ("first_success_episode", "first success", True),
+        ("eval_success_rate", "plain greedy success", False),
+        (act, LABELS[act], False),
+    ]
 
 
 def mann_whitney(xs, ys, lower_better):
@@ -107,11 +135,15 @@ def fmt(t, scale=1.0, dec=0, unit=""):
 
 def main():
     d = pathlib.Path(sys.argv[1])
-    rows = list(csv.DictReader(open(d / "runs.csv")))
+    reader = csv.DictReader(open(d / "runs.csv"))
+    header = reader.fieldnames
+    rows = list(reader)
     names = list(dict.fromkeys(r["variant"] for r in rows))
     num = lambda r, k: INF if r.get(k, "") == "" else float(r[k])
-    print("| row | the paper: convergence speed | our first success: episode | env steps | wall s per learner | never | the paper: robustness | greedy success: plain | action noise 0.1 | velocity noise 0.001 | force 0.0008 | gravity 0.0028 |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    perturbed = [c for c in header if c.startswith("eval_success_") and c != "eval_success_rate"]
+    print("| row | the paper: convergence speed | our first success: episode | env steps | wall s per learner | never | the paper: robustness | greedy success: plain | "
+          + " | ".join(LABELS.get(c, c) for c in perturbed) + " |")
+    print("|---|---|---|---|---|---|---|---|" + "---|" * len(perturbed))
     for name in names:
         rs = [r for r in rows if r["variant"] == name]
         words = PAPER.get(name, ("–", "–"))
@@ -121,18 +153,19 @@ def main():
         never = sum(1 for r in rs if r["first_success_episode"] == "")
         ev = lambda k: median_ci([float(r[k]) for r in rs if r.get(k, "") != ""])
         cols = [fmt(ev(k), 100, 0, "%")
-                for k in ["eval_success_rate", "eval_success_action_noise", "eval_success_velocity_noise",
-                          "eval_success_force", "eval_success_gravity"]]
+                for k in ["eval_success_rate"] + perturbed]
         print(f"| {name} | {words[0]} | {fmt(ep)} | {fmt(st)} | {fmt(wall, 1e-9, 3)} | {never}/{len(rs)} | {words[1]} | " + " | ".join(cols) + " |")
     n = len([r for r in rows if r["variant"] == names[0]])
     k = ci_ranks(n)
     ranks = f"ranks {k} and {n + 1 - k} of {n}" if k else f"none exists for {n} runs: '?'"
     print(f"\nMedians over {n} seeds; brackets: the 95% interval of the median from order statistics "
           f"({ranks}). 'never' sorts after every success.")
-    comparisons(rows, names, num)
+    comparisons(rows, names, num, tests(header), PAIRS, "deep learners")
+    if "QL g0.99" in names:
+        comparisons(rows, names, num, tests(header), TABULAR_PAIRS, "Algorithm 2 and QL")
 
 
-def comparisons(rows, names, num):
+def comparisons(rows, names, num, TESTS, PAIRS, what):
     pairs = [(a, b) for a, b in PAIRS if a in names and b in names]
     if not pairs:
         return
@@ -143,7 +176,7 @@ def comparisons(rows, names, num):
             ys = [num(r, col) for r in rows if r["variant"] == b]
             cells.append(mann_whitney(xs, ys, lower))
     adj = holm([p for _, p in cells])
-    print(f"\n## Comparisons between deep learners ({len(cells)} tests)\n")
+    print(f"\n## Comparisons between {what} ({len(cells)} tests)\n")
     print("| pair | " + " | ".join(f"{label}: P(better), p, Holm p" for _, label, _ in TESTS) + " |")
     print("|---|" + "---|" * len(TESTS))
     for i, (a, b) in enumerate(pairs):

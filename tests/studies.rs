@@ -526,3 +526,51 @@ fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
     }
     out
 }
+
+/// A cross product names its variants `a | b`: in the Markdown report every table row still has
+/// as many cells as its header (the `|` of a name is escaped), so the tables render.
+#[test]
+fn cross_names_keep_the_markdown_tables_whole() {
+    use crate::common::{ftql, stderr};
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("x.toml");
+    std::fs::write(
+        &file,
+        "name = \"x\"\nseeds = 3\n[defaults]\nepisodes = 40\n[cross]\n\
+         a = [ { label = \"eps .8\", epsilon = 0.8 }, { label = \"eps .2\", epsilon = 0.2 } ]\n\
+         b = [ { label = \"QL\", algo = \"ql\" }, { label = \"FT\", algo = \"ftql\", k = 10.0 } ]\n",
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let o = ftql(&[
+        "study",
+        "--config",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let md = std::fs::read_to_string(out.join("x.md")).unwrap();
+    // Cells of a row: the `|` not escaped by a backslash.
+    let cells = |line: &str| line.replace("\\|", "").matches('|').count();
+    let (mut tables, mut rows) = (0, 0);
+    let mut header = None;
+    for line in md.lines() {
+        if !line.starts_with('|') {
+            header = None;
+            continue;
+        }
+        match header {
+            None => {
+                header = Some(cells(line));
+                tables += 1;
+            }
+            Some(n) => {
+                assert_eq!(cells(line), n, "{line}");
+                rows += 1;
+            }
+        }
+    }
+    assert!(md.contains("eps .8 \\| QL"), "{md}");
+    assert!(tables >= 3 && rows >= 12, "{tables} tables, {rows} rows");
+}

@@ -151,7 +151,7 @@ pub fn markdown(
             let _ = writeln!(
                 s,
                 "| {} | {} | {} | {} | {} | {}–{} | {}–{} | {} | {} |",
-                v.name,
+                md_cell(&v.name),
                 m.metric,
                 x.n,
                 pct(Some(x.share_never)),
@@ -187,7 +187,7 @@ pub fn markdown(
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} | {} | {} | {} |",
-            v.name,
+            md_cell(&v.name),
             w.count,
             ms(w.p50_ns),
             ms(w.p90_ns),
@@ -342,12 +342,18 @@ fn vs_base(v: &VariantStats, m: &str) -> String {
     }
 }
 
+/// A variant's name as a Markdown table cell: the `|` of cross-product names (`damage 5 | QL`)
+/// escaped, so that it does not split the cell.
+fn md_cell(name: &str) -> String {
+    name.replace('|', "\\|")
+}
+
 /// Variants as columns, beside the paper's single runs (few variants).
 fn side_by_side(s: &mut String, stats: &[VariantStats]) {
     let _ = writeln!(s, "## Side by side with the paper\n");
     let _ = write!(s, "| |");
     for v in stats {
-        let _ = write!(s, " {} |", v.name);
+        let _ = write!(s, " {} |", md_cell(&v.name));
     }
     let _ = write!(s, "\n|---|");
     for _ in stats {
@@ -499,8 +505,8 @@ fn one_row_per_variant(s: &mut String, stats: &[VariantStats]) {
         let _ = writeln!(
             s,
             "| {} | {} | {} [{}–{}] | {} | {} | {} | {} | {} | {:.0} |{extra}",
-            v.name,
-            v.baseline.as_deref().unwrap_or("–"),
+            md_cell(&v.name),
+            md_cell(v.baseline.as_deref().unwrap_or("–")),
             fmt_num(a.median),
             fmt_num(a.q25),
             fmt_num(a.q75),
