@@ -62,7 +62,7 @@ LABELS = {
     "eval_success_force": "force 0.0008",
     "eval_success_gravity": "gravity 0.0028",
     "eval_success_force_mag": "force_mag 8",
-    "eval_success_wide_start": "start ×2",
+    "eval_success_wide_start": "start range x2",
     "eval_success_torque_noise": "torque noise 0.2",
     "eval_success_link_mass_2": "link_mass_2 1.2",
 }
@@ -141,6 +141,11 @@ def main():
     names = list(dict.fromkeys(r["variant"] for r in rows))
     num = lambda r, k: INF if r.get(k, "") == "" else float(r[k])
     perturbed = [c for c in header if c.startswith("eval_success_") and c != "eval_success_rate"]
+    if "eval_success_force_mag" in header:
+        LABELS["eval_success_gravity"] = "gravity 10.976"
+        LABELS["eval_success_wide_start"] = "start ±0.1"
+    elif "eval_success_torque_noise" in header:
+        LABELS["eval_success_wide_start"] = "start ±0.2"
     print("| row | the paper: convergence speed | our first success: episode | env steps | wall s per learner | never | the paper: robustness | greedy success: plain | "
           + " | ".join(LABELS.get(c, c) for c in perturbed) + " |")
     print("|---|---|---|---|---|---|---|---|" + "---|" * len(perturbed))

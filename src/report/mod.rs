@@ -89,9 +89,14 @@ pub fn markdown(
 ) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# {}: {} seeds per variant\n", study.name, study.seeds);
+    // Mountain Car's reports have always counted car-steps; the other tasks' count env steps.
+    let steps = match plots::study_env(study) {
+        Some(e) if e != crate::env::EnvKind::MountainCar => "env steps",
+        _ => "car-steps",
+    };
     let _ = writeln!(
         s,
-        "Made by `{}` (ftql {}, git {}) in {:.1} s on {} ({} cores, {} engine, {} lanes): {} car-steps, {} car-steps/s. \
+        "Made by `{}` (ftql {}, git {}) in {:.1} s on {} ({} cores, {} engine, {} lanes): {} {steps}, {} {steps}/s. \
          Seeds {}..{} for every variant.\n",
         meta.command,
         meta.ftql_version,
