@@ -3,8 +3,9 @@
 //!
 //! The loop keeps 24 independent accumulators of 16 lanes (AVX-512) and updates each with one fused
 //! multiply-add per iteration, so nothing but the FMA ports limits it: 4 (FMA latency) x 2 (ports)
-//! = 8 chains are enough to saturate them, 24 leave headroom. Each FMA counts as 2 flops. On a CPU
-//! without AVX-512 it measures the portable `f32::mul_add` path instead (and says so).
+//! = 8 chains are enough to saturate them, 24 leave headroom. Each FMA counts as 2 flops. With AVX2
+//! only (the gemm's other kernel) it runs the same lane-FMAs on 12 ymm accumulators; without
+//! either it measures the portable `f32::mul_add` path instead (and says so).
 
 use std::time::Instant;
 
@@ -33,7 +34,20 @@ pub fn fma_peak(iters: u64, reps: usize) -> Peak {
 
 #[cfg(all(target_arch = "x86_64", target_feature = "avx512f"))]
 const ISA: &str = "avx512f (zmm FMA)";
-#[cfg(not(all(target_arch = "x86_64", target_feature = "avx512f")))]
+#[cfg(all(
+    target_arch = "x86_64",
+    target_feature = "avx2",
+    target_feature = "fma",
+    not(target_feature = "avx512f")
+))]
+const ISA: &str = "avx2 (ymm FMA)";
+#[cfg(not(all(
+    target_arch = "x86_64",
+    any(
+        target_feature = "avx512f",
+        all(target_feature = "avx2", target_feature = "fma")
+    )
+)))]
 const ISA: &str = "portable f32::mul_add";
 
 #[cfg(all(target_arch = "x86_64", target_feature = "avx512f"))]
@@ -60,7 +74,49 @@ fn kernel(iters: u64) -> f32 {
     }
 }
 
-#[cfg(not(all(target_arch = "x86_64", target_feature = "avx512f")))]
+/// The same 24 x 16 lane-FMAs an iteration on ymm registers: 12 accumulators (of the 16
+/// registers) updated 4 times each, so 12 chains against 2 ports of 4-5 cycles' latency. The
+/// portable loop measured 31.2 GFLOP/s on an AMD EPYC, below the AVX2 gemm's 62.8 on one product.
+#[cfg(all(
+    target_arch = "x86_64",
+    target_feature = "avx2",
+    target_feature = "fma",
+    not(target_feature = "avx512f")
+))]
+fn kernel(iters: u64) -> f32 {
+    use std::arch::x86_64::*;
+    // SAFETY: AVX2 and FMA are enabled at compile time.
+    unsafe {
+        let mut acc = [_mm256_setzero_ps(); 12];
+        for (i, a) in acc.iter_mut().enumerate() {
+            *a = _mm256_set1_ps(i as f32 * 1e-3);
+        }
+        let x = _mm256_set1_ps(0.999_999);
+        let y = _mm256_set1_ps(1e-7);
+        for _ in 0..iters {
+            for _ in 0..4 {
+                for a in acc.iter_mut() {
+                    *a = _mm256_fmadd_ps(*a, x, y);
+                }
+            }
+        }
+        let mut s = _mm256_setzero_ps();
+        for a in acc {
+            s = _mm256_add_ps(s, a);
+        }
+        let mut lanes = [0.0f32; 8];
+        _mm256_storeu_ps(lanes.as_mut_ptr(), s);
+        lanes.iter().sum()
+    }
+}
+
+#[cfg(not(all(
+    target_arch = "x86_64",
+    any(
+        target_feature = "avx512f",
+        all(target_feature = "avx2", target_feature = "fma")
+    )
+)))]
 fn kernel(iters: u64) -> f32 {
     let mut acc = [0.0f32; 24 * 16];
     for (i, a) in acc.iter_mut().enumerate() {
