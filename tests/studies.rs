@@ -136,9 +136,17 @@ fn sigint_stops_cleanly_and_says_how_to_resume() {
         .spawn()
         .unwrap();
     // Signal once the first chunk is on disk: by then the Ctrl-C handler is installed (it is set
-    // after study.json is written, before the first chunk), however loaded the machine is.
+    // after study.json is written, before the first chunk), however loaded the machine is. Only a
+    // chunk counts: the folder's write probe (`.ftql-write-test`, and its temporary file) appears
+    // in chunks/ before the handler is set, and a signal then ends the process by default.
     wait_for("a first chunk", || {
-        std::fs::read_dir(d.join("chunks")).is_ok_and(|mut r| r.next().is_some())
+        std::fs::read_dir(d.join("chunks")).is_ok_and(|r| {
+            r.flatten().any(|e| {
+                e.file_name()
+                    .to_str()
+                    .is_some_and(|n| n.starts_with('v') && n.ends_with(".json"))
+            })
+        })
     });
     let st = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
