@@ -10,6 +10,7 @@
 //! * `studies` — interruption (SIGKILL, SIGINT) and --resume, shards and merge;
 //! * `nn`      — the network room against PyTorch-computed fixtures and finite differences;
 //! * `deep`    — the DQN family: an SB3 step against PyTorch, determinism, budgets;
+//! * `models`  — `run --save-model`, `--save-q` and `ftql eval`: saved learners evaluate as in training;
 //! * `numpy_random` — numpy's SeedSequence and PCG64 against numpy's own outputs;
 //! * `props`   — property tests (proptest): engines, statistics and eq. 3.4 against references;
 //! * `fuzz_regressions` — the fuzz targets' checks on the committed corpus and past crashes.
@@ -21,6 +22,7 @@ mod deep;
 mod engines;
 mod fuzz_regressions;
 mod golden;
+mod models;
 mod nn;
 mod numpy_random;
 mod oracle;

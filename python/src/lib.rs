@@ -3,12 +3,19 @@
 //! the library ([`ftql::env::gym`], [`ftql::learn::options`], [`ftql::engine`]) and releases the GIL
 //! while the library works.
 
+use ftql::engine::deep::DeepSummary;
 use ftql::env::gym::{Autoreset, Mode, StepOut, VectorCars};
+use ftql::learn::EpisodeRecord;
+use ftql::learn::deep::DeepConfig;
+use ftql::learn::deep::model::{Model, Policy};
 use ftql::learn::options::{Learner, Options};
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
+use ftql::learn::perturb::EnvChanges;
+use numpy::{
+    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyBytes, PyDict, PyList};
 
 /// A progress bar on stderr when asked (hidden otherwise), as the CLI draws its own.
 fn bar(show: bool, len: u64, what: &str) -> indicatif::ProgressBar {
@@ -311,11 +318,7 @@ fn train<'py>(
     let learner = learner_from(options)?;
     let cfg = match learner {
         Learner::Tabular(c) => c,
-        Learner::Deep(_) => {
-            return Err(value_error(
-                "ftql.train runs the tabular learners (algo = 'ql' or 'ftql'); the deep learners run from the CLI",
-            ));
-        }
+        Learner::Deep(c) => return train_deep(py, &seeds, &c, threads, progress),
     };
     let plan = ftql::engine::parallel::Plan {
         threads,
@@ -355,9 +358,31 @@ fn train<'py>(
     }
     pb.finish();
     let d = PyDict::new(py);
-    let nan = f64::NAN;
-    let col_u = |f: &dyn Fn(&ftql::engine::parallel::RunSummary) -> Option<f64>| -> Vec<f64> {
-        rows.iter().map(|r| f(r).unwrap_or(nan)).collect()
+    summary_columns(&d, &rows)?;
+    d.set_item(
+        "re_success",
+        PyArray1::from_vec(
+            py,
+            rows.iter()
+                .map(|r| r.re_success.map_or(f64::NAN, f64::from))
+                .collect(),
+        ),
+    )?;
+    let episodes = returns.first().map_or(0, Vec::len);
+    let flat: Vec<f64> = returns.into_iter().flatten().collect();
+    let arr = PyArray1::from_vec(py, flat).reshape([rows.len(), episodes])?;
+    d.set_item("returns", arr)?;
+    Ok(d)
+}
+
+/// The per-seed columns every learner has (`ftql run --seeds --out`'s first columns; NaN = never).
+fn summary_columns(
+    d: &Bound<'_, PyDict>,
+    rows: &[ftql::engine::parallel::RunSummary],
+) -> PyResult<()> {
+    let py = d.py();
+    let col = |f: &dyn Fn(&ftql::engine::parallel::RunSummary) -> Option<f64>| -> Vec<f64> {
+        rows.iter().map(|r| f(r).unwrap_or(f64::NAN)).collect()
     };
     d.set_item(
         "seed",
@@ -365,23 +390,23 @@ fn train<'py>(
     )?;
     d.set_item(
         "first_success_episode",
-        PyArray1::from_vec(py, col_u(&|r| r.first_success_episode.map(f64::from))),
+        PyArray1::from_vec(py, col(&|r| r.first_success_episode.map(f64::from))),
     )?;
     d.set_item(
         "a",
-        PyArray1::from_vec(py, col_u(&|r| r.a.map(|a| a.hi as f64))),
+        PyArray1::from_vec(py, col(&|r| r.a.map(|a| a.hi as f64))),
     )?;
     d.set_item(
         "b",
-        PyArray1::from_vec(py, col_u(&|r| r.b.map(|b| b.hi as f64))),
+        PyArray1::from_vec(py, col(&|r| r.b.map(|b| b.hi as f64))),
     )?;
     d.set_item(
         "c",
-        PyArray1::from_vec(py, col_u(&|r| r.c.and_then(|c| c.fraction()))),
+        PyArray1::from_vec(py, col(&|r| r.c.and_then(|c| c.fraction()))),
     )?;
     d.set_item(
         "steps_to_first_success",
-        PyArray1::from_vec(py, col_u(&|r| r.steps_to_first_success.map(|v| v as f64))),
+        PyArray1::from_vec(py, col(&|r| r.steps_to_first_success.map(|v| v as f64))),
     )?;
     d.set_item(
         "total_steps",
@@ -391,15 +416,348 @@ fn train<'py>(
         "ft_corrections",
         PyArray1::from_vec(py, rows.iter().map(|r| r.ft_corrections as u64).collect()),
     )?;
+    Ok(())
+}
+
+/// Train one deep learner per seed (`ftql run --algo dqn ... --seeds`): the per-seed rows (the
+/// columns of `ftql run --seeds --out`), the per-episode rows of every seed (long form) and each
+/// seed's trained network (`models`, [`PyModel`]). Seeds run a slice of `threads` at a time, with
+/// the GIL released, so Ctrl-C is seen between slices.
+fn train_deep<'py>(
+    py: Python<'py>,
+    seeds: &[u64],
+    cfg: &DeepConfig,
+    threads: Option<usize>,
+    progress: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let workers = threads.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
+    let pb = bar(
+        progress,
+        cfg.total_steps * seeds.len() as u64,
+        "ftql.train env steps",
+    );
+    let mut rows: Vec<DeepSummary> = Vec::with_capacity(seeds.len());
+    let mut episodes: Vec<(u64, Vec<EpisodeRecord>)> = Vec::with_capacity(seeds.len());
+    let mut models = Vec::with_capacity(seeds.len());
+    for part in seeds.chunks(workers.max(1)) {
+        let out = py
+            .detach(|| {
+                ftql::engine::deep::run_seeds_map(cfg, part, threads, &|n| pb.inc(n), &|o| {
+                    (
+                        DeepSummary::from_output(&o),
+                        Model::from_run(cfg, &o),
+                        o.episodes,
+                    )
+                })
+            })
+            .map_err(value_error)?;
+        for (row, model, eps) in out {
+            episodes.push((row.seed, eps));
+            rows.push(row);
+            models.push(model);
+        }
+        if py.check_signals().is_err() {
+            pb.abandon();
+            return Err(PyKeyboardInterrupt::new_err(format!(
+                "interrupted after {} of {} learners",
+                rows.len(),
+                seeds.len()
+            )));
+        }
+    }
+    pb.finish();
+    let d = PyDict::new(py);
+    let nan = f64::NAN;
+    let col = |f: &dyn Fn(&DeepSummary) -> Option<f64>| -> Vec<f64> {
+        rows.iter().map(|r| f(r).unwrap_or(nan)).collect()
+    };
+    let common: Vec<ftql::engine::parallel::RunSummary> =
+        rows.iter().map(DeepSummary::run_summary).collect();
+    summary_columns(&d, &common)?;
     d.set_item(
-        "re_success",
-        PyArray1::from_vec(py, col_u(&|r| r.re_success.map(f64::from))),
+        "wall_ns_to_first_success",
+        PyArray1::from_vec(py, col(&|r| r.wall_ns_to_first_success.map(|v| v as f64))),
     )?;
-    let episodes = returns.first().map_or(0, Vec::len);
-    let flat: Vec<f64> = returns.into_iter().flatten().collect();
-    let arr = PyArray1::from_vec(py, flat).reshape([rows.len(), episodes])?;
-    d.set_item("returns", arr)?;
+    for (name, f) in [
+        (
+            "episodes",
+            (|r: &DeepSummary| r.episodes as u64) as fn(&DeepSummary) -> u64,
+        ),
+        ("gradient_steps", |r| r.gradient_steps),
+        ("wall_ns", |r| r.wall_ns),
+    ] {
+        d.set_item(name, PyArray1::from_vec(py, rows.iter().map(f).collect()))?;
+    }
+    d.set_item(
+        "eval_mean_return",
+        PyArray1::from_vec(py, col(&|r| r.eval_mean_return)),
+    )?;
+    d.set_item(
+        "eval_success_rate",
+        PyArray1::from_vec(py, col(&|r| r.eval_success_rate)),
+    )?;
+    if rows.iter().any(|r| r.robust_success.is_some()) {
+        for (k, c) in ftql::learn::robustness::suite(cfg.env).iter().enumerate() {
+            d.set_item(
+                c.column,
+                PyArray1::from_vec(py, col(&|r| r.robust_success.map(|v| v[k]))),
+            )?;
+        }
+    }
+    let e = PyDict::new(py);
+    let long = |f: &dyn Fn(&EpisodeRecord) -> f64| -> Vec<f64> {
+        episodes
+            .iter()
+            .flat_map(|(_, eps)| eps.iter().map(f))
+            .collect()
+    };
+    let seed_col: Vec<u64> = episodes
+        .iter()
+        .flat_map(|(s, eps)| std::iter::repeat_n(*s, eps.len()))
+        .collect();
+    e.set_item("seed", PyArray1::from_vec(py, seed_col))?;
+    let ints = |f: &dyn Fn(&EpisodeRecord) -> u32| -> Vec<u32> {
+        episodes
+            .iter()
+            .flat_map(|(_, eps)| eps.iter().map(f))
+            .collect::<Vec<_>>()
+    };
+    e.set_item("episode", PyArray1::from_vec(py, ints(&|r| r.episode)))?;
+    e.set_item("return", PyArray1::from_vec(py, long(&|r| r.ret)))?;
+    e.set_item("steps", PyArray1::from_vec(py, ints(&|r| r.steps)))?;
+    e.set_item("epsilon", PyArray1::from_vec(py, long(&|r| r.epsilon)))?;
+    let flags = |f: &dyn Fn(&EpisodeRecord) -> bool| -> Vec<bool> {
+        episodes
+            .iter()
+            .flat_map(|(_, eps)| eps.iter().map(f))
+            .collect::<Vec<_>>()
+    };
+    e.set_item("success", PyArray1::from_vec(py, flags(&|r| r.success)))?;
+    e.set_item("ft_fired", PyArray1::from_vec(py, flags(&|r| r.ft_fired)))?;
+    d.set_item("episode_rows", e)?;
+    let models: Vec<PyModel> = models.into_iter().map(PyModel::new).collect();
+    d.set_item("models", models)?;
     Ok(d)
+}
+
+/// A trained deep learner (`ftql.learn.deep.model.Model`): its network, options and seed, with
+/// the greedy policy. The Python class `ftql.Model` wraps it.
+#[pyclass(module = "ftql._core", name = "Model")]
+struct PyModel {
+    model: Model,
+    policy: Policy,
+}
+
+impl PyModel {
+    fn new(model: Model) -> Self {
+        let policy = model.policy();
+        PyModel { model, policy }
+    }
+}
+
+/// `obs` as rows of the model's input width.
+fn obs_rows<'a>(policy: &Policy, obs: &'a PyReadonlyArray2<'_, f32>) -> PyResult<&'a [f32]> {
+    let shape = obs.shape();
+    if shape[1] != policy.obs_dim() {
+        return Err(value_error(format!(
+            "observations have {} values each, the model takes {}",
+            shape[1],
+            policy.obs_dim()
+        )));
+    }
+    obs.as_slice().map_err(value_error)
+}
+
+#[pymethods]
+impl PyModel {
+    /// Read a model from safetensors bytes (a `ValueError` names what is wrong).
+    #[staticmethod]
+    fn from_bytes(bytes: &[u8]) -> PyResult<Self> {
+        Model::from_bytes(bytes)
+            .map(PyModel::new)
+            .map_err(value_error)
+    }
+
+    /// The safetensors bytes.
+    fn to_bytes<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        PyBytes::new(py, &self.model.to_bytes())
+    }
+
+    /// Write the file atomically (no partial file on failure).
+    fn save(&self, path: std::path::PathBuf) -> PyResult<()> {
+        self.model.save(&path).map_err(value_error)
+    }
+
+    /// Q values, `(n, actions)` float32, of `(n, obs_dim)` float32 observations.
+    fn q_values<'py>(
+        &mut self,
+        py: Python<'py>,
+        obs: PyReadonlyArray2<'py, f32>,
+    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let x = obs_rows(&self.policy, &obs)?.to_vec();
+        let n = obs.shape()[0];
+        let na = self.policy.actions();
+        let policy = &mut self.policy;
+        let q = py.detach(|| policy.q_values(&x));
+        PyArray1::from_vec(py, q).reshape([n, na])
+    }
+
+    /// Greedy actions, `(n,)` int64, of `(n, obs_dim)` float32 observations.
+    fn predict<'py>(
+        &mut self,
+        py: Python<'py>,
+        obs: PyReadonlyArray2<'py, f32>,
+    ) -> PyResult<Bound<'py, PyArray1<i64>>> {
+        let x = obs_rows(&self.policy, &obs)?.to_vec();
+        let policy = &mut self.policy;
+        let a = py.detach(|| policy.predict(&x));
+        Ok(PyArray1::from_vec(
+            py,
+            a.into_iter().map(|a| a as i64).collect(),
+        ))
+    }
+
+    /// The greedy evaluation (`ftql eval`): `episodes` episodes from the evaluation stream of
+    /// `seed`, in the task with `shift`'s values (a dict of `--shift` names); the training run's
+    /// own with the defaults. Returns `episodes, mean_return, success_rate` and the suite's rates.
+    #[pyo3(signature = (episodes=None, robustness=None, seed=None, shift=None))]
+    fn evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        episodes: Option<u32>,
+        robustness: Option<bool>,
+        seed: Option<u64>,
+        shift: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let trained = self.model.cfg.eval_episodes;
+        let episodes = episodes.unwrap_or(if trained > 0 { trained } else { 100 });
+        if !(1..=1_000_000).contains(&episodes) {
+            return Err(value_error(format!(
+                "episodes must be in 1..=1000000, got {episodes}"
+            )));
+        }
+        let changes: EnvChanges = match shift {
+            None => EnvChanges::default(),
+            Some(d) => serde_json::from_value(to_json(d.as_any())?)
+                .map_err(|e| value_error(format!("shift: {e}")))?,
+        };
+        let robust = robustness.unwrap_or(self.model.cfg.robustness);
+        let seed = seed.unwrap_or(self.model.seed);
+        let model = &self.model;
+        let e = py
+            .detach(|| model.evaluate(episodes, robust, &changes, seed))
+            .map_err(|e| value_error(e.to_string().replace("--", "")))?;
+        eval_dict(py, &e, self.model.cfg.env)
+    }
+
+    /// The named tensors (PyTorch's orientation), float32 arrays.
+    fn tensors<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for t in self.model.tensors() {
+            let a = PyArray1::from_vec(py, t.data).reshape(t.shape)?;
+            d.set_item(t.name, a)?;
+        }
+        Ok(d)
+    }
+
+    /// The file's metadata (every value a string).
+    #[getter]
+    fn metadata(&self) -> std::collections::HashMap<String, String> {
+        self.model.metadata()
+    }
+
+    /// The training run's final evaluation, or `None`.
+    #[getter]
+    fn train_eval<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        self.model
+            .eval
+            .map(|e| eval_dict(py, &e, self.model.cfg.env))
+            .transpose()
+    }
+
+    #[getter]
+    fn env(&self) -> &'static str {
+        self.model.cfg.env.name()
+    }
+
+    #[getter]
+    fn gym_id(&self) -> &'static str {
+        self.model.cfg.env.gym_id()
+    }
+
+    #[getter]
+    fn algo(&self) -> String {
+        self.model.cfg.algo_name()
+    }
+
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.model.seed
+    }
+
+    #[getter]
+    fn architecture(&self) -> String {
+        self.model.architecture()
+    }
+
+    #[getter]
+    fn obs_dim(&self) -> usize {
+        self.policy.obs_dim()
+    }
+
+    #[getter]
+    fn n_actions(&self) -> usize {
+        self.policy.actions()
+    }
+
+    /// Every option, as the JSON of the file's `config`.
+    #[getter]
+    fn config(&self) -> String {
+        serde_json::to_string(&self.model.cfg).expect("a config serialises")
+    }
+
+    /// The input box of `obs_scale = "unit"` (low, high per input; `None` without scaling).
+    #[getter]
+    fn obs_box(&self) -> Option<(Vec<f32>, Vec<f32>)> {
+        self.policy.unit_box()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "ftql.Model(algo={}, env={}, net={}, seed={})",
+            self.model.cfg.algo_name(),
+            self.model.cfg.env.gym_id(),
+            self.model.architecture(),
+            self.model.seed
+        )
+    }
+}
+
+fn eval_dict<'py>(
+    py: Python<'py>,
+    e: &ftql::learn::robustness::EvalResult,
+    env: ftql::env::EnvKind,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("episodes", e.episodes)?;
+    d.set_item("mean_return", e.mean_return)?;
+    d.set_item("success_rate", e.success_rate)?;
+    if let Some(r) = &e.robust_success {
+        for (c, v) in ftql::learn::robustness::suite(env).iter().zip(r) {
+            d.set_item(c.column, *v)?;
+        }
+    }
+    Ok(d)
+}
+
+/// Read a model file (`ftql run --save-model`, `Model.save`).
+#[pyfunction]
+fn load_model(path: std::path::PathBuf) -> PyResult<PyModel> {
+    Model::load(&path).map(PyModel::new).map_err(value_error)
 }
 
 /// Run a study file as `ftql study` does (every variant on the same seeds, the batch engine),
@@ -541,6 +899,8 @@ fn step_classic(env: &str, state: Vec<f64>, action: usize) -> PyResult<(Vec<f64>
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<VectorCore>()?;
+    m.add_class::<PyModel>()?;
+    m.add_function(wrap_pyfunction!(load_model, m)?)?;
     m.add_function(wrap_pyfunction!(step_car, m)?)?;
     m.add_function(wrap_pyfunction!(step_classic, m)?)?;
     m.add_function(wrap_pyfunction!(train, m)?)?;

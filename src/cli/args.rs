@@ -439,6 +439,11 @@ pub struct RunArgs {
     /// (N, M, 3), C order): `numpy.load` reads it, `--q-init file --q-file` starts from it.
     #[arg(long, value_name = "FILE.npy")]
     pub save_q: Option<PathBuf>,
+    /// [deep, one learner] Save the trained network as a safetensors file, with its
+    /// architecture, environment, options and seed in the metadata: `ftql eval --model` evaluates
+    /// it, `ftql.load` (Python) acts with it, `safetensors.numpy.load_file` reads its tensors.
+    #[arg(long, value_name = "FILE.safetensors")]
+    pub save_model: Option<PathBuf>,
 }
 
 /// How learners are run; shared by the commands that train many of them.

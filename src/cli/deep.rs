@@ -6,6 +6,7 @@ use super::output::{abc_lines, median, seed_range, write_csv};
 use super::usage;
 use ftql::engine::deep::{DeepSummary, run_seeds_map};
 use ftql::fsio::AtomicFile;
+use ftql::learn::deep::model::Model;
 use ftql::learn::deep::{DeepConfig, format_net};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
@@ -113,17 +114,30 @@ pub fn run_deep(a: &RunArgs, cfg: &DeepConfig, seeds: Option<u64>) -> anyhow::Re
             "--save-q applies only to --algo ql or ftql (deep learners have no Q table)",
         ));
     }
+    if a.save_model.is_some() && seeds.is_some() {
+        return Err(usage(
+            "--save-model saves one learner's network: use it without --seeds",
+        ));
+    }
     let seed_list = match seeds {
         None => vec![a.seed],
         Some(n) => seed_range(a.seed, n)?,
     };
     let mut out = a.out.as_deref().map(AtomicFile::create).transpose()?;
+    // Created before the work, so an unwritable path fails at once (exit 2) and no file appears.
+    let save_model = a
+        .save_model
+        .as_deref()
+        .map(AtomicFile::create)
+        .transpose()?;
     let pb = bar(cfg.total_steps * seed_list.len() as u64);
     let start = Instant::now();
     let keep_episodes = seeds.is_none();
+    let save_model_wanted = save_model.is_some();
     let runs = run_seeds_map(cfg, &seed_list, a.exec.threads, &|n| pb.inc(n), &|o| {
         // The summary first, then the records move out (kept only for one seed's CSV).
         let summary = DeepSummary::from_output(&o);
+        let model = save_model_wanted.then(|| Model::from_run(cfg, &o));
         (
             summary,
             if keep_episodes {
@@ -131,12 +145,25 @@ pub fn run_deep(a: &RunArgs, cfg: &DeepConfig, seeds: Option<u64>) -> anyhow::Re
             } else {
                 Vec::new()
             },
+            model,
         )
     })?;
     pb.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
     let rows: Vec<DeepSummary> = runs.iter().map(|r| r.0.clone()).collect();
     print!("{}", summary(cfg, &rows, wall, seeds.is_some()));
+    if let (Some(mut file), Some(path), Some(model)) =
+        (save_model, a.save_model.as_ref(), runs[0].2.as_ref())
+    {
+        std::io::Write::write_all(file.writer(), &model.to_bytes())?;
+        file.commit()?;
+        println!(
+            "wrote the network ({}, {}) to {}",
+            model.architecture(),
+            cfg.env.gym_id(),
+            path.display()
+        );
+    }
     if let (Some(file), Some(path)) = (out.as_mut(), a.out.as_ref()) {
         if seeds.is_some() {
             let bytes = DeepSummary::to_csv(&rows, cfg.env).map_err(|source| ftql::Error::Csv {

@@ -5,6 +5,7 @@ mod args;
 mod bench;
 mod bound;
 mod deep;
+mod eval;
 mod output;
 mod replay;
 mod run;
@@ -34,6 +35,9 @@ pub enum Command {
     /// time to first success and, for deep learners, the greedy evaluation.
     #[command(allow_negative_numbers = true)]
     Run(Box<args::RunArgs>),
+    /// Evaluate a saved network (`run --save-model`) or Q table (`run --save-q`) greedily, as
+    /// training's final evaluation does, also under perturbations.
+    Eval(Box<eval::EvalArgs>),
     /// Step Mountain Car through a list of actions and print every state as CSV.
     #[command(allow_negative_numbers = true)]
     Replay(replay::ReplayArgs),
@@ -53,6 +57,7 @@ pub enum Command {
 pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Run(a) => run::run(*a),
+        Command::Eval(a) => eval::eval(*a),
         Command::Replay(a) => replay::replay(a),
         Command::Bound(a) => bound::bound(a),
         Command::Bench(a) => bench::bench(a),

@@ -23,6 +23,11 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
 }
 
 fn run_one(a: &RunArgs, cfg: &LearnerConfig) -> anyhow::Result<()> {
+    if a.save_model.is_some() {
+        return Err(usage(
+            "--save-model saves a deep learner's network: a tabular learner's table is saved by --save-q",
+        ));
+    }
     let plan = a.exec.plan(Engine::Scalar);
     parallel::check_plan(cfg, &plan)?;
     let mut out = a.out.as_deref().map(AtomicFile::create).transpose()?;
@@ -75,6 +80,11 @@ fn run_one(a: &RunArgs, cfg: &LearnerConfig) -> anyhow::Result<()> {
 }
 
 fn run_many(a: &RunArgs, cfg: &LearnerConfig, n: u64) -> anyhow::Result<()> {
+    if a.save_model.is_some() {
+        return Err(usage(
+            "--save-model saves a deep learner's network: a tabular learner's table is saved by --save-q (one learner)",
+        ));
+    }
     if a.save_q.is_some() {
         return Err(usage(
             "--save-q saves one learner's table: use it without --seeds".to_string(),

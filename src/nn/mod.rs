@@ -5,7 +5,8 @@
 //!   default initialisation, every parameter in one flat vector;
 //! * [`noisy`] — factorised Gaussian noisy layers over the same layout (Fortunato et al. 2018);
 //! * [`adam`] — Adam with PyTorch's update rule;
-//! * [`loss`] — Huber (`smooth_l1_loss`) and global-norm gradient clipping.
+//! * [`loss`] — Huber (`smooth_l1_loss`) and global-norm gradient clipping;
+//! * [`tensors`] — the flat parameters as named tensors in PyTorch's orientation (model files).
 //!
 //! Everything is f32, as in PyTorch. Tests compare forward, backward and Adam with numbers PyTorch
 //! computed for the same weights and inputs (`scripts/torch_fixtures.py`, `tests/data/torch_nn.json`)
@@ -17,6 +18,7 @@ pub mod loss;
 pub mod net;
 pub mod noisy;
 pub mod peak;
+pub mod tensors;
 
 pub use adam::Adam;
 pub use net::{LinearSpec, Net, NetSpec, Workspace, forward_with};

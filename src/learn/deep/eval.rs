@@ -9,7 +9,8 @@ use super::DeepConfig;
 use super::observe::{DeepEnv, ObsScaler, input_obs, scale_obs};
 use super::trainer::Trainer;
 use crate::env::EnvKind;
-use crate::learn::perturb::EnvSettings;
+use crate::error::ConfigError;
+use crate::learn::perturb::{EnvChanges, EnvSettings};
 use crate::learn::robustness;
 use crate::learn::{TabularEnv, Task};
 use crate::rng::Stream;
@@ -18,18 +19,39 @@ pub use crate::learn::robustness::EvalResult;
 
 /// Greedy episodes of the trainer's mean network (C51: the largest mean of the distributions).
 pub fn greedy(cfg: &DeepConfig, tr: &mut Trainer, stream: &mut Stream) -> EvalResult {
+    greedy_changed(cfg, tr, stream, &EnvChanges::default()).expect("no change to validate")
+}
+
+/// [`greedy`] in the task with `changes` applied (`--shift`'s names and values), e.g. a saved model
+/// evaluated under a perturbation (`ftql eval`); the robustness suite, if on, is applied on top.
+pub fn greedy_changed(
+    cfg: &DeepConfig,
+    tr: &mut Trainer,
+    stream: &mut Stream,
+    changes: &EnvChanges,
+) -> Result<EvalResult, ConfigError> {
     if cfg.env != EnvKind::MountainCar {
-        return crate::with_env!(cfg.env, E => greedy_on::<E>(cfg, tr, stream));
+        let task = Task::of(cfg.env).changed(changes)?;
+        return Ok(crate::with_env!(cfg.env, E => greedy_on::<E>(cfg, &task, tr, stream)));
     }
-    robustness::evaluate(
-        &EnvSettings::default(),
+    if let Some((key, _)) = changes.task_keys().into_iter().find(|(_, v)| v.is_some()) {
+        return Err(ConfigError::Invalid {
+            name: "shift",
+            value: changes.to_string(),
+            reason: format!("{key} is not a parameter of --env mountaincar"),
+        });
+    }
+    let env = EnvSettings::default().with(changes);
+    env.validate()?;
+    Ok(robustness::evaluate(
+        &env,
         cfg.goal_reward,
         cfg.cos,
         cfg.eval_episodes,
         cfg.robustness,
         stream,
         &mut |obs| tr.act(&scale_obs(obs, cfg.obs_scale), None),
-    )
+    ))
 }
 
 /// [`greedy`] on another environment: each episode's reset from the stream, the greedy action of
@@ -37,13 +59,14 @@ pub fn greedy(cfg: &DeepConfig, tr: &mut Trainer, stream: &mut Stream) -> EvalRe
 /// condition of [`robustness::suite`].
 fn greedy_on<E: DeepEnv + TabularEnv>(
     cfg: &DeepConfig,
+    task: &Task,
     tr: &mut Trainer,
     stream: &mut Stream,
 ) -> EvalResult {
     let env = E::from_deep(cfg);
     let scaler = ObsScaler::new(&env, cfg.obs_scale);
     robustness::evaluate_task::<E>(
-        &Task::of(cfg.env),
+        task,
         cfg.cos,
         cfg.eval_episodes,
         cfg.robustness,

@@ -11,6 +11,8 @@
 //!   network room ([`crate::nn::noisy`], [`crate::nn::net`]);
 //! * [`finite_time`] — Algorithm 2's check on the replay rewards (SPEC-DEEP D6);
 //! * [`dqn`] — the training loop of the family (every part is a switch);
+//! * [`model`] — a trained network saved as safetensors with its options, loaded, evaluated
+//!   and used as a policy;
 //! * [`eval`] — greedy evaluation of the trained network (SPEC-DEEP D7), also under SPEC §8's
 //!   perturbations ([`crate::learn::robustness`]).
 //!
@@ -28,6 +30,7 @@ pub mod c51;
 pub mod dqn;
 pub mod eval;
 pub mod finite_time;
+pub mod model;
 pub mod nstep;
 pub mod observe;
 pub mod per;

@@ -40,6 +40,13 @@ impl ObsScaler {
         Self::new(&crate::env::Params::default(), scale)
     }
 
+    /// The box that `ObsScale::Unit` maps to [-1, 1] (each input's low and high), `None`
+    /// without scaling.
+    pub fn unit_box(&self) -> Option<(Vec<f32>, Vec<f32>)> {
+        (self.scale == ObsScale::Unit)
+            .then(|| (self.lo[..self.dim].to_vec(), self.hi[..self.dim].to_vec()))
+    }
+
     /// The input for an observation (its first `dim` components).
     pub fn apply(&self, obs: &[f32]) -> Obs {
         let mut o = nstep::obs(&obs[..self.dim]);

@@ -77,7 +77,7 @@ fn weights_in_use<'a>(noisy: bool, eff: &'a [f32], full: &'a [f32], n_plain: usi
 }
 
 /// Softmax of each action's logits (C51), in place into `pmf`; PyTorch's max-subtracted form.
-fn softmax_rows(logits: &[f32], atoms: usize, pmf: &mut [f32]) {
+pub(super) fn softmax_rows(logits: &[f32], atoms: usize, pmf: &mut [f32]) {
     for (row, out) in logits.chunks_exact(atoms).zip(pmf.chunks_exact_mut(atoms)) {
         let m = row.iter().copied().fold(f32::NEG_INFINITY, f32::max);
         let mut sum = 0.0f32;
@@ -92,7 +92,7 @@ fn softmax_rows(logits: &[f32], atoms: usize, pmf: &mut [f32]) {
 }
 
 /// Each action's mean under its distribution: `q[a] = sum_z z pmf[a][z]`.
-fn means(pmf: &[f32], z: &[f32], q: &mut [f32]) {
+pub(super) fn means(pmf: &[f32], z: &[f32], q: &mut [f32]) {
     for (qa, row) in q.iter_mut().zip(pmf.chunks_exact(z.len())) {
         *qa = z.iter().zip(row).map(|(z, p)| z * p).sum();
     }

@@ -1,0 +1,218 @@
+//! `ftql eval`: the greedy evaluation of a saved network (`--model`, written by `ftql run
+//! --save-model`) or Q table (`--q-file`, written by `--save-q`), printed as training prints its
+//! own. With the training run's defaults (its episodes, seed and suite, no `--shift`) the numbers
+//! are the training run's final evaluation, bit for bit.
+
+use super::usage;
+use clap::Args;
+use ftql::env::{CosKind, EnvKind};
+use ftql::grid::Grid;
+use ftql::learn::Task;
+use ftql::learn::deep::model::Model;
+use ftql::learn::options::{Algo, Learner, Options};
+use ftql::learn::perturb::EnvChanges;
+use ftql::learn::robustness::{self, EvalResult};
+use ftql::learn::{QInit, QTable};
+use std::path::PathBuf;
+
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// A network saved by `ftql run --save-model` (safetensors; its metadata holds the
+    /// environment, the options and the seed).
+    #[arg(
+        long,
+        value_name = "FILE.safetensors",
+        required_unless_present = "q_file",
+        conflicts_with = "q_file"
+    )]
+    pub model: Option<PathBuf>,
+    /// A Q table saved by `ftql run --save-q` (.npy). The file holds no options: give the
+    /// training run's --env, --grid, --grid-low, --grid-high, --cos (and --goal-reward).
+    #[arg(long, value_name = "FILE.npy")]
+    pub q_file: Option<PathBuf>,
+    /// Greedy episodes (1..=1000000). Default: the training run's --eval-episodes (--model; 100
+    /// if it had none), 100 (--q-file).
+    #[arg(long)]
+    pub episodes: Option<u32>,
+    /// Seed whose evaluation stream (its fifth split, SPEC-DEEP D8) draws the start states.
+    /// Default: the model's training seed (--model), 0 (--q-file): the training run's own.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Also the success rate under each condition of the environment's robustness suite.
+    /// Default: as the training run (--model), off (--q-file).
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL")]
+    pub robustness: Option<bool>,
+    /// Evaluate in the task with these values changed, NAME=VALUE[,NAME=VALUE..], the names of
+    /// `ftql run --shift` (e.g. link_mass_2=1.2, force_mag=8, action_noise=0.1).
+    #[arg(long, value_name = "NAME=VALUE,..", allow_hyphen_values = true)]
+    pub shift: Option<EnvChanges>,
+    /// The environment. --model: checked against the model's (refused if it differs); --q-file:
+    /// the table's (default mountaincar).
+    #[arg(long, value_enum)]
+    pub env: Option<EnvKind>,
+    /// [--q-file] The training run's grid (default tutorial on mountaincar).
+    #[arg(long)]
+    pub grid: Option<Grid>,
+    /// [--q-file] The training run's --grid-low, comma-separated.
+    #[arg(
+        long,
+        value_name = "LOW,..",
+        value_delimiter = ',',
+        allow_hyphen_values = true
+    )]
+    pub grid_low: Option<Vec<f64>>,
+    /// [--q-file] The training run's --grid-high, comma-separated.
+    #[arg(
+        long,
+        value_name = "HIGH,..",
+        value_delimiter = ',',
+        allow_hyphen_values = true
+    )]
+    pub grid_high: Option<Vec<f64>>,
+    /// [--q-file] The training run's --cos.
+    #[arg(long)]
+    pub cos: Option<CosKind>,
+    /// [--q-file, mountaincar] The training run's --goal-reward.
+    #[arg(long)]
+    pub goal_reward: Option<f64>,
+}
+
+const MAX_EPISODES: u32 = 1_000_000;
+
+pub fn eval(a: EvalArgs) -> anyhow::Result<()> {
+    if let Some(n) = a.episodes
+        && !(1..=MAX_EPISODES).contains(&n)
+    {
+        return Err(usage(format!(
+            "invalid value {n} for --episodes: allowed range is 1..={MAX_EPISODES}"
+        )));
+    }
+    let changes = a.shift.unwrap_or_default();
+    match (&a.model, &a.q_file) {
+        (Some(path), _) => eval_model(&a, path, &changes),
+        (None, Some(path)) => eval_table(&a, path, &changes),
+        (None, None) => Err(usage("give --model FILE.safetensors or --q-file FILE.npy")),
+    }
+}
+
+fn eval_model(a: &EvalArgs, path: &std::path::Path, changes: &EnvChanges) -> anyhow::Result<()> {
+    for (flag, set) in [
+        ("--grid", a.grid.is_some()),
+        ("--grid-low", a.grid_low.is_some()),
+        ("--grid-high", a.grid_high.is_some()),
+        ("--cos", a.cos.is_some()),
+        ("--goal-reward", a.goal_reward.is_some()),
+    ] {
+        if set {
+            return Err(usage(format!(
+                "{flag} applies only to --q-file: a model file holds its own options"
+            )));
+        }
+    }
+    let model = Model::load(path)?;
+    if let Some(env) = a.env {
+        model
+            .check_env(env)
+            .map_err(|e| usage(format!("{}: {e}", path.display())))?;
+    }
+    let trained = model.cfg.eval_episodes;
+    let episodes = a
+        .episodes
+        .unwrap_or(if trained > 0 { trained } else { 100 });
+    let robust = a.robustness.unwrap_or(model.cfg.robustness);
+    let seed = a.seed.unwrap_or(model.seed);
+    let e = model.evaluate(episodes, robust, changes, seed)?;
+    println!(
+        "ftql eval model={} env={} algo={} net={} seed={seed}{}",
+        path.display(),
+        model.cfg.env,
+        model.cfg.algo_name(),
+        model.architecture().replace(' ', ","),
+        shift_text(changes)
+    );
+    print!("{}", rows(model.cfg.env, &e));
+    let same = a.episodes.is_none_or(|n| n == trained)
+        && robust == model.cfg.robustness
+        && seed == model.seed
+        && changes.is_empty();
+    if same && let Some(t) = &model.eval {
+        println!(
+            "  the training run's final evaluation {}",
+            if *t == e { "is the same" } else { "DIFFERS" }
+        );
+    }
+    Ok(())
+}
+
+fn eval_table(a: &EvalArgs, path: &std::path::Path, changes: &EnvChanges) -> anyhow::Result<()> {
+    let episodes = a.episodes.unwrap_or(100);
+    let opts = Options {
+        algo: Some(Algo::Ql),
+        env: a.env,
+        grid: a.grid,
+        grid_low: a.grid_low.clone(),
+        grid_high: a.grid_high.clone(),
+        cos: a.cos,
+        goal_reward: a.goal_reward,
+        q_init: Some(QInit::File),
+        q_file: Some(path.to_path_buf()),
+        eval_episodes: Some(episodes),
+        robustness: a.robustness,
+        ..Options::default()
+    };
+    let Learner::Tabular(mut cfg) = opts.to_learner()? else {
+        unreachable!("ql is tabular")
+    };
+    cfg.eval_episodes = episodes;
+    if !changes.is_empty() {
+        if cfg.task.is_mountaincar() {
+            if let Some((key, _)) = changes.task_keys().into_iter().find(|(_, v)| v.is_some()) {
+                return Err(usage(format!(
+                    "invalid value '{changes}' for --shift: {key} is not a parameter of --env mountaincar"
+                )));
+            }
+            cfg.env = cfg.env.with(changes);
+            cfg.env.validate()?;
+        } else {
+            cfg.task = Task::changed(cfg.task, changes)?;
+        }
+    }
+    let q = cfg.q_file.expect("the table was read");
+    let table = QTable::with_actions(q.values.to_vec(), cfg.n_actions());
+    let seed = a.seed.unwrap_or(0);
+    let e = robustness::evaluate_table(&cfg, &table, seed);
+    println!(
+        "ftql eval q-file={} env={} grid={} seed={seed}{}",
+        path.display(),
+        cfg.task.kind(),
+        cfg.grid,
+        shift_text(changes)
+    );
+    print!("{}", rows(cfg.task.kind(), &e));
+    Ok(())
+}
+
+fn shift_text(c: &EnvChanges) -> String {
+    if c.is_empty() {
+        String::new()
+    } else {
+        format!(" shift={c}")
+    }
+}
+
+/// The lines `ftql run` prints for its final evaluation.
+fn rows(env: EnvKind, e: &EvalResult) -> String {
+    let mut s = format!(
+        "  greedy evaluation ({} episodes)  mean return {:.2}, success rate {:.1}%\n",
+        e.episodes,
+        e.mean_return,
+        100.0 * e.success_rate
+    );
+    if let Some(r) = &e.robust_success {
+        s += &format!(
+            "  under perturbations (success)     {}\n",
+            robustness::describe(env, r)
+        );
+    }
+    s
+}
