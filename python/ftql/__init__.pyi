@@ -43,6 +43,19 @@ class MountainCarVectorEnv(VectorEnv):
         npt.NDArray[np.float32], npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_],
         dict[str, Any]]: ...
 
+class CartPoleVectorEnv(VectorEnv):
+    num_envs: int
+    mode: str
+    def __init__(self, num_envs: int, mode: str = "exact", autoreset_mode: str | AutoresetMode = "next_step",
+                 max_episode_steps: int = 500, render_mode: Optional[str] = None, copy: bool = True) -> None: ...
+    def reset(self, *, seed: Optional[int] = None,
+              options: Optional[dict[str, Any]] = None) -> tuple[npt.NDArray[np.float32], dict[str, Any]]: ...
+    def step(self, actions: npt.ArrayLike) -> tuple[
+        npt.NDArray[np.float32], npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_],
+        dict[str, Any]]: ...
+
+class AcrobotVectorEnv(CartPoleVectorEnv): ...
+
 class Model:
     env: str
     gym_id: str

@@ -21,6 +21,16 @@ class VectorCore:
         npt.NDArray[np.float32], npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_],
         Optional[npt.NDArray[np.float32]], Optional[npt.NDArray[np.bool_]]]: ...
 
+class ClassicVectorCore:
+    num_envs: int
+    def __init__(self, env: str, num_envs: int, fast: bool, same_step: bool, max_episode_steps: int) -> None: ...
+    def states(self) -> npt.NDArray[np.float64]: ...
+    def reset(self, seed: Optional[int] = None, low: Optional[float] = None,
+              high: Optional[float] = None) -> npt.NDArray[np.float32]: ...
+    def step(self, actions: npt.NDArray[np.int64]) -> tuple[
+        npt.NDArray[np.float32], npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_],
+        Optional[npt.NDArray[np.float32]], Optional[npt.NDArray[np.bool_]], npt.NDArray[np.bool_]]: ...
+
 class Model:
     env: str
     gym_id: str

@@ -246,6 +246,202 @@ impl VectorCore {
     }
 }
 
+/// The vector env of CartPole-v1 or Acrobot-v1 (`ftql.env.vector_gym`).
+enum Classic {
+    CartPole(ftql::env::vector_gym::VectorEnvs<ftql::env::cartpole::CartPole>),
+    Acrobot(ftql::env::vector_gym::VectorEnvs<ftql::env::acrobot::Acrobot>),
+}
+
+macro_rules! classic {
+    ($c:expr, $v:ident => $body:expr) => {
+        match $c {
+            Classic::CartPole($v) => $body,
+            Classic::Acrobot($v) => $body,
+        }
+    };
+}
+
+/// `num_envs` CartPole-v1 or Acrobot-v1 with Gymnasium 1.x's vector semantics (see
+/// `ftql.CartPoleVectorEnv`, `ftql.AcrobotVectorEnv`).
+#[pyclass(module = "ftql._core")]
+struct ClassicVectorCore {
+    envs: Classic,
+    same_step: bool,
+    n_actions: i64,
+}
+
+#[pymethods]
+impl ClassicVectorCore {
+    #[new]
+    #[pyo3(signature = (env, num_envs, fast, same_step, max_episode_steps))]
+    fn new(
+        env: &str,
+        num_envs: usize,
+        fast: bool,
+        same_step: bool,
+        max_episode_steps: u32,
+    ) -> PyResult<Self> {
+        use ftql::env::vector_gym::VectorEnvs;
+        if num_envs == 0 || num_envs > 100_000_000 {
+            return Err(value_error(format!(
+                "num_envs must be in 1..=100000000, got {num_envs}"
+            )));
+        }
+        if max_episode_steps == 0 {
+            return Err(value_error("max_episode_steps must be at least 1"));
+        }
+        let mode = if fast { Mode::Fast } else { Mode::Exact };
+        let autoreset = if same_step {
+            Autoreset::SameStep
+        } else {
+            Autoreset::NextStep
+        };
+        let (envs, n_actions) = match env {
+            "cartpole" => (
+                Classic::CartPole(VectorEnvs::new(
+                    Default::default(),
+                    num_envs,
+                    mode,
+                    autoreset,
+                    max_episode_steps,
+                )),
+                2,
+            ),
+            "acrobot" => (
+                Classic::Acrobot(VectorEnvs::new(
+                    Default::default(),
+                    num_envs,
+                    mode,
+                    autoreset,
+                    max_episode_steps,
+                )),
+                3,
+            ),
+            other => {
+                return Err(value_error(format!(
+                    "env must be 'cartpole' or 'acrobot', got {other:?}"
+                )));
+            }
+        };
+        Ok(ClassicVectorCore {
+            envs,
+            same_step,
+            n_actions,
+        })
+    }
+
+    #[getter]
+    fn num_envs(&self) -> usize {
+        classic!(&self.envs, v => v.num_envs())
+    }
+
+    /// Every sub-env's state, `(num_envs, 4)` float64.
+    fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let n = self.num_envs();
+        let s = classic!(&self.envs, v => v.states());
+        PyArray1::from_vec(py, s).reshape([n, 4])
+    }
+
+    /// Reset every sub-env (sub-env `i` seeded with `seed + i`); the `(num_envs, obs_dim)`
+    /// float32 observations.
+    #[pyo3(signature = (seed=None, low=None, high=None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<&Bound<'py, PyAny>>,
+        low: Option<f64>,
+        high: Option<f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let seed = seed_arg(seed)?;
+        let bounds = match (low, high) {
+            (Some(l), Some(h)) if l.is_finite() && h.is_finite() && l <= h => Some((l, h)),
+            (None, None) => None,
+            (l, h) => {
+                return Err(value_error(format!(
+                    "reset bounds must be finite with low <= high, got low={l:?} high={h:?}"
+                )));
+            }
+        };
+        let n = self.num_envs();
+        let d = classic!(&self.envs, v => v.obs_dim());
+        let obs = PyArray2::<f32>::zeros(py, [n, d], false);
+        {
+            let mut w = obs.readwrite();
+            let o = w.as_slice_mut().expect("contiguous");
+            classic!(&mut self.envs, v => v.reset(seed, bounds, o));
+        }
+        Ok(obs)
+    }
+
+    /// One step: `(obs, rewards, terminated, truncated, final_obs, ended, reset)`; `final_obs`
+    /// and `ended` are `None` in next-step mode, `reset` marks the sub-envs whose observation
+    /// is a reset's.
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray1<'py, i64>,
+    ) -> PyResult<(
+        Bound<'py, PyArray2<f32>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyArray1<bool>>,
+        Option<Bound<'py, PyArray2<f32>>>,
+        Option<Bound<'py, PyArray1<bool>>>,
+        Bound<'py, PyArray1<bool>>,
+    )> {
+        let n = self.num_envs();
+        let d = classic!(&self.envs, v => v.obs_dim());
+        let a = actions.as_slice().map_err(value_error)?;
+        if a.len() != n {
+            return Err(value_error(format!(
+                "actions has {} entries, the env has num_envs = {n}",
+                a.len()
+            )));
+        }
+        if let Some(i) = a.iter().position(|&x| !(0..self.n_actions).contains(&x)) {
+            return Err(value_error(format!(
+                "actions[{i}] = {} is not a valid action: allowed are 0..={}",
+                a[i],
+                self.n_actions - 1
+            )));
+        }
+        let fin_rows = if self.same_step { n } else { 0 };
+        let obs = PyArray2::<f32>::zeros(py, [n, d], false);
+        let rew = PyArray1::<f64>::zeros(py, n, false);
+        let term = PyArray1::<bool>::zeros(py, n, false);
+        let trunc = PyArray1::<bool>::zeros(py, n, false);
+        let fin = PyArray2::<f32>::zeros(py, [fin_rows, d], false);
+        let ended = PyArray1::<bool>::zeros(py, fin_rows, false);
+        let reset = PyArray1::<bool>::zeros(py, n, false);
+        {
+            let (mut o, mut r, mut t, mut u) = (
+                obs.readwrite(),
+                rew.readwrite(),
+                term.readwrite(),
+                trunc.readwrite(),
+            );
+            let (mut f, mut e, mut z) = (fin.readwrite(), ended.readwrite(), reset.readwrite());
+            let out = StepOut {
+                obs: o.as_slice_mut().expect("contiguous"),
+                rewards: r.as_slice_mut().expect("contiguous"),
+                terminated: t.as_slice_mut().expect("contiguous"),
+                truncated: u.as_slice_mut().expect("contiguous"),
+                final_obs: f.as_slice_mut().expect("contiguous"),
+                ended: e.as_slice_mut().expect("contiguous"),
+            };
+            let z = z.as_slice_mut().expect("contiguous");
+            let envs = &mut self.envs;
+            py.detach(|| classic!(envs, v => v.step(a, out, z)));
+        }
+        if self.same_step {
+            Ok((obs, rew, term, trunc, Some(fin), Some(ended), reset))
+        } else {
+            Ok((obs, rew, term, trunc, None, None, reset))
+        }
+    }
+}
+
 /// A Python value as JSON, for the option names of study files (`alpha`, `r_star`, ...).
 fn to_json(v: &Bound<'_, PyAny>) -> PyResult<serde_json::Value> {
     if v.is_none() {
@@ -900,6 +1096,7 @@ fn step_classic(env: &str, state: Vec<f64>, action: usize) -> PyResult<(Vec<f64>
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<VectorCore>()?;
     m.add_class::<PyModel>()?;
+    m.add_class::<ClassicVectorCore>()?;
     m.add_function(wrap_pyfunction!(load_model, m)?)?;
     m.add_function(wrap_pyfunction!(step_car, m)?)?;
     m.add_function(wrap_pyfunction!(step_classic, m)?)?;

@@ -32,6 +32,7 @@ pub mod cos;
 pub mod mountaincar;
 mod registry;
 pub mod spec;
+pub mod vector_gym;
 
 pub use cos::{CosKind, poly_cos, poly_cos_lanes, poly_sin, poly_sin_lanes};
 pub use mountaincar::{
