@@ -8,7 +8,7 @@ SIMD speed, every learner, and trained models you can keep.
 >>> obs, info = venv.reset(seed=0)
 >>> rows = ftql.train(algo="ql", seeds=range(8), episodes=500)
 >>> out = ftql.train("dqn", [0], env="cartpole", total_steps=2000, net=[16])
->>> actions, _ = out["models"][0].predict(obs[:, :4] * 0)  # greedy, as SB3's predict
+>>> actions, _ = out["models"][0].predict(env.reset(seed=1)[0])  # greedy, as SB3's predict
 
 The single env follows ``gymnasium.envs.classic_control.MountainCarEnv`` (C library cos, Gymnasium's
 own seeding through ``self.np_random``); the vector env runs on ftql's batch engine with numpy's
@@ -398,7 +398,7 @@ class AcrobotVectorEnv(_ClassicVectorEnv):
 
 
 def train(algo: str = "ql", seeds: Iterable[int] = range(10), *, threads: Optional[int] = None,
-          progress: bool = False, **options):
+          progress: bool = False, models: bool = True, **options):
     """Train one learner per seed, as ``ftql run --algo ALGO --seeds`` does: every learner, every
     environment (``env="cartpole"``, ``"acrobot"``, default ``"mountaincar"``).
 
@@ -416,7 +416,10 @@ def train(algo: str = "ql", seeds: Iterable[int] = range(10), *, threads: Option
       learners (the batch engine, many seeds cheaply); ``episode_rows`` (long form: ``seed``,
       ``episode``, ``return``, ``steps``, ``epsilon``, ``success``, ``ft_fired``; a DataFrame as
       ``"episode_frame"`` with pandas) for the deep learners;
-    - ``models``: each seed's trained network as an :class:`ftql.Model` (deep learners).
+    - the trained learners (``models=False`` keeps none, for many seeds): ``models``, each seed's
+      network as an :class:`ftql.Model` (deep learners), or ``q_tables``, each seed's final Q
+      table as a numpy array of the shape ``ftql run --save-q`` writes (tabular learners; ``ftql
+      eval --q-file`` evaluates one saved with ``numpy.save``).
 
     The GIL is released while learners train; Ctrl-C interrupts between slices of seeds. With
     ``progress=True`` a bar is drawn on stderr.
@@ -428,14 +431,14 @@ def train(algo: str = "ql", seeds: Iterable[int] = range(10), *, threads: Option
         raise ValueError("seeds must be non-negative ints")
     opts = dict(options)
     opts["algo"] = algo
-    out = _core.train(seeds, opts, threads, progress)
+    out = _core.train(seeds, opts, threads, progress, bool(models))
     if "models" in out:
         out["models"] = [Model(m) for m in out["models"]]
     try:
         import pandas as pd
     except ImportError:
         return out
-    skip = {"returns", "episode_rows", "models"}
+    skip = {"returns", "episode_rows", "models", "q_tables"}
     out["frame"] = pd.DataFrame({k: v for k, v in out.items() if k not in skip})
     if "episode_rows" in out:
         out["episode_frame"] = pd.DataFrame(out["episode_rows"])

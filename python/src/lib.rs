@@ -500,13 +500,14 @@ fn learner_from(options: &Bound<'_, PyDict>) -> PyResult<Learner> {
 /// Train one tabular learner per seed on the batch engine; returns a dict of numpy arrays: the
 /// per-seed rows (the columns of `ftql run --seeds`) and `returns`, `(seeds, episodes)`.
 #[pyfunction]
-#[pyo3(signature = (seeds, options, threads=None, progress=false))]
+#[pyo3(signature = (seeds, options, threads=None, progress=false, models=true))]
 fn train<'py>(
     py: Python<'py>,
     seeds: Vec<u64>,
     options: &Bound<'py, PyDict>,
     threads: Option<usize>,
     progress: bool,
+    models: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     if seeds.is_empty() {
         return Err(value_error("seeds must not be empty"));
@@ -514,7 +515,7 @@ fn train<'py>(
     let learner = learner_from(options)?;
     let cfg = match learner {
         Learner::Tabular(c) => c,
-        Learner::Deep(c) => return train_deep(py, &seeds, &c, threads, progress),
+        Learner::Deep(c) => return train_deep(py, &seeds, &c, threads, progress, models),
     };
     let plan = ftql::engine::parallel::Plan {
         threads,
@@ -525,6 +526,7 @@ fn train<'py>(
     let slice = 64usize.max(seeds.len() / 100);
     let mut rows = Vec::with_capacity(seeds.len());
     let mut returns: Vec<Vec<f64>> = Vec::with_capacity(seeds.len());
+    let mut tables: Vec<Vec<f64>> = Vec::new();
     let mut done = 0usize;
     let pb = bar(progress, seeds.len() as u64, "ftql.train learners");
     for part in seeds.chunks(slice) {
@@ -534,13 +536,15 @@ fn train<'py>(
                     (
                         ftql::engine::parallel::RunSummary::from_output(o),
                         o.returns(),
+                        models.then(|| o.q.values().to_vec()),
                     )
                 })
             })
             .map_err(value_error)?;
-        for (r, ret) in out {
+        for (r, ret, q) in out {
             rows.push(r);
             returns.push(ret);
+            tables.extend(q);
         }
         done += part.len();
         pb.set_position(done as u64);
@@ -568,6 +572,18 @@ fn train<'py>(
     let flat: Vec<f64> = returns.into_iter().flatten().collect();
     let arr = PyArray1::from_vec(py, flat).reshape([rows.len(), episodes])?;
     d.set_item("returns", arr)?;
+    if models {
+        // Each learner's final table in the shape `--save-q` writes (the grid's counts, actions).
+        let shape: Vec<usize> = ftql::learn::qfile::shape(cfg.grid, cfg.n_actions())
+            .into_iter()
+            .map(|n| n as usize)
+            .collect();
+        let qs = tables
+            .into_iter()
+            .map(|q| PyArray1::from_vec(py, q).reshape(shape.clone()))
+            .collect::<PyResult<Vec<_>>>()?;
+        d.set_item("q_tables", qs)?;
+    }
     Ok(d)
 }
 
@@ -625,6 +641,7 @@ fn train_deep<'py>(
     cfg: &DeepConfig,
     threads: Option<usize>,
     progress: bool,
+    keep_models: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let workers = threads.unwrap_or_else(|| {
         std::thread::available_parallelism()
@@ -645,7 +662,7 @@ fn train_deep<'py>(
                 ftql::engine::deep::run_seeds_map(cfg, part, threads, &|n| pb.inc(n), &|o| {
                     (
                         DeepSummary::from_output(&o),
-                        Model::from_run(cfg, &o),
+                        keep_models.then(|| Model::from_run(cfg, &o)),
                         o.episodes,
                     )
                 })
@@ -654,7 +671,7 @@ fn train_deep<'py>(
         for (row, model, eps) in out {
             episodes.push((row.seed, eps));
             rows.push(row);
-            models.push(model);
+            models.extend(model);
         }
         if py.check_signals().is_err() {
             pb.abandon();
@@ -735,8 +752,10 @@ fn train_deep<'py>(
     e.set_item("success", PyArray1::from_vec(py, flags(&|r| r.success)))?;
     e.set_item("ft_fired", PyArray1::from_vec(py, flags(&|r| r.ft_fired)))?;
     d.set_item("episode_rows", e)?;
-    let models: Vec<PyModel> = models.into_iter().map(PyModel::new).collect();
-    d.set_item("models", models)?;
+    if keep_models {
+        let models: Vec<PyModel> = models.into_iter().map(PyModel::new).collect();
+        d.set_item("models", models)?;
+    }
     Ok(d)
 }
 

@@ -230,3 +230,19 @@ def test_evaluate_under_a_shift_changes_the_task(trained):
     assert short == {"episodes": 20, "mean_return": -50.0, "success_rate": 0.0}
     robust = trained.evaluate(episodes=5, robustness=True)
     assert set(robust) >= {"eval_success_action_noise", "eval_success_link_mass_2"}
+
+
+def test_tabular_q_tables_are_the_cli_tables(tmp_path):
+    got = ftql.train("ql", [2], env="cartpole", grid="6x6x8x8", episodes=200)
+    q = got["q_tables"][0]
+    assert q.shape == (6, 6, 8, 8, 2) and q.dtype == np.float64
+    saved = tmp_path / "cli.npy"
+    subprocess.run([_ftql_binary(), "run", "--env", "cartpole", "--grid", "6x6x8x8", "--episodes", "200",
+                    "--seed", "2", "--save-q", str(saved)], check=True, capture_output=True)
+    np.testing.assert_array_equal(np.load(saved), q)
+    mine = tmp_path / "py.npy"
+    np.save(mine, q)
+    ev = subprocess.run([_ftql_binary(), "eval", "--q-file", str(mine), "--env", "cartpole", "--grid", "6x6x8x8",
+                         "--episodes", "10"], check=True, capture_output=True, text=True).stdout
+    assert "greedy evaluation (10 episodes)" in ev
+    assert "q_tables" not in ftql.train("ql", [2], env="cartpole", grid="6x6x8x8", episodes=20, models=False)
