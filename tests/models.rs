@@ -158,3 +158,26 @@ fn bad_models_and_flags_exit_2_without_a_file() {
         assert!(!out.exists());
     }
 }
+
+#[test]
+fn committed_models_still_reproduce_their_training_evaluation() {
+    // results/models/: written by `ftql run --save-model`; a change to the format, the network or
+    // the evaluation that breaks them shows here.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("results/models");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let p = entry.unwrap().path();
+        if p.extension().is_some_and(|e| e == "safetensors") {
+            let o = ftql(&["eval", "--model", p.to_str().unwrap()]);
+            assert!(o.status.success(), "{}", stderr(&o));
+            assert!(
+                stdout(&o).contains("the training run's final evaluation is the same"),
+                "{}: {}",
+                p.display(),
+                stdout(&o)
+            );
+            n += 1;
+        }
+    }
+    assert_eq!(n, 3);
+}
