@@ -13,10 +13,12 @@ mod study;
 
 use clap::{Parser, Subcommand};
 
-/// Mountain Car and (finite-time) tabular Q-learning: exact, fast, and with statistics.
+/// (Finite-time) Q-learning and the DQN family on Gymnasium-exact classic control: exact, fast, and
+/// with statistics.
 ///
 /// Reproduces "A finite-time Q-Learning algorithm with finite-time constraints" (Algorithm 1: Q-learning;
-/// Algorithm 2: finite-time Q-learning) on a Gymnasium-exact MountainCar-v0.
+/// Algorithm 2: finite-time Q-learning) on MountainCar-v0, CartPole-v1 and Acrobot-v1, beside DQN,
+/// Double, Dueling, Rainbow and their finite-time versions.
 #[derive(Debug, Parser)]
 #[command(
     name = "ftql",
@@ -31,8 +33,8 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Train a learner (Algorithm 1 or 2, or a deep learner: DQN, Double, Dueling) and print A, B, C,
-    /// time to first success and, for deep learners, the greedy evaluation.
+    /// Train a learner (Algorithm 1 or 2, or a deep learner: DQN, Double, Dueling, Rainbow, ft-*) and
+    /// print A, B, C, time to first success and, for deep learners, the greedy evaluation.
     #[command(allow_negative_numbers = true)]
     Run(Box<args::RunArgs>),
     /// Evaluate a saved network (`run --save-model`) or Q table (`run --save-q`) greedily, as
