@@ -3,6 +3,10 @@
 //! work starts (so an unwritable path fails fast, with exit code 2, before any compute), filled, and
 //! renamed over the target only when complete. A failed or interrupted run never leaves a partial file
 //! under the target name.
+//!
+//! Two targets are not files to replace: `-` is standard output, and a path that exists but is not
+//! a regular file (`/dev/stdout`, a named pipe, a device) is written in place, as command-line
+//! tools do; renaming over it would replace the device or the symlink with a file.
 
 use crate::Error;
 use std::io::Write;
@@ -11,11 +15,47 @@ use tempfile::NamedTempFile;
 
 pub struct AtomicFile {
     target: PathBuf,
-    tmp: NamedTempFile,
+    sink: Sink,
+}
+
+enum Sink {
+    /// A temporary file beside the target, renamed over it on commit.
+    Atomic(NamedTempFile),
+    /// Standard output or a non-regular file, written as the work goes.
+    Direct(Box<dyn Write>),
+}
+
+/// Whether `path` means standard output (`-`).
+pub fn is_stdout(path: &Path) -> bool {
+    path.as_os_str() == "-"
 }
 
 impl AtomicFile {
     pub fn create(target: &Path) -> Result<Self, Error> {
+        let write_err = |source| Error::Write {
+            path: target.display().to_string(),
+            source,
+        };
+        if is_stdout(target) {
+            return Ok(AtomicFile {
+                target: target.to_path_buf(),
+                sink: Sink::Direct(Box::new(std::io::stdout())),
+            });
+        }
+        // `metadata` follows symlinks: /dev/stdout is a symlink to a pipe, a tty or a file.
+        if let Ok(md) = std::fs::metadata(target)
+            && !md.is_file()
+            && !md.is_dir()
+        {
+            let f = std::fs::OpenOptions::new()
+                .write(true)
+                .open(target)
+                .map_err(write_err)?;
+            return Ok(AtomicFile {
+                target: target.to_path_buf(),
+                sink: Sink::Direct(Box::new(f)),
+            });
+        }
         let dir = match target.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
@@ -35,33 +75,38 @@ impl AtomicFile {
             use std::os::unix::fs::PermissionsExt;
             builder.permissions(std::fs::Permissions::from_mode(0o644));
         }
-        let tmp = builder.tempfile_in(&dir).map_err(|source| Error::Write {
-            path: target.display().to_string(),
-            source,
-        })?;
+        let tmp = builder.tempfile_in(&dir).map_err(write_err)?;
         Ok(AtomicFile {
             target: target.to_path_buf(),
-            tmp,
+            sink: Sink::Atomic(tmp),
         })
     }
 
-    pub fn writer(&mut self) -> &mut impl Write {
-        self.tmp.as_file_mut()
+    pub fn writer(&mut self) -> &mut dyn Write {
+        match &mut self.sink {
+            Sink::Atomic(tmp) => tmp.as_file_mut(),
+            Sink::Direct(w) => w,
+        }
     }
 
-    pub fn commit(mut self) -> Result<(), Error> {
+    pub fn commit(self) -> Result<(), Error> {
+        let target = self.target;
         let err = |source| Error::Write {
-            path: self.target.display().to_string(),
+            path: target.display().to_string(),
             source,
         };
-        self.tmp.as_file_mut().flush().map_err(err)?;
-        self.tmp.as_file().sync_all().map_err(err)?;
-        let target = self.target.clone();
-        self.tmp.persist(&target).map_err(|e| Error::Write {
-            path: target.display().to_string(),
-            source: e.error,
-        })?;
-        Ok(())
+        match self.sink {
+            Sink::Direct(mut w) => w.flush().map_err(err),
+            Sink::Atomic(mut tmp) => {
+                tmp.as_file_mut().flush().map_err(err)?;
+                tmp.as_file().sync_all().map_err(err)?;
+                tmp.persist(&target).map_err(|e| Error::Write {
+                    path: target.display().to_string(),
+                    source: e.error,
+                })?;
+                Ok(())
+            }
+        }
     }
 }
 

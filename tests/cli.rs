@@ -631,3 +631,83 @@ fn default_outputs_go_to_out_not_results() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(dir.path().join("out/s/s.md").exists());
 }
+
+#[test]
+fn a_short_run_gets_a_window_that_fits() {
+    // The default window (10) shrinks to a 3-episode run; an explicit one is still checked.
+    let o = ftql(&["run", "--episodes", "3", "--seed", "1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains(" episodes=3 ") && stdout(&o).contains(" window=3 "));
+    let o = ftql(&["run", "--episodes", "3", "--window", "5"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--window"), "{}", stderr(&o));
+}
+
+#[test]
+fn out_dash_writes_the_rows_to_stdout_and_the_summary_to_stderr() {
+    let o = ftql(&["run", "--seeds", "3", "--episodes", "20", "--out", "-"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rows = stdout(&o);
+    let lines: Vec<&str> = rows.lines().collect();
+    assert!(
+        lines[0].starts_with("seed,first_success_episode,"),
+        "{rows}"
+    );
+    assert_eq!(lines.len(), 4, "{rows}");
+    assert!(
+        stderr(&o).contains("ftql run seeds=0..=2"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn a_closed_pipe_ends_the_program_quietly() {
+    use std::io::{BufRead, BufReader};
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::{Command, Stdio};
+    // 20,000 rows are far more than a pipe buffers: the writer meets the closed pipe.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ftql"))
+        .args(["run", "--seeds", "20000", "--episodes", "2", "--out", "-"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    assert!(first.starts_with("seed,"), "{first}");
+    let out = child.wait_with_output().unwrap();
+    const SIGPIPE: i32 = 13; // Linux's number
+    assert_eq!(out.status.signal(), Some(SIGPIPE), "{:?}", out.status);
+    assert!(!stderr(&out).contains("panicked"), "{}", stderr(&out));
+}
+
+#[test]
+fn an_out_path_that_is_not_a_regular_file_is_written_in_place() {
+    // A symlink to /dev/null: the atomic rename would replace the link (and, as root, a device)
+    // with a regular file.
+    let dir = tempfile::tempdir().unwrap();
+    let link = dir.path().join("sink.csv");
+    std::os::unix::fs::symlink("/dev/null", &link).unwrap();
+    let o = ftql(&[
+        "run",
+        "--seeds",
+        "2",
+        "--episodes",
+        "20",
+        "--out",
+        link.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let md = std::fs::symlink_metadata(&link).unwrap();
+    assert!(md.file_type().is_symlink(), "the link is still a link");
+    use std::os::unix::fs::FileTypeExt;
+    assert!(
+        std::fs::metadata("/dev/null")
+            .unwrap()
+            .file_type()
+            .is_char_device()
+    );
+}

@@ -2,7 +2,7 @@
 //! (one row per seed), with a progress bar in env steps/s and ETA when stderr is a terminal.
 
 use super::args::RunArgs;
-use super::output::{abc_lines, median, seed_range, write_csv};
+use super::output::{abc_lines, median, seed_range, summary_sink, write_csv};
 use super::usage;
 use ftql::engine::deep::{DeepSummary, run_seeds_map};
 use ftql::fsio::AtomicFile;
@@ -10,6 +10,7 @@ use ftql::learn::deep::model::Model;
 use ftql::learn::deep::{DeepConfig, format_net};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
+use std::io::Write;
 use std::time::Instant;
 
 /// Every hyper-parameter on one line (CleanRL: log what ran).
@@ -149,20 +150,22 @@ pub fn run_deep(a: &RunArgs, cfg: &DeepConfig, seeds: Option<u64>) -> anyhow::Re
         )
     })?;
     pb.finish_and_clear();
+    let mut say = summary_sink(a.out.as_deref());
     let wall = start.elapsed().as_secs_f64();
     let rows: Vec<DeepSummary> = runs.iter().map(|r| r.0.clone()).collect();
-    print!("{}", summary(cfg, &rows, wall, seeds.is_some()));
+    write!(say, "{}", summary(cfg, &rows, wall, seeds.is_some()))?;
     if let (Some(mut file), Some(path), Some(model)) =
         (save_model, a.save_model.as_ref(), runs[0].2.as_ref())
     {
         std::io::Write::write_all(file.writer(), &model.to_bytes())?;
         file.commit()?;
-        println!(
+        writeln!(
+            say,
             "wrote the network ({}, {}) to {}",
             model.architecture(),
             cfg.env.gym_id(),
             path.display()
-        );
+        )?;
     }
     if let (Some(file), Some(path)) = (out.as_mut(), a.out.as_ref()) {
         if seeds.is_some() {
@@ -172,15 +175,16 @@ pub fn run_deep(a: &RunArgs, cfg: &DeepConfig, seeds: Option<u64>) -> anyhow::Re
             })?;
             std::io::Write::write_all(file.writer(), &bytes)?;
             out.take().unwrap().commit()?;
-            println!("wrote {} seed rows to {}", rows.len(), path.display());
+            writeln!(say, "wrote {} seed rows to {}", rows.len(), path.display())?;
         } else {
             write_csv(file, path, &runs[0].1)?;
             out.take().unwrap().commit()?;
-            println!(
+            writeln!(
+                say,
                 "wrote {} episode rows to {}",
                 runs[0].1.len(),
                 path.display()
-            );
+            )?;
         }
     }
     Ok(())

@@ -53,3 +53,13 @@ pub fn abc_lines(a: &Option<Interval>, b: &Option<Interval>, c: &Option<Ratio>) 
         or_never(cell(c))
     )
 }
+
+/// Where the summary lines go: standard output, or standard error when the rows themselves go
+/// to standard output (`--out -`), so that `ftql run --seeds 1000 --out - | head` reads CSV only.
+pub fn summary_sink(out: Option<&std::path::Path>) -> Box<dyn std::io::Write> {
+    if out.is_some_and(ftql::fsio::is_stdout) {
+        Box::new(std::io::stderr())
+    } else {
+        Box::new(std::io::stdout())
+    }
+}

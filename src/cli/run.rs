@@ -12,7 +12,8 @@ use ftql::learn::perturb::EnvSettings;
 use std::time::Instant;
 
 use super::args::RunArgs;
-use super::output::{abc_lines, median, seed_range, write_csv};
+use super::output::{abc_lines, median, seed_range, summary_sink, write_csv};
+use std::io::Write;
 
 pub fn run(a: RunArgs) -> anyhow::Result<()> {
     match (a.learner.learner()?, a.seeds) {
@@ -33,24 +34,27 @@ fn run_one(a: &RunArgs, cfg: &LearnerConfig) -> anyhow::Result<()> {
     let mut out = a.out.as_deref().map(AtomicFile::create).transpose()?;
     // Created before the work, so an unwritable path fails at once (exit 2) and no file appears.
     let save_q = a.save_q.as_deref().map(AtomicFile::create).transpose()?;
+    let mut say = summary_sink(a.out.as_deref());
     let res = match plan.engine {
         Engine::Scalar => scalar::run(cfg, a.seed),
         Engine::Batch => batch::run(cfg, &[a.seed], plan.width).remove(0),
     };
-    print!("{}", summary(cfg, &res));
+    write!(say, "{}", summary(cfg, &res))?;
     if cfg.eval_episodes > 0 {
         let e = ftql::learn::robustness::evaluate_table(cfg, &res.q, a.seed);
-        println!(
+        writeln!(
+            say,
             "  greedy evaluation ({} episodes)  mean return {:.2}, success rate {:.1}%",
             e.episodes,
             e.mean_return,
             100.0 * e.success_rate
-        );
+        )?;
         if let Some(r) = e.robust_success {
-            println!(
+            writeln!(
+                say,
                 "  under perturbations (success)     {}",
                 ftql::learn::robustness::describe(cfg.task.kind(), &r)
-            );
+            )?;
         }
     }
     if let (Some(mut file), Some(path)) = (save_q, a.save_q.as_ref()) {
@@ -61,20 +65,22 @@ fn run_one(a: &RunArgs, cfg: &LearnerConfig) -> anyhow::Result<()> {
             .iter()
             .map(|n| n.to_string())
             .collect();
-        println!(
+        writeln!(
+            say,
             "wrote the Q table ({}) to {}",
             shape.join(", "),
             path.display()
-        );
+        )?;
     }
     if let (Some(file), Some(path)) = (out.as_mut(), a.out.as_ref()) {
         write_csv(file, path, &res.episodes)?;
         out.take().unwrap().commit()?;
-        println!(
+        writeln!(
+            say,
             "wrote {} episode rows to {}",
             res.episodes.len(),
             path.display()
-        );
+        )?;
     }
     Ok(())
 }
@@ -101,12 +107,13 @@ fn run_many(a: &RunArgs, cfg: &LearnerConfig, n: u64) -> anyhow::Result<()> {
     let mut out = a.out.as_deref().map(AtomicFile::create).transpose()?;
     let start = Instant::now();
     let rows = parallel::run_seeds(cfg, &seeds, &plan)?;
+    let mut say = summary_sink(a.out.as_deref());
     let wall = start.elapsed().as_secs_f64();
-    print!("{}", summary_many(cfg, &plan, &rows, wall));
+    write!(say, "{}", summary_many(cfg, &plan, &rows, wall))?;
     if let (Some(file), Some(path)) = (out.as_mut(), a.out.as_ref()) {
         write_csv(file, path, &rows)?;
         out.take().unwrap().commit()?;
-        println!("wrote {} seed rows to {}", rows.len(), path.display());
+        writeln!(say, "wrote {} seed rows to {}", rows.len(), path.display())?;
     }
     Ok(())
 }

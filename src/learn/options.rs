@@ -1020,7 +1020,12 @@ impl Options {
             q_init: self.q_init.unwrap_or(d.q_init),
             goal_reward: self.goal_reward.unwrap_or(d.goal_reward),
             grid,
-            window: self.window.unwrap_or(d.window),
+            // The default window (10) shrinks to a shorter run's length: a user who asked for 3
+            // episodes and no window gets windows of 3, not an error about a flag they never
+            // passed. A window given explicitly is checked as it is.
+            window: self
+                .window
+                .unwrap_or(d.window.min(self.episodes.unwrap_or(d.episodes))),
             cos: self.cos.unwrap_or(d.cos),
             finite_time,
             env,
