@@ -235,8 +235,7 @@ pub struct LearnerArgs {
     #[arg(long, value_name = "FILE.npy", help_heading = PERTURB)]
     pub q_file: Option<PathBuf>,
     /// The environment: mountaincar (MountainCar-v0, the paper's, default), cartpole (CartPole-v1)
-    /// or acrobot (Acrobot-v1). The tabular learners run on every one; the deep learners on
-    /// mountaincar.
+    /// or acrobot (Acrobot-v1). Every learner runs on every one.
     #[arg(long, value_enum, help_heading = ENVS)]
     pub env: Option<EnvKind>,
     /// [ql, ftql] Lower bounds of a uniform grid's box, one per observation dimension,
