@@ -46,6 +46,7 @@
 //! | [`simd`] | the lane type batch engines are generic over (`wide` f64x4 / f64x8) |
 
 pub mod bench;
+pub mod cpu;
 pub mod engine;
 pub mod env;
 pub mod error;

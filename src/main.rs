@@ -7,6 +7,14 @@ use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    // First of all: a build for another CPU stops here with a message, not with SIGILL later
+    // (src/cpu.rs: general registers and write(2) only, until the check has passed).
+    let missing = ftql::cpu::missing_mask();
+    if missing != 0 {
+        #[cfg(unix)]
+        ftql::cpu::report(missing);
+        return ExitCode::from(2);
+    }
     // A closed pipe (`ftql ... | head`) ends the program quietly with SIGPIPE's status, as other
     // command-line tools do. Rust's runtime ignores SIGPIPE, so `print!` would panic instead.
     #[cfg(unix)]

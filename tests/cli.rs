@@ -711,3 +711,60 @@ fn an_out_path_that_is_not_a_regular_file_is_written_in_place() {
             .is_char_device()
     );
 }
+
+#[test]
+fn a_build_for_another_cpu_stops_with_a_message_not_sigill() {
+    // qemu-user emulates an older CPU: Haswell has AVX2, FMA and BMI, and none of ADX, SHA,
+    // RDSEED, VAES or AVX-512. A build that uses any of those must say so and exit 2.
+    const HASWELL: &[&str] = &[
+        "sse3",
+        "pclmulqdq",
+        "ssse3",
+        "fma",
+        "sse4.1",
+        "sse4.2",
+        "movbe",
+        "popcnt",
+        "aes",
+        "xsave",
+        "avx",
+        "f16c",
+        "rdrand",
+        "bmi1",
+        "avx2",
+        "bmi2",
+        "lzcnt",
+        "xsaveopt",
+    ];
+    let o = match std::process::Command::new("qemu-x86_64")
+        .args(["-cpu", "Haswell", env!("CARGO_BIN_EXE_ftql"), "--version"])
+        .output()
+    {
+        Ok(o) => o,
+        Err(_) => {
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "CI installs qemu-user (.ci/run)"
+            );
+            eprintln!("skipped: qemu-x86_64 is not installed (apt-get install qemu-user)");
+            return;
+        }
+    };
+    let beyond: Vec<&str> = ftql::cpu::FEATURES
+        .iter()
+        .filter(|f| f.1 && !HASWELL.contains(&f.0))
+        .map(|f| f.0)
+        .collect();
+    let err = stderr(&o);
+    if beyond.is_empty() {
+        assert!(o.status.success(), "{err}");
+    } else {
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        let line = err.lines().find(|l| l.starts_with("error: ")).unwrap_or("");
+        assert!(
+            line.starts_with(&format!("error: this CPU lacks {}:", beyond.join(", "))),
+            "{line}"
+        );
+        assert!(line.contains("x86-64-v3"), "{line}");
+    }
+}

@@ -1113,6 +1113,15 @@ fn step_classic(env: &str, state: Vec<f64>, action: usize) -> PyResult<(Vec<f64>
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // A wheel built for another CPU: ImportError naming what this one lacks (ftql::cpu).
+    let missing = ftql::cpu::missing();
+    if !missing.is_empty() {
+        return Err(pyo3::exceptions::PyImportError::new_err(format!(
+            "ftql._core: this CPU lacks {}{}",
+            missing.join(", "),
+            ftql::cpu::ADVICE.trim_end()
+        )));
+    }
     m.add_class::<VectorCore>()?;
     m.add_class::<PyModel>()?;
     m.add_class::<ClassicVectorCore>()?;
