@@ -55,6 +55,31 @@ fn seed_arg(seed: Option<&Bound<'_, PyAny>>) -> PyResult<Option<u128>> {
     }
 }
 
+/// A vector env's size, time limit and modes, checked (`ValueError` naming the bad one); shared by
+/// every vector core.
+fn vector_modes(
+    num_envs: usize,
+    fast: bool,
+    same_step: bool,
+    max_episode_steps: u32,
+) -> PyResult<(Mode, Autoreset)> {
+    if num_envs == 0 || num_envs > 100_000_000 {
+        return Err(value_error(format!(
+            "num_envs must be in 1..=100000000, got {num_envs}"
+        )));
+    }
+    if max_episode_steps == 0 {
+        return Err(value_error("max_episode_steps must be at least 1"));
+    }
+    let mode = if fast { Mode::Fast } else { Mode::Exact };
+    let autoreset = if same_step {
+        Autoreset::SameStep
+    } else {
+        Autoreset::NextStep
+    };
+    Ok((mode, autoreset))
+}
+
 /// `num_envs` Mountain Cars with Gymnasium 1.x's vector semantics (see `ftql.MountainCarVectorEnv`).
 #[pyclass(module = "ftql._core")]
 struct VectorCore {
@@ -85,25 +110,12 @@ impl VectorCore {
         goal_velocity: f64,
         max_episode_steps: u32,
     ) -> PyResult<Self> {
-        if num_envs == 0 || num_envs > 100_000_000 {
-            return Err(value_error(format!(
-                "num_envs must be in 1..=100000000, got {num_envs}"
-            )));
-        }
         if !goal_velocity.is_finite() {
             return Err(value_error(format!(
                 "goal_velocity must be finite, got {goal_velocity}"
             )));
         }
-        if max_episode_steps == 0 {
-            return Err(value_error("max_episode_steps must be at least 1"));
-        }
-        let mode = if fast { Mode::Fast } else { Mode::Exact };
-        let autoreset = if same_step {
-            Autoreset::SameStep
-        } else {
-            Autoreset::NextStep
-        };
+        let (mode, autoreset) = vector_modes(num_envs, fast, same_step, max_episode_steps)?;
         Ok(VectorCore {
             cars: VectorCars::new(num_envs, mode, autoreset, goal_velocity, max_episode_steps),
             same_step,
@@ -282,20 +294,7 @@ impl ClassicVectorCore {
         max_episode_steps: u32,
     ) -> PyResult<Self> {
         use ftql::env::vector_gym::VectorEnvs;
-        if num_envs == 0 || num_envs > 100_000_000 {
-            return Err(value_error(format!(
-                "num_envs must be in 1..=100000000, got {num_envs}"
-            )));
-        }
-        if max_episode_steps == 0 {
-            return Err(value_error("max_episode_steps must be at least 1"));
-        }
-        let mode = if fast { Mode::Fast } else { Mode::Exact };
-        let autoreset = if same_step {
-            Autoreset::SameStep
-        } else {
-            Autoreset::NextStep
-        };
+        let (mode, autoreset) = vector_modes(num_envs, fast, same_step, max_episode_steps)?;
         let (envs, n_actions) = match env {
             "cartpole" => (
                 Classic::CartPole(VectorEnvs::new(
