@@ -20,19 +20,28 @@ use serde::Serialize;
 /// Linear-interpolation quantile of sorted data (numpy's default, type 7). `inf` entries are allowed.
 pub fn quantile(sorted: &[f64], p: f64) -> f64 {
     assert!(!sorted.is_empty());
-    let h = (sorted.len() - 1) as f64 * p;
+    quantile_by(sorted.len(), |i| sorted[i], p)
+}
+
+/// [`quantile`] of `n` sorted values given by their rank, `at(i)` the `i`-th smallest: the same
+/// arithmetic, so a histogram that yields its order statistics gives the same bits as the sorted
+/// data would.
+pub fn quantile_by(n: usize, at: impl Fn(usize) -> f64, p: f64) -> f64 {
+    assert!(n > 0);
+    let h = (n - 1) as f64 * p;
     let (lo, hi) = (h.floor() as usize, h.ceil() as usize);
-    if lo == hi || sorted[lo] == sorted[hi] {
-        return sorted[lo];
+    let (a, b) = (at(lo), if hi == lo { at(lo) } else { at(hi) });
+    if lo == hi || a == b || a == f64::NEG_INFINITY {
+        return a;
     }
-    if sorted[hi].is_infinite() {
+    if b.is_infinite() {
         return if h - lo as f64 > 0.0 {
             f64::INFINITY
         } else {
-            sorted[lo]
+            a
         };
     }
-    sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
+    a + (h - lo as f64) * (b - a)
 }
 
 /// Order statistics and a bootstrap mean of one metric over the runs of one variant.
@@ -55,6 +64,12 @@ pub struct Summary {
 /// Bootstrap resamples for every mean's confidence interval.
 pub const BOOTSTRAP_RESAMPLES: usize = 2000;
 
+/// Above this many finite values a mean's 95% interval is the normal one, `mean ± 1.96 s / √n`,
+/// to which the percentile bootstrap converges: the bootstrap's cost grows with `n` (2000 passes
+/// over the data) while its answer stops changing. Every committed study before issue 23 has at
+/// most 10,000 runs a variant, so its intervals are the bootstrap's, as they were.
+pub const BOOTSTRAP_MAX: usize = 20_000;
+
 pub fn summarize(values: &[f64], bootstrap_seed: u64) -> Summary {
     let mut sorted = values.to_vec();
     sorted.sort_by(|a, b| a.total_cmp(b));
@@ -71,15 +86,15 @@ pub fn summarize(values: &[f64], bootstrap_seed: u64) -> Summary {
         (None, None)
     } else {
         let m = finite.iter().sum::<f64>() / finite.len() as f64;
-        (
-            Some(m),
-            Some(bootstrap_mean_ci(
-                &finite,
-                BOOTSTRAP_RESAMPLES,
-                0.95,
-                bootstrap_seed,
-            )),
-        )
+        let ci = if finite.len() > BOOTSTRAP_MAX {
+            let k = finite.len() as f64;
+            let var = finite.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (k - 1.0);
+            let half = 1.959_963_984_540_054 * (var / k).sqrt();
+            (m - half, m + half)
+        } else {
+            bootstrap_mean_ci(&finite, BOOTSTRAP_RESAMPLES, 0.95, bootstrap_seed)
+        };
+        (Some(m), Some(ci))
     };
     Summary {
         n,
@@ -119,6 +134,97 @@ pub fn bootstrap_mean_ci(x: &[f64], resamples: usize, level: f64, seed: u64) -> 
     means.sort_by(|a, b| a.total_cmp(b));
     let a = (1.0 - level) / 2.0;
     (quantile(&means, a), quantile(&means, 1.0 - a))
+}
+
+/// Effect sizes of `x` against `y` ("lower is better" values, never = `+inf`), with 95% intervals:
+/// what a report should lead with when there are so many runs that every p value is 0.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Effect {
+    /// `median(x) - median(y)` (0 when both are never; `±inf` when one is).
+    pub median_diff: f64,
+    /// Percentile bootstrap interval of the median difference.
+    pub median_diff_ci95: (f64, f64),
+    /// P(X < Y) + P(X = Y) / 2, as [`MannWhitney::prob_lower`].
+    pub p_better: f64,
+    /// DeLong's interval of `p_better` (its variance from the placement values), clipped to [0, 1].
+    pub p_better_ci95: (f64, f64),
+}
+
+/// Resamples of the median difference's bootstrap.
+pub const MEDIAN_RESAMPLES: usize = 2000;
+
+fn median_difference(a: f64, b: f64) -> f64 {
+    if a == b { 0.0 } else { a - b }
+}
+
+/// The median of a resample (with replacement) of `sorted`, drawn without resampling: the
+/// resample's `k`-th smallest value is `sorted[floor(n V)]`, `V` the `k`-th order statistic of `n`
+/// uniforms, which is Beta(k, n - k + 1); given it, the next one is `V + (1 - V) B` with
+/// B ~ Beta(1, n - k). So a bootstrap median costs two draws whatever `n` (a million runs' interval
+/// takes microseconds), with the distribution of the classic resampling.
+fn resampled_median(sorted: &[f64], r: &mut RawXoshiro) -> f64 {
+    use statrs::distribution::{Beta, ContinuousCDF};
+    let n = sorted.len();
+    let h = (n - 1) as f64 * 0.5;
+    let lo = h.floor() as usize; // 0-based rank of the lower middle value
+    let k = lo + 1;
+    let idx = |v: f64| ((n as f64 * v) as usize).min(n - 1);
+    // statrs's Beta(1, 1) is the uniform; `inverse_cdf` inverts numerically and exactly enough for
+    // an index (its error is far below 1/n).
+    let v = if n == 1 {
+        r.next_f64()
+    } else {
+        Beta::new(k as f64, (n - k + 1) as f64)
+            .expect("valid shape")
+            .inverse_cdf(r.next_f64())
+    };
+    let first = sorted[idx(v)];
+    if h == lo as f64 {
+        return first;
+    }
+    let b = 1.0 - (1.0 - r.next_f64()).powf(1.0 / (n - k) as f64);
+    let second = sorted[idx(v + (1.0 - v) * b)];
+    quantile_by(2, |i| if i == 0 { first } else { second }, 0.5)
+}
+
+/// Effect sizes of `x` against `y`, both sorted (`f64::total_cmp`).
+pub fn effect(x_sorted: &[f64], y_sorted: &[f64], seed: u64) -> Effect {
+    let (m, n) = (x_sorted.len(), y_sorted.len());
+    assert!(m > 0 && n > 0);
+    // Placements: the share of the other sample each value beats, ties half.
+    let beats = |v: f64, others: &[f64], sooner: bool| {
+        let lo = others.partition_point(|&o| o < v);
+        let hi = others.partition_point(|&o| o <= v);
+        let wins = if sooner { others.len() - hi } else { lo };
+        (wins as f64 + 0.5 * (hi - lo) as f64) / others.len() as f64
+    };
+    let v10: Vec<f64> = x_sorted.iter().map(|&v| beats(v, y_sorted, true)).collect();
+    let v01: Vec<f64> = y_sorted
+        .iter()
+        .map(|&v| beats(v, x_sorted, false))
+        .collect();
+    let a = v10.iter().sum::<f64>() / m as f64;
+    let pvar = |v: &[f64]| {
+        let mu = v.iter().sum::<f64>() / v.len() as f64;
+        v.iter().map(|x| (x - mu) * (x - mu)).sum::<f64>() / v.len() as f64
+    };
+    let se = (pvar(&v10) / m as f64 + pvar(&v01) / n as f64).sqrt();
+    let z = 1.959_963_984_540_054;
+    let mut r = RawXoshiro::seed_from_u64(seed);
+    let mut diffs: Vec<f64> = (0..MEDIAN_RESAMPLES)
+        .map(|_| {
+            let mx = resampled_median(x_sorted, &mut r);
+            let my = resampled_median(y_sorted, &mut r);
+            median_difference(mx, my)
+        })
+        .collect();
+    diffs.sort_by(|a, b| a.total_cmp(b));
+    Effect {
+        median_diff: median_difference(quantile(x_sorted, 0.5), quantile(y_sorted, 0.5)),
+        median_diff_ci95: (quantile(&diffs, 0.025), quantile(&diffs, 0.975)),
+        p_better: a,
+        p_better_ci95: ((a - z * se).max(0.0), (a + z * se).min(1.0)),
+    }
 }
 
 /// A two-sided Mann–Whitney U test of `x` against `y`.
@@ -308,6 +414,75 @@ pub fn wall_percentiles(ns: impl IntoIterator<Item = u64>) -> WallPercentiles {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The two-draw bootstrap median has the distribution of the median of a real resample: the
+    /// two samples of 20,000 medians agree (Kolmogorov–Smirnov distance well under its 0.1% level,
+    /// 0.0195), for an odd and an even size, with ties.
+    #[test]
+    fn resampled_median_is_the_bootstrap_median() {
+        for n in [101usize, 250] {
+            let mut r = RawXoshiro::seed_from_u64(n as u64);
+            let mut x: Vec<f64> = (0..n).map(|_| (r.next_f64() * 30.0).floor()).collect();
+            x.sort_by(f64::total_cmp);
+            let reps = 20_000;
+            let mut fast: Vec<f64> = (0..reps).map(|_| resampled_median(&x, &mut r)).collect();
+            let mut slow: Vec<f64> = (0..reps)
+                .map(|_| {
+                    let mut s: Vec<f64> = (0..n)
+                        .map(|_| x[((r.next_u64() as u128 * n as u128) >> 64) as usize])
+                        .collect();
+                    s.sort_by(f64::total_cmp);
+                    quantile(&s, 0.5)
+                })
+                .collect();
+            fast.sort_by(f64::total_cmp);
+            slow.sort_by(f64::total_cmp);
+            let cdf = |v: &[f64], t: f64| v.partition_point(|&a| a <= t) as f64 / v.len() as f64;
+            let ks = fast
+                .iter()
+                .chain(&slow)
+                .map(|&t| (cdf(&fast, t) - cdf(&slow, t)).abs())
+                .fold(0.0, f64::max);
+            assert!(ks < 0.0195, "n {n}: KS distance {ks}");
+        }
+    }
+
+    #[test]
+    fn effect_sizes_by_hand() {
+        // x = [1, 2], y = [2, 3]: x=1 beats both; x=2 ties 2 and beats 3: (1 + 0.75) / 2.
+        let e = effect(&[1.0, 2.0], &[2.0, 3.0], 1);
+        assert_eq!(e.p_better, 0.875);
+        assert_eq!(
+            e.p_better,
+            mann_whitney(&[1.0, 2.0], &[2.0, 3.0]).prob_lower
+        );
+        assert_eq!(e.median_diff, -1.0);
+        // Placements v10 = [1, 0.75], v01 = [0.75, 1] (y=2 is beaten by x=1, tied with x=2):
+        // var = 0.015625/2 + 0.015625/2, se = 0.125.
+        let half = 1.959_963_984_540_054 * 0.125;
+        assert!((e.p_better_ci95.0 - (0.875 - half)).abs() < 1e-12);
+        assert_eq!(e.p_better_ci95.1, 1.0);
+        // Never against never is no difference; a finite median against never is -inf.
+        let inf = f64::INFINITY;
+        assert_eq!(effect(&[inf, inf], &[inf, inf], 1).median_diff, 0.0);
+        let e = effect(&[1.0, 2.0, 3.0], &[inf, inf, inf], 1);
+        assert_eq!(e.median_diff, f64::NEG_INFINITY);
+        assert_eq!(e.p_better, 1.0);
+        assert!(
+            e.median_diff_ci95.1 == f64::NEG_INFINITY,
+            "{:?}",
+            e.median_diff_ci95
+        );
+    }
+
+    #[test]
+    fn large_samples_get_the_normal_interval_of_the_mean() {
+        let x: Vec<f64> = (0..BOOTSTRAP_MAX + 1).map(|i| (i % 7) as f64).collect();
+        let s = summarize(&x, 3);
+        let (lo, hi) = s.mean_ci95.unwrap();
+        let m = s.mean.unwrap();
+        assert!((hi - m - (m - lo)).abs() < 1e-12 && hi - lo < 0.06 && hi - lo > 0.05);
+    }
 
     #[test]
     fn quantiles_match_numpy() {

@@ -445,19 +445,25 @@ fn study_files_refuse_bad_deep_keys_by_name() {
 /// windows every run has (it used to index past the end of the shorter runs).
 #[test]
 fn learning_curves_of_runs_of_unequal_length() {
-    let r = ftql::study::VariantRuns {
-        runs: Vec::new(),
-        curves: vec![
-            vec![-200.0, -150.0, -120.0],
-            vec![-200.0, -100.0],
-            vec![-180.0, -160.0, -90.0, -90.0],
-        ],
-        evals: Vec::new(),
-    };
-    let q = ftql::report::plots::curve_quantiles(&r, 10);
+    use ftql::study::curves::{CurveSummary, RunCurve};
+    let mut s = CurveSummary::new(10, 1000);
+    for means in [
+        vec![-200.0, -150.0, -120.0],
+        vec![-200.0, -100.0],
+        vec![-180.0, -160.0, -90.0, -90.0],
+    ] {
+        let ends = (1..=means.len() as u64).map(|j| 1000 * j).collect();
+        s.add(&RunCurve {
+            means,
+            ends,
+            first_success: None,
+        });
+    }
+    let q = s.by_episode();
     assert_eq!(q.len(), 2);
     assert_eq!(q[0], (10.0, -200.0, -200.0, -190.0));
     assert_eq!(q[1].2, -150.0);
+    assert_eq!(s.by_steps().len(), 2);
 }
 
 /// C51 (Rainbow's distributional part) against PyTorch: CleanRL's projection and the

@@ -6,8 +6,9 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-/// runs.csv and the tidy table without wall-clock columns.
-fn outcome(dir: &Path) -> (Vec<String>, Vec<String>) {
+/// runs.csv and the tidy table without wall-clock columns, and the figures drawn from the curve
+/// summaries (SVG, byte for byte).
+fn outcome(dir: &Path) -> (Vec<String>, Vec<String>, Vec<String>) {
     let runs = runs_without_wall(dir);
     let table = std::fs::read_to_string(dir.join("table3.csv"))
         .unwrap()
@@ -15,7 +16,11 @@ fn outcome(dir: &Path) -> (Vec<String>, Vec<String>) {
         .filter(|l| !l.contains("wall_ns"))
         .map(str::to_string)
         .collect();
-    (runs, table)
+    let figures = ["curves", "curves_steps", "reached_top", "a_distribution"]
+        .iter()
+        .map(|f| std::fs::read_to_string(dir.join(format!("{f}.svg"))).unwrap())
+        .collect();
+    (runs, table, figures)
 }
 
 fn table3(args: &[&str]) -> std::process::Output {
@@ -312,7 +317,8 @@ fn tampered_truncated_and_missing_chunks_are_caught() {
 
     // Edit one digit of one number, as a stray edit or a bit flip would.
     let text = std::fs::read_to_string(&chunks[0]).unwrap();
-    let at = text.find("\"first_success_episode\":").unwrap() + "\"first_success_episode\":".len();
+    // The first run's seed (a chunk's runs are rows in `RunSummary`'s field order).
+    let at = text.find("\"runs\":[[").unwrap() + "\"runs\":[[".len();
     let digit = text.as_bytes()[at];
     let flipped = if digit == b'1' { b'2' } else { b'1' };
     let mut bytes = text.into_bytes();
@@ -581,4 +587,127 @@ fn cross_names_keep_the_markdown_tables_whole() {
     }
     assert!(md.contains("eps .8 \\| QL"), "{md}");
     assert!(tables >= 3 && rows >= 12, "{tables} tables, {rows} rows");
+}
+
+/// The curve summaries give exactly what the per-run curves gave before them (issue 23): the
+/// quantiles of every window over the runs, computed here as `curve_quantiles` did (every run's
+/// window means, sorted), the reached-the-top share from the run rows, and the steps curve from
+/// every run's own episode lengths on the same grid. Bit for bit, on Table 3's four variants.
+#[test]
+fn curve_summaries_equal_the_per_run_curves() {
+    use ftql::engine::parallel::{self, Plan};
+    use ftql::learn::options::Learner;
+    use ftql::study::{Study, run_study};
+    let mut study = Study::table3(37, 5);
+    for v in &mut study.variants {
+        if let Learner::Tabular(c) = &mut v.cfg {
+            c.episodes = 400;
+        }
+    }
+    let plan = Plan {
+        threads: Some(2),
+        ..Plan::default()
+    };
+    let res = run_study(&study, &plan, &|_, _| {}).unwrap();
+    let seeds = study.seed_list();
+    for (v, r) in study.variants.iter().zip(&res) {
+        let c = v.cfg.tabular().unwrap();
+        let w = c.window as usize;
+        let per_run = parallel::run_seeds_map(c, &seeds, &plan, &|_, _| {}, &|o| {
+            let means: Vec<f32> = o
+                .episodes
+                .chunks_exact(w)
+                .map(|e| (e.iter().map(|e| e.ret).sum::<f64>() / w as f64) as f32)
+                .collect();
+            let mut acc = 0u64;
+            let ends: Vec<u64> = o
+                .episodes
+                .chunks_exact(w)
+                .map(|e| {
+                    acc += e.iter().map(|e| e.steps as u64).sum::<u64>();
+                    acc
+                })
+                .collect();
+            (means, ends, o.metrics.first_success_episode)
+        })
+        .unwrap();
+        let q = |mut col: Vec<f64>| {
+            col.sort_by(|a, b| a.total_cmp(b));
+            let f = |p| ftql::stats::quantile(&col, p).to_bits();
+            [f(0.25), f(0.5), f(0.75)]
+        };
+        let bits = |c: Vec<(f64, f64, f64, f64)>| -> Vec<[u64; 4]> {
+            c.iter()
+                .map(|p| [p.0.to_bits(), p.1.to_bits(), p.2.to_bits(), p.3.to_bits()])
+                .collect()
+        };
+        // By episode: every window every run completed.
+        let windows = per_run.iter().map(|r| r.0.len()).min().unwrap();
+        let want: Vec<[u64; 4]> = (0..windows)
+            .map(|j| {
+                let [a, b, c] = q(per_run.iter().map(|r| r.0[j] as f64).collect());
+                [(((j + 1) * w) as f64).to_bits(), a, b, c]
+            })
+            .collect();
+        assert_eq!(bits(r.curves.by_episode()), want, "{}", v.name);
+        assert!(want.len() == 40);
+        // By steps: at each point, each run's window in which that step falls.
+        let step = r.curves.step();
+        assert_eq!(step, (400 * 200u64).div_ceil(300));
+        let reach = per_run.iter().map(|r| *r.1.last().unwrap()).min().unwrap();
+        let want: Vec<[u64; 4]> = (1..=reach / step)
+            .map(|k| {
+                let x = k * step;
+                let col = per_run
+                    .iter()
+                    .map(|(m, e, _)| m[e.partition_point(|&s| s < x)] as f64)
+                    .collect();
+                let [a, b, c] = q(col);
+                [(x as f64).to_bits(), a, b, c]
+            })
+            .collect();
+        assert_eq!(bits(r.curves.by_steps()), want, "{}", v.name);
+        // Reached the top: from the run rows, as before.
+        for m in [1u32, 57, 400] {
+            let want: Vec<f64> = (1..=m)
+                .map(|e| {
+                    r.runs
+                        .iter()
+                        .filter(|x| x.first_success_episode.is_some_and(|f| f <= e))
+                        .count() as f64
+                        / r.runs.len() as f64
+                })
+                .collect();
+            assert_eq!(r.curves.reached_top(m), want, "{}", v.name);
+        }
+        assert_eq!(r.curves.runs(), 37);
+    }
+}
+
+/// A variant trained in slices of seeds (to bound the per-run curves held at once) has the rows
+/// of one call over all its seeds: the batch groups are the same, so even `group_lanes` is.
+#[test]
+fn slices_of_seeds_keep_every_row() {
+    use ftql::engine::parallel::{self, Plan};
+    use ftql::learn::LearnerConfig;
+    use ftql::learn::options::Learner;
+    let c = LearnerConfig {
+        episodes: 20,
+        ..LearnerConfig::paper_ftql(10.0)
+    };
+    let seeds: Vec<u64> = (0..5000).collect();
+    let plan = Plan {
+        threads: Some(2),
+        ..Plan::default()
+    };
+    let sliced = ftql::study::run_variant(&Learner::Tabular(c), &seeds, &plan, &|_, _| {}).unwrap();
+    let whole = parallel::run_seeds(&c, &seeds, &plan).unwrap();
+    let strip = |r: &ftql::engine::parallel::RunSummary| {
+        let mut r = r.clone();
+        r.wall_ns_to_first_success = None;
+        r
+    };
+    assert_eq!(sliced.runs.len(), 5000);
+    assert!(sliced.runs.iter().map(strip).eq(whole.iter().map(strip)));
+    assert_eq!(sliced.curves.runs(), 5000);
 }

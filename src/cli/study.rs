@@ -26,9 +26,10 @@ pub struct StoreArgs {
     /// with `ftql merge`.
     #[arg(long, value_name = "I/N")]
     shard: Option<Shard>,
-    /// Seeds per chunk file (1..=1000000): the unit of work that an interruption can lose.
-    #[arg(long, default_value_t = store::DEFAULT_CHUNK)]
-    chunk: u64,
+    /// Seeds per chunk file (1..=1000000): the unit of work that an interruption can lose
+    /// [default: 1000, or for studies of over 32,000 seeds at most 32 chunks a variant]
+    #[arg(long)]
+    chunk: Option<u64>,
 }
 
 #[derive(Debug, Args)]
@@ -148,23 +149,25 @@ fn execute(
 ) -> anyhow::Result<()> {
     let plan = exec.plan(Engine::Batch);
     study.validate(&plan)?;
-    if !(1..=1_000_000).contains(&st.chunk) {
+    let chunk = st
+        .chunk
+        .unwrap_or_else(|| store::default_chunk(study.seeds));
+    if !(1..=1_000_000).contains(&chunk) {
         return Err(usage(format!(
-            "invalid value {} for --chunk: allowed range is 1..=1000000",
-            st.chunk
+            "invalid value {chunk} for --chunk: allowed range is 1..=1000000"
         )));
     }
     let shard = st.shard.unwrap_or(Shard::WHOLE);
-    let _writer = store::open(out, &study, shard, st.chunk, st.resume)?;
+    let _writer = store::open(out, &study, shard, chunk, st.resume)?;
     // A chunk changed or damaged since it was written is never used: report it, recompute it.
-    for (path, why) in store::damaged_chunks(out, &study, shard, st.chunk) {
+    for (path, why) in store::damaged_chunks(out, &study, shard, chunk) {
         eprintln!("{}: {why}: recomputing it", path.display());
         std::fs::remove_file(&path).map_err(|source| ftql::Error::Write {
             path: path.display().to_string(),
             source,
         })?;
     }
-    let (done, units) = store::count_done(out, &study, shard, st.chunk);
+    let (done, units) = store::count_done(out, &study, shard, chunk);
     let (lo, hi) = shard.range(study.seeds);
     let total = (hi - lo) * study.variants.len() as u64;
     let bar = if std::io::stderr().is_terminal() {
@@ -178,7 +181,7 @@ fn execute(
         )
         .expect("valid template"),
     );
-    bar.set_position(done as u64 * st.chunk.min(hi - lo));
+    bar.set_position(done as u64 * chunk.min(hi - lo));
     let start = Instant::now();
     let steps = AtomicU64::new(0);
     let progress = |n: usize, s: u64| {
@@ -205,7 +208,7 @@ fn execute(
     if done > 0 {
         eprintln!("resuming: {done} of {units} chunks already done");
     }
-    let outcome = store::run_units(out, &study, shard, st.chunk, &plan, &stop, &progress)?;
+    let outcome = store::run_units(out, &study, shard, chunk, &plan, &stop, &progress)?;
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
     let new_steps = steps.load(Ordering::Relaxed);

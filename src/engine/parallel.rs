@@ -58,6 +58,17 @@ pub struct Plan {
     pub group_chunks: usize,
 }
 
+impl Plan {
+    /// Learners stepped together as one batch group (1 on the scalar engine): seeds are dealt to
+    /// threads in groups of this many.
+    pub fn group_size(&self) -> usize {
+        match self.engine {
+            Engine::Scalar => 1,
+            Engine::Batch => self.group_chunks * self.width.lanes(),
+        }
+    }
+}
+
 impl Default for Plan {
     fn default() -> Self {
         Plan {
@@ -230,10 +241,7 @@ pub fn run_seeds_map<T: Send>(
     cfg.validate()?;
     check_plan(cfg, plan)?;
     let pool = pool(plan)?;
-    let group = match plan.engine {
-        Engine::Scalar => 1,
-        Engine::Batch => plan.group_chunks * plan.width.lanes(),
-    };
+    let group = plan.group_size();
     Ok(pool.install(|| {
         seeds
             .par_chunks(group)

@@ -4,7 +4,7 @@
 use serde::Serialize;
 
 /// One episode of one learner (a row of `ftql run --out`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct EpisodeRecord {
     pub episode: u32,
     #[serde(rename = "return")]

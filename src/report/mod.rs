@@ -122,6 +122,7 @@ pub fn markdown(
             crate::env::EnvKind::success_rule
         )
     );
+    effects(&mut s, stats);
     if stats.len() <= 6 {
         side_by_side(&mut s, stats);
     } else {
@@ -224,15 +225,23 @@ pub fn markdown(
         s,
         "![share of runs that have had a first success](reached_top.png)\n\n![learning curves](curves.png)\n\n![distribution of A](a_distribution.png)\n"
     );
-    if let Some(reward) = plots::steps_from_returns(study) {
-        let _ = writeln!(
-            s,
-            "![learning curves against environment steps](curves_steps.png)\n\nEnvironment steps are counted from the returns: every step earns {reward}.\n"
-        );
-    }
     let _ = writeln!(
         s,
-        "Also as SVG: [reached_top.svg](reached_top.svg), [curves.svg](curves.svg), [a_distribution.svg](a_distribution.svg). Every run: [runs.csv](runs.csv)."
+        "![learning curves against environment steps](curves_steps.png)\n\nThe curves are read off exact histograms of the runs' window means (one per point; their size \
+         does not grow with the runs), so their quantiles are those of every run's value. Against environment steps, each run's \
+         value at a point is the mean of the window in which that step falls; the points are every {} steps, as far as every run got \
+         in whole windows.\n",
+        study
+            .variants
+            .first()
+            .map_or(0, |v| crate::study::curves::CurveSummary::for_learner(
+                &v.cfg
+            )
+            .step())
+    );
+    let _ = writeln!(
+        s,
+        "Also as SVG: [reached_top.svg](reached_top.svg), [curves.svg](curves.svg), [a_distribution.svg](a_distribution.svg), [curves_steps.svg](curves_steps.svg). Every run: [runs.csv](runs.csv)."
     );
     s
 }
@@ -351,6 +360,93 @@ fn vs_base(v: &VariantStats, m: &str) -> String {
 /// escaped, so that it does not split the cell.
 fn md_cell(name: &str) -> String {
     name.replace('|', "\\|")
+}
+
+/// Metrics of the effect-size table (the wall clock is left to its own section: it is not
+/// reproducible).
+const EFFECT_METRICS: [&str; 7] = [
+    "A",
+    "B",
+    "C",
+    "first_success_episode",
+    "steps_to_first_success",
+    "re_success",
+    "after_change",
+];
+
+/// The effect sizes, first: with many runs every p value is 0, and what a reader needs is how
+/// large a difference is and how well it is known.
+fn effects(s: &mut String, stats: &[VariantStats]) {
+    let rows: Vec<(&VariantStats, &MetricStats, &crate::stats::Effect)> = stats
+        .iter()
+        .flat_map(|v| {
+            v.metrics
+                .iter()
+                .filter(|m| EFFECT_METRICS.contains(&m.metric))
+                .filter_map(move |m| m.effect.as_ref().map(|e| (v, m, e)))
+        })
+        .collect();
+    if rows.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "## Effect sizes against the baseline
+"
+    );
+    let _ = writeln!(
+        s,
+        "Read these first. The difference of medians is on the metric's own scale (episodes, steps; for C and after_change a fraction, \
+         positive = more successful windows), with a 95% percentile-bootstrap interval; P(better) is the probability that a run \
+         of the variant beats a run of its baseline, with DeLong's 95% interval. \"better\" or \"worse\" when that interval \
+         excludes 0.5, \"not different\" otherwise. With thousands of runs a p value is 0 for any effect however small, \
+         so the p values (below) say little; these intervals say how large the effect is and how well it is known.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| variant | baseline | metric | median | baseline's | difference [95% CI] | P(better) [95% CI] | reading |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+    for (v, m, e) in rows {
+        let base = v.baseline.as_deref().unwrap_or("–");
+        let base_median = stats
+            .iter()
+            .find(|b| b.name == base)
+            .and_then(|b| b.metric_opt(m.metric))
+            .map_or("n/a".into(), |b| fmt_num(b.summary.median));
+        let reading = if e.p_better_ci95.0 > 0.5 {
+            "better"
+        } else if e.p_better_ci95.1 < 0.5 {
+            "worse"
+        } else {
+            "not different"
+        };
+        let signed = |x: f64| {
+            if x.is_infinite() {
+                if x > 0.0 { "+never" } else { "-never" }.to_string()
+            } else if x > 0.0 {
+                format!("+{}", fmt_num(x))
+            } else {
+                fmt_num(x)
+            }
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} [{}, {}] | {:.3} [{:.3}, {:.3}] | {reading} |",
+            md_cell(&v.name),
+            md_cell(base),
+            m.metric,
+            fmt_num(m.summary.median),
+            base_median,
+            signed(e.median_diff),
+            signed(e.median_diff_ci95.0),
+            signed(e.median_diff_ci95.1),
+            e.p_better,
+            e.p_better_ci95.0,
+            e.p_better_ci95.1
+        );
+    }
+    let _ = writeln!(s);
 }
 
 /// Variants as columns, beside the paper's single runs (few variants).
@@ -568,6 +664,23 @@ pub fn tidy_csv(stats: &[VariantStats]) -> Result<Vec<u8>, Error> {
                 ("mann_whitney_u", m.vs_baseline.as_ref().map(|t| t.u)),
                 ("mann_whitney_p", m.vs_baseline.as_ref().map(|t| t.p_value)),
                 ("mann_whitney_p_holm", m.p_holm),
+                ("median_diff", m.effect.as_ref().map(|e| e.median_diff)),
+                (
+                    "median_diff_ci95_lo",
+                    m.effect.as_ref().map(|e| e.median_diff_ci95.0),
+                ),
+                (
+                    "median_diff_ci95_hi",
+                    m.effect.as_ref().map(|e| e.median_diff_ci95.1),
+                ),
+                (
+                    "prob_better_ci95_lo",
+                    m.effect.as_ref().map(|e| e.p_better_ci95.0),
+                ),
+                (
+                    "prob_better_ci95_hi",
+                    m.effect.as_ref().map(|e| e.p_better_ci95.1),
+                ),
             ] {
                 put(m.metric, k, val).map_err(csv_err)?;
             }

@@ -3,6 +3,7 @@
 //!
 //! * `curves` — the learning curve of each plotted variant: median and interquartile band of the
 //!   10-episode window return over the runs (the study's version of the paper's Figure 3);
+//! * `curves_steps` — the same over environment steps (every run's own episode lengths);
 //! * `reached_top` — the share of runs that have reached the top (a first successful episode) by
 //!   each episode, per variant: the most direct picture of "sooner";
 //! * `a_distribution` — the distribution of A (end episode of the first successful window) per
@@ -99,78 +100,18 @@ fn legend<'a, DB: DrawingBackend + 'a>(
         .map_err(plot_err)
 }
 
-/// (episode, q25, median, q75) per window of a variant.
-///
-/// Runs on a step budget (deep learners) end after different numbers of episodes: the curve
-/// covers the windows that every run completed, so no point rests on a subset of the runs.
-pub fn curve_quantiles(r: &VariantRuns, window: u32) -> Vec<(f64, f64, f64, f64)> {
-    let windows = r.curves.iter().map(Vec::len).min().unwrap_or(0);
-    (0..windows)
-        .map(|j| {
-            let mut col: Vec<f64> = r.curves.iter().map(|c| c[j] as f64).collect();
-            col.sort_by(|a, b| a.total_cmp(b));
-            let q = |p| crate::stats::quantile(&col, p);
-            (((j + 1) as u32 * window) as f64, q(0.25), q(0.5), q(0.75))
-        })
-        .collect()
+/// (episode, q25, median, q75) per window of a variant, over the windows every run completed
+/// (from the variant's [`crate::study::curves::CurveSummary`]).
+pub fn curve_quantiles(r: &VariantRuns) -> Vec<(f64, f64, f64, f64)> {
+    r.curves.by_episode()
 }
 
-/// (environment steps, q25, median, q75) of a variant's window means, on 150 points of an axis of
-/// environment steps that every run covers.
-///
-/// Every step of Mountain Car with the goal reward -1 earns -1 (CartPole's +1), so a window's
-/// steps are its return over that reward: `w * mean / reward`. The curve is only drawn when that
-/// holds ([`steps_from_returns`], which gives the reward).
-pub fn curve_by_steps(r: &VariantRuns, window: u32, reward: f64) -> Vec<(f64, f64, f64, f64)> {
-    let ends: Vec<Vec<f64>> = r
-        .curves
-        .iter()
-        .map(|c| {
-            let mut acc = 0.0;
-            c.iter()
-                .map(|&m| {
-                    acc += m as f64 / reward * window as f64;
-                    acc
-                })
-                .collect()
-        })
-        .collect();
-    let x_max = ends
-        .iter()
-        .map(|e| e.last().copied().unwrap_or(0.0))
-        .fold(f64::INFINITY, f64::min);
-    if !x_max.is_finite() || x_max <= 0.0 {
-        return Vec::new();
-    }
-    (1..=150)
-        .map(|k| {
-            let x = x_max * k as f64 / 150.0;
-            let mut col: Vec<f64> = ends
-                .iter()
-                .zip(&r.curves)
-                .map(|(e, c)| {
-                    let j = e.partition_point(|&s| s < x).min(c.len() - 1);
-                    c[j] as f64
-                })
-                .collect();
-            col.sort_by(|a, b| a.total_cmp(b));
-            let q = |p| crate::stats::quantile(&col, p);
-            (x, q(0.25), q(0.5), q(0.75))
-        })
-        .collect()
-}
-
-/// The reward of every step when a study's window returns give its environment steps: every
-/// plotted variant on the same environment, with one reward for every step (Mountain Car under the
-/// goal reward -1: -1; CartPole: +1). `None` otherwise (Acrobot's last step earns 0).
-pub fn steps_from_returns(study: &Study) -> Option<f64> {
-    let idx = plotted(study);
-    let env = study.variants[*idx.first()?].cfg.env();
-    let same = idx.iter().all(|&i| {
-        let cfg = &study.variants[i].cfg;
-        cfg.env() == env && (env != EnvKind::MountainCar || cfg.goal_reward() == -1.0)
-    });
-    if same { env.reward_per_step() } else { None }
+/// (environment steps, q25, median, q75) of a variant's window means, every
+/// [`step`](crate::study::curves::CurveSummary::step) environment steps up to where every run
+/// reached in whole windows. The steps are the runs' own (each episode's length), so the curve is
+/// drawn on every environment.
+pub fn curve_by_steps(r: &VariantRuns) -> Vec<(f64, f64, f64, f64)> {
+    r.curves.by_steps()
 }
 
 /// The environment every plotted variant runs on, if they share one.
@@ -184,21 +125,7 @@ pub fn study_env(study: &Study) -> Option<EnvKind> {
 
 /// The share of runs whose first success came at or before each episode `1..=m`.
 pub fn reached_top(r: &VariantRuns, m: u32) -> Vec<f64> {
-    let mut at = vec![0usize; m as usize + 1];
-    for run in &r.runs {
-        if let Some(e) = run.first_success_episode.filter(|&e| e <= m) {
-            at[e as usize] += 1;
-        }
-    }
-    let n = r.runs.len().max(1) as f64;
-    let mut acc = 0;
-    at[1..]
-        .iter()
-        .map(|&c| {
-            acc += c;
-            acc as f64 / n
-        })
-        .collect()
+    r.curves.reached_top(m)
 }
 
 /// The longest episode axis of the plotted variants.
@@ -208,7 +135,7 @@ fn episode_axis(study: &Study, results: &[VariantRuns], idx: &[usize]) -> u32 {
             // A deep learner on a step budget has no episode count: its longest run's windows.
             let v = &study.variants[i].cfg;
             v.episodes().unwrap_or_else(|| {
-                let windows = results[i].curves.iter().map(Vec::len).max().unwrap_or(1);
+                let windows = results[i].curves.longest_windows().max(1);
                 windows as u32 * v.window()
             })
         })
@@ -216,26 +143,55 @@ fn episode_axis(study: &Study, results: &[VariantRuns], idx: &[usize]) -> u32 {
         .unwrap_or(1)
 }
 
-/// Plotted variants whose learning curve (median and band) or reached-the-top line equals an earlier
-/// plotted variant's: `(figure, hidden variant, the variant it lies on)`, by index.
+/// Plotted variants whose drawn line in a figure equals an earlier plotted variant's there:
+/// `(figure, hidden variant, the variant it lies on)`, by index. Each figure is compared on what it
+/// draws: the median line of `curves` and of `curves_steps`, the step line of `reached_top`.
 pub fn coinciding(study: &Study, results: &[VariantRuns]) -> Vec<(&'static str, usize, usize)> {
     let idx = plotted(study);
     let m = episode_axis(study, results, &idx);
-    let curves: Vec<_> = idx
-        .iter()
-        .map(|&i| curve_quantiles(&results[i], study.variants[i].cfg.window()))
-        .collect();
-    let tops: Vec<_> = idx.iter().map(|&i| reached_top(&results[i], m)).collect();
+    let median = |c: Vec<(f64, f64, f64, f64)>| -> Vec<(u64, u64)> {
+        c.into_iter()
+            .map(|p| (p.0.to_bits(), p.2.to_bits()))
+            .collect()
+    };
+    let lines: [(&'static str, Vec<Vec<u64>>); 3] = [
+        (
+            "curves",
+            idx.iter()
+                .map(|&i| flat(median(curve_quantiles(&results[i]))))
+                .collect(),
+        ),
+        (
+            "curves_steps",
+            idx.iter()
+                .map(|&i| flat(median(curve_by_steps(&results[i]))))
+                .collect(),
+        ),
+        (
+            "reached_top",
+            idx.iter()
+                .map(|&i| {
+                    reached_top(&results[i], m)
+                        .into_iter()
+                        .map(f64::to_bits)
+                        .collect()
+                })
+                .collect(),
+        ),
+    ];
     let mut out = Vec::new();
     for k in 0..idx.len() {
-        if let Some(j) = (0..k).find(|&j| curves[j] == curves[k]) {
-            out.push(("curves", idx[k], idx[j]));
-        }
-        if let Some(j) = (0..k).find(|&j| tops[j] == tops[k]) {
-            out.push(("reached_top", idx[k], idx[j]));
+        for (figure, l) in &lines {
+            if let Some(j) = (0..k).find(|&j| l[j] == l[k]) {
+                out.push((*figure, idx[k], idx[j]));
+            }
         }
     }
     out
+}
+
+fn flat(v: Vec<(u64, u64)>) -> Vec<u64> {
+    v.into_iter().flat_map(|(a, b)| [a, b]).collect()
 }
 
 /// A line of a figure: solid, or dashed when it lies on an earlier one (`under`).
@@ -344,12 +300,10 @@ fn draw_curves<DB: DrawingBackend>(
     let curves: Vec<_> = idx
         .iter()
         .map(|&i| {
-            let w = study.variants[i].cfg.window();
             if by_steps {
-                let reward = steps_from_returns(study).expect("drawn only when steps follow");
-                curve_by_steps(&results[i], w, reward)
+                curve_by_steps(&results[i])
             } else {
-                curve_quantiles(&results[i], w)
+                curve_quantiles(&results[i])
             }
         })
         .collect();
@@ -417,7 +371,8 @@ fn draw_curves<DB: DrawingBackend>(
         chart
             .draw_series(std::iter::once(Polygon::new(band, color.mix(0.15))))
             .map_err(plot_err)?;
-        let under = hidden_under(study, &co, "curves", i);
+        let figure = if by_steps { "curves_steps" } else { "curves" };
+        let under = hidden_under(study, &co, figure, i);
         draw_line(
             &mut chart,
             c.iter().map(|p| (p.0, p.2)).collect(),
@@ -569,18 +524,7 @@ fn svg(f: Figure, study: &Study, results: &[VariantRuns]) -> Result<Vec<u8>, Err
 /// Every figure as (file name, bytes).
 pub fn all(study: &Study, results: &[VariantRuns]) -> Result<Vec<(String, Vec<u8>)>, Error> {
     register_font();
-    let mut steps = Vec::new();
-    if steps_from_returns(study).is_some() {
-        steps.push((
-            "curves_steps.png".into(),
-            png(Figure::CurvesSteps, study, results)?,
-        ));
-        steps.push((
-            "curves_steps.svg".into(),
-            svg(Figure::CurvesSteps, study, results)?,
-        ));
-    }
-    let mut figures = vec![
+    Ok(vec![
         ("curves.png".into(), png(Figure::Curves, study, results)?),
         ("curves.svg".into(), svg(Figure::Curves, study, results)?),
         (
@@ -599,7 +543,13 @@ pub fn all(study: &Study, results: &[VariantRuns]) -> Result<Vec<(String, Vec<u8
             "a_distribution.svg".into(),
             svg(Figure::ADistribution, study, results)?,
         ),
-    ];
-    figures.extend(steps);
-    Ok(figures)
+        (
+            "curves_steps.png".into(),
+            png(Figure::CurvesSteps, study, results)?,
+        ),
+        (
+            "curves_steps.svg".into(),
+            svg(Figure::CurvesSteps, study, results)?,
+        ),
+    ])
 }

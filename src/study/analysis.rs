@@ -22,7 +22,7 @@ use crate::engine::parallel::RunSummary;
 use crate::learn::LearnerConfig;
 use crate::learn::options::Learner;
 use crate::metrics::speed_increase;
-use crate::stats::{self, MannWhitney, Summary, WallPercentiles};
+use crate::stats::{self, Effect, MannWhitney, Summary, WallPercentiles};
 use serde::Serialize;
 
 /// The metrics, in report order.
@@ -72,6 +72,22 @@ fn ranked(runs: &[RunSummary], metric: &str) -> Vec<f64> {
         .collect()
 }
 
+/// A metric of a variant against its baseline: the Mann–Whitney test and the effect sizes (on
+/// the metric's own scale).
+fn compare(x: &[RunSummary], y: &[RunSummary], metric: &str, seed: u64) -> (MannWhitney, Effect) {
+    let (mut a, mut b) = (ranked(x, metric), ranked(y, metric));
+    let t = stats::mann_whitney(&a, &b);
+    a.sort_by(f64::total_cmp);
+    b.sort_by(f64::total_cmp);
+    let mut e = stats::effect(&a, &b, seed);
+    if !lower_is_better(metric) {
+        let neg = |v: f64| if v == 0.0 { 0.0 } else { -v };
+        e.median_diff = neg(e.median_diff);
+        e.median_diff_ci95 = (neg(e.median_diff_ci95.1), neg(e.median_diff_ci95.0));
+    }
+    (t, e)
+}
+
 #[derive(Clone, Debug, Serialize)]
 pub struct MetricStats {
     pub metric: &'static str,
@@ -85,6 +101,9 @@ pub struct MetricStats {
     /// The p value after Holm's correction over the study's comparisons of this metric (every
     /// variant against its baseline).
     pub p_holm: Option<f64>,
+    /// Effect sizes against the baseline with their intervals, the median difference on the
+    /// metric's own scale (for C, a fraction: positive = more successful windows).
+    pub effect: Option<stats::Effect>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -240,35 +259,33 @@ fn analyse_uncorrected(study: &Study, results: &[VariantRuns]) -> Vec<VariantSta
             let mut metrics: Vec<MetricStats> = METRICS
                 .iter()
                 .enumerate()
-                .map(|(m, &metric)| MetricStats {
-                    metric,
-                    summary: summaries[i][m].clone(),
-                    share_as_good_as_paper: v
-                        .paper
-                        .as_ref()
-                        .and_then(|p| as_good_as_paper(&r.runs, metric, p)),
-                    vs_baseline: base.map(|b| {
-                        stats::mann_whitney(
-                            &ranked(&r.runs, metric),
-                            &ranked(&results[b].runs, metric),
-                        )
-                    }),
-                    p_holm: None,
+                .map(|(m, &metric)| {
+                    let vs = base
+                        .map(|b| compare(&r.runs, &results[b].runs, metric, (i * 16 + m) as u64));
+                    MetricStats {
+                        metric,
+                        summary: summaries[i][m].clone(),
+                        share_as_good_as_paper: v
+                            .paper
+                            .as_ref()
+                            .and_then(|p| as_good_as_paper(&r.runs, metric, p)),
+                        vs_baseline: vs.as_ref().map(|c| c.0.clone()),
+                        p_holm: None,
+                        effect: vs.map(|c| c.1),
+                    }
                 })
                 .collect();
             if v.cfg.tabular().and_then(|c| c.change_at()).is_some() {
                 for (k, &metric) in CHANGE_METRICS.iter().enumerate() {
+                    let seed = (i * 16 + 8 + k) as u64;
+                    let vs = base.map(|b| compare(&r.runs, &results[b].runs, metric, seed));
                     metrics.push(MetricStats {
                         metric,
-                        summary: summary(&r.runs, metric, (i * 16 + 8 + k) as u64),
+                        summary: summary(&r.runs, metric, seed),
                         share_as_good_as_paper: None,
-                        vs_baseline: base.map(|b| {
-                            stats::mann_whitney(
-                                &ranked(&r.runs, metric),
-                                &ranked(&results[b].runs, metric),
-                            )
-                        }),
+                        vs_baseline: vs.as_ref().map(|c| c.0.clone()),
                         p_holm: None,
+                        effect: vs.map(|c| c.1),
                     });
                 }
             }
@@ -285,6 +302,7 @@ fn analyse_uncorrected(study: &Study, results: &[VariantRuns]) -> Vec<VariantSta
                         share_as_good_as_paper: None,
                         vs_baseline: None,
                         p_holm: None,
+                        effect: None,
                     });
                 }
                 let robust: Vec<[f64; 4]> = evals.iter().filter_map(|e| e.robust_success).collect();
@@ -298,6 +316,7 @@ fn analyse_uncorrected(study: &Study, results: &[VariantRuns]) -> Vec<VariantSta
                             share_as_good_as_paper: None,
                             vs_baseline: None,
                             p_holm: None,
+                            effect: None,
                         });
                     }
                 }
@@ -383,7 +402,7 @@ mod tests {
                 run(2, Some(900), None),
                 run(3, None, None),
             ],
-            curves: vec![],
+            curves: crate::study::curves::CurveSummary::new(10, 1),
             evals: vec![],
         };
         let ft = VariantRuns {
@@ -393,7 +412,7 @@ mod tests {
                 run(2, Some(650), Some((2, 3))),
                 run(3, Some(690), None),
             ],
-            curves: vec![],
+            curves: crate::study::curves::CurveSummary::new(10, 1),
             evals: vec![],
         };
         let s = analyse(&study, &[ql, ft]);

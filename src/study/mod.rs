@@ -17,11 +17,12 @@
 //! let res = run_study(&s, &Plan::default(), &|_, _| {}).unwrap();
 //! assert_eq!(res.len(), 4);
 //! assert_eq!(res[0].runs.len(), 8);
-//! assert_eq!(res[0].curves[0].len(), 5); // 50 episodes / window 10
+//! assert_eq!(res[0].curves.by_episode().len(), 5); // 50 episodes / window 10
 //! ```
 
 pub mod analysis;
 pub mod config;
+pub mod curves;
 pub mod store;
 
 use crate::engine::parallel::{self, Plan, RunSummary};
@@ -31,6 +32,7 @@ use crate::learn::LearnerConfig;
 use crate::learn::deep::eval::EvalResult;
 use crate::learn::options::Learner;
 use crate::metrics::{Interval, Ratio};
+use curves::{CurveSummary, RunCurve};
 use serde::{Deserialize, Serialize};
 
 /// The paper's single-run figures for a variant (its Table 3 column).
@@ -165,16 +167,27 @@ impl Study {
     }
 }
 
-/// What a study keeps of one variant: a summary row per seed, the window-mean returns (learning
-/// curve) of each run and, for deep learners, each run's greedy evaluation.
+/// What a study keeps of one variant: a summary row per seed, the learning curves of all its runs
+/// as one mergeable summary (its size does not grow with the runs) and, for deep learners, each
+/// run's greedy evaluation.
 #[derive(Clone, Debug)]
 pub struct VariantRuns {
     pub runs: Vec<RunSummary>,
-    /// `curves[run][window]`: mean return of each whole window.
-    pub curves: Vec<Vec<f32>>,
+    pub curves: CurveSummary,
     /// One per run for deep variants (`None` with `eval_episodes = 0`) and for tabular ones with
     /// `eval_episodes > 0`; empty for other tabular ones.
     pub evals: Vec<Option<EvalResult>>,
+}
+
+impl VariantRuns {
+    /// No runs yet, on `cfg`'s curve axes.
+    pub fn empty(cfg: &Learner) -> Self {
+        VariantRuns {
+            runs: Vec::new(),
+            curves: CurveSummary::for_learner(cfg),
+            evals: Vec::new(),
+        }
+    }
 }
 
 /// Mean return of each whole window of `w` episodes (one point of a learning curve each).
@@ -185,8 +198,14 @@ pub(crate) fn window_means(episodes: &[EpisodeRecord], w: usize) -> Vec<f32> {
         .collect()
 }
 
-/// Train one variant on `seeds`: its rows, curves and evaluations, in seed order. Tabular
-/// learners run on the plan's engine; deep learners one seed per thread on the plan's threads.
+/// Seeds trained before their curves are folded into the summary: bounds the per-run curves held
+/// at once, whatever the number of seeds.
+const SLICE: usize = 2048;
+
+/// Train one variant on `seeds`: its rows and evaluations in seed order, and the summary of its
+/// curves. Tabular learners run on the plan's engine, in slices of seeds that are whole batch
+/// groups (so the groups, and every column, are those of one call over all the seeds); deep
+/// learners one seed per thread on the plan's threads.
 pub fn run_variant(
     cfg: &Learner,
     seeds: &[u64],
@@ -194,27 +213,25 @@ pub fn run_variant(
     progress: &(dyn Fn(usize, u64) + Sync),
 ) -> Result<VariantRuns, Error> {
     let w = cfg.window() as usize;
+    let mut v = VariantRuns::empty(cfg);
+    v.runs.reserve_exact(seeds.len());
     match cfg {
         Learner::Tabular(c) => {
-            let rows = parallel::run_seeds_map(c, seeds, plan, progress, &|o| {
-                let eval = (c.eval_episodes > 0)
-                    .then(|| crate::learn::robustness::evaluate_table(c, &o.q, o.seed));
-                (
-                    RunSummary::from_output(o),
-                    window_means(&o.episodes, w),
-                    eval,
-                )
-            })?;
-            let mut v = VariantRuns {
-                runs: Vec::new(),
-                curves: Vec::new(),
-                evals: Vec::new(),
-            };
-            for (r, cv, e) in rows {
-                v.runs.push(r);
-                v.curves.push(cv);
-                if c.eval_episodes > 0 {
-                    v.evals.push(e);
+            let group = plan.group_size();
+            for slice in seeds.chunks(SLICE.div_ceil(group) * group) {
+                let rows = parallel::run_seeds_map(c, slice, plan, progress, &|o| {
+                    let eval = (c.eval_episodes > 0)
+                        .then(|| crate::learn::robustness::evaluate_table(c, &o.q, o.seed));
+                    let curve =
+                        RunCurve::from_episodes(&o.episodes, w, o.metrics.first_success_episode);
+                    (RunSummary::from_output(o), curve, eval)
+                })?;
+                for (r, cv, e) in rows {
+                    v.runs.push(r);
+                    v.curves.add(&cv);
+                    if c.eval_episodes > 0 {
+                        v.evals.push(e);
+                    }
                 }
             }
             Ok(v)
@@ -222,21 +239,13 @@ pub fn run_variant(
         Learner::Deep(c) => {
             let rows = deep::run_seeds_map(c, seeds, plan.threads, &|n| progress(0, n), &|o| {
                 progress(1, 0);
-                let curve = window_means(&o.episodes, w);
-                (
-                    deep::DeepSummary::from_output(&o).run_summary(),
-                    curve,
-                    o.eval,
-                )
+                let s = deep::DeepSummary::from_output(&o).run_summary();
+                let curve = RunCurve::from_episodes(&o.episodes, w, s.first_success_episode);
+                (s, curve, o.eval)
             })?;
-            let mut v = VariantRuns {
-                runs: Vec::new(),
-                curves: Vec::new(),
-                evals: Vec::new(),
-            };
             for (r, c, e) in rows {
                 v.runs.push(r);
-                v.curves.push(c);
+                v.curves.add(&c);
                 v.evals.push(e);
             }
             Ok(v)

@@ -2,8 +2,9 @@
 //!
 //! A study's output folder holds `study.json` (the study, which shard of it, and a fingerprint) and
 //! `chunks/`, one self-contained file per finished *work unit*: one variant on a contiguous range of
-//! seeds, with its per-run rows, learning curves and a serialised hdrhistogram of its wall-clock
-//! times. Every file is written atomically, so after any interruption (Ctrl-C or SIGKILL) the folder
+//! seeds, with its per-run rows (about 80 bytes a run), the [`CurveSummary`] of its learning curves
+//! (exact histograms, whose size does not grow with the runs) and a serialised hdrhistogram of its
+//! wall-clock times. Every file is written atomically, so after any interruption (Ctrl-C or SIGKILL) the folder
 //! holds only whole chunks, and `--resume` computes exactly the missing ones. Runs depend only on
 //! their seed, so a resumed, sharded or merged study equals an uninterrupted one in every column but
 //! the wall-clock ones.
@@ -18,6 +19,7 @@
 //! (runs are deterministic) and `merge` refuses the folder. Results are only ever built from
 //! chunks that pass.
 
+use super::curves::CurveSummary;
 use super::{Study, VariantRuns};
 use crate::engine::parallel::{Plan, RunSummary};
 use crate::error::Error;
@@ -29,8 +31,19 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// Seeds per work unit (a chunk file).
+/// Seeds per work unit (a chunk file) of studies of up to `32 * DEFAULT_CHUNK` seeds.
 pub const DEFAULT_CHUNK: u64 = 1000;
+
+/// The chunk size `--chunk` defaults to: [`DEFAULT_CHUNK`], or for larger studies at most 32 chunks
+/// a variant (in whole thousands of seeds). A chunk's curve summary has a bounded size, so a
+/// variant's files then stay bounded too, but for its per-run rows.
+pub fn default_chunk(seeds: u64) -> u64 {
+    DEFAULT_CHUNK.max(seeds.div_ceil(32).div_ceil(DEFAULT_CHUNK) * DEFAULT_CHUNK)
+}
+
+/// The version of `study.json` and of the chunks this ftql writes and reads: 3 since the chunks
+/// hold curve summaries instead of every run's curve.
+pub const FORMAT: u32 = 3;
 
 /// Which slice of the seeds a folder holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -80,7 +93,7 @@ pub struct Manifest {
 impl Manifest {
     pub fn new(study: &Study, shard: Shard, chunk: u64) -> Manifest {
         Manifest {
-            format: 2,
+            format: FORMAT,
             study: serde_json::to_value(study).expect("a study serialises"),
             shard,
             chunk,
@@ -96,14 +109,68 @@ pub struct Chunk {
     /// Seed offsets `lo..hi` from the base seed.
     pub lo: u64,
     pub hi: u64,
+    #[serde(with = "rows")]
     pub runs: Vec<RunSummary>,
-    pub curves: Vec<Vec<f32>>,
+    pub curves: CurveSummary,
     /// Greedy evaluations of deep runs (absent in tabular chunks, and in chunks written before
     /// deep learners existed).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub evals: Vec<Option<EvalResult>>,
     /// hdrhistogram (V2 serialisation, base64) of the runs' wall-clock ns to first success.
     pub wall_hdr: String,
+}
+
+/// A chunk's runs as arrays in [`RunSummary`]'s field order, about 80 bytes a run where objects
+/// take 260. Reading needs no code: serde's derived `Deserialize` of a struct reads a sequence of
+/// its fields as well as a map.
+mod rows {
+    use super::RunSummary;
+    use serde::ser::{SerializeTuple, Serializer};
+    use serde::{Deserialize, Deserializer, Serialize};
+    use std::fmt::Display;
+
+    /// `None` as `""`, a value as its display (the columns of `runs.csv`).
+    struct Shown<'a, T>(&'a Option<T>);
+
+    impl<T: Display> Serialize for Shown<'_, T> {
+        fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            match self.0 {
+                Some(x) => s.collect_str(x),
+                None => s.serialize_str(""),
+            }
+        }
+    }
+
+    struct Row<'a>(&'a RunSummary);
+
+    impl Serialize for Row<'_> {
+        fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            let r = self.0;
+            let mut t = s.serialize_tuple(13)?;
+            t.serialize_element(&r.seed)?;
+            t.serialize_element(&r.first_success_episode)?;
+            t.serialize_element(&Shown(&r.a))?;
+            t.serialize_element(&Shown(&r.b))?;
+            t.serialize_element(&Shown(&r.c))?;
+            t.serialize_element(&r.steps_to_first_success)?;
+            t.serialize_element(&r.wall_ns_to_first_success)?;
+            t.serialize_element(&r.total_steps)?;
+            t.serialize_element(&r.ft_corrections)?;
+            t.serialize_element(&r.change_at)?;
+            t.serialize_element(&r.re_success)?;
+            t.serialize_element(&Shown(&r.after_change))?;
+            t.serialize_element(&r.group_lanes)?;
+            t.end()
+        }
+    }
+
+    pub fn serialize<S: Serializer>(runs: &[RunSummary], s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(runs.iter().map(Row))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<RunSummary>, D::Error> {
+        Vec::deserialize(d)
+    }
 }
 
 fn chunk_path(dir: &Path, variant: usize, lo: u64, hi: u64) -> PathBuf {
@@ -207,13 +274,19 @@ fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T, Error> {
 /// The chunk of unit `(v, lo, hi)` in `dir`, checked: its checksum, and that it holds that unit.
 pub fn read_chunk(dir: &Path, v: usize, lo: u64, hi: u64) -> Result<Chunk, FileProblem> {
     let c: Chunk = read_checked(&chunk_path(dir, v, lo, hi))?;
-    if c.variant != v || c.lo != lo || c.hi != hi || c.runs.len() as u64 != hi - lo {
+    if c.variant != v
+        || c.lo != lo
+        || c.hi != hi
+        || c.runs.len() as u64 != hi - lo
+        || c.curves.runs() != hi - lo
+    {
         return Err(FileProblem::Mismatch(format!(
-            "variant {} seeds {}..{} with {} runs, expected variant {v} seeds {lo}..{hi}",
+            "variant {} seeds {}..{} with {} runs and curves of {}, expected variant {v} seeds {lo}..{hi}",
             c.variant,
             c.lo,
             c.hi,
-            c.runs.len()
+            c.runs.len(),
+            c.curves.runs()
         )));
     }
     Ok(c)
@@ -295,6 +368,7 @@ pub fn open(
             )));
         }
         let old: Manifest = read_json(&path)?;
+        older_format(dir, &old)?;
         if old.study != m.study || old.shard != m.shard || old.chunk != m.chunk {
             return Err(Error::Input(format!(
                 "{} holds a different study (or shard, or chunk size) than the one asked for: refusing to resume; \
@@ -313,6 +387,20 @@ pub fn open(
     crate::fsio::prepare_dir(&dir.join("chunks"))?;
     write_atomic(&path, &checked_bytes(&m))?;
     Ok(guard)
+}
+
+/// Refuse a folder written in another format than this ftql's [`FORMAT`], saying what to do.
+fn older_format(dir: &Path, m: &Manifest) -> Result<(), Error> {
+    if m.format == FORMAT {
+        return Ok(());
+    }
+    Err(Error::Input(format!(
+        "{} holds a study in format {} and this ftql reads format {FORMAT} (since format 3 the \
+         chunks hold curve summaries instead of every run's curve): finish or merge it with the ftql \
+         that wrote it, or run the study again into a new --out",
+        dir.display(),
+        m.format
+    )))
 }
 
 /// Run every missing unit of the folder's shard. `stop` is polled between units.
@@ -403,6 +491,7 @@ pub fn merge(study: &Study, dirs: &[(PathBuf, Manifest)]) -> Result<Vec<VariantR
     let mut count = None;
     let mut seen: Vec<Option<&PathBuf>> = Vec::new();
     for (d, m) in dirs {
+        older_format(d, m)?;
         if m.study != reference {
             return Err(Error::Input(format!(
                 "{} holds a shard of another study",
@@ -446,10 +535,10 @@ pub fn merge(study: &Study, dirs: &[(PathBuf, Manifest)]) -> Result<Vec<VariantR
     let mut out: Vec<VariantRuns> = study
         .variants
         .iter()
-        .map(|_| VariantRuns {
-            runs: Vec::new(),
-            curves: Vec::new(),
-            evals: Vec::new(),
+        .map(|v| {
+            let mut r = VariantRuns::empty(&v.cfg);
+            r.runs.reserve_exact(study.seeds as usize);
+            r
         })
         .collect();
     // Shards in index order, units in seed order: the runs come out in seed order.
@@ -482,8 +571,13 @@ pub fn merge(study: &Study, dirs: &[(PathBuf, Manifest)]) -> Result<Vec<VariantR
                         d.display()
                     )));
                 }
+                variant_out.curves.merge(&c.curves).map_err(|e| {
+                    Error::Input(format!(
+                        "{}: {e}; refusing to merge",
+                        chunk_path(d, v, lo, hi).display()
+                    ))
+                })?;
                 variant_out.runs.extend(c.runs);
-                variant_out.curves.extend(c.curves);
                 variant_out.evals.extend(c.evals);
             }
         }

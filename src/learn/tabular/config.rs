@@ -289,6 +289,15 @@ impl Default for LearnerConfig {
 pub const MAX_EPISODES: u32 = 10_000_000;
 
 impl LearnerConfig {
+    /// The time limit of an episode before any shift (Gymnasium's `max_episode_steps`).
+    pub fn episode_step_limit(&self) -> u32 {
+        match &self.task {
+            Task::MountainCar => self.env.max_steps,
+            Task::CartPole(c) => c.max_steps,
+            Task::Acrobot(a) => a.max_steps,
+        }
+    }
+
     /// Algorithm 2 on the paper's hyper-parameters with gain `k`.
     pub fn paper_ftql(k: f64) -> Self {
         LearnerConfig {

@@ -1,0 +1,443 @@
+//! Learning curves as mergeable summaries: exact histograms whose size does not grow with the
+//! number of runs (issue 23).
+//!
+//! A study's figures show, per variant, the median and interquartile band over runs of the mean
+//! return of each window of `w` episodes (over episodes, and over environment steps), and the share
+//! of runs that have succeeded by each episode. Keeping every run's curve costs a few kilobytes a
+//! run; at millions of runs that is gigabytes. A [`CurveSummary`] keeps instead, for each point of
+//! a curve, how many runs had each value there: an exact histogram. Returns are whole numbers on
+//! every environment, so a window mean takes at most a few thousand distinct values, whatever the
+//! number of runs. The histograms are keyed by the exact `f32` a run's curve held, so they do not
+//! even rely on that: quantiles read off them are bit for bit those of the sorted per-run values
+//! ([`crate::stats::quantile_by`] shares [`crate::stats::quantile`]'s arithmetic).
+//!
+//! Summaries of disjoint sets of runs [`merge`](CurveSummary::merge) by adding counts, so chunks,
+//! shards and slices of seeds combine in any order into the summary of all their runs.
+//!
+//! ```
+//! use ftql::study::curves::{CurveSummary, RunCurve};
+//! use ftql::engine::EpisodeRecord;
+//! let ep = |ret: f64, steps: u32| EpisodeRecord { ret, steps, ..EpisodeRecord::default() };
+//! // Two runs of 4 episodes, windows of 2, points of the steps curve every 100 steps.
+//! let a = RunCurve::from_episodes(&[ep(-200.0, 200), ep(-200.0, 200), ep(-150.0, 150), ep(-100.0, 100)], 2, Some(1));
+//! let b = RunCurve::from_episodes(&[ep(-200.0, 200), ep(-120.0, 120), ep(-110.0, 110), ep(-90.0, 90)], 2, Some(2));
+//! let (mut s, mut t) = (CurveSummary::new(2, 100), CurveSummary::new(2, 100));
+//! s.add(&a);
+//! t.add(&b);
+//! s.merge(&t).unwrap();
+//! // Window 1 holds -200 and -160; window 2 holds -125 and -100.
+//! assert_eq!(s.by_episode()[0], (2.0, -190.0, -180.0, -170.0));
+//! assert_eq!(s.by_episode()[1], (4.0, -118.75, -112.5, -106.25));
+//! assert_eq!(s.reached_top(2), vec![0.5, 1.0]);
+//! ```
+
+use crate::engine::EpisodeRecord;
+use crate::learn::options::Learner;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Points of the steps curve over a learner's nominal step budget.
+pub const STEP_POINTS: u64 = 300;
+
+/// The `u32` whose order is `f32::total_cmp`'s: the histograms' key.
+fn key(x: f32) -> u32 {
+    let b = x.to_bits();
+    if b >> 31 == 1 { !b } else { b | 0x8000_0000 }
+}
+
+fn unkey(k: u32) -> f32 {
+    f32::from_bits(if k >> 31 == 1 { k & 0x7fff_ffff } else { !k })
+}
+
+/// An exact histogram of `f32` values: how many runs held each value.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Hist {
+    n: u64,
+    counts: BTreeMap<u32, u64>,
+}
+
+impl Hist {
+    fn add(&mut self, x: f32, count: u64) {
+        self.n += count;
+        *self.counts.entry(key(x)).or_insert(0) += count;
+    }
+
+    /// Values counted.
+    pub fn len(&self) -> u64 {
+        self.n
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Distinct values.
+    pub fn distinct(&self) -> usize {
+        self.counts.len()
+    }
+
+    /// The type-7 quantile of the counted values, bit for bit [`crate::stats::quantile`] of them
+    /// sorted.
+    pub fn quantile(&self, p: f64) -> f64 {
+        // The two order statistics the interpolation needs, from one walk of the cumulative counts.
+        let h = (self.n - 1) as f64 * p;
+        let (lo, hi) = (h.floor() as u64, h.ceil() as u64);
+        let (mut a, mut b) = (None, None);
+        let mut seen = 0u64;
+        for (&k, &c) in &self.counts {
+            seen += c;
+            if a.is_none() && lo < seen {
+                a = Some(unkey(k) as f64);
+            }
+            if hi < seen {
+                b = Some(unkey(k) as f64);
+                break;
+            }
+        }
+        let (a, b) = (a.expect("lo < n"), b.expect("hi < n"));
+        crate::stats::quantile_by(self.n as usize, |i| if i as u64 == lo { a } else { b }, p)
+    }
+
+    fn merge(&mut self, other: &Hist) {
+        for (&k, &c) in &other.counts {
+            self.n += c;
+            *self.counts.entry(k).or_insert(0) += c;
+        }
+    }
+
+    /// `(value, count)` in increasing order.
+    fn pairs(&self) -> Vec<(f32, u64)> {
+        self.counts.iter().map(|(&k, &c)| (unkey(k), c)).collect()
+    }
+
+    fn from_pairs(p: &[(f32, u64)]) -> Hist {
+        let mut h = Hist::default();
+        for &(x, c) in p {
+            h.add(x, c);
+        }
+        h
+    }
+}
+
+/// What one run adds to a summary: its window means, the environment steps at the end of each
+/// window, and its first successful episode.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RunCurve {
+    /// Mean return of each whole window.
+    pub means: Vec<f32>,
+    /// Environment steps from the start of the run to the end of each whole window.
+    pub ends: Vec<u64>,
+    pub first_success: Option<u32>,
+}
+
+impl RunCurve {
+    pub fn from_episodes(episodes: &[EpisodeRecord], w: usize, first_success: Option<u32>) -> Self {
+        let mut acc = 0u64;
+        let ends = episodes
+            .chunks_exact(w)
+            .map(|c| {
+                acc += c.iter().map(|e| e.steps as u64).sum::<u64>();
+                acc
+            })
+            .collect();
+        RunCurve {
+            means: super::window_means(episodes, w),
+            ends,
+            first_success,
+        }
+    }
+}
+
+/// The learning curves and the reached-the-top share of a set of runs, as exact histograms.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(into = "CurveFile", try_from = "CurveFile")]
+pub struct CurveSummary {
+    /// Runs added.
+    runs: u64,
+    /// Episodes per window.
+    window: u32,
+    /// Environment steps between two points of the steps curve.
+    step: u64,
+    /// `by_window[j]`: the means of window `j` of the runs that completed it.
+    by_window: Vec<Hist>,
+    /// `by_steps[k]`: each run's window mean at `(k + 1) * step` environment steps (the window in
+    /// which that step falls), over the runs that got that far in whole windows.
+    by_steps: Vec<Hist>,
+    /// Runs by the episode of their first success.
+    first_success: BTreeMap<u32, u64>,
+}
+
+/// Two summaries that cannot be merged (different windows or step axes).
+#[derive(Debug, thiserror::Error)]
+#[error("curve summaries of different axes: window {0} and {1}, step {2} and {3}")]
+pub struct AxisMismatch(u32, u32, u64, u64);
+
+impl CurveSummary {
+    pub fn new(window: u32, step: u64) -> Self {
+        assert!(window > 0 && step > 0);
+        CurveSummary {
+            window,
+            step,
+            ..CurveSummary::default()
+        }
+    }
+
+    /// An empty summary on `cfg`'s axes: its window, and a step of `1/STEP_POINTS` of its nominal
+    /// step budget (episodes times the time limit; a deep learner's step budget).
+    pub fn for_learner(cfg: &Learner) -> Self {
+        let budget = match cfg {
+            Learner::Tabular(c) => c.episodes as u64 * c.episode_step_limit() as u64,
+            Learner::Deep(c) => c.total_steps,
+        };
+        CurveSummary::new(cfg.window(), budget.div_ceil(STEP_POINTS).max(1))
+    }
+
+    pub fn runs(&self) -> u64 {
+        self.runs
+    }
+
+    pub fn window(&self) -> u32 {
+        self.window
+    }
+
+    pub fn step(&self) -> u64 {
+        self.step
+    }
+
+    /// Distinct (point, value) pairs held: the summary's size, which depends on the values the
+    /// runs took and not on how many runs there were.
+    pub fn cells(&self) -> usize {
+        let h = |v: &[Hist]| v.iter().map(Hist::distinct).sum::<usize>();
+        h(&self.by_window) + h(&self.by_steps) + self.first_success.len()
+    }
+
+    pub fn add(&mut self, run: &RunCurve) {
+        self.runs += 1;
+        if let Some(e) = run.first_success {
+            *self.first_success.entry(e).or_insert(0) += 1;
+        }
+        grow(&mut self.by_window, run.means.len());
+        for (h, &m) in self.by_window.iter_mut().zip(&run.means) {
+            h.add(m, 1);
+        }
+        // Point k is at (k + 1) * step; the run's value there is the mean of the first window
+        // that ends at or after it. A run covers the points up to its last whole window's end.
+        let last = run.ends.last().copied().unwrap_or(0);
+        let points = (last / self.step) as usize;
+        grow(&mut self.by_steps, points);
+        let mut j = 0;
+        for (k, h) in self.by_steps.iter_mut().enumerate().take(points) {
+            let x = (k as u64 + 1) * self.step;
+            while run.ends[j] < x {
+                j += 1;
+            }
+            h.add(run.means[j], 1);
+        }
+    }
+
+    /// Add `other`'s runs (the summary of another, disjoint, set of runs).
+    pub fn merge(&mut self, other: &CurveSummary) -> Result<(), AxisMismatch> {
+        if (self.window, self.step) != (other.window, other.step) {
+            return Err(AxisMismatch(
+                self.window,
+                other.window,
+                self.step,
+                other.step,
+            ));
+        }
+        self.runs += other.runs;
+        for (&e, &c) in &other.first_success {
+            *self.first_success.entry(e).or_insert(0) += c;
+        }
+        grow(&mut self.by_window, other.by_window.len());
+        for (h, o) in self.by_window.iter_mut().zip(&other.by_window) {
+            h.merge(o);
+        }
+        grow(&mut self.by_steps, other.by_steps.len());
+        for (h, o) in self.by_steps.iter_mut().zip(&other.by_steps) {
+            h.merge(o);
+        }
+        Ok(())
+    }
+
+    /// `(x, q25, median, q75)` at each point every run reached.
+    fn quantiles(&self, hists: &[Hist], x: impl Fn(usize) -> f64) -> Vec<(f64, f64, f64, f64)> {
+        hists
+            .iter()
+            .take_while(|h| h.len() == self.runs && self.runs > 0)
+            .enumerate()
+            .map(|(j, h)| (x(j), h.quantile(0.25), h.quantile(0.5), h.quantile(0.75)))
+            .collect()
+    }
+
+    /// (episode at the window's end, q25, median, q75) of each window that every run completed
+    /// (runs on a step budget end after different numbers of episodes; no point rests on a subset
+    /// of the runs).
+    pub fn by_episode(&self) -> Vec<(f64, f64, f64, f64)> {
+        let w = self.window;
+        self.quantiles(&self.by_window, |j| ((j as u32 + 1) * w) as f64)
+    }
+
+    /// (environment steps, q25, median, q75) at every `step` steps that every run reached.
+    pub fn by_steps(&self) -> Vec<(f64, f64, f64, f64)> {
+        let s = self.step;
+        self.quantiles(&self.by_steps, |k| ((k as u64 + 1) * s) as f64)
+    }
+
+    /// The share of runs whose first success came at or before each episode `1..=m`.
+    pub fn reached_top(&self, m: u32) -> Vec<f64> {
+        let n = self.runs.max(1) as f64;
+        let mut acc = 0u64;
+        let mut it = self.first_success.iter().peekable();
+        (1..=m)
+            .map(|e| {
+                while let Some((_, &c)) = it.next_if(|&(&k, _)| k <= e) {
+                    acc += c;
+                }
+                acc as f64 / n
+            })
+            .collect()
+    }
+
+    /// Windows that at least one run completed.
+    pub fn longest_windows(&self) -> usize {
+        self.by_window.len()
+    }
+}
+
+fn grow(v: &mut Vec<Hist>, n: usize) {
+    if v.len() < n {
+        v.resize_with(n, Hist::default);
+    }
+}
+
+/// A [`CurveSummary`] on disk: histograms as `[value, count]` pairs in increasing order.
+#[derive(Serialize, Deserialize)]
+struct CurveFile {
+    runs: u64,
+    window: u32,
+    step: u64,
+    by_window: Vec<Vec<(f32, u64)>>,
+    by_steps: Vec<Vec<(f32, u64)>>,
+    first_success: Vec<(u32, u64)>,
+}
+
+impl From<CurveSummary> for CurveFile {
+    fn from(s: CurveSummary) -> Self {
+        CurveFile {
+            runs: s.runs,
+            window: s.window,
+            step: s.step,
+            by_window: s.by_window.iter().map(Hist::pairs).collect(),
+            by_steps: s.by_steps.iter().map(Hist::pairs).collect(),
+            first_success: s.first_success.into_iter().collect(),
+        }
+    }
+}
+
+impl TryFrom<CurveFile> for CurveSummary {
+    type Error = String;
+    fn try_from(f: CurveFile) -> Result<Self, String> {
+        if f.window == 0 || f.step == 0 {
+            return Err("a curve summary's window and step must be positive".into());
+        }
+        let hists = |v: &[Vec<(f32, u64)>]| -> Result<Vec<Hist>, String> {
+            v.iter()
+                .map(|p| {
+                    let h = Hist::from_pairs(p);
+                    if h.n > f.runs || p.iter().any(|&(x, c)| c == 0 || !x.is_finite()) {
+                        Err(format!("a curve histogram does not fit {} runs", f.runs))
+                    } else {
+                        Ok(h)
+                    }
+                })
+                .collect()
+        };
+        let first_success: BTreeMap<u32, u64> = f.first_success.into_iter().collect();
+        if first_success.values().sum::<u64>() > f.runs {
+            return Err("more first successes than runs".into());
+        }
+        Ok(CurveSummary {
+            runs: f.runs,
+            window: f.window,
+            step: f.step,
+            by_window: hists(&f.by_window)?,
+            by_steps: hists(&f.by_steps)?,
+            first_success,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_sort_as_total_cmp() {
+        let mut xs = [3.5f32, -0.0, 0.0, -200.0, -0.1, 1e-30, -1e30, 7.0];
+        let mut by_key = xs;
+        xs.sort_by(f32::total_cmp);
+        by_key.sort_by_key(|&x| key(x));
+        assert_eq!(xs.map(f32::to_bits), by_key.map(f32::to_bits));
+        for x in xs {
+            assert_eq!(unkey(key(x)).to_bits(), x.to_bits());
+        }
+    }
+
+    #[test]
+    fn histogram_quantiles_are_sorted_quantiles() {
+        // Values with ties, as window means are.
+        let mut s = crate::rng::Stream::new(7);
+        for n in [1usize, 2, 3, 10, 101, 1000] {
+            let xs: Vec<f32> = (0..n)
+                .map(|_| ((s.next_f64() * 40.0).floor() as f32 - 200.0) / 10.0)
+                .collect();
+            let mut h = Hist::default();
+            xs.iter().for_each(|&x| h.add(x, 1));
+            let mut sorted: Vec<f64> = xs.iter().map(|&x| x as f64).collect();
+            sorted.sort_by(f64::total_cmp);
+            for p in [0.0, 0.25, 0.5, 0.75, 1.0, 0.1, 0.9] {
+                assert_eq!(
+                    h.quantile(p).to_bits(),
+                    crate::stats::quantile(&sorted, p).to_bits(),
+                    "n {n} p {p}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn merging_equals_adding_and_survives_json() {
+        let ep = |ret: f64, steps: u32| EpisodeRecord {
+            ret,
+            steps,
+            ..EpisodeRecord::default()
+        };
+        let runs: Vec<RunCurve> = (0..9)
+            .map(|i| {
+                let eps: Vec<_> = (0..12)
+                    .map(|e| {
+                        ep(
+                            -(((i * 7 + e * 13) % 50) as f64) - 100.0,
+                            100 + (i + e) % 50,
+                        )
+                    })
+                    .collect();
+                RunCurve::from_episodes(&eps[..12 - i as usize % 3], 3, Some(i + 1))
+            })
+            .collect();
+        let mut one = CurveSummary::new(3, 70);
+        runs.iter().for_each(|r| one.add(r));
+        let mut parts = [CurveSummary::new(3, 70), CurveSummary::new(3, 70)];
+        for (i, r) in runs.iter().enumerate() {
+            parts[i % 2].add(r);
+        }
+        let [mut a, b] = parts;
+        a.merge(&b).unwrap();
+        assert_eq!(a, one);
+        let back: CurveSummary = serde_json::from_str(&serde_json::to_string(&a).unwrap()).unwrap();
+        assert_eq!(back, one);
+        assert!(a.merge(&CurveSummary::new(3, 71)).is_err());
+        assert!(!one.by_steps().is_empty() && one.by_episode().len() == 3);
+    }
+}
