@@ -534,3 +534,30 @@ fn start_ranges_per_component() {
     assert_eq!(s[0], -0.2 + (0.2 - -0.2) * 0.25);
     assert!(s[3] < 0.01 && s[3] > 0.0099);
 }
+
+/// Summaries count Mountain Car's car-steps and the other tasks' env steps (issue 22: a CartPole
+/// run used to report car-steps).
+#[test]
+fn summaries_name_the_steps_of_their_environment() {
+    use crate::common::{ftql, stdout};
+    for (env, word, not) in [
+        ("cartpole", "M env steps/s", "car-steps"),
+        ("acrobot", "M env steps/s", "car-steps"),
+        ("mountaincar", "M car-steps/s", "env steps"),
+    ] {
+        let o = ftql(&[
+            "run",
+            "--env",
+            env,
+            "--seeds",
+            "2",
+            "--episodes",
+            "20",
+            "--threads",
+            "1",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{env}");
+        assert!(stdout(&o).contains(word), "{env}: {}", stdout(&o));
+        assert!(!stdout(&o).contains(not), "{env}: {}", stdout(&o));
+    }
+}

@@ -278,9 +278,10 @@ impl Report {
     pub fn render(&self) -> String {
         let m = |x: f64| format!("{:>10.1} M", x / 1e6);
         let mut s = format!(
-            "ftql bench --env {} ({}): car-steps/s, median of {} interleaved runs\nmachine: {}, {} cores, {}, lanes {}\n\n",
+            "ftql bench --env {} ({}): {}/s, median of {} interleaved runs\nmachine: {}, {} cores, {}, lanes {}\n\n",
             self.env,
             self.env.gym_id(),
+            self.env.step_word(),
             self.reps,
             self.machine.cpu,
             self.machine.cores,

@@ -159,8 +159,9 @@ fn summary_many(cfg: &LearnerConfig, plan: &Plan, rows: &[RunSummary], wall: f64
         fmt_med(a_hi)
     ));
     s.push_str(&format!(
-        "  run                                {steps} car-steps in {wall:.3} s, {:.1} M car-steps/s\n",
-        steps as f64 / wall / 1e6
+        "  run                                {steps} {w} in {wall:.3} s, {:.1} M {w}/s\n",
+        steps as f64 / wall / 1e6,
+        w = cfg.task.kind().step_word()
     ));
     s
 }

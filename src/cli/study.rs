@@ -188,8 +188,9 @@ fn execute(
         let total_steps = steps.fetch_add(s, Ordering::Relaxed) + s;
         bar.inc(n as u64);
         bar.set_message(format!(
-            "{} car-steps/s",
-            report::per_sec(total_steps as f64 / start.elapsed().as_secs_f64())
+            "{} {}/s",
+            report::per_sec(total_steps as f64 / start.elapsed().as_secs_f64()),
+            report::steps_word(&study)
         ));
     };
     // Ctrl-C: finish the chunk under way, then stop (finished chunks are already on disk).
@@ -223,12 +224,13 @@ fn execute(
     }
     if shard.count > 1 {
         println!(
-            "shard {}/{} complete in {:.1} s ({new_steps} car-steps, {} car-steps/s): {}\nmerge all shards with: ftql merge DIR... --out DIR",
+            "shard {}/{} complete in {:.1} s ({new_steps} {w}, {} {w}/s): {}\nmerge all shards with: ftql merge DIR... --out DIR",
             shard.index,
             shard.count,
             wall,
             report::per_sec(new_steps as f64 / wall),
-            out.display()
+            out.display(),
+            w = report::steps_word(&study)
         );
         return Ok(());
     }
@@ -275,18 +277,20 @@ fn finish(
     println!("wrote {} files to {}", files.len(), out.display());
     if engine == "merged" {
         println!(
-            "{} learners merged ({} car-steps) in {:.1} s",
+            "{} learners merged ({} {}) in {:.1} s",
             study.total_learners(),
             total_steps,
+            report::steps_word(study),
             wall
         );
     } else {
         println!(
-            "{} learners; this run computed {} car-steps in {:.1} s: {} car-steps/s",
+            "{} learners; this run computed {} {w} in {:.1} s: {} {w}/s",
             study.total_learners(),
             total_steps,
             wall,
-            report::per_sec(total_steps as f64 / wall.max(1e-9))
+            report::per_sec(total_steps as f64 / wall.max(1e-9)),
+            w = report::steps_word(study)
         );
     }
     Ok(())

@@ -73,6 +73,14 @@ impl EnvKind {
         }
     }
 
+    /// What reports call a step: Mountain Car's have always counted car-steps.
+    pub fn step_word(self) -> &'static str {
+        match self {
+            EnvKind::MountainCar => "car-steps",
+            _ => "env steps",
+        }
+    }
+
     /// The reward every step earns when it is the same for every step but perhaps the last:
     /// Mountain Car -1 (under the goal reward -1), CartPole +1; Acrobot's terminating step earns
     /// 0, so its steps do not follow from its return.

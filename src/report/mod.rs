@@ -26,6 +26,15 @@ pub struct Meta {
     pub machine: Machine,
 }
 
+/// What a study's reports call a step: "car-steps" on Mountain Car (as they always have), "env
+/// steps" on the other environments and in studies that mix them.
+pub fn steps_word(study: &Study) -> &'static str {
+    match plots::study_env(study) {
+        Some(e) => e.step_word(),
+        None => "env steps",
+    }
+}
+
 /// The git revision of the working directory, if it is a checkout.
 pub fn git_revision() -> String {
     std::process::Command::new("git")
@@ -89,11 +98,7 @@ pub fn markdown(
 ) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# {}: {} seeds per variant\n", study.name, study.seeds);
-    // Mountain Car's reports have always counted car-steps; the other tasks' count env steps.
-    let steps = match plots::study_env(study) {
-        Some(e) if e != crate::env::EnvKind::MountainCar => "env steps",
-        _ => "car-steps",
-    };
+    let steps = steps_word(study);
     let _ = writeln!(
         s,
         "Made by `{}` (ftql {}, git {}) in {:.1} s on {} ({} cores, {} engine, {} lanes): {} {steps}, {} {steps}/s. \
