@@ -42,7 +42,7 @@
 //! | [`fsio`] | atomic file writes, below every room that writes |
 //! | [`pyfmt`] | Python-style float printing for Gymnasium cross-checks |
 //! | [`study`] | Monte-Carlo studies: variants, runs, statistics (Table 3 and any TOML study) |
-//! | [`stats`] | quantiles, bootstrap, Mann–Whitney U, hdrhistogram percentiles |
+//! | [`stats`] | quantiles, bootstrap, Mann–Whitney U, effect sizes with intervals, hdrhistogram percentiles |
 //! | [`simd`] | the lane type batch engines are generic over (`wide` f64x4 / f64x8) |
 
 pub mod bench;

@@ -1,5 +1,6 @@
-//! Statistics of a study: order statistics, a percentile bootstrap, Mann–Whitney U with effect
-//! sizes, and hdrhistogram summaries of wall-clock times.
+//! Statistics of a study: order statistics, a percentile bootstrap, Mann–Whitney U, effect sizes
+//! with their intervals ([`effect`]: what a report leads with when there are so many runs that
+//! every p value is 0), and hdrhistogram summaries of wall-clock times.
 //!
 //! Values are "lower is better" times (episodes, steps, nanoseconds) where a run that never
 //! succeeds is `+inf`: it ranks after every finite value, keeps order statistics honest (a median of
