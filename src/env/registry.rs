@@ -81,17 +81,6 @@ impl EnvKind {
         }
     }
 
-    /// The reward every step earns when it is the same for every step but perhaps the last:
-    /// Mountain Car -1 (under the goal reward -1), CartPole +1; Acrobot's terminating step earns
-    /// 0, so its steps do not follow from its return.
-    pub fn reward_per_step(self) -> Option<f64> {
-        match self {
-            EnvKind::MountainCar => Some(-1.0),
-            EnvKind::CartPole => Some(1.0),
-            EnvKind::Acrobot => None,
-        }
-    }
-
     /// Observation dimensions.
     pub fn obs_dims(self) -> usize {
         crate::with_env!(self, E => <E as super::Environment>::OBS_NAMES.len())

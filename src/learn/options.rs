@@ -141,14 +141,6 @@ impl Learner {
         }
     }
 
-    /// Reward of the terminating step.
-    pub fn goal_reward(&self) -> f64 {
-        match self {
-            Learner::Tabular(c) => c.goal_reward,
-            Learner::Deep(c) => c.goal_reward,
-        }
-    }
-
     /// Whether the evaluation includes the robustness suite.
     pub fn robustness(&self) -> bool {
         match self {

@@ -236,13 +236,7 @@ pub fn markdown(
          does not grow with the runs), so their quantiles are those of every run's value. Against environment steps, each run's \
          value at a point is the mean of the window in which that step falls; the points are every {} steps, as far as every run got \
          in whole windows.\n",
-        study
-            .variants
-            .first()
-            .map_or(0, |v| crate::study::curves::CurveSummary::for_learner(
-                &v.cfg
-            )
-            .step())
+        results.first().map_or(0, |r| r.curves.step())
     );
     let _ = writeln!(
         s,

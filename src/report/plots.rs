@@ -149,22 +149,23 @@ fn episode_axis(study: &Study, results: &[VariantRuns], idx: &[usize]) -> u32 {
 pub fn coinciding(study: &Study, results: &[VariantRuns]) -> Vec<(&'static str, usize, usize)> {
     let idx = plotted(study);
     let m = episode_axis(study, results, &idx);
-    let median = |c: Vec<(f64, f64, f64, f64)>| -> Vec<(u64, u64)> {
+    // A curve figure draws its median line: (x, median) of each point.
+    let median = |c: Vec<(f64, f64, f64, f64)>| -> Vec<u64> {
         c.into_iter()
-            .map(|p| (p.0.to_bits(), p.2.to_bits()))
+            .flat_map(|p| [p.0.to_bits(), p.2.to_bits()])
             .collect()
     };
     let lines: [(&'static str, Vec<Vec<u64>>); 3] = [
         (
             "curves",
             idx.iter()
-                .map(|&i| flat(median(curve_quantiles(&results[i]))))
+                .map(|&i| median(curve_quantiles(&results[i])))
                 .collect(),
         ),
         (
             "curves_steps",
             idx.iter()
-                .map(|&i| flat(median(curve_by_steps(&results[i]))))
+                .map(|&i| median(curve_by_steps(&results[i])))
                 .collect(),
         ),
         (
@@ -188,10 +189,6 @@ pub fn coinciding(study: &Study, results: &[VariantRuns]) -> Vec<(&'static str, 
         }
     }
     out
-}
-
-fn flat(v: Vec<(u64, u64)>) -> Vec<u64> {
-    v.into_iter().flat_map(|(a, b)| [a, b]).collect()
 }
 
 /// A line of a figure: solid, or dashed when it lies on an earlier one (`under`).

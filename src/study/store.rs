@@ -125,19 +125,17 @@ pub struct Chunk {
 /// its fields as well as a map.
 mod rows {
     use super::RunSummary;
+    use crate::engine::parallel::opt_display;
     use serde::ser::{SerializeTuple, Serializer};
     use serde::{Deserialize, Deserializer, Serialize};
     use std::fmt::Display;
 
-    /// `None` as `""`, a value as its display (the columns of `runs.csv`).
+    /// A field `RunSummary` writes `with = "opt_display"`, written the same way in a row.
     struct Shown<'a, T>(&'a Option<T>);
 
     impl<T: Display> Serialize for Shown<'_, T> {
         fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-            match self.0 {
-                Some(x) => s.collect_str(x),
-                None => s.serialize_str(""),
-            }
+            opt_display::serialize(self.0, s)
         }
     }
 
