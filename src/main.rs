@@ -6,15 +6,20 @@ mod cli;
 use clap::Parser;
 use std::process::ExitCode;
 
+/// First of all, before Rust's runtime and `main`: a build for another CPU stops with a message
+/// and exit code 2, not with SIGILL later. The check is baseline C (src/cpu.rs says why), and
+/// `.init_array` runs it before any code the compiler vectorised.
+#[cfg(all(target_arch = "x86_64", target_os = "linux"))]
+#[used]
+#[unsafe(link_section = ".init_array")]
+static CPU_GATE: unsafe extern "C" fn() = ftql::cpu::gate;
+
 fn main() -> ExitCode {
-    // First of all: a build for another CPU stops here with a message, not with SIGILL later
-    // (src/cpu.rs: general registers and write(2) only, until the check has passed).
-    let missing = ftql::cpu::missing_mask();
-    if missing != 0 {
-        #[cfg(unix)]
-        ftql::cpu::report(missing);
-        return ExitCode::from(2);
-    }
+    #[cfg(all(target_arch = "x86_64", not(target_os = "linux")))]
+    // SAFETY: baseline C without arguments; it returns or exits the process.
+    unsafe {
+        ftql::cpu::gate()
+    };
     // A closed pipe (`ftql ... | head`) ends the program quietly with SIGPIPE's status, as other
     // command-line tools do. Rust's runtime ignores SIGPIPE, so `print!` would panic instead.
     #[cfg(unix)]

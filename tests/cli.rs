@@ -714,10 +714,14 @@ fn an_out_path_that_is_not_a_regular_file_is_written_in_place() {
 
 #[test]
 fn a_build_for_another_cpu_stops_with_a_message_not_sigill() {
-    // qemu-user emulates an older CPU: Haswell has AVX2, FMA and BMI, and none of ADX, SHA,
-    // RDSEED, VAES or AVX-512. A build that uses any of those must say so and exit 2.
+    // qemu-user emulates older CPUs: Haswell has AVX2, FMA and BMI, and none of ADX, SHA,
+    // RDSEED, VAES or AVX-512; Nehalem has SSE4.2 and POPCNT, and neither AVX nor BMI (so the
+    // check itself must be baseline code, src/cpu.c). A build that uses what the CPU lacks must
+    // say so and exit 2.
     const HASWELL: &[&str] = &[
         "sse3",
+        "cmpxchg16b",
+        "lahfsahf",
         "pclmulqdq",
         "ssse3",
         "fma",
@@ -736,8 +740,25 @@ fn a_build_for_another_cpu_stops_with_a_message_not_sigill() {
         "lzcnt",
         "xsaveopt",
     ];
+    const NEHALEM: &[&str] = &[
+        "sse3",
+        "cmpxchg16b",
+        "lahfsahf",
+        "ssse3",
+        "sse4.1",
+        "sse4.2",
+        "popcnt",
+    ];
+    for (cpu, has) in [("Haswell", HASWELL), ("Nehalem", NEHALEM)] {
+        stops_on(cpu, has);
+    }
+}
+
+/// The native build under `qemu-x86_64 -cpu <cpu>` (a CPU with the features `has`): runs when it
+/// needs nothing more, else exits 2 naming exactly the features beyond `has`.
+fn stops_on(cpu: &str, has: &[&str]) {
     let o = match std::process::Command::new("qemu-x86_64")
-        .args(["-cpu", "Haswell", env!("CARGO_BIN_EXE_ftql"), "--version"])
+        .args(["-cpu", cpu, env!("CARGO_BIN_EXE_ftql"), "--version"])
         .output()
     {
         Ok(o) => o,
@@ -750,16 +771,16 @@ fn a_build_for_another_cpu_stops_with_a_message_not_sigill() {
             return;
         }
     };
-    let beyond: Vec<&str> = ftql::cpu::FEATURES
-        .iter()
-        .filter(|f| f.1 && !HASWELL.contains(&f.0))
+    let beyond: Vec<&str> = ftql::cpu::features()
+        .into_iter()
+        .filter(|f| f.1 && !has.contains(&f.0))
         .map(|f| f.0)
         .collect();
     let err = stderr(&o);
     if beyond.is_empty() {
         assert!(o.status.success(), "{err}");
     } else {
-        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert_eq!(o.status.code(), Some(2), "{cpu}: {err}");
         let line = err.lines().find(|l| l.starts_with("error: ")).unwrap_or("");
         assert!(
             line.starts_with(&format!("error: this CPU lacks {}:", beyond.join(", "))),

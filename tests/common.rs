@@ -7,8 +7,13 @@ pub fn data(name: &str) -> PathBuf {
         .join(name)
 }
 
+/// The ftql binary this test build made.
+pub fn ftql_bin() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_ftql"))
+}
+
 pub fn ftql(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ftql"))
+    Command::new(ftql_bin())
         .args(args)
         .output()
         .expect("run ftql")

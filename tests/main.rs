@@ -7,6 +7,7 @@
 //! * `engines` — the batch (SIMD) engine against the scalar reference, lane by lane, bit for bit;
 //! * `table1`  — the paper's Table 1 and Table 3 formulas;
 //! * `cli`     — the binary as a user runs it: outputs, exit codes, no partial files;
+//! * `builds`  — builds for other CPU levels: the same results bit for bit, each on its oldest CPU;
 //! * `studies` — interruption (SIGKILL, SIGINT) and --resume, shards and merge;
 //! * `nn`      — the network room against PyTorch-computed fixtures and finite differences;
 //! * `deep`    — the DQN family: an SB3 step against PyTorch, determinism, budgets;
@@ -15,6 +16,7 @@
 //! * `props`   — property tests (proptest): engines, statistics and eq. 3.4 against references;
 //! * `fuzz_regressions` — the fuzz targets' checks on the committed corpus and past crashes.
 
+mod builds;
 mod classic;
 mod cli;
 mod common;

@@ -1110,21 +1110,55 @@ fn step_classic(env: &str, state: Vec<f64>, action: usize) -> PyResult<(Vec<f64>
     })
 }
 
+/// The start-up CPU check for `ctypes` (python/ftql/__init__.py calls it before it imports this
+/// module): the names of the features this CPU lacks into `buf`, and how many. A tail call into
+/// ftql's baseline C (src/cpu.c), so that it runs on any x86-64 CPU.
+///
+/// # Safety
+/// `buf` must point to `len` writable bytes.
+#[cfg(target_arch = "x86_64")]
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn ftql_py_cpu_missing(buf: *mut std::ffi::c_char, len: usize) -> usize {
+    // SAFETY: the caller's buffer, as documented.
+    unsafe { ftql::cpu::missing_names_c(buf, len) }
+}
+
+/// The advice after the missing features (which build to use instead), for `ctypes`.
+#[cfg(target_arch = "x86_64")]
+#[unsafe(no_mangle)]
+pub extern "C" fn ftql_py_cpu_advice() -> *const std::ffi::c_char {
+    // SAFETY: baseline C returning a static string.
+    unsafe { ftql::cpu::advice_c() }
+}
+
+/// The CPU features this build was compiled for (beyond the x86-64 baseline), in the order of
+/// ftql's check (src/cpu.c).
+#[pyfunction]
+fn cpu_features() -> Vec<&'static str> {
+    ftql::cpu::features()
+        .into_iter()
+        .filter(|f| f.1)
+        .map(|f| f.0)
+        .collect()
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    // A wheel built for another CPU: ImportError naming what this one lacks (ftql::cpu).
+    // The package's ctypes check (ftql/__init__.py) has run; this one keeps an ImportError, not
+    // a crash, for a CPU whose gap the init code happens to survive up to here.
     let missing = ftql::cpu::missing();
     if !missing.is_empty() {
         return Err(pyo3::exceptions::PyImportError::new_err(format!(
             "ftql._core: this CPU lacks {}{}",
             missing.join(", "),
-            ftql::cpu::ADVICE.trim_end()
+            ftql::cpu::advice()
         )));
     }
     m.add_class::<VectorCore>()?;
     m.add_class::<PyModel>()?;
     m.add_class::<ClassicVectorCore>()?;
     m.add_function(wrap_pyfunction!(load_model, m)?)?;
+    m.add_function(wrap_pyfunction!(cpu_features, m)?)?;
     m.add_function(wrap_pyfunction!(step_car, m)?)?;
     m.add_function(wrap_pyfunction!(step_classic, m)?)?;
     m.add_function(wrap_pyfunction!(train, m)?)?;

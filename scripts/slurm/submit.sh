@@ -4,7 +4,12 @@
 #   scripts/slurm/submit.sh OUT_DIR [SHARDS] [SEEDS] [STUDY...]
 #   scripts/slurm/submit.sh /scratch/t3 16 100000                     # Table 3, 100k seeds, 16 shards
 #   scripts/slurm/submit.sh /scratch/amb 8 2000 study --config studies/ambiguities.toml
-# FTQL defaults to ./target/release/ftql; extra sbatch options go in SBATCH_ARGS.
+# Which build: the compute nodes need a binary for their CPUs, not the login node's. FTQL defaults
+# to the x86-64-v3 build (scripts/build_levels.sh v3: any node with AVX2 and FMA, Haswell/Zen or
+# later) when it exists, else to ./target/release/ftql (target-cpu=native: only for nodes with the
+# login node's CPU). On older nodes use the portable build (scripts/build_levels.sh portable). A
+# build that does not fit a node stops there with exit code 2 naming the missing CPU features,
+# never with SIGILL. Results are bit-identical across builds. Extra sbatch options: SBATCH_ARGS.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 out="$(realpath -m "${1:?usage: submit.sh OUT_DIR [SHARDS] [SEEDS] [STUDY...]}")"
@@ -12,7 +17,10 @@ shards="${2:-8}"
 seeds="${3:-10000}"
 shift $(( $# < 3 ? $# : 3 ))
 study="${*:-table3}"
-ftql="$(realpath "${FTQL:-./target/release/ftql}")"
+default=./target/release/ftql
+[ -x ./target/cpu-v3/release/ftql ] && default=./target/cpu-v3/release/ftql
+ftql="$(realpath "${FTQL:-$default}")"
+echo "ftql build: $ftql" >&2
 mkdir -p "$out"
 env="ALL,FTQL=$ftql,OUT=$out,SEEDS=$seeds,SHARDS=$shards,STUDY=$study"
 # shellcheck disable=SC2086

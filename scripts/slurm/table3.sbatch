@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
 # One shard of an ftql study per array task. Submit with scripts/slurm/submit.sh, or by hand:
-#   sbatch --array=0-7 --export=ALL,FTQL=$PWD/target/release/ftql,OUT=$PWD/results/t3-cluster,SEEDS=100000 \
+#   sbatch --array=0-7 --export=ALL,FTQL=$PWD/target/cpu-v3/release/ftql,OUT=$PWD/results/t3-cluster,SEEDS=100000 \
 #          scripts/slurm/table3.sbatch
 # Environment:
-#   FTQL        the ftql binary (built on a machine like the nodes: .cargo/config.toml uses target-cpu=native)
+#   FTQL        the ftql binary for the nodes' CPUs: target/cpu-v3/release/ftql (scripts/build_levels.sh v3)
+#               for any AVX2/FMA node, target/cpu-portable/... for older ones; target/release/ftql
+#               (target-cpu=native) only when the nodes have the build machine's CPU. A build that does
+#               not fit stops with exit 2 naming the missing features (not SIGILL).
 #   OUT         study folder; shard I goes to $OUT/shard-I
 #   SEEDS       seeds per variant (default 10000)
 #   STUDY       "table3" (default) or "study --config FILE.toml"

@@ -60,24 +60,27 @@ pub fn gemm(
         // enabled at compile time.
         unsafe { avx512::gemm(m, n, k, a, rsa, csa, b, ldb, c, ldc, start, relu) }
     }
-    #[cfg(all(
-        target_arch = "x86_64",
-        target_feature = "avx2",
-        target_feature = "fma",
-        not(target_feature = "avx512f")
-    ))]
+    #[cfg(all(target_arch = "x86_64", not(target_feature = "avx512f")))]
     {
-        // SAFETY: as above; AVX2 and FMA are enabled at compile time.
-        unsafe { avx2::gemm(m, n, k, a, rsa, csa, b, ldb, c, ldc, start, relu) }
+        if avx2_fma() {
+            // SAFETY: as above; the CPU has AVX2 and FMA (compiled for, or detected).
+            unsafe { avx2::gemm(m, n, k, a, rsa, csa, b, ldb, c, ldc, start, relu) }
+        } else {
+            portable(m, n, k, a, rsa, csa, b, ldb, c, ldc, start, relu)
+        }
     }
-    #[cfg(not(all(
-        target_arch = "x86_64",
-        any(
-            target_feature = "avx512f",
-            all(target_feature = "avx2", target_feature = "fma")
-        )
-    )))]
+    #[cfg(not(target_arch = "x86_64"))]
     portable(m, n, k, a, rsa, csa, b, ldb, c, ldc, start, relu)
+}
+
+/// Whether the AVX2 kernel may run: a constant `true` in builds for AVX2 and FMA (native, v3),
+/// read from CPUID once (std caches it) in a portable build. The portable build's deep learners
+/// would otherwise run the element-by-element reference, about 80 times slower (16 against 1,334
+/// gradient steps a second, results/dqn/), on every CPU since 2013. The bits are the same either way.
+#[cfg(all(target_arch = "x86_64", not(target_feature = "avx512f")))]
+#[inline]
+pub fn avx2_fma() -> bool {
+    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
 }
 
 /// The reference: the same order of fused multiply-adds, one element at a time.
@@ -322,12 +325,11 @@ mod avx512 {
 /// fused multiply-adds over k in the same order, so the bits are the portable kernel's (tested).
 /// Measured on an AMD EPYC (AVX2, no AVX-512): the portable kernel trained the CartPole zoo DQN at
 /// 16 gradient steps a second, far below the AVX-512 machine's 1,334; see results/dqn/.
-#[cfg(all(
-    target_arch = "x86_64",
-    target_feature = "avx2",
-    target_feature = "fma",
-    not(target_feature = "avx512f")
-))]
+// In a build without AVX2 (portable) the kernel is compiled for it function by function
+// (`target_feature`) and chosen at run time ([`avx2_fma`]). There the intrinsics need no `unsafe`,
+// in a build for AVX2 they do: one source for both.
+#[cfg(all(target_arch = "x86_64", not(target_feature = "avx512f")))]
+#[allow(unused_unsafe)]
 mod avx2 {
     use super::Start;
     use std::arch::x86_64::*;
@@ -340,6 +342,10 @@ mod avx2 {
     const W: usize = 8 * NV;
 
     #[allow(clippy::too_many_arguments)]
+    #[cfg_attr(
+        not(all(target_feature = "avx2", target_feature = "fma")),
+        target_feature(enable = "avx2,fma")
+    )]
     pub unsafe fn gemm(
         m: usize,
         n: usize,
@@ -401,13 +407,23 @@ mod avx2 {
     }
 
     /// `x > 0 ? x : 0` (MAXPS returns its second operand for NaN and for two zeros).
-    #[inline(always)]
+    #[cfg_attr(all(target_feature = "avx2", target_feature = "fma"), inline(always))]
+    #[cfg_attr(
+        not(all(target_feature = "avx2", target_feature = "fma")),
+        inline,
+        target_feature(enable = "avx2,fma")
+    )]
     unsafe fn relu(x: __m256) -> __m256 {
         unsafe { _mm256_max_ps(x, _mm256_setzero_ps()) }
     }
 
     /// The lanes of vector `v` that lie inside a tile `cols` wide (sign bit set).
-    #[inline(always)]
+    #[cfg_attr(all(target_feature = "avx2", target_feature = "fma"), inline(always))]
+    #[cfg_attr(
+        not(all(target_feature = "avx2", target_feature = "fma")),
+        inline,
+        target_feature(enable = "avx2,fma")
+    )]
     unsafe fn mask(cols: usize, v: usize) -> __m256i {
         unsafe {
             let lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
@@ -416,7 +432,12 @@ mod avx2 {
     }
 
     #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
+    #[cfg_attr(all(target_feature = "avx2", target_feature = "fma"), inline(always))]
+    #[cfg_attr(
+        not(all(target_feature = "avx2", target_feature = "fma")),
+        inline,
+        target_feature(enable = "avx2,fma")
+    )]
     unsafe fn tile<const R: usize>(
         k: usize,
         a: *const f32,
@@ -470,7 +491,12 @@ mod avx2 {
 
     /// The full `R x 16` tile: no masks, so the accumulators stay in registers.
     #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
+    #[cfg_attr(all(target_feature = "avx2", target_feature = "fma"), inline(always))]
+    #[cfg_attr(
+        not(all(target_feature = "avx2", target_feature = "fma")),
+        inline,
+        target_feature(enable = "avx2,fma")
+    )]
     unsafe fn full<const R: usize>(
         k: usize,
         a: *const f32,

@@ -231,14 +231,11 @@ pub fn transpose(src: &[f32], rows: usize, cols: usize, dst: &mut [f32]) {
                 unsafe { block16(src, rows, cols, r0, c0, dst) };
                 continue;
             }
-            #[cfg(all(
-                target_arch = "x86_64",
-                target_feature = "avx2",
-                not(target_feature = "avx512f")
-            ))]
-            if r0 + T <= rows && c0 + T <= cols {
+            #[cfg(all(target_arch = "x86_64", not(target_feature = "avx512f")))]
+            if r0 + T <= rows && c0 + T <= cols && crate::nn::gemm::avx2_fma() {
                 for (dr, dc) in [(0, 0), (0, 8), (8, 0), (8, 8)] {
-                    // SAFETY: as above; each 8 x 8 quarter lies inside the 16 x 16 block.
+                    // SAFETY: as above; each 8 x 8 quarter lies inside the 16 x 16 block, and the
+                    // CPU has AVX2.
                     unsafe { block8(src, rows, cols, r0 + dr, c0 + dc, dst) };
                 }
                 continue;
@@ -255,11 +252,8 @@ pub fn transpose(src: &[f32], rows: usize, cols: usize, dst: &mut [f32]) {
 /// One 8 x 8 block transposed in ymm registers (CPUs with AVX2 but not AVX-512): 32-bit and
 /// 64-bit interleaves within the 128-bit halves, then the halves exchanged. Element by element
 /// the transpose took 6% of an Acrobot zoo DQN's time on an AMD EPYC (perf).
-#[cfg(all(
-    target_arch = "x86_64",
-    target_feature = "avx2",
-    not(target_feature = "avx512f")
-))]
+#[cfg(all(target_arch = "x86_64", not(target_feature = "avx512f")))]
+#[cfg_attr(not(target_feature = "avx2"), target_feature(enable = "avx2"))]
 unsafe fn block8(src: &[f32], rows: usize, cols: usize, r0: usize, c0: usize, dst: &mut [f32]) {
     use std::arch::x86_64::*;
     unsafe {

@@ -4,8 +4,9 @@
 //! The loop keeps 24 independent accumulators of 16 lanes (AVX-512) and updates each with one fused
 //! multiply-add per iteration, so nothing but the FMA ports limits it: 4 (FMA latency) x 2 (ports)
 //! = 8 chains are enough to saturate them, 24 leave headroom. Each FMA counts as 2 flops. With AVX2
-//! only (the gemm's other kernel) it runs the same lane-FMAs on 12 ymm accumulators; without
-//! either it measures the portable `f32::mul_add` path instead (and says so).
+//! only (the gemm's other kernel, chosen at run time in a build without AVX2) it runs the same
+//! lane-FMAs on 12 ymm accumulators; without either it measures the portable `f32::mul_add` path
+//! instead (and says so).
 
 use std::time::Instant;
 
@@ -27,28 +28,22 @@ pub fn fma_peak(iters: u64, reps: usize) -> Peak {
     }
     Peak {
         gflops: (iters * 24 * 16 * 2) as f64 / best / 1e9,
-        isa: ISA,
+        isa: isa(),
         seconds: best,
     }
 }
 
-#[cfg(all(target_arch = "x86_64", target_feature = "avx512f"))]
-const ISA: &str = "avx512f (zmm FMA)";
-#[cfg(all(
-    target_arch = "x86_64",
-    target_feature = "avx2",
-    target_feature = "fma",
-    not(target_feature = "avx512f")
-))]
-const ISA: &str = "avx2 (ymm FMA)";
-#[cfg(not(all(
-    target_arch = "x86_64",
-    any(
-        target_feature = "avx512f",
-        all(target_feature = "avx2", target_feature = "fma")
-    )
-)))]
-const ISA: &str = "portable f32::mul_add";
+/// The instruction set the gemm kernels use on this CPU (src/nn/gemm.rs), which this loop uses too.
+fn isa() -> &'static str {
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx512f"))]
+    return "avx512f (zmm FMA)";
+    #[cfg(all(target_arch = "x86_64", not(target_feature = "avx512f")))]
+    if crate::nn::gemm::avx2_fma() {
+        return "avx2 (ymm FMA)";
+    }
+    #[allow(unreachable_code)]
+    "portable f32::mul_add"
+}
 
 #[cfg(all(target_arch = "x86_64", target_feature = "avx512f"))]
 fn kernel(iters: u64) -> f32 {
@@ -77,15 +72,24 @@ fn kernel(iters: u64) -> f32 {
 /// The same 24 x 16 lane-FMAs an iteration on ymm registers: 12 accumulators (of the 16
 /// registers) updated 4 times each, so 12 chains against 2 ports of 4-5 cycles' latency. The
 /// portable loop measured 31.2 GFLOP/s on an AMD EPYC, below the AVX2 gemm's 62.8 on one product.
-#[cfg(all(
-    target_arch = "x86_64",
-    target_feature = "avx2",
-    target_feature = "fma",
-    not(target_feature = "avx512f")
-))]
+#[cfg(all(target_arch = "x86_64", not(target_feature = "avx512f")))]
 fn kernel(iters: u64) -> f32 {
+    if crate::nn::gemm::avx2_fma() {
+        // SAFETY: the CPU has AVX2 and FMA (compiled for, or detected).
+        unsafe { avx2(iters) }
+    } else {
+        portable(iters)
+    }
+}
+
+#[cfg(all(target_arch = "x86_64", not(target_feature = "avx512f")))]
+#[cfg_attr(
+    not(all(target_feature = "avx2", target_feature = "fma")),
+    target_feature(enable = "avx2,fma")
+)]
+unsafe fn avx2(iters: u64) -> f32 {
     use std::arch::x86_64::*;
-    // SAFETY: AVX2 and FMA are enabled at compile time.
+    // SAFETY: the caller checked AVX2 and FMA.
     unsafe {
         let mut acc = [_mm256_setzero_ps(); 12];
         for (i, a) in acc.iter_mut().enumerate() {
@@ -110,14 +114,13 @@ fn kernel(iters: u64) -> f32 {
     }
 }
 
-#[cfg(not(all(
-    target_arch = "x86_64",
-    any(
-        target_feature = "avx512f",
-        all(target_feature = "avx2", target_feature = "fma")
-    )
-)))]
+#[cfg(not(target_arch = "x86_64"))]
 fn kernel(iters: u64) -> f32 {
+    portable(iters)
+}
+
+#[cfg(not(all(target_arch = "x86_64", target_feature = "avx512f")))]
+fn portable(iters: u64) -> f32 {
     let mut acc = [0.0f32; 24 * 16];
     for (i, a) in acc.iter_mut().enumerate() {
         *a = i as f32 * 1e-3;

@@ -165,7 +165,8 @@ impl Model {
             let v = TensorView::new(Dtype::F32, t.shape.clone(), b).expect("shape fits data");
             (t.name.clone(), v)
         });
-        safetensors::serialize(views, Some(self.metadata())).expect("tensors serialise")
+        let raw = safetensors::serialize(views, Some(self.metadata())).expect("tensors serialise");
+        sorted_header(&raw)
     }
 
     /// Read a model from safetensors bytes, checking everything the table above promises.
@@ -395,6 +396,25 @@ impl Policy {
     }
 }
 
+/// The same safetensors file with its header's keys sorted. safetensors writes the metadata in
+/// `HashMap` order, which differs from one map to the next, so two saves of one model differed in
+/// their bytes (seen comparing builds: tests/builds.rs); sorted, equal models are equal files.
+fn sorted_header(raw: &[u8]) -> Vec<u8> {
+    use std::collections::BTreeMap;
+    let n = u64::from_le_bytes(raw[..8].try_into().expect("8 bytes")) as usize;
+    let header: BTreeMap<String, BTreeMap<String, serde_json::Value>> =
+        serde_json::from_slice(&raw[8..8 + n])
+            .expect("safetensors writes a JSON object of objects");
+    let mut text = serde_json::to_vec(&header).expect("JSON serialises");
+    // Padded with spaces to a multiple of 8 bytes, as safetensors does, so the data stay aligned.
+    text.resize(text.len().next_multiple_of(8), b' ');
+    let mut out = Vec::with_capacity(8 + text.len() + raw.len() - 8 - n);
+    out.extend_from_slice(&(text.len() as u64).to_le_bytes());
+    out.extend_from_slice(&text);
+    out.extend_from_slice(&raw[8 + n..]);
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -444,6 +464,28 @@ mod tests {
                 assert_eq!(tr.act(&x, None), *a);
             }
         }
+    }
+
+    #[test]
+    fn one_model_is_one_file_byte_for_byte() {
+        let cfg = DeepConfig {
+            total_steps: 400,
+            learning_starts: 100,
+            net: vec![4],
+            eval_episodes: 1,
+            ..DeepConfig::zoo_for(EnvKind::CartPole)
+        };
+        let out = dqn::run(&cfg, 3);
+        let m = Model::from_run(&cfg, &out);
+        // Each save builds its metadata map anew (another HashMap order): the bytes must not move.
+        let first = m.to_bytes();
+        for _ in 0..8 {
+            assert_eq!(m.to_bytes(), first);
+        }
+        let back = Model::from_bytes(&first).unwrap();
+        assert_eq!(back.to_bytes(), first);
+        let n = u64::from_le_bytes(first[..8].try_into().unwrap()) as usize;
+        assert_eq!(n % 8, 0, "the data start 8-byte aligned");
     }
 
     #[test]
