@@ -4,7 +4,8 @@
     python3 scripts/smoothness.py results/figure4 > results/figure4/smoothness.md
 
 Reads a study folder's manifest (study.json) and chunks (chunks/*.json: every run's window mean
-returns). For each run, the windows after its first successful window (mean return > -200) are
+returns, which chunks held up to format 2; format 3 keeps histograms over the runs instead, and the
+script says so and stops). For each run, the windows after its first successful window (mean return > -200) are
 its "after first success" part. Two measures per run, then the median and quartiles over the runs
 that succeeded:
 
@@ -36,6 +37,12 @@ def main():
     curves = {i: [] for i in range(len(names))}
     for f in sorted((d / "chunks").glob("*.json")):
         body = json.loads(f.read_text())["body"]
+        if not isinstance(body["curves"], list):
+            # Format 3 (issue 23) keeps the curves as mergeable histograms, not run by run.
+            print(f"error: {f} holds curve summaries, not each run's curve: this script needs "
+                  "chunks of format 2 (ftql before commit 6a8e047), which kept every run's windows",
+                  file=sys.stderr)
+            sys.exit(2)
         curves[body["variant"]].extend(body["curves"])
     print("| variant | runs | runs that succeeded | windows after first success (median) "
           "| spread: SD of window returns, median (IQR) | jitter: mean abs change between windows, median (IQR) |")

@@ -592,6 +592,18 @@ fn reports_show_coinciding_lines_empty_wall_rows_and_a_console_table() {
     );
     assert!(md.contains("In `curves`, **FTQL k=0.1** coincides with **FTQL k=10**"));
     assert!(!md.contains("**QL** coincides"));
+    // QL stays on the -200 floor for most of its curve, under FTQL k=10's flat line (and not under
+    // its dashed copies, which add no width): drawn wider beneath it, and named.
+    assert!(
+        md.contains("In `curves`, **QL** lies under **FTQL k=10** over"),
+        "{md}"
+    );
+    assert!(!md.contains("lies under **FTQL k=1**"), "{md}");
+    let curves = std::fs::read_to_string(out.join("curves.svg")).unwrap();
+    assert!(
+        curves.contains("QL (under FTQL k=10, drawn wider)"),
+        "the legend names the line QL lies under"
+    );
     let svg = std::fs::read_to_string(out.join("reached_top.svg")).unwrap();
     assert!(svg.contains("FTQL k=1 (0.0% by episode 3000) (= FTQL k=10, dashed)"));
     assert!(

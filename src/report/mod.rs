@@ -223,7 +223,17 @@ pub fn markdown(
             study.variants[hidden].name, study.variants[under].name
         );
     }
-    if !co.is_empty() {
+    let cov = plots::covered(study, results);
+    for &(figure, low, high, share) in &cov {
+        let _ = writeln!(
+            s,
+            "- In `{figure}`, **{}** lies under **{}** over {:.0}% of its points: it is drawn wider, beneath it.",
+            study.variants[low].name,
+            study.variants[high].name,
+            100.0 * share
+        );
+    }
+    if !co.is_empty() || !cov.is_empty() {
         let _ = writeln!(s);
     }
     let _ = writeln!(

@@ -10,7 +10,8 @@
 //!   variant, as the share of runs per 100-episode bin, with the share that never get there.
 //!
 //! A variant whose line would lie exactly on an earlier one's is drawn dashed on top of it and
-//! named in the legend (`X (= Y)`), so coinciding lines stay visible ([`coinciding`]).
+//! named in the legend (`X (= Y)`), so coinciding lines stay visible ([`coinciding`]). A line that
+//! later ones cover over most of its points is drawn wider, beneath them ([`covered`]).
 
 use crate::env::EnvKind;
 use crate::error::Error;
@@ -143,47 +144,66 @@ fn episode_axis(study: &Study, results: &[VariantRuns], idx: &[usize]) -> u32 {
         .unwrap_or(1)
 }
 
-/// Plotted variants whose drawn line in a figure equals an earlier plotted variant's there:
-/// `(figure, hidden variant, the variant it lies on)`, by index. Each figure is compared on what it
-/// draws: the median line of `curves` and of `curves_steps`, the step line of `reached_top`.
-pub fn coinciding(study: &Study, results: &[VariantRuns]) -> Vec<(&'static str, usize, usize)> {
+/// What each figure draws for each plotted variant, in drawing order: the median line of `curves`
+/// and of `curves_steps`, the step line of `reached_top`; with each figure's y span (what one
+/// pixel is worth).
+fn drawn_lines(
+    study: &Study,
+    results: &[VariantRuns],
+) -> [(&'static str, Vec<Vec<(f64, f64)>>, f64); 3] {
     let idx = plotted(study);
     let m = episode_axis(study, results, &idx);
-    // A curve figure draws its median line: (x, median) of each point.
-    let median = |c: Vec<(f64, f64, f64, f64)>| -> Vec<u64> {
-        c.into_iter()
-            .flat_map(|p| [p.0.to_bits(), p.2.to_bits()])
-            .collect()
+    let median =
+        |c: &[(f64, f64, f64, f64)]| -> Vec<(f64, f64)> { c.iter().map(|p| (p.0, p.2)).collect() };
+    let by_episode: Vec<_> = idx.iter().map(|&i| curve_quantiles(&results[i])).collect();
+    let by_steps: Vec<_> = idx.iter().map(|&i| curve_by_steps(&results[i])).collect();
+    let span = |c: &[Vec<(f64, f64, f64, f64)>]| {
+        let r = curve_y_range(study, c);
+        r.end - r.start
     };
-    let lines: [(&'static str, Vec<Vec<u64>>); 3] = [
+    [
         (
             "curves",
-            idx.iter()
-                .map(|&i| median(curve_quantiles(&results[i])))
-                .collect(),
+            by_episode.iter().map(|c| median(c)).collect(),
+            span(&by_episode),
         ),
         (
             "curves_steps",
-            idx.iter()
-                .map(|&i| median(curve_by_steps(&results[i])))
-                .collect(),
+            by_steps.iter().map(|c| median(c)).collect(),
+            span(&by_steps),
         ),
         (
             "reached_top",
             idx.iter()
                 .map(|&i| {
-                    reached_top(&results[i], m)
+                    let share = reached_top(&results[i], m);
+                    share
                         .into_iter()
-                        .map(f64::to_bits)
+                        .enumerate()
+                        .map(|(e, y)| ((e + 1) as f64, y))
                         .collect()
                 })
                 .collect(),
+            1.04,
         ),
-    ];
+    ]
+}
+
+/// Plotted variants whose drawn line in a figure equals an earlier plotted variant's there:
+/// `(figure, hidden variant, the variant it lies on)`, by index. Each figure is compared on what it
+/// draws: the median line of `curves` and of `curves_steps`, the step line of `reached_top`.
+pub fn coinciding(study: &Study, results: &[VariantRuns]) -> Vec<(&'static str, usize, usize)> {
+    let idx = plotted(study);
+    let bits = |l: &[(f64, f64)]| -> Vec<u64> {
+        l.iter()
+            .flat_map(|p| [p.0.to_bits(), p.1.to_bits()])
+            .collect()
+    };
     let mut out = Vec::new();
+    let figures = drawn_lines(study, results);
     for k in 0..idx.len() {
-        for (figure, l) in &lines {
-            if let Some(j) = (0..k).find(|&j| l[j] == l[k]) {
+        for (figure, lines, _) in &figures {
+            if let Some(j) = (0..k).find(|&j| bits(&lines[j]) == bits(&lines[k])) {
                 out.push((*figure, idx[k], idx[j]));
             }
         }
@@ -191,29 +211,117 @@ pub fn coinciding(study: &Study, results: &[VariantRuns]) -> Vec<(&'static str, 
     out
 }
 
-/// A line of a figure: solid, or dashed when it lies on an earlier one (`under`).
+/// Share of a line that another drawn over it covers to the eye: a point counts when the line
+/// above, interpolated at its x, is within [`COVER_PX`] pixels of it.
+const COVER_SHARE: f64 = 0.5;
+/// About a line's half width (3 px) plus a pixel, in a plot area of some 600 px.
+const COVER_PX: f64 = 2.5 / 600.0;
+
+/// Plotted variants whose line a later-drawn one covers over at least half of its points without
+/// equalling it: `(figure, covered variant, covering variant, share of the covered line's points)`,
+/// by index. A covered line is drawn wider, once for each line over it, so it shows as a border
+/// beneath them. (Results/figure4's curves_steps had "FTQL paper k=10" under "FTQL best k=10" on
+/// the -200 floor, unseen, since the lines parted at a few points and so did not coincide.)
+pub fn covered(study: &Study, results: &[VariantRuns]) -> Vec<(&'static str, usize, usize, f64)> {
+    let idx = plotted(study);
+    let exact = coinciding(study, results);
+    let mut out = Vec::new();
+    for (figure, lines, span) in drawn_lines(study, results) {
+        let tol = span * COVER_PX;
+        for j in 0..idx.len() {
+            for k in j + 1..idx.len() {
+                let pair = |&(f, a, b): &(&str, usize, usize)| {
+                    f == figure && ((a, b) == (idx[k], idx[j]) || (a, b) == (idx[j], idx[k]))
+                };
+                // A line dashed on another it equals adds no width of its own: that one covers.
+                let dashed = exact.iter().any(|&(f, a, _)| f == figure && a == idx[k]);
+                if lines[j].is_empty() || dashed || exact.iter().any(pair) {
+                    continue;
+                }
+                let near = lines[j]
+                    .iter()
+                    .filter(|&&(x, y)| at(&lines[k], x).is_some_and(|v| (v - y).abs() <= tol))
+                    .count();
+                let share = near as f64 / lines[j].len() as f64;
+                if share >= COVER_SHARE {
+                    out.push((figure, idx[j], idx[k], share));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// `line` (sorted by x) at `x`, linearly interpolated; None outside it.
+fn at(line: &[(f64, f64)], x: f64) -> Option<f64> {
+    let i = line.partition_point(|p| p.0 < x);
+    let hi = *line.get(i)?;
+    if hi.0 == x {
+        return Some(hi.1);
+    }
+    let lo = *line.get(i.checked_sub(1)?)?;
+    Some(lo.1 + (hi.1 - lo.1) * (x - lo.0) / (hi.0 - lo.0))
+}
+
+/// How a line is drawn: dashed when it lies exactly on an earlier one (`under`), and wider by 3 px
+/// for each later line that covers most of it (`over`), so that it shows beneath them.
+struct Look<'s> {
+    under: Option<String>,
+    over: Vec<(&'s str, f64)>,
+}
+
+/// A line of a figure, drawn as its [`Look`] says, with its legend entry.
 fn draw_line<'a, DB: DrawingBackend + 'a>(
     chart: &mut Chart<'a, DB>,
     pts: Vec<(f64, f64)>,
     color: RGBColor,
     label: String,
-    under: Option<&str>,
+    look: &Look,
 ) -> Result<(), Error> {
-    let label = match under {
+    let mut label = match &look.under {
         Some(u) => format!("{label} (= {u}, dashed)"),
         None => label,
     };
-    let anno = match under {
+    if !look.over.is_empty() {
+        let names: Vec<&str> = look.over.iter().map(|o| o.0).collect();
+        label = format!("{label} (under {}, drawn wider)", names.join(", "));
+    }
+    let width = 3 + 3 * look.over.len() as u32;
+    let anno = match look.under {
         None => chart
-            .draw_series(LineSeries::new(pts, color.stroke_width(3)))
+            .draw_series(LineSeries::new(pts, color.stroke_width(width)))
             .map_err(plot_err)?,
         Some(_) => chart
-            .draw_series(DashedLineSeries::new(pts, 14, 10, color.stroke_width(3)))
+            .draw_series(DashedLineSeries::new(
+                pts,
+                14,
+                10,
+                color.stroke_width(width),
+            ))
             .map_err(plot_err)?,
     };
-    anno.label(label)
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(4)));
+    anno.label(label).legend(move |(x, y)| {
+        PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(width + 1))
+    });
     Ok(())
+}
+
+/// The [`Look`] of variant `i`'s line in `figure`.
+fn look<'s>(
+    study: &'s Study,
+    co: &[(&'static str, usize, usize)],
+    cov: &[(&'static str, usize, usize, f64)],
+    figure: &str,
+    i: usize,
+) -> Look<'s> {
+    Look {
+        under: hidden_under(study, co, figure, i),
+        over: cov
+            .iter()
+            .filter(|c| c.0 == figure && c.1 == i)
+            .map(|c| (study.variants[c.2].name.as_str(), c.3))
+            .collect(),
+    }
 }
 
 fn hidden_under(
@@ -235,6 +343,7 @@ fn draw_reached_top<DB: DrawingBackend>(
     root.fill(&WHITE).map_err(plot_err)?;
     let idx = plotted(study);
     let co = coinciding(study, results);
+    let cov = covered(study, results);
     let m = episode_axis(study, results, &idx);
     let mut chart = frame(
         &root,
@@ -266,23 +375,38 @@ fn draw_reached_top<DB: DrawingBackend>(
             pts.push((x, pts.last().map_or(0.0, |p| p.1)));
             pts.push((x, y));
         }
-        let under = hidden_under(study, &co, "reached_top", i);
+        let look = look(study, &co, &cov, "reached_top", i);
         let label = format!(
             "{} ({:.1}% by episode {m})",
             study.variants[i].name,
             100.0 * share.last().copied().unwrap_or(0.0)
         );
-        draw_line(
-            &mut chart,
-            pts,
-            COLORS[k % COLORS.len()],
-            label,
-            under.as_deref(),
-        )?;
+        draw_line(&mut chart, pts, COLORS[k % COLORS.len()], label, &look)?;
     }
     // Lower right: the lines rise from the left and end at the top.
     legend(&mut chart, SeriesLabelPosition::LowerRight)?;
     root.present().map_err(plot_err)
+}
+
+/// The y axis of a curve figure. Mountain Car keeps the axis its figures have always had ([-201,
+/// top + 5], the top at most 0); another environment's axis spans its bands with a margin.
+fn curve_y_range(study: &Study, curves: &[Vec<(f64, f64, f64, f64)>]) -> std::ops::Range<f64> {
+    let (lo, hi) = curves
+        .iter()
+        .flatten()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p.1), hi.max(p.3))
+        });
+    match study_env(study) {
+        Some(EnvKind::MountainCar) | None if hi <= 0.0 || !hi.is_finite() => {
+            -201.0..hi.clamp(-190.0, 0.0) + 5.0
+        }
+        _ if lo.is_finite() => {
+            let pad = ((hi - lo) * 0.03).max(1.0);
+            lo - pad..hi + pad
+        }
+        _ => -201.0..5.0,
+    }
 }
 
 fn draw_curves<DB: DrawingBackend>(
@@ -294,6 +418,7 @@ fn draw_curves<DB: DrawingBackend>(
     root.fill(&WHITE).map_err(plot_err)?;
     let idx = plotted(study);
     let co = coinciding(study, results);
+    let cov = covered(study, results);
     let curves: Vec<_> = idx
         .iter()
         .map(|&i| {
@@ -308,24 +433,7 @@ fn draw_curves<DB: DrawingBackend>(
         .iter()
         .flat_map(|c| c.last().map(|p| p.0))
         .fold(1.0, f64::max);
-    // Mountain Car keeps the axis its figures have always had ([-201, top + 5], the top at most
-    // 0); another environment's axis spans its bands with a margin.
-    let (lo, hi) = curves
-        .iter()
-        .flatten()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-            (lo.min(p.1), hi.max(p.3))
-        });
-    let y_range = match study_env(study) {
-        Some(EnvKind::MountainCar) | None if hi <= 0.0 || !hi.is_finite() => {
-            -201.0..hi.clamp(-190.0, 0.0) + 5.0
-        }
-        _ if lo.is_finite() => {
-            let pad = ((hi - lo) * 0.03).max(1.0);
-            lo - pad..hi + pad
-        }
-        _ => -201.0..5.0,
-    };
+    let y_range = curve_y_range(study, &curves);
     let mut chart = frame(
         &root,
         format!(
@@ -369,13 +477,13 @@ fn draw_curves<DB: DrawingBackend>(
             .draw_series(std::iter::once(Polygon::new(band, color.mix(0.15))))
             .map_err(plot_err)?;
         let figure = if by_steps { "curves_steps" } else { "curves" };
-        let under = hidden_under(study, &co, figure, i);
+        let look = look(study, &co, &cov, figure, i);
         draw_line(
             &mut chart,
             c.iter().map(|p| (p.0, p.2)).collect(),
             color,
             study.variants[i].name.clone(),
-            under.as_deref(),
+            &look,
         )?;
     }
     legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
@@ -549,4 +657,21 @@ pub fn all(study: &Study, results: &[VariantRuns]) -> Result<Vec<(String, Vec<u8
             svg(Figure::CurvesSteps, study, results)?,
         ),
     ])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::at;
+
+    #[test]
+    fn a_line_is_read_between_its_points_and_not_beyond() {
+        let line = [(0.0, -200.0), (10.0, -100.0), (20.0, -100.0)];
+        assert_eq!(at(&line, 0.0), Some(-200.0));
+        assert_eq!(at(&line, 5.0), Some(-150.0));
+        assert_eq!(at(&line, 10.0), Some(-100.0));
+        assert_eq!(at(&line, 15.0), Some(-100.0));
+        assert_eq!(at(&line, -1.0), None);
+        assert_eq!(at(&line, 20.5), None);
+        assert_eq!(at(&[], 1.0), None);
+    }
 }
