@@ -144,13 +144,13 @@ fn episode_axis(study: &Study, results: &[VariantRuns], idx: &[usize]) -> u32 {
         .unwrap_or(1)
 }
 
+/// A figure's name, its lines (one per plotted variant, as `(x, y)` points) and its y span.
+type Drawn = (&'static str, Vec<Vec<(f64, f64)>>, f64);
+
 /// What each figure draws for each plotted variant, in drawing order: the median line of `curves`
 /// and of `curves_steps`, the step line of `reached_top`; with each figure's y span (what one
 /// pixel is worth).
-fn drawn_lines(
-    study: &Study,
-    results: &[VariantRuns],
-) -> [(&'static str, Vec<Vec<(f64, f64)>>, f64); 3] {
+fn drawn_lines(study: &Study, results: &[VariantRuns]) -> [Drawn; 3] {
     let idx = plotted(study);
     let m = episode_axis(study, results, &idx);
     let median =
