@@ -5,7 +5,7 @@
 //! The other builds come from `FTQL_BUILDS`, `level=path` pairs separated by commas, as
 //! `scripts/build_levels.sh --print-env` prints them; CI builds them (.ci/run).
 
-use crate::common::{EXECUTION_COLUMNS, ftql_bin};
+use crate::common::{csv_without_execution, ftql_bin};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -76,7 +76,10 @@ fn outputs(wrapper: &[&str], bin: &Path, runs: &[&str], dir: &Path) -> Vec<(Stri
             bin.display(),
             String::from_utf8_lossy(&o.stderr)
         );
-        out.push((line.clone(), without_execution(&csv)));
+        out.push((
+            line.clone(),
+            csv_without_execution(&csv).join("\n").into_bytes(),
+        ));
         for word in line
             .split(' ')
             .filter(|w| w.starts_with(dir.to_str().unwrap()))
@@ -88,27 +91,6 @@ fn outputs(wrapper: &[&str], bin: &Path, runs: &[&str], dir: &Path) -> Vec<(Stri
         }
     }
     out
-}
-
-fn without_execution(csv: &Path) -> Vec<u8> {
-    let mut rdr = csv::Reader::from_path(csv).unwrap();
-    let header = rdr.headers().unwrap().clone();
-    let keep: Vec<bool> = header
-        .iter()
-        .map(|h| !EXECUTION_COLUMNS.contains(&h) && !h.starts_with("wall"))
-        .collect();
-    let mut text = String::new();
-    for row in std::iter::once(header.clone()).chain(rdr.records().map(|r| r.unwrap())) {
-        let cells: Vec<&str> = row
-            .iter()
-            .zip(&keep)
-            .filter(|(_, k)| **k)
-            .map(|(v, _)| v)
-            .collect();
-        text.push_str(&cells.join(","));
-        text.push('\n');
-    }
-    text.into_bytes()
 }
 
 fn assert_same(level: &str, a: &[(String, Vec<u8>)], b: &[(String, Vec<u8>)]) {

@@ -78,7 +78,12 @@ pub const EXECUTION_COLUMNS: [&str; 2] = ["wall_ns_to_first_success", "group_lan
 
 /// A study folder's runs.csv without the [`EXECUTION_COLUMNS`].
 pub fn runs_without_wall(dir: &std::path::Path) -> Vec<String> {
-    let text = std::fs::read_to_string(dir.join("runs.csv")).unwrap();
+    csv_without_execution(&dir.join("runs.csv"))
+}
+
+/// The lines of a CSV file (ftql's: no quoted commas) without the [`EXECUTION_COLUMNS`].
+pub fn csv_without_execution(path: &std::path::Path) -> Vec<String> {
+    let text = std::fs::read_to_string(path).unwrap();
     let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
     let keep: Vec<bool> = header
         .iter()

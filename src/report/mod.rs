@@ -95,6 +95,7 @@ pub fn markdown(
     results: &[VariantRuns],
     stats: &[VariantStats],
     meta: &Meta,
+    ov: &plots::Overlaps,
 ) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# {}: {} seeds per variant\n", study.name, study.seeds);
@@ -215,16 +216,14 @@ pub fn markdown(
          (the group's lanes), which is the compute one learner cost, comparable with a single scalar run.\n"
     );
     let _ = writeln!(s, "## Figures\n");
-    let co = plots::coinciding(study, results);
-    for &(figure, hidden, under) in &co {
+    for &(figure, hidden, under) in &ov.exact {
         let _ = writeln!(
             s,
             "- In `{figure}`, **{}** coincides with **{}** exactly: it is drawn dashed on top of it.",
             study.variants[hidden].name, study.variants[under].name
         );
     }
-    let cov = plots::covered(study, results);
-    for &(figure, low, high, share) in &cov {
+    for &(figure, low, high, share) in &ov.covered {
         let _ = writeln!(
             s,
             "- In `{figure}`, **{}** lies under **{}** over {:.0}% of its points: it is drawn wider, beneath it.",
@@ -233,7 +232,7 @@ pub fn markdown(
             100.0 * share
         );
     }
-    if !co.is_empty() || !cov.is_empty() {
+    if !ov.exact.is_empty() || !ov.covered.is_empty() {
         let _ = writeln!(s);
     }
     let _ = writeln!(
@@ -843,9 +842,11 @@ pub fn write_all(
         written.push(p);
         Ok(())
     };
+    // Which lines hide which: the figures draw them so, and the report names them.
+    let ov = plots::overlaps(study, results);
     put(
         format!("{}.md", study.name),
-        markdown(study, results, stats, meta).into_bytes(),
+        markdown(study, results, stats, meta, &ov).into_bytes(),
     )?;
     put(format!("{}.csv", study.name), tidy_csv(stats)?)?;
     let json = serde_json::to_vec_pretty(&JsonReport {
@@ -857,7 +858,7 @@ pub fn write_all(
     .map_err(|e| Error::Input(format!("json: {e}")))?;
     put(format!("{}.json", study.name), json)?;
     put("runs.csv".into(), runs_csv(study, results)?)?;
-    for (name, bytes) in plots::all(study, results)? {
+    for (name, bytes) in plots::all(study, results, &ov)? {
         put(name, bytes)?;
     }
     Ok(written)

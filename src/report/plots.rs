@@ -10,8 +10,8 @@
 //!   variant, as the share of runs per 100-episode bin, with the share that never get there.
 //!
 //! A variant whose line would lie exactly on an earlier one's is drawn dashed on top of it and
-//! named in the legend (`X (= Y)`), so coinciding lines stay visible ([`coinciding`]). A line that
-//! later ones cover over most of its points is drawn wider, beneath them ([`covered`]).
+//! named in the legend (`X (= Y)`), so coinciding lines stay visible; a line that later ones cover
+//! over most of its points is drawn wider, beneath them ([`Overlaps`]).
 
 use crate::env::EnvKind;
 use crate::error::Error;
@@ -189,26 +189,19 @@ fn drawn_lines(study: &Study, results: &[VariantRuns]) -> [Drawn; 3] {
     ]
 }
 
-/// Plotted variants whose drawn line in a figure equals an earlier plotted variant's there:
-/// `(figure, hidden variant, the variant it lies on)`, by index. Each figure is compared on what it
-/// draws: the median line of `curves` and of `curves_steps`, the step line of `reached_top`.
-pub fn coinciding(study: &Study, results: &[VariantRuns]) -> Vec<(&'static str, usize, usize)> {
-    let idx = plotted(study);
-    let bits = |l: &[(f64, f64)]| -> Vec<u64> {
-        l.iter()
-            .flat_map(|p| [p.0.to_bits(), p.1.to_bits()])
-            .collect()
-    };
-    let mut out = Vec::new();
-    let figures = drawn_lines(study, results);
-    for k in 0..idx.len() {
-        for (figure, lines, _) in &figures {
-            if let Some(j) = (0..k).find(|&j| bits(&lines[j]) == bits(&lines[k])) {
-                out.push((*figure, idx[k], idx[j]));
-            }
-        }
-    }
-    out
+/// Where plotted lines hide one another, figure by figure, by variant index. Computed once from
+/// what each figure draws ([`overlaps`]) and shared by every figure and the report.
+pub struct Overlaps {
+    /// `(figure, hidden variant, the variant it lies on)`: a drawn line equal to an earlier one's
+    /// (the median line of `curves` and `curves_steps`, the step line of `reached_top`), drawn
+    /// dashed on top of it.
+    pub exact: Vec<(&'static str, usize, usize)>,
+    /// `(figure, covered variant, covering variant, share of the covered line's points)`: a line
+    /// that a later-drawn one covers over at least half of its points without equalling it, drawn
+    /// wider, once for each line over it, so it shows as a border beneath them. (results/figure4's
+    /// curves_steps had "FTQL paper k=10" under "FTQL best k=10" on the -200 floor, unseen, since
+    /// the lines parted at a few points and so did not coincide.)
+    pub covered: Vec<(&'static str, usize, usize, f64)>,
 }
 
 /// Share of a line that another drawn over it covers to the eye: a point counts when the line
@@ -217,25 +210,32 @@ const COVER_SHARE: f64 = 0.5;
 /// About a line's half width (3 px) plus a pixel, in a plot area of some 600 px.
 const COVER_PX: f64 = 2.5 / 600.0;
 
-/// Plotted variants whose line a later-drawn one covers over at least half of its points without
-/// equalling it: `(figure, covered variant, covering variant, share of the covered line's points)`,
-/// by index. A covered line is drawn wider, once for each line over it, so it shows as a border
-/// beneath them. (Results/figure4's curves_steps had "FTQL paper k=10" under "FTQL best k=10" on
-/// the -200 floor, unseen, since the lines parted at a few points and so did not coincide.)
-pub fn covered(study: &Study, results: &[VariantRuns]) -> Vec<(&'static str, usize, usize, f64)> {
+/// The [`Overlaps`] of a study's figures.
+pub fn overlaps(study: &Study, results: &[VariantRuns]) -> Overlaps {
     let idx = plotted(study);
-    let exact = coinciding(study, results);
-    let mut out = Vec::new();
-    for (figure, lines, span) in drawn_lines(study, results) {
+    let figures = drawn_lines(study, results);
+    let bits = |l: &[(f64, f64)]| -> Vec<u64> {
+        l.iter()
+            .flat_map(|p| [p.0.to_bits(), p.1.to_bits()])
+            .collect()
+    };
+    let mut exact = Vec::new();
+    for k in 0..idx.len() {
+        for (figure, lines, _) in &figures {
+            if let Some(j) = (0..k).find(|&j| bits(&lines[j]) == bits(&lines[k])) {
+                exact.push((*figure, idx[k], idx[j]));
+            }
+        }
+    }
+    let mut covered = Vec::new();
+    for (figure, lines, span) in &figures {
         let tol = span * COVER_PX;
         for j in 0..idx.len() {
             for k in j + 1..idx.len() {
-                let pair = |&(f, a, b): &(&str, usize, usize)| {
-                    f == figure && ((a, b) == (idx[k], idx[j]) || (a, b) == (idx[j], idx[k]))
-                };
-                // A line dashed on another it equals adds no width of its own: that one covers.
-                let dashed = exact.iter().any(|&(f, a, _)| f == figure && a == idx[k]);
-                if lines[j].is_empty() || dashed || exact.iter().any(pair) {
+                // A line dashed on an earlier one it equals adds no width of its own: that one
+                // covers (and an exact pair is never a covering one).
+                let dashed = exact.iter().any(|&(f, a, _)| f == *figure && a == idx[k]);
+                if lines[j].is_empty() || dashed {
                     continue;
                 }
                 let near = lines[j]
@@ -244,12 +244,12 @@ pub fn covered(study: &Study, results: &[VariantRuns]) -> Vec<(&'static str, usi
                     .count();
                 let share = near as f64 / lines[j].len() as f64;
                 if share >= COVER_SHARE {
-                    out.push((figure, idx[j], idx[k], share));
+                    covered.push((*figure, idx[j], idx[k], share));
                 }
             }
         }
     }
-    out
+    Overlaps { exact, covered }
 }
 
 /// `line` (sorted by x) at `x`, linearly interpolated; None outside it.
@@ -307,16 +307,15 @@ fn draw_line<'a, DB: DrawingBackend + 'a>(
 }
 
 /// The [`Look`] of variant `i`'s line in `figure`.
-fn look<'s>(
-    study: &'s Study,
-    co: &[(&'static str, usize, usize)],
-    cov: &[(&'static str, usize, usize, f64)],
-    figure: &str,
-    i: usize,
-) -> Look<'s> {
+fn look<'s>(study: &'s Study, ov: &Overlaps, figure: &str, i: usize) -> Look<'s> {
     Look {
-        under: hidden_under(study, co, figure, i),
-        over: cov
+        under: ov
+            .exact
+            .iter()
+            .find(|&&(f, k, _)| f == figure && k == i)
+            .map(|&(_, _, j)| study.variants[j].name.clone()),
+        over: ov
+            .covered
             .iter()
             .filter(|c| c.0 == figure && c.1 == i)
             .map(|c| (study.variants[c.2].name.as_str(), c.3))
@@ -324,26 +323,14 @@ fn look<'s>(
     }
 }
 
-fn hidden_under(
-    study: &Study,
-    co: &[(&'static str, usize, usize)],
-    figure: &str,
-    i: usize,
-) -> Option<String> {
-    co.iter()
-        .find(|&&(f, k, _)| f == figure && k == i)
-        .map(|&(_, _, j)| study.variants[j].name.clone())
-}
-
 fn draw_reached_top<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     study: &Study,
     results: &[VariantRuns],
+    ov: &Overlaps,
 ) -> Result<(), Error> {
     root.fill(&WHITE).map_err(plot_err)?;
     let idx = plotted(study);
-    let co = coinciding(study, results);
-    let cov = covered(study, results);
     let m = episode_axis(study, results, &idx);
     let mut chart = frame(
         &root,
@@ -375,7 +362,7 @@ fn draw_reached_top<DB: DrawingBackend>(
             pts.push((x, pts.last().map_or(0.0, |p| p.1)));
             pts.push((x, y));
         }
-        let look = look(study, &co, &cov, "reached_top", i);
+        let look = look(study, ov, "reached_top", i);
         let label = format!(
             "{} ({:.1}% by episode {m})",
             study.variants[i].name,
@@ -413,12 +400,11 @@ fn draw_curves<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     study: &Study,
     results: &[VariantRuns],
+    ov: &Overlaps,
     by_steps: bool,
 ) -> Result<(), Error> {
     root.fill(&WHITE).map_err(plot_err)?;
     let idx = plotted(study);
-    let co = coinciding(study, results);
-    let cov = covered(study, results);
     let curves: Vec<_> = idx
         .iter()
         .map(|&i| {
@@ -477,7 +463,7 @@ fn draw_curves<DB: DrawingBackend>(
             .draw_series(std::iter::once(Polygon::new(band, color.mix(0.15))))
             .map_err(plot_err)?;
         let figure = if by_steps { "curves_steps" } else { "curves" };
-        let look = look(study, &co, &cov, figure, i);
+        let look = look(study, ov, figure, i);
         draw_line(
             &mut chart,
             c.iter().map(|p| (p.0, p.2)).collect(),
@@ -586,16 +572,17 @@ fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     study: &Study,
     results: &[VariantRuns],
+    ov: &Overlaps,
 ) -> Result<(), Error> {
     match f {
-        Figure::Curves => draw_curves(root, study, results, false),
-        Figure::CurvesSteps => draw_curves(root, study, results, true),
-        Figure::ReachedTop => draw_reached_top(root, study, results),
+        Figure::Curves => draw_curves(root, study, results, ov, false),
+        Figure::CurvesSteps => draw_curves(root, study, results, ov, true),
+        Figure::ReachedTop => draw_reached_top(root, study, results, ov),
         Figure::ADistribution => draw_a(root, study, results),
     }
 }
 
-fn png(f: Figure, study: &Study, results: &[VariantRuns]) -> Result<Vec<u8>, Error> {
+fn png(f: Figure, study: &Study, results: &[VariantRuns], ov: &Overlaps) -> Result<Vec<u8>, Error> {
     let (w, h) = SIZE;
     let mut rgb = vec![0u8; (w * h * 3) as usize];
     draw(
@@ -603,6 +590,7 @@ fn png(f: Figure, study: &Study, results: &[VariantRuns]) -> Result<Vec<u8>, Err
         BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area(),
         study,
         results,
+        ov,
     )?;
     let mut out = Vec::new();
     {
@@ -615,48 +603,37 @@ fn png(f: Figure, study: &Study, results: &[VariantRuns]) -> Result<Vec<u8>, Err
     Ok(out)
 }
 
-fn svg(f: Figure, study: &Study, results: &[VariantRuns]) -> Result<Vec<u8>, Error> {
+fn svg(f: Figure, study: &Study, results: &[VariantRuns], ov: &Overlaps) -> Result<Vec<u8>, Error> {
     let mut s = String::new();
     draw(
         f,
         SVGBackend::with_string(&mut s, SIZE).into_drawing_area(),
         study,
         results,
+        ov,
     )?;
     Ok(s.into_bytes())
 }
 
-/// Every figure as (file name, bytes).
-pub fn all(study: &Study, results: &[VariantRuns]) -> Result<Vec<(String, Vec<u8>)>, Error> {
+/// Every figure as (file name, bytes), with the [`Overlaps`] they are drawn with (the report
+/// lists them).
+pub fn all(
+    study: &Study,
+    results: &[VariantRuns],
+    ov: &Overlaps,
+) -> Result<Vec<(String, Vec<u8>)>, Error> {
     register_font();
-    Ok(vec![
-        ("curves.png".into(), png(Figure::Curves, study, results)?),
-        ("curves.svg".into(), svg(Figure::Curves, study, results)?),
-        (
-            "reached_top.png".into(),
-            png(Figure::ReachedTop, study, results)?,
-        ),
-        (
-            "reached_top.svg".into(),
-            svg(Figure::ReachedTop, study, results)?,
-        ),
-        (
-            "a_distribution.png".into(),
-            png(Figure::ADistribution, study, results)?,
-        ),
-        (
-            "a_distribution.svg".into(),
-            svg(Figure::ADistribution, study, results)?,
-        ),
-        (
-            "curves_steps.png".into(),
-            png(Figure::CurvesSteps, study, results)?,
-        ),
-        (
-            "curves_steps.svg".into(),
-            svg(Figure::CurvesSteps, study, results)?,
-        ),
-    ])
+    let mut out = Vec::new();
+    for (name, f) in [
+        ("curves", Figure::Curves),
+        ("reached_top", Figure::ReachedTop),
+        ("a_distribution", Figure::ADistribution),
+        ("curves_steps", Figure::CurvesSteps),
+    ] {
+        out.push((format!("{name}.png"), png(f, study, results, ov)?));
+        out.push((format!("{name}.svg"), svg(f, study, results, ov)?));
+    }
+    Ok(out)
 }
 
 #[cfg(test)]
