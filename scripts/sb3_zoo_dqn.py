@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Stable-Baselines3's DQN with rl-baselines3-zoo 2.9.2's settings on CartPole-v1 or Acrobot-v1,
+"""Stable-Baselines3's DQN with rl-baselines3-zoo 2.9.2's settings on MountainCar-v0, CartPole-v1 or
+Acrobot-v1,
 measured the way `ftql run --algo dqn --preset zoo --seeds N --out` measures ftql's (issue 20):
 one row per seed with the first successful training episode (SPEC-ENVS E2: CartPole balances
 to the 500-step limit, Acrobot terminates before it), the environment steps and the wall time to
@@ -24,6 +25,25 @@ import sys
 import time
 
 ZOO = {
+    # The zoo's MountainCar-v0 entry (results/dqn/README.md lists the same values as ftql's
+    # `--preset zoo`).
+    "mountaincar": dict(
+        id="MountainCar-v0",
+        n_timesteps=120_000,
+        kwargs=dict(
+            learning_rate=4e-3,
+            batch_size=128,
+            buffer_size=10_000,
+            learning_starts=1000,
+            gamma=0.98,
+            target_update_interval=600,
+            train_freq=16,
+            gradient_steps=8,
+            exploration_fraction=0.2,
+            exploration_final_eps=0.07,
+            policy_kwargs=dict(net_arch=[256, 256]),
+        ),
+    ),
     "cartpole": dict(
         id="CartPole-v1",
         n_timesteps=50_000,
@@ -74,7 +94,8 @@ COLUMNS = [
 
 
 def success(env: str, terminated: bool, truncated: bool) -> bool:
-    """E2: CartPole succeeds by reaching the time limit, Acrobot by terminating before it."""
+    """CartPole succeeds by reaching the time limit; Mountain Car (reaching the top) and Acrobot
+    (the swing-up) by terminating before it."""
     return (truncated and not terminated) if env == "cartpole" else terminated
 
 

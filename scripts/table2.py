@@ -49,6 +49,10 @@ PAIRS = [
     ("Dueling DQN", "DQN"),
     ("Double DQN", "DQN"),
 ]
+# The deep learners against QL (the paper's "faster than QL"), one family of their own; against
+# QL at gamma 0.99 too where the study has that row.
+DEEP = ["DQN", "Double DQN", "Dueling DQN", "Rainbow"]
+DEEP_QL_PAIRS = [(d, "QL") for d in DEEP] + [(d, "QL g0.99") for d in DEEP]
 # Algorithm 2 against QL at the same gamma, in studies that have a gamma 0.99 pair of rows (the
 # other environments'), tested on their own.
 TABULAR_PAIRS = [
@@ -115,6 +119,12 @@ def ci_ranks(n):
     return best
 
 
+def coverage(n, k):
+    """The probability that ranks k and n + 1 - k of n runs hold the median: at least 95% by the
+    choice of k, and more for few runs (97.9% for ranks 2 and 9 of 10)."""
+    return 1 - 2 * sum(math.comb(n, i) for i in range(k)) / 2 ** n
+
+
 def median_ci(xs):
     xs = sorted(xs)
     n = len(xs)
@@ -162,18 +172,21 @@ def main():
         print(f"| {name} | {words[0]} | {fmt(ep)} | {fmt(st)} | {fmt(wall, 1e-9, 3)} | {never}/{len(rs)} | {words[1]} | " + " | ".join(cols) + " |")
     n = len([r for r in rows if r["variant"] == names[0]])
     k = ci_ranks(n)
-    ranks = f"ranks {k} and {n + 1 - k} of {n}" if k else f"none exists for {n} runs: '?'"
-    print(f"\nMedians over {n} seeds; brackets: the 95% interval of the median from order statistics "
-          f"({ranks}). 'never' sorts after every success.")
+    ranks = (f"ranks {k} and {n + 1 - k} of {n}, which cover {100 * coverage(n, k):.1f}%" if k
+             else f"none exists for {n} runs: '?'")
+    print(f"\nMedians over {n} seeds; brackets: the interval of the median from order statistics "
+          f"with coverage at least 95% ({ranks}). 'never' sorts after every success.")
     comparisons(rows, names, num, tests(header), PAIRS, "deep learners")
+    comparisons(rows, names, num, tests(header)[:1], DEEP_QL_PAIRS, "deep learners and QL")
     if "QL g0.99" in names:
         comparisons(rows, names, num, tests(header), TABULAR_PAIRS, "Algorithm 2 and QL")
 
 
 def comparisons(rows, names, num, TESTS, PAIRS, what):
+    """Prints one family's table; returns {(first, second, column): (P(better), p, Holm p)}."""
     pairs = [(a, b) for a, b in PAIRS if a in names and b in names]
     if not pairs:
-        return
+        return {}
     cells = []
     for a, b in pairs:
         for col, _, lower in TESTS:
@@ -191,6 +204,29 @@ def comparisons(rows, names, num, TESTS, PAIRS, what):
     print("\nP(better): the probability that a run of the first learner beats a run of the second "
           "(sooner, or higher success; ties count half). p: two-sided Mann-Whitney, normal "
           "approximation with the tie correction; Holm p: corrected over every test in this table.")
+    out = {}
+    for i, (a, b) in enumerate(pairs):
+        for j, (col, _, _) in enumerate(TESTS):
+            pb, p = cells[i * len(TESTS) + j]
+            out[(a, b, col)] = (pb, p, adj[i * len(TESTS) + j])
+    return out
+
+
+def tested(folder):
+    """Every comparison of `main`'s tables, by (first, second, column), without printing."""
+    import contextlib
+    import io
+    rows = list(csv.DictReader(open(pathlib.Path(folder) / "runs.csv")))
+    header = list(rows[0])
+    names = list(dict.fromkeys(r["variant"] for r in rows))
+    num = lambda r, k: INF if r.get(k, "") == "" else float(r[k])
+    out = {}
+    with contextlib.redirect_stdout(io.StringIO()):
+        out.update(comparisons(rows, names, num, tests(header), PAIRS, "deep learners"))
+        out.update(comparisons(rows, names, num, tests(header)[:1], DEEP_QL_PAIRS, "deep learners and QL"))
+        if "QL g0.99" in names:
+            out.update(comparisons(rows, names, num, tests(header), TABULAR_PAIRS, "Algorithm 2 and QL"))
+    return out
 
 
 if __name__ == "__main__":

@@ -1,0 +1,873 @@
+#!/usr/bin/env python3
+"""Check every number that README.md, docs/ and results/**/README.md state about committed results
+against the committed data (issue 30; the conventions: docs/statistics.md).
+
+    python3 scripts/check_claims.py            # check everything; exit 1 on a disagreement
+    python3 scripts/check_claims.py --write    # rewrite the generated blocks from the data
+    python3 scripts/check_claims.py --untied   # also list every number not tied to data
+    python3 scripts/check_claims.py README.md  # check only the files named
+
+A text ties its numbers to the data in three ways, all of them HTML comments that Markdown does not
+render:
+
+- **A checked number**: `1830<!--=T3.median('QL', 'A')-->`. The number right before the comment
+  (`1,830`, `62.3%`, `−74.7`, `3e-172`, `1.2 × 10⁻⁵`, `never`) is compared with the expression's
+  value to the precision printed: `62.3` agrees with 62.25 to 62.35. The expression is Python,
+  evaluated with the file's studies bound to names (below) and the helpers of this module. Its
+  value may be a number, `inf` (for `never`), a string (equal to the text), a bool (True: a
+  stated inequality such as `p below 1e-260<!--=T.holm(...) < 1e-260-->` holds), a list or set
+  (the number is one of them: a setting that several variants have), or `about(x, rel)`.
+  A `|` inside a table cell's expression is written `\\|`, as Markdown tables want.
+- **A generated block**: `<!--gen EXPR-->` on its own line, the block, `<!--/gen-->`. EXPR gives
+  the block's text (a table from `scripts/claims.py`, say); the check is equality, and `--write`
+  puts the computed text in.
+- **A setting stated as such** (`k = 10`, `gamma 0.99`, `R* = 500`, `500 seeds`, ...) is
+  checked against the configuration of the file's studies without a comment: the value must be one
+  that some variant of some study named in the file has.
+
+`<!--claims T3=results/table3 C=cartpole/table3-->` (anywhere in a file, paths relative to the
+file) binds study folders to names. A folder is a `Study`: its `runs.csv` (or `runs.csv.gz`),
+`study.json` and the report's tidy csv. A `.csv` path binds a `Table` (any csv with a header).
+
+The findings are a file's text between `<!--findings-->` and `<!--/findings-->`, or, in a results
+README with no such marks, the whole file. Every number there that no comment, block or setting
+ties is counted as untied; names (Table 3, Algorithm 2, CartPole-v1, issue 23, version numbers)
+are not numbers. Relative links in every checked file must resolve to files git tracks.
+Standard library only.
+"""
+import argparse
+import bisect
+import csv
+import gzip
+import io
+import json
+import math
+import os
+import pathlib
+import re
+import statistics
+import subprocess
+import sys
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "scripts"))
+INF = float("inf")
+# Metrics where higher is better.
+HIGHER = {"C", "after_change", "eval_success_rate", "eval_mean_return"}
+
+# ---------------------------------------------------------------------------------------------
+# The data
+
+
+def _num(s):
+    if s is None or s == "" or s == "never":
+        return INF
+    return float(s)
+
+
+def _window_end(s):
+    # `a` and `b` are "lo-hi", the episodes of a window; A and B are its end.
+    return INF if s == "" else float(s.split("-")[-1])
+
+
+def _fraction(s):
+    if s == "":
+        return INF
+    n, d = s.split("/")
+    return INF if float(d) == 0 else float(n) / float(d)  # 0/0: no window after B
+
+
+def quantile(sorted_xs, p):
+    """src/stats.rs's quantile: numpy's linear interpolation, with `inf` for "never"."""
+    n = len(sorted_xs)
+    h = (n - 1) * p
+    lo, hi = math.floor(h), math.ceil(h)
+    a, b = sorted_xs[lo], sorted_xs[hi]
+    if lo == hi or a == b:
+        return a
+    if b == INF:
+        return INF if h - lo > 0 else a
+    return a + (h - lo) * (b - a)
+
+
+def p_better(xs, ys, lower_better=True):
+    """P(a run of xs beats a run of ys), ties half (Vargha-Delaney's A), and DeLong's 95% interval,
+    clipped to [0, 1]: src/stats.rs's `effect`."""
+    if not lower_better:
+        xs, ys = [-x for x in xs], [-y for y in ys]
+    xs_s, ys_s = sorted(xs), sorted(ys)
+
+    def beats(v, others, sooner):
+        lo = bisect.bisect_left(others, v)
+        hi = bisect.bisect_right(others, v)
+        wins = (len(others) - hi) if sooner else lo
+        return (wins + 0.5 * (hi - lo)) / len(others)
+
+    v10 = [beats(x, ys_s, True) for x in xs]
+    v01 = [beats(y, xs_s, False) for y in ys]
+    a = sum(v10) / len(xs)
+    se = math.sqrt(statistics.pvariance(v10) / len(xs) + statistics.pvariance(v01) / len(ys))
+    z = 1.959963984540054
+    return a, (max(0.0, a - z * se), min(1.0, a + z * se))
+
+
+class Study:
+    """A committed study's folder: runs, configuration and the report's tidy statistics."""
+
+    def __init__(self, folder):
+        self.folder = pathlib.Path(folder)
+        if not self.folder.is_dir():
+            raise ClaimError(f"no study folder {rel(self.folder)}")
+        self._rows = None
+        self._values = {}
+        self._tidy = None
+        self._cfg = None
+
+    def __repr__(self):
+        return f"Study({rel(self.folder)})"
+
+    # -- raw data
+    @property
+    def rows(self):
+        if self._rows is None:
+            plain, packed = self.folder / "runs.csv", self.folder / "runs.csv.gz"
+            if plain.exists():
+                text = plain.read_text()
+            elif packed.exists():
+                text = gzip.decompress(packed.read_bytes()).decode()
+            else:
+                raise ClaimError(f"{rel(self.folder)} has no runs.csv")
+            self._rows = list(csv.DictReader(io.StringIO(text)))
+            self._by = {}
+            for r in self._rows:
+                self._by.setdefault(r["variant"], []).append(r)
+        return self._rows
+
+    @property
+    def variants(self):
+        self.rows
+        return list(self._by)
+
+    def runs(self, variant):
+        self.rows
+        if variant not in self._by:
+            raise ClaimError(f"{rel(self.folder)} has no variant {variant!r} "
+                             f"(it has: {', '.join(self._by)})")
+        return self._by[variant]
+
+    def each(self, pattern):
+        """The variants whose names match a glob (`*` any text)."""
+        rx = re.compile("^" + ".*".join(map(re.escape, pattern.split("*"))) + "$")
+        out = [v for v in self.variants if rx.match(v)]
+        if not out:
+            raise ClaimError(f"{rel(self.folder)}: no variant matches {pattern!r}")
+        return out
+
+    def values(self, variant, metric):
+        """One value per run, sorted; `inf` where the run never got there. Metrics: A, B (a
+        window's end), C (a share), any runs.csv column."""
+        key = (variant, metric)
+        if key not in self._values:
+            self._values[key] = self._compute_values(variant, metric)
+        return self._values[key]
+
+    def _compute_values(self, variant, metric):
+        rs = self.runs(variant)
+        if metric in ("A", "B"):
+            xs = [_window_end(r[metric.lower()]) for r in rs]
+        elif metric == "C":
+            xs = [_fraction(r["c"]) for r in rs]
+        else:
+            if metric not in rs[0]:
+                raise ClaimError(f"{rel(self.folder)}/runs.csv has no column {metric!r}")
+            xs = [_fraction(r[metric]) if "/" in r[metric] else _num(r[metric]) for r in rs]
+        return sorted(xs)
+
+    def lower(self, variant, metric):
+        """Values on the lower-is-better scale, never = inf: C and after_change negated, as
+        src/study/analysis.rs ranks them (a run without B ranks below every C)."""
+        xs = self.values(variant, metric)
+        if metric in HIGHER:
+            key = (variant, metric, "lower")
+            if key not in self._values:
+                self._values[key] = sorted(INF if x == INF else -x for x in xs)
+            xs = self._values[key]
+        return xs
+
+    # -- order statistics, counts, means
+    def n(self, variant=None):
+        return len(self.runs(variant)) if variant else len(self.rows)
+
+    def q(self, variant, metric, p):
+        if metric in HIGHER:
+            x = quantile(self.lower(variant, metric), 1 - p)
+            return INF if x == INF else -x
+        return quantile(self.values(variant, metric), p)
+
+    def median(self, variant, metric):
+        return self.q(variant, metric, 0.5)
+
+    def never(self, variant, metric="A"):
+        """How many runs never got there."""
+        return sum(1 for x in self.values(variant, metric) if x == INF)
+
+    def ever(self, variant, metric="A"):
+        return self.n(variant) - self.never(variant, metric)
+
+    def share_never(self, variant, metric="A"):
+        return self.never(variant, metric) / self.n(variant)
+
+    def mean(self, variant, metric):
+        """The mean over the runs that got there (the report's convention)."""
+        xs = [x for x in self.values(variant, metric) if x != INF]
+        return sum(xs) / len(xs) if xs else INF
+
+    def total(self, column, variant=None):
+        rs = self.runs(variant) if variant else self.rows
+        return sum(float(r[column]) for r in rs if r[column] != "")
+
+    def where(self, variant, column, value):
+        """Seeds of the runs whose column has this value ("" for empty)."""
+        return [int(r["seed"]) for r in self.runs(variant) if r[column] == value]
+
+    # -- comparisons
+    def pb(self, variant, baseline, metric="A"):
+        """P(a run of the variant is better than a run of the baseline), ties half."""
+        return p_better(self.lower(variant, metric), self.lower(baseline, metric))[0]
+
+    def pb_ci(self, variant, baseline, metric="A"):
+        return p_better(self.lower(variant, metric), self.lower(baseline, metric))[1]
+
+    # -- the report's tidy csv (made by ftql from the same runs; `consistency` checks it)
+    @property
+    def tidy(self):
+        if self._tidy is None:
+            self._tidy = {}
+            for f in sorted(self.folder.glob("*.csv")):
+                with open(f) as fh:
+                    head = fh.readline().strip()
+                    if head != "variant,metric,statistic,value":
+                        continue
+                    for r in csv.DictReader(fh, fieldnames=head.split(",")):
+                        v = r["value"]
+                        self._tidy[(r["variant"], r["metric"], r["statistic"])] = (
+                            None if v == "" else float(v))
+        return self._tidy
+
+    def stat(self, variant, metric, statistic):
+        key = (variant, metric, statistic)
+        if key not in self.tidy:
+            raise ClaimError(f"{rel(self.folder)}'s report has no {statistic} of {metric} for {variant!r}")
+        return self.tidy[key]
+
+    def holm(self, variant, metric="A"):
+        """The report's Holm-corrected Mann-Whitney p of the variant against its baseline."""
+        return self.stat(variant, metric, "mann_whitney_p_holm")
+
+    def mw_p(self, variant, metric="A"):
+        return self.stat(variant, metric, "mann_whitney_p")
+
+    # -- configuration
+    @property
+    def config(self):
+        if self._cfg is None:
+            f = self.folder / "study.json"
+            self._cfg = json.loads(f.read_text())["body"]["study"] if f.exists() else None
+        return self._cfg
+
+    @property
+    def seeds(self):
+        return self.config["seeds"]
+
+    def cfg(self, variant, path):
+        for v in self.config["variants"]:
+            if v["name"] == variant:
+                return _dig(v["cfg"], path)
+        raise ClaimError(f"{rel(self.folder)}/study.json has no variant {variant!r}")
+
+    def paper(self, variant, key):
+        """The paper's own number for a variant, as the study file records it (Table 3's
+        `speed_increase_pct`, `a.hi`, ...)."""
+        for v in self.config["variants"]:
+            if v["name"] == variant:
+                x = _dig(v.get("paper") or {}, key)
+                if x is None:
+                    raise ClaimError(f"{rel(self.folder)}: no paper value {key!r} for {variant!r}")
+                return x
+        raise ClaimError(f"{rel(self.folder)}/study.json has no variant {variant!r}")
+
+    def cfgs(self, path):
+        """Every value the variants have at a configuration path ('finite_time.k', 'gamma')."""
+        out = set()
+        for v in (self.config or {}).get("variants", []):
+            x = _dig(v["cfg"], path)
+            if x is not None:
+                out.add(x)
+        return out
+
+    def consistency(self):
+        """The report's tidy statistics against the runs: n, share never, quartiles, P(better)."""
+        bad = []
+        for (variant, metric, statistic), value in self.tidy.items():
+            if statistic not in ("n", "share_never", "median", "q25", "q75") or value is None:
+                continue
+            if variant not in self.variants:
+                continue
+            try:
+                xs = self.values(variant, metric)
+            except ClaimError:
+                continue
+            got = {"n": len(xs), "share_never": sum(x == INF for x in xs) / len(xs),
+                   "median": self.q(variant, metric, 0.5), "q25": self.q(variant, metric, 0.25),
+                   "q75": self.q(variant, metric, 0.75)}[statistic]
+            if not (got == value or abs(got - value) <= 1e-9 * max(1.0, abs(value))):
+                bad.append(f"{variant} {metric} {statistic}: report {value}, runs {got}")
+        return bad
+
+
+class Table:
+    """Any committed csv with a header, e.g. results/cartpole/dqn/sb3-seeds.csv."""
+
+    def __init__(self, path):
+        self.path = pathlib.Path(path)
+        if not self.path.exists():
+            raise ClaimError(f"no file {rel(self.path)}")
+        self.rows = list(csv.DictReader(open(self.path)))
+
+    def col(self, name, **where):
+        out = []
+        for r in self.rows:
+            if all(str(r.get(k)) == str(v) for k, v in where.items()):
+                out.append(_num(r[name]))
+        if not out:
+            raise ClaimError(f"{rel(self.path)}: no rows for column {name!r} where {where}")
+        return out
+
+    def median(self, name, **where):
+        return quantile(sorted(self.col(name, **where)), 0.5)
+
+    def min(self, name, **where):
+        return min(self.col(name, **where))
+
+    def max(self, name, **where):
+        return max(self.col(name, **where))
+
+
+def _dig(d, path):
+    for part in path.split("."):
+        if not isinstance(d, dict) or part not in d:
+            return None
+        d = d[part]
+    return d
+
+
+# ---------------------------------------------------------------------------------------------
+# Helpers for expressions
+
+
+class About:
+    def __init__(self, x, rel):
+        self.x, self.rel = x, rel
+
+    def __repr__(self):
+        return f"about {self.x:g} (±{self.rel:.0%})"
+
+
+def about(x, rel=0.1):
+    return About(x, rel)
+
+
+def pct(x):
+    return 100.0 * x
+
+
+def upper_bound_share(successes, n, level=0.95):
+    """The exact one-sided (Clopper-Pearson) upper bound on a success probability."""
+    if successes >= n:
+        return 1.0
+    lo, hi = 0.0, 1.0
+    for _ in range(200):
+        mid = (lo + hi) / 2
+        # P(X <= successes | p = mid)
+        cdf = sum(math.comb(n, i) * mid ** i * (1 - mid) ** (n - i) for i in range(successes + 1)) \
+            if n <= 2000 else _binom_cdf_big(successes, n, mid)
+        if cdf > 1 - level:
+            lo = mid
+        else:
+            hi = mid
+    return (lo + hi) / 2
+
+
+def _binom_cdf_big(k, n, p):
+    total = 0.0
+    for i in range(k + 1):
+        total += math.exp(math.lgamma(n + 1) - math.lgamma(i + 1) - math.lgamma(n - i + 1)
+                          + i * math.log(p) + (n - i) * math.log1p(-p))
+    return total
+
+
+def median_ci_ranks(n, level=0.95):
+    """(k, coverage): the distribution-free interval of a median from ranks k and n + 1 - k, the
+    largest k whose coverage is at least `level`, and that coverage."""
+    best = None
+    for k in range(1, n // 2 + 1):
+        cover = 1 - 2 * sum(math.comb(n, i) for i in range(k)) / 2 ** n
+        if cover >= level:
+            best = (k, cover)
+    return best
+
+
+def paper_says(text):
+    """True when the paper (docs/paper/, the copy the repository keeps) contains the text: for a
+    number quoted from the paper rather than measured."""
+    paper = (ROOT / "docs" / "paper" / "finite-time-q-learning.md").read_text()
+    return " ".join(text.split()) in " ".join(paper.split())
+
+
+HELPERS = {
+    "about": about, "pct": pct, "inf": INF, "INF": INF, "math": math, "statistics": statistics,
+    "quantile": quantile, "p_better": p_better, "upper_bound_share": upper_bound_share,
+    "median_ci_ranks": median_ci_ranks, "paper_says": paper_says, "Study": None, "Table": None,
+}
+
+
+def gen_claims_table(study, pairs, metric="A"):
+    """The README's speed-claim table, as scripts/claims.py prints it."""
+    import claims
+    out = io.StringIO()
+    old = sys.stdout
+    sys.stdout = out
+    try:
+        claims.print_table(study.rows, pairs, metric)
+    finally:
+        sys.stdout = old
+    return out.getvalue().rstrip("\n")
+
+
+HELPERS["claims_table"] = gen_claims_table
+
+
+def table2_tests(study):
+    """scripts/table2.py's comparisons of a Table 2 study: {(first, second, column): (P(better),
+    p, Holm p)}, each family as that script prints it."""
+    import table2
+    return table2.tested(study.folder)
+
+
+def _n(x, pct=False):
+    if x == INF:
+        return "never"
+    if pct:
+        return f"{100 * x:.0f}"
+    return (f"{x:.0f}" if x == int(x) else f"{x:.1f}").replace("-", "−")
+
+
+def _range(xs, pct=False):
+    lo, hi = min(xs), max(xs)
+    if pct:
+        return f"{_n(lo, True)}–{_n(hi, True)}%"
+    return f"{_n(lo)} to {_n(hi)}" if lo < 0 or hi < 0 else f"{_n(lo)}–{_n(hi)}"
+
+
+# The bar on first success of the SB3 comparison (scripts/compare_sb3.py), fixed before the runs.
+SB3_WITHIN = 0.30
+
+
+def sb3_table(ours, sb3, title):
+    """ftql's zoo DQN beside SB3's: median (range) and the three checks of scripts/compare_sb3.py
+    (first success within 30%; greedy return and success at least SB3's median minus its spread,
+    the sample standard deviation over SB3's seeds)."""
+    rows = [f"| {title}, median (range) | ftql | SB3 | check |", "|---|---|---|---|"]
+    f, s = ours.col("first_success_episode"), sb3.col("first_success_episode")
+    fm, sm = quantile(sorted(f), 0.5), quantile(sorted(s), 0.5)
+    rel_gap = abs(fm - sm) / sm
+    rows.append(f"| first success, training episode | {_n(fm)} ({_range(f)}) | {_n(sm)} ({_range(s)}) | "
+                f"within {100 * SB3_WITHIN:.0f}%: {100 * rel_gap:.1f}% apart, "
+                f"{'holds' if rel_gap <= SB3_WITHIN else 'does not hold'} |")
+    for col, label, pc in [("eval_mean_return", "greedy eval mean return", False),
+                           ("eval_success_rate", "greedy eval success rate", True)]:
+        f, s = ours.col(col), sb3.col(col)
+        fm, sm = quantile(sorted(f), 0.5), quantile(sorted(s), 0.5)
+        spread = statistics.stdev(s)
+        unit = "%" if pc else ""
+        rows.append(f"| {label} | {_n(fm, pc)}{unit} ({_range(f, pc)}) | {_n(sm, pc)}{unit} ({_range(s, pc)}) | "
+                    f"at least {_n(sm, pc)}{unit} − {_n(spread, pc)}{unit}: "
+                    f"{'holds' if fm >= sm - spread else 'does not hold'} |")
+    return "\n".join(rows)
+
+
+def _p(p):
+    return f"{p:.0e}".replace("e-0", "e-") if p < 0.001 else f"{p:.2g}"
+
+
+def change_table(study, title, changes, readings, means=False):
+    """Re-success after each change: per reading (its FTQL variant against the QL with the same
+    settings), the verdict on re-success with P(better) and the Holm p of the study's report
+    (every comparison of re-success in the study one family); with `means`, the mean re-success
+    of both first (for tasks where the medians are one or two windows)."""
+    rows = [f"| {title} | " + " | ".join(label for _, label in changes) + " |",
+            "|---|" + "---|" * len(changes)]
+    for reading, variant, baseline in readings:
+        cells = []
+        for change, _ in changes:
+            v, b = f"{change} | {variant}", f"{change} | {baseline}"
+            pb = study.pb(v, b, "re_success")
+            holm = study.holm(v, "re_success")
+            words = ("no difference detected" if holm >= 0.05 else
+                     "sooner" if pb > 0.5 else "later")
+            mean = (f"{study.mean(v, 're_success'):.1f} vs {study.mean(b, 're_success'):.1f}, "
+                    if means else "")
+            cells.append(f"{words}: {mean}P(better) {pb:.3f}, p {_p(holm)}")
+        rows.append(f"| {reading} | " + " | ".join(cells) + " |")
+    return "\n".join(rows)
+
+
+HELPERS.update(SB3_WITHIN=SB3_WITHIN, table2_tests=table2_tests, sb3_table=sb3_table, change_table=change_table)
+
+# ---------------------------------------------------------------------------------------------
+# The text
+
+
+class ClaimError(Exception):
+    pass
+
+
+def rel(p):
+    try:
+        return str(pathlib.Path(p).resolve().relative_to(ROOT))
+    except ValueError:
+        return str(p)
+
+
+SUPER = str.maketrans("⁰¹²³⁴⁵⁶⁷⁸⁹⁻⁺", "0123456789-+")
+NUMBER = (r"[+−-]?(?:\d{1,3}(?:,\d{3})+|\d+)(?:\.\d+)?(?:[eE][−-]?\d+)?"
+          r"(?: ?× ?10(?:[⁻⁺]?[⁰¹²³⁴⁵⁶⁷⁸⁹]+|\^[−-]?\d+))?%?")
+TOKEN_AT_END = re.compile(r"(?:[+−-]?never|" + NUMBER + r")$")
+CHECK = re.compile(r"<!--=(.*?)-->", re.S)
+GEN = re.compile(r"^<!--gen (.*?)-->\n(.*?)^<!--/gen-->$", re.S | re.M)
+ALIASES = re.compile(r"<!--claims (.*?)-->", re.S)
+FINDINGS = re.compile(r"<!--findings-->(.*?)<!--/findings-->", re.S)
+LINK = re.compile(r"\]\(([^)\s]+)(?:\s+\"[^\"]*\")?\)")
+
+
+def parse_token(tok):
+    """(value, unit of the last printed digit) of a printed number; 'never' is inf."""
+    t = tok.replace("−", "-").replace(",", "")
+    if t.endswith("never"):
+        return (-INF if t.startswith("-") else INF), 0.0
+    t = t.rstrip("%")
+    exp = 0
+    m = re.match(r"^(.*?) ?× ?10(?:\^(-?\d+)|([⁻⁺]?[⁰¹²³⁴⁵⁶⁷⁸⁹]+))$", t)
+    if m:
+        t = m.group(1)
+        exp = int(m.group(2) if m.group(2) is not None else m.group(3).translate(SUPER))
+    m = re.match(r"^(.*?)[eE](-?\d+)$", t)
+    if m:
+        t, exp = m.group(1), exp + int(m.group(2))
+    decimals = len(t.split(".")[1]) if "." in t else 0
+    return float(t) * 10.0 ** exp, 10.0 ** (exp - decimals)
+
+
+def agrees(stated, unit, computed):
+    if isinstance(computed, bool):
+        return computed
+    if isinstance(computed, About):
+        return abs(stated - computed.x) <= computed.rel * abs(computed.x) + unit / 2
+    if isinstance(computed, (list, tuple, set, frozenset)):
+        return any(agrees(stated, unit, c) for c in computed)
+    if computed is None:
+        return False
+    computed = float(computed)
+    if math.isinf(stated) or math.isinf(computed):
+        return stated == computed
+    return abs(stated - computed) <= unit / 2 * (1 + 1e-9) + 1e-12 * abs(computed)
+
+
+def show(computed):
+    if isinstance(computed, float):
+        return "never" if computed == INF else f"{computed:.6g}"
+    if isinstance(computed, (set, frozenset)):
+        return "one of {" + ", ".join(sorted(map(str, computed))) + "}"
+    return repr(computed)
+
+
+# Settings stated in prose, checked against the studies' configurations: (pattern, config paths).
+SETTINGS = [
+    (re.compile(r"(?<![\w*])k ?= ?(" + NUMBER + ")"), ["finite_time.k"]),
+    (re.compile(r"(?<![\w*])r ?= ?(" + NUMBER + ")"), ["finite_time.r"]),
+    (re.compile(r"R\\?\* ?= ?(" + NUMBER + ")"), ["finite_time.r_star"]),
+    (re.compile(r"(?:gamma|γ) ?=? ?(" + NUMBER + ")"), ["gamma"]),
+    (re.compile(r"(?:ε|epsilon|eps) ?=? ?(" + NUMBER + ")"), ["epsilon"]),
+    (re.compile(r"(?:α|alpha) ?=? ?(" + NUMBER + ")"), ["alpha"]),
+    (re.compile(r"η ?= ?(" + NUMBER + ")"), ["finite_time.eta"]),
+    (re.compile(r"(" + NUMBER + r") (?:seeds|learners per variant|runs per variant|seeds per variant|seeds a variant|seeds per row|seeds a row)"),
+     ["@seeds"]),
+    (re.compile(r"(" + NUMBER + r") episodes(?! sooner| later| after| of)"), ["episodes"]),
+    # The levels of docs/statistics.md, the same for every study.
+    (re.compile(r"(?:at |DeLong |DeLong's |bootstrap )(" + NUMBER.replace("%?", "%") + r")"), ["@level"]),
+    (re.compile(r"(" + NUMBER + r") (?:bounds?|intervals?|CI|confidence)"), ["@level"]),
+    (re.compile(r"family-wise (" + NUMBER + r")"), ["@familywise"]),
+    (re.compile(r"(?:above|below|contains|holds) (" + NUMBER + r")"), ["@half"]),
+    (re.compile(r"(" + NUMBER + r")-episode window"), ["window"]),
+]
+LEVELS = {"@level": {95.0, 90.0}, "@familywise": {5.0}, "@half": {0.5}}
+# A number right after one of these words names something (Table 3, Algorithm 2, issue 23, Tables 2
+# and 3), and so does one glued to letters or dots (v1, SB3, x86-64, 2.9.2).
+NAMES = re.compile(r"(?:Tables?|Algorithms?|Figures?|Lemmas?|Remarks?|[Ii]ssues?|Sections?|§|"
+                   r"[Cc]onditions?|[Ss]tages?|Python|SB3|versions?|[Pp]arts?|Theorem|Eq\.|"
+                   r"[Cc]hapter|[Ss]tops?|[Ss]essions?|[Cc]olumns?|[Ll]evels?|rows?|[Ss]teps? of|"
+                   r"ranks?)"
+                   r" (?:\d+(?:\.\d+)?(?:, | and | or |–| to ))*$")
+
+
+def number_spans(text):
+    """(start, end) of every number in a stretch of text that is not part of a name."""
+    out = []
+    for m in re.finditer(NUMBER, text):
+        s, e = m.start(), m.end()
+        before, after = text[max(0, s - 1):s], text[e:e + 2]
+        if before and (before.isalnum() or before in "_./*\\§^"):
+            continue
+        if before == "-" and s >= 2 and text[s - 2].isalnum():
+            continue  # x86-64
+        if re.match(r"\.\d|[A-Za-z_]\d|[A-Za-z]{2}\d", text[e:e + 3]):
+            continue  # 2.9.2, 3x8
+        if re.match(r"^\d+\.\d+$", m.group()) and before == "(" and after[:1] == ")":
+            continue  # an equation, (3.3)
+        if NAMES.search(text[max(0, s - 60):s]):
+            continue
+        out.append((s, e))
+    return out
+
+
+def mask(text, pattern, keep_newlines=True):
+    """Blank out every match, keeping offsets and line numbers."""
+    def blank(m):
+        return "".join("\n" if c == "\n" else " " for c in m.group())
+    return re.sub(pattern, blank, text)
+
+
+class Doc:
+    def __init__(self, path, text=None):
+        self.path = pathlib.Path(path)
+        self.text = self.path.read_text() if text is None else text
+        self.errors, self.checked, self.untied = [], 0, []
+        self.env = dict(HELPERS)
+        self.env["Study"] = lambda p: Study(self.path.parent / p)
+        self.env["Table"] = lambda p: Table(self.path.parent / p)
+        self.studies = []
+        for m in ALIASES.finditer(self.text):
+            for binding in m.group(1).split():
+                name, _, target = binding.partition("=")
+                try:
+                    obj = Table(self.path.parent / target) if target.endswith(".csv") \
+                        else Study(self.path.parent / target)
+                except ClaimError as e:
+                    self.error(m.start(), str(e))
+                    continue
+                self.env[name] = obj
+                if isinstance(obj, Study):
+                    self.studies.append(obj)
+
+    def line(self, offset):
+        return self.text.count("\n", 0, offset) + 1
+
+    def error(self, offset, msg):
+        self.errors.append(f"{rel(self.path)}:{self.line(offset)}: {msg}")
+
+    def evaluate(self, expr, offset):
+        try:
+            return eval(expr.replace("\\|", "|"), self.env), True
+        except ClaimError as e:
+            self.error(offset, str(e))
+        except Exception as e:  # a broken expression is a failed check, named
+            self.error(offset, f"cannot compute `{expr.strip()}`: {type(e).__name__}: {e}")
+        return None, False
+
+    def check(self, write=False):
+        tied = []  # spans of text whose numbers are tied
+        # generated blocks
+        new_text, shift = self.text, 0
+        for m in GEN.finditer(self.text):
+            value, ok = self.evaluate(m.group(1), m.start())
+            tied.append((m.start(), m.end()))
+            self.checked += 1
+            if not ok:
+                continue
+            want = str(value).rstrip("\n") + "\n"
+            if m.group(2) != want:
+                if write:
+                    s, e = m.start(2) + shift, m.end(2) + shift
+                    new_text = new_text[:s] + want + new_text[e:]
+                    shift += len(want) - (e - s)
+                else:
+                    got = m.group(2).splitlines()
+                    exp = want.splitlines()
+                    i = next((i for i, (a, b) in enumerate(zip(got, exp)) if a != b), min(len(got), len(exp)))
+                    self.error(m.start(2) + sum(len(x) + 1 for x in got[:i]),
+                               f"generated block differs: stated {got[i] if i < len(got) else '(nothing)'!r}, "
+                               f"computed {exp[i] if i < len(exp) else '(nothing)'!r} "
+                               f"(python3 scripts/check_claims.py --write puts the computed block in)")
+        if write and new_text != self.text:
+            self.path.write_text(new_text)
+            self.text = new_text
+            return self.check(write=False)
+        # checked numbers
+        for m in CHECK.finditer(self.text):
+            before = self.text[max(0, m.start() - 40):m.start()]
+            t = TOKEN_AT_END.search(before)
+            self.checked += 1
+            if not t:
+                self.error(m.start(), f"no number right before the check `{m.group(1).strip()}`")
+                continue
+            tok = t.group()
+            tied.append((m.start() - len(tok), m.end()))
+            value, ok = self.evaluate(m.group(1), m.start())
+            if not ok:
+                continue
+            if isinstance(value, str):
+                good = value == tok
+            else:
+                stated, unit = parse_token(tok)
+                good = agrees(stated, unit, value)
+            if not good:
+                self.error(m.start(), f"stated {tok}, computed {show(value)} (`{m.group(1).strip()}`)")
+        # settings and untied numbers, in the findings
+        regions = [(m.start(1), m.end(1)) for m in FINDINGS.finditer(self.text)]
+        if not regions and rel(self.path).startswith("results/") and self.path.name == "README.md":
+            regions = [(0, len(self.text))]
+        plain = self.plain_text()
+        for lo, hi in regions:
+            self.scan(plain, lo, hi, tied)
+        for s in self.studies:
+            for bad in s.consistency():
+                self.errors.append(f"{rel(self.path)}: {rel(s.folder)}'s report disagrees with its runs: {bad}")
+
+    def plain_text(self):
+        """The text with what holds no stated number blanked: code, links' targets, comments."""
+        t = self.text
+        t = mask(t, r"(?ms)^```.*?^```")
+        t = mask(t, r"<!--.*?-->")
+        t = mask(t, r"`[^`\n]*`")
+        t = mask(t, r"\]\([^)]*\)")
+        t = mask(t, r"<[^>\n]*>")
+        t = mask(t, r"https?://\S+")
+        return t
+
+    def scan(self, plain, lo, hi, tied):
+        settings_values = {k: set(v) for k, v in LEVELS.items()}
+        for study in self.studies:
+            for _, paths in SETTINGS:
+                for p in paths:
+                    if p == "@seeds":
+                        if study.config:
+                            settings_values.setdefault(p, set()).add(study.seeds)
+                    else:
+                        settings_values.setdefault(p, set()).update(study.cfgs(p))
+        covered = set()
+        for pattern, paths in SETTINGS:
+            for m in pattern.finditer(plain, lo, hi):
+                s, e = m.start(1), m.end(1)
+                if any(a <= s < b for a, b in tied):
+                    continue
+                allowed = set()
+                for p in paths:
+                    allowed |= settings_values.get(p, set())
+                if not allowed:
+                    continue
+                self.checked += 1
+                stated, unit = parse_token(m.group(1))
+                covered.add(s)
+                if not agrees(stated, unit, [float(a) for a in allowed if isinstance(a, (int, float))]):
+                    self.error(s, f"stated setting {m.group(0).strip()!r}: no study of this file has it "
+                                  f"(they have {show(allowed)})")
+        for s, e in number_spans(plain[lo:hi]):
+            s, e = s + lo, e + lo
+            if s in covered or any(a <= s < b for a, b in tied):
+                continue
+            self.untied.append((self.line(s), plain[s:e]))
+
+    def links(self, tracked):
+        for m in LINK.finditer(mask(self.text, r"(?ms)^```.*?^```")):
+            target = m.group(1)
+            if re.match(r"^[a-z]+:", target) or target.startswith("#"):
+                continue
+            path = target.split("#")[0]
+            if not path:
+                continue
+            full = (self.path.parent / path).resolve()
+            try:
+                r = str(full.relative_to(ROOT))
+            except ValueError:
+                self.error(m.start(), f"link {target} leaves the repository")
+                continue
+            self.checked += 1
+            if full.is_dir():
+                if not any(t.startswith(r.rstrip("/") + "/") for t in tracked) and r != ".":
+                    self.error(m.start(), f"link {target}: no committed file under {r}/")
+            elif r not in tracked:
+                self.error(m.start(), f"link {target}: {r} is not a committed file")
+
+
+def tracked_files():
+    try:
+        out = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True, check=True)
+        return set(out.stdout.decode().split("\0")) - {""}
+    except (OSError, subprocess.CalledProcessError):
+        return {str(p.relative_to(ROOT)) for p in ROOT.rglob("*") if p.is_file()}
+
+
+def documents():
+    docs = [ROOT / "README.md"]
+    docs += sorted((ROOT / "docs").rglob("*.md")) if (ROOT / "docs").is_dir() else []
+    docs += sorted(p for p in (ROOT / "results").rglob("*.md"))
+    return docs
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("files", nargs="*", help="check only these (default: README.md, docs/, results/)")
+    ap.add_argument("--write", action="store_true", help="rewrite generated blocks from the data")
+    ap.add_argument("--untied", action="store_true", help="list every untied number by file and line")
+    ap.add_argument("--as", dest="as_", metavar="FILE=PATH", action="append", default=[],
+                    help="check the text of PATH as if it stood at FILE (for tests)")
+    a = ap.parse_args(argv)
+    overrides = {}
+    for spec in a.as_:
+        name, sep, path = spec.partition("=")
+        if not sep:
+            ap.error(f"--as takes FILE=PATH, got {spec!r}")
+        overrides[(ROOT / name).resolve()] = pathlib.Path(path)
+    paths = [pathlib.Path(f).resolve() for f in a.files] if a.files else documents()
+    paths += [p for p in overrides if p not in paths]
+    tracked = tracked_files()
+    errors, checked, untied = [], 0, []
+    for p in paths:
+        if not p.exists() and p not in overrides:
+            print(f"error: no file {p}", file=sys.stderr)
+            return 2
+        text = overrides[p].read_text() if p in overrides else None
+        d = Doc(p, text)
+        d.check(write=a.write and p not in overrides)
+        d.links(tracked)
+        errors += d.errors
+        checked += d.checked
+        untied += [(rel(p), line, tok) for line, tok in d.untied]
+    for e in errors:
+        print(e)
+    if a.untied:
+        for f, line, tok in untied:
+            print(f"untied: {f}:{line}: {tok}")
+    elif untied:
+        per_file = {}
+        for f, _, _ in untied:
+            per_file[f] = per_file.get(f, 0) + 1
+        for f, c in sorted(per_file.items()):
+            print(f"untied numbers in {f}'s findings: {c} (--untied lists them)")
+    print(f"{len(errors)} disagreements; {checked} statements checked; "
+          f"{len(untied)} numbers in the findings not tied to data")
+    return 1 if errors else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
