@@ -39,6 +39,7 @@ import argparse
 import bisect
 import csv
 import gzip
+import hashlib
 import io
 import json
 import math
@@ -305,6 +306,28 @@ class Study:
                 out.add(x)
         return out
 
+    @property
+    def report(self):
+        """The report's json (the one with `meta`): wall time, steps, machine."""
+        if not hasattr(self, "_report"):
+            self._report = None
+            for f in sorted(self.folder.glob("*.json")):
+                if f.name == "study.json":
+                    continue
+                d = json.loads(f.read_text())
+                if isinstance(d, dict) and "meta" in d:
+                    self._report = d
+        if self._report is None:
+            raise ClaimError(f"{rel(self.folder)} has no report json")
+        return self._report
+
+    def meta(self, path):
+        """A value of the report's `meta` ('wall_secs', 'total_steps', 'machine.cpu')."""
+        x = _dig(self.report["meta"], path)
+        if x is None:
+            raise ClaimError(f"{rel(self.folder)}'s report has no meta {path!r}")
+        return x
+
     def consistency(self):
         """The report's tidy statistics against the runs: n, share never, quartiles, P(better)."""
         bad = []
@@ -417,6 +440,24 @@ def median_ci_ranks(n, level=0.95):
     return best
 
 
+EXECUTION = {"wall_ns_to_first_success", "group_lanes", "wall_ns"}
+
+
+def rows_differ(a, b, where=lambda r: True):
+    """How many of `a`'s runs (those `where` keeps) differ from the same variant and seed in `b`, in
+    every column but the execution ones (wall clock, lane width); and how many were compared."""
+    index = {(r["variant"], r["seed"]): r for r in b.rows}
+    differ = compared = 0
+    for r in a.rows:
+        if not where(r):
+            continue
+        other = index.get((r["variant"], r["seed"]))
+        compared += 1
+        if other is None or any(r[k] != other.get(k) for k in r if k not in EXECUTION):
+            differ += 1
+    return differ, compared
+
+
 def paper_says(text):
     """True when the paper (docs/paper/, the copy the repository keeps) contains the text: for a
     number quoted from the paper rather than measured."""
@@ -427,7 +468,7 @@ def paper_says(text):
 HELPERS = {
     "about": about, "pct": pct, "inf": INF, "INF": INF, "math": math, "statistics": statistics,
     "quantile": quantile, "p_better": p_better, "upper_bound_share": upper_bound_share,
-    "median_ci_ranks": median_ci_ranks, "paper_says": paper_says, "Study": None, "Table": None,
+    "median_ci_ranks": median_ci_ranks, "rows_differ": rows_differ, "paper_says": paper_says, "Study": None, "Table": None,
 }
 
 
@@ -542,7 +583,7 @@ def rel(p):
 SUPER = str.maketrans("⁰¹²³⁴⁵⁶⁷⁸⁹⁻⁺", "0123456789-+")
 NUMBER = (r"[+−-]?(?:\d{1,3}(?:,\d{3})+|\d+)(?:\.\d+)?(?:[eE][−-]?\d+)?"
           r"(?: ?× ?10(?:[⁻⁺]?[⁰¹²³⁴⁵⁶⁷⁸⁹]+|\^[−-]?\d+))?%?")
-TOKEN_AT_END = re.compile(r"(?:[+−-]?never|" + NUMBER + r")$")
+TOKEN_AT_END = re.compile(r"(?:[+−-]?never|" + NUMBER + r"×?)$")
 CHECK = re.compile(r"<!--=(.*?)-->", re.S)
 GEN = re.compile(r"^<!--gen (.*?)-->\n(.*?)^<!--/gen-->$", re.S | re.M)
 ALIASES = re.compile(r"<!--claims (.*?)-->", re.S)
@@ -555,7 +596,7 @@ def parse_token(tok):
     t = tok.replace("−", "-").replace(",", "")
     if t.endswith("never"):
         return (-INF if t.startswith("-") else INF), 0.0
-    t = t.rstrip("%")
+    t = t.rstrip("%×")
     exp = 0
     m = re.match(r"^(.*?) ?× ?10(?:\^(-?\d+)|([⁻⁺]?[⁰¹²³⁴⁵⁶⁷⁸⁹]+))$", t)
     if m:
@@ -602,10 +643,13 @@ SETTINGS = [
     (re.compile(r"η ?= ?(" + NUMBER + ")"), ["finite_time.eta"]),
     (re.compile(r"(" + NUMBER + r") (?:seeds|learners per variant|runs per variant|seeds per variant|seeds a variant|seeds per row|seeds a row)"),
      ["@seeds"]),
+    (re.compile(r"(" + NUMBER + r")-seed\b"), ["@seeds"]),
+    (re.compile(r"[Ss]eeds (" + NUMBER + r") ?[–-]"), ["@base_seed"]),
+    (re.compile(r"[Ss]eeds " + NUMBER + r" ?[–-] ?(" + NUMBER + r")"), ["@last_seed"]),
     (re.compile(r"(" + NUMBER + r") episodes(?! sooner| later| after| of)"), ["episodes"]),
     # The levels of docs/statistics.md, the same for every study.
     (re.compile(r"(?:at |DeLong |DeLong's |bootstrap )(" + NUMBER.replace("%?", "%") + r")"), ["@level"]),
-    (re.compile(r"(" + NUMBER + r") (?:bounds?|intervals?|CI|confidence)"), ["@level"]),
+    (re.compile(r"(" + NUMBER + r") (?:(?:upper |lower |one-sided )?bounds?|intervals?|CI|confidence)"), ["@level"]),
     (re.compile(r"family-wise (" + NUMBER + r")"), ["@familywise"]),
     (re.compile(r"(?:above|below|contains|holds) (" + NUMBER + r")"), ["@half"]),
     (re.compile(r"(" + NUMBER + r")-episode window"), ["window"]),
@@ -684,12 +728,37 @@ class Doc:
             self.error(offset, f"cannot compute `{expr.strip()}`: {type(e).__name__}: {e}")
         return None, False
 
+    def cached(self, expr, offset):
+        """A generated block's text, from a cache in target/ keyed by the expression, the code
+        that computes it and the data of the file's studies (size and time), so that checking
+        again (the tests' changed copies) does not bootstrap again."""
+        key = hashlib.sha256()
+        key.update(expr.encode())
+        for src in (__file__, ROOT / "scripts" / "claims.py", ROOT / "scripts" / "table2.py"):
+            key.update(pathlib.Path(src).read_bytes())
+        for name, obj in sorted(self.env.items()):
+            folder = getattr(obj, "folder", None) or getattr(obj, "path", None)
+            if isinstance(obj, (Study, Table)) and folder is not None:
+                for f in sorted(pathlib.Path(folder).glob("*") if folder.is_dir() else [folder]):
+                    st = f.stat()
+                    key.update(f"{name}:{f}:{st.st_size}:{st.st_mtime_ns}".encode())
+        cache = ROOT / "target" / "claims-cache" / key.hexdigest()
+        if cache.exists():
+            return cache.read_text(), True
+        value, ok = self.evaluate(expr, offset)
+        if ok:
+            cache.parent.mkdir(parents=True, exist_ok=True)
+            tmp = cache.with_suffix(f".{os.getpid()}")
+            tmp.write_text(str(value))
+            os.replace(tmp, cache)
+        return value, ok
+
     def check(self, write=False):
         tied = []  # spans of text whose numbers are tied
         # generated blocks
         new_text, shift = self.text, 0
         for m in GEN.finditer(self.text):
-            value, ok = self.evaluate(m.group(1), m.start())
+            value, ok = self.cached(m.group(1), m.start())
             tied.append((m.start(), m.end()))
             self.checked += 1
             if not ok:
@@ -759,9 +828,12 @@ class Doc:
         for study in self.studies:
             for _, paths in SETTINGS:
                 for p in paths:
-                    if p == "@seeds":
+                    if p in ("@seeds", "@base_seed", "@last_seed"):
                         if study.config:
-                            settings_values.setdefault(p, set()).add(study.seeds)
+                            c = study.config
+                            settings_values.setdefault(p, set()).add(
+                                {"@seeds": c["seeds"], "@base_seed": c["base_seed"],
+                                 "@last_seed": c["base_seed"] + c["seeds"] - 1}[p])
                     else:
                         settings_values.setdefault(p, set()).update(study.cfgs(p))
         covered = set()
