@@ -113,13 +113,24 @@ def p_better(xs, ys, lower_better=True):
 
 
 class Study:
-    """A committed study's folder: runs, configuration and the report's tidy statistics."""
+    """A committed study's folder: runs, configuration and the report's tidy statistics. One
+    object a folder (`Study.of`), so that a run of the checker reads each folder once."""
+
+    _known = {}
+
+    @classmethod
+    def of(cls, folder):
+        key = pathlib.Path(folder).resolve()
+        if key not in cls._known:
+            cls._known[key] = cls(key)
+        return cls._known[key]
 
     def __init__(self, folder):
         self.folder = pathlib.Path(folder)
         if not self.folder.is_dir():
             raise ClaimError(f"no study folder {rel(self.folder)}")
         self._rows = None
+        self._by = None
         self._values = {}
         self._tidy = None
         self._cfg = None
@@ -127,10 +138,10 @@ class Study:
     def __repr__(self):
         return f"Study({rel(self.folder)})"
 
-    # -- raw data
-    @property
-    def rows(self):
-        if self._rows is None:
+    # -- raw data: each run a tuple in `runs.csv`'s column order (dicts only when asked for:
+    # a million of them would cost seconds)
+    def _load(self):
+        if self._by is None:
             plain, packed = self.folder / "runs.csv", self.folder / "runs.csv.gz"
             if plain.exists():
                 text = plain.read_text()
@@ -138,23 +149,43 @@ class Study:
                 text = gzip.decompress(packed.read_bytes()).decode()
             else:
                 raise ClaimError(f"{rel(self.folder)} has no runs.csv")
-            self._rows = list(csv.DictReader(io.StringIO(text)))
+            reader = csv.reader(io.StringIO(text))
+            self.header = next(reader)
+            self.index = {c: i for i, c in enumerate(self.header)}
             self._by = {}
-            for r in self._rows:
-                self._by.setdefault(r["variant"], []).append(r)
+            for r in reader:
+                self._by.setdefault(r[0], []).append(r)
+
+    @property
+    def rows(self):
+        """Every run as a dict (column name to text)."""
+        if self._rows is None:
+            self._load()
+            self._rows = [dict(zip(self.header, r)) for rs in self._by.values() for r in rs]
         return self._rows
 
     @property
     def variants(self):
-        self.rows
+        self._load()
         return list(self._by)
 
-    def runs(self, variant):
-        self.rows
+    def tuples(self, variant=None):
+        """Every run of a variant (or of the study) as a tuple in the csv's column order."""
+        self._load()
+        if variant is None:
+            return [r for rs in self._by.values() for r in rs]
         if variant not in self._by:
             raise ClaimError(f"{rel(self.folder)} has no variant {variant!r} "
                              f"(it has: {', '.join(self._by)})")
         return self._by[variant]
+
+    def column(self, variant, name):
+        """One column's text, run by run."""
+        rs = self.tuples(variant)
+        if name not in self.index:
+            raise ClaimError(f"{rel(self.folder)}/runs.csv has no column {name!r}")
+        i = self.index[name]
+        return [r[i] for r in rs]
 
     def each(self, pattern):
         """The variants whose names match a glob (`*` any text)."""
@@ -173,15 +204,12 @@ class Study:
         return self._values[key]
 
     def _compute_values(self, variant, metric):
-        rs = self.runs(variant)
         if metric in ("A", "B"):
-            xs = [_window_end(r[metric.lower()]) for r in rs]
+            xs = [_window_end(c) for c in self.column(variant, metric.lower())]
         elif metric == "C":
-            xs = [_fraction(r["c"]) for r in rs]
+            xs = [_fraction(c) for c in self.column(variant, "c")]
         else:
-            if metric not in rs[0]:
-                raise ClaimError(f"{rel(self.folder)}/runs.csv has no column {metric!r}")
-            xs = [_fraction(r[metric]) if "/" in r[metric] else _num(r[metric]) for r in rs]
+            xs = [_fraction(c) if "/" in c else _num(c) for c in self.column(variant, metric)]
         return sorted(xs)
 
     def lower(self, variant, metric):
@@ -197,7 +225,7 @@ class Study:
 
     # -- order statistics, counts, means
     def n(self, variant=None):
-        return len(self.runs(variant)) if variant else len(self.rows)
+        return len(self.tuples(variant))
 
     def q(self, variant, metric, p):
         if metric in HIGHER:
@@ -224,12 +252,12 @@ class Study:
         return sum(xs) / len(xs) if xs else INF
 
     def total(self, column, variant=None):
-        rs = self.runs(variant) if variant else self.rows
-        return sum(float(r[column]) for r in rs if r[column] != "")
+        return sum(float(c) for c in self.column(variant, column) if c != "")
 
     def where(self, variant, column, value):
         """Seeds of the runs whose column has this value ("" for empty)."""
-        return [int(r["seed"]) for r in self.runs(variant) if r[column] == value]
+        return [int(seed) for seed, c in zip(self.column(variant, "seed"), self.column(variant, column))
+                if c == value]
 
     # -- comparisons
     def pb(self, variant, baseline, metric="A"):
@@ -340,9 +368,12 @@ class Study:
                 xs = self.values(variant, metric)
             except ClaimError:
                 continue
-            got = {"n": len(xs), "share_never": sum(x == INF for x in xs) / len(xs),
-                   "median": self.q(variant, metric, 0.5), "q25": self.q(variant, metric, 0.25),
-                   "q75": self.q(variant, metric, 0.75)}[statistic]
+            if statistic == "n":
+                got = len(xs)
+            elif statistic == "share_never":
+                got = (len(xs) - bisect.bisect_left(xs, INF)) / len(xs)
+            else:
+                got = self.q(variant, metric, {"median": 0.5, "q25": 0.25, "q75": 0.75}[statistic])
             if not (got == value or abs(got - value) <= 1e-9 * max(1.0, abs(value))):
                 bad.append(f"{variant} {metric} {statistic}: report {value}, runs {got}")
         return bad
@@ -446,14 +477,19 @@ EXECUTION = {"wall_ns_to_first_success", "group_lanes", "wall_ns"}
 def rows_differ(a, b, where=lambda r: True):
     """How many of `a`'s runs (those `where` keeps) differ from the same variant and seed in `b`, in
     every column but the execution ones (wall clock, lane width); and how many were compared."""
-    index = {(r["variant"], r["seed"]): r for r in b.rows}
+    if a.tuples() and a.header != b.tuples() and b.header:
+        if a.header != b.header:
+            raise ClaimError(f"{rel(a.folder)} and {rel(b.folder)} have other columns")
+    keep = [i for i, c in enumerate(a.header) if c not in EXECUTION]
+    seed = a.index["seed"]
+    index = {(r[0], r[seed]): r for r in b.tuples()}
     differ = compared = 0
-    for r in a.rows:
-        if not where(r):
+    for r in a.tuples():
+        if not where(dict(zip(a.header, r))):
             continue
-        other = index.get((r["variant"], r["seed"]))
+        other = index.get((r[0], r[seed]))
         compared += 1
-        if other is None or any(r[k] != other.get(k) for k in r if k not in EXECUTION):
+        if other is None or any(r[i] != other[i] for i in keep):
             differ += 1
     return differ, compared
 
@@ -493,6 +529,21 @@ def table2_tests(study):
     p, Holm p)}, each family as that script prints it."""
     import table2
     return table2.tested(study.folder)
+
+
+def table2_md(study):
+    """scripts/table2.py's whole output for a Table 2 study: its table.md."""
+    import contextlib
+    import table2
+    out = io.StringIO()
+    argv = sys.argv
+    sys.argv = ["table2.py", str(study.folder)]
+    try:
+        with contextlib.redirect_stdout(out):
+            table2.main()
+    finally:
+        sys.argv = argv
+    return out.getvalue().rstrip("\n")
 
 
 def _n(x, pct=False):
@@ -563,7 +614,7 @@ def change_table(study, title, changes, readings, means=False):
     return "\n".join(rows)
 
 
-HELPERS.update(SB3_WITHIN=SB3_WITHIN, table2_tests=table2_tests, sb3_table=sb3_table, change_table=change_table)
+HELPERS.update(SB3_WITHIN=SB3_WITHIN, table2_tests=table2_tests, table2_md=table2_md, sb3_table=sb3_table, change_table=change_table)
 
 # ---------------------------------------------------------------------------------------------
 # The text
@@ -571,6 +622,27 @@ HELPERS.update(SB3_WITHIN=SB3_WITHIN, table2_tests=table2_tests, sb3_table=sb3_t
 
 class ClaimError(Exception):
     pass
+
+
+def disk_cached(what, files, compute):
+    """`compute()`'s text, kept in target/claims-cache under a key made of `what`, this checker's
+    code (and the scripts it calls) and the size and time of `files`: the tests check changed
+    copies of a text many times over the same data."""
+    key = hashlib.sha256(what.encode())
+    for src in (__file__, ROOT / "scripts" / "claims.py", ROOT / "scripts" / "table2.py"):
+        key.update(pathlib.Path(src).read_bytes())
+    for f in sorted(files):
+        st = f.stat()
+        key.update(f"{f}:{st.st_size}:{st.st_mtime_ns}".encode())
+    cache = ROOT / "target" / "claims-cache" / key.hexdigest()
+    if cache.exists():
+        return cache.read_text()
+    value = compute()
+    cache.parent.mkdir(parents=True, exist_ok=True)
+    tmp = cache.with_suffix(f".{os.getpid()}")
+    tmp.write_text(value)
+    os.replace(tmp, cache)
+    return value
 
 
 def rel(p):
@@ -634,10 +706,10 @@ def show(computed):
 
 # Settings stated in prose, checked against the studies' configurations: (pattern, config paths).
 SETTINGS = [
-    (re.compile(r"(?<![\w*])k ?= ?(" + NUMBER + ")"), ["finite_time.k"]),
-    (re.compile(r"(?<![\w*])r ?= ?(" + NUMBER + ")"), ["finite_time.r"]),
-    (re.compile(r"R\\?\* ?= ?(" + NUMBER + ")"), ["finite_time.r_star"]),
-    (re.compile(r"(?:gamma|γ) ?=? ?(" + NUMBER + ")"), ["gamma"]),
+    (re.compile(r"(?<![\w*])k ?= ?(" + NUMBER + ")"), ["finite_time.k", "ft.k"]),
+    (re.compile(r"(?<![\w*])r ?= ?(" + NUMBER + ")"), ["finite_time.r", "ft.r"]),
+    (re.compile(r"R\\?\* ?= ?(" + NUMBER + ")"), ["finite_time.r_star", "ft.r_star"]),
+    (re.compile(r"(?:gamma|γ)\s*=?\s*(" + NUMBER + ")"), ["gamma"]),
     (re.compile(r"(?:ε|epsilon|eps) ?=? ?(" + NUMBER + ")"), ["epsilon"]),
     (re.compile(r"(?:α|alpha) ?=? ?(" + NUMBER + ")"), ["alpha"]),
     (re.compile(r"η ?= ?(" + NUMBER + ")"), ["finite_time.eta"]),
@@ -646,12 +718,15 @@ SETTINGS = [
     (re.compile(r"(" + NUMBER + r")-seed\b"), ["@seeds"]),
     (re.compile(r"[Ss]eeds (" + NUMBER + r") ?[–-]"), ["@base_seed"]),
     (re.compile(r"[Ss]eeds " + NUMBER + r" ?[–-] ?(" + NUMBER + r")"), ["@last_seed"]),
-    (re.compile(r"(" + NUMBER + r") episodes(?! sooner| later| after| of)"), ["episodes"]),
+    (re.compile(r"(" + NUMBER + r") (?:greedy |evaluation )?episodes(?! sooner| later| after| of)"),
+     ["episodes", "eval_episodes"]),
     # The levels of docs/statistics.md, the same for every study.
-    (re.compile(r"(?:at |DeLong |DeLong's |bootstrap )(" + NUMBER.replace("%?", "%") + r")"), ["@level"]),
+    (re.compile(r"(?:(?:bounds?|intervals?|CI|coverage|level) at |DeLong |DeLong's |bootstrap )("
+                + NUMBER.replace("%?", "%") + r")"), ["@level"]),
+    (re.compile(r"(" + NUMBER + r")-step (?:time )?limit"), ["task.max_steps", "env.max_steps"]),
     (re.compile(r"(" + NUMBER + r") (?:(?:upper |lower |one-sided )?bounds?|intervals?|CI|confidence)"), ["@level"]),
     (re.compile(r"family-wise (" + NUMBER + r")"), ["@familywise"]),
-    (re.compile(r"(?:above|below|contains|holds) (" + NUMBER + r")"), ["@half"]),
+    (re.compile(r"(?:above|below|contains|holds) (0\.5)(?![\d%])"), ["@half"]),
     (re.compile(r"(" + NUMBER + r")-episode window"), ["window"]),
 ]
 LEVELS = {"@level": {95.0, 90.0}, "@familywise": {5.0}, "@half": {0.5}}
@@ -697,7 +772,7 @@ class Doc:
         self.text = self.path.read_text() if text is None else text
         self.errors, self.checked, self.untied = [], 0, []
         self.env = dict(HELPERS)
-        self.env["Study"] = lambda p: Study(self.path.parent / p)
+        self.env["Study"] = lambda p: Study.of(self.path.parent / p)
         self.env["Table"] = lambda p: Table(self.path.parent / p)
         self.studies = []
         for m in ALIASES.finditer(self.text):
@@ -705,7 +780,7 @@ class Doc:
                 name, _, target = binding.partition("=")
                 try:
                     obj = Table(self.path.parent / target) if target.endswith(".csv") \
-                        else Study(self.path.parent / target)
+                        else Study.of(self.path.parent / target)
                 except ClaimError as e:
                     self.error(m.start(), str(e))
                     continue
@@ -729,48 +804,46 @@ class Doc:
         return None, False
 
     def cached(self, expr, offset):
-        """A generated block's text, from a cache in target/ keyed by the expression, the code
-        that computes it and the data of the file's studies (size and time), so that checking
-        again (the tests' changed copies) does not bootstrap again."""
-        key = hashlib.sha256()
-        key.update(expr.encode())
-        for src in (__file__, ROOT / "scripts" / "claims.py", ROOT / "scripts" / "table2.py"):
-            key.update(pathlib.Path(src).read_bytes())
-        for name, obj in sorted(self.env.items()):
-            folder = getattr(obj, "folder", None) or getattr(obj, "path", None)
-            if isinstance(obj, (Study, Table)) and folder is not None:
-                for f in sorted(pathlib.Path(folder).glob("*") if folder.is_dir() else [folder]):
-                    st = f.stat()
-                    key.update(f"{name}:{f}:{st.st_size}:{st.st_mtime_ns}".encode())
-        cache = ROOT / "target" / "claims-cache" / key.hexdigest()
-        if cache.exists():
-            return cache.read_text(), True
-        value, ok = self.evaluate(expr, offset)
-        if ok:
-            cache.parent.mkdir(parents=True, exist_ok=True)
-            tmp = cache.with_suffix(f".{os.getpid()}")
-            tmp.write_text(str(value))
-            os.replace(tmp, cache)
-        return value, ok
+        """A generated block's text (see `disk_cached`), keyed by the data of the file's studies."""
+        files = []
+        for obj in self.env.values():
+            if isinstance(obj, Study):
+                files += [f for f in obj.folder.iterdir() if f.is_file()]
+            elif isinstance(obj, Table):
+                files.append(obj.path)
+        failed = []
+
+        def compute():
+            value, ok = self.evaluate(expr, offset)
+            if not ok:
+                failed.append(True)
+                raise ClaimError("")
+            return str(value)
+        try:
+            return disk_cached(f"gen:{rel(self.path)}:{expr}", files, compute), True
+        except ClaimError:
+            return None, False
 
     def check(self, write=False):
         tied = []  # spans of text whose numbers are tied
         # generated blocks
         new_text, shift = self.text, 0
-        for m in GEN.finditer(self.text):
-            value, ok = self.cached(m.group(1), m.start())
+        code = self.code_masked()
+        for m in GEN.finditer(code):
+            expr, body = self.text[m.start(1):m.end(1)], self.text[m.start(2):m.end(2)]
+            value, ok = self.cached(expr, m.start())
             tied.append((m.start(), m.end()))
             self.checked += 1
             if not ok:
                 continue
             want = str(value).rstrip("\n") + "\n"
-            if m.group(2) != want:
+            if body != want:
                 if write:
                     s, e = m.start(2) + shift, m.end(2) + shift
                     new_text = new_text[:s] + want + new_text[e:]
                     shift += len(want) - (e - s)
                 else:
-                    got = m.group(2).splitlines()
+                    got = body.splitlines()
                     exp = want.splitlines()
                     i = next((i for i, (a, b) in enumerate(zip(got, exp)) if a != b), min(len(got), len(exp)))
                     self.error(m.start(2) + sum(len(x) + 1 for x in got[:i]),
@@ -782,7 +855,7 @@ class Doc:
             self.text = new_text
             return self.check(write=False)
         # checked numbers
-        for m in CHECK.finditer(self.text):
+        for m in CHECK.finditer(self.code_masked()):
             before = self.text[max(0, m.start() - 40):m.start()]
             t = TOKEN_AT_END.search(before)
             self.checked += 1
@@ -791,7 +864,7 @@ class Doc:
                 continue
             tok = t.group()
             tied.append((m.start() - len(tok), m.end()))
-            value, ok = self.evaluate(m.group(1), m.start())
+            value, ok = self.evaluate(self.text[m.start(1):m.end(1)], m.start())
             if not ok:
                 continue
             if isinstance(value, str):
@@ -809,15 +882,21 @@ class Doc:
         for lo, hi in regions:
             self.scan(plain, lo, hi, tied)
         for s in self.studies:
-            for bad in s.consistency():
+            files = [f for f in s.folder.iterdir() if f.is_file()]
+            report = disk_cached(f"consistency:{s.folder}", files, lambda: "\n".join(s.consistency()))
+            for bad in filter(None, report.split("\n")):
                 self.errors.append(f"{rel(self.path)}: {rel(s.folder)}'s report disagrees with its runs: {bad}")
+
+    def code_masked(self):
+        """The text with code blocks and spans blanked: a marker shown as an example is no check."""
+        return mask(mask(self.text, r"(?ms)^```.*?^```"), r"`[^`]*`")
 
     def plain_text(self):
         """The text with what holds no stated number blanked: code, links' targets, comments."""
         t = self.text
         t = mask(t, r"(?ms)^```.*?^```")
         t = mask(t, r"<!--.*?-->")
-        t = mask(t, r"`[^`\n]*`")
+        t = mask(t, r"`[^`]*`")
         t = mask(t, r"\]\([^)]*\)")
         t = mask(t, r"<[^>\n]*>")
         t = mask(t, r"https?://\S+")
@@ -910,7 +989,8 @@ def main(argv=None):
         if not sep:
             ap.error(f"--as takes FILE=PATH, got {spec!r}")
         overrides[(ROOT / name).resolve()] = pathlib.Path(path)
-    paths = [pathlib.Path(f).resolve() for f in a.files] if a.files else documents()
+    paths = [pathlib.Path(f).resolve() for f in a.files] if a.files else \
+        ([] if overrides else documents())
     paths += [p for p in overrides if p not in paths]
     tracked = tracked_files()
     errors, checked, untied = [], 0, []

@@ -74,6 +74,17 @@ LABELS = {
 ACTUATOR = ["eval_success_force", "eval_success_force_mag", "eval_success_link_mass_2"]
 
 
+def labels(header):
+    """The perturbation columns' labels for this environment's suite."""
+    out = dict(LABELS)
+    if "eval_success_force_mag" in header:
+        out["eval_success_gravity"] = "gravity 10.976"
+        out["eval_success_wide_start"] = "start ±0.1"
+    elif "eval_success_torque_noise" in header:
+        out["eval_success_wide_start"] = "start ±0.2"
+    return out
+
+
 def tests(header):
     """(column, label, whether lower is better) of the comparisons."""
     act = next(c for c in ACTUATOR if c in header)
@@ -151,13 +162,9 @@ def main():
     names = list(dict.fromkeys(r["variant"] for r in rows))
     num = lambda r, k: INF if r.get(k, "") == "" else float(r[k])
     perturbed = [c for c in header if c.startswith("eval_success_") and c != "eval_success_rate"]
-    if "eval_success_force_mag" in header:
-        LABELS["eval_success_gravity"] = "gravity 10.976"
-        LABELS["eval_success_wide_start"] = "start ±0.1"
-    elif "eval_success_torque_noise" in header:
-        LABELS["eval_success_wide_start"] = "start ±0.2"
+    names_of = labels(header)
     print("| row | the paper: convergence speed | our first success: episode | env steps | wall s per learner | never | the paper: robustness | greedy success: plain | "
-          + " | ".join(LABELS.get(c, c) for c in perturbed) + " |")
+          + " | ".join(names_of.get(c, c) for c in perturbed) + " |")
     print("|---|---|---|---|---|---|---|---|" + "---|" * len(perturbed))
     for name in names:
         rs = [r for r in rows if r["variant"] == name]

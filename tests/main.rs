@@ -14,9 +14,11 @@
 //! * `models`  — `run --save-model`, `--save-q` and `ftql eval`: saved learners evaluate as in training;
 //! * `numpy_random` — numpy's SeedSequence and PCG64 against numpy's own outputs;
 //! * `props`   — property tests (proptest): engines, statistics and eq. 3.4 against references;
-//! * `fuzz_regressions` — the fuzz targets' checks on the committed corpus and past crashes.
+//! * `fuzz_regressions` — the fuzz targets' checks on the committed corpus and past crashes;
+//! * `claims`  — scripts/check_claims.py fails, naming the line, when a stated number is changed.
 
 mod builds;
+mod claims;
 mod classic;
 mod cli;
 mod common;

@@ -1,0 +1,195 @@
+//! The claims checker, `scripts/check_claims.py` (docs/statistics.md, "Stated numbers"): every
+//! number the README and the results READMEs state is recomputed from the committed data, so a
+//! changed number fails the check and names its file and line. Each case changes one number (a
+//! prose median, a table cell, a count, a generated table's cell, a setting, a link) in a copy of a
+//! committed text, checks the copy as if it stood in the text's place, and expects exit 1 with
+//! `FILE:LINE:` in the report. The unchanged texts pass.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+fn check(file: &str, text: Option<&str>) -> Output {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mut cmd = Command::new("python3");
+    cmd.current_dir(ROOT).arg("scripts/check_claims.py");
+    if let Some(text) = text {
+        let copy = dir.path().join("changed.md");
+        std::fs::write(&copy, text).expect("write the changed copy");
+        cmd.arg("--as").arg(format!("{file}={}", copy.display()));
+    } else {
+        cmd.arg(file);
+    }
+    cmd.output().expect("run python3 scripts/check_claims.py")
+}
+
+/// Replaces the one occurrence of `from` in `file` by `to`, checks, and returns the report and the
+/// line (1-based) where `from` began.
+fn changed(file: &str, from: &str, to: &str) -> (Output, usize) {
+    let text = std::fs::read_to_string(Path::new(ROOT).join(file)).expect("read the text");
+    assert_eq!(
+        text.matches(from).count(),
+        1,
+        "{file}: the snippet to change must occur once: {from}"
+    );
+    let at = text.find(from).unwrap();
+    let line = text[..at].matches('\n').count() + 1;
+    (check(file, Some(&text.replacen(from, to, 1))), line)
+}
+
+fn fails_naming(file: &str, from: &str, to: &str, says: &str) {
+    let (out, line) = changed(file, from, to);
+    let report = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{file}: changing {from:?} to {to:?} must fail the check:\n{report}"
+    );
+    let named = format!("{file}:{line}:");
+    let hit = report
+        .lines()
+        .find(|l| l.starts_with(&named))
+        .unwrap_or_else(|| panic!("{file}: the report must name line {line}:\n{report}"));
+    assert!(hit.contains(says), "{hit:?} should say {says:?}");
+}
+
+#[test]
+fn unchanged_texts_pass() {
+    for file in [
+        "README.md",
+        "results/table3-250k/README.md",
+        "results/cartpole/table3/README.md",
+    ] {
+        let out = check(file, None);
+        let report = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "{file}:\n{report}");
+        let last = report.lines().last().unwrap_or("");
+        assert!(
+            last.starts_with("0 disagreements;") && last.contains("statements checked"),
+            "{last}"
+        );
+    }
+}
+
+#[test]
+fn readme_prose_median() {
+    fails_naming(
+        "README.md",
+        "median A at episode 1830<!--=T3.median('QL', 'A')-->",
+        "median A at episode 1831<!--=T3.median('QL', 'A')-->",
+        "stated 1831, computed 1830",
+    );
+}
+
+#[test]
+fn readme_table_cell() {
+    fails_naming(
+        "README.md",
+        "holds (first success) | episode 106<!--=C2.median('Rainbow', 'first_success_episode')-->",
+        "holds (first success) | episode 107<!--=C2.median('Rainbow', 'first_success_episode')-->",
+        "stated 107, computed 106",
+    );
+}
+
+#[test]
+fn readme_count() {
+    fails_naming(
+        "README.md",
+        "0<!--=sum(T3.ever(v, 'first_success_episode') for v in T3.each('FTQL*'))--> of 30,000",
+        "2<!--=sum(T3.ever(v, 'first_success_episode') for v in T3.each('FTQL*'))--> of 30,000",
+        "stated 2, computed 0",
+    );
+}
+
+#[test]
+fn readme_generated_table() {
+    fails_naming(
+        "README.md",
+        "| 0.806 [0.793, 0.820] |",
+        "| 0.816 [0.793, 0.820] |",
+        "generated block differs",
+    );
+}
+
+#[test]
+fn readme_setting() {
+    // k = 2 is no variant's setting in the studies the README names.
+    fails_naming(
+        "README.md",
+        "Algorithm 2 with k = 10, 1<!--",
+        "Algorithm 2 with k = 2, 1<!--",
+        "stated setting 'k = 2'",
+    );
+}
+
+#[test]
+fn readme_link() {
+    fails_naming(
+        "README.md",
+        "See [results/ambiguities/](results/ambiguities/).",
+        "See [results/ambiguities/](results/ambiguity/).",
+        "results/ambiguity is not a committed file",
+    );
+}
+
+#[test]
+fn results_250k_prose_median() {
+    fails_naming(
+        "results/table3-250k/README.md",
+        "median A at episode 1830<!--=K.median('QL', 'A')-->",
+        "median A at episode 1840<!--=K.median('QL', 'A')-->",
+        "stated 1840, computed 1830",
+    );
+}
+
+#[test]
+fn results_250k_table_cell() {
+    fails_naming(
+        "results/table3-250k/README.md",
+        "| 1829.1<!--=K.stat('QL', 'A', 'mean')-->",
+        "| 1829.2<!--=K.stat('QL', 'A', 'mean')-->",
+        "stated 1829.2, computed 1829.11",
+    );
+}
+
+#[test]
+fn results_250k_count() {
+    // The headline count a hand review found wrong (issue 30): one FTQL run succeeds.
+    fails_naming(
+        "results/table3-250k/README.md",
+        "1<!--=sum(K.ever(v, 'first_success_episode') for v in K.each('FTQL*'))--> of\n750,000",
+        "0<!--=sum(K.ever(v, 'first_success_episode') for v in K.each('FTQL*'))--> of\n750,000",
+        "stated 0, computed 1",
+    );
+}
+
+#[test]
+fn results_cartpole_prose_median() {
+    fails_naming(
+        "results/cartpole/table3/README.md",
+        "(median A 1820<!--=C.median('g0.9 paper | QL', 'A')-->",
+        "(median A 1830<!--=C.median('g0.9 paper | QL', 'A')-->",
+        "stated 1830, computed 1820",
+    );
+}
+
+#[test]
+fn results_cartpole_count() {
+    fails_naming(
+        "results/cartpole/table3/README.md",
+        "0<!--=sum(C.ever(v, 'first_success_episode') for v in C.each('g0.9 paper | k=*'))--> of the 18,000",
+        "0<!--=sum(C.ever(v, 'first_success_episode') for v in C.each('g0.9 paper | k=*'))--> of the 18,001",
+        "stated 18,001, computed 18000",
+    );
+}
+
+#[test]
+fn results_cartpole_share() {
+    fails_naming(
+        "results/cartpole/table3/README.md",
+        "QL does in 99.2%<!--",
+        "QL does in 99.3%<!--",
+        "stated 99.3%, computed 99.15",
+    );
+}
