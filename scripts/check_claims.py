@@ -531,6 +531,44 @@ def table2_tests(study):
     return table2.tested(study.folder)
 
 
+def _cells(line):
+    """A Markdown table row's cells, `\\|` kept inside a cell."""
+    parts = re.split(r"(?<!\\)\|", line.strip())
+    return [c.strip() for c in parts[1:-1]]
+
+
+def report_table(study, heading, columns, where=None):
+    """Columns of the first table after `heading` in the study's report (the `.md` ftql wrote,
+    from the same statistics as its tidy csv), as a Markdown table. `columns` names the report's
+    column headers, or (header, new header) pairs; `where` keeps the rows whose first cell it
+    accepts."""
+    reports = [f for f in study.folder.glob("*.md") if f.name not in ("README.md", "table.md")]
+    if len(reports) != 1:
+        raise ClaimError(f"{rel(study.folder)}: expected one report .md, found {len(reports)}")
+    lines = reports[0].read_text().split("\n")
+    try:
+        at = next(i for i, l in enumerate(lines) if l.strip() == heading)
+    except StopIteration:
+        raise ClaimError(f"{rel(reports[0])} has no heading {heading!r}")
+    start = next(i for i in range(at, len(lines)) if lines[i].startswith("|"))
+    rows = []
+    for l in lines[start:]:
+        if not l.startswith("|"):
+            break
+        rows.append(_cells(l))
+    header, body = rows[0], rows[2:]
+    pick = [(c, c) if isinstance(c, str) else c for c in columns]
+    for c, _ in pick:
+        if c not in header:
+            raise ClaimError(f"{rel(reports[0])}: no column {c!r} under {heading!r}")
+    idx = [header.index(c) for c, _ in pick]
+    out = ["| " + " | ".join(new for _, new in pick) + " |", "|" + "---|" * len(pick)]
+    for r in body:
+        if where is None or where(r[0].replace("\\|", "|")):
+            out.append("| " + " | ".join(r[i] for i in idx) + " |")
+    return "\n".join(out)
+
+
 def table2_md(study):
     """scripts/table2.py's whole output for a Table 2 study: its table.md."""
     import contextlib
@@ -614,7 +652,7 @@ def change_table(study, title, changes, readings, means=False):
     return "\n".join(rows)
 
 
-HELPERS.update(SB3_WITHIN=SB3_WITHIN, table2_tests=table2_tests, table2_md=table2_md, sb3_table=sb3_table, change_table=change_table)
+HELPERS.update(report_table=report_table, SB3_WITHIN=SB3_WITHIN, table2_tests=table2_tests, table2_md=table2_md, sb3_table=sb3_table, change_table=change_table)
 
 # ---------------------------------------------------------------------------------------------
 # The text
@@ -724,7 +762,8 @@ SETTINGS = [
     (re.compile(r"(?:(?:bounds?|intervals?|CI|coverage|level) at |DeLong |DeLong's |bootstrap )("
                 + NUMBER.replace("%?", "%") + r")"), ["@level"]),
     (re.compile(r"(" + NUMBER + r")-step (?:time )?limit"), ["task.max_steps", "env.max_steps"]),
-    (re.compile(r"(" + NUMBER + r") (?:(?:upper |lower |one-sided )?bounds?|intervals?|CI|confidence)"), ["@level"]),
+    (re.compile(r"(" + NUMBER + r") (?:bootstrap |DeLong |exact |one-sided |percentile-bootstrap )?"
+                r"(?:(?:upper |lower |one-sided )?bounds?|intervals?|CI|confidence)"), ["@level"]),
     (re.compile(r"family-wise (" + NUMBER + r")"), ["@familywise"]),
     (re.compile(r"(?:above|below|contains|holds) (0\.5)(?![\d%])"), ["@half"]),
     (re.compile(r"(" + NUMBER + r")-episode window"), ["window"]),
@@ -735,8 +774,8 @@ LEVELS = {"@level": {95.0, 90.0}, "@familywise": {5.0}, "@half": {0.5}}
 NAMES = re.compile(r"(?:Tables?|Algorithms?|Figures?|Lemmas?|Remarks?|[Ii]ssues?|Sections?|§|"
                    r"[Cc]onditions?|[Ss]tages?|Python|SB3|versions?|[Pp]arts?|Theorem|Eq\.|"
                    r"[Cc]hapter|[Ss]tops?|[Ss]essions?|[Cc]olumns?|[Ll]evels?|rows?|[Ss]teps? of|"
-                   r"ranks?)"
-                   r" (?:\d+(?:\.\d+)?(?:, | and | or |–| to ))*$")
+                   r"ranks?|[Ll]ines?)"
+                   r"\s(?:\d+(?:\.\d+)?(?:, | and | or |–| to ))*$")
 
 
 def number_spans(text):

@@ -11,7 +11,9 @@ For each case below the script
    Gymnasium episodes (a mix of random actions and the model's own), and
 5. evaluates SB3's policy with SB3's own `evaluate_policy` on `gymnasium.make(ENV)`.
 
-It prints a Markdown report (quoted in results/models/README.md) and exits 1 if any check fails.
+It prints a Markdown report and writes its figures to `OUT/sb3-check.csv`, one row a model (the
+data that results/models/README.md states, checked by scripts/check_claims.py), and exits 1 if
+any check fails.
 
     /tmp/sb3env/bin/pip install "stable-baselines3==2.9.2" torch "./python[test]"
     /tmp/sb3env/bin/python scripts/sb3_export_check.py --ftql target/release/ftql \
@@ -81,6 +83,7 @@ def main():
     print("| model | trained | `ftql eval` = training's evaluation | safetensors numpy / torch | "
           "SB3 actions = ftql's (1,000 obs) | max abs Q difference | SB3 `evaluate_policy` (100 ep.) |")
     print("| --- | --- | --- | --- | --- | --- | --- |")
+    rows = []
     for name, flags in CASES:
         path = a.out / f"{name}.safetensors"
         t0 = time.time()
@@ -103,10 +106,21 @@ def main():
         dq = float(np.abs(q_sb3 - model.q_values(obs)).max())
         mean, std = evaluate_policy(sb3, gym.make(model.gym_id), n_eval_episodes=100, deterministic=True)
         ok &= same_eval and opens and agree == 1000
+        rows.append(dict(model=path.name, architecture=model.architecture, train_wall_s=f"{wall:.1f}",
+                         eval_same=int(same_eval), safetensors_open=int(opens), observations=len(obs),
+                         actions_agree=agree, max_abs_q_diff=f"{dq:.6e}", sb3_mean_return=f"{mean:.4f}",
+                         sb3_std_return=f"{std:.4f}"))
         print(f"| `{path.name}` ({model.architecture}) | {wall:.0f} s; {eval_lines(train)[0].strip()} | "
               f"{'yes' if same_eval else 'NO'} | {'yes' if opens else 'NO'} | {agree} of 1000 | {dq:.2e} | "
               f"{mean:.1f} ± {std:.1f} |")
     print(f"\nall checks {'hold' if ok else 'FAIL'}")
+    import csv
+    tmp = a.out / "sb3-check.csv.tmp"
+    with open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    tmp.replace(a.out / "sb3-check.csv")
     return 0 if ok else 1
 
 
