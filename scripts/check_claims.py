@@ -569,6 +569,37 @@ def report_table(study, heading, columns, where=None):
     return "\n".join(out)
 
 
+def _episodes(x):
+    return "never" if x == INF else (f"{x:.0f}" if x == int(x) else f"{x:g}")
+
+
+def _share(x):
+    return "never" if x == INF else f"{100 * x:.1f}%"
+
+
+def metric_table(study, metrics, sep=" · "):
+    """Every variant of a study, per metric its median [IQR], its share of runs that never got
+    there, and the report's P(better) and Holm p against the variant's baseline: the "Every
+    variant" tables of the Mountain Car robustness studies. `metrics` are names from A, B, C,
+    re_success, after_change; shares (C, after_change) print as percentages."""
+    head = ["variant"]
+    for m in metrics:
+        head += [f"{m} median [IQR]", f"{m} never", "P(better)", "Holm p"]
+    out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for v in study.variants:
+        cells = [v.replace(" | ", sep)]
+        for m in metrics:
+            f = _share if m in HIGHER else _episodes
+            cells.append(f"{f(study.median(v, m))} [{f(study.q(v, m, 0.25))}–{f(study.q(v, m, 0.75))}]")
+            cells.append(f"{100 * study.share_never(v, m):.1f}%")
+            pb = study.tidy.get((v, m, "prob_better_than_baseline"))
+            holm = study.tidy.get((v, m, "mann_whitney_p_holm"))
+            cells.append("–" if pb is None else f"{pb:.3f}")
+            cells.append("–" if holm is None else (f"{holm:.1e}" if holm < 0.001 else f"{holm:.3f}"))
+        out.append("| " + " | ".join(cells) + " |")
+    return "\n".join(out)
+
+
 def table2_md(study):
     """scripts/table2.py's whole output for a Table 2 study: its table.md."""
     import contextlib
@@ -652,7 +683,7 @@ def change_table(study, title, changes, readings, means=False):
     return "\n".join(rows)
 
 
-HELPERS.update(report_table=report_table, SB3_WITHIN=SB3_WITHIN, table2_tests=table2_tests, table2_md=table2_md, sb3_table=sb3_table, change_table=change_table)
+HELPERS.update(report_table=report_table, metric_table=metric_table, SB3_WITHIN=SB3_WITHIN, table2_tests=table2_tests, table2_md=table2_md, sb3_table=sb3_table, change_table=change_table)
 
 # ---------------------------------------------------------------------------------------------
 # The text
@@ -756,8 +787,13 @@ SETTINGS = [
     (re.compile(r"(" + NUMBER + r")-seed\b"), ["@seeds"]),
     (re.compile(r"[Ss]eeds (" + NUMBER + r") ?[–-]"), ["@base_seed"]),
     (re.compile(r"[Ss]eeds " + NUMBER + r" ?[–-] ?(" + NUMBER + r")"), ["@last_seed"]),
-    (re.compile(r"(" + NUMBER + r") (?:greedy |evaluation )?episodes(?! sooner| later| after| of)"),
+    # An episode count is a setting only in these forms; "in 120 episodes" is often a result.
+    (re.compile(r"(" + NUMBER + r") (?:greedy |evaluation )?episodes (?:each|a run|per run|per learner)"),
      ["episodes", "eval_episodes"]),
+    (re.compile(r"(?<!median )(?:of|over|for) (" + NUMBER + r") (?:training |greedy |evaluation )?episodes"),
+     ["episodes", "eval_episodes"]),
+    (re.compile(r"(" + NUMBER + r") (?:greedy|evaluation) episodes"), ["eval_episodes"]),
+    (re.compile(r"(" + NUMBER + r")-episode (?:run|learner|budget)"), ["episodes"]),
     # The levels of docs/statistics.md, the same for every study.
     (re.compile(r"(?:(?:bounds?|intervals?|CI|coverage|level) at |DeLong |DeLong's |bootstrap )("
                 + NUMBER.replace("%?", "%") + r")"), ["@level"]),
