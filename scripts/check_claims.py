@@ -954,8 +954,12 @@ class Doc:
         if not regions and rel(self.path).startswith("results/") and self.path.name == "README.md":
             regions = [(0, len(self.text))]
         plain = self.plain_text()
+        # A results README is about its committed runs from top to bottom: its settings are checked
+        # everywhere in it, its untied numbers counted in its findings.
+        whole = rel(self.path).startswith("results/") and self.path.name == "README.md"
+        covered = self.settings(plain, [(0, len(plain))] if whole else regions, tied)
         for lo, hi in regions:
-            self.scan(plain, lo, hi, tied)
+            self.scan(plain, lo, hi, tied, covered)
         for s in self.studies:
             files = [f for f in s.folder.iterdir() if f.is_file()]
             report = disk_cached(f"consistency:{s.folder}", files, lambda: "\n".join(s.consistency()))
@@ -977,7 +981,9 @@ class Doc:
         t = mask(t, r"https?://\S+")
         return t
 
-    def scan(self, plain, lo, hi, tied):
+    def settings(self, plain, regions, tied):
+        """Checks every setting stated in `regions` against the file's studies; returns where
+        the checked ones start."""
         settings_values = {k: set(v) for k, v in LEVELS.items()}
         for study in self.studies:
             for _, paths in SETTINGS:
@@ -991,7 +997,7 @@ class Doc:
                     else:
                         settings_values.setdefault(p, set()).update(study.cfgs(p))
         covered = set()
-        for pattern, paths in SETTINGS:
+        for (pattern, paths), (lo, hi) in ((sp, r) for sp in SETTINGS for r in regions):
             for m in pattern.finditer(plain, lo, hi):
                 s, e = m.start(1), m.end(1)
                 if any(a <= s < b for a, b in tied):
@@ -1007,6 +1013,10 @@ class Doc:
                 if not agrees(stated, unit, [float(a) for a in allowed if isinstance(a, (int, float))]):
                     self.error(s, f"stated setting {m.group(0).strip()!r}: no study of this file has it "
                                   f"(they have {show(allowed)})")
+        return covered
+
+    def scan(self, plain, lo, hi, tied, covered):
+        """Counts the numbers in plain[lo:hi] that nothing ties."""
         for s, e in number_spans(plain[lo:hi]):
             s, e = s + lo, e + lo
             if s in covered or any(a <= s < b for a, b in tied):
