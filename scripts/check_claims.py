@@ -807,11 +807,11 @@ SETTINGS = [
 LEVELS = {"@level": {95.0, 90.0}, "@familywise": {5.0}, "@half": {0.5}}
 # A number right after one of these words names something (Table 3, Algorithm 2, issue 23, Tables 2
 # and 3), and so does one glued to letters or dots (v1, SB3, x86-64, 2.9.2).
-NAMES = re.compile(r"(?:Tables?|Algorithms?|Figures?|Lemmas?|Remarks?|[Ii]ssues?|Sections?|§|"
+NAMES = re.compile(r"(?:[Tt]ables?|Algorithms?|Figures?|Lemmas?|Remarks?|[Ii]ssues?|Sections?|§|"
                    r"[Cc]onditions?|[Ss]tages?|Python|SB3|versions?|[Pp]arts?|Theorem|Eq\.|"
                    r"[Cc]hapter|[Ss]tops?|[Ss]essions?|[Cc]olumns?|[Ll]evels?|rows?|[Ss]teps? of|"
                    r"ranks?|[Ll]ines?)"
-                   r"\s(?:\d+(?:\.\d+)?(?:, | and | or |–| to ))*$")
+                   r"\s+(?:\d+(?:\.\d+)?(?:, | and | or |–| to ))*$")
 
 
 def number_spans(text):
