@@ -474,13 +474,13 @@ def median_ci_ranks(n, level=0.95):
 EXECUTION = {"wall_ns_to_first_success", "group_lanes", "wall_ns"}
 
 
-def rows_differ(a, b, where=lambda r: True):
+def rows_differ(a, b, where=lambda r: True, ignore=()):
     """How many of `a`'s runs (those `where` keeps) differ from the same variant and seed in `b`, in
     every column but the execution ones (wall clock, lane width); and how many were compared."""
     if a.tuples() and a.header != b.tuples() and b.header:
         if a.header != b.header:
             raise ClaimError(f"{rel(a.folder)} and {rel(b.folder)} have other columns")
-    keep = [i for i, c in enumerate(a.header) if c not in EXECUTION]
+    keep = [i for i, c in enumerate(a.header) if c not in EXECUTION and c not in ignore]
     seed = a.index["seed"]
     index = {(r[0], r[seed]): r for r in b.tuples()}
     differ = compared = 0
@@ -810,7 +810,7 @@ LEVELS = {"@level": {95.0, 90.0}, "@familywise": {5.0}, "@half": {0.5}}
 NAMES = re.compile(r"(?:[Tt]ables?|Algorithms?|Figures?|Lemmas?|Remarks?|[Ii]ssues?|Sections?|§|"
                    r"[Cc]onditions?|[Ss]tages?|Python|SB3|versions?|[Pp]arts?|Theorem|Eq\.|"
                    r"[Cc]hapter|[Ss]tops?|[Ss]essions?|[Cc]olumns?|[Ll]evels?|rows?|[Ss]teps? of|"
-                   r"ranks?|[Ll]ines?)"
+                   r"ranks?|[Ll]ines?|[Ss]eeds?)"
                    r"\s+(?:\d+(?:\.\d+)?(?:, | and | or |–| to ))*$")
 
 
