@@ -600,6 +600,40 @@ def metric_table(study, metrics, sep=" · "):
     return "\n".join(out)
 
 
+def ambiguity_summary(study):
+    """The ambiguity study's FTQL-against-QL comparisons of A pooled by exploration, reference,
+    target and the sign of eta (over k, Q initialisation and goal reward): the mean share of runs
+    that never reach the top, the mean P(better), and how many are Holm-significant better and
+    worse. A variant's name is `EXPLORATION | Q | GOAL | k=K TARGET REFERENCE etaSIGN`; the
+    constant-0.8 rows, where no learner ever succeeds, are merged into one."""
+    groups = {}
+    for v in study.variants:
+        exploration, _q, _goal, reading = v.split(" | ")
+        m = re.match(r"k=\S+ (\w+) (\w+) eta([+-])$", reading)
+        if not m:
+            continue
+        target, reference, sign = m.groups()
+        key = ((exploration, "any", "any", "any") if exploration == "eps 0.8 constant"
+               else (exploration, reference, target, sign))
+        groups.setdefault(key, []).append(v)
+    order = {"eps 0.2 constant": 0, "eps 0.8 constant": 1, "eps 0.8 linear": 2}
+    out = ["| exploration | reference | target | η | never reach the top (mean share) | "
+           "P(FTQL sooner) mean | Holm-significant better / worse |", "|---|---|---|---|---|---|---|"]
+    for key in sorted(groups, key=lambda k: (order[k[0]], k[1], k[2], k[3])):
+        vs = groups[key]
+        never = sum(study.share_never(v) for v in vs) / len(vs)
+        pb = sum(study.stat(v, "A", "prob_better_than_baseline") for v in vs) / len(vs)
+        better = sum(1 for v in vs if study.holm(v) < 0.05 and study.stat(v, "A", "prob_better_than_baseline") > 0.5)
+        worse = sum(1 for v in vs if study.holm(v) < 0.05 and study.stat(v, "A", "prob_better_than_baseline") < 0.5)
+        qls = [study.share_never(v.rsplit(" | ", 1)[0] + " | QL") for v in vs]
+        exploration = key[0].replace("eps ", "ε ")
+        sign = {"+": "+", "-": "−"}.get(key[3], key[3])
+        never_cell = f"{100 * never:.0f}%" + (" (QL too)" if min(qls) == 1 else "")
+        out.append(f"| {exploration} | {key[1]} | {key[2]} | {sign} | {never_cell} | {pb:.3f} | "
+                   f"{better} / {worse} |")
+    return "\n".join(out)
+
+
 def table2_md(study):
     """scripts/table2.py's whole output for a Table 2 study: its table.md."""
     import contextlib
@@ -683,7 +717,7 @@ def change_table(study, title, changes, readings, means=False):
     return "\n".join(rows)
 
 
-HELPERS.update(report_table=report_table, metric_table=metric_table, SB3_WITHIN=SB3_WITHIN, table2_tests=table2_tests, table2_md=table2_md, sb3_table=sb3_table, change_table=change_table)
+HELPERS.update(ambiguity_summary=ambiguity_summary, report_table=report_table, metric_table=metric_table, SB3_WITHIN=SB3_WITHIN, table2_tests=table2_tests, table2_md=table2_md, sb3_table=sb3_table, change_table=change_table)
 
 # ---------------------------------------------------------------------------------------------
 # The text
