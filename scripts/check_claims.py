@@ -407,6 +407,39 @@ class Table:
         return max(self.col(name, **where))
 
 
+class MdTable:
+    """The first table of a committed Markdown file that a script generated (results/figure4's
+    smoothness.md, whose inputs are no longer committed): its rows by their first cell."""
+
+    def __init__(self, path):
+        self.path = pathlib.Path(path)
+        if not self.path.exists():
+            raise ClaimError(f"no file {rel(self.path)}")
+        lines = self.path.read_text().split("\n")
+        start = next(i for i, l in enumerate(lines) if l.startswith("|"))
+        rows = []
+        for l in lines[start:]:
+            if not l.startswith("|"):
+                break
+            rows.append(l)
+        self.lines = rows
+        self.header = _cells(rows[0])
+        self.rows = {(_cells(r)[0]): _cells(r) for r in rows[2:]}
+
+    def text(self):
+        return "\n".join(self.lines)
+
+    def cell(self, row, column, i=0):
+        """The i-th number in a cell ("6.9 (6.3–8.5)": 0 is 6.9, 1 is 6.3)."""
+        if row not in self.rows:
+            raise ClaimError(f"{rel(self.path)} has no row {row!r}")
+        col = next((j for j, h in enumerate(self.header) if h.startswith(column)), None)
+        if col is None:
+            raise ClaimError(f"{rel(self.path)} has no column {column!r}")
+        nums = re.findall(r"-?\d+(?:\.\d+)?", self.rows[row][col].replace("−", "-"))
+        return float(nums[i])
+
+
 def _dig(d, path):
     for part in path.split("."):
         if not isinstance(d, dict) or part not in d:
@@ -477,19 +510,20 @@ EXECUTION = {"wall_ns_to_first_success", "group_lanes", "wall_ns"}
 def rows_differ(a, b, where=lambda r: True, ignore=()):
     """How many of `a`'s runs (those `where` keeps) differ from the same variant and seed in `b`, in
     every column but the execution ones (wall clock, lane width); and how many were compared."""
-    if a.tuples() and a.header != b.tuples() and b.header:
-        if a.header != b.header:
-            raise ClaimError(f"{rel(a.folder)} and {rel(b.folder)} have other columns")
-    keep = [i for i, c in enumerate(a.header) if c not in EXECUTION and c not in ignore]
+    a._load()
+    b._load()
+    # The columns both have (studies of other environments add their own evaluation columns).
+    shared = [c for c in a.header if c in b.index and c not in EXECUTION and c not in ignore]
+    pairs = [(a.index[c], b.index[c]) for c in shared]
     seed = a.index["seed"]
-    index = {(r[0], r[seed]): r for r in b.tuples()}
+    index = {(r[0], r[b.index["seed"]]): r for r in b.tuples()}
     differ = compared = 0
     for r in a.tuples():
         if not where(dict(zip(a.header, r))):
             continue
         other = index.get((r[0], r[seed]))
         compared += 1
-        if other is None or any(r[i] != other[i] for i in keep):
+        if other is None or any(r[i] != other[j] for i, j in pairs):
             differ += 1
     return differ, compared
 
@@ -888,8 +922,9 @@ class Doc:
             for binding in m.group(1).split():
                 name, _, target = binding.partition("=")
                 try:
-                    obj = Table(self.path.parent / target) if target.endswith(".csv") \
-                        else Study.of(self.path.parent / target)
+                    obj = (Table(self.path.parent / target) if target.endswith(".csv") else
+                           MdTable(self.path.parent / target) if target.endswith(".md") else
+                           Study.of(self.path.parent / target))
                 except ClaimError as e:
                     self.error(m.start(), str(e))
                     continue
