@@ -528,6 +528,23 @@ def rows_differ(a, b, where=lambda r: True, ignore=()):
     return differ, compared
 
 
+def model_meta(path, key):
+    """A value of a committed model file's safetensors metadata ("eval.mean_return",
+    "architecture"): the header is JSON after an 8-byte length."""
+    import struct
+    full = ROOT / path
+    data = full.read_bytes()
+    n = struct.unpack("<Q", data[:8])[0]
+    meta = json.loads(data[8:8 + n]).get("__metadata__", {})
+    head, _, rest = key.partition(".")
+    if head not in meta:
+        raise ClaimError(f"{path} has no metadata {head!r}")
+    value = meta[head]
+    if rest:
+        value = _dig(json.loads(value), rest)
+    return value
+
+
 def paper_says(text):
     """True when the paper (docs/paper/, the copy the repository keeps) contains the text: for a
     number quoted from the paper rather than measured."""
@@ -538,7 +555,7 @@ def paper_says(text):
 HELPERS = {
     "about": about, "pct": pct, "inf": INF, "INF": INF, "math": math, "statistics": statistics,
     "quantile": quantile, "p_better": p_better, "upper_bound_share": upper_bound_share,
-    "median_ci_ranks": median_ci_ranks, "rows_differ": rows_differ, "paper_says": paper_says, "Study": None, "Table": None,
+    "json": json, "median_ci_ranks": median_ci_ranks, "model_meta": model_meta, "rows_differ": rows_differ, "paper_says": paper_says, "Study": None, "Table": None,
 }
 
 
@@ -751,7 +768,25 @@ def change_table(study, title, changes, readings, means=False):
     return "\n".join(rows)
 
 
-HELPERS.update(ambiguity_summary=ambiguity_summary, report_table=report_table, metric_table=metric_table, SB3_WITHIN=SB3_WITHIN, table2_tests=table2_tests, table2_md=table2_md, sb3_table=sb3_table, change_table=change_table)
+def models_table(check):
+    """results/models: `scripts/sb3_export_check.py`'s table, from its sb3-check.csv and the
+    model files' own metadata (the training run's evaluation)."""
+    out = ["| model | training's evaluation (in the file) | `ftql eval` = training's evaluation | "
+           "safetensors numpy / torch | SB3 actions = ftql's | max abs Q difference | "
+           "SB3 `evaluate_policy` (100 ep.) |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    for r in check.rows:
+        path = str((check.path.parent / r["model"]).resolve().relative_to(ROOT))
+        ev = json.loads(model_meta(path, "eval"))
+        out.append(
+            f"| `{r['model']}` ({r['architecture']}) | {ev['episodes']} episodes, mean return "
+            f"{ev['mean_return']:.2f}, success rate {100 * ev['success_rate']:.1f}% | "
+            f"{'yes' if r['eval_same'] == '1' else 'NO'} | {'yes' if r['safetensors_open'] == '1' else 'NO'} | "
+            f"{r['actions_agree']} of {r['observations']} | {float(r['max_abs_q_diff']):.2e} | "
+            f"{float(r['sb3_mean_return']):.1f} ± {float(r['sb3_std_return']):.1f} |")
+    return "\n".join(out)
+
+
+HELPERS.update(models_table=models_table, ambiguity_summary=ambiguity_summary, report_table=report_table, metric_table=metric_table, SB3_WITHIN=SB3_WITHIN, table2_tests=table2_tests, table2_md=table2_md, sb3_table=sb3_table, change_table=change_table)
 
 # ---------------------------------------------------------------------------------------------
 # The text
