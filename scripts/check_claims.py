@@ -468,6 +468,33 @@ def pct(x):
     return 100.0 * x
 
 
+def exact_mw_p(xs, ys):
+    """src/stats.rs's exact two-sided Mann-Whitney p (the permutation distribution of the rank
+    sum, ties included, in doubled midranks): P(|R1 - E R1| >= |r1 - E R1|)."""
+    pooled = sorted([(x, 0) for x in xs] + [(y, 1) for y in ys], key=lambda t: t[0])
+    doubled = [0] * len(pooled)
+    i = 0
+    while i < len(pooled):
+        j = i
+        while j < len(pooled) and pooled[j][0] == pooled[i][0]:
+            j += 1
+        for k in range(i, j):
+            doubled[k] = i + 1 + j  # 2 x the midrank of ranks i+1..j
+        i = j
+    n1 = len(xs)
+    r1 = sum(d for d, (_, g) in zip(doubled, pooled) if g == 0)
+    ways = [dict() for _ in range(n1 + 1)]
+    ways[0][0] = 1
+    for d in doubled:
+        for k in range(n1, 0, -1):
+            for s0, w in list(ways[k - 1].items()):
+                ways[k][s0 + d] = ways[k].get(s0 + d, 0) + w
+    expected = n1 * (len(pooled) + 1)
+    dev = abs(r1 - expected)
+    total = sum(ways[n1].values())
+    return sum(w for s0, w in ways[n1].items() if abs(s0 - expected) >= dev) / total
+
+
 def upper_bound_share(successes, n, level=0.95):
     """The exact one-sided (Clopper-Pearson) upper bound on a success probability."""
     if successes >= n:
@@ -555,7 +582,7 @@ def paper_says(text):
 HELPERS = {
     "about": about, "pct": pct, "inf": INF, "INF": INF, "math": math, "statistics": statistics,
     "quantile": quantile, "p_better": p_better, "upper_bound_share": upper_bound_share,
-    "json": json, "median_ci_ranks": median_ci_ranks, "model_meta": model_meta, "rows_differ": rows_differ, "paper_says": paper_says, "Study": None, "Table": None,
+    "json": json, "median_ci_ranks": median_ci_ranks, "exact_mw_p": exact_mw_p, "model_meta": model_meta, "rows_differ": rows_differ, "paper_says": paper_says, "Study": None, "Table": None,
 }
 
 
@@ -786,7 +813,38 @@ def models_table(check):
     return "\n".join(out)
 
 
-HELPERS.update(models_table=models_table, ambiguity_summary=ambiguity_summary, report_table=report_table, metric_table=metric_table, SB3_WITHIN=SB3_WITHIN, table2_tests=table2_tests, table2_md=table2_md, sb3_table=sb3_table, change_table=change_table)
+def stage_table(study, rows, columns):
+    """A tuning stage's table: `rows` are (label, variant) pairs, `columns` names from
+    COLUMNS_OF_A_STAGE below; a run that never succeeds prints "never"."""
+    fs = "first_success_episode"
+
+    def by_seed(v, col, fmt):
+        rs = sorted(zip(study.column(v, "seed"), study.column(v, col)), key=lambda t: int(t[0]))
+        cells = [fmt(_num(c)) for _, c in rs]
+        return "never" if all(c == "never" for c in cells) else ", ".join(cells)
+
+    first = lambda x: "never" if x == INF else f"{x:g}"
+    pct0 = lambda x: f"{100 * x:.0f}%"
+    make = {
+        "reached": ("runs that reached the top", lambda v: f"{study.ever(v, fs)} / {study.n(v)}"),
+        "greedy": ("greedy success, median", lambda v: pct0(study.median(v, "eval_success_rate"))),
+        "first": ("first success, median", lambda v: first(study.median(v, fs))),
+        "first_seeds": ("first success (by seed)", lambda v: by_seed(v, fs, first)),
+        "greedy_seeds": ("greedy success (by seed)", lambda v: by_seed(v, "eval_success_rate", pct0)),
+        "first_iqr": ("first success, median [IQR]", lambda v: f"{first(study.median(v, fs))} "
+                      f"[{first(study.q(v, fs, 0.25))}–{first(study.q(v, fs, 0.75))}]"),
+        "steps": ("steps to it, median", lambda v: f"{study.median(v, 'steps_to_first_success'):,g}"),
+        "greedy_mean": ("greedy success, median (mean)", lambda v: f"{pct0(study.median(v, 'eval_success_rate'))} "
+                        f"({100 * study.mean(v, 'eval_success_rate'):.1f}%)"),
+    }
+    out = ["| setting | " + " | ".join(make[c][0] for c in columns) + " |",
+           "|---|" + "---|" * len(columns)]
+    for label, v in rows:
+        out.append(f"| {label} | " + " | ".join(make[c][1](v) for c in columns) + " |")
+    return "\n".join(out)
+
+
+HELPERS.update(stage_table=stage_table, models_table=models_table, ambiguity_summary=ambiguity_summary, report_table=report_table, metric_table=metric_table, SB3_WITHIN=SB3_WITHIN, table2_tests=table2_tests, table2_md=table2_md, sb3_table=sb3_table, change_table=change_table)
 
 # ---------------------------------------------------------------------------------------------
 # The text
@@ -882,8 +940,8 @@ SETTINGS = [
     (re.compile(r"(?<![\w*])r ?= ?(" + NUMBER + ")"), ["finite_time.r", "ft.r"]),
     (re.compile(r"R\\?\* ?= ?(" + NUMBER + ")"), ["finite_time.r_star", "ft.r_star"]),
     (re.compile(r"(?:gamma|γ)\s*=?\s*(" + NUMBER + ")"), ["gamma"]),
-    (re.compile(r"(?:ε|epsilon|eps) ?=? ?(" + NUMBER + ")"), ["epsilon"]),
-    (re.compile(r"(?:α|alpha) ?=? ?(" + NUMBER + ")"), ["alpha"]),
+    (re.compile(r"(?<!PER )(?<!Adam )(?<!Adam's )(?<!/ )(?:ε|epsilon|eps) ?=? ?(" + NUMBER + ")"), ["epsilon"]),
+    (re.compile(r"(?<!PER )(?:α|alpha) ?=? ?(" + NUMBER + ")"), ["alpha"]),
     (re.compile(r"η ?= ?(" + NUMBER + ")"), ["finite_time.eta"]),
     (re.compile(r"(" + NUMBER + r") (?:seeds|learners per variant|runs per variant|seeds per variant|seeds a variant|seeds per row|seeds a row)"),
      ["@seeds"]),
@@ -897,6 +955,11 @@ SETTINGS = [
      ["episodes", "eval_episodes"]),
     (re.compile(r"(" + NUMBER + r") (?:greedy|evaluation) episodes"), ["eval_episodes"]),
     (re.compile(r"(" + NUMBER + r")-episode (?:run|learner|budget)"), ["episodes"]),
+    (re.compile(r"\blr (" + NUMBER + r")"), ["lr"]),
+    (re.compile(r"\bsigma0 (" + NUMBER + r")"), ["noisy_sigma0"]),
+    (re.compile(r"(?:train(?:s|ing)?|gradient steps?|updat(?:es|ing)) every (" + NUMBER + r")(?: environment)? steps"),
+     ["train_freq"]),
+    (re.compile(r"(" + NUMBER + r") gradient steps?\b(?! a second)"), ["gradient_steps"]),
     # The levels of docs/statistics.md, the same for every study.
     (re.compile(r"(?:(?:bounds?|intervals?|CI|coverage|level) at |DeLong |DeLong's |bootstrap )("
                 + NUMBER.replace("%?", "%") + r")"), ["@level"]),
