@@ -87,8 +87,8 @@ fn readme_table_cell() {
     fails_naming(
         "README.md",
         "holds (first success) | episode 106<!--=C2.median('Rainbow', 'first_success_episode')-->",
-        "holds (first success) | episode 107<!--=C2.median('Rainbow', 'first_success_episode')-->",
-        "stated 107, computed 106",
+        "holds (first success) | episode 108<!--=C2.median('Rainbow', 'first_success_episode')-->",
+        "stated 108, computed 106.5",
     );
 }
 
