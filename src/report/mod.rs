@@ -406,9 +406,11 @@ fn effects(s: &mut String, stats: &[VariantStats]) {
         s,
         "Read these first. The difference of medians is on the metric's own scale (episodes, steps; for C and after_change a fraction, \
          positive = more successful windows), with a 95% percentile-bootstrap interval; P(better) is the probability that a run \
-         of the variant beats a run of its baseline, with DeLong's 95% interval. \"better\" or \"worse\" when that interval \
-         excludes 0.5, \"not different\" otherwise. With thousands of runs a p value is 0 for any effect however small, \
-         so the p values (below) say little; these intervals say how large the effect is and how well it is known.\n"
+         of the variant beats a run of its baseline, with DeLong's 95% interval, \"degenerate\" where every pair of runs compares \
+         the same way (the interval has no width and says nothing; the point decides). \"better\" or \"worse\" when that \
+         interval excludes 0.5, \"no difference detected\" otherwise, which is not \"the same\" (docs/statistics.md). With \
+         thousands of runs a p value is 0 for any effect however small, so the p values (below) say little; these \
+         intervals say how large the effect is and how well it is known.\n"
     );
     let _ = writeln!(
         s,
@@ -422,13 +424,7 @@ fn effects(s: &mut String, stats: &[VariantStats]) {
             .find(|b| b.name == base)
             .and_then(|b| b.metric_opt(m.metric))
             .map_or("n/a".into(), |b| fmt_num(b.summary.median));
-        let reading = if e.p_better_ci95.0 > 0.5 {
-            "better"
-        } else if e.p_better_ci95.1 < 0.5 {
-            "worse"
-        } else {
-            "not different"
-        };
+        let reading = p_better_reading(e);
         let signed = |x: f64| {
             if x.is_infinite() {
                 if x > 0.0 { "+never" } else { "-never" }.to_string()
@@ -440,7 +436,7 @@ fn effects(s: &mut String, stats: &[VariantStats]) {
         };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} [{}, {}] | {:.3} [{:.3}, {:.3}] | {reading} |",
+            "| {} | {} | {} | {} | {} | {} [{}, {}] | {:.3} {} | {reading} |",
             md_cell(&v.name),
             md_cell(base),
             m.metric,
@@ -450,11 +446,36 @@ fn effects(s: &mut String, stats: &[VariantStats]) {
             signed(e.median_diff_ci95.0),
             signed(e.median_diff_ci95.1),
             e.p_better,
-            e.p_better_ci95.0,
-            e.p_better_ci95.1
+            p_better_interval(e)
         );
     }
     let _ = writeln!(s);
+}
+
+/// DeLong's interval of P(better), or "degenerate" where it has no width: every pair of runs
+/// compares the same way (one side never succeeds, say), and [0.000, 0.000] would claim a
+/// certainty the interval does not have (docs/statistics.md, "When an interval degenerates").
+fn p_better_interval(e: &crate::stats::Effect) -> String {
+    let (lo, hi) = e.p_better_ci95;
+    if lo == hi {
+        "degenerate".into()
+    } else {
+        format!("[{lo:.3}, {hi:.3}]")
+    }
+}
+
+/// The words of docs/statistics.md for P(better): its interval above 0.5 is "better", below
+/// "worse", and otherwise "no difference detected"; a degenerate interval leaves the point.
+fn p_better_reading(e: &crate::stats::Effect) -> &'static str {
+    let (lo, hi) = e.p_better_ci95;
+    let (lo, hi) = if lo == hi { (e.p_better, e.p_better) } else { (lo, hi) };
+    if lo > 0.5 {
+        "better"
+    } else if hi < 0.5 {
+        "worse"
+    } else {
+        "no difference detected"
+    }
 }
 
 /// Variants as columns, beside the paper's single runs (few variants).
@@ -862,4 +883,26 @@ pub fn write_all(
         put(name, bytes)?;
     }
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{p_better_interval, p_better_reading};
+    use crate::stats::effect;
+
+    #[test]
+    fn a_degenerate_interval_is_named_and_the_point_decides() {
+        // No run of the variant succeeds, every baseline run does: every pair compares the same
+        // way, DeLong's variance is 0, and the interval would print as [0.000, 0.000].
+        let never = [f64::INFINITY; 4];
+        let sooner = [10.0, 20.0, 30.0, 40.0];
+        let e = effect(&never, &sooner, 1);
+        assert_eq!(e.p_better_ci95, (0.0, 0.0));
+        assert_eq!(p_better_interval(&e), "degenerate");
+        assert_eq!(p_better_reading(&e), "worse");
+        // Overlapping samples: a real interval, which holds 0.5.
+        let e = effect(&[10.0, 20.0, 30.0, 40.0], &[15.0, 25.0, 35.0, 45.0], 1);
+        assert!(p_better_interval(&e).starts_with('['));
+        assert_eq!(p_better_reading(&e), "no difference detected");
+    }
 }
