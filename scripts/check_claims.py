@@ -1193,7 +1193,12 @@ class Doc:
     def links(self, tracked):
         for m in LINK.finditer(mask(self.text, r"(?ms)^```.*?^```")):
             target = m.group(1)
-            if re.match(r"^[a-z]+:", target) or target.startswith("#"):
+            if re.match(r"^[a-z]+:", target):
+                continue
+            if target.startswith("#"):
+                self.checked += 1
+                if target[1:] not in anchors(self.path, self.text):
+                    self.error(m.start(), f"link {target}: this file has no heading with that anchor")
                 continue
             path = target.split("#")[0]
             if not path:
@@ -1205,11 +1210,32 @@ class Doc:
                 self.error(m.start(), f"link {target} leaves the repository")
                 continue
             self.checked += 1
+            anchor = target.partition("#")[2]
+            if anchor and full.is_file() and full.suffix == ".md" and anchor not in anchors(full):
+                self.error(m.start(), f"link {target}: {r} has no heading with the anchor #{anchor}")
             if full.is_dir():
                 if not any(t.startswith(r.rstrip("/") + "/") for t in tracked) and r != ".":
                     self.error(m.start(), f"link {target}: no committed file under {r}/")
             elif r not in tracked:
                 self.error(m.start(), f"link {target}: {r} is not a committed file")
+
+
+def anchors(path, text=None):
+    """The anchors GitHub makes for a Markdown file's headings: the text without HTML comments
+    and code marks, lower case, punctuation dropped, spaces to hyphens, repeats numbered."""
+    seen, out = {}, set()
+    text = mask(path.read_text() if text is None else text, r"(?ms)^```.*?^```")
+    for line in text.split("\n"):
+        m = re.match(r"^#{1,6}\s+(.*)$", line)
+        if not m:
+            continue
+        h = re.sub(r"<!--.*?-->", "", m.group(1)).strip().lower()
+        h = re.sub(r"[^\w\- ]", "", h.replace("`", ""))
+        slug = h.replace(" ", "-")
+        n = seen.get(slug, 0)
+        seen[slug] = n + 1
+        out.add(slug if n == 0 else f"{slug}-{n}")
+    return out
 
 
 def tracked_files():

@@ -193,3 +193,13 @@ fn results_cartpole_share() {
         "stated 99.3%, computed 99.15",
     );
 }
+
+#[test]
+fn readme_link_anchor() {
+    fails_naming(
+        "README.md",
+        "results/table3/README.md#the-papers-post-ascent-success)",
+        "results/table3/README.md#the-papers-post-ascent)",
+        "has no heading with the anchor #the-papers-post-ascent",
+    );
+}
