@@ -26,13 +26,21 @@ render:
   that some variant of some study named in the file has.
 
 `<!--claims T3=results/table3 C=cartpole/table3-->` (anywhere in a file, paths relative to the
-file) binds study folders to names. A folder is a `Study`: its `runs.csv` (or `runs.csv.gz`),
-`study.json` and the report's tidy csv. A `.csv` path binds a `Table` (any csv with a header).
+file) binds names: a folder is a `Study` (its `runs.csv` or `runs.csv.gz`, `study.json`, the
+report's tidy csv and json), a `.csv` a `Table` (any csv with a header), a `.md` an `MdTable` (the
+first table of a committed generated Markdown file). Helpers for expressions: `pct`, `about`,
+`upper_bound_share` (Clopper-Pearson), `exact_mw_p`, `p_better`, `rows_differ`, `paper_says`
+(the paper's copy in docs/paper/), `model_meta`, and the table generators `claims_table`,
+`table2_md`, `table2_tests`, `metric_table`, `change_table`, `report_table`, `sb3_table`,
+`stage_table`, `ambiguity_summary`, `models_table`.
 
 The findings are a file's text between `<!--findings-->` and `<!--/findings-->`, or, in a results
-README with no such marks, the whole file. Every number there that no comment, block or setting
-ties is counted as untied; names (Table 3, Algorithm 2, CartPole-v1, issue 23, version numbers)
-are not numbers. Relative links in every checked file must resolve to files git tracks.
+README with no such marks, the whole file (docs/statistics.md, "Stated numbers"). Every number
+there that no comment, block or setting ties is counted as untied; names (Table 3, Algorithm 2,
+CartPole-v1, issue 23, seed 6, version numbers) are not numbers. Every study a file binds is also
+checked against itself: its report's n, share never and quartiles against its runs. Relative
+links in every checked file must resolve to files git tracks, and their anchors to headings.
+Generated blocks and those self-checks are cached in target/claims-cache.
 Standard library only.
 """
 import argparse

@@ -203,3 +203,33 @@ fn readme_link_anchor() {
         "has no heading with the anchor #the-papers-post-ascent",
     );
 }
+
+#[test]
+fn results_table3_prose_median() {
+    fails_naming(
+        "results/table3/README.md",
+        "Our QL's 59.4%<!--=pct(T.median('QL', 'C'))-->",
+        "Our QL's 62.3%<!--=pct(T.median('QL', 'C'))-->",
+        "stated 62.3%, computed 59.42",
+    );
+}
+
+#[test]
+fn results_table3_table_cell() {
+    fails_naming(
+        "results/table3/README.md",
+        "| 1829.4<!--=T.stat('QL', 'A', 'mean')-->",
+        "| 1729.4<!--=T.stat('QL', 'A', 'mean')-->",
+        "stated 1729.4, computed 1829.44",
+    );
+}
+
+#[test]
+fn results_table3_count() {
+    fails_naming(
+        "results/table3/README.md",
+        "0<!--=sum(1 for x in T.values('QL', 'A') if x <= T.paper('QL', 'a.hi'))--> of its 10,000",
+        "5<!--=sum(1 for x in T.values('QL', 'A') if x <= T.paper('QL', 'a.hi'))--> of its 10,000",
+        "stated 5, computed 0",
+    );
+}

@@ -468,7 +468,11 @@ fn p_better_interval(e: &crate::stats::Effect) -> String {
 /// "worse", and otherwise "no difference detected"; a degenerate interval leaves the point.
 fn p_better_reading(e: &crate::stats::Effect) -> &'static str {
     let (lo, hi) = e.p_better_ci95;
-    let (lo, hi) = if lo == hi { (e.p_better, e.p_better) } else { (lo, hi) };
+    let (lo, hi) = if lo == hi {
+        (e.p_better, e.p_better)
+    } else {
+        (lo, hi)
+    };
     if lo > 0.5 {
         "better"
     } else if hi < 0.5 {
