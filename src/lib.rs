@@ -1,14 +1,17 @@
-//! # ftql — Mountain Car and (finite-time) tabular Q-learning, exact and fast
+//! # ftql: Gymnasium's classic-control tasks and the paper's Q-learners, exact and fast
 //!
 //! ftql reproduces, and puts statistics behind, the paper *"A finite-time Q-Learning algorithm with
-//! finite-time constraints"*: its Algorithm 1 (tabular Q-learning on Gymnasium's MountainCar-v0) and
-//! Algorithm 2 (the same learner plus a finite-time correction of the Q table after each episode,
-//! eq. 3.1–3.4), with the paper's Table 1 and Table 3 metrics.
+//! finite-time constraints"*: its Algorithm 1 (tabular Q-learning) and Algorithm 2 (the same learner
+//! plus a finite-time correction of the Q table after each episode, eq. 3.1–3.4), the paper's
+//! Table 1–3 metrics and its deep baselines (the DQN family and Rainbow, and finite-time versions
+//! of them), on Gymnasium's MountainCar-v0 (the paper's task), CartPole-v1 and Acrobot-v1.
 //!
-//! The crate is built around one exact *scalar reference* — an environment that reproduces Gymnasium
-//! bit for bit ([`env`]), the tutorial's discretisation ([`grid`]), one Xoshiro256++ stream per
-//! learner with fixed conversions ([`rng`]), and the two learners ([`learn`]) — so that every faster
-//! engine can be tested against it to the last bit.
+//! Everything is built on one exact *scalar reference*: environments that reproduce Gymnasium
+//! bit for bit ([`mod@env`]), the tutorial's discretisation ([`grid`]), one Xoshiro256++ stream per
+//! learner with fixed conversions ([`rng`]), and the learners ([`learn`]). Every faster engine
+//! (SIMD lanes, batches, threads; [`engine`]) is tested against it to the last bit, and every build
+//! level gives the same bits. Studies of thousands to millions of runs ([`study`]) turn the runs
+//! into the statistics of `docs/statistics.md` ([`stats`]) and into reports ([`report`]).
 //!
 //! ## Quick start
 //!
@@ -28,22 +31,28 @@
 //!
 //! ## Map
 //!
+//! Arrows run downward: a module uses only those below it in its room (`scripts/check_layout.py`).
+//!
 //! | module | what |
 //! |---|---|
-//! | [`env`] | Mountain Car params, state, scalar step, cos |
-//! | [`grid`] | observation → Q-table row |
+//! | [`mod@env`] | the environments (Mountain Car, CartPole, Acrobot): parameters, scalar step, SIMD lanes, Gymnasium vector envs |
+//! | [`grid`] | observation to Q-table row |
 //! | [`rng`] | per-seed streams and their conversions |
-//! | [`learn`] | config, Q table, [`learn::ql`] (Alg. 1), [`learn::ftql`] (Alg. 2) |
-//! | [`finite_time`] | Lemma 1 bound, Table 1, eq. 3.4 root |
-//! | [`metrics`] | A, B, C, speed increase |
+//! | [`numpy_random`] | numpy's `SeedSequence` and `PCG64`, for Gymnasium's own seeding |
+//! | [`learn`] | learner options, the tabular learners ([`learn::ql`], Algorithm 1; [`learn::ftql`], Algorithm 2), the deep learners, perturbations, robustness suites |
+//! | [`nn`] | the network room: matrix kernel, MLP, Adam, loss; no reinforcement learning in it |
+//! | [`finite_time`] | Lemma 1's bound, Table 1, the root of eq. 3.4 |
+//! | [`metrics`] | A, B, C, first success, the speed increase |
 //! | [`engine`] | runners: scalar reference, SIMD batch, rayon over seeds |
-//! | [`bench`] | the throughput measurements behind `ftql bench` |
-//! | [`report`] | study outputs: markdown, CSV, JSON, figures |
+//! | [`study`] | Monte-Carlo studies: variants, chunks, resume, shards, merge, statistics |
+//! | [`stats`] | quantiles, bootstrap, Mann–Whitney U, Holm, effect sizes with intervals, hdrhistogram percentiles |
+//! | [`report`] | study outputs: Markdown, CSV, JSON, figures |
+//! | [`mod@bench`] | the throughput measurements behind `ftql bench` |
+//! | [`simd`] | the lane type batch engines are generic over (`wide` f64x4 / f64x8) |
+//! | [`cpu`] | the start-up check that this build may run on this CPU |
 //! | [`fsio`] | atomic file writes, below every room that writes |
 //! | [`pyfmt`] | Python-style float printing for Gymnasium cross-checks |
-//! | [`study`] | Monte-Carlo studies: variants, runs, statistics (Table 3 and any TOML study) |
-//! | [`stats`] | quantiles, bootstrap, Mann–Whitney U, effect sizes with intervals, hdrhistogram percentiles |
-//! | [`simd`] | the lane type batch engines are generic over (`wide` f64x4 / f64x8) |
+//! | [`error`] | the library's typed errors, which the binary maps to exit codes |
 
 pub mod bench;
 pub mod cpu;

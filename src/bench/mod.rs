@@ -4,10 +4,10 @@
 //! on any environment (`--env`; "car-steps" are environment steps).
 //!
 //! * **scalar env** — one car per thread stepped with random actions (the shared polynomial
-//!   trigonometry, as the batch engine): [`random_scalar`](crate::env::batch_env::random_scalar);
-//! * **batch env** — [`BatchEnv`](crate::env::batch_env::BatchEnv), random actions, auto-reset;
-//! * **scalar learner** — [`scalar::run`](crate::engine::scalar::run), Algorithm 1, paper defaults;
-//! * **batch learner** — [`batch::run`](crate::engine::batch::run), the same learners in lanes.
+//!   trigonometry, as the batch engine): [`crate::env::batch_env::random_scalar`];
+//! * **batch env** — [`crate::env::batch_env::BatchEnv`], random actions, auto-reset;
+//! * **scalar learner** — [`crate::engine::scalar::run`], Algorithm 1, paper defaults;
+//! * **batch learner** — [`crate::engine::batch::run`], the same learners in lanes.
 
 pub mod deep;
 

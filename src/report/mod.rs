@@ -257,7 +257,7 @@ pub fn markdown(
 /// The summary `ftql study` prints: one row per variant under column headers, widths fitted to
 /// the content.
 ///
-/// Columns: median A [IQR], the share that never had a successful window, the median first
+/// Columns: median A \[IQR\], the share that never had a successful window, the median first
 /// success, P(better than baseline) on A with its p value, the paper's speed-increase formula on
 /// medians, and, for studies with a change, the median re-success.
 pub fn console_table(stats: &[VariantStats]) -> String {

@@ -230,10 +230,10 @@ pub struct LearnerConfig {
     pub perturb: Option<Perturb>,
     /// The start table of [`QInit::File`].
     pub q_file: Option<QFile>,
-    /// Greedy evaluation episodes of the final table (0: none; [`robustness`]).
+    /// Greedy evaluation episodes of the final table (0: none; [`crate::learn::robustness`]).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub eval_episodes: u32,
-    /// Also evaluate the final table under [`robustness::SUITE`]'s perturbations.
+    /// Also evaluate the final table under [`crate::learn::robustness::SUITE`]'s perturbations.
     #[serde(default, skip_serializing_if = "is_false")]
     pub robustness: bool,
     /// The environment (Mountain Car unless set; its parameters are `env`).
