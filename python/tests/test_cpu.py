@@ -1,5 +1,5 @@
 """The import-time CPU check: a build for another CPU raises ImportError naming what this CPU lacks,
-instead of crashing with SIGILL (ftql's src/cpu.c, called through ctypes by ftql/__init__.py)."""
+instead of crashing with SIGILL (ftql's src/cpu.c, called through ctypes by ftql/_cpu.py at import)."""
 
 import os
 import shutil
