@@ -595,7 +595,7 @@ HELPERS = {
 
 
 def gen_claims_table(study, pairs, metric="A"):
-    """The README's speed-claim table, as scripts/claims.py prints it."""
+    """The speed-claim table of docs/findings.md, as scripts/claims.py prints it."""
     import claims
     out = io.StringIO()
     old = sys.stdout

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The paper's speed claim, variant against baseline, from a study's runs.csv, as the README's
+"""The paper's speed claim, variant against baseline, from a study's runs.csv, as docs/findings.md's
 "Various environments" tables give it (issue 20).
 
     python3 scripts/claims.py results/cartpole/table3 "g0.99 paper | k=10 R*=500" "g0.99 paper | QL" ...
@@ -130,7 +130,7 @@ def verdict(pb, se):
 
 
 def print_table(rows, pairs, metric="A"):
-    """The claim table for (variant, baseline) pairs: what main prints, and what the README's
+    """The claim table for (variant, baseline) pairs: what main prints, and what docs/findings.md's
     generated blocks hold (scripts/check_claims.py)."""
     get = (lambda v: value_of_a(rows, v)) if metric == "A" else (lambda v: values(rows, v, metric))
     rng = random.Random(20)

@@ -1,9 +1,9 @@
 //! The claims checker, `scripts/check_claims.py` (docs/statistics.md, "Stated numbers"): every
-//! number the README and the results READMEs state is recomputed from the committed data, so a
-//! changed number fails the check and names its file and line. Each case changes one number (a
-//! prose median, a table cell, a count, a generated table's cell, a setting, a link) in a copy of a
-//! committed text, checks the copy as if it stood in the text's place, and expects exit 1 with
-//! `FILE:LINE:` in the report. The unchanged texts pass.
+//! number the README, docs/findings.md and the results READMEs state is recomputed from the
+//! committed data, so a changed number fails the check and names its file and line. Each case
+//! changes one number (a prose median, a table cell, a count, a generated table's cell, a setting,
+//! a link, an anchor) in a copy of a committed text, checks the copy as if it stood in the text's
+//! place, and expects exit 1 with `FILE:LINE:` in the report. The unchanged texts pass.
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -58,6 +58,7 @@ fn fails_naming(file: &str, from: &str, to: &str, says: &str) {
 fn unchanged_texts_pass() {
     for file in [
         "README.md",
+        "docs/findings.md",
         "results/table3-250k/README.md",
         "results/cartpole/table3/README.md",
     ] {
@@ -73,9 +74,9 @@ fn unchanged_texts_pass() {
 }
 
 #[test]
-fn readme_prose_median() {
+fn findings_prose_median() {
     fails_naming(
-        "README.md",
+        "docs/findings.md",
         "median A at episode 1830<!--=T3.median('QL', 'A')-->",
         "median A at episode 1831<!--=T3.median('QL', 'A')-->",
         "stated 1831, computed 1830",
@@ -86,6 +87,16 @@ fn readme_prose_median() {
 fn readme_table_cell() {
     fails_naming(
         "README.md",
+        "QL's median A 1830<!--=T3.median('QL', 'A')-->",
+        "QL's median A 1840<!--=T3.median('QL', 'A')-->",
+        "stated 1840, computed 1830",
+    );
+}
+
+#[test]
+fn findings_table_cell() {
+    fails_naming(
+        "docs/findings.md",
         "holds (first success) | episode 106<!--=C2.median('Rainbow', 'first_success_episode')-->",
         "holds (first success) | episode 108<!--=C2.median('Rainbow', 'first_success_episode')-->",
         "stated 108, computed 106.5",
@@ -103,9 +114,9 @@ fn readme_count() {
 }
 
 #[test]
-fn readme_generated_table() {
+fn findings_generated_table() {
     fails_naming(
-        "README.md",
+        "docs/findings.md",
         "| 0.806 [0.793, 0.820] |",
         "| 0.816 [0.793, 0.820] |",
         "generated block differs",
@@ -113,10 +124,10 @@ fn readme_generated_table() {
 }
 
 #[test]
-fn readme_setting() {
-    // k = 2 is no variant's setting in the studies the README names.
+fn findings_setting() {
+    // k = 2 is no variant's setting in the studies the findings name.
     fails_naming(
-        "README.md",
+        "docs/findings.md",
         "Algorithm 2 with k = 10, 1<!--",
         "Algorithm 2 with k = 2, 1<!--",
         "stated setting 'k = 2'",
@@ -124,11 +135,11 @@ fn readme_setting() {
 }
 
 #[test]
-fn readme_link() {
+fn findings_link() {
     fails_naming(
-        "README.md",
-        "See [results/ambiguities/](results/ambiguities/).",
-        "See [results/ambiguities/](results/ambiguity/).",
+        "docs/findings.md",
+        "See [results/ambiguities/](../results/ambiguities/).",
+        "See [results/ambiguities/](../results/ambiguity/).",
         "results/ambiguity is not a committed file",
     );
 }

@@ -119,7 +119,7 @@ class Model:
         """This network as the ``state_dict`` of an SB3 ``DQN`` policy (numpy float32 arrays, keys
         ``q_net.q_net.{2i}.weight`` / ``.bias`` and the same under ``q_net_target``), so that
         ``sb3_model.policy.load_state_dict({k: torch.as_tensor(v) for k, v in d.items()})``
-        makes SB3 act as ftql's network. The mapping (README, "Models"):
+        makes SB3 act as ftql's network. The mapping (docs/guide/python.md, "Train, keep, and run in Stable-Baselines3"):
 
         - hidden layer ``i`` -> ``q_net.q_net.{2i}`` (SB3's ``nn.Sequential`` puts a ReLU between);
           the head -> ``q_net.q_net.{2n}``;
