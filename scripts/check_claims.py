@@ -1246,6 +1246,31 @@ def anchors(path, text=None):
     return out
 
 
+CITATION = re.compile(r"docs#([a-z0-9][a-z0-9-]*[a-z0-9])")
+
+
+def citations(tracked):
+    """Every `docs#SECTION` that a tracked source, test, script, study or text cites must be the
+    anchor of a heading in docs/ (docs/reference/semantics.md: code cites the docs this way).
+    Returns the failures as `file:line: ...`."""
+    known = set()
+    for f in sorted((ROOT / "docs").rglob("*.md")):
+        known |= anchors(f)
+    bad = []
+    for f in sorted(tracked):
+        if not re.search(r"\.(rs|py|pyi|md|toml|sh|c)$|^\.ci/run$", f):
+            continue
+        try:
+            text = (ROOT / f).read_text()
+        except (OSError, UnicodeDecodeError):
+            continue
+        for m in CITATION.finditer(text):
+            if m.group(1) not in known:
+                line = text.count("\n", 0, m.start()) + 1
+                bad.append(f"{f}:{line}: docs#{m.group(1)} names no heading of docs/")
+    return bad
+
+
 def tracked_files():
     try:
         out = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True, check=True)
@@ -1291,6 +1316,10 @@ def main(argv=None):
         errors += d.errors
         checked += d.checked
         untied += [(rel(p), line, tok) for line, tok in d.untied]
+    if not a.files and not overrides:
+        cited = citations(tracked)
+        errors += cited
+        checked += 1
     for e in errors:
         print(e)
     if a.untied:

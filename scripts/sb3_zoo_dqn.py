@@ -2,7 +2,7 @@
 """Stable-Baselines3's DQN with rl-baselines3-zoo 2.9.2's settings on MountainCar-v0, CartPole-v1 or
 Acrobot-v1,
 measured the way `ftql run --algo dqn --preset zoo --seeds N --out` measures ftql's (issue 20):
-one row per seed with the first successful training episode (SPEC-ENVS E2: CartPole balances
+one row per seed with the first successful training episode (docs#success: CartPole balances
 to the 500-step limit, Acrobot terminates before it), the environment steps and the wall time to
 it, and the greedy evaluation (100 episodes, `deterministic=True`): mean return and success rate.
 
@@ -11,7 +11,7 @@ it, and the greedy evaluation (100 episodes, `deterministic=True`): mean return 
     /tmp/sb3env/bin/python scripts/sb3_zoo_dqn.py --env cartpole --seeds 10 \
         --out results/cartpole/dqn/sb3-seeds.csv
 
-The hyper-parameters are the zoo's `hyperparams/dqn.yml` entries, copied here (SPEC-ENVS E4) so
+The hyper-parameters are the zoo's `hyperparams/dqn.yml` entries, copied here (docs#deep-learners-on-cartpole-and-acrobot) so
 the script needs no zoo install; the zoo wraps the env in a Monitor and nothing else for these
 tasks (no normalisation, one env). torch runs on one thread (`torch.set_num_threads(1)`), as
 ftql runs one seed per thread. Seeds: SB3's `seed=s` (its numpy, torch and env seeding), so SB3's

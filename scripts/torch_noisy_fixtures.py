@@ -1,5 +1,5 @@
 """PyTorch-computed fixtures of noisy linear layers (Fortunato et al. 2018, factorised Gaussian,
-the NoisyLinear of Kaixhin's Rainbow with SPEC-DEEP D3's sigma0 / sqrt(fan_in) for both sigmas)
+the NoisyLinear of Kaixhin's Rainbow with docs#dqn's sigma0 / sqrt(fan_in) for both sigmas)
 and of a dueling C51 head, forward and backward, for tests/deep.rs (run once; committed).
 
 Each case is an MLP with ReLU; its layers are listed in ftql's layout order (trunk, then value and

@@ -35,7 +35,7 @@ pub fn d_bound_d_r(v0: f64, r: f64, k: f64) -> f64 {
     v0.powf(1.0 - r) / (k * (1.0 - r).powi(2)) * ((r - 1.0) * v0.ln() + 1.0)
 }
 
-/// `-k V^r` with `V = e^2/2`, written as SPEC §4 does: `-k |e|^(2r) / 2^r`.
+/// `-k V^r` with `V = e^2/2`, written as docs#algorithm-2 does: `-k |e|^(2r) / 2^r`.
 #[inline]
 pub fn required_decrease(e: f64, k: f64, r: f64) -> f64 {
     -k * e.abs().powf(2.0 * r) / 2f64.powf(r)

@@ -1,4 +1,4 @@
-//! Discretisation of the observation into a Q-table row (SPEC §2, SPEC-ENVS E3).
+//! Discretisation of the observation into a Q-table row (docs#discretisation, docs#tabular-learners).
 //!
 //! Mountain Car's default, [`Grid::Tutorial`], is the widely copied tutorial's rounding grid,
 //! reproduced with its numpy dtypes: `round((obs - low) * [10, 100])` where `obs` and `low` are

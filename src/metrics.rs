@@ -1,7 +1,7 @@
-//! The paper's Table 3 metrics for one run (SPEC §6).
+//! The paper's Table 3 metrics for one run (docs#metrics).
 //!
 //! Episodes are numbered from 1; window `j` (from 0) holds episodes `w j + 1 ..= w (j + 1)`, and a
-//! window is *successful* when it holds at least one successful episode (SPEC-ENVS E2: on Mountain
+//! window is *successful* when it holds at least one successful episode (docs#success: on Mountain
 //! Car a return above -200, which under the default reward and time limit is the paper's "mean
 //! return above -200"; CartPole: 500 steps without falling; Acrobot: terminated). Only whole
 //! windows count.
@@ -118,7 +118,7 @@ impl WindowMetrics {
         Self::from_successes(&ok, window)
     }
 
-    /// The metrics from each episode's success (E2).
+    /// The metrics from each episode's success (docs#success).
     pub fn from_successes(success: &[bool], window: u32) -> Self {
         assert!(window > 0);
         let w = window as usize;
@@ -144,7 +144,7 @@ impl WindowMetrics {
     }
 }
 
-/// How a run did after its world changed (SPEC §8: a shift or a damaged policy after episode `E`).
+/// How a run did after its world changed (docs#perturbations: a shift or a damaged policy after episode `E`).
 /// Only whole windows that start after the change count: windows `j >= ceil(E / w)`.
 ///
 /// ```
@@ -173,7 +173,7 @@ impl AfterChange {
         Self::from_successes(&ok, window, at)
     }
 
-    /// From each episode's success (E2).
+    /// From each episode's success (docs#success).
     pub fn from_successes(success: &[bool], window: u32, at: u32) -> Self {
         assert!(window > 0);
         let w = window as usize;
@@ -197,7 +197,7 @@ impl AfterChange {
     }
 }
 
-/// The paper's "speed increase" of a variant over QL (SPEC §6):
+/// The paper's "speed increase" of a variant over QL (docs#metrics):
 /// `1 + (A_hi(QL) - A_hi(variant)) / A_lo(QL)`. 1.0 is "100%".
 pub fn speed_increase(ql: Interval, variant: Interval) -> f64 {
     1.0 + (ql.hi as f64 - variant.hi as f64) / ql.lo as f64

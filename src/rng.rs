@@ -1,4 +1,4 @@
-//! Per-learner random streams (SPEC §5).
+//! Per-learner random streams (docs#random-streams).
 //!
 //! Each learner owns one Xoshiro256++ stream seeded with `Xoshiro256PlusPlus::seed_from_u64(seed)`.
 //! The conversions are fixed so every engine — scalar or one-stream-per-SIMD-lane — draws the same
@@ -41,7 +41,7 @@ pub fn unit_to_action(u: f64) -> usize {
     (3.0 * u).floor() as usize
 }
 
-/// `floor(n * u)`: a uniform index in `0..n` from one `u` in [0, 1) (SPEC-ENVS E3's exploring
+/// `floor(n * u)`: a uniform index in `0..n` from one `u` in [0, 1) (docs#tabular-learners's exploring
 /// draw; for n = 3 the same as [`unit_to_action`]).
 #[inline]
 pub fn unit_to_index(u: f64, n: usize) -> usize {
@@ -77,7 +77,7 @@ impl Stream {
         unit_to_action(self.next_f64())
     }
 
-    /// `N` independent streams from one seed (SPEC-DEEP D8): the first is
+    /// `N` independent streams from one seed (docs#deep-random-streams): the first is
     /// `Xoshiro256PlusPlus::seed_from_u64(seed)` itself, each next one is the previous advanced by
     /// `jump()` (2^128 draws), so they never overlap in any run.
     pub fn split<const N: usize>(seed: u64) -> [Stream; N] {
@@ -89,7 +89,7 @@ impl Stream {
         })
     }
 
-    /// A standard normal draw by the Box–Muller transform (SPEC-DEEP D8's fixed method): two
+    /// A standard normal draw by the Box–Muller transform (docs#deep-random-streams's fixed method): two
     /// draws `u1`, `u2`, then `sqrt(-2 ln(1 - u1)) cos(2 pi u2)` in f64 (`1 - u1` is in `(0, 1]`,
     /// so the logarithm is finite). The sine half is not kept: one normal costs two draws.
     #[inline]

@@ -172,7 +172,7 @@ fn acrobot_libm_reproduces_gymnasium_bit_for_bit() {
     );
 }
 
-/// The reset draws of E1 from ftql's stream: the box, in state order, Acrobot's cast to f32.
+/// The reset draws of docs#cartpole-and-acrobot from ftql's stream: the box, in state order, Acrobot's cast to f32.
 #[test]
 fn resets_draw_one_uniform_per_component_in_order() {
     let us = [0.0, 0.25, 0.5, 0.999];
@@ -192,7 +192,7 @@ fn resets_draw_one_uniform_per_component_in_order() {
 
 /// With the lanes' polynomial trigonometry the scalar step stays within a small distance of
 /// Gymnasium over every recorded trajectory (it cannot be bit for bit: the polynomial differs from
-/// libm in the last bits). The measured worst distance is printed; the bound is what E1 allows.
+/// libm in the last bits). The measured worst distance is printed; the bound is what docs#cartpole-and-acrobot allows.
 #[test]
 fn poly_trig_tracks_gymnasium() {
     fn worst<E: Environment>(file: &str, horizon: u32) -> f64 {
@@ -508,7 +508,7 @@ fn shifts_change_the_new_tasks_mid_training() {
     );
 }
 
-/// A per-component start range (E5): each component drawn in its own box, in state order.
+/// A per-component start range (docs#parameters): each component drawn in its own box, in state order.
 #[test]
 fn start_ranges_per_component() {
     use ftql::learn::Task;

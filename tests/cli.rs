@@ -331,7 +331,7 @@ fn run_seeds_is_identical_across_engines_threads_and_widths() {
     ] {
         assert_eq!(run("b.csv", extra).1, base, "{extra:?}");
     }
-    // With SPEC §8's noises and a shift on, still one answer whatever the engine, threads or width.
+    // With docs#perturbations's noises and a shift on, still one answer whatever the engine, threads or width.
     let perturbed = [
         "--action-noise",
         "0.1",

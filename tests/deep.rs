@@ -520,8 +520,8 @@ fn c51_projection_loss_and_gradient_match_pytorch() {
     }
 }
 
-/// SPEC-ENVS E4: rl-baselines3-zoo 2.9.2's DQN settings for CartPole-v1 and Acrobot-v1, value for
-/// value as the SPEC lists them, and Rainbow's schedule with each environment's gamma and budget.
+/// docs#deep-learners-on-cartpole-and-acrobot: rl-baselines3-zoo 2.9.2's DQN settings for CartPole-v1 and Acrobot-v1, value for
+/// value as docs#dqn lists them, and Rainbow's schedule with each environment's gamma and budget.
 #[test]
 fn new_environments_take_the_zoo_presets() {
     use ftql::env::EnvKind;
@@ -591,7 +591,7 @@ fn new_environments_take_the_zoo_presets() {
 
 /// The deep learners on CartPole and Acrobot: the network takes the environment's observation
 /// width and actions; a seed is the same alone and batched at 1 or 2 threads; SB3's
-/// `gradient_steps = -1` takes as many gradient steps as environment steps; success follows E2.
+/// `gradient_steps = -1` takes as many gradient steps as environment steps; success follows docs#success.
 #[test]
 fn deep_learners_run_on_every_environment() {
     use ftql::env::EnvKind;

@@ -1,6 +1,6 @@
 //! The batch engine against the scalar reference with the same (polynomial) cos: every episode record
 //! and the final Q table of every lane, bit for bit, for every option of Algorithms 1 and 2, both
-//! lane widths (with every perturbation of SPEC §8 too), and seed counts that are not multiples of the lane width.
+//! lane widths (with every perturbation of docs#perturbations too), and seed counts that are not multiples of the lane width.
 
 use crate::oracle::configs;
 use ftql::engine::{RunOutput, batch, scalar};
@@ -83,7 +83,7 @@ fn batch_results_do_not_depend_on_how_seeds_are_grouped() {
     }
 }
 
-/// Tabular configurations on CartPole-v1 and Acrobot-v1 (SPEC-ENVS E3, E5): the paper's defaults,
+/// Tabular configurations on CartPole-v1 and Acrobot-v1 (docs#tabular-learners, docs#parameters): the paper's defaults,
 /// Algorithm 2 under each R* reading (CartPole's 500 is reachable, so the condition sometimes
 /// holds), every-visit corrections, uniform initialisation, gamma 0.99, other grids and bounds,
 /// action, observation and torque noise, and a damaged policy.
@@ -219,7 +219,7 @@ fn every_environment_batch_equals_scalar() {
     );
 }
 
-/// E2's success rule, episode by episode: CartPole succeeds by lasting the 500 steps, Acrobot by
+/// docs#success's success rule, episode by episode: CartPole succeeds by lasting the 500 steps, Acrobot by
 /// terminating; the metrics count exactly those episodes.
 #[test]
 fn success_follows_each_environments_rule() {

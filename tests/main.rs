@@ -3,7 +3,7 @@
 //! * `golden`  — the environment against Gymnasium MountainCar-v0 recordings (tests/data/);
 //! * `classic` — CartPole-v1 and Acrobot-v1 against Gymnasium recordings (tests/data/);
 //! * `oracle`  — the learners against a line-by-line transcription of the tutorial's loop;
-//! * `perturb` — SPEC §8's options by hand: what each changes, draw order, the numpy reset;
+//! * `perturb` — docs#perturbations's options by hand: what each changes, draw order, the numpy reset;
 //! * `engines` — the batch (SIMD) engine against the scalar reference, lane by lane, bit for bit;
 //! * `table1`  — the paper's Table 1 and Table 3 formulas;
 //! * `cli`     — the binary as a user runs it: outputs, exit codes, no partial files;

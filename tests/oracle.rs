@@ -1,8 +1,8 @@
 //! The scalar learners against an independent, line-by-line transcription of the tutorial's Python
-//! loop (with SPEC's draw order and the closed-form r = 0.5 correction), written without any of the
+//! loop (with docs#random-streams's draw order and the closed-form r = 0.5 correction), written without any of the
 //! crate's environment, grid or learner code. Returns and the final Q table must agree to the bit.
 //!
-//! The transcription also replays SPEC §8 by hand, reading only the option values from the config:
+//! The transcription also replays docs#perturbations by hand, reading only the option values from the config:
 //! the start range, force, gravity and time limit, action noise (test, then pick), the velocity
 //! disturbance before the clamp, observation noise (position, then velocity, also at a reset), a
 //! shift from episode E + 1 and a damaged table after episode E.
@@ -280,7 +280,7 @@ pub fn configs() -> Vec<(&'static str, LearnerConfig)> {
                 ..paper
             }),
         ),
-        // SPEC §8, one option at a time, then together, then changed during training.
+        // docs#perturbations, one option at a time, then together, then changed during training.
         (
             "start on the whole track",
             LearnerConfig {

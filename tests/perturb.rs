@@ -1,4 +1,4 @@
-//! SPEC §8 by hand: each perturbation changes what it should and nothing else, draws in the order
+//! docs#perturbations by hand: each perturbation changes what it should and nothing else, draws in the order
 //! §8 gives (replayed here from a bare Xoshiro256++ stream), and the reset follows numpy's
 //! `uniform(low, high)`. The engines' agreement with every option on is in `engines` and `oracle`.
 
@@ -8,7 +8,7 @@ use ftql::learn::LearnerConfig;
 use ftql::learn::perturb::{EnvSettings, Perturb, Shift};
 use ftql::rng::Stream;
 
-/// Draws as SPEC §5 converts them, from a stream of the same seed.
+/// Draws as docs#random-streams converts them, from a stream of the same seed.
 fn units(seed: u64, n: usize) -> Vec<f64> {
     let mut s = Stream::new(seed);
     (0..n).map(|_| s.next_f64()).collect()

@@ -131,7 +131,7 @@ fn noisy_layers_and_distributional_dueling_match_pytorch() {
     }
 }
 
-/// Initialisation (SPEC-DEEP D3): the means are `Net::init`'s draws, every sigma `sigma0/sqrt(p)`;
+/// Initialisation (docs#dqn): the means are `Net::init`'s draws, every sigma `sigma0/sqrt(p)`;
 /// zero noise is the mean network.
 #[test]
 fn noisy_init_and_zero_noise() {
@@ -269,7 +269,7 @@ fn rainbow_tiny() -> DeepConfig {
     }
 }
 
-/// SPEC-DEEP D8 for every switch: a seed's records, final weights and evaluation are the same
+/// docs#deep-random-streams for every switch: a seed's records, final weights and evaluation are the same
 /// alone, batched with other seeds, and at 1 and 2 threads; and each switch changes the run.
 #[test]
 fn every_switch_is_deterministic_alone_batched_and_at_any_thread_count() {
@@ -313,7 +313,7 @@ fn every_switch_is_deterministic_alone_batched_and_at_any_thread_count() {
     }
 }
 
-/// D6: after a correction the buffer holds exactly what it would hold had the changed rewards
+/// docs#finite-time-deep-learners: after a correction the buffer holds exactly what it would hold had the changed rewards
 /// been the environment's from the start (n-step windows included), the changed slots get the
 /// largest priority, and slots of the episode already overwritten are not touched.
 #[test]
@@ -411,7 +411,7 @@ fn finite_time_corrections_rewrite_the_replay_as_if_from_the_start() {
     }
 }
 
-/// Who explores (SPEC-DEEP D4, and the tuned preset): the `rainbow` preset's noise alone
+/// Who explores (docs#dqn, and the tuned preset): the `rainbow` preset's noise alone
 /// (epsilon 0); `rainbow --noisy=false` gets the zoo's epsilon back, since nothing else would
 /// explore; noisy nets on a DQN turn epsilon off; an epsilon that is set always wins.
 #[test]
@@ -448,7 +448,7 @@ fn epsilon_is_off_exactly_when_the_noise_explores() {
     );
 }
 
-/// C51's support follows gamma and the goal reward when not set (SPEC-DEEP D5: it must cover
+/// C51's support follows gamma and the goal reward when not set (docs#rainbow: it must cover
 /// Mountain Car's returns).
 #[test]
 fn the_default_support_covers_the_returns() {
@@ -679,7 +679,7 @@ fn one_rainbow_gradient_step_matches_pytorch() {
     }
 }
 
-/// Greedy evaluation under SPEC §8's perturbations (Table 2's robustness): a study file's runs.csv
+/// Greedy evaluation under docs#perturbations's perturbations (Table 2's robustness): a study file's runs.csv
 /// has the columns for tabular and deep variants; a tabular row is the evaluation of the table the
 /// scalar reference learns for that seed, a deep row the one `ftql run` prints.
 #[test]

@@ -1,6 +1,6 @@
-//! The robustness suite on CartPole-v1 and Acrobot-v1 (SPEC-ENVS E5; Table 2 per environment):
+//! The robustness suite on CartPole-v1 and Acrobot-v1 (docs#parameters; Table 2 per environment):
 //! each condition changes exactly the documented parameter, the evaluation follows the training
-//! engines' draws and E2's success rule, and tabular and deep learners of a study get the suite's
+//! engines' draws and docs#success's success rule, and tabular and deep learners of a study get the suite's
 //! columns, equal to the evaluation recomputed through the library.
 
 use ftql::env::acrobot::Acrobot;

@@ -54,7 +54,7 @@ class MountainCarEnv(gym.Env):
             raise ValueError(f"{action!r} ({type(action)}) is not a valid action: allowed are 0, 1, 2")
         if self.state is None:
             raise gym.error.ResetNeeded("call reset() before step()")
-        # The library's scalar reference (SPEC §1 with the C library's cos), as Gymnasium computes it.
+        # The library's scalar reference (docs#mountain-car with the C library's cos), as Gymnasium computes it.
         position, velocity = _core.step_car(float(self.state[0]), float(self.state[1]), int(action))
         terminated = bool(position >= self.goal_position and velocity >= self.goal_velocity)
         self.state = np.array([position, velocity])

@@ -131,7 +131,7 @@ pub struct LearnerArgs {
     #[arg(long)]
     pub eval_episodes: Option<u32>,
     /// Also evaluate the final policy, without retraining, under action noise 0.1, velocity noise
-    /// 0.001, force 0.0008 and gravity 0.0028 (SPEC §8; success rate under each).
+    /// 0.001, force 0.0008 and gravity 0.0028 (docs#perturbations; success rate under each).
     #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL")]
     pub robustness: Option<bool>,
     /// [deep] Network input: none (the f32 observation, default) or unit (the box mapped to [-1, 1]).
@@ -313,8 +313,8 @@ fn list_arg(s: &str) -> Result<FloatList, String> {
 
 const DEEP: &str =
     "Deep learners (--algo dqn, double-dqn, dueling-dqn, rainbow, ft-dqn, ft-rainbow)";
-const RAINBOW: &str = "Rainbow's parts, switches of any deep learner (SPEC-DEEP D5)";
-const PERTURB: &str = "Perturbations, SPEC §8 (--algo ql, ftql; all off by default)";
+const RAINBOW: &str = "Rainbow's parts, switches of any deep learner (docs#rainbow)";
+const PERTURB: &str = "Perturbations, docs#perturbations (--algo ql, ftql; all off by default)";
 
 /// `--net 256,256` (a newtype: clap would read a bare `Vec` as a repeated flag).
 #[derive(Clone, Debug)]

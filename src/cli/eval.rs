@@ -34,7 +34,7 @@ pub struct EvalArgs {
     /// if it had none), 100 (--q-file).
     #[arg(long)]
     pub episodes: Option<u32>,
-    /// Seed whose evaluation stream (its fifth split, SPEC-DEEP D8) draws the start states.
+    /// Seed whose evaluation stream (its fifth split, docs#deep-random-streams) draws the start states.
     /// Default: the model's training seed (--model), 0 (--q-file): the training run's own.
     #[arg(long)]
     pub seed: Option<u64>,

@@ -221,7 +221,7 @@ pub fn describe(cfg: &LearnerConfig) -> String {
             json(serde_json::to_value(ftql::env::acrobot::Acrobot::default())),
         )),
     }
-    // SPEC §8: only what differs from the paper's Mountain Car, so default runs read as before.
+    // docs#perturbations: only what differs from the paper's Mountain Car, so default runs read as before.
     let d = EnvSettings::default();
     let e = &cfg.env;
     for (name, v, dv) in [

@@ -89,7 +89,7 @@ fn run_lanes<V: Lanes, E: TabularEnv>(
     out
 }
 
-/// A lane's reset from its stream (SPEC §5, §8): the reset draws, then the start observation's
+/// A lane's reset from its stream (docs#random-streams, docs#perturbations): the reset draws, then the start observation's
 /// noise draws. Returns the state and the observed state index (as f64).
 fn episode_start<E: Environment>(
     grid: &Discretiser,
@@ -125,7 +125,7 @@ struct Lane {
 }
 
 /// The environment as the lanes read it: its physics and the engine's own per-lane values (time
-/// limit, rewards, SPEC §8 noise levels), each settable lane by lane for a shift.
+/// limit, rewards, docs#perturbations noise levels), each settable lane by lane for a shift.
 #[derive(Clone, Copy)]
 struct LaneEnv<V: Lanes, E: Environment> {
     p: E::LaneParams<V>,
@@ -278,8 +278,8 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
         }
         for (j, &seed) in seeds.iter().enumerate() {
             let (c, i) = (j / n, j % n);
-            // SPEC §5 draw order: Q initialisation, then the first reset (and its observation
-            // noise, SPEC §8).
+            // docs#random-streams draw order: Q initialisation, then the first reset (and its observation
+            // noise, docs#perturbations).
             let mut r = RawXoshiro::seed_from_u64(seed);
             let init = cfg.initial_q(|| r.next_f64());
             g.q[j * stride..(j + 1) * stride].copy_from_slice(&init);
@@ -357,7 +357,7 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
         }
     }
 
-    /// One step of the N lanes of chunk `c`; `NOISY` adds SPEC §8's per-step draws, `SHIFT` reads
+    /// One step of the N lanes of chunk `c`; `NOISY` adds docs#perturbations's per-step draws, `SHIFT` reads
     /// the per-chunk environment of a shift during training.
     #[inline(always)]
     fn tick<const NOISY: bool, const SHIFT: bool>(&mut self, c: usize, start: &Instant) {
@@ -411,7 +411,7 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
         let qbase = k.qbase;
         let sa = qbase + state * s(na as f64) + a;
 
-        // SPEC §8, in its order: the action-noise test, its pick where it fired, the dynamics
+        // docs#perturbations, in its order: the action-noise test, its pick where it fired, the dynamics
         // noise; each lane draws only for the options that are on for it.
         let (act, dyn_u) = if NOISY {
             let on = le.action_noise.gt(s(0.0));
@@ -547,7 +547,7 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
             ch.active &= !(1 << i);
             return;
         }
-        // SPEC §8: from episode E + 1 on, the shifted environment (this lane only).
+        // docs#perturbations: from episode E + 1 on, the shifted environment (this lane only).
         let shifted = cfg.shift.is_some_and(|sh| episode >= sh.at);
         if cfg.shift.is_some_and(|sh| episode == sh.at) {
             self.shifting[c].set_lane(i, &self.shifted);

@@ -1,7 +1,7 @@
 //! Many deep learners over the cores: one seed per rayon task, each trained start to end on one
 //! thread ([`crate::learn::deep::dqn::run`]), results in seed order. Seeds never share data and
 //! every sum inside a run has a fixed order, so a seed's records and final weights are the same
-//! alone, beside other seeds, and at any thread count (SPEC-DEEP D8; tested).
+//! alone, beside other seeds, and at any thread count (docs#deep-random-streams; tested).
 //!
 //! ```
 //! use ftql::engine::deep::run_seeds;

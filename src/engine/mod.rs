@@ -21,7 +21,7 @@ pub struct RunOutput {
     pub seed: u64,
     pub episodes: Vec<EpisodeRecord>,
     pub metrics: WindowMetrics,
-    /// Re-success and the share of successful windows after a shift or a damage (SPEC §8).
+    /// Re-success and the share of successful windows after a shift or a damage (docs#perturbations).
     pub after_change: Option<AfterChange>,
     /// Environment steps up to and including the first successful episode.
     pub steps_to_first_success: Option<u64>,
@@ -39,7 +39,7 @@ impl RunOutput {
         self.episodes.iter().map(|e| e.ret).collect()
     }
 
-    /// Each episode's success (E2).
+    /// Each episode's success (docs#success).
     pub fn successes(&self) -> Vec<bool> {
         self.episodes.iter().map(|e| e.success).collect()
     }

@@ -101,7 +101,7 @@ pub struct RunSummary {
     pub total_steps: u64,
     /// Episodes in which Algorithm 2's correction fired.
     pub ft_corrections: u32,
-    /// The episode after which a shift or a damage came (SPEC §8); empty without one.
+    /// The episode after which a shift or a damage came (docs#perturbations); empty without one.
     #[serde(default)]
     pub change_at: Option<u32>,
     /// Episodes from the change to the end of the first successful window after it.

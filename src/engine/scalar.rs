@@ -1,7 +1,7 @@
-//! The scalar reference runner: Algorithm 1 or 2 (SPEC §3–4), one learner on any environment, in
-//! the exact draw order of SPEC §5: Q initialisation (if uniform), then per episode the reset's
-//! draws (one per state component, E1; Mountain Car's one), per step one draw for the epsilon test
-//! and one more only when exploring; with SPEC §8's perturbations on, their draws in §8's order
+//! The scalar reference runner: Algorithm 1 or 2 (docs#algorithm-1–4), one learner on any environment, in
+//! docs#random-streams's exact draw order: Q initialisation (if uniform), then per episode the reset's
+//! draws (one per state component, docs#cartpole-and-acrobot; Mountain Car's one), per step one draw for the epsilon test
+//! and one more only when exploring; with docs#perturbations's perturbations on, their draws in docs#perturbations's order
 //! (each only when its option is on): action noise, dynamics noise, observation noise per
 //! dimension in observation order.
 //!
@@ -58,7 +58,7 @@ fn run_with<E: TabularEnv, const NOISY: bool>(cfg: &LearnerConfig, seed: u64) ->
             env = cfg.env_for(true);
         }
         let max_steps = env.max_steps();
-        // SPEC §5/§8: the reset draws, then the start observation's noise draws.
+        // docs#random-streams and docs#perturbations: the reset draws, then the start observation's noise draws.
         let mut state = env.reset(&mut || stream.next_f64());
         let obs = if NOISY {
             observe_noisy(&env, &state, || stream.next_f64())
@@ -72,7 +72,7 @@ fn run_with<E: TabularEnv, const NOISY: bool>(cfg: &LearnerConfig, seed: u64) ->
         visited.clear();
         loop {
             let a = learn::epsilon_greedy(&q, s, epsilon, &mut stream);
-            // SPEC §8 per step: action noise, the dynamics noise, then observation noise.
+            // docs#perturbations per step: action noise, the dynamics noise, then observation noise.
             let (act, dyn_u) = if NOISY {
                 let e = executed_action(&env, a, || stream.next_f64());
                 (e, env.dynamics_noisy().then(|| stream.next_f64()))
@@ -82,7 +82,7 @@ fn run_with<E: TabularEnv, const NOISY: bool>(cfg: &LearnerConfig, seed: u64) ->
             state = env.step(&state, act, dyn_u);
             steps += 1;
             terminated = env.terminated(&state);
-            // SPEC §1: a step that terminates is never also reported as truncated.
+            // docs#mountain-car: a step that terminates is never also reported as truncated.
             let truncated = !terminated && steps >= max_steps;
             let reward = if terminated { goal_reward } else { step_reward };
             let obs = if NOISY {

@@ -1,9 +1,9 @@
 //! Any environment on N lanes, driven by random actions: the workload the throughput anchors
 //! (Gymnasium's vector envs, envpool, gymnax) measure, for every [`Environment`].
 //!
-//! One car per seed, each with its own Xoshiro256++ stream (SPEC §5): per step one draw for the
+//! One car per seed, each with its own Xoshiro256++ stream (docs#random-streams): per step one draw for the
 //! action `floor(n_actions * u)`, then the dynamics-noise draw when the environment has one on;
-//! when an episode ends (terminated, or the time limit), the reset draws of E1, in state order.
+//! when an episode ends (terminated, or the time limit), docs#cartpole-and-acrobot's reset draws, in state order.
 //! The step is the environment's lane step ([`Environment::step_lanes`]), the reset its lane
 //! reset ([`Environment::reset_lanes`]), masked to the lanes that finished. The scalar oracle is
 //! [`random_scalar`]; every lane equals it bit for bit with the polynomial trigonometry (tested

@@ -1,4 +1,4 @@
-//! The two trigonometries an engine may use (SPEC §1, SPEC-ENVS E1): Mountain Car needs `cos`,
+//! The two trigonometries an engine may use (docs#mountain-car, docs#cartpole-and-acrobot): Mountain Car needs `cos`,
 //! CartPole and Acrobot `sin` and `cos`.
 //!
 //! * [`CosKind::Libm`] — the C library's `sin` and `cos` (Rust's `f64::sin`/`f64::cos`; numpy's
@@ -9,7 +9,7 @@
 //!   (no fused multiply-add, no table, no libm). SIMD lanes cannot call libm, and `wide`'s own `cos`
 //!   is documented as not deterministic across versions and platforms, so the batch engine and the
 //!   scalar reference share this one definition and stay bit-identical to each other. It stays within
-//!   a few 1e-17 of libm (absolute), far inside SPEC's 1e-12 budget over whole episodes.
+//!   a few 1e-17 of libm (absolute), far inside docs#mountain-car's 1e-12 budget over whole episodes.
 //!
 //! ```
 //! use ftql::env::cos::poly_cos;

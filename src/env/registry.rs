@@ -55,7 +55,7 @@ impl EnvKind {
         crate::with_env!(self, E => <E as super::Environment>::N_ACTIONS)
     }
 
-    /// What a successful episode is (E2), for reports.
+    /// What a successful episode is (docs#success), for reports.
     pub fn success_rule(self) -> &'static str {
         match self {
             EnvKind::MountainCar => "the car reached the top: a return above -200",

@@ -1,12 +1,12 @@
-//! The environment abstraction every engine is written against (SPEC-ENVS E1–E3).
+//! The environment abstraction every engine is written against (docs#cartpole-and-acrobot).
 //!
 //! An environment is its *parameters* (gymnax's `EnvParams`, envpool's spec): a `Copy` value that
 //! implements [`Environment`]. The per-car state is a plain array of f64 kept apart from it, and
 //! the step is a pure function of `(params, state, action)`, written once over [`Real`] so that
 //! the scalar reference (`f64`) and the SIMD lanes ([`Lanes`]) compute the same operations in the
 //! same order. What differs between tasks is data of the environment: state and observation
-//! widths, the number of actions, the reset box, the time limit, the success rule (E2) and the
-//! default grid (E3). The engines own the stream draws, the step counter, the time limit and
+//! widths, the number of actions, the reset box, the time limit, the success rule (docs#success) and the
+//! default grid (docs#tabular-learners). The engines own the stream draws, the step counter, the time limit and
 //! auto-reset, once for every task.
 //!
 //! ```
@@ -42,7 +42,7 @@ impl<T: Copy, const N: usize> Vector<T> for [T; N] {
     }
 }
 
-/// A discrete-action environment as Gymnasium defines it (SPEC-ENVS E1), implemented by its
+/// A discrete-action environment as Gymnasium defines it (docs#cartpole-and-acrobot), implemented by its
 /// parameters. See the module docs.
 /// `Default` is the environment as Gymnasium registers it.
 pub trait Environment: Copy + Default + Debug + PartialEq + Send + Sync + 'static {
@@ -58,7 +58,7 @@ pub trait Environment: Copy + Default + Debug + PartialEq + Send + Sync + 'stati
     /// The state, in f64 as Gymnasium keeps it.
     type State: Vector<f64> + Debug + PartialEq + Send + Sync;
     /// The observation *before* its cast to f32: the agent sees `obs[i] as f32`. Kept in f64 so
-    /// that observation noise (SPEC §8) is added before the cast, and so the lanes can delay the
+    /// that observation noise (docs#perturbations) is added before the cast, and so the lanes can delay the
     /// cast to the discretisation.
     type Obs: Vector<f64> + Debug + PartialEq + Send + Sync;
     /// The state on N lanes, one vector per component.
@@ -66,17 +66,17 @@ pub trait Environment: Copy + Default + Debug + PartialEq + Send + Sync + 'stati
     /// The observation on N lanes.
     type LaneObs<V: Lanes>: Vector<V>;
 
-    /// Episode time limit (Gymnasium's `TimeLimit`; an option, SPEC §8).
+    /// Episode time limit (Gymnasium's `TimeLimit`; an option, docs#perturbations).
     fn max_steps(&self) -> u32;
-    /// The trigonometry of the dynamics (E1: the C library's for Gymnasium-exactness, or the
+    /// The trigonometry of the dynamics (docs#cartpole-and-acrobot: the C library's for Gymnasium-exactness, or the
     /// polynomial the lanes share).
     fn trig(&self) -> CosKind;
     /// A copy using another trigonometry.
     fn with_trig(self, trig: CosKind) -> Self;
     /// The reset, from the learner's stream: one draw per state component in state order
-    /// (E1; Mountain Car draws one, SPEC §1).
+    /// (docs#cartpole-and-acrobot; Mountain Car draws one, docs#mountain-car).
     fn reset(&self, unit: impl FnMut() -> f64) -> Self::State;
-    /// One step of the physics. `dyn_u` is the draw of the environment's dynamics noise (SPEC §8:
+    /// One step of the physics. `dyn_u` is the draw of the environment's dynamics noise (docs#perturbations:
     /// Mountain Car's velocity noise, Acrobot's torque noise), `Some` exactly when
     /// [`Environment::dynamics_noisy`].
     fn step(&self, s: &Self::State, action: usize, dyn_u: Option<f64>) -> Self::State;
@@ -91,17 +91,17 @@ pub trait Environment: Copy + Default + Debug + PartialEq + Send + Sync + 'stati
     fn dynamics_noisy(&self) -> bool {
         false
     }
-    /// E2: whether an episode with return `ret` that ended after `steps` steps (by termination
+    /// docs#success: whether an episode with return `ret` that ended after `steps` steps (by termination
     /// when `terminated`) is a success.
     fn success(&self, ret: f64, terminated: bool, steps: u32) -> bool;
-    /// The box of a uniform grid by default (E3).
+    /// The box of a uniform grid by default (docs#tabular-learners).
     fn grid_bounds(&self) -> Bounds;
-    /// The grid of the tabular learners by default (E3).
+    /// The grid of the tabular learners by default (docs#tabular-learners).
     fn default_grid(&self) -> Grid;
-    /// SPEC §8's action noise `p`: after the agent chose, one draw; if below `p`, a second draw
+    /// docs#perturbations's action noise `p`: after the agent chose, one draw; if below `p`, a second draw
     /// picks the executed action uniformly (0: off, draws nothing).
     fn action_noise(&self) -> f64;
-    /// SPEC §8's observation noise, the half-width per observation dimension (0: off).
+    /// docs#perturbations's observation noise, the half-width per observation dimension (0: off).
     fn obs_noise(&self) -> Self::Obs;
 
     /// The lanes' copy of the parameters (splatted once, outside the hot loop).
@@ -128,7 +128,7 @@ pub trait Environment: Copy + Default + Debug + PartialEq + Send + Sync + 'stati
     -> Self::LaneObs<V>;
 }
 
-/// What the agent sees of `state` (before the f32 cast), with SPEC §8's observation noise drawn
+/// What the agent sees of `state` (before the f32 cast), with docs#perturbations's observation noise drawn
 /// in observation order for the dimensions that have it (nothing drawn when off).
 #[inline]
 pub fn observe_noisy<E: Environment>(
@@ -145,7 +145,7 @@ pub fn observe_noisy<E: Environment>(
     obs
 }
 
-/// The executed action after the agent chose `chosen` (SPEC §8: the test, then the pick
+/// The executed action after the agent chose `chosen` (docs#perturbations: the test, then the pick
 /// `floor(n_actions * u)` only when it fires; nothing drawn when `p = 0`).
 #[inline]
 pub fn executed_action<E: Environment>(
@@ -201,7 +201,7 @@ pub(crate) fn check_common(
     Ok(())
 }
 
-/// Whether any of SPEC §8's per-step noises of `env` is on (each then draws from the stream).
+/// Whether any of docs#perturbations's per-step noises of `env` is on (each then draws from the stream).
 pub fn draws_noise<E: Environment>(env: &E) -> bool {
     env.action_noise() > 0.0
         || env.dynamics_noisy()

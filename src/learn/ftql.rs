@@ -37,7 +37,7 @@ use crate::finite_time::{condition_holds, corrected_return};
 use crate::learn::QTable;
 use serde::{Deserialize, Serialize};
 
-/// Which Q entries the finite-time correction moves (SPEC §4).
+/// Which Q entries the finite-time correction moves (docs#algorithm-2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Target {
@@ -47,7 +47,7 @@ pub enum Target {
     Episode,
 }
 
-/// What the reference return becomes after a correction (SPEC §4).
+/// What the reference return becomes after a correction (docs#algorithm-2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Reference {

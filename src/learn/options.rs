@@ -44,9 +44,9 @@ pub enum Algo {
     DuelingDqn,
     /// Rainbow (Hessel et al. 2018): double, dueling, prioritized replay, n-step, C51, noisy nets.
     Rainbow,
-    /// DQN with Algorithm 2's end-of-episode check on its replay rewards (SPEC-DEEP D6).
+    /// DQN with Algorithm 2's end-of-episode check on its replay rewards (docs#finite-time-deep-learners).
     FtDqn,
-    /// Rainbow with Algorithm 2's end-of-episode check (SPEC-DEEP D6).
+    /// Rainbow with Algorithm 2's end-of-episode check (docs#finite-time-deep-learners).
     FtRainbow,
 }
 
@@ -175,7 +175,7 @@ pub struct Options {
     pub eta: Option<f64>,
     pub target: Option<Target>,
     pub reference: Option<Reference>,
-    // Deep learners (SPEC-DEEP D2-D4, D7), SB3's names.
+    // Deep learners (docs#dqn, docs#evaluation), SB3's names.
     pub preset: Option<Preset>,
     pub net: Option<Vec<usize>>,
     pub lr: Option<f64>,
@@ -193,7 +193,7 @@ pub struct Options {
     pub total_steps: Option<u64>,
     pub eval_episodes: Option<u32>,
     pub obs_scale: Option<ObsScale>,
-    // Rainbow's parts (SPEC-DEEP D5), each a switch of any deep learner.
+    // Rainbow's parts (docs#rainbow), each a switch of any deep learner.
     pub double: Option<bool>,
     pub dueling: Option<bool>,
     pub per: Option<bool>,
@@ -208,9 +208,9 @@ pub struct Options {
     pub noisy: Option<bool>,
     pub noisy_sigma0: Option<f64>,
     pub noisy_layers: Option<NoisyLayers>,
-    /// Evaluate the final policy under SPEC §8's perturbations too (both families).
+    /// Evaluate docs#perturbations's final policy under the perturbations too (both families).
     pub robustness: Option<bool>,
-    // The perturbations of SPEC §8 (tabular learners).
+    // The perturbations of docs#perturbations (tabular learners).
     pub force: Option<f64>,
     pub gravity: Option<f64>,
     /// The start range: one value for every state component, or one per component (CartPole and
@@ -228,21 +228,21 @@ pub struct Options {
     pub perturb_q: Option<f64>,
     /// The `.npy` start table of `q_init = "file"` (in a study file, relative to the file's folder).
     pub q_file: Option<std::path::PathBuf>,
-    /// The environment (SPEC-ENVS E1; Mountain Car by default).
+    /// The environment (docs#cartpole-and-acrobot; Mountain Car by default).
     pub env: Option<EnvKind>,
     /// A uniform grid's box, one value per observation dimension (default: the environment's).
     pub grid_low: Option<Vec<f64>>,
     pub grid_high: Option<Vec<f64>>,
-    /// SPEC §8's observation noise per observation dimension (CartPole, Acrobot; Mountain Car
+    /// docs#perturbations's observation noise per observation dimension (CartPole, Acrobot; Mountain Car
     /// names its two `obs_noise_position` and `obs_noise_velocity`).
     pub obs_noise: Option<Vec<f64>>,
-    // CartPole-v1's parameters (E5), Gymnasium's names.
+    // CartPole-v1's parameters (docs#parameters), Gymnasium's names.
     pub masscart: Option<f64>,
     pub masspole: Option<f64>,
     pub length: Option<f64>,
     pub force_mag: Option<f64>,
     pub tau: Option<f64>,
-    // Acrobot-v1's parameters (E5), Gymnasium's names (lower case).
+    // Acrobot-v1's parameters (docs#parameters), Gymnasium's names (lower case).
     pub link_length_1: Option<f64>,
     pub link_length_2: Option<f64>,
     pub link_mass_1: Option<f64>,
@@ -253,7 +253,7 @@ pub struct Options {
     pub torque_noise_max: Option<f64>,
 }
 
-/// A bound of the start range (SPEC-ENVS E5): one value for every drawn state component
+/// A bound of the start range (docs#parameters): one value for every drawn state component
 /// (`start_low = -0.1`, `--start-low -0.1`) or one per component (`start_low = [-0.1, 0, 0, 0]`,
 /// `--start-low -0.1,0,0,0`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -807,7 +807,7 @@ impl Options {
             }
         };
         let noisy = self.noisy.unwrap_or(z.noisy);
-        // With noisy nets epsilon is 0 unless set (SPEC-DEEP D4), whatever the base preset says;
+        // With noisy nets epsilon is 0 unless set (docs#dqn), whatever the base preset says;
         // noisy nets switched off a noisy preset (`rainbow --noisy=false`) bring back the zoo's
         // epsilon schedule, since nothing else would explore.
         let (initial_eps, final_eps) = match (noisy, z.noisy, self.initial_eps, self.final_eps) {

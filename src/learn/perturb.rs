@@ -1,4 +1,4 @@
-//! The perturbations of SPEC §8, which turn the paper's robustness claims into measurable options:
+//! The perturbations of docs#perturbations, which turn the paper's robustness claims into measurable options:
 //! the environment a learner trains in ([`EnvSettings`]: parameters, start range, time limit, action,
 //! dynamics and observation noise), a change of it during training ([`Shift`]) and a damaged policy
 //! ([`Perturb`]). Everything defaults to the paper's Mountain Car and draws nothing when off, so
@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
 
-/// The environment one learner trains in (SPEC §8 "Parameters", and the three noises).
+/// The environment one learner trains in (docs#perturbations "Parameters", and the three noises).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EnvSettings {
@@ -177,7 +177,7 @@ pub struct EnvChanges {
     pub velocity_noise: Option<f64>,
     pub obs_noise_position: Option<f64>,
     pub obs_noise_velocity: Option<f64>,
-    // CartPole's and Acrobot's parameters (SPEC-ENVS E5); Mountain Car refuses them.
+    // CartPole's and Acrobot's parameters (docs#parameters); Mountain Car refuses them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub masscart: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -358,7 +358,7 @@ pub struct Perturb {
 }
 
 impl Perturb {
-    /// Add the damage to `q` (SPEC §8: `s (2u - 1)` per entry, in table order).
+    /// Add the damage to `q` (docs#perturbations: `s (2u - 1)` per entry, in table order).
     pub fn apply(&self, q: &mut [f64], mut unit: impl FnMut() -> f64) {
         for v in q {
             *v += self.q * (2.0 * unit() - 1.0);

@@ -1,4 +1,4 @@
-//! Q tables as numpy `.npy` files (SPEC §8 "A learned start"): float64, shape `(N, M, 3)` for an
+//! Q tables as numpy `.npy` files (docs#perturbations "A learned start"): float64, shape `(N, M, 3)` for an
 //! `N x M` grid (`(19, 15, 3)` for the tutorial's; in general the grid's counts, then the
 //! environment's actions: `(6, 6, 12, 12, 2)` for CartPole's default), C order, so `numpy.load` reads what `ftql run
 //! --save-q` writes and `--q-init file --q-file` reads what numpy saves. The format is handled by

@@ -16,7 +16,7 @@ pub struct EpisodeRecord {
     pub ft_fired: bool,
     /// The reference return after the episode (empty for Algorithm 1).
     pub r_ref: Option<f64>,
-    /// Whether the episode was a success (SPEC-ENVS E2). Not a column of `ftql run --out`: it
+    /// Whether the episode was a success (docs#success). Not a column of `ftql run --out`: it
     /// follows from the return and the steps.
     #[serde(skip)]
     pub success: bool,

@@ -1,11 +1,11 @@
-//! Greedy evaluation of a trained policy, in its task and under SPEC §8's and SPEC-ENVS E5's
+//! Greedy evaluation of a trained policy, in its task and under docs#perturbations's and docs#parameters's
 //! perturbations without retraining: the robustness columns of the paper's Table 2, measured.
 //!
 //! [`greedy`] (Mountain Car) and [`greedy_env`] (any environment) run `episodes` episodes of a
 //! policy (a function of the observation) from start states of an evaluation stream, with the
 //! draws in the training engines' order (the reset, the start observation's noise; per step the
 //! action noise, the dynamics noise, the observation's noise), and report the mean return and the
-//! success rate (E2's rule: Mountain Car and Acrobot reach the goal within the time limit,
+//! success rate (docs#success's rule: Mountain Car and Acrobot reach the goal within the time limit,
 //! CartPole balances to it). [`suite`] is the fixed set of four perturbations every learner of an
 //! environment is evaluated under. Mountain Car's ([`SUITE`]) are the middle levels of the
 //! uncertainty study (`studies/uncertainty.toml`):
@@ -17,7 +17,7 @@
 //! | `force` | force 0.0008 (-20%) |
 //! | `gravity` | gravity 0.0028 (+12%) |
 //!
-//! CartPole's and Acrobot's are the same kinds of change in the parameters E5 names, so a row of
+//! CartPole's and Acrobot's are the same kinds of change in the parameters docs#parameters names, so a row of
 //! Table 2 reads alike on every task: the same action noise, an actuator made weaker or noisier,
 //! heavier physics, and start states from twice Gymnasium's range (states the learner rarely
 //! trained from):
@@ -252,7 +252,7 @@ pub fn evaluate(
 }
 
 /// `episodes` greedy episodes of `policy` (a function of the observation before its f32 cast) in
-/// `env`, any environment, with the training engines' draws from `stream`; success by E2's rule.
+/// `env`, any environment, with the training engines' draws from `stream`; success by docs#success's rule.
 pub fn greedy_env<E: Environment>(
     env: &E,
     episodes: u32,
@@ -319,7 +319,7 @@ pub fn evaluate_task<E: TabularEnv>(
 }
 
 /// The evaluation of a tabular learner's final table `q` (greedy, ties to the lowest action), in
-/// the environment it trained in (before any shift), from the evaluation stream of SPEC-DEEP D8
+/// the environment it trained in (before any shift), from docs#deep-random-streams's evaluation stream
 /// (the fifth split of the seed), so a tabular and a deep learner with the same seed start their
 /// plain evaluation episodes from the same states.
 pub fn evaluate_table(cfg: &LearnerConfig, q: &QTable, seed: u64) -> EvalResult {

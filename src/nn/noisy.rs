@@ -11,7 +11,7 @@
 //! of `sigma` (times the noise), which is what autograd computes. The mean network (`mu` alone) is
 //! the first `spec.n_params` values, so evaluation runs it with no copy.
 //!
-//! Initialisation (Fortunato et al. §3.2, SPEC-DEEP D3): `mu` uniform in `[-1/sqrt(p), 1/sqrt(p)]`
+//! Initialisation (Fortunato et al. §3.2, docs#dqn): `mu` uniform in `[-1/sqrt(p), 1/sqrt(p)]`
 //! (the same draws as [`Net::init`], so a layer made noisy starts from the same means) and every
 //! `sigma` `sigma0 / sqrt(p)`, `p` the layer's input width. Tested against PyTorch
 //! (`scripts/torch_noisy_fixtures.py`).
@@ -34,7 +34,7 @@ use super::net::{Net, NetSpec};
 use crate::rng::Stream;
 use serde::{Deserialize, Serialize};
 
-/// Which layers are noisy (SPEC-DEEP D5 `noisy_layers`).
+/// Which layers are noisy (docs#rainbow `noisy_layers`).
 #[derive(
     Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
 )]

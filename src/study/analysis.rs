@@ -10,7 +10,7 @@
 //! | `first_success_episode` | first episode with return > -200 | lower |
 //! | `steps_to_first_success` | environment steps up to it | lower |
 //! | `wall_ns_to_first_success` | wall-clock ns up to it | lower |
-//! | `re_success` | after a shift or a damage (SPEC §8): episodes from it to the end of the first successful window after it | lower |
+//! | `re_success` | after a shift or a damage (docs#perturbations): episodes from it to the end of the first successful window after it | lower |
 //! | `after_change` | successful windows after the change over all windows after it, as a fraction | higher |
 //!
 //! The last two appear only for variants with a change.
@@ -35,7 +35,7 @@ pub const METRICS: [&str; 6] = [
     "wall_ns_to_first_success",
 ];
 
-/// The metrics after a shift or a damage (SPEC §8), for the variants that have one.
+/// The metrics after a shift or a damage (docs#perturbations), for the variants that have one.
 pub const CHANGE_METRICS: [&str; 2] = ["re_success", "after_change"];
 
 /// Whether lower values of a metric are better.

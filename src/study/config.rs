@@ -1,4 +1,4 @@
-//! Study files (TOML). Every learner option of SPEC §3–4 can be set, once for all variants in
+//! Study files (TOML). Every learner option of docs#algorithm-1–4 can be set, once for all variants in
 //! `[defaults]`, per variant in `[[variant]]`, and as axes of a `[cross]` whose every combination
 //! becomes a variant:
 //!
@@ -30,7 +30,7 @@
 //! ```
 //!
 //! Keys: `algo alpha gamma epsilon episodes schedule q_init goal_reward grid window cos k r r_star
-//! eta target reference`, the perturbations of SPEC §8 `force gravity start_low start_high
+//! eta target reference`, docs#perturbations's perturbations `force gravity start_low start_high
 //! max_steps action_noise velocity_noise obs_noise_position obs_noise_velocity shift_at shift
 //! perturb_at perturb_q q_file` (`shift` is a table of changed values, `shift = { force = 0.0008 }`;
 //! a relative `q_file` is read from the study file's folder), and for the deep learners (`algo = "dqn"`, `"double-dqn"`,

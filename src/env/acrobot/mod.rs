@@ -5,7 +5,7 @@
 //! one RK4 step of `dt = 0.2` over `_dsdt` with the torque appended as a fifth component (its
 //! derivative 0); then `wrap` of both angles to [-pi, pi] and `bound` of the velocities to
 //! +-4 pi and +-9 pi; terminated when `-cos(theta1) - cos(theta2 + theta1) > 1.0`; reward -1.0,
-//! 0.0 on the terminating step; time limit 500 (SPEC-ENVS E1). The observation is
+//! 0.0 on the terminating step; time limit 500 (docs#cartpole-and-acrobot). The observation is
 //! `(cos theta1, sin theta1, cos theta2, sin theta2, dtheta1, dtheta2)`.
 //!
 //! The reset draws uniform(-0.1, 0.1) per component and **casts it to float32**, as Gymnasium does,
@@ -35,7 +35,7 @@ use crate::error::{ConfigError, check_range};
 use crate::simd::{Lanes, Real};
 use std::f64::consts::PI;
 
-/// Acrobot-v1's parameters, named as Gymnasium names them (E5).
+/// Acrobot-v1's parameters, named as Gymnasium names them (docs#parameters).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Acrobot {
     pub link_length_1: f64,
@@ -56,9 +56,9 @@ pub struct Acrobot {
     /// The reset box, per state component (Gymnasium: uniform(-0.1, 0.1) for each).
     pub start_low: [f64; 4],
     pub start_high: [f64; 4],
-    /// SPEC §8's action noise (0: off).
+    /// docs#perturbations's action noise (0: off).
     pub action_noise: f64,
-    /// SPEC §8's observation noise per observation dimension (0: off).
+    /// docs#perturbations's observation noise per observation dimension (0: off).
     pub obs_noise: [f64; 6],
     /// Not serialised: a learner's `cos` option sets it.
     #[serde(skip)]
@@ -110,7 +110,7 @@ pub struct LaneParams<T> {
 }
 
 impl Acrobot {
-    /// Every parameter in range; the error names it (E5, exit 2 at the CLI).
+    /// Every parameter in range; the error names it (docs#parameters, exit 2 at the CLI).
     pub fn validate(&self) -> Result<(), ConfigError> {
         let pos = |v: f64| v > 0.0;
         for (name, v) in [
@@ -376,12 +376,12 @@ impl Environment for Acrobot {
         self.torque_noise_max > 0.0
     }
 
-    /// E2: the tip swung above the bar before the time limit.
+    /// docs#success: the tip swung above the bar before the time limit.
     fn success(&self, _ret: f64, terminated: bool, _steps: u32) -> bool {
         terminated
     }
 
-    /// E3's default box (the observation space's bounds).
+    /// docs#tabular-learners's default box (the observation space's bounds).
     fn grid_bounds(&self) -> crate::grid::Bounds {
         // The observation space's float32 box.
         let v1 = self.max_vel_1 as f32 as f64;

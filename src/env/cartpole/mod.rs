@@ -3,7 +3,7 @@
 //!
 //! State `(x, x_dot, theta, theta_dot)` in f64; action 1 pushes right, 0 left; one Euler step of
 //! `tau = 0.02`; terminated when `|x| > 2.4` or `|theta| > 12 * 2 * pi / 360`; reward 1.0 on every
-//! step, the terminating one included; time limit 500 (SPEC-ENVS E1). Every operation below is in
+//! step, the terminating one included; time limit 500 (docs#cartpole-and-acrobot). Every operation below is in
 //! Gymnasium's order (Python evaluates `a * b * c` as `(a * b) * c`), and [`dynamics`] is written
 //! once over [`Real`] for the scalar reference and the lanes. With the C library's sin and cos the
 //! scalar step reproduces Gymnasium bit for bit (`tests/data/cartpole-v1-gymnasium.csv`).
@@ -21,7 +21,7 @@ use super::{CosKind, poly_cos_lanes, poly_sin_lanes};
 use crate::error::{ConfigError, check_range};
 use crate::simd::{Lanes, Real};
 
-/// CartPole-v1's parameters, named as Gymnasium names them (E5).
+/// CartPole-v1's parameters, named as Gymnasium names them (docs#parameters).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CartPole {
     pub gravity: f64,
@@ -38,9 +38,9 @@ pub struct CartPole {
     /// The reset box, per state component (Gymnasium: uniform(-0.05, 0.05) for each).
     pub start_low: [f64; 4],
     pub start_high: [f64; 4],
-    /// SPEC §8's action noise (0: off).
+    /// docs#perturbations's action noise (0: off).
     pub action_noise: f64,
-    /// SPEC §8's observation noise per observation dimension (0: off).
+    /// docs#perturbations's observation noise per observation dimension (0: off).
     pub obs_noise: [f64; 4],
     /// Not serialised: a learner's `cos` option sets it.
     #[serde(skip)]
@@ -83,7 +83,7 @@ pub struct Derived<T> {
 }
 
 impl CartPole {
-    /// Every parameter in range; the error names it (E5, exit 2 at the CLI).
+    /// Every parameter in range; the error names it (docs#parameters, exit 2 at the CLI).
     pub fn validate(&self) -> Result<(), ConfigError> {
         let pos = |v: f64| v > 0.0;
         check_range("gravity", self.gravity, |v| v >= 0.0, ">= 0 (finite)")?;
@@ -192,12 +192,12 @@ impl Environment for CartPole {
         *s
     }
 
-    /// E2: the pole stayed up for the whole time limit.
+    /// docs#success: the pole stayed up for the whole time limit.
     fn success(&self, _ret: f64, terminated: bool, steps: u32) -> bool {
         !terminated && steps >= self.max_steps
     }
 
-    /// E3's default box.
+    /// docs#tabular-learners's default box.
     fn grid_bounds(&self) -> crate::grid::Bounds {
         crate::grid::Bounds::new(&[-2.4, -3.0, -0.2095, -3.5], &[2.4, 3.0, 0.2095, 3.5])
             .expect("valid bounds")

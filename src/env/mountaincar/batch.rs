@@ -56,7 +56,7 @@ lane_params! { |p|
     max_steps = p.max_steps as f64,
     step_reward = p.step_reward,
     goal_reward = p.goal_reward,
-    /// SPEC §8 noise levels, per lane (a shift during training may change them lane by lane).
+    /// docs#perturbations noise levels, per lane (a shift during training may change them lane by lane).
     action_noise = p.noise.action,
     velocity_noise = p.noise.velocity,
     obs_noise_position = p.noise.obs_position,
@@ -70,7 +70,7 @@ pub fn step_lanes<V: Lanes>(p: &LaneParams<V>, pos: V, vel: V, push: V) -> (V, V
     step_lanes_disturbed(p, pos, vel, push, None)
 }
 
-/// [`step_lanes`] with SPEC §8's dynamics noise: `Some((dv, on))` adds `dv` to the velocity of the
+/// [`step_lanes`] with docs#perturbations's dynamics noise: `Some((dv, on))` adds `dv` to the velocity of the
 /// lanes in mask `on`, after its update and before its clamp (as
 /// [`step_disturbed`](super::step_disturbed)).
 #[inline(always)]

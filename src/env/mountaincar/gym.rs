@@ -3,8 +3,8 @@
 //! PCG64 from a `SeedSequence`, [`crate::numpy_random`]) and reset (`uniform(low, high)`, velocity
 //! 0), and the `TimeLimit` wrapper that `make` adds at 200 steps.
 //!
-//! `TimeLimit` differs from SPEC §1 on one point: on the 200th step it sets `truncated = True`
-//! even when the step also terminated (SPEC's engines report such a step as terminated only). This
+//! `TimeLimit` differs from docs#mountain-car on one point: on the 200th step it sets `truncated = True`
+//! even when the step also terminated (ftql's engines report such a step as terminated only). This
 //! module follows Gymnasium, because its users compare against Gymnasium.
 //!
 //! A batch of them, with Gymnasium 1.x's autoreset, is [`VectorCars`]: `exact` steps each car with

@@ -44,14 +44,14 @@ pub struct Params {
     pub goal_velocity: f64,
     /// Time limit (Gymnasium's `TimeLimit` wrapper, `max_episode_steps = 200`).
     pub max_steps: u32,
-    /// Start range of the reset, `position = start_low + (start_high - start_low) * u` (SPEC §1).
+    /// Start range of the reset, `position = start_low + (start_high - start_low) * u` (docs#mountain-car).
     pub start_low: f64,
     pub start_high: f64,
-    /// The perturbations of SPEC §8 (all off by default).
+    /// The perturbations of docs#perturbations (all off by default).
     pub noise: Noise,
     /// Reward of every non-terminating step (Gymnasium: -1).
     pub step_reward: f64,
-    /// Reward of the terminating step. Gymnasium gives -1; the paper's text says 0.5 (SPEC option
+    /// Reward of the terminating step. Gymnasium gives -1; the paper's text says 0.5 (an option
     /// `goal_reward`).
     pub goal_reward: f64,
     pub cos: CosKind,
@@ -90,7 +90,7 @@ impl Params {
 
     /// Start position of an episode from one uniform draw `u` in [0, 1), as numpy's
     /// `Generator.uniform(low, high)` computes it: `low + (high - low) * u`, the width in f64
-    /// (for the default range one ulp under 0.2; SPEC §1).
+    /// (for the default range one ulp under 0.2; docs#mountain-car).
     ///
     /// ```
     /// let p = ftql::env::Params::default();
@@ -103,7 +103,7 @@ impl Params {
     }
 }
 
-/// The perturbations of SPEC §8 that draw from the learner's stream while it runs: action noise,
+/// The perturbations of docs#perturbations that draw from the learner's stream while it runs: action noise,
 /// a bounded velocity disturbance and observation noise. Each is off at 0 and then draws nothing.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Noise {
@@ -128,7 +128,7 @@ impl Noise {
         *self == Noise::OFF
     }
 
-    /// The executed action after the agent chose `chosen` (SPEC §8 draw order: the test, then the
+    /// The executed action after the agent chose `chosen` (docs#perturbations draw order: the test, then the
     /// pick only when it fires; nothing when `p = 0`). `unit` yields the stream's next draw.
     #[inline]
     pub fn executed(&self, chosen: usize, mut unit: impl FnMut() -> f64) -> usize {
@@ -261,7 +261,7 @@ impl Environment for Params {
         Params { cos, ..self }
     }
 
-    /// One draw for the position, velocity 0 (SPEC §1).
+    /// One draw for the position, velocity 0 (docs#mountain-car).
     fn reset(&self, mut unit: impl FnMut() -> f64) -> [f64; 2] {
         [self.start_position(unit()), 0.0]
     }
@@ -300,8 +300,8 @@ impl Environment for Params {
         self.noise.velocity > 0.0
     }
 
-    /// SPEC §6, the paper's rule: a return above -200. Under the default reward and time limit
-    /// this is E2's "terminated before the time limit" (a car that reaches the top on the 200th
+    /// docs#metrics, the paper's rule: a return above -200. Under the default reward and time limit
+    /// this is docs#success's "terminated before the time limit" (a car that reaches the top on the 200th
     /// step returns -200 and does not count, as in every committed result).
     fn success(&self, ret: f64, _terminated: bool, _steps: u32) -> bool {
         crate::metrics::is_success(ret)

@@ -3,7 +3,7 @@
 
 use super::{Action, Params, State};
 
-/// One physics step, exactly in Gymnasium's order of operations (SPEC §1):
+/// One physics step, exactly in Gymnasium's order of operations (docs#mountain-car):
 ///
 /// ```text
 /// velocity += (a - 1) * force + cos(3 * position) * (-gravity)
@@ -17,7 +17,7 @@ pub fn step_state(p: &Params, s: State, a: Action) -> State {
     step_disturbed(p, s, a, None)
 }
 
-/// [`step_state`] with SPEC §8's dynamics noise: `dv` is added to the velocity after its update
+/// [`step_state`] with docs#perturbations's dynamics noise: `dv` is added to the velocity after its update
 /// and before its clamp.
 #[inline(always)]
 pub fn step_disturbed(p: &Params, s: State, a: Action, dv: Option<f64>) -> State {
@@ -77,7 +77,7 @@ impl MountainCar {
         self.steps
     }
 
-    /// Reset from one uniform draw `u` in [0, 1) (the learner's stream supplies it, SPEC §5).
+    /// Reset from one uniform draw `u` in [0, 1) (the learner's stream supplies it, docs#random-streams).
     pub fn reset(&mut self, u: f64) -> [f32; 2] {
         let position = self.params.start_position(u);
         self.reset_to(position, 0.0)
@@ -90,7 +90,7 @@ impl MountainCar {
         self.state.observation()
     }
 
-    /// Change the parameters from the next step on (SPEC §8's shift during training).
+    /// Change the parameters from the next step on (docs#perturbations's shift during training).
     pub fn set_params(&mut self, params: Params) {
         self.params = params;
     }
@@ -113,7 +113,7 @@ impl MountainCar {
         self.steps += 1;
         let terminated =
             self.state.position >= p.goal_position && self.state.velocity >= p.goal_velocity;
-        // SPEC §1: a step that terminates is never also reported as truncated.
+        // docs#mountain-car: a step that terminates is never also reported as truncated.
         let truncated = !terminated && self.steps >= p.max_steps;
         StepOutcome {
             observation: self.state.observation(),

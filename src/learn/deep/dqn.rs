@@ -14,7 +14,7 @@
 //!    `a* = argmax Q_target(s')` (plain) or `argmax Q_online(s')` (double), Huber loss on
 //!    `Q_online(s, a)`, global-norm clipping, Adam.
 //!
-//! Rainbow's parts change these steps where they are switched on (SPEC-DEEP D5): step 2 stores
+//! Rainbow's parts change these steps where they are switched on (docs#rainbow): step 2 stores
 //! the n-step window of each step once it closes ([`NStepQueue`]); step 4 samples by priority and
 //! sets the sampled slots' priorities from their errors ([`super::per`]), and computes C51's
 //! projected target and weighted cross-entropy ([`super::c51`]) instead of the Huber loss; noisy
@@ -22,7 +22,7 @@
 //! network acts. With a finite-time check (`ft-dqn`, `ft-rainbow`), each episode's end runs
 //! Algorithm 2's check on its return and corrects the stored rewards ([`super::finite_time`]).
 //!
-//! Random streams (SPEC-DEEP D8): [`Stream::split`] of the seed into environment, network
+//! Random streams (docs#deep-random-streams): [`Stream::split`] of the seed into environment, network
 //! initialisation, replay sampling, noise and evaluation streams.
 //!
 //! ```
@@ -145,7 +145,7 @@ fn train_on<E: DeepEnv>(
         steps += 1;
         t += 1;
         let terminated = env.terminated(&state);
-        // SPEC §1: a step that terminates is never also reported as truncated.
+        // docs#mountain-car: a step that terminates is never also reported as truncated.
         let truncated = !terminated && steps >= max_steps;
         let reward = if terminated { goal_reward } else { step_reward };
         ret += reward;

@@ -1,8 +1,8 @@
-//! Greedy evaluation at the end of training (SPEC-DEEP D7, SPEC-ENVS E4): `eval_episodes` episodes
+//! Greedy evaluation at the end of training (docs#evaluation, docs#deep-learners-on-cartpole-and-acrobot): `eval_episodes` episodes
 //! with epsilon 0 (mean weights for noisy nets), each from a start state of the evaluation stream,
 //! up to the time limit. Reports the mean return and the success rate: on Mountain Car the share of
 //! episodes that terminate (reach the goal), on the other tasks the share of successful episodes
-//! by E2's rule; with `robustness` also the success rate under each perturbation of the task's
+//! by docs#success's rule; with `robustness` also the success rate under each perturbation of the task's
 //! [`crate::learn::robustness::suite`], without retraining.
 
 use super::DeepConfig;

@@ -1,4 +1,4 @@
-//! Finite-time deep learners (`ft-dqn`, `ft-rainbow`; SPEC-DEEP D6, the paper's future work):
+//! Finite-time deep learners (`ft-dqn`, `ft-rainbow`; docs#finite-time-deep-learners, the paper's future work):
 //! the learner plus Algorithm 2's end-of-episode check ([`FtState::end_episode`], the tabular
 //! check's own code and options) on the episode return.
 //!

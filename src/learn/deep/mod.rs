@@ -1,19 +1,19 @@
-//! The deep learners (SPEC-DEEP): DQN, Double DQN and Dueling DQN with Stable-Baselines3's
+//! The deep learners (docs#dqn): DQN, Double DQN and Dueling DQN with Stable-Baselines3's
 //! semantics, Rainbow's parts as switches, and the finite-time deep learners, on the network room
 //! ([`crate::nn`]).
 //!
 //! * [`DeepConfig`] — every hyper-parameter, SB3's names, the rl-baselines3-zoo `MountainCar-v0`
 //!   entry as the default ([`DeepConfig::zoo`]) and the tuned Rainbow ([`DeepConfig::rainbow`]);
 //! * [`replay`] — the circular replay buffer, uniform or prioritized sampling;
-//! * Rainbow's parts (SPEC-DEEP D5; one file each, each checkable against its paper):
+//! * Rainbow's parts (docs#rainbow; one file each, each checkable against its paper):
 //!   [`per`] and [`sum_tree`] (prioritized replay), [`nstep`] (n-step returns), [`c51`] (the
 //!   categorical projection and its loss); the noisy layers and the dueling head live in the
 //!   network room ([`crate::nn::noisy`], [`crate::nn::net`]);
-//! * [`finite_time`] — Algorithm 2's check on the replay rewards (SPEC-DEEP D6);
+//! * [`finite_time`] — Algorithm 2's check on the replay rewards (docs#finite-time-deep-learners);
 //! * [`dqn`] — the training loop of the family (every part is a switch);
 //! * [`model`] — a trained network saved as safetensors with its options, loaded, evaluated
 //!   and used as a policy;
-//! * [`eval`] — greedy evaluation of the trained network (SPEC-DEEP D7), also under SPEC §8's
+//! * [`eval`] — greedy evaluation of the trained network (docs#evaluation), also under docs#perturbations's
 //!   perturbations ([`crate::learn::robustness`]).
 //!
 //! ```
@@ -46,7 +46,7 @@ pub use crate::nn::noisy::NoisyLayers;
 use c51::default_support_for;
 use serde::{Deserialize, Serialize};
 
-/// Input scaling of the network (SPEC-DEEP D2).
+/// Input scaling of the network (docs#dqn).
 #[derive(
     Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
 )]
@@ -60,7 +60,7 @@ pub enum ObsScale {
 }
 
 /// Every hyper-parameter of a DQN-family learner; names follow SB3's `DQN` and, for Rainbow's
-/// parts, SPEC-DEEP D5. A key missing from a serialised config takes [`DeepConfig::zoo`]'s value,
+/// parts, docs#rainbow. A key missing from a serialised config takes [`DeepConfig::zoo`]'s value,
 /// so manifests written before a part existed still read.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -125,10 +125,10 @@ pub struct DeepConfig {
     pub noisy: bool,
     pub noisy_sigma0: f64,
     pub noisy_layers: NoisyLayers,
-    /// Algorithm 2's end-of-episode check on the episode return (SPEC-DEEP D6: `ft-dqn`,
+    /// Algorithm 2's end-of-episode check on the episode return (docs#finite-time-deep-learners: `ft-dqn`,
     /// `ft-rainbow`; [`finite_time`]).
     pub ft: Option<FiniteTime>,
-    /// The environment (SPEC-ENVS E4; left out of Mountain Car's manifests, which read as before).
+    /// The environment (docs#deep-learners-on-cartpole-and-acrobot; left out of Mountain Car's manifests, which read as before).
     #[serde(skip_serializing_if = "EnvKind::is_mountaincar")]
     pub env: EnvKind,
 }
@@ -190,7 +190,7 @@ impl DeepConfig {
         }
     }
 
-    /// rl-baselines3-zoo 2.9.2's tuned DQN for `env` (`hyperparams/dqn.yml`, SPEC-ENVS E4);
+    /// rl-baselines3-zoo 2.9.2's tuned DQN for `env` (`hyperparams/dqn.yml`, docs#deep-learners-on-cartpole-and-acrobot);
     /// Mountain Car's is [`DeepConfig::zoo`]. C51's support covers the environment's discounted
     /// returns ([`default_support_for`]).
     pub fn zoo_for(env: EnvKind) -> Self {
@@ -235,7 +235,7 @@ impl DeepConfig {
     }
 
     /// [`DeepConfig::rainbow`]'s schedule on `env`, with the environment's gamma, budget and C51
-    /// support (SPEC-ENVS E4; not tuned on the new tasks).
+    /// support (docs#deep-learners-on-cartpole-and-acrobot; not tuned on the new tasks).
     pub fn rainbow_for(env: EnvKind) -> Self {
         let z = Self::zoo_for(env);
         DeepConfig {
@@ -263,7 +263,7 @@ impl DeepConfig {
     /// - Rainbow's replay period, one gradient step every 4 environment steps (the zoo takes 8
     ///   every 16), at `lr` 1e-3 (the zoo's 4e-3): with the zoo's schedule, or one step every 2,
     ///   no run with noisy nets ever reached the top;
-    /// - epsilon 0: the noise alone explores, as in Rainbow (and SPEC-DEEP D4's rule for noisy
+    /// - epsilon 0: the noise alone explores, as in Rainbow (and docs#dqn's rule for noisy
     ///   nets).
     ///
     /// Over 10 fresh seeds it first succeeded at episode 54 (median), against the zoo DQN's 132.5

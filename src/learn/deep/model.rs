@@ -16,7 +16,7 @@
 //! | `algo` | the learner, as `ftql run --algo` names it |
 //! | `architecture` | e.g. `4-256-256-2` (input, hidden widths, actions), `dueling`, `atoms=51`, `noisy=heads` |
 //! | `config` | every hyper-parameter, as JSON ([`DeepConfig`]'s serde form) |
-//! | `seed` | the training seed (its fifth split is the evaluation stream, SPEC-DEEP D8) |
+//! | `seed` | the training seed (its fifth split is the evaluation stream, docs#deep-random-streams) |
 //! | `eval` | the training run's final evaluation, as JSON (absent with `eval_episodes = 0`) |
 //!
 //! A file that is truncated, not safetensors, not written by ftql, or whose tensors do not fit

@@ -1,5 +1,5 @@
 //! n-step returns (Sutton 1988; Rainbow, Hessel et al. 2018, §2 "Multi-step learning"), as
-//! SPEC-DEEP D5 reads them: the transition stored for step `t` carries
+//! docs#rainbow reads them: the transition stored for step `t` carries
 //! `R = r_t + gamma r_{t+1} + ... + gamma^(k-1) r_{t+k-1}`, the observation `k` steps on, and the
 //! bootstrap discount `gamma^k`, where `k = n` unless the episode ends first:
 //!

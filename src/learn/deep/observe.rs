@@ -1,13 +1,13 @@
 //! What a deep learner sees of its environment: the environment a config trains on
 //! ([`DeepEnv`]), the observation as the network takes it ([`input`]) and its scaling
-//! ([`ObsScaler`], SPEC-DEEP D2). Below the training loop ([`super::dqn`]) and the greedy
+//! ([`ObsScaler`], docs#dqn). Below the training loop ([`super::dqn`]) and the greedy
 //! evaluation ([`super::eval`]), which both use it.
 
 use super::nstep::{self, MAX_OBS, Obs};
 use super::{DeepConfig, ObsScale};
 use crate::env::Environment;
 
-/// The network input for an observation (SPEC-DEEP D2): as it is, or its box mapped to [-1, 1]
+/// The network input for an observation (docs#dqn): as it is, or its box mapped to [-1, 1]
 /// in f32 (Mountain Car's observation space; another environment's grid box,
 /// [`Environment::grid_bounds`]).
 #[derive(Clone, Copy, Debug)]
@@ -59,7 +59,7 @@ impl ObsScaler {
     }
 }
 
-/// Mountain Car's network input for an observation (SPEC-DEEP D2).
+/// Mountain Car's network input for an observation (docs#dqn).
 pub fn scale_obs(obs: [f32; 2], scale: ObsScale) -> [f32; 2] {
     let o = ObsScaler::mountaincar(scale).apply(&obs);
     [o[0], o[1]]

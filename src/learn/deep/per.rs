@@ -1,5 +1,5 @@
 //! Proportional prioritized experience replay (Schaul et al. 2016, "Prioritized Experience
-//! Replay", §3.3 and Algorithm 1), as SPEC-DEEP D5 reads it:
+//! Replay", §3.3 and Algorithm 1), as docs#rainbow reads it:
 //!
 //! * a slot's priority is `p = (|delta| + eps)^alpha`, `delta` the sample's TD error (for C51 its
 //!   cross-entropy loss), set after every gradient step that sampled it (in batch order: a slot

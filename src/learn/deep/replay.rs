@@ -2,7 +2,7 @@
 //! `(obs, action, reward, next_obs, done, discount)`, struct of arrays, f32 as SB3 stores them.
 //! `done` is `terminated` (no bootstrap); a step truncated by the time limit is stored with
 //! `done = false`, so its target bootstraps from the stored next observation. `discount` is the
-//! bootstrap factor `gamma^k` of the stored window (`gamma` for one-step transitions, SPEC-DEEP D5
+//! bootstrap factor `gamma^k` of the stored window (`gamma` for one-step transitions, docs#rainbow
 //! for n-step ones, [`super::nstep`]).
 //!
 //! Sampling is uniform with replacement over the filled part (SB3: `randint(0, upper, size)`), one
@@ -152,7 +152,7 @@ impl Replay {
         i
     }
 
-    /// Overwrites slot `i` (a transition whose reward changed, SPEC-DEEP D6); with prioritized
+    /// Overwrites slot `i` (a transition whose reward changed, docs#finite-time-deep-learners); with prioritized
     /// replay it gets the largest priority, as a new one does.
     pub fn write(&mut self, i: usize, t: &NStep) {
         let d = self.dim;

@@ -1,7 +1,7 @@
 //! The sum tree of prioritized experience replay (Schaul et al. 2016, "Prioritized Experience
 //! Replay", §3.3 and Appendix B.2.1): a complete binary tree over the buffer's slots whose every
 //! node holds the sum of its children, so that sampling a slot with probability proportional to
-//! its priority, and updating a priority, each take O(log N). Rainbow (SPEC-DEEP D5) samples
+//! its priority, and updating a priority, each take O(log N). Rainbow (docs#rainbow) samples
 //! through it.
 //!
 //! Sums are kept in f64 and always recomputed from the children (never adjusted by differences),
@@ -28,7 +28,7 @@ pub struct SumTree {
     nodes: Vec<f64>,
     leaves: usize,
     capacity: usize,
-    /// The largest priority ever set (new transitions get it, SPEC-DEEP D5).
+    /// The largest priority ever set (new transitions get it, docs#rainbow).
     max_seen: f64,
 }
 

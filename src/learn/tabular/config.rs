@@ -1,5 +1,5 @@
 //! The configuration of a tabular learner (Algorithms 1 and 2 on any environment): every option
-//! of SPEC §3–§5 and §8 and SPEC-ENVS E3, its validation, and the environment it trains in.
+//! of docs#algorithm-1, docs#algorithm-2, docs#random-streams, docs#perturbations and docs#tabular-learners, its validation, and the environment it trains in.
 
 use super::table::{QInit, initial_values};
 use crate::env::acrobot::Acrobot;
@@ -12,7 +12,7 @@ use crate::learn::perturb::{self, EnvChanges, EnvSettings, Perturb, Shift};
 use crate::learn::qfile::QFile;
 use serde::{Deserialize, Serialize};
 
-/// Epsilon schedule (SPEC §3).
+/// Epsilon schedule (docs#algorithm-1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Schedule {
@@ -22,7 +22,7 @@ pub enum Schedule {
     Constant,
 }
 
-/// The environment a tabular learner trains in (SPEC-ENVS E1, E5). Mountain Car's parameters are
+/// The environment a tabular learner trains in (docs#cartpole-and-acrobot, docs#parameters). Mountain Car's parameters are
 /// [`LearnerConfig::env`] (as they have always been); the other tasks carry theirs here.
 /// Serialised as `{"name": "cartpole", ...parameters}` and left out for Mountain Car, so Mountain
 /// Car's study manifests read as before.
@@ -222,7 +222,7 @@ pub struct LearnerConfig {
     pub cos: CosKind,
     /// `Some` for Algorithm 2, `None` for Algorithm 1.
     pub finite_time: Option<FiniteTime>,
-    /// The environment trained in (SPEC §8; the paper's Mountain Car by default).
+    /// The environment trained in (docs#perturbations; the paper's Mountain Car by default).
     pub env: EnvSettings,
     /// A change of the environment during training.
     pub shift: Option<Shift>,
@@ -520,7 +520,7 @@ impl LearnerConfig {
         perturb::change_at(&self.shift, &self.perturb)
     }
 
-    /// Whether any noise of SPEC §8 draws during episodes, before or after a shift.
+    /// Whether any noise of docs#perturbations draws during episodes, before or after a shift.
     pub fn noisy(&self) -> bool {
         let task = crate::with_env!(self.task.kind(), E => {
             crate::env::draws_noise(&self.env_for::<E>(false))

@@ -5,7 +5,7 @@
 use crate::rng::Stream;
 use serde::{Deserialize, Serialize};
 
-/// Initial Q values (SPEC §3).
+/// Initial Q values (docs#algorithm-1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum QInit {
@@ -13,7 +13,7 @@ pub enum QInit {
     Zero,
     /// Uniform in [-1, 1), drawn from the learner's stream in table order (the tutorial).
     Uniform,
-    /// A table read from a `.npy` file (`--q-file`; SPEC §8), for re-training; draws nothing.
+    /// A table read from a `.npy` file (`--q-file`; docs#perturbations), for re-training; draws nothing.
     File,
 }
 
@@ -132,7 +132,7 @@ pub fn max_of(r: &[f64]) -> f64 {
     m
 }
 
-/// Epsilon-greedy choice (SPEC §3, E3): draw `u`; greedy if `u < 1 - epsilon`, else a fresh draw
+/// Epsilon-greedy choice (docs#algorithm-1, docs#tabular-learners): draw `u`; greedy if `u < 1 - epsilon`, else a fresh draw
 /// picks a uniform action, `floor(n_actions * u)`.
 #[inline]
 pub fn epsilon_greedy(q: &QTable, s: usize, epsilon: f64, stream: &mut Stream) -> usize {
