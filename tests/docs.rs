@@ -1,0 +1,146 @@
+//! Every shell example in README.md and docs/ is run (issue 31, "Every command shown is run"):
+//! each ```sh block of README.md and docs/**/*.md (the paper's copy aside) runs line by line in a
+//! fresh folder, with this build's `ftql` first on the PATH and the repository's `studies/`,
+//! `results/` and `scripts/` linked into the folder, so that a block's later lines see what its
+//! earlier lines wrote. Every line must exit 0. A line that cannot run here says why in its own
+//! comment, `# not run: REASON` (a build, an install, a cluster, a job of minutes), and is skipped;
+//! a reason is required. The examples show no output, so there is none to compare.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+/// One runnable line of a shell block.
+#[derive(Debug)]
+struct Example {
+    line: usize,
+    command: String,
+}
+
+/// The ```sh blocks of a Markdown text, each as its runnable lines; `Err` names a `not run`
+/// without a reason.
+fn blocks(file: &str, text: &str) -> Result<Vec<Vec<Example>>, String> {
+    let mut out = Vec::new();
+    let mut current: Option<Vec<Example>> = None;
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.trim();
+        if current.is_none() {
+            if line == "```sh" {
+                current = Some(Vec::new());
+            }
+            continue;
+        }
+        if line.starts_with("```") {
+            out.push(current.take().unwrap());
+            continue;
+        }
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        if let Some(at) = line.find("# not run:") {
+            if line[at + "# not run:".len()..].trim().is_empty() {
+                return Err(format!("{file}:{}: `# not run:` needs a reason", i + 1));
+            }
+            continue;
+        }
+        current.as_mut().unwrap().push(Example {
+            line: i + 1,
+            command: line.to_string(),
+        });
+    }
+    Ok(out)
+}
+
+/// Runs one block's lines in a fresh folder; the first failure, named by file and line.
+fn run_block(file: &str, block: &[Example]) -> Result<(), String> {
+    let dir = tempfile::tempdir().expect("temp dir");
+    for sub in ["studies", "results", "scripts"] {
+        std::os::unix::fs::symlink(Path::new(ROOT).join(sub), dir.path().join(sub))
+            .expect("link a repository folder");
+    }
+    let bin = PathBuf::from(env!("CARGO_BIN_EXE_ftql"));
+    let path = format!(
+        "{}:{}",
+        bin.parent().unwrap().display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    for ex in block {
+        let out = Command::new("bash")
+            .arg("-c")
+            .arg(&ex.command)
+            .current_dir(dir.path())
+            .env("PATH", &path)
+            .output()
+            .expect("run bash");
+        if !out.status.success() {
+            let err = String::from_utf8_lossy(&out.stderr);
+            let tail: Vec<&str> = err.lines().rev().take(4).collect();
+            return Err(format!(
+                "{file}:{}: `{}` exited {:?}: {}",
+                ex.line,
+                ex.command,
+                out.status.code(),
+                tail.into_iter().rev().collect::<Vec<_>>().join(" / ")
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn documents() -> Vec<PathBuf> {
+    let mut out = vec![Path::new(ROOT).join("README.md")];
+    let mut stack = vec![Path::new(ROOT).join("docs")];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).expect("read docs/") {
+            let p = entry.unwrap().path();
+            if p.is_dir() && p.file_name().is_some_and(|n| n != "paper") {
+                stack.push(p);
+            } else if p.extension().is_some_and(|e| e == "md") {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn every_shown_command_runs() {
+    let mut failures = Vec::new();
+    let mut ran = 0;
+    for path in documents() {
+        let name = path.strip_prefix(ROOT).unwrap().display().to_string();
+        let text = std::fs::read_to_string(&path).unwrap();
+        match blocks(&name, &text) {
+            Err(e) => failures.push(e),
+            Ok(bs) => {
+                for b in bs {
+                    ran += b.len();
+                    if let Err(e) = run_block(&name, &b) {
+                        failures.push(e);
+                    }
+                }
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    assert!(ran >= 20, "only {ran} example lines ran");
+}
+
+#[test]
+fn a_broken_example_fails_naming_its_line() {
+    let text = "Intro.\n\n```sh\nftql bound --table1\nftql run --algo nope --seed 1\n```\n";
+    let bs = blocks("x.md", text).unwrap();
+    let err = run_block("x.md", &bs[0]).unwrap_err();
+    assert!(
+        err.starts_with("x.md:5: `ftql run --algo nope --seed 1`"),
+        "{err}"
+    );
+    let unexplained = "```sh\nftql run --seeds 100000   # not run:\n```\n";
+    assert!(
+        blocks("y.md", unexplained)
+            .unwrap_err()
+            .contains("needs a reason")
+    );
+}
