@@ -101,21 +101,11 @@ def quantile(sorted_xs, p):
 
 def p_better(xs, ys, lower_better=True):
     """P(a run of xs beats a run of ys), ties half (Vargha-Delaney's A), and DeLong's 95% interval,
-    clipped to [0, 1]: src/stats.rs's `effect`."""
+    clipped to [0, 1]: src/stats.rs's `effect`, through scripts/claims.py's computation."""
+    import claims
     if not lower_better:
         xs, ys = [-x for x in xs], [-y for y in ys]
-    xs_s, ys_s = sorted(xs), sorted(ys)
-
-    def beats(v, others, sooner):
-        lo = bisect.bisect_left(others, v)
-        hi = bisect.bisect_right(others, v)
-        wins = (len(others) - hi) if sooner else lo
-        return (wins + 0.5 * (hi - lo)) / len(others)
-
-    v10 = [beats(x, ys_s, True) for x in xs]
-    v01 = [beats(y, xs_s, False) for y in ys]
-    a = sum(v10) / len(xs)
-    se = math.sqrt(statistics.pvariance(v10) / len(xs) + statistics.pvariance(v01) / len(ys))
+    a, se = claims.p_better(xs, ys)
     z = 1.959963984540054
     return a, (max(0.0, a - z * se), min(1.0, a + z * se))
 
@@ -528,17 +518,6 @@ def _binom_cdf_big(k, n, p):
     return total
 
 
-def median_ci_ranks(n, level=0.95):
-    """(k, coverage): the distribution-free interval of a median from ranks k and n + 1 - k, the
-    largest k whose coverage is at least `level`, and that coverage."""
-    best = None
-    for k in range(1, n // 2 + 1):
-        cover = 1 - 2 * sum(math.comb(n, i) for i in range(k)) / 2 ** n
-        if cover >= level:
-            best = (k, cover)
-    return best
-
-
 EXECUTION = {"wall_ns_to_first_success", "group_lanes", "wall_ns"}
 
 
@@ -590,7 +569,8 @@ def paper_says(text):
 HELPERS = {
     "about": about, "pct": pct, "inf": INF, "INF": INF, "math": math, "statistics": statistics,
     "quantile": quantile, "p_better": p_better, "upper_bound_share": upper_bound_share,
-    "json": json, "median_ci_ranks": median_ci_ranks, "exact_mw_p": exact_mw_p, "model_meta": model_meta, "rows_differ": rows_differ, "paper_says": paper_says, "Study": None, "Table": None,
+    "json": json, "exact_mw_p": exact_mw_p, "model_meta": model_meta, "rows_differ": rows_differ,
+    "paper_says": paper_says, "Study": None, "Table": None,
 }
 
 
@@ -1174,7 +1154,7 @@ class Doc:
         covered = set()
         for (pattern, paths), (lo, hi) in ((sp, r) for sp in SETTINGS for r in regions):
             for m in pattern.finditer(plain, lo, hi):
-                s, e = m.start(1), m.end(1)
+                s = m.start(1)
                 if any(a <= s < b for a, b in tied):
                     continue
                 allowed = set()
