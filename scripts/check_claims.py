@@ -60,6 +60,7 @@ import sys
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "scripts"))
+import compare_sb3  # noqa: E402  (the SB3 checks' one definition)
 INF = float("inf")
 # Metrics where higher is better.
 HIGHER = {"C", "after_change", "eval_success_rate", "eval_mean_return"}
@@ -574,17 +575,19 @@ HELPERS = {
 }
 
 
+def _printed(fn, *args):
+    """What `fn(*args)` prints, as text (the scripts' tables are printed)."""
+    import contextlib
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        fn(*args)
+    return out.getvalue().rstrip("\n")
+
+
 def gen_claims_table(study, pairs, metric="A"):
     """The speed-claim table of docs/findings.md, as scripts/claims.py prints it."""
     import claims
-    out = io.StringIO()
-    old = sys.stdout
-    sys.stdout = out
-    try:
-        claims.print_table(study.rows, pairs, metric)
-    finally:
-        sys.stdout = old
-    return out.getvalue().rstrip("\n")
+    return _printed(claims.print_table, study.rows, pairs, metric)
 
 
 HELPERS["claims_table"] = gen_claims_table
@@ -702,17 +705,8 @@ def ambiguity_summary(study):
 
 def table2_md(study):
     """scripts/table2.py's whole output for a Table 2 study: its table.md."""
-    import contextlib
     import table2
-    out = io.StringIO()
-    argv = sys.argv
-    sys.argv = ["table2.py", str(study.folder)]
-    try:
-        with contextlib.redirect_stdout(out):
-            table2.main()
-    finally:
-        sys.argv = argv
-    return out.getvalue().rstrip("\n")
+    return _printed(table2.main, study.folder)
 
 
 def _n(x, pct=False):
@@ -730,30 +724,22 @@ def _range(xs, pct=False):
     return f"{_n(lo)} to {_n(hi)}" if lo < 0 or hi < 0 else f"{_n(lo)}–{_n(hi)}"
 
 
-# The bar on first success of the SB3 comparison (scripts/compare_sb3.py), fixed before the runs.
-SB3_WITHIN = 0.30
-
-
 def sb3_table(ours, sb3, title):
     """ftql's zoo DQN beside SB3's: median (range) and the three checks of scripts/compare_sb3.py
-    (first success within 30%; greedy return and success at least SB3's median minus its spread,
-    the sample standard deviation over SB3's seeds)."""
+    (first success within its WITHIN; greedy return and success at least SB3's median minus its
+    spread, the sample standard deviation over SB3's seeds)."""
     rows = [f"| {title}, median (range) | ftql | SB3 | check |", "|---|---|---|---|"]
-    f, s = ours.col("first_success_episode"), sb3.col("first_success_episode")
-    fm, sm = quantile(sorted(f), 0.5), quantile(sorted(s), 0.5)
-    rel_gap = abs(fm - sm) / sm
-    rows.append(f"| first success, training episode | {_n(fm)} ({_range(f)}) | {_n(sm)} ({_range(s)}) | "
-                f"within {100 * SB3_WITHIN:.0f}%: {100 * rel_gap:.1f}% apart, "
-                f"{'holds' if rel_gap <= SB3_WITHIN else 'does not hold'} |")
-    for col, label, pc in [("eval_mean_return", "greedy eval mean return", False),
-                           ("eval_success_rate", "greedy eval success rate", True)]:
-        f, s = ours.col(col), sb3.col(col)
-        fm, sm = quantile(sorted(f), 0.5), quantile(sorted(s), 0.5)
-        spread = statistics.stdev(s)
+    for (k, label, pc), (_, fm, sm, term, holds) in zip(compare_sb3.METRICS,
+                                                       compare_sb3.checks(ours.rows, sb3.rows)):
+        f, s = ours.col(k), sb3.col(k)
         unit = "%" if pc else ""
-        rows.append(f"| {label} | {_n(fm, pc)}{unit} ({_range(f, pc)}) | {_n(sm, pc)}{unit} ({_range(s, pc)}) | "
-                    f"at least {_n(sm, pc)}{unit} − {_n(spread, pc)}{unit}: "
-                    f"{'holds' if fm >= sm - spread else 'does not hold'} |")
+        verdict = "holds" if holds else "does not hold"
+        if k == "first_success_episode":
+            check = f"within {100 * compare_sb3.WITHIN:.0f}%: {100 * term:.1f}% apart, {verdict}"
+        else:
+            check = f"at least {_n(sm, pc)}{unit} − {_n(term, pc)}{unit}: {verdict}"
+        rows.append(f"| {label} | {_n(fm, pc)}{unit} ({_range(f, pc)}) | "
+                    f"{_n(sm, pc)}{unit} ({_range(s, pc)}) | {check} |")
     return "\n".join(rows)
 
 
@@ -832,7 +818,10 @@ def stage_table(study, rows, columns):
     return "\n".join(out)
 
 
-HELPERS.update(stage_table=stage_table, models_table=models_table, ambiguity_summary=ambiguity_summary, report_table=report_table, metric_table=metric_table, SB3_WITHIN=SB3_WITHIN, table2_tests=table2_tests, table2_md=table2_md, sb3_table=sb3_table, change_table=change_table)
+HELPERS.update(SB3_WITHIN=compare_sb3.WITHIN, stage_table=stage_table, models_table=models_table,
+               ambiguity_summary=ambiguity_summary, report_table=report_table,
+               metric_table=metric_table, table2_tests=table2_tests, table2_md=table2_md,
+               sb3_table=sb3_table, change_table=change_table)
 
 # ---------------------------------------------------------------------------------------------
 # The text

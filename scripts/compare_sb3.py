@@ -34,32 +34,51 @@ def describe(xs, pct=False):
     return f"{fmt(statistics.median(xs), pct)} ({fmt(min(xs), pct)} to {fmt(max(xs), pct)})"
 
 
+# The bar on first success, fixed before the runs.
+WITHIN = 0.30
+METRICS = [
+    ("first_success_episode", "first success, training episode", False),
+    ("eval_mean_return", "greedy eval mean return", False),
+    ("eval_success_rate", "greedy eval success rate", True),
+]
+
+
+def checks(ours, sb3):
+    """The three checks, from the two csv files' rows: (column, ftql's median, SB3's median, the
+    bar's term, holds). For first success the term is the relative gap (at most WITHIN); for the
+    greedy columns it is SB3's spread (ftql's median at least SB3's median minus it)."""
+    out = []
+    for k, _, _ in METRICS:
+        f, s = column(ours, k), column(sb3, k)
+        f_med, s_med = statistics.median(f), statistics.median(s)
+        if k == "first_success_episode":
+            rel = abs(f_med - s_med) / s_med if s_med not in (0, INF) else INF
+            out.append((k, f_med, s_med, rel, rel <= WITHIN))
+        else:
+            spread = statistics.stdev(s) if len(s) > 1 else 0.0
+            out.append((k, f_med, s_med, spread, f_med >= s_med - spread))
+    return out
+
+
 def main():
     if len(sys.argv) != 3:
         sys.exit(__doc__)
     ours, sb3 = (list(csv.DictReader(open(p))) for p in sys.argv[1:])
-    metrics = [
-        ("first_success_episode", "first success, training episode", False),
-        ("eval_mean_return", "greedy eval mean return", False),
-        ("eval_success_rate", "greedy eval success rate", True),
-    ]
     print(f"| median (range) | ftql ({len(ours)} seeds) | SB3 ({len(sb3)} seeds) |")
     print("|---|---|---|")
-    for k, label, pct in metrics:
+    for k, label, pct in METRICS:
         print(f"| {label} | {describe(column(ours, k), pct)} | {describe(column(sb3, k), pct)} |")
     print()
-    f_first, s_first = (statistics.median(column(x, "first_success_episode")) for x in (ours, sb3))
-    rel = abs(f_first - s_first) / s_first if s_first not in (0, INF) else INF
-    print(f"- first success within 30% of SB3's: {fmt(f_first)} against {fmt(s_first)}, "
-          f"{100 * rel:.1f}% apart: {'holds' if rel <= 0.30 else 'does not hold'}")
-    for k, label, pct in metrics[1:]:
-        f_med = statistics.median(column(ours, k))
-        s = column(sb3, k)
-        s_med, spread = statistics.median(s), statistics.stdev(s) if len(s) > 1 else 0.0
-        bar = s_med - spread
-        print(f"- {label} at least SB3's median minus its spread: {fmt(f_med, pct)} against "
-              f"{fmt(s_med, pct)} - {fmt(spread, pct)} = {fmt(bar, pct)}: "
-              f"{'holds' if f_med >= bar else 'does not hold'}")
+    labels = {k: (label, pct) for k, label, pct in METRICS}
+    for k, f_med, s_med, term, holds in checks(ours, sb3):
+        label, pct = labels[k]
+        verdict = "holds" if holds else "does not hold"
+        if k == "first_success_episode":
+            print(f"- first success within {100 * WITHIN:.0f}% of SB3's: {fmt(f_med)} against {fmt(s_med)}, "
+                  f"{100 * term:.1f}% apart: {verdict}")
+        else:
+            print(f"- {label} at least SB3's median minus its spread: {fmt(f_med, pct)} against "
+                  f"{fmt(s_med, pct)} - {fmt(term, pct)} = {fmt(s_med - term, pct)}: {verdict}")
 
 
 if __name__ == "__main__":

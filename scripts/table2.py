@@ -154,13 +154,30 @@ def fmt(t, scale=1.0, dec=0, unit=""):
     return f"{f(t[0])} [{f(t[1])}–{f(t[2])}]"
 
 
-def main():
-    d = pathlib.Path(sys.argv[1])
-    reader = csv.DictReader(open(d / "runs.csv"))
-    header = reader.fieldnames
+def num(r, k):
+    return INF if r.get(k, "") == "" else float(r[k])
+
+
+def load(folder):
+    """A study's runs (dicts), its csv header and its variants in order."""
+    reader = csv.DictReader(open(pathlib.Path(folder) / "runs.csv"))
     rows = list(reader)
-    names = list(dict.fromkeys(r["variant"] for r in rows))
-    num = lambda r, k: INF if r.get(k, "") == "" else float(r[k])
+    return rows, reader.fieldnames, list(dict.fromkeys(r["variant"] for r in rows))
+
+
+def families(header, names):
+    """The test families that the tables print, each Holm-corrected on its own: (tests, pairs,
+    what)."""
+    out = [(tests(header), PAIRS, "deep learners"),
+           (tests(header)[:1], DEEP_QL_PAIRS, "deep learners and QL")]
+    if "QL g0.99" in names:
+        out.append((tests(header), TABULAR_PAIRS, "Algorithm 2 and QL"))
+    return out
+
+
+def main(folder=None):
+    """Prints the table and the comparisons of the study in `folder` (default: the argument)."""
+    rows, header, names = load(folder or sys.argv[1])
     perturbed = [c for c in header if c.startswith("eval_success_") and c != "eval_success_rate"]
     names_of = labels(header)
     print("| row | the paper: convergence speed | our first success: episode | env steps | wall s per learner | never | the paper: robustness | greedy success: plain | "
@@ -183,13 +200,11 @@ def main():
              else f"none exists for {n} runs: '?'")
     print(f"\nMedians over {n} seeds; brackets: the interval of the median from order statistics "
           f"with coverage at least 95% ({ranks}). 'never' sorts after every success.")
-    comparisons(rows, names, num, tests(header), PAIRS, "deep learners")
-    comparisons(rows, names, num, tests(header)[:1], DEEP_QL_PAIRS, "deep learners and QL")
-    if "QL g0.99" in names:
-        comparisons(rows, names, num, tests(header), TABULAR_PAIRS, "Algorithm 2 and QL")
+    for family in families(header, names):
+        comparisons(rows, names, *family)
 
 
-def comparisons(rows, names, num, TESTS, PAIRS, what):
+def comparisons(rows, names, TESTS, PAIRS, what):
     """Prints one family's table; returns {(first, second, column): (P(better), p, Holm p)}."""
     pairs = [(a, b) for a, b in PAIRS if a in names and b in names]
     if not pairs:
@@ -223,16 +238,11 @@ def tested(folder):
     """Every comparison of `main`'s tables, by (first, second, column), without printing."""
     import contextlib
     import io
-    rows = list(csv.DictReader(open(pathlib.Path(folder) / "runs.csv")))
-    header = list(rows[0])
-    names = list(dict.fromkeys(r["variant"] for r in rows))
-    num = lambda r, k: INF if r.get(k, "") == "" else float(r[k])
+    rows, header, names = load(folder)
     out = {}
     with contextlib.redirect_stdout(io.StringIO()):
-        out.update(comparisons(rows, names, num, tests(header), PAIRS, "deep learners"))
-        out.update(comparisons(rows, names, num, tests(header)[:1], DEEP_QL_PAIRS, "deep learners and QL"))
-        if "QL g0.99" in names:
-            out.update(comparisons(rows, names, num, tests(header), TABULAR_PAIRS, "Algorithm 2 and QL"))
+        for family in families(header, names):
+            out.update(comparisons(rows, names, *family))
     return out
 
 
