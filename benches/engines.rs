@@ -6,7 +6,7 @@
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group};
 use ftql::engine::{batch, scalar};
 use ftql::env::batch_env::BatchEnv;
-use ftql::env::{CosKind, EnvKind, Environment};
+use ftql::env::{CosKind, EnvKind, Environment, LaneEnv};
 use ftql::learn::{LearnerConfig, Task};
 use ftql::rng::{Stream, unit_to_index};
 use ftql::simd::Width;
@@ -15,7 +15,7 @@ use std::time::Duration;
 
 /// One car of `E` stepped through pre-drawn random actions (reset to the start box's middle when
 /// an episode ends, so the timed loop draws nothing), and a batch of 4096 random-action cars.
-fn env_step_of<E: Environment>(c: &mut Criterion) {
+fn env_step_of<E: LaneEnv>(c: &mut Criterion) {
     let mut g = c.benchmark_group(format!("env_step/{}", E::NAME));
     g.measurement_time(Duration::from_secs(3)).sample_size(20);
     let steps = 100_000u64;
@@ -100,7 +100,7 @@ fn learner_on(c: &mut Criterion, kind: EnvKind) {
 
 fn learner(c: &mut Criterion) {
     for kind in EnvKind::ALL {
-        learner_on(c, kind);
+        learner_on(c, *kind);
     }
 }
 

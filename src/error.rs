@@ -6,6 +6,13 @@ use thiserror::Error;
 /// and study files spell it (`alpha`, `r-star`, ...), so messages point at what the user typed.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ConfigError {
+    /// An environment's parameter outside its range (its name is only known at run time).
+    #[error("invalid value {value} for --{name}: allowed range is {allowed}")]
+    Param {
+        name: String,
+        value: String,
+        allowed: String,
+    },
     #[error("invalid value {value} for --{name}: allowed range is {allowed}")]
     OutOfRange {
         name: &'static str,

@@ -99,7 +99,10 @@ fn replay<E: Environment>(env: E, file: &str) -> (u32, u32, usize) {
             s = env.step(&s, row.action, None);
             steps += 1;
             let term = env.terminated(&s);
-            let (step_r, goal_r) = env.rewards();
+            let ftql::env::Rewards {
+                step: step_r,
+                terminal: goal_r,
+            } = env.rewards();
             let reward = if term { goal_r } else { step_r };
             let same_state = s
                 .as_ref()
@@ -456,13 +459,10 @@ fn studies_run_every_environment() {
 fn shifts_change_the_new_tasks_mid_training() {
     use ftql::engine::scalar;
     use ftql::learn::options::Options;
-    let cfg = Options {
-        env: Some(ftql::env::EnvKind::CartPole),
-        episodes: Some(80),
-        shift_at: Some(30),
-        shift: Some("max_steps=15,masspole=0.2".parse().unwrap()),
-        ..Options::default()
-    }
+    let cfg = Options::from_toml(
+        "env = 'cartpole'\nepisodes = 80\nshift_at = 30\nshift = { max_steps = 15, masspole = 0.2 }",
+    )
+    .unwrap()
     .to_config()
     .unwrap();
     let out = scalar::run(&cfg, 4);
@@ -513,12 +513,10 @@ fn shifts_change_the_new_tasks_mid_training() {
 fn start_ranges_per_component() {
     use ftql::learn::Task;
     use ftql::learn::options::Options;
-    let cfg = Options {
-        env: Some(ftql::env::EnvKind::CartPole),
-        start_low: Some("-0.2,0,0.1,-0.01".parse().unwrap()),
-        start_high: Some("0.2,0,0.1,0.01".parse().unwrap()),
-        ..Options::default()
-    }
+    let cfg = Options::from_toml(
+        "env = 'cartpole'\nstart_low = [-0.2, 0, 0.1, -0.01]\nstart_high = [0.2, 0, 0.1, 0.01]",
+    )
+    .unwrap()
     .to_config()
     .unwrap();
     let Task::CartPole(p) = cfg.task else {

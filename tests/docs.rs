@@ -4,7 +4,8 @@
 //! `results/` and `scripts/` linked into the folder, so that a block's later lines see what its
 //! earlier lines wrote. Every line must exit 0. A line that cannot run here says why in its own
 //! comment, `# not run: REASON` (a build, an install, a cluster, a job of minutes), and is skipped;
-//! a reason is required. The examples show no output, so there is none to compare.
+//! a reason is required. A ```sh block followed at once by a ```text block shows its last line's
+//! output: that line's stdout must be the text, line for line (trailing spaces aside).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -18,42 +19,59 @@ struct Example {
     command: String,
 }
 
-/// The ```sh blocks of a Markdown text, each as its runnable lines; `Err` names a `not run`
-/// without a reason.
-fn blocks(file: &str, text: &str) -> Result<Vec<Vec<Example>>, String> {
+/// A shell block's runnable lines, and the output shown for its last line (with the line the
+/// shown output starts on).
+#[derive(Debug, Default)]
+struct Block {
+    examples: Vec<Example>,
+    shown: Option<(usize, String)>,
+}
+
+/// The ```sh blocks of a Markdown text, each as its runnable lines and shown output; `Err` names
+/// a `not run` without a reason.
+fn blocks(file: &str, text: &str) -> Result<Vec<Block>, String> {
+    let lines: Vec<&str> = text.lines().collect();
     let mut out = Vec::new();
-    let mut current: Option<Vec<Example>> = None;
-    for (i, raw) in text.lines().enumerate() {
-        let line = raw.trim();
-        if current.is_none() {
-            if line == "```sh" {
-                current = Some(Vec::new());
+    let mut i = 0;
+    while i < lines.len() {
+        if lines[i].trim() != "```sh" {
+            i += 1;
+            continue;
+        }
+        let mut block = Block::default();
+        i += 1;
+        while i < lines.len() && !lines[i].trim().starts_with("```") {
+            let line = lines[i].trim();
+            if let Some(at) = line.find("# not run:") {
+                if line[at + "# not run:".len()..].trim().is_empty() {
+                    return Err(format!("{file}:{}: `# not run:` needs a reason", i + 1));
+                }
+            } else if !line.is_empty() && !line.starts_with('#') {
+                block.examples.push(Example {
+                    line: i + 1,
+                    command: line.to_string(),
+                });
             }
-            continue;
+            i += 1;
         }
-        if line.starts_with("```") {
-            out.push(current.take().unwrap());
-            continue;
-        }
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        if let Some(at) = line.find("# not run:") {
-            if line[at + "# not run:".len()..].trim().is_empty() {
-                return Err(format!("{file}:{}: `# not run:` needs a reason", i + 1));
+        i += 1;
+        if lines.get(i).map(|l| l.trim()) == Some("```text") {
+            let start = i + 2;
+            let mut shown = Vec::new();
+            i += 1;
+            while i < lines.len() && lines[i].trim() != "```" {
+                shown.push(lines[i].trim_end());
+                i += 1;
             }
-            continue;
+            block.shown = Some((start, shown.join("\n")));
         }
-        current.as_mut().unwrap().push(Example {
-            line: i + 1,
-            command: line.to_string(),
-        });
+        out.push(block);
     }
     Ok(out)
 }
 
 /// Runs one block's lines in a fresh folder; the first failure, named by file and line.
-fn run_block(file: &str, block: &[Example]) -> Result<(), String> {
+fn run_block(file: &str, block: &Block) -> Result<(), String> {
     let dir = tempfile::tempdir().expect("temp dir");
     for sub in ["studies", "results", "scripts"] {
         std::os::unix::fs::symlink(Path::new(ROOT).join(sub), dir.path().join(sub))
@@ -65,7 +83,7 @@ fn run_block(file: &str, block: &[Example]) -> Result<(), String> {
         bin.parent().unwrap().display(),
         std::env::var("PATH").unwrap_or_default()
     );
-    for ex in block {
+    for (k, ex) in block.examples.iter().enumerate() {
         let out = Command::new("bash")
             .arg("-c")
             .arg(&ex.command)
@@ -83,6 +101,21 @@ fn run_block(file: &str, block: &[Example]) -> Result<(), String> {
                 out.status.code(),
                 tail.into_iter().rev().collect::<Vec<_>>().join(" / ")
             ));
+        }
+        if let Some((at, shown)) = &block.shown
+            && k + 1 == block.examples.len()
+        {
+            let got: Vec<String> = String::from_utf8_lossy(&out.stdout)
+                .lines()
+                .map(|l| l.trim_end().to_string())
+                .collect();
+            let got = got.join("\n");
+            if got.trim_end() != shown.trim_end() {
+                return Err(format!(
+                    "{file}:{at}: the output shown for `{}` is not what it prints:\n{got}",
+                    ex.command
+                ));
+            }
         }
     }
     Ok(())
@@ -116,7 +149,7 @@ fn every_shown_command_runs() {
             Err(e) => failures.push(e),
             Ok(bs) => {
                 for b in bs {
-                    ran += b.len();
+                    ran += b.examples.len();
                     if let Err(e) = run_block(&name, &b) {
                         failures.push(e);
                     }
@@ -135,6 +168,13 @@ fn a_broken_example_fails_naming_its_line() {
     let err = run_block("x.md", &bs[0]).unwrap_err();
     assert!(
         err.starts_with("x.md:5: `ftql run --algo nope --seed 1`"),
+        "{err}"
+    );
+    let shown = "```sh\nftql envs\n```\n```text\n| --env | Gymnasium id | actions |\n```\n";
+    let bs = blocks("z.md", shown).unwrap();
+    let err = run_block("z.md", &bs[0]).unwrap_err();
+    assert!(
+        err.starts_with("z.md:5: the output shown for `ftql envs`"),
         "{err}"
     );
     let unexplained = "```sh\nftql run --seeds 100000   # not run:\n```\n";

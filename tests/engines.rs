@@ -88,96 +88,63 @@ fn batch_results_do_not_depend_on_how_seeds_are_grouped() {
 /// holds), every-visit corrections, uniform initialisation, gamma 0.99, other grids and bounds,
 /// action, observation and torque noise, and a damaged policy.
 fn env_configs() -> Vec<(String, LearnerConfig)> {
-    use ftql::learn::options::{Algo, Options};
+    use ftql::learn::options::Options;
     let mut out = Vec::new();
     for env in [EnvKind::CartPole, EnvKind::Acrobot] {
-        let base = Options {
-            env: Some(env),
-            episodes: Some(120),
-            ..Options::default()
-        };
+        let base = Options::from_toml(&format!("env = '{env}'\nepisodes = 120")).unwrap();
         let r_star = if env == EnvKind::CartPole { 500.0 } else { 0.0 };
-        let variants: Vec<(&str, Options)> = vec![
-            ("ql", Options::default()),
+        let cartpole = env == EnvKind::CartPole;
+        let dims = env.obs_dims();
+        let texts: Vec<(&str, String)> = vec![
+            ("ql", String::new()),
             (
                 "ftql k=10 R*=upper bound",
-                Options {
-                    algo: Some(Algo::Ftql),
-                    k: Some(10.0),
-                    r_star: Some(r_star),
-                    ..Options::default()
-                },
+                format!("algo = 'ftql'\nk = 10.0\nr_star = {r_star:?}"),
             ),
             (
                 "ftql k=1 R*=200 every visit, observed",
-                Options {
-                    algo: Some(Algo::Ftql),
-                    target: Some(ftql::learn::Target::Episode),
-                    reference: Some(ftql::learn::Reference::Observed),
-                    ..Options::default()
-                },
+                "algo = 'ftql'\ntarget = 'episode'\nreference = 'observed'".into(),
             ),
             (
                 "ql uniform init gamma 0.99",
-                Options {
-                    q_init: Some(ftql::learn::QInit::Uniform),
-                    gamma: Some(0.99),
-                    ..Options::default()
-                },
+                "q_init = 'uniform'\ngamma = 0.99".into(),
             ),
             (
                 "ftql shifted at 50",
-                Options {
-                    algo: Some(Algo::Ftql),
-                    shift_at: Some(50),
-                    shift: Some(
-                        if env == EnvKind::CartPole {
-                            "masspole=0.3,length=0.7,max_steps=60,action_noise=0.05"
-                        } else {
-                            "link_mass_2=1.5,torque_noise_max=0.2,max_steps=300"
-                        }
-                        .parse()
-                        .unwrap(),
-                    ),
-                    ..Options::default()
-                },
+                format!(
+                    "algo = 'ftql'\nshift_at = 50\nshift = {{ {} }}",
+                    if cartpole {
+                        "masspole = 0.3, length = 0.7, max_steps = 60, action_noise = 0.05"
+                    } else {
+                        "link_mass_2 = 1.5, torque_noise_max = 0.2, max_steps = 300"
+                    }
+                ),
             ),
-            (
-                "ql time limit 40",
-                Options {
-                    max_steps: Some(40),
-                    ..Options::default()
-                },
-            ),
+            ("ql time limit 40", "max_steps = 40".into()),
             (
                 "ql noisy",
-                Options {
-                    action_noise: Some(0.1),
-                    obs_noise: Some(if env == EnvKind::CartPole {
-                        vec![0.01, 0.0, 0.002, 0.05]
-                    } else {
-                        vec![0.0, 0.02, 0.0, 0.0, 0.1, 0.3]
-                    }),
-                    torque_noise_max: (env == EnvKind::Acrobot).then_some(0.2),
-                    ..Options::default()
+                if cartpole {
+                    "action_noise = 0.1\nobs_noise = [0.01, 0.0, 0.002, 0.05]".into()
+                } else {
+                    "action_noise = 0.1\nobs_noise = [0.0, 0.02, 0.0, 0.0, 0.1, 0.3]\n\
+                     torque_noise_max = 0.2"
+                        .into()
                 },
             ),
             (
                 "ql damaged at 60, other grid and box",
-                Options {
-                    perturb_at: Some(60),
-                    perturb_q: Some(2.0),
-                    grid: Some(if env == EnvKind::CartPole {
-                        "3x5x7x9".parse().unwrap()
-                    } else {
-                        "3x3x3x3x5x5".parse().unwrap()
-                    }),
-                    grid_low: Some(vec![-1.0; env.obs_dims()]),
-                    grid_high: Some(vec![1.0; env.obs_dims()]),
-                    ..Options::default()
-                },
+                format!(
+                    "perturb_at = 60\nperturb_q = 2.0\ngrid = '{}'\ngrid_low = {:?}\ngrid_high = {:?}",
+                    if cartpole { "3x5x7x9" } else { "3x3x3x3x5x5" },
+                    vec![-1.0; dims],
+                    vec![1.0; dims]
+                ),
             ),
         ];
+        let variants: Vec<(&str, Options)> = texts
+            .into_iter()
+            .map(|(n, t)| (n, Options::from_toml(&t).expect(n)))
+            .collect();
         for (name, o) in variants {
             let cfg = o.over(&base).to_config().expect(name);
             out.push((format!("{env} {name}"), cfg));

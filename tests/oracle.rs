@@ -179,7 +179,9 @@ fn tutorial(cfg: &LearnerConfig, seed: u64) -> (Vec<f64>, Vec<f64>) {
 /// Default settings with some values changed (by their study-file names).
 fn env(values: &[(&str, f64)]) -> EnvSettings {
     let text: Vec<String> = values.iter().map(|(k, v)| format!("{k}={v}")).collect();
-    EnvSettings::default().with(&changes(&text.join(",")))
+    EnvSettings::default()
+        .with(&changes(&text.join(",")))
+        .unwrap()
 }
 
 fn changes(text: &str) -> EnvChanges {
@@ -353,7 +355,8 @@ pub fn configs() -> Vec<(&'static str, LearnerConfig)> {
                     at: 150,
                     env: EnvSettings::default().with(&changes(
                         "force=0.0008,action_noise=0.3,obs_noise_velocity=0.003,max_steps=250,start_low=-0.9",
-                    )),
+                    ))
+                    .unwrap(),
                 }),
                 ..base
             },

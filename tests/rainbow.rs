@@ -418,12 +418,10 @@ fn finite_time_corrections_rewrite_the_replay_as_if_from_the_start() {
 fn epsilon_is_off_exactly_when_the_noise_explores() {
     use ftql::learn::options::{Algo, Learner, Options};
     let eps = |algo: Algo, noisy: Option<bool>, initial: Option<f64>| {
-        let o = Options {
-            algo: Some(algo),
-            noisy,
-            initial_eps: initial,
-            ..Options::default()
-        };
+        let mut o = Options::default();
+        o.common.algo = Some(algo);
+        o.deep.noisy = noisy;
+        o.deep.initial_eps = initial;
         match o.to_learner().unwrap() {
             Learner::Deep(c) => (c.initial_eps, c.final_eps, c.noisy),
             Learner::Tabular(_) => unreachable!(),

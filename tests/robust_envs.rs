@@ -236,14 +236,10 @@ fn cartpole_study_has_its_suite_columns() {
     assert!(!header.iter().any(|h| h == "eval_success_velocity_noise"));
     let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
     assert_eq!(rows.len(), 4);
-    let ql = ftql::learn::options::Options {
-        env: Some(EnvKind::CartPole),
-        episodes: Some(300),
-        gamma: Some(0.99),
-        eval_episodes: Some(8),
-        robustness: Some(true),
-        ..Default::default()
-    }
+    let ql = ftql::learn::options::Options::from_toml(
+        "env = 'cartpole'\nepisodes = 300\ngamma = 0.99\neval_episodes = 8\nrobustness = true",
+    )
+    .unwrap()
     .to_config()
     .unwrap();
     for row in rows.iter().filter(|r| &r[0] == "QL") {

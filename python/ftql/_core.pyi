@@ -1,6 +1,6 @@
 """Type stubs of ftql._core, the PyO3 layer under the ftql package."""
 
-from typing import Optional
+from typing import Any, Optional
 
 import numpy as np
 import numpy.typing as npt
@@ -8,6 +8,7 @@ import numpy.typing as npt
 __version__: str
 
 def cpu_features() -> list[str]: ...
+def env_info(env: str) -> dict[str, Any]: ...
 
 def step_car(position: float, velocity: float, action: int) -> tuple[float, float]: ...
 

@@ -14,7 +14,17 @@ from gymnasium.envs.classic_control import utils as classic_control_utils
 from . import _core
 
 _MIN_POSITION, _MAX_POSITION, _MAX_SPEED = -1.2, 0.6, 0.07
-_GOAL_POSITION, _FORCE, _GRAVITY = 0.5, 0.001, 0.0025
+_GOAL_POSITION = 0.5
+# Spaces and parameters as the library declares them (``src/env/<name>/``), not a second time here.
+_INFO = {name: _core.env_info(name) for name in ("mountaincar", "cartpole", "acrobot")}
+_FORCE, _GRAVITY = _INFO["mountaincar"]["params"]["force"], _INFO["mountaincar"]["params"]["gravity"]
+
+
+def _observation_space(name: str) -> spaces.Box:
+    """The library's observation space of ``name``: Gymnasium's float32 box."""
+    info = _INFO[name]
+    return spaces.Box(np.array(info["observation_low"], dtype=np.float32),
+                      np.array(info["observation_high"], dtype=np.float32), dtype=np.float32)
 
 
 def _reset_bounds(options: Optional[dict]) -> tuple[float, float]:
@@ -43,10 +53,9 @@ class MountainCarEnv(gym.Env):
         self.max_speed, self.goal_position = _MAX_SPEED, _GOAL_POSITION
         self.goal_velocity = goal_velocity
         self.force, self.gravity = _FORCE, _GRAVITY
-        self.low = np.array([self.min_position, -self.max_speed], dtype=np.float32)
-        self.high = np.array([self.max_position, self.max_speed], dtype=np.float32)
-        self.action_space = spaces.Discrete(3)
-        self.observation_space = spaces.Box(self.low, self.high, dtype=np.float32)
+        self.observation_space = _observation_space("mountaincar")
+        self.low, self.high = self.observation_space.low, self.observation_space.high
+        self.action_space = spaces.Discrete(_INFO["mountaincar"]["n_actions"])
         self.state: Optional[np.ndarray] = None
 
     def step(self, action: int):
@@ -96,12 +105,11 @@ class CartPoleEnv(gym.Env):
     def __init__(self, render_mode: Optional[str] = None):
         _check_render_mode("CartPoleEnv", render_mode)
         self.render_mode = None
-        self.x_threshold = 2.4
-        self.theta_threshold_radians = 12 * 2 * math.pi / 360
-        high = np.array([self.x_threshold * 2, np.inf, self.theta_threshold_radians * 2, np.inf],
-                        dtype=np.float32)
-        self.action_space = spaces.Discrete(2)
-        self.observation_space = spaces.Box(-high, high, dtype=np.float32)
+        params = _INFO["cartpole"]["params"]
+        self.x_threshold = params["x_threshold"]
+        self.theta_threshold_radians = params["theta_threshold_radians"]
+        self.action_space = spaces.Discrete(_INFO["cartpole"]["n_actions"])
+        self.observation_space = _observation_space("cartpole")
         self.state: Optional[np.ndarray] = None
         self.steps_beyond_terminated: Optional[int] = None
 
@@ -149,9 +157,8 @@ class AcrobotEnv(gym.Env):
     def __init__(self, render_mode: Optional[str] = None):
         _check_render_mode("AcrobotEnv", render_mode)
         self.render_mode = None
-        high = np.array([1.0, 1.0, 1.0, 1.0, 4 * math.pi, 9 * math.pi], dtype=np.float32)
-        self.observation_space = spaces.Box(low=-high, high=high, dtype=np.float32)
-        self.action_space = spaces.Discrete(3)
+        self.observation_space = _observation_space("acrobot")
+        self.action_space = spaces.Discrete(_INFO["acrobot"]["n_actions"])
         self.state: Optional[np.ndarray] = None
 
     def _get_ob(self):

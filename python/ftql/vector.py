@@ -13,8 +13,7 @@ from gymnasium.envs.classic_control import utils as classic_control_utils
 from gymnasium.vector.utils import batch_space
 
 from . import _core
-from .envs import (_MAX_POSITION, _MAX_SPEED, _MIN_POSITION, AcrobotEnv, CartPoleEnv, _check_seed,
-                   _reset_bounds)
+from .envs import AcrobotEnv, CartPoleEnv, _check_seed, _observation_space, _reset_bounds
 
 def _vector_args(num_envs, mode, autoreset_mode, render_mode, max_episode_steps):
     """Check a vector env's arguments (``ValueError`` naming the bad one); the autoreset mode."""
@@ -84,9 +83,7 @@ class MountainCarVectorEnv(VectorEnv):
         self._core = _core.VectorCore(
             self.num_envs, mode == "fast", self._same_step, float(goal_velocity), int(max_episode_steps)
         )
-        low = np.array([_MIN_POSITION, -_MAX_SPEED], dtype=np.float32)
-        high = np.array([_MAX_POSITION, _MAX_SPEED], dtype=np.float32)
-        self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.single_observation_space = _observation_space("mountaincar")
         self.single_action_space = spaces.Discrete(3)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)

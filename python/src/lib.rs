@@ -1142,6 +1142,31 @@ fn cpu_features() -> Vec<&'static str> {
         .collect()
 }
 
+/// What the library declares of environment `env` (`"mountaincar"`, `"cartpole"`, `"acrobot"`), so
+/// that Python's spaces and constants are the library's: its Gymnasium id, actions, observation
+/// space (`low`, `high`, as float64 lists of the float32 box) and the defaults of its parameters.
+#[pyfunction]
+fn env_info<'py>(py: Python<'py>, env: &str) -> PyResult<Bound<'py, PyDict>> {
+    use ftql::env::{EnvKind, Environment};
+    let kind: EnvKind = env.parse().map_err(value_error)?;
+    let d = PyDict::new(py);
+    d.set_item("gym_id", kind.gym_id())?;
+    d.set_item("n_actions", kind.n_actions())?;
+    let (low, high) = kind.observation_space();
+    d.set_item("observation_low", low)?;
+    d.set_item("observation_high", high)?;
+    let params = PyDict::new(py);
+    ftql::with_env!(kind, E => {
+        let e = E::default();
+        for p in E::PARAMS {
+            params.set_item(p.name, e.param(p.name))?;
+        }
+        d.set_item("max_steps", e.max_steps())?;
+    });
+    d.set_item("params", params)?;
+    Ok(d)
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // The package's ctypes check (ftql/__init__.py) has run; this one keeps an ImportError, not
@@ -1158,6 +1183,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyModel>()?;
     m.add_class::<ClassicVectorCore>()?;
     m.add_function(wrap_pyfunction!(load_model, m)?)?;
+    m.add_function(wrap_pyfunction!(env_info, m)?)?;
     m.add_function(wrap_pyfunction!(cpu_features, m)?)?;
     m.add_function(wrap_pyfunction!(step_car, m)?)?;
     m.add_function(wrap_pyfunction!(step_classic, m)?)?;

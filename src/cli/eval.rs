@@ -87,7 +87,7 @@ pub fn eval(a: EvalArgs) -> anyhow::Result<()> {
             "invalid value {n} for --episodes: allowed range is 1..={MAX_EPISODES}"
         )));
     }
-    let changes = a.shift.unwrap_or_default();
+    let changes = a.shift.clone().unwrap_or_default();
     match (&a.model, &a.q_file) {
         (Some(path), _) => eval_model(&a, path, &changes),
         (None, Some(path)) => eval_table(&a, path, &changes),
@@ -146,32 +146,27 @@ fn eval_model(a: &EvalArgs, path: &std::path::Path, changes: &EnvChanges) -> any
 
 fn eval_table(a: &EvalArgs, path: &std::path::Path, changes: &EnvChanges) -> anyhow::Result<()> {
     let episodes = a.episodes.unwrap_or(100);
-    let opts = Options {
-        algo: Some(Algo::Ql),
-        env: a.env,
-        grid: a.grid,
-        grid_low: a.grid_low.clone(),
-        grid_high: a.grid_high.clone(),
-        cos: a.cos,
-        goal_reward: a.goal_reward,
-        q_init: Some(QInit::File),
-        q_file: Some(path.to_path_buf()),
-        eval_episodes: Some(episodes),
-        robustness: a.robustness,
-        ..Options::default()
-    };
+    let mut opts = Options::default();
+    opts.common.algo = Some(Algo::Ql);
+    opts.common.env = a.env;
+    opts.common.cos = a.cos;
+    opts.common.eval_episodes = Some(episodes);
+    opts.common.robustness = a.robustness;
+    opts.tabular.grid = a.grid;
+    opts.tabular.grid_low = a.grid_low.clone();
+    opts.tabular.grid_high = a.grid_high.clone();
+    opts.tabular.q_init = Some(QInit::File);
+    opts.tabular.q_file = Some(path.to_path_buf());
+    if let Some(g) = a.goal_reward {
+        opts.params.0.insert("goal_reward".into(), g);
+    }
     let Learner::Tabular(mut cfg) = opts.to_learner()? else {
         unreachable!("ql is tabular")
     };
     cfg.eval_episodes = episodes;
     if !changes.is_empty() {
         if cfg.task.is_mountaincar() {
-            if let Some((key, _)) = changes.task_keys().into_iter().find(|(_, v)| v.is_some()) {
-                return Err(usage(format!(
-                    "invalid value '{changes}' for --shift: {key} is not a parameter of --env mountaincar"
-                )));
-            }
-            cfg.env = cfg.env.with(changes);
+            cfg.env = cfg.env.with(changes)?;
             cfg.env.validate()?;
         } else {
             cfg.task = Task::changed(cfg.task, changes)?;

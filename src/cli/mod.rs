@@ -5,6 +5,7 @@ mod args;
 mod bench;
 mod bound;
 mod deep;
+mod envs;
 mod eval;
 mod output;
 mod replay;
@@ -54,6 +55,8 @@ pub enum Command {
     Merge(study::MergeArgs),
     /// Measure car-steps/s of the scalar and batch environment and learners, 1 thread and all cores.
     Bench(bench::BenchArgs),
+    /// List the environments and the parameters each takes, with defaults and allowed ranges.
+    Envs(envs::EnvsArgs),
 }
 
 pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
@@ -66,6 +69,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Table3(a) => study::table3(a),
         Command::Study(a) => study::study(a),
         Command::Merge(a) => study::merge(a),
+        Command::Envs(a) => envs::envs(a),
     }
 }
 

@@ -177,7 +177,10 @@ fn render_env<E: Environment>(env: E, start: &[f64], text: &str) -> anyhow::Resu
     };
     let mut out = format!("step,action,{names},reward,terminated,truncated\n");
     out.push_str(&format!("0,,{},,,\n", row(&state)));
-    let (step_r, goal_r) = env.rewards();
+    let ftql::env::Rewards {
+        step: step_r,
+        terminal: goal_r,
+    } = env.rewards();
     for (i, &a) in actions.iter().enumerate() {
         state = env.step(&state, a, None);
         let steps = i as u32 + 1;

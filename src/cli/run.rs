@@ -208,18 +208,12 @@ pub fn describe(cfg: &LearnerConfig) -> String {
             .collect()
     };
     let json = |v: Result<serde_json::Value, serde_json::Error>| v.unwrap_or_default();
-    match &cfg.task {
-        ftql::learn::Task::MountainCar => {}
-        ftql::learn::Task::CartPole(p) => s.push_str(&diff(
-            json(serde_json::to_value(p)),
-            json(serde_json::to_value(
-                ftql::env::cartpole::CartPole::default(),
-            )),
-        )),
-        ftql::learn::Task::Acrobot(p) => s.push_str(&diff(
-            json(serde_json::to_value(p)),
-            json(serde_json::to_value(ftql::env::acrobot::Acrobot::default())),
-        )),
+    if !cfg.task.is_mountaincar() {
+        let default = ftql::learn::Task::of(cfg.task.kind());
+        s.push_str(&diff(
+            json(serde_json::to_value(cfg.task)),
+            json(serde_json::to_value(default)),
+        ));
     }
     // docs#perturbations: only what differs from the paper's Mountain Car, so default runs read as before.
     let d = EnvSettings::default();

@@ -8,7 +8,7 @@
 //!
 //! 1. draw `u` for all lanes (vectorised streams); explorers draw again, masked;
 //! 2. the carried row `Q[s, .]` per lane, argmax and the epsilon-greedy action by selects;
-//! 3. step the cars ([`Environment::step_lanes`]), end-of-episode masks;
+//! 3. step the cars ([`LaneEnv::step_lanes`]), end-of-episode masks;
 //! 4. discretise, gather `Q[s', .]`, the Bellman target by selects; store `Q[s, a]` per lane;
 //! 5. lanes whose episode ended run the per-episode logic (finite-time check and correction, the
 //!    epsilon schedule, metrics, reset) in scalar code shared with the reference engine.
@@ -34,7 +34,7 @@
 //! ```
 
 use super::{EpisodeRecord, RunOutput};
-use crate::env::{CosKind, Environment, Vector, observe_noisy};
+use crate::env::{CosKind, Environment, LaneEnv, Vector, observe_noisy};
 use crate::grid::Discretiser;
 use crate::learn::{self, LearnerConfig, MAX_ACTIONS, QTable, TabularEnv, Target, ftql::FtState};
 use crate::metrics::{AfterChange, WindowMetrics};
@@ -127,7 +127,7 @@ struct Lane {
 /// The environment as the lanes read it: its physics and the engine's own per-lane values (time
 /// limit, rewards, docs#perturbations noise levels), each settable lane by lane for a shift.
 #[derive(Clone, Copy)]
-struct LaneEnv<V: Lanes, E: Environment> {
+struct LaneTask<V: Lanes, E: LaneEnv> {
     p: E::LaneParams<V>,
     max_steps: V,
     step_reward: V,
@@ -138,14 +138,17 @@ struct LaneEnv<V: Lanes, E: Environment> {
     obs_noise: E::LaneObs<V>,
 }
 
-impl<V: Lanes, E: Environment> LaneEnv<V, E> {
+impl<V: Lanes, E: LaneEnv> LaneTask<V, E> {
     fn new(env: &E) -> Self {
-        let (step_reward, goal_reward) = env.rewards();
+        let crate::env::Rewards {
+            step: step_reward,
+            terminal: goal_reward,
+        } = env.rewards();
         let mut obs_noise = E::LaneObs::<V>::splat(V::splat(0.0));
         for (v, &x) in obs_noise.as_mut().iter_mut().zip(env.obs_noise().as_ref()) {
             *v = V::splat(x);
         }
-        LaneEnv {
+        LaneTask {
             p: env.lane_params(),
             max_steps: V::splat(env.max_steps() as f64),
             step_reward: V::splat(step_reward),
@@ -183,7 +186,7 @@ impl<V: Lanes, E: Environment> LaneEnv<V, E> {
 /// copies one `Chunk` into registers and writes it back once, so the hot loop neither reloads
 /// vector pointers nor bounds-checks a dozen slices.
 #[derive(Clone, Copy)]
-struct Chunk<V: Lanes, E: Environment> {
+struct Chunk<V: Lanes, E: LaneEnv> {
     /// The cars.
     car: E::LaneState<V>,
     /// Steps taken in the current episode.
@@ -209,11 +212,11 @@ struct Group<'a, V: Lanes, E: TabularEnv> {
     cfg: &'a LearnerConfig,
     grid: Discretiser,
     /// The environment every lane starts with.
-    lanes_env: LaneEnv<V, E>,
+    lanes_env: LaneTask<V, E>,
     /// With a shift during training, per chunk (the shift reaches each lane at its own tick);
     /// empty without one, so the default tick reads `lanes_env` as before (measured: indexing
     /// this in every tick cost ~3% of the batch learner's instructions).
-    shifting: Vec<LaneEnv<V, E>>,
+    shifting: Vec<LaneTask<V, E>>,
     env: E,
     /// The environment after a shift (`env` again without one).
     shifted: E,
@@ -252,7 +255,7 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
             rng: [V::U::splat(0); 4],
             active: 0,
         };
-        let lanes_env = LaneEnv::new(&env);
+        let lanes_env = LaneTask::new(&env);
         let mut g = Group {
             cfg,
             grid,

@@ -51,7 +51,10 @@ fn run_with<E: TabularEnv, const NOISY: bool>(cfg: &LearnerConfig, seed: u64) ->
     let mut records = Vec::with_capacity(cfg.episodes as usize);
     let mut total_steps = 0u64;
     let mut first: Option<(u64, u64)> = None;
-    let (step_reward, goal_reward) = env.rewards();
+    let crate::env::Rewards {
+        step: step_reward,
+        terminal: goal_reward,
+    } = env.rewards();
 
     for episode in 1..=cfg.episodes {
         if cfg.shift.is_some_and(|sh| episode == sh.at + 1) {

@@ -4,8 +4,8 @@
 //! One car per seed, each with its own Xoshiro256++ stream (docs#random-streams): per step one draw for the
 //! action `floor(n_actions * u)`, then the dynamics-noise draw when the environment has one on;
 //! when an episode ends (terminated, or the time limit), docs#cartpole-and-acrobot's reset draws, in state order.
-//! The step is the environment's lane step ([`Environment::step_lanes`]), the reset its lane
-//! reset ([`Environment::reset_lanes`]), masked to the lanes that finished. The scalar oracle is
+//! The step is the environment's lane step ([`LaneEnv::step_lanes`]), the reset its lane
+//! reset ([`LaneEnv::reset_lanes`]), masked to the lanes that finished. The scalar oracle is
 //! [`random_scalar`]; every lane equals it bit for bit with the polynomial trigonometry (tested
 //! for every environment, both widths).
 //!
@@ -17,7 +17,7 @@
 //! assert!(env.episodes() > 0); // random pushes drop the pole within ~20 steps
 //! ```
 
-use super::spec::{Environment, Vector};
+use super::spec::{Environment, LaneEnv, Vector};
 use crate::rng::{RawXoshiro, lanes as rng_lanes, unit_to_index};
 use crate::simd::{Lanes, ULanes, Width};
 use wide::{f64x4, f64x8};
@@ -27,7 +27,7 @@ use wide::{f64x4, f64x8};
 pub const INTERLEAVE: usize = 4;
 
 /// A batch of cars of environment `E`. See the module docs.
-pub struct BatchEnv<E: Environment> {
+pub struct BatchEnv<E: LaneEnv> {
     env: E,
     cars: usize,
     /// `state[c][lane]`: one array per state component (struct of arrays), padded to 8 lanes.
@@ -37,7 +37,7 @@ pub struct BatchEnv<E: Environment> {
     episodes: u64,
 }
 
-impl<E: Environment> BatchEnv<E> {
+impl<E: LaneEnv> BatchEnv<E> {
     /// One car per seed, each reset from its stream. The lanes compute the polynomial
     /// trigonometry whatever `env.trig()` says; the scalar oracle follows `env.trig()`.
     pub fn new(env: E, seeds: &[u64]) -> Self {
@@ -225,7 +225,7 @@ mod tests {
 
     /// Every lane against the scalar oracle with the same stream: bit for bit, after many
     /// episodes, run in two calls (state round-trips through memory).
-    fn matches_scalar<E: Environment>(env: E, width: Width, cars: usize, ticks: usize) {
+    fn matches_scalar<E: LaneEnv>(env: E, width: Width, cars: usize, ticks: usize) {
         let env = env.with_trig(CosKind::Poly);
         let seeds: Vec<u64> = (0..cars as u64).map(|i| 7 * i + 3).collect();
         let mut batch = BatchEnv::new(env, &seeds);

@@ -30,6 +30,7 @@ pub mod batch_env;
 pub mod cartpole;
 pub mod cos;
 pub mod mountaincar;
+pub mod params;
 mod registry;
 pub mod spec;
 pub mod vector_gym;
@@ -40,4 +41,7 @@ pub use mountaincar::{
     step_disturbed, step_state,
 };
 pub use registry::EnvKind;
-pub use spec::{Environment, Vector, draws_noise, executed_action, observe_noisy};
+pub use spec::{
+    Environment, LaneEnv, MAX_STEPS, Param, Perturbation, Rewards, Vector, discounted_horizon,
+    draws_noise, executed_action, observe_noisy,
+};

@@ -1,112 +1,206 @@
-//! The registry of environments: the one place that lists them, by the name `--env` and study
-//! files use. Everything else is generic over [`Environment`](super::Environment) and reaches a
-//! concrete type through [`with_env!`](crate::with_env).
+//! The registry of environments: the one place that lists them. [`EnvKind`], the name `--env`
+//! and study files use, and [`with_env!`](crate::with_env), the one `match` that reaches a concrete
+//! type, are generated from the list in [`env_registry!`](crate::env_registry); everything else
+//! is generic over [`Environment`](super::Environment) and reads what a task is from its folder.
 
+use super::Environment;
 use crate::error::ConfigError;
 use std::fmt;
 use std::str::FromStr;
 
-/// Which environment (`--env`, `env = "..."` in study files).
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    Hash,
-    serde::Serialize,
-    serde::Deserialize,
-    clap::ValueEnum,
-)]
-#[serde(rename_all = "lowercase")]
-pub enum EnvKind {
-    /// Gymnasium's `MountainCar-v0` (the paper's task).
-    #[default]
-    #[serde(rename = "mountaincar")]
-    #[value(name = "mountaincar")]
-    MountainCar,
-    /// Gymnasium's `CartPole-v1`.
-    #[serde(rename = "cartpole")]
-    #[value(name = "cartpole")]
-    CartPole,
-    /// Gymnasium's `Acrobot-v1`.
-    Acrobot,
+/// The list of environments, `Variant => parameter type`, in the order `--help` shows them (the
+/// first is the default). Registering an environment is its line here; the variant's name in
+/// lower case is the environment's [`Environment::NAME`] (tested). `$cb` is a macro of this crate
+/// that receives the list after `($args)`.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! env_registry {
+    ($cb:ident ! ($($args:tt)*)) => {
+        $crate::$cb! { ($($args)*)
+            MountainCar => $crate::env::mountaincar::Params,
+            CartPole => $crate::env::cartpole::CartPole,
+            Acrobot => $crate::env::acrobot::Acrobot,
+        }
+    };
+}
+
+#[macro_export]
+#[doc(hidden)]
+macro_rules! __with_env {
+    (($kind:expr, $E:ident, $body:expr) $($V:ident => $T:ty,)*) => {
+        match $kind {
+            $( $crate::env::EnvKind::$V => {
+                type $E = $T;
+                $body
+            } )*
+        }
+    };
+}
+
+/// Run `$body` with `$E` the parameter type of the environment `$kind` (its default parameters
+/// are `$E::default()`), the one `match` over environments.
+#[macro_export]
+macro_rules! with_env {
+    ($kind:expr, $E:ident => $body:expr) => {
+        $crate::env_registry!(__with_env!($kind, $E, $body))
+    };
+}
+
+#[macro_export]
+#[doc(hidden)]
+macro_rules! __env_kind {
+    (() $first:ident => $FT:ty, $($V:ident => $T:ty,)*) => {
+        /// Which environment (`--env`, `env = "..."` in study files), by its
+        /// [`Environment::NAME`](crate::env::Environment::NAME) or Gymnasium id.
+        #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        pub enum EnvKind {
+            #[default]
+            $first,
+            $( $V, )*
+        }
+
+        impl EnvKind {
+            /// Every environment, in the registry's order.
+            pub const ALL: &'static [EnvKind] = &[EnvKind::$first, $( EnvKind::$V, )*];
+        }
+    };
+}
+
+crate::env_registry!(__env_kind!());
+
+/// Generate `pub enum $name`, one variant per environment holding its parameters, serialised as
+/// `{"name": "cartpole", ...parameters}`, with `kind`, `of` and `get`.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! __env_value {
+    (($(#[$m:meta])* $name:ident) $($V:ident => $T:ty,)*) => {
+        $(#[$m])*
+        #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+        #[serde(tag = "name", rename_all = "lowercase")]
+        pub enum $name {
+            $( $V($T), )*
+        }
+
+        impl $name {
+            /// Which environment.
+            pub fn kind(&self) -> $crate::env::EnvKind {
+                match self {
+                    $( $name::$V(_) => $crate::env::EnvKind::$V, )*
+                }
+            }
+
+            /// The default parameters of `kind`.
+            pub fn of(kind: $crate::env::EnvKind) -> Self {
+                match kind {
+                    $( $crate::env::EnvKind::$V => $name::$V(<$T>::default()), )*
+                }
+            }
+
+            /// The parameters, when they are `E`'s.
+            pub fn get<E: $crate::env::Environment>(&self) -> Option<E> {
+                match self {
+                    $( $name::$V(p) => (p as &dyn std::any::Any).downcast_ref::<E>().copied(), )*
+                }
+            }
+
+            /// The value holding `env`'s parameters.
+            pub fn from_env<E: $crate::env::Environment>(env: E) -> Self {
+                let kind: $crate::env::EnvKind = <E as $crate::env::Environment>::NAME.parse().expect("registered");
+                let mut out = Self::of(kind);
+                match &mut out {
+                    $( $name::$V(p) => {
+                        *p = *(&env as &dyn std::any::Any).downcast_ref::<$T>().expect("its type");
+                    } )*
+                }
+                out
+            }
+        }
+
+        impl Default for $name {
+            fn default() -> Self {
+                Self::of($crate::env::EnvKind::default())
+            }
+        }
+    };
 }
 
 impl EnvKind {
-    pub const ALL: [EnvKind; 3] = [EnvKind::MountainCar, EnvKind::CartPole, EnvKind::Acrobot];
-    /// The allowed names, for error messages.
-    pub const NAMES: &'static str = "mountaincar, cartpole, acrobot";
+    /// The allowed names, for error messages and `--help`.
+    pub fn names() -> String {
+        EnvKind::ALL
+            .iter()
+            .map(|k| k.name())
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
 
     pub fn is_mountaincar(&self) -> bool {
         *self == EnvKind::MountainCar
     }
 
     pub fn name(self) -> &'static str {
-        crate::with_env!(self, E => <E as super::Environment>::NAME)
+        crate::with_env!(self, E => E::NAME)
     }
 
     pub fn gym_id(self) -> &'static str {
-        crate::with_env!(self, E => <E as super::Environment>::GYM_ID)
+        crate::with_env!(self, E => E::GYM_ID)
     }
 
     pub fn n_actions(self) -> usize {
-        crate::with_env!(self, E => <E as super::Environment>::N_ACTIONS)
+        crate::with_env!(self, E => E::N_ACTIONS)
     }
 
     /// What a successful episode is (docs#success), for reports.
     pub fn success_rule(self) -> &'static str {
-        match self {
-            EnvKind::MountainCar => "the car reached the top: a return above -200",
-            EnvKind::CartPole => "the pole stayed up for the 500 steps of the time limit",
-            EnvKind::Acrobot => "the tip swung above the bar before the time limit",
-        }
+        crate::with_env!(self, E => E::SUCCESS_RULE)
     }
 
     /// What a first success is called in figure titles.
     pub fn success_phrase(self) -> &'static str {
-        match self {
-            EnvKind::MountainCar => "reached the top",
-            EnvKind::CartPole => "balanced the pole for 500 steps",
-            EnvKind::Acrobot => "swung up",
-        }
+        crate::with_env!(self, E => E::SUCCESS_PHRASE)
     }
 
-    /// What reports call a step: Mountain Car's have always counted car-steps.
+    /// What reports call a step.
     pub fn step_word(self) -> &'static str {
-        match self {
-            EnvKind::MountainCar => "car-steps",
-            _ => "env steps",
-        }
+        crate::with_env!(self, E => E::STEP_WORD)
     }
 
     /// Observation dimensions.
     pub fn obs_dims(self) -> usize {
-        crate::with_env!(self, E => <E as super::Environment>::OBS_NAMES.len())
+        crate::with_env!(self, E => E::OBS_NAMES.len())
     }
-}
 
-/// Run `$body` with `$E` the parameter type of the environment `$kind` (its default parameters
-/// are `$E::default()`). The one `match` over environments; adding one is a line here.
-#[macro_export]
-macro_rules! with_env {
-    ($kind:expr, $E:ident => $body:expr) => {
-        match $kind {
-            $crate::env::EnvKind::MountainCar => {
-                type $E = $crate::env::Params;
-                $body
-            }
-            $crate::env::EnvKind::CartPole => {
-                type $E = $crate::env::cartpole::CartPole;
-                $body
-            }
-            $crate::env::EnvKind::Acrobot => {
-                type $E = $crate::env::acrobot::Acrobot;
-                $body
-            }
-        }
-    };
+    /// The physics parameters an option can set (docs#parameters).
+    pub fn params(self) -> &'static [super::Param] {
+        crate::with_env!(self, E => E::PARAMS)
+    }
+
+    /// The robustness suite (docs#perturbations), in column order.
+    pub fn perturbations(self) -> &'static [super::Perturbation; 4] {
+        crate::with_env!(self, E => &E::PERTURBATIONS)
+    }
+
+    /// The deep learners' tuned settings on this task, as study-file keys.
+    pub fn deep_preset(self) -> &'static str {
+        crate::with_env!(self, E => E::DEEP_PRESET)
+    }
+
+    /// Gymnasium's observation space `(low, high)` with the default parameters.
+    pub fn observation_space(self) -> (Vec<f64>, Vec<f64>) {
+        crate::with_env!(self, E => {
+            let (l, h) = E::default().observation_space();
+            (l.as_ref().to_vec(), h.as_ref().to_vec())
+        })
+    }
+
+    /// The environments that have a parameter `name`.
+    pub fn owners_of(name: &str) -> Vec<EnvKind> {
+        EnvKind::ALL
+            .iter()
+            .copied()
+            .filter(|k| k.params().iter().any(|p| p.name == name))
+            .collect()
+    }
 }
 
 impl fmt::Display for EnvKind {
@@ -119,12 +213,70 @@ impl FromStr for EnvKind {
     type Err = ConfigError;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         EnvKind::ALL
-            .into_iter()
+            .iter()
+            .copied()
             .find(|k| k.name() == s || k.gym_id() == s)
             .ok_or_else(|| ConfigError::Invalid {
                 name: "env",
                 value: s.to_string(),
-                reason: format!("unknown environment; allowed: {}", EnvKind::NAMES),
+                reason: format!("unknown environment; allowed: {}", EnvKind::names()),
             })
+    }
+}
+
+impl serde::Serialize for EnvKind {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for EnvKind {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        s.parse().map_err(serde::de::Error::custom)
+    }
+}
+
+impl clap::ValueEnum for EnvKind {
+    fn value_variants<'a>() -> &'a [Self] {
+        EnvKind::ALL
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(clap::builder::PossibleValue::new(self.name()).help(self.gym_id()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_variant_is_its_environment_name_in_lower_case() {
+        for k in EnvKind::ALL {
+            assert_eq!(format!("{k:?}").to_lowercase(), k.name());
+            assert_eq!(k.name().parse::<EnvKind>().unwrap(), *k);
+            assert_eq!(k.gym_id().parse::<EnvKind>().unwrap(), *k);
+        }
+        let e = "pendulum".parse::<EnvKind>().unwrap_err().to_string();
+        assert!(e.contains("pendulum") && e.contains("cartpole"), "{e}");
+    }
+
+    #[test]
+    fn every_parameter_has_a_doc_line_and_its_default_is_in_range() {
+        for k in EnvKind::ALL {
+            crate::with_env!(*k, E => {
+                let e = E::default();
+                e.validate().unwrap();
+                for p in E::PARAMS {
+                    assert!(!p.doc.trim().is_empty(), "{} {}", k, p.name);
+                    assert_eq!(e.param(p.name), Some(p.default), "{} {}", k, p.name);
+                    let mut f = e;
+                    assert!(f.set_param(p.name, p.default));
+                    assert_eq!(f, e);
+                }
+                assert_eq!(e.param("no_such"), None);
+            });
+        }
     }
 }

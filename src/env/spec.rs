@@ -18,7 +18,7 @@
 //! assert_eq!(s, [0.0; 4]); // the middle of uniform(-0.05, 0.05), four times
 //! let s = env.step(&s, 1, None);
 //! assert!(s[1] > 0.0 && !env.terminated(&s)); // action 1 pushes right
-//! assert_eq!(env.rewards(), (1.0, 1.0));
+//! assert_eq!((env.rewards().step, env.rewards().terminal), (1.0, 1.0));
 //! ```
 
 use super::CosKind;
@@ -42,8 +42,50 @@ impl<T: Copy, const N: usize> Vector<T> for [T; N] {
     }
 }
 
+/// What a step pays: every step that does not terminate, and the terminating one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rewards {
+    pub step: f64,
+    pub terminal: f64,
+}
+
+/// One physics parameter of an environment (docs#parameters): the name Gymnasium gives it, which
+/// is also its study-file key, its `--shift` name and, with `-` for `_`, its CLI flag.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Param {
+    pub name: &'static str,
+    /// One line for `--help` and the docs' tables.
+    pub doc: &'static str,
+    /// The allowed range, as error messages and `--help` print it.
+    pub allowed: &'static str,
+    /// Gymnasium's value.
+    pub default: f64,
+}
+
+impl Param {
+    /// The CLI flag's name (`force_mag` → `force-mag`).
+    pub fn flag(&self) -> String {
+        self.name.replace('_', "-")
+    }
+}
+
+/// One perturbation of the robustness suite (docs#perturbations): the final policy evaluated,
+/// without retraining, in the environment after `changes`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Perturbation {
+    /// Column-name part (`eval_success_<name>`).
+    pub name: &'static str,
+    /// The `runs.csv` column of its success rate, `eval_success_<name>`.
+    pub column: &'static str,
+    /// How a summary line names it.
+    pub label: &'static str,
+    /// What changes, as `--shift` spells it.
+    pub changes: &'static str,
+}
+
 /// A discrete-action environment as Gymnasium defines it (docs#cartpole-and-acrobot), implemented by its
-/// parameters. See the module docs.
+/// parameters: what it is called, its physics on one state, its spaces and the data the learners
+/// and reports take from it. Its SIMD form is [`LaneEnv`]. See the module docs.
 /// `Default` is the environment as Gymnasium registers it.
 pub trait Environment: Copy + Default + Debug + PartialEq + Send + Sync + 'static {
     /// The name `--env` takes, e.g. `cartpole`.
@@ -55,19 +97,49 @@ pub trait Environment: Copy + Default + Debug + PartialEq + Send + Sync + 'stati
     const STATE_NAMES: &'static [&'static str];
     /// Names of the observation components.
     const OBS_NAMES: &'static [&'static str];
+    /// What a successful episode is (docs#success), for reports.
+    const SUCCESS_RULE: &'static str;
+    /// What a first success is called in figure titles.
+    const SUCCESS_PHRASE: &'static str;
+    /// What reports call a step.
+    const STEP_WORD: &'static str = "env steps";
+    /// The physics parameters an option can set (docs#parameters), in declaration order.
+    const PARAMS: &'static [Param];
+    /// The robustness suite (docs#perturbations), in column order.
+    const PERTURBATIONS: [Perturbation; 4];
+    /// The deep learners' tuned settings on this task (rl-baselines3-zoo's), as study-file keys
+    /// over the zoo's Mountain Car DQN (docs#deep-learners-on-cartpole-and-acrobot).
+    const DEEP_PRESET: &'static str;
     /// The state, in f64 as Gymnasium keeps it.
     type State: Vector<f64> + Debug + PartialEq + Send + Sync;
     /// The observation *before* its cast to f32: the agent sees `obs[i] as f32`. Kept in f64 so
     /// that observation noise (docs#perturbations) is added before the cast, and so the lanes can delay the
     /// cast to the discretisation.
     type Obs: Vector<f64> + Debug + PartialEq + Send + Sync;
-    /// The state on N lanes, one vector per component.
-    type LaneState<V: Lanes>: Vector<V>;
-    /// The observation on N lanes.
-    type LaneObs<V: Lanes>: Vector<V>;
 
-    /// Episode time limit (Gymnasium's `TimeLimit`; an option, docs#perturbations).
+    /// A physics parameter by its name (`None`: not one of [`Environment::PARAMS`]).
+    fn param(&self, name: &str) -> Option<f64>;
+    /// Set a physics parameter by its name; false when it is not one.
+    fn set_param(&mut self, name: &str, value: f64) -> bool;
+    /// Every parameter in range; the error names the first that is not (exit 2 at the CLI).
+    fn validate(&self) -> Result<(), ConfigError>;
+    /// The settings every environment has (docs#perturbations): the time limit, the reset box
+    /// (one bound per drawn state component), action noise and observation noise.
     fn max_steps(&self) -> u32;
+    fn set_max_steps(&mut self, steps: u32);
+    /// How many state components the reset draws (the length of a start bound).
+    fn start_dims(&self) -> usize {
+        Self::STATE_NAMES.len()
+    }
+    fn set_start_low(&mut self, low: &[f64]);
+    fn set_start_high(&mut self, high: &[f64]);
+    /// docs#perturbations's action noise `p`: after the agent chose, one draw; if below `p`, a second draw
+    /// picks the executed action uniformly (0: off, draws nothing).
+    fn action_noise(&self) -> f64;
+    fn set_action_noise(&mut self, p: f64);
+    /// docs#perturbations's observation noise, the half-width per observation dimension (0: off).
+    fn obs_noise(&self) -> Self::Obs;
+    fn set_obs_noise(&mut self, s: &[f64]);
     /// The trigonometry of the dynamics (docs#cartpole-and-acrobot: the C library's for Gymnasium-exactness, or the
     /// polynomial the lanes share).
     fn trig(&self) -> CosKind;
@@ -83,10 +155,17 @@ pub trait Environment: Copy + Default + Debug + PartialEq + Send + Sync + 'stati
     /// Whether the episode terminated in state `s` (the goal for Mountain Car and Acrobot, the
     /// fall for CartPole).
     fn terminated(&self, s: &Self::State) -> bool;
-    /// `(reward of a step that does not terminate, reward of the terminating step)`.
-    fn rewards(&self) -> (f64, f64);
+    fn rewards(&self) -> Rewards;
     /// The observation of `s`, before its f32 cast.
     fn observe(&self, s: &Self::State) -> Self::Obs;
+    /// Gymnasium's observation space, `(low, high)`, computed from the parameters (unbounded
+    /// components are infinite).
+    fn observation_space(&self) -> (Self::Obs, Self::Obs);
+    /// The box the deep learners' `obs_scale = "unit"` maps to [-1, 1] (docs#dqn): the
+    /// observation space where it is finite, a documented reach where it is not.
+    fn scale_box(&self) -> (Self::Obs, Self::Obs) {
+        self.observation_space()
+    }
     /// Whether a step draws a dynamics-noise `u` from the stream.
     fn dynamics_noisy(&self) -> bool {
         false
@@ -98,12 +177,19 @@ pub trait Environment: Copy + Default + Debug + PartialEq + Send + Sync + 'stati
     fn grid_bounds(&self) -> Bounds;
     /// The grid of the tabular learners by default (docs#tabular-learners).
     fn default_grid(&self) -> Grid;
-    /// docs#perturbations's action noise `p`: after the agent chose, one draw; if below `p`, a second draw
-    /// picks the executed action uniformly (0: off, draws nothing).
-    fn action_noise(&self) -> f64;
-    /// docs#perturbations's observation noise, the half-width per observation dimension (0: off).
-    fn obs_noise(&self) -> Self::Obs;
+    /// The interval every discounted return lies in under `gamma` (C51's default support,
+    /// docs#rainbow), with `goal_reward` the terminating step's reward where the task takes one.
+    fn value_range(&self, gamma: f64, goal_reward: f64) -> (f64, f64);
+}
 
+/// An environment on N SIMD lanes: the same operations as [`Environment`]'s scalar step, in the
+/// same order, with the polynomial trigonometry (the scalar path is the oracle, tested lane for
+/// lane).
+pub trait LaneEnv: Environment {
+    /// The state on N lanes, one vector per component.
+    type LaneState<V: Lanes>: Vector<V>;
+    /// The observation on N lanes.
+    type LaneObs<V: Lanes>: Vector<V>;
     /// The lanes' copy of the parameters (splatted once, outside the hot loop).
     type LaneParams<V: Lanes>: Copy + Send + Sync;
     fn lane_params<V: Lanes>(&self) -> Self::LaneParams<V>;
@@ -126,6 +212,16 @@ pub trait Environment: Copy + Default + Debug + PartialEq + Send + Sync + 'stati
     /// The observation on N lanes (before the f32 cast), as [`Environment::observe`].
     fn observe_lanes<V: Lanes>(p: &Self::LaneParams<V>, s: &Self::LaneState<V>)
     -> Self::LaneObs<V>;
+}
+
+/// `1/(1 - gamma)`, the discounted sum of a reward of 1 on every step, rounded to 1e-9 (so that
+/// gamma = 0.99 gives 100, not 99.99999999999991); `limit` at gamma = 1 (the time limit's).
+pub fn discounted_horizon(gamma: f64, limit: f64) -> f64 {
+    if gamma < 1.0 {
+        ((1.0 / (1.0 - gamma)).min(1e9) * 1e9).round() / 1e9
+    } else {
+        limit
+    }
 }
 
 /// What the agent sees of `state` (before the f32 cast), with docs#perturbations's observation noise drawn
@@ -161,17 +257,20 @@ pub fn executed_action<E: Environment>(
     }
 }
 
-/// Checks shared by the environments' parameter validation: each value finite and inside its
+/// Longest time limit (keeps an episode's visit list and step counters small).
+pub const MAX_STEPS: u32 = 1_000_000;
+
+/// Checks shared by the environments' validation: each value finite and inside its
 /// range (the error names the key and the range), the start box non-empty, the time limit and the
 /// noises in range.
-pub(crate) fn check_common(
+pub fn check_common(
     max_steps: u32,
     start_low: &[f64],
     start_high: &[f64],
     action_noise: f64,
     obs_noise: &[f64],
 ) -> Result<(), ConfigError> {
-    if !(1..=1_000_000).contains(&max_steps) {
+    if !(1..=MAX_STEPS).contains(&max_steps) {
         return Err(ConfigError::OutOfRange {
             name: "max-steps",
             value: max_steps.to_string(),

@@ -7,7 +7,7 @@
 //!
 //! - `exact`: each sub-env stepped by the scalar reference with the C library's trigonometry:
 //!   bit for bit Gymnasium's states, rewards and flags;
-//! - `fast`: blocks of 8 sub-envs on SIMD lanes ([`Environment::step_lanes`], the shared
+//! - `fast`: blocks of 8 sub-envs on SIMD lanes ([`LaneEnv::step_lanes`], the shared
 //!   polynomial trigonometry), the resets scalar.
 //!
 //! One detail stays in Python: Acrobot's reset observation is numpy's *float32* cos and sin of
@@ -28,36 +28,25 @@
 //! assert_eq!(obs[0], 0.013696169);
 //! ```
 
+use super::CosKind;
 use super::gym::{Autoreset, Mode, StepOut, entropy_seed};
-use super::spec::{Environment, Vector};
-use super::{CosKind, acrobot::Acrobot, cartpole::CartPole};
+use super::spec::{Environment, LaneEnv, Vector};
 use crate::numpy_random::Pcg64;
 use crate::simd::Lanes;
 use wide::f64x8;
 
-/// What the vector env needs beyond [`Environment`]: Gymnasium's `options={"low", "high"}` reset
-/// box for every state component.
-pub trait GymReset: Environment {
+/// What the vector env needs beyond [`LaneEnv`]: Gymnasium's `options={"low", "high"}` reset
+/// box for every state component, which every environment has.
+pub trait GymReset: LaneEnv {
     fn with_reset_bounds(self, low: f64, high: f64) -> Self;
 }
 
-impl GymReset for CartPole {
-    fn with_reset_bounds(self, low: f64, high: f64) -> Self {
-        CartPole {
-            start_low: [low; 4],
-            start_high: [high; 4],
-            ..self
-        }
-    }
-}
-
-impl GymReset for Acrobot {
-    fn with_reset_bounds(self, low: f64, high: f64) -> Self {
-        Acrobot {
-            start_low: [low; 4],
-            start_high: [high; 4],
-            ..self
-        }
+impl<E: LaneEnv> GymReset for E {
+    fn with_reset_bounds(mut self, low: f64, high: f64) -> Self {
+        let n = self.start_dims();
+        self.set_start_low(&vec![low; n]);
+        self.set_start_high(&vec![high; n]);
+        self
     }
 }
 
@@ -152,7 +141,10 @@ impl<E: GymReset> VectorEnvs<E> {
         let mut i = 0;
         if self.mode == Mode::Fast {
             let lane = self.env.lane_params::<f64x8>();
-            let (step_r, goal_r) = self.env.rewards();
+            let crate::env::Rewards {
+                step: step_r,
+                terminal: goal_r,
+            } = self.env.rewards();
             while i + 8 <= n {
                 if self.pending[i..i + 8].iter().any(|&p| p) {
                     // A block with a pending reset runs sub-env by sub-env, below.
@@ -211,7 +203,10 @@ impl<E: GymReset> VectorEnvs<E> {
         self.state[k] = s;
         self.elapsed[k] += 1;
         let t = self.env.terminated(&s);
-        let (step_r, goal_r) = self.env.rewards();
+        let crate::env::Rewards {
+            step: step_r,
+            terminal: goal_r,
+        } = self.env.rewards();
         o.terminated[k] = t;
         o.truncated[k] = self.elapsed[k] >= self.limit;
         o.rewards[k] = if t { goal_r } else { step_r };
@@ -332,7 +327,8 @@ mod tests {
 
     #[test]
     fn lanes_equal_the_scalar_steps_bit_for_bit() {
-        lanes_equal_their_oracle::<CartPole>();
-        lanes_equal_their_oracle::<Acrobot>();
+        for k in crate::env::EnvKind::ALL {
+            crate::with_env!(*k, E => lanes_equal_their_oracle::<E>());
+        }
     }
 }

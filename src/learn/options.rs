@@ -1,29 +1,37 @@
-//! Learner options as users write them, every one optional: the CLI flags of `ftql run` and the
-//! tables of a study file both become an [`Options`], layered with [`Options::over`], and turned into
-//! a validated [`LearnerConfig`] by [`Options::to_config`] — one place for defaults and for the rule
-//! that finite-time keys belong to `algo = "ftql"`.
+//! Learner options as users write them, every one optional: the CLI flags of `ftql run`, the
+//! tables of a study file and Python's keyword arguments all become an [`Options`], layered with
+//! [`Options::over`], and turned into a validated learner by [`Options::to_learner`] — one place
+//! for defaults and for the rule that each group of keys belongs to its family.
 //!
 //! ```
-//! use ftql::learn::options::{Algo, Options};
-//! let defaults = Options { episodes: Some(500), ..Options::default() };
-//! let variant = Options { algo: Some(Algo::Ftql), k: Some(10.0), ..Options::default() };
+//! use ftql::learn::options::Options;
+//! let defaults = Options::from_toml("episodes = 500").unwrap();
+//! let variant = Options::from_toml("algo = 'ftql'\nk = 10.0\nmasscart = 2.0\nenv = 'cartpole'").unwrap();
 //! let cfg = variant.over(&defaults).to_config().unwrap();
 //! assert_eq!(cfg.episodes, 500);
 //! assert_eq!(cfg.finite_time.unwrap().k, 10.0);
 //! assert_eq!(cfg.finite_time.unwrap().eta, cfg.alpha); // eta defaults to alpha
+//! assert!(Options::from_toml("masscart = 'heavy'").is_err());
+//! assert!(Options::from_toml("alhpa = 0.2").unwrap_err().contains("alhpa"));
+//! let e = Options::from_toml("env = 'acrobot'\nmasscart = 2.0").unwrap().to_config().unwrap_err();
+//! assert!(e.to_string().contains("masscart") && e.to_string().contains("acrobot"));
 //! ```
+
+// The fields' doc comments are `--help` texts, which tag a flag's family as `[deep]` or
+// `[ql, ftql]`: plain text, not links.
+#![allow(rustdoc::broken_intra_doc_links)]
 
 use super::deep::c51::default_support_for;
 use super::deep::{DeepConfig, NoisyLayers, ObsScale};
 use super::perturb::{EnvChanges, EnvSettings, Perturb, Shift};
 use super::qfile::QFile;
 use super::{FiniteTime, LearnerConfig, QInit, Reference, Schedule, Target, Task};
-use crate::env::acrobot::Acrobot;
-use crate::env::cartpole::CartPole;
 use crate::env::{CosKind, EnvKind, Environment};
 use crate::error::ConfigError;
 use crate::grid::Grid;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
 
 /// Which algorithm.
 #[derive(
@@ -154,103 +162,489 @@ const TABULAR_ALGOS: &str = "ql or ftql";
 const DEEP_ALGOS: &str = "dqn, double-dqn, dueling-dqn, rainbow, ft-dqn or ft-rainbow";
 const FT_ALGOS: &str = "ftql, ft-dqn or ft-rainbow";
 
-/// Every learner option, each optional (absent = inherit, then the paper's default).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+const ENVS: &str = "Environments (--env; a parameter of another environment is refused)";
+const DEEP: &str =
+    "Deep learners (--algo dqn, double-dqn, dueling-dqn, rainbow, ft-dqn, ft-rainbow)";
+const RAINBOW: &str = "Rainbow's parts, switches of any deep learner (docs#rainbow)";
+const PERTURB: &str = "Perturbations, docs#perturbations (--algo ql, ftql; all off by default)";
+
+/// Hidden layer widths (`--net 256,256`; an alias, so that clap reads one comma-separated value).
+pub type Widths = Vec<usize>;
+/// A list of numbers (`--grid-low -1,-2`; an alias for the same reason).
+pub type Floats = Vec<f64>;
+
+fn net_arg(s: &str) -> Result<Widths, String> {
+    super::deep::parse_net(s).map_err(|e| e.to_string())
+}
+
+fn list_arg(s: &str) -> Result<Floats, String> {
+    s.split(',')
+        .map(|t| {
+            t.trim().parse::<f64>().map_err(|_| {
+                format!("'{t}' is not a number (a list is comma-separated, e.g. 0.1,0.2)")
+            })
+        })
+        .collect()
+}
+
+/// Every learner option, each optional (absent = inherit, then the family's default): the flags of
+/// `ftql run` (each field's doc comment is its `--help`), the keys of a study file and Python's
+/// keyword arguments, in one declaration per group. An environment's physics parameters are
+/// declared in its folder ([`EnvParams`]).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, clap::Args)]
 pub struct Options {
+    #[serde(flatten)]
+    #[command(flatten)]
+    pub common: CommonOptions,
+    #[serde(flatten)]
+    #[command(flatten)]
+    pub tabular: TabularOptions,
+    #[serde(flatten)]
+    #[command(flatten)]
+    pub finite_time: FiniteTimeOptions,
+    #[serde(flatten)]
+    #[command(flatten)]
+    pub deep: DeepOptions,
+    /// Last: it takes the keys the groups do not, and refuses any that is no environment's.
+    #[serde(flatten)]
+    #[command(flatten)]
+    pub params: EnvParams,
+}
+
+/// The options of every learner.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, clap::Args)]
+pub struct CommonOptions {
+    /// Algorithm: ql (Algorithm 1), ftql (Algorithm 2), or a deep learner: dqn, double-dqn,
+    /// dueling-dqn (Stable-Baselines3 semantics), rainbow (all six parts, tuned), ft-dqn and
+    /// ft-rainbow (with Algorithm 2's check on the replay rewards).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, value_enum)]
     pub algo: Option<Algo>,
-    pub alpha: Option<f64>,
-    pub gamma: Option<f64>,
-    pub epsilon: Option<f64>,
-    pub episodes: Option<u32>,
-    pub schedule: Option<Schedule>,
-    pub q_init: Option<QInit>,
-    pub goal_reward: Option<f64>,
-    pub grid: Option<Grid>,
-    pub window: Option<u32>,
-    pub cos: Option<CosKind>,
-    pub k: Option<f64>,
-    pub r: Option<f64>,
-    pub r_star: Option<f64>,
-    pub eta: Option<f64>,
-    pub target: Option<Target>,
-    pub reference: Option<Reference>,
-    // Deep learners (docs#dqn, docs#evaluation), SB3's names.
-    pub preset: Option<Preset>,
-    pub net: Option<Vec<usize>>,
-    pub lr: Option<f64>,
-    pub adam_eps: Option<f64>,
-    pub batch_size: Option<usize>,
-    pub buffer_size: Option<usize>,
-    pub learning_starts: Option<u64>,
-    pub train_freq: Option<u64>,
-    pub gradient_steps: Option<i64>,
-    pub target_update_interval: Option<u64>,
-    pub exploration_fraction: Option<f64>,
-    pub initial_eps: Option<f64>,
-    pub final_eps: Option<f64>,
-    pub max_grad_norm: Option<f64>,
-    pub total_steps: Option<u64>,
-    pub eval_episodes: Option<u32>,
-    pub obs_scale: Option<ObsScale>,
-    // Rainbow's parts (docs#rainbow), each a switch of any deep learner.
-    pub double: Option<bool>,
-    pub dueling: Option<bool>,
-    pub per: Option<bool>,
-    pub per_alpha: Option<f64>,
-    pub per_beta0: Option<f64>,
-    pub per_eps: Option<f64>,
-    pub n_step: Option<u32>,
-    pub c51: Option<bool>,
-    pub atoms: Option<u32>,
-    pub v_min: Option<f64>,
-    pub v_max: Option<f64>,
-    pub noisy: Option<bool>,
-    pub noisy_sigma0: Option<f64>,
-    pub noisy_layers: Option<NoisyLayers>,
-    /// Evaluate docs#perturbations's final policy under the perturbations too (both families).
-    pub robustness: Option<bool>,
-    // The perturbations of docs#perturbations (tabular learners).
-    pub force: Option<f64>,
-    pub gravity: Option<f64>,
-    /// The start range: one value for every state component, or one per component (CartPole and
-    /// Acrobot; Mountain Car draws only its position).
-    pub start_low: Option<StartBound>,
-    pub start_high: Option<StartBound>,
-    pub max_steps: Option<u32>,
-    pub action_noise: Option<f64>,
-    pub velocity_noise: Option<f64>,
-    pub obs_noise_position: Option<f64>,
-    pub obs_noise_velocity: Option<f64>,
-    pub shift_at: Option<u32>,
-    pub shift: Option<EnvChanges>,
-    pub perturb_at: Option<u32>,
-    pub perturb_q: Option<f64>,
-    /// The `.npy` start table of `q_init = "file"` (in a study file, relative to the file's folder).
-    pub q_file: Option<std::path::PathBuf>,
-    /// The environment (docs#cartpole-and-acrobot; Mountain Car by default).
+    /// The environment: mountaincar (MountainCar-v0, the paper's, default), cartpole (CartPole-v1)
+    /// or acrobot (Acrobot-v1). Every learner runs on every one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, value_enum, help_heading = ENVS)]
     pub env: Option<EnvKind>,
-    /// A uniform grid's box, one value per observation dimension (default: the environment's).
-    pub grid_low: Option<Vec<f64>>,
-    pub grid_high: Option<Vec<f64>>,
-    /// docs#perturbations's observation noise per observation dimension (CartPole, Acrobot; Mountain Car
-    /// names its two `obs_noise_position` and `obs_noise_velocity`).
-    pub obs_noise: Option<Vec<f64>>,
-    // CartPole-v1's parameters (docs#parameters), Gymnasium's names.
-    pub masscart: Option<f64>,
-    pub masspole: Option<f64>,
-    pub length: Option<f64>,
-    pub force_mag: Option<f64>,
-    pub tau: Option<f64>,
-    // Acrobot-v1's parameters (docs#parameters), Gymnasium's names (lower case).
-    pub link_length_1: Option<f64>,
-    pub link_length_2: Option<f64>,
-    pub link_mass_1: Option<f64>,
-    pub link_mass_2: Option<f64>,
-    pub link_com_pos_1: Option<f64>,
-    pub link_com_pos_2: Option<f64>,
-    pub link_moi: Option<f64>,
-    pub torque_noise_max: Option<f64>,
+    /// Discount factor gamma, 0 <= gamma <= 1. Default 0.9 (ql, ftql), 0.98 (deep, zoo).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long)]
+    pub gamma: Option<f64>,
+    /// Number of episodes M (1..=10000000). Default 3000 (ql, ftql); for deep learners an optional
+    /// second budget beside --total-steps (whichever ends first).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long)]
+    pub episodes: Option<u32>,
+    /// Window length w for A, B, C (1..=episodes). Default 10.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long)]
+    pub window: Option<u32>,
+    /// Cosine of the dynamics: poly (the engines' shared polynomial, within 1e-12 of Gymnasium;
+    /// default of ql, ftql) or libm (Gymnasium-exact; default of the deep learners; scalar engine).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long)]
+    pub cos: Option<CosKind>,
+    /// Greedy evaluation episodes of the final policy (0..=1000000), from start states of a
+    /// separate stream. Default 100 (deep), 0 (ql, ftql; 100 with --robustness).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long)]
+    pub eval_episodes: Option<u32>,
+    /// Also evaluate the final policy, without retraining, under action noise 0.1, velocity noise
+    /// 0.001, force 0.0008 and gravity 0.0028 (docs#perturbations; success rate under each).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL")]
+    pub robustness: Option<bool>,
+}
+
+/// The tabular learners' options (`ql`, `ftql`; docs#tabular-learners), with the perturbations of docs#perturbations.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, clap::Args)]
+pub struct TabularOptions {
+    /// [ql, ftql] Learning rate alpha, 0 < alpha <= 1. Default 0.2.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long)]
+    pub alpha: Option<f64>,
+    /// [ql, ftql] Initial exploration rate epsilon0, 0 <= epsilon <= 1. Default 0.8.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long)]
+    pub epsilon: Option<f64>,
+    /// [ql, ftql] Epsilon schedule: linear (epsilon -= epsilon0/M after each episode) or constant.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, value_enum)]
+    pub schedule: Option<Schedule>,
+    /// [ql, ftql] Initial Q values: zero (paper, default) or uniform in [-1, 1) (tutorial).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, value_enum)]
+    pub q_init: Option<QInit>,
+    /// [ql, ftql] Discretisation: tutorial (19 x 15 rounding grid, default) or NxM uniform bins, e.g. 40x30.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long)]
+    pub grid: Option<Grid>,
+    /// [ql, ftql] Lower bounds of a uniform grid's box, one per observation dimension,
+    /// comma-separated. Default: the environment's (CartPole -2.4,-3,-0.2095,-3.5; Acrobot the
+    /// observation space's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, value_name = "LOW,..", value_parser = list_arg, allow_hyphen_values = true, help_heading = ENVS)]
+    pub grid_low: Option<Floats>,
+    /// [ql, ftql] Upper bounds of a uniform grid's box (see --grid-low).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, value_name = "HIGH,..", value_parser = list_arg, allow_hyphen_values = true, help_heading = ENVS)]
+    pub grid_high: Option<Floats>,
+    /// The start table of --q-init file: float64 .npy of shape (N, M, 3) for an NxM grid
+    /// ((19, 15, 3) for the tutorial grid; in general the grid's counts then the actions), C
+    /// order, as numpy.save writes it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, value_name = "FILE.npy", help_heading = PERTURB)]
+    pub q_file: Option<PathBuf>,
+    /// Lower end of the start range, -1.2..=0.6. Default -0.6. CartPole and Acrobot: one value for
+    /// every state component or one per component, comma-separated (default -0.05, -0.1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, allow_negative_numbers = true, allow_hyphen_values = true, help_heading = PERTURB)]
+    pub start_low: Option<StartBound>,
+    /// Upper end of the start range, start-low..=0.6. Default -0.4. CartPole and Acrobot: as
+    /// --start-low (default 0.05, 0.1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, allow_negative_numbers = true, allow_hyphen_values = true, help_heading = PERTURB)]
+    pub start_high: Option<StartBound>,
+    /// Time limit of an episode in steps, 1..=1000000. Default 200.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, help_heading = PERTURB)]
+    pub max_steps: Option<u32>,
+    /// Probability p (0..=1) that the executed action is replaced by a uniform one; the learner
+    /// updates the action it chose. Default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, help_heading = PERTURB)]
+    pub action_noise: Option<f64>,
+    /// [cartpole, acrobot] Half-widths >= 0 of uniform noise on each observed dimension,
+    /// comma-separated (true state kept). Default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, value_name = "S,..", value_parser = list_arg, help_heading = ENVS)]
+    pub obs_noise: Option<Floats>,
+    /// Change the environment after episode E (1..episodes), with --shift.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, value_name = "E", help_heading = PERTURB)]
+    pub shift_at: Option<u32>,
+    /// The changed values, name=value[,name=value...]. Mountain Car: force, gravity, start_low,
+    /// start_high, max_steps, action_noise, velocity_noise, obs_noise_position,
+    /// obs_noise_velocity; CartPole: gravity, masscart, masspole, length, force_mag, tau; Acrobot:
+    /// link_length_1, link_length_2, link_mass_1, link_mass_2, link_com_pos_1, link_com_pos_2,
+    /// link_moi, torque_noise_max; both also start_low, start_high, max_steps, action_noise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, value_name = "NAME=VALUE,..", allow_hyphen_values = true, help_heading = PERTURB)]
+    pub shift: Option<EnvChanges>,
+    /// Damage the policy after episode E (1..episodes): every Q entry += S(2u-1), with --perturb-q.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, value_name = "E", help_heading = PERTURB)]
+    pub perturb_at: Option<u32>,
+    /// Size S > 0 of the damage of --perturb-at.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, value_name = "S", help_heading = PERTURB)]
+    pub perturb_q: Option<f64>,
+}
+
+/// Algorithm 2's options (`ftql`, `ft-dqn`, `ft-rainbow`; docs#algorithm-2).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, clap::Args)]
+pub struct FiniteTimeOptions {
+    /// [ftql, ft-*] Gain k of the finite-time condition, k > 0. Default 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, help_heading = "Algorithm 2 (--algo ftql, ft-dqn, ft-rainbow)")]
+    pub k: Option<f64>,
+    /// [ftql, ft-*] Exponent r, 0 < r < 1. Default 0.5.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, help_heading = "Algorithm 2 (--algo ftql, ft-dqn, ft-rainbow)")]
+    pub r: Option<f64>,
+    /// [ftql, ft-*] Optimal return R*. Default 200 (the paper's; real returns never reach it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, help_heading = "Algorithm 2 (--algo ftql, ft-dqn, ft-rainbow)")]
+    pub r_star: Option<f64>,
+    /// [ftql, ft-*] Step size eta of the correction, any finite number. Default: alpha (ftql), 0.2 reward units (ft-dqn, ft-rainbow).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, help_heading = "Algorithm 2 (--algo ftql, ft-dqn, ft-rainbow)")]
+    pub eta: Option<f64>,
+    /// [ftql, ft-*] Entries corrected: last (the episode's last state-action pair, or its last reward) or episode (every visit or step, by 1/T).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(
+        long,
+        value_enum,
+        help_heading = "Algorithm 2 (--algo ftql, ft-dqn, ft-rainbow)"
+    )]
+    pub target: Option<Target>,
+    /// [ftql, ft-*] Reference return after a correction: corrected (R_hat) or observed (R_t).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(
+        long,
+        value_enum,
+        help_heading = "Algorithm 2 (--algo ftql, ft-dqn, ft-rainbow)"
+    )]
+    pub reference: Option<Reference>,
+}
+
+/// The deep learners' options (docs#dqn, docs#rainbow), Stable-Baselines3's names.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, clap::Args)]
+pub struct DeepOptions {
+    /// [deep] Named settings; zoo (rl-baselines3-zoo's tuned MountainCar-v0 DQN) is the default and
+    /// the values shown below.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, value_enum, help_heading = DEEP)]
+    pub preset: Option<Preset>,
+    /// [deep] Hidden layer widths, comma-separated (1 to 8 layers, each 1..=4096). Zoo: 256,256.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, value_parser = net_arg, help_heading = DEEP)]
+    pub net: Option<Widths>,
+    /// [deep] Adam learning rate, 0 < lr <= 1. Zoo: 0.004; rainbow: 0.001.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, help_heading = DEEP)]
+    pub lr: Option<f64>,
+    /// [deep] Adam epsilon, 0 < eps <= 1. Default 1e-8 (PyTorch's; SB3's DQN passes none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, help_heading = DEEP)]
+    pub adam_eps: Option<f64>,
+    /// [deep] Transitions per gradient step (1..=65536, at most --buffer-size). Zoo: 128.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, help_heading = DEEP)]
+    pub batch_size: Option<usize>,
+    /// [deep] Replay buffer capacity (1..=100000000). Zoo: 10000.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, help_heading = DEEP)]
+    pub buffer_size: Option<usize>,
+    /// [deep] Environment steps of random actions before training (0..=total-steps). Zoo: 1000.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, help_heading = DEEP)]
+    pub learning_starts: Option<u64>,
+    /// [deep] Train every N environment steps (1..=1000000). Zoo: 16; rainbow: 4.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, help_heading = DEEP)]
+    pub train_freq: Option<u64>,
+    /// [deep] Gradient steps per training (0..=10000, or -1: as many as the environment steps
+    /// since the last training, SB3's -1). Zoo: 8 (cartpole 128, acrobot -1); rainbow: 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, help_heading = DEEP)]
+    pub gradient_steps: Option<i64>,
+    /// [deep] Hard target-network copy every N environment steps (1 or more). Zoo: 600.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, help_heading = DEEP)]
+    pub target_update_interval: Option<u64>,
+    /// [deep] Share of --total-steps over which epsilon falls linearly (0 < f <= 1). Zoo: 0.2.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, help_heading = DEEP)]
+    pub exploration_fraction: Option<f64>,
+    /// [deep] Epsilon at the start, 0..=1. Default 1; 0 with noisy nets (rainbow).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, help_heading = DEEP)]
+    pub initial_eps: Option<f64>,
+    /// [deep] Epsilon after the decay, 0..=1. Zoo: 0.07; 0 with noisy nets (rainbow).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, help_heading = DEEP)]
+    pub final_eps: Option<f64>,
+    /// [deep] Gradient clipping by global norm, > 0. Default 10.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, help_heading = DEEP)]
+    pub max_grad_norm: Option<f64>,
+    /// [deep] Environment-step budget (1..=10000000000). Zoo: 120000.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, help_heading = DEEP)]
+    pub total_steps: Option<u64>,
+    /// [deep] Network input: none (the f32 observation, default) or unit (the box mapped to [-1, 1]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, value_enum, help_heading = DEEP)]
+    pub obs_scale: Option<ObsScale>,
+    /// [deep] Double DQN's target: the online network picks the next action (--double,
+    /// --double=false). On for double-dqn and rainbow.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL", help_heading = RAINBOW)]
+    pub double: Option<bool>,
+    /// [deep] Dueling head, Q = V + A - mean A (per atom with --c51). On for dueling-dqn and rainbow.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL", help_heading = RAINBOW)]
+    pub dueling: Option<bool>,
+    /// [deep] Prioritized replay (proportional, sum tree). On for rainbow.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL", help_heading = RAINBOW)]
+    pub per: Option<bool>,
+    /// [deep] Priority exponent alpha, 0..=1. Default 0.5.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, help_heading = RAINBOW)]
+    pub per_alpha: Option<f64>,
+    /// [deep] Importance-sampling exponent at the start, 0..=1, annealed linearly to 1. Default 0.4.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, help_heading = RAINBOW)]
+    pub per_beta0: Option<f64>,
+    /// [deep] Added to |delta| before the exponent, 0 < eps <= 1. Default 1e-6.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, help_heading = RAINBOW)]
+    pub per_eps: Option<f64>,
+    /// [deep] n-step returns, 1..=1000 (1: the one-step target). Rainbow: 3.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, value_name = "N", help_heading = RAINBOW)]
+    pub n_step: Option<u32>,
+    /// [deep] Distributional head C51 (a softmax over --atoms returns per action). On for rainbow.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL", help_heading = RAINBOW)]
+    pub c51: Option<bool>,
+    /// [deep] Atoms of the C51 support, 2..=1001. Default 51.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, help_heading = RAINBOW)]
+    pub atoms: Option<u32>,
+    /// [deep] Lowest atom, below --v-max. Default -1/(1 - gamma) (-50 at gamma 0.98): every
+    /// discounted return of Mountain Car lies in [-1/(1 - gamma), 0].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, allow_negative_numbers = true, help_heading = RAINBOW)]
+    pub v_min: Option<f64>,
+    /// [deep] Highest atom. Default 0 (the goal reward, if positive).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, allow_negative_numbers = true, help_heading = RAINBOW)]
+    pub v_max: Option<f64>,
+    /// [deep] Noisy nets (factorised Gaussian); epsilon is then 0 unless set. On for rainbow; rainbow
+    /// --noisy=false explores with the zoo's epsilon instead.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL", help_heading = RAINBOW)]
+    pub noisy: Option<bool>,
+    /// [deep] Initial noise scale sigma0 of noisy layers (sigma = sigma0/sqrt(fan_in)), 0 < s <= 10.
+    /// Default 0.5.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, help_heading = RAINBOW)]
+    pub noisy_sigma0: Option<f64>,
+    /// [deep] Which layers are noisy: heads (the output, or value and advantage; default) or all.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[arg(long, value_enum, help_heading = RAINBOW)]
+    pub noisy_layers: Option<NoisyLayers>,
+}
+
+/// Physics parameters by name (docs#parameters): every key is a parameter of some environment
+/// ([`Environment::PARAMS`]), checked against `--env` when the learner is built. On the command
+/// line each parameter is a flag (`--masscart 2`), generated from the environments' declarations.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[serde(transparent)]
+pub struct EnvParams(pub BTreeMap<String, f64>);
+
+impl EnvParams {
+    /// Every parameter of every environment, once, with the environments that have it.
+    pub fn declared() -> Vec<(crate::env::Param, Vec<EnvKind>)> {
+        let mut out: Vec<(crate::env::Param, Vec<EnvKind>)> = Vec::new();
+        for k in EnvKind::ALL {
+            for p in k.params() {
+                match out.iter_mut().find(|(q, _)| q.name == p.name) {
+                    Some((_, owners)) => owners.push(*k),
+                    None => out.push((*p, vec![*k])),
+                }
+            }
+        }
+        out
+    }
+
+    /// Set `name` (with `_` or `-`) to `value`; refused when no environment has it.
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), String> {
+        let name = name.replace('-', "_");
+        if EnvKind::owners_of(&name).is_empty() {
+            return Err(unknown_key(&name));
+        }
+        self.0.insert(name, value);
+        Ok(())
+    }
+
+    /// `E` with these parameters set; a parameter `E` does not have is refused by name.
+    fn apply<E: Environment>(&self, env: &mut E) -> Result<(), ConfigError> {
+        for (k, &v) in &self.0 {
+            if !env.set_param(k, v) {
+                let owners: Vec<String> = EnvKind::owners_of(k)
+                    .iter()
+                    .map(|e| e.to_string())
+                    .collect();
+                let own: Vec<String> = E::PARAMS
+                    .iter()
+                    .map(|p| format!("--{}", p.flag()))
+                    .collect();
+                return Err(ConfigError::Misplaced {
+                    name: Box::leak(k.replace('_', "-").into_boxed_str()),
+                    reason: format!(
+                        "a parameter of {}, not of --env {}; --env {} takes {} \
+                         (and start-low, start-high, max-steps, action-noise)",
+                        owners.join(" and "),
+                        E::NAME,
+                        E::NAME,
+                        own.join(", ")
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+fn unknown_key(name: &str) -> String {
+    let params: Vec<String> = EnvParams::declared()
+        .iter()
+        .map(|(p, _)| p.name.to_string())
+        .collect();
+    format!(
+        "unknown key `{name}`: neither a learner option (ftql run --help) nor a parameter of an \
+         environment ({})",
+        params.join(", ")
+    )
+}
+
+impl<'de> Deserialize<'de> for EnvParams {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let map = BTreeMap::<String, f64>::deserialize(d)?;
+        let mut out = EnvParams::default();
+        for (k, v) in map {
+            out.set(&k, v).map_err(serde::de::Error::custom)?;
+        }
+        Ok(out)
+    }
+}
+
+impl clap::FromArgMatches for EnvParams {
+    fn from_arg_matches(m: &clap::ArgMatches) -> Result<Self, clap::Error> {
+        let mut s = EnvParams::default();
+        s.update_from_arg_matches(m)?;
+        Ok(s)
+    }
+
+    fn update_from_arg_matches(&mut self, m: &clap::ArgMatches) -> Result<(), clap::Error> {
+        for (p, _) in EnvParams::declared() {
+            if let Some(v) = m.get_one::<f64>(p.name) {
+                self.0.insert(p.name.to_string(), *v);
+            }
+        }
+        Ok(())
+    }
+}
+
+impl clap::Args for EnvParams {
+    fn augment_args(mut cmd: clap::Command) -> clap::Command {
+        for (p, owners) in EnvParams::declared() {
+            let defaults: Vec<String> = owners
+                .iter()
+                .map(|k| {
+                    let d = crate::with_env!(*k, E => E::default().param(p.name));
+                    format!("{k} {}", d.expect("declared"))
+                })
+                .collect();
+            let names: Vec<&str> = owners.iter().map(|k| k.name()).collect();
+            // Leaked once at start-up: clap's builder takes 'static names without its `string`
+            // feature.
+            let flag: &'static str = Box::leak(p.flag().into_boxed_str());
+            cmd = cmd.arg(
+                clap::Arg::new(p.name)
+                    .long(flag)
+                    .value_parser(clap::value_parser!(f64))
+                    .value_name("X")
+                    .allow_negative_numbers(true)
+                    .help(format!(
+                        "[{}] {}. Allowed: {}. Default: {}",
+                        names.join(", "),
+                        p.doc.trim().trim_end_matches('.'),
+                        p.allowed,
+                        defaults.join(", ")
+                    ))
+                    .help_heading(ENVS),
+            );
+        }
+        cmd
+    }
+
+    fn augment_args_for_update(cmd: clap::Command) -> clap::Command {
+        Self::augment_args(cmd)
+    }
 }
 
 /// A bound of the start range (docs#parameters): one value for every drawn state component
@@ -296,260 +690,44 @@ impl std::str::FromStr for StartBound {
     }
 }
 
-/// The keys that belong to one environment only, with the environments that take each.
-const ENV_KEYS: &[(&str, &[EnvKind])] = &[
-    ("force", &[EnvKind::MountainCar]),
-    ("gravity", &[EnvKind::MountainCar, EnvKind::CartPole]),
-    ("velocity-noise", &[EnvKind::MountainCar]),
-    ("obs-noise-position", &[EnvKind::MountainCar]),
-    ("obs-noise-velocity", &[EnvKind::MountainCar]),
-    ("goal-reward", &[EnvKind::MountainCar]),
-    ("obs-noise", &[EnvKind::CartPole, EnvKind::Acrobot]),
-    ("masscart", &[EnvKind::CartPole]),
-    ("masspole", &[EnvKind::CartPole]),
-    ("length", &[EnvKind::CartPole]),
-    ("force-mag", &[EnvKind::CartPole]),
-    ("tau", &[EnvKind::CartPole]),
-    ("link-length-1", &[EnvKind::Acrobot]),
-    ("link-length-2", &[EnvKind::Acrobot]),
-    ("link-mass-1", &[EnvKind::Acrobot]),
-    ("link-mass-2", &[EnvKind::Acrobot]),
-    ("link-com-pos-1", &[EnvKind::Acrobot]),
-    ("link-com-pos-2", &[EnvKind::Acrobot]),
-    ("link-moi", &[EnvKind::Acrobot]),
-    ("torque-noise-max", &[EnvKind::Acrobot]),
-];
+/// The keys of a group that are set, as the CLI names them.
+fn keys_set<T: Serialize>(group: &T) -> Vec<String> {
+    match serde_json::to_value(group).expect("options serialise") {
+        serde_json::Value::Object(m) => m
+            .iter()
+            .filter(|(_, v)| !v.is_null())
+            .map(|(k, _)| k.replace('_', "-"))
+            .collect(),
+        _ => Vec::new(),
+    }
+}
 
-macro_rules! layer {
-    ($top:expr, $base:expr, $($f:ident),*) => {
-        Options { $($f: $top.$f.clone().or_else(|| $base.$f.clone()),)* }
-    };
+fn leak(s: String) -> &'static str {
+    // Error paths only: a key name outlives the error that names it.
+    Box::leak(s.into_boxed_str())
 }
 
 impl Options {
+    /// Options from a study file's (or any TOML) keys.
+    pub fn from_toml(text: &str) -> Result<Options, String> {
+        toml::from_str(text).map_err(|e| e.to_string())
+    }
+
     /// `self` on top of `base`: keys set here win.
     pub fn over(&self, base: &Options) -> Options {
-        layer!(
-            self,
-            base,
-            algo,
-            alpha,
-            gamma,
-            epsilon,
-            episodes,
-            schedule,
-            q_init,
-            goal_reward,
-            grid,
-            window,
-            cos,
-            k,
-            r,
-            r_star,
-            eta,
-            target,
-            reference,
-            preset,
-            net,
-            lr,
-            adam_eps,
-            batch_size,
-            buffer_size,
-            learning_starts,
-            train_freq,
-            gradient_steps,
-            target_update_interval,
-            exploration_fraction,
-            initial_eps,
-            final_eps,
-            max_grad_norm,
-            total_steps,
-            eval_episodes,
-            obs_scale,
-            double,
-            dueling,
-            per,
-            per_alpha,
-            per_beta0,
-            per_eps,
-            n_step,
-            c51,
-            atoms,
-            v_min,
-            v_max,
-            noisy,
-            noisy_sigma0,
-            noisy_layers,
-            robustness,
-            force,
-            gravity,
-            start_low,
-            start_high,
-            max_steps,
-            action_noise,
-            velocity_noise,
-            obs_noise_position,
-            obs_noise_velocity,
-            shift_at,
-            shift,
-            perturb_at,
-            perturb_q,
-            q_file,
-            env,
-            grid_low,
-            grid_high,
-            obs_noise,
-            masscart,
-            masspole,
-            length,
-            force_mag,
-            tau,
-            link_length_1,
-            link_length_2,
-            link_mass_1,
-            link_mass_2,
-            link_com_pos_1,
-            link_com_pos_2,
-            link_moi,
-            torque_noise_max
-        )
-    }
-
-    /// The environment-specific keys that are set, by their CLI names.
-    fn env_keys_set(&self) -> Vec<&'static str> {
-        let set = [
-            self.force.is_some(),
-            self.gravity.is_some(),
-            self.velocity_noise.is_some(),
-            self.obs_noise_position.is_some(),
-            self.obs_noise_velocity.is_some(),
-            self.goal_reward.is_some(),
-            self.obs_noise.is_some(),
-            self.masscart.is_some(),
-            self.masspole.is_some(),
-            self.length.is_some(),
-            self.force_mag.is_some(),
-            self.tau.is_some(),
-            self.link_length_1.is_some(),
-            self.link_length_2.is_some(),
-            self.link_mass_1.is_some(),
-            self.link_mass_2.is_some(),
-            self.link_com_pos_1.is_some(),
-            self.link_com_pos_2.is_some(),
-            self.link_moi.is_some(),
-            self.torque_noise_max.is_some(),
-        ];
-        ENV_KEYS
-            .iter()
-            .zip(set)
-            .filter(|(_, s)| *s)
-            .map(|((k, _), _)| *k)
-            .collect()
-    }
-
-    /// Refuse a key of another environment, naming it, the environment and the keys it takes.
-    fn check_env_keys(&self, env: EnvKind) -> Result<(), ConfigError> {
-        for key in self.env_keys_set() {
-            let (_, envs) = ENV_KEYS.iter().find(|(k, _)| *k == key).expect("listed");
-            if !envs.contains(&env) {
-                let own: Vec<&str> = ENV_KEYS
-                    .iter()
-                    .filter(|(_, e)| e.contains(&env))
-                    .map(|(k, _)| *k)
-                    .collect();
-                let owners: Vec<String> = envs.iter().map(|e| e.to_string()).collect();
-                return Err(ConfigError::Misplaced {
-                    name: key,
-                    reason: format!(
-                        "a parameter of {}, not of --env {env}; --env {env} takes {} \
-                         (and start-low, start-high, max-steps, action-noise)",
-                        owners.join(" and "),
-                        own.iter()
-                            .map(|k| format!("--{k}"))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                });
-            }
+        let mut merged = match serde_json::to_value(base).expect("options serialise") {
+            serde_json::Value::Object(m) => m,
+            _ => unreachable!("options are a map"),
+        };
+        if let serde_json::Value::Object(top) = serde_json::to_value(self).expect("serialise") {
+            merged.extend(top.into_iter().filter(|(_, v)| !v.is_null()));
         }
-        Ok(())
-    }
-
-    /// CartPole or Acrobot with these options over Gymnasium's defaults (a single start bound
-    /// applies to every state component).
-    fn task(&self, env: EnvKind) -> Result<Task, ConfigError> {
-        let start = |low: &mut [f64; 4], high: &mut [f64; 4]| -> Result<(), ConfigError> {
-            if let Some(l) = &self.start_low {
-                low.copy_from_slice(&l.per_component("start-low", 4)?);
-            }
-            if let Some(h) = &self.start_high {
-                high.copy_from_slice(&h.per_component("start-high", 4)?);
-            }
-            Ok(())
-        };
-        let obs_noise = |out: &mut [f64]| -> Result<(), ConfigError> {
-            if let Some(v) = &self.obs_noise {
-                if v.len() != out.len() {
-                    return Err(ConfigError::Invalid {
-                        name: "obs-noise",
-                        value: format!("{v:?}"),
-                        reason: format!(
-                            "--env {env} observes {} dimensions: give one half-width each",
-                            out.len()
-                        ),
-                    });
-                }
-                out.copy_from_slice(v);
-            }
-            Ok(())
-        };
-        let task = match env {
-            EnvKind::MountainCar => Task::MountainCar,
-            EnvKind::CartPole => {
-                let d = CartPole::default();
-                let mut p = CartPole {
-                    gravity: self.gravity.unwrap_or(d.gravity),
-                    masscart: self.masscart.unwrap_or(d.masscart),
-                    masspole: self.masspole.unwrap_or(d.masspole),
-                    length: self.length.unwrap_or(d.length),
-                    force_mag: self.force_mag.unwrap_or(d.force_mag),
-                    tau: self.tau.unwrap_or(d.tau),
-                    max_steps: self.max_steps.unwrap_or(d.max_steps),
-                    action_noise: self.action_noise.unwrap_or(d.action_noise),
-                    ..d
-                };
-                start(&mut p.start_low, &mut p.start_high)?;
-                obs_noise(&mut p.obs_noise)?;
-                p.validate()?;
-                Task::CartPole(p)
-            }
-            EnvKind::Acrobot => {
-                let d = Acrobot::default();
-                let mut p = Acrobot {
-                    link_length_1: self.link_length_1.unwrap_or(d.link_length_1),
-                    link_length_2: self.link_length_2.unwrap_or(d.link_length_2),
-                    link_mass_1: self.link_mass_1.unwrap_or(d.link_mass_1),
-                    link_mass_2: self.link_mass_2.unwrap_or(d.link_mass_2),
-                    link_com_pos_1: self.link_com_pos_1.unwrap_or(d.link_com_pos_1),
-                    link_com_pos_2: self.link_com_pos_2.unwrap_or(d.link_com_pos_2),
-                    link_moi: self.link_moi.unwrap_or(d.link_moi),
-                    torque_noise_max: self.torque_noise_max.unwrap_or(d.torque_noise_max),
-                    max_steps: self.max_steps.unwrap_or(d.max_steps),
-                    action_noise: self.action_noise.unwrap_or(d.action_noise),
-                    ..d
-                };
-                start(&mut p.start_low, &mut p.start_high)?;
-                obs_noise(&mut p.obs_noise)?;
-                p.validate()?;
-                Task::Acrobot(p)
-            }
-        };
-        Ok(task)
+        serde_json::from_value(serde_json::Value::Object(merged)).expect("options round-trip")
     }
 
     /// These options with the keys of the other family cleared: a study's `[defaults]` are shared
-    /// by tabular and deep variants, so each takes only the keys that apply to it (the shared ones,
-    /// `gamma`, `episodes`, `goal_reward`, `window` and `cos`, apply to both).
+    /// by tabular and deep variants, so each takes only the keys that apply to it (the shared ones
+    /// and Mountain Car's `goal_reward` apply to both).
     pub fn for_family(&self, deep: bool) -> Options {
         self.for_algo(if deep { Algo::Dqn } else { Algo::Ql })
     }
@@ -557,260 +735,72 @@ impl Options {
     /// [`Options::for_family`] for `algo`'s family; the finite-time deep learners also keep
     /// Algorithm 2's keys.
     pub fn for_algo(&self, algo: Algo) -> Options {
-        let o = self.clone();
+        let mut o = self.clone();
         if algo.is_deep() {
-            let ft = algo.is_finite_time();
-            let keep = |v: Option<f64>| if ft { v } else { None };
-            return Options {
-                alpha: None,
-                epsilon: None,
-                schedule: None,
-                q_init: None,
-                grid: None,
-                k: keep(o.k),
-                r: keep(o.r),
-                r_star: keep(o.r_star),
-                eta: keep(o.eta),
-                target: if ft { o.target } else { None },
-                reference: if ft { o.reference } else { None },
-                force: None,
-                gravity: None,
-                start_low: None,
-                start_high: None,
-                max_steps: None,
-                action_noise: None,
-                velocity_noise: None,
-                obs_noise_position: None,
-                obs_noise_velocity: None,
-                shift_at: None,
-                shift: None,
-                perturb_at: None,
-                perturb_q: None,
-                q_file: None,
-                grid_low: None,
-                grid_high: None,
-                obs_noise: None,
-                masscart: None,
-                masspole: None,
-                length: None,
-                force_mag: None,
-                tau: None,
-                link_length_1: None,
-                link_length_2: None,
-                link_mass_1: None,
-                link_mass_2: None,
-                link_com_pos_1: None,
-                link_com_pos_2: None,
-                link_moi: None,
-                torque_noise_max: None,
-                ..o
-            };
-        }
-        // Tabular: the shared and tabular keys, every deep key left unset.
-        Options {
-            algo: o.algo,
-            alpha: o.alpha,
-            gamma: o.gamma,
-            epsilon: o.epsilon,
-            episodes: o.episodes,
-            schedule: o.schedule,
-            q_init: o.q_init,
-            goal_reward: o.goal_reward,
-            grid: o.grid,
-            window: o.window,
-            cos: o.cos,
-            k: o.k,
-            r: o.r,
-            r_star: o.r_star,
-            eta: o.eta,
-            target: o.target,
-            reference: o.reference,
-            force: o.force,
-            gravity: o.gravity,
-            start_low: o.start_low,
-            start_high: o.start_high,
-            max_steps: o.max_steps,
-            action_noise: o.action_noise,
-            velocity_noise: o.velocity_noise,
-            obs_noise_position: o.obs_noise_position,
-            obs_noise_velocity: o.obs_noise_velocity,
-            shift_at: o.shift_at,
-            shift: o.shift,
-            perturb_at: o.perturb_at,
-            perturb_q: o.perturb_q,
-            q_file: o.q_file,
-            eval_episodes: o.eval_episodes,
-            robustness: o.robustness,
-            env: o.env,
-            grid_low: o.grid_low,
-            grid_high: o.grid_high,
-            obs_noise: o.obs_noise,
-            masscart: o.masscart,
-            masspole: o.masspole,
-            length: o.length,
-            force_mag: o.force_mag,
-            tau: o.tau,
-            link_length_1: o.link_length_1,
-            link_length_2: o.link_length_2,
-            link_mass_1: o.link_mass_1,
-            link_mass_2: o.link_mass_2,
-            link_com_pos_1: o.link_com_pos_1,
-            link_com_pos_2: o.link_com_pos_2,
-            link_moi: o.link_moi,
-            torque_noise_max: o.torque_noise_max,
-            ..Options::default()
-        }
-    }
-
-    /// The tabular-only keys that are set (Algorithm 2's keys among them unless `with_ft` is
-    /// false).
-    fn tabular_keys(&self, with_ft: bool) -> Vec<&'static str> {
-        let mut v = if with_ft {
-            self.finite_time_keys()
+            o.tabular = TabularOptions::default();
+            o.params.0.retain(|k, _| k == "goal_reward");
+            if !algo.is_finite_time() {
+                o.finite_time = FiniteTimeOptions::default();
+            }
         } else {
-            Vec::new()
-        };
-        for (name, set) in [
-            ("alpha", self.alpha.is_some()),
-            ("epsilon", self.epsilon.is_some()),
-            ("schedule", self.schedule.is_some()),
-            ("q-init", self.q_init.is_some()),
-            ("grid", self.grid.is_some()),
-            ("force", self.force.is_some()),
-            ("gravity", self.gravity.is_some()),
-            ("start-low", self.start_low.is_some()),
-            ("start-high", self.start_high.is_some()),
-            ("max-steps", self.max_steps.is_some()),
-            ("action-noise", self.action_noise.is_some()),
-            ("velocity-noise", self.velocity_noise.is_some()),
-            ("obs-noise-position", self.obs_noise_position.is_some()),
-            ("obs-noise-velocity", self.obs_noise_velocity.is_some()),
-            ("shift-at", self.shift_at.is_some()),
-            ("shift", self.shift.is_some()),
-            ("perturb-at", self.perturb_at.is_some()),
-            ("perturb-q", self.perturb_q.is_some()),
-            ("q-file", self.q_file.is_some()),
-            ("grid-low", self.grid_low.is_some()),
-            ("grid-high", self.grid_high.is_some()),
-            ("obs-noise", self.obs_noise.is_some()),
-            ("masscart", self.masscart.is_some()),
-            ("masspole", self.masspole.is_some()),
-            ("length", self.length.is_some()),
-            ("force-mag", self.force_mag.is_some()),
-            ("tau", self.tau.is_some()),
-            ("link-length-1", self.link_length_1.is_some()),
-            ("link-length-2", self.link_length_2.is_some()),
-            ("link-mass-1", self.link_mass_1.is_some()),
-            ("link-mass-2", self.link_mass_2.is_some()),
-            ("link-com-pos-1", self.link_com_pos_1.is_some()),
-            ("link-com-pos-2", self.link_com_pos_2.is_some()),
-            ("link-moi", self.link_moi.is_some()),
-            ("torque-noise-max", self.torque_noise_max.is_some()),
-        ] {
-            if set {
-                v.push(name);
-            }
+            o.deep = DeepOptions::default();
         }
-        v
-    }
-
-    /// The deep-only keys that are set.
-    fn deep_keys(&self) -> Vec<&'static str> {
-        let mut v = Vec::new();
-        for (name, set) in [
-            ("preset", self.preset.is_some()),
-            ("net", self.net.is_some()),
-            ("lr", self.lr.is_some()),
-            ("adam-eps", self.adam_eps.is_some()),
-            ("batch-size", self.batch_size.is_some()),
-            ("buffer-size", self.buffer_size.is_some()),
-            ("learning-starts", self.learning_starts.is_some()),
-            ("train-freq", self.train_freq.is_some()),
-            ("gradient-steps", self.gradient_steps.is_some()),
-            (
-                "target-update-interval",
-                self.target_update_interval.is_some(),
-            ),
-            ("exploration-fraction", self.exploration_fraction.is_some()),
-            ("initial-eps", self.initial_eps.is_some()),
-            ("final-eps", self.final_eps.is_some()),
-            ("max-grad-norm", self.max_grad_norm.is_some()),
-            ("total-steps", self.total_steps.is_some()),
-            ("obs-scale", self.obs_scale.is_some()),
-            ("double", self.double.is_some()),
-            ("dueling", self.dueling.is_some()),
-            ("per", self.per.is_some()),
-            ("per-alpha", self.per_alpha.is_some()),
-            ("per-beta0", self.per_beta0.is_some()),
-            ("per-eps", self.per_eps.is_some()),
-            ("n-step", self.n_step.is_some()),
-            ("c51", self.c51.is_some()),
-            ("atoms", self.atoms.is_some()),
-            ("v-min", self.v_min.is_some()),
-            ("v-max", self.v_max.is_some()),
-            ("noisy", self.noisy.is_some()),
-            ("noisy-sigma0", self.noisy_sigma0.is_some()),
-            ("noisy-layers", self.noisy_layers.is_some()),
-        ] {
-            if set {
-                v.push(name);
-            }
-        }
-        v
+        o
     }
 
     /// The validated learner, tabular or deep, with each family's defaults for every key not set:
     /// the paper's for `ql`/`ftql`, the zoo preset's for the deep learners. A key of the other
     /// family is refused by name.
     pub fn to_learner(&self) -> Result<Learner, ConfigError> {
-        let algo = self.algo.unwrap_or_default();
+        let algo = self.common.algo.unwrap_or_default();
         if !algo.is_deep() {
-            if let Some(k) = self.deep_keys().first() {
-                return Err(ConfigError::OnlyFor {
-                    name: k,
-                    algos: DEEP_ALGOS,
-                });
-            }
             return self.to_config().map(Learner::Tabular);
         }
-        if let Some(k) = self.tabular_keys(false).first() {
+        let env = self.common.env.unwrap_or_default();
+        let physics = self
+            .params
+            .0
+            .keys()
+            .find(|k| *k != "goal_reward" || env != EnvKind::MountainCar);
+        if let Some(k) = keys_set(&self.tabular)
+            .first()
+            .cloned()
+            .or(physics.map(|k| k.replace('_', "-")))
+        {
             return Err(ConfigError::OnlyFor {
-                name: k,
+                name: leak(k),
                 algos: TABULAR_ALGOS,
             });
         }
-        if let Some(env) = self.env.filter(|e| *e != EnvKind::MountainCar) {
-            self.check_env_keys(env)?;
-        }
         if !algo.is_finite_time()
-            && let Some(k) = self.finite_time_keys().first()
+            && let Some(k) = keys_set(&self.finite_time).first()
         {
             return Err(ConfigError::OnlyFor {
-                name: k,
+                name: leak(k.clone()),
                 algos: FT_ALGOS,
             });
         }
+        let d = &self.deep;
         let rainbow = matches!(algo, Algo::Rainbow | Algo::FtRainbow);
-        if rainbow && self.preset.is_some() {
+        if rainbow && d.preset.is_some() {
             return Err(ConfigError::Invalid {
                 name: "preset",
                 value: "zoo".into(),
                 reason: "the zoo preset is DQN's; --algo rainbow is its own preset (its switches and options can still be set one by one)".into(),
             });
         }
-        let env = self.env.unwrap_or_default();
         let z = if rainbow {
             DeepConfig::rainbow_for(env)
         } else {
-            match self.preset.unwrap_or(Preset::Zoo) {
+            match d.preset.unwrap_or(Preset::Zoo) {
                 Preset::Zoo => DeepConfig::zoo_for(env),
             }
         };
-        let noisy = self.noisy.unwrap_or(z.noisy);
+        let noisy = d.noisy.unwrap_or(z.noisy);
         // With noisy nets epsilon is 0 unless set (docs#dqn), whatever the base preset says;
         // noisy nets switched off a noisy preset (`rainbow --noisy=false`) bring back the zoo's
         // epsilon schedule, since nothing else would explore.
-        let (initial_eps, final_eps) = match (noisy, z.noisy, self.initial_eps, self.final_eps) {
+        let (initial_eps, final_eps) = match (noisy, z.noisy, d.initial_eps, d.final_eps) {
             (true, false, None, None) => (0.0, 0.0),
             (false, true, None, None) => {
                 let zoo = DeepConfig::zoo();
@@ -818,102 +808,122 @@ impl Options {
             }
             (_, _, i, f) => (i.unwrap_or(z.initial_eps), f.unwrap_or(z.final_eps)),
         };
-        let gamma = self.gamma.unwrap_or(z.gamma);
-        let goal_reward = self.goal_reward.unwrap_or(z.goal_reward);
-        let (v_min, v_max) = if self.gamma.is_some() || self.goal_reward.is_some() {
+        let c = &self.common;
+        let goal = self.params.0.get("goal_reward").copied();
+        let gamma = c.gamma.unwrap_or(z.gamma);
+        let goal_reward = goal.unwrap_or(z.goal_reward);
+        let (v_min, v_max) = if c.gamma.is_some() || goal.is_some() {
             default_support_for(env, gamma, goal_reward)
         } else {
             (z.v_min, z.v_max)
         };
+        let ft = &self.finite_time;
         let finite_time = algo.is_finite_time().then(|| {
             let p = FiniteTime::paper(1.0);
             FiniteTime {
-                k: self.k.unwrap_or(p.k),
-                r: self.r.unwrap_or(p.r),
-                r_star: self.r_star.unwrap_or(p.r_star),
-                eta: self.eta.unwrap_or(p.eta),
-                target: self.target.unwrap_or(p.target),
-                reference: self.reference.unwrap_or(p.reference),
+                k: ft.k.unwrap_or(p.k),
+                r: ft.r.unwrap_or(p.r),
+                r_star: ft.r_star.unwrap_or(p.r_star),
+                eta: ft.eta.unwrap_or(p.eta),
+                target: ft.target.unwrap_or(p.target),
+                reference: ft.reference.unwrap_or(p.reference),
             }
         });
         let cfg = DeepConfig {
-            double: self.double.unwrap_or(z.double || algo == Algo::DoubleDqn),
-            dueling: self
-                .dueling
-                .unwrap_or(z.dueling || algo == Algo::DuelingDqn),
-            net: self.net.clone().unwrap_or(z.net),
-            lr: self.lr.unwrap_or(z.lr),
-            adam_eps: self.adam_eps.unwrap_or(z.adam_eps),
-            batch_size: self.batch_size.unwrap_or(z.batch_size),
-            buffer_size: self.buffer_size.unwrap_or(z.buffer_size),
-            learning_starts: self.learning_starts.unwrap_or(z.learning_starts),
-            train_freq: self.train_freq.unwrap_or(z.train_freq),
-            gradient_steps: self.gradient_steps.unwrap_or(z.gradient_steps),
-            target_update_interval: self
-                .target_update_interval
-                .unwrap_or(z.target_update_interval),
-            exploration_fraction: self.exploration_fraction.unwrap_or(z.exploration_fraction),
+            double: d.double.unwrap_or(z.double || algo == Algo::DoubleDqn),
+            dueling: d.dueling.unwrap_or(z.dueling || algo == Algo::DuelingDqn),
+            net: d.net.clone().unwrap_or(z.net),
+            lr: d.lr.unwrap_or(z.lr),
+            adam_eps: d.adam_eps.unwrap_or(z.adam_eps),
+            batch_size: d.batch_size.unwrap_or(z.batch_size),
+            buffer_size: d.buffer_size.unwrap_or(z.buffer_size),
+            learning_starts: d.learning_starts.unwrap_or(z.learning_starts),
+            train_freq: d.train_freq.unwrap_or(z.train_freq),
+            gradient_steps: d.gradient_steps.unwrap_or(z.gradient_steps),
+            target_update_interval: d.target_update_interval.unwrap_or(z.target_update_interval),
+            exploration_fraction: d.exploration_fraction.unwrap_or(z.exploration_fraction),
             initial_eps,
             final_eps,
             gamma,
-            max_grad_norm: self.max_grad_norm.unwrap_or(z.max_grad_norm),
-            total_steps: self.total_steps.unwrap_or(z.total_steps),
-            episodes: self.episodes.or(z.episodes),
-            eval_episodes: self.eval_episodes.unwrap_or(z.eval_episodes),
-            obs_scale: self.obs_scale.unwrap_or(z.obs_scale),
+            max_grad_norm: d.max_grad_norm.unwrap_or(z.max_grad_norm),
+            total_steps: d.total_steps.unwrap_or(z.total_steps),
+            episodes: c.episodes.or(z.episodes),
+            eval_episodes: c.eval_episodes.unwrap_or(z.eval_episodes),
+            obs_scale: d.obs_scale.unwrap_or(z.obs_scale),
             goal_reward,
-            window: self.window.unwrap_or(z.window),
-            cos: self.cos.unwrap_or(z.cos),
-            per: self.per.unwrap_or(z.per),
-            per_alpha: self.per_alpha.unwrap_or(z.per_alpha),
-            per_beta0: self.per_beta0.unwrap_or(z.per_beta0),
-            per_eps: self.per_eps.unwrap_or(z.per_eps),
-            n_step: self.n_step.unwrap_or(z.n_step),
-            c51: self.c51.unwrap_or(z.c51),
-            atoms: self.atoms.unwrap_or(z.atoms),
-            v_min: self.v_min.unwrap_or(v_min),
-            v_max: self.v_max.unwrap_or(v_max),
+            window: c.window.unwrap_or(z.window),
+            cos: c.cos.unwrap_or(z.cos),
+            per: d.per.unwrap_or(z.per),
+            per_alpha: d.per_alpha.unwrap_or(z.per_alpha),
+            per_beta0: d.per_beta0.unwrap_or(z.per_beta0),
+            per_eps: d.per_eps.unwrap_or(z.per_eps),
+            n_step: d.n_step.unwrap_or(z.n_step),
+            c51: d.c51.unwrap_or(z.c51),
+            atoms: d.atoms.unwrap_or(z.atoms),
+            v_min: d.v_min.unwrap_or(v_min),
+            v_max: d.v_max.unwrap_or(v_max),
             noisy,
-            noisy_sigma0: self.noisy_sigma0.unwrap_or(z.noisy_sigma0),
-            noisy_layers: self.noisy_layers.unwrap_or(z.noisy_layers),
+            noisy_sigma0: d.noisy_sigma0.unwrap_or(z.noisy_sigma0),
+            noisy_layers: d.noisy_layers.unwrap_or(z.noisy_layers),
             ft: finite_time,
-            robustness: self.robustness.unwrap_or(z.robustness),
+            robustness: c.robustness.unwrap_or(z.robustness),
             env,
         };
         cfg.validate()?;
         Ok(Learner::Deep(cfg))
     }
 
-    /// The finite-time keys that are set (they need `algo = ftql`).
-    fn finite_time_keys(&self) -> Vec<&'static str> {
-        let mut v = Vec::new();
-        for (name, set) in [
-            ("k", self.k.is_some()),
-            ("r", self.r.is_some()),
-            ("r-star", self.r_star.is_some()),
-            ("eta", self.eta.is_some()),
-            ("target", self.target.is_some()),
-            ("reference", self.reference.is_some()),
-        ] {
-            if set {
-                v.push(name);
-            }
+    /// `E` with these options over its defaults (Gymnasium's): the physics parameters, the start
+    /// range (one bound for every drawn state component, or one per component), the time limit and
+    /// the noises, validated.
+    fn env_of<E: Environment>(&self) -> Result<E, ConfigError> {
+        let mut e = E::default();
+        self.params.apply(&mut e)?;
+        let t = &self.tabular;
+        let n = e.start_dims();
+        if let Some(l) = &t.start_low {
+            e.set_start_low(&l.per_component("start-low", n)?);
         }
-        v
+        if let Some(h) = &t.start_high {
+            e.set_start_high(&h.per_component("start-high", n)?);
+        }
+        if let Some(m) = t.max_steps {
+            e.set_max_steps(m);
+        }
+        if let Some(p) = t.action_noise {
+            e.set_action_noise(p);
+        }
+        if let Some(v) = &t.obs_noise {
+            let dims = E::OBS_NAMES.len();
+            if v.len() != dims {
+                return Err(ConfigError::Invalid {
+                    name: "obs-noise",
+                    value: format!("{v:?}"),
+                    reason: format!(
+                        "--env {} observes {dims} dimensions: give one half-width each",
+                        E::NAME
+                    ),
+                });
+            }
+            e.set_obs_noise(v);
+        }
+        e.validate()?;
+        Ok(e)
     }
 
     /// The validated tabular configuration, with the paper's defaults for every key not set.
     /// Deep algorithms and keys are refused here: see [`Options::to_learner`].
     pub fn to_config(&self) -> Result<LearnerConfig, ConfigError> {
         let d = LearnerConfig::default();
-        let alpha = self.alpha.unwrap_or(d.alpha);
-        if let Some(k) = self.deep_keys().first() {
+        let (c, t, ft) = (&self.common, &self.tabular, &self.finite_time);
+        let alpha = t.alpha.unwrap_or(d.alpha);
+        if let Some(k) = keys_set(&self.deep).first() {
             return Err(ConfigError::OnlyFor {
-                name: k,
+                name: leak(k.clone()),
                 algos: DEEP_ALGOS,
             });
         }
-        let finite_time = match self.algo.unwrap_or_default() {
+        let finite_time = match c.algo.unwrap_or_default() {
             a if a.is_deep() => {
                 return Err(ConfigError::Invalid {
                     name: "algo",
@@ -922,9 +932,9 @@ impl Options {
                 });
             }
             Algo::Ql => {
-                if let Some(k) = self.finite_time_keys().first() {
+                if let Some(k) = keys_set(ft).first() {
                     return Err(ConfigError::OnlyFor {
-                        name: k,
+                        name: leak(k.clone()),
                         algos: FT_ALGOS,
                     });
                 }
@@ -933,55 +943,71 @@ impl Options {
             _ => {
                 let p = FiniteTime::paper(1.0);
                 Some(FiniteTime {
-                    k: self.k.unwrap_or(p.k),
-                    r: self.r.unwrap_or(p.r),
-                    r_star: self.r_star.unwrap_or(p.r_star),
-                    eta: self.eta.unwrap_or(alpha),
-                    target: self.target.unwrap_or(p.target),
-                    reference: self.reference.unwrap_or(p.reference),
+                    k: ft.k.unwrap_or(p.k),
+                    r: ft.r.unwrap_or(p.r),
+                    r_star: ft.r_star.unwrap_or(p.r_star),
+                    eta: ft.eta.unwrap_or(alpha),
+                    target: ft.target.unwrap_or(p.target),
+                    reference: ft.reference.unwrap_or(p.reference),
                 })
             }
         };
-        let kind = self.env.unwrap_or_default();
-        self.check_env_keys(kind)?;
-        let task = self.task(kind)?;
-        let (env, shift, perturb, shifted_task) = if kind == EnvKind::MountainCar {
-            if let Some(k) = self
-                .shift
-                .and_then(|c| c.task_keys().into_iter().find(|(_, v)| v.is_some()))
-            {
-                return Err(ConfigError::Invalid {
-                    name: "shift",
-                    value: self.shift.map(|c| c.to_string()).unwrap_or_default(),
-                    reason: format!("{} is not a parameter of --env mountaincar", k.0),
-                });
-            }
-            let (env, shift, perturb) = self.perturbations()?;
-            (env, shift, perturb, None)
-        } else {
-            // The other tasks carry their settings in `task`, and a shift's in `shifted_task`.
-            let (shift, shifted) = match self.shift_changes()? {
-                Some((at, c)) => (
-                    Some(Shift {
-                        at,
-                        env: EnvSettings::default(),
-                    }),
-                    Some(task.changed(c)?),
-                ),
-                None => (None, None),
+        let kind = c.env.unwrap_or_default();
+        let shift = self.shift_changes()?;
+        let perturb = self.damage()?;
+        let (task, shifted_task) = crate::with_env!(kind, E => {
+            let e = self.env_of::<E>()?;
+            let shifted = match shift {
+                Some((_, changes)) => Some(changes.apply(e)?),
+                None => None,
             };
-            let perturb = self.damage()?;
-            (EnvSettings::default(), shift, perturb, shifted)
+            (Task::from_env(e), shifted.map(Task::from_env))
+        });
+        let (task, env, goal_reward, shift, shifted_task) = match (task, shifted_task) {
+            // Mountain Car's parameters are its `EnvSettings` (its manifests read as before).
+            (Task::MountainCar(p), shifted) => {
+                if shift.is_some_and(|(_, c)| c.params.contains_key("goal_reward")) {
+                    return Err(ConfigError::Invalid {
+                        name: "shift",
+                        value: shift.map(|(_, c)| c.to_string()).unwrap_or_default(),
+                        reason: "goal_reward cannot change during training".into(),
+                    });
+                }
+                let shift = shift.zip(shifted).map(|((at, _), s)| Shift {
+                    at,
+                    env: match s {
+                        Task::MountainCar(s) => EnvSettings::of(&s),
+                        _ => unreachable!("a shift keeps the environment"),
+                    },
+                });
+                (
+                    Task::default(),
+                    EnvSettings::of(&p),
+                    p.goal_reward,
+                    shift,
+                    None,
+                )
+            }
+            (task, shifted) => (
+                task,
+                EnvSettings::default(),
+                d.goal_reward,
+                shift.map(|(at, _)| Shift {
+                    at,
+                    env: EnvSettings::default(),
+                }),
+                shifted,
+            ),
         };
-        let grid = self
+        let grid = t
             .grid
             .unwrap_or_else(|| crate::with_env!(kind, E => E::default().default_grid()));
-        let grid_bounds = match (&self.grid_low, &self.grid_high) {
+        let grid_bounds = match (&t.grid_low, &t.grid_high) {
             (None, None) => None,
             (Some(l), Some(h)) => Some(crate::grid::Bounds::new(l, h)?),
             (Some(_), None) | (None, Some(_)) => {
                 return Err(ConfigError::Misplaced {
-                    name: if self.grid_low.is_some() {
+                    name: if t.grid_low.is_some() {
                         "grid-low"
                     } else {
                         "grid-high"
@@ -990,7 +1016,7 @@ impl Options {
                 });
             }
         };
-        let q_file = match &self.q_file {
+        let q_file = match &t.q_file {
             None => None,
             Some(path) => Some(QFile::load(path, grid, kind.n_actions()).map_err(|e| {
                 ConfigError::Invalid {
@@ -1005,33 +1031,31 @@ impl Options {
         };
         let cfg = LearnerConfig {
             alpha,
-            gamma: self.gamma.unwrap_or(d.gamma),
-            epsilon: self.epsilon.unwrap_or(d.epsilon),
-            episodes: self.episodes.unwrap_or(d.episodes),
-            schedule: self.schedule.unwrap_or(d.schedule),
-            q_init: self.q_init.unwrap_or(d.q_init),
-            goal_reward: self.goal_reward.unwrap_or(d.goal_reward),
+            gamma: c.gamma.unwrap_or(d.gamma),
+            epsilon: t.epsilon.unwrap_or(d.epsilon),
+            episodes: c.episodes.unwrap_or(d.episodes),
+            schedule: t.schedule.unwrap_or(d.schedule),
+            q_init: t.q_init.unwrap_or(d.q_init),
+            goal_reward,
             grid,
             // The default window (10) shrinks to a shorter run's length: a user who asked for 3
             // episodes and no window gets windows of 3, not an error about a flag they never
             // passed. A window given explicitly is checked as it is.
-            window: self
+            window: c
                 .window
-                .unwrap_or(d.window.min(self.episodes.unwrap_or(d.episodes))),
-            cos: self.cos.unwrap_or(d.cos),
+                .unwrap_or(d.window.min(c.episodes.unwrap_or(d.episodes))),
+            cos: c.cos.unwrap_or(d.cos),
             finite_time,
             env,
             shift,
             perturb,
             q_file,
-            eval_episodes: self
-                .eval_episodes
-                .unwrap_or(if self.robustness == Some(true) {
-                    100
-                } else {
-                    0
-                }),
-            robustness: self.robustness.unwrap_or(false),
+            eval_episodes: c.eval_episodes.unwrap_or(if c.robustness == Some(true) {
+                100
+            } else {
+                0
+            }),
+            robustness: c.robustness.unwrap_or(false),
             task,
             grid_bounds,
             shifted_task,
@@ -1040,38 +1064,11 @@ impl Options {
         Ok(cfg)
     }
 
-    /// The environment settings, the shift and the damage these options describe.
-    fn perturbations(&self) -> Result<(EnvSettings, Option<Shift>, Option<Perturb>), ConfigError> {
-        let d = EnvSettings::default();
-        let env = EnvSettings {
-            force: self.force.unwrap_or(d.force),
-            gravity: self.gravity.unwrap_or(d.gravity),
-            start_low: match &self.start_low {
-                Some(b) => b.per_component("start-low", 1)?[0],
-                None => d.start_low,
-            },
-            start_high: match &self.start_high {
-                Some(b) => b.per_component("start-high", 1)?[0],
-                None => d.start_high,
-            },
-            max_steps: self.max_steps.unwrap_or(d.max_steps),
-            action_noise: self.action_noise.unwrap_or(d.action_noise),
-            velocity_noise: self.velocity_noise.unwrap_or(d.velocity_noise),
-            obs_noise_position: self.obs_noise_position.unwrap_or(d.obs_noise_position),
-            obs_noise_velocity: self.obs_noise_velocity.unwrap_or(d.obs_noise_velocity),
-        };
-        let shift = self.shift_changes()?.map(|(at, c)| Shift {
-            at,
-            env: env.with(c),
-        });
-        let perturb = self.damage()?;
-        Ok((env, shift, perturb))
-    }
-
     /// The episode and the changes of a shift during training, checked as a pair: `shift_at`
     /// needs non-empty changes, and changes need `shift_at`.
     fn shift_changes(&self) -> Result<Option<(u32, &EnvChanges)>, ConfigError> {
-        match (self.shift_at, &self.shift) {
+        let t = &self.tabular;
+        match (t.shift_at, &t.shift) {
             (None, None) => Ok(None),
             (Some(at), Some(c)) if !c.is_empty() => Ok(Some((at, c))),
             (Some(at), _) => Err(ConfigError::Invalid {
@@ -1089,7 +1086,8 @@ impl Options {
 
     /// The damaged policy, checked as a pair (`perturb_at` with `perturb_q`).
     fn damage(&self) -> Result<Option<Perturb>, ConfigError> {
-        match (self.perturb_at, self.perturb_q) {
+        let t = &self.tabular;
+        match (t.perturb_at, t.perturb_q) {
             (None, None) => Ok(None),
             (Some(at), Some(q)) => Ok(Some(Perturb { at, q })),
             (Some(at), None) => Err(ConfigError::Invalid {

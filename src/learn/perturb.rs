@@ -8,16 +8,17 @@
 //! use ftql::learn::perturb::{EnvChanges, EnvSettings};
 //! let base = EnvSettings::default();
 //! let changes: EnvChanges = "force=0.0008,velocity_noise=0.001".parse().unwrap();
-//! let shifted = base.with(&changes);
+//! let shifted = base.with(&changes).unwrap();
 //! assert_eq!((shifted.force, shifted.velocity_noise), (0.0008, 0.001));
 //! assert_eq!(shifted.gravity, base.gravity);
 //! assert!(!base.noisy() && shifted.noisy());
 //! assert!("mass=2".parse::<EnvChanges>().unwrap_err().contains("mass"));
 //! ```
 
-use crate::env::{CosKind, Noise, Params};
-use crate::error::{ConfigError, check_range};
+use crate::env::{CosKind, EnvKind, Environment, Noise, Params};
+use crate::error::ConfigError;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::fmt;
 use std::str::FromStr;
 
@@ -54,68 +55,12 @@ impl Default for EnvSettings {
 }
 
 /// Longest time limit (keeps an episode's visit list and step counters small).
-pub const MAX_STEPS: u32 = 1_000_000;
+pub use crate::env::MAX_STEPS;
 
 impl EnvSettings {
+    /// Mountain Car's checks ([`Environment::validate`] of its parameters).
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let nonneg = |v: f64| v >= 0.0;
-        check_range("force", self.force, nonneg, ">= 0 (finite)")?;
-        check_range("gravity", self.gravity, nonneg, ">= 0 (finite)")?;
-        let track = |v: f64| (-1.2..=0.6).contains(&v);
-        check_range(
-            "start-low",
-            self.start_low,
-            track,
-            "-1.2 <= start-low <= 0.6",
-        )?;
-        check_range(
-            "start-high",
-            self.start_high,
-            track,
-            "-1.2 <= start-high <= 0.6",
-        )?;
-        if self.start_low > self.start_high {
-            return Err(ConfigError::Invalid {
-                name: "start-low",
-                value: self.start_low.to_string(),
-                reason: format!(
-                    "the start range is empty: start-low must be <= start-high ({})",
-                    self.start_high
-                ),
-            });
-        }
-        if !(1..=MAX_STEPS).contains(&self.max_steps) {
-            return Err(ConfigError::OutOfRange {
-                name: "max-steps",
-                value: self.max_steps.to_string(),
-                allowed: "1..=1000000",
-            });
-        }
-        check_range(
-            "action-noise",
-            self.action_noise,
-            |v| (0.0..=1.0).contains(&v),
-            "0 <= p <= 1",
-        )?;
-        check_range(
-            "velocity-noise",
-            self.velocity_noise,
-            nonneg,
-            ">= 0 (finite)",
-        )?;
-        check_range(
-            "obs-noise-position",
-            self.obs_noise_position,
-            nonneg,
-            ">= 0 (finite)",
-        )?;
-        check_range(
-            "obs-noise-velocity",
-            self.obs_noise_velocity,
-            nonneg,
-            ">= 0 (finite)",
-        )?;
-        Ok(())
+        self.params(-1.0, CosKind::Libm).validate()
     }
 
     /// Whether any option draws from the learner's stream during an episode.
@@ -147,109 +92,104 @@ impl EnvSettings {
         }
     }
 
-    /// These settings with `c`'s values where it has one.
-    pub fn with(&self, c: &EnvChanges) -> EnvSettings {
+    /// These settings with `c`'s values where it has one (Mountain Car's parameters and the
+    /// settings every environment has), validated.
+    pub fn with(&self, c: &EnvChanges) -> Result<EnvSettings, ConfigError> {
+        let base = self.params(-1.0, CosKind::Libm);
+        let p = c.apply(base)?;
+        if p.goal_reward != base.goal_reward {
+            return Err(ConfigError::Invalid {
+                name: "shift",
+                value: c.to_string(),
+                reason: "goal_reward cannot change during training".into(),
+            });
+        }
+        Ok(EnvSettings::of(&p))
+    }
+
+    /// The settings of Mountain Car's parameters `p`.
+    pub fn of(p: &Params) -> EnvSettings {
         EnvSettings {
-            force: c.force.unwrap_or(self.force),
-            gravity: c.gravity.unwrap_or(self.gravity),
-            start_low: c.start_low.unwrap_or(self.start_low),
-            start_high: c.start_high.unwrap_or(self.start_high),
-            max_steps: c.max_steps.unwrap_or(self.max_steps),
-            action_noise: c.action_noise.unwrap_or(self.action_noise),
-            velocity_noise: c.velocity_noise.unwrap_or(self.velocity_noise),
-            obs_noise_position: c.obs_noise_position.unwrap_or(self.obs_noise_position),
-            obs_noise_velocity: c.obs_noise_velocity.unwrap_or(self.obs_noise_velocity),
+            force: p.force,
+            gravity: p.gravity,
+            start_low: p.start_low,
+            start_high: p.start_high,
+            max_steps: p.max_steps,
+            action_noise: p.noise.action,
+            velocity_noise: p.noise.velocity,
+            obs_noise_position: p.noise.obs_position,
+            obs_noise_velocity: p.noise.obs_velocity,
         }
     }
 }
 
-/// Values of [`EnvSettings`] to change, each optional: a study's `shift = { force = 0.0008 }`, the
-/// CLI's `--shift force=0.0008,gravity=0.003` (names with `_` or `-`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// Values of an environment to change, each optional: a study's `shift = { force = 0.0008 }`, the
+/// CLI's `--shift force=0.0008,gravity=0.003` (names with `_` or `-`): the settings every
+/// environment has, and the parameters of the environment's own (docs#parameters).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct EnvChanges {
-    pub force: Option<f64>,
-    pub gravity: Option<f64>,
+    /// Every drawn state component's lower start bound.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start_low: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start_high: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_steps: Option<u32>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub action_noise: Option<f64>,
-    pub velocity_noise: Option<f64>,
-    pub obs_noise_position: Option<f64>,
-    pub obs_noise_velocity: Option<f64>,
-    // CartPole's and Acrobot's parameters (docs#parameters); Mountain Car refuses them.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub masscart: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub masspole: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub length: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub force_mag: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tau: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub link_length_1: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub link_length_2: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub link_mass_1: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub link_mass_2: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub link_com_pos_1: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub link_com_pos_2: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub link_moi: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub torque_noise_max: Option<f64>,
+    /// The environment's parameters by name ([`Environment::PARAMS`]).
+    #[serde(flatten)]
+    pub params: BTreeMap<String, f64>,
 }
 
 /// The names a change may use.
-pub const CHANGE_KEYS: &str = "force, gravity, start_low, start_high, max_steps, action_noise, \
-                               velocity_noise, obs_noise_position, obs_noise_velocity (mountaincar); \
-                               gravity, masscart, masspole, length, force_mag, tau (cartpole); \
-                               link_length_1, link_length_2, link_mass_1, link_mass_2, \
-                               link_com_pos_1, link_com_pos_2, link_moi, torque_noise_max (acrobot); \
-                               start_low, start_high, max_steps, action_noise (every environment)";
+pub fn change_keys() -> String {
+    let mut parts: Vec<String> = EnvKind::ALL
+        .iter()
+        .map(|k| {
+            let names: Vec<&str> = k.params().iter().map(|p| p.name).collect();
+            format!("{} ({k})", names.join(", "))
+        })
+        .collect();
+    parts.push("start_low, start_high, max_steps, action_noise (every environment)".into());
+    parts.join("; ")
+}
 
 impl EnvChanges {
     pub fn is_empty(&self) -> bool {
         *self == EnvChanges::default()
     }
 
-    /// CartPole's and Acrobot's keys, by name (`None` where not changed).
-    pub fn task_keys(&self) -> [(&'static str, Option<f64>); 13] {
-        [
-            ("masscart", self.masscart),
-            ("masspole", self.masspole),
-            ("length", self.length),
-            ("force_mag", self.force_mag),
-            ("tau", self.tau),
-            ("link_length_1", self.link_length_1),
-            ("link_length_2", self.link_length_2),
-            ("link_mass_1", self.link_mass_1),
-            ("link_mass_2", self.link_mass_2),
-            ("link_com_pos_1", self.link_com_pos_1),
-            ("link_com_pos_2", self.link_com_pos_2),
-            ("link_moi", self.link_moi),
-            ("torque_noise_max", self.torque_noise_max),
-        ]
-    }
-
-    /// Mountain Car's own keys that are set.
-    pub fn mountaincar_keys(&self) -> Vec<&'static str> {
-        [
-            ("force", self.force.is_some()),
-            ("velocity_noise", self.velocity_noise.is_some()),
-            ("obs_noise_position", self.obs_noise_position.is_some()),
-            ("obs_noise_velocity", self.obs_noise_velocity.is_some()),
-        ]
-        .into_iter()
-        .filter(|(_, s)| *s)
-        .map(|(k, _)| k)
-        .collect()
+    /// `env` after these changes, validated; a parameter `env` does not have is refused by name.
+    pub fn apply<E: Environment>(&self, mut env: E) -> Result<E, ConfigError> {
+        for (k, &v) in &self.params {
+            if !env.set_param(k, v) {
+                return Err(ConfigError::Invalid {
+                    name: "shift",
+                    value: self.to_string(),
+                    reason: format!("{k} is not a parameter of --env {}", E::NAME),
+                });
+            }
+        }
+        let n = env.start_dims();
+        if let Some(l) = self.start_low {
+            env.set_start_low(&vec![l; n]);
+        }
+        if let Some(h) = self.start_high {
+            env.set_start_high(&vec![h; n]);
+        }
+        if let Some(m) = self.max_steps {
+            env.set_max_steps(m);
+        }
+        if let Some(p) = self.action_noise {
+            env.set_action_noise(p);
+        }
+        env.validate().map_err(|e| ConfigError::Invalid {
+            name: "shift",
+            value: self.to_string(),
+            reason: e.to_string(),
+        })?;
+        Ok(env)
     }
 }
 
@@ -260,7 +200,7 @@ impl FromStr for EnvChanges {
         for item in s.split(',').map(str::trim).filter(|t| !t.is_empty()) {
             let (k, v) = item
                 .split_once('=')
-                .ok_or_else(|| format!("'{item}' is not name=value (names: {CHANGE_KEYS})"))?;
+                .ok_or_else(|| format!("'{item}' is not name=value (names: {})", change_keys()))?;
             let k = k.trim().replace('-', "_");
             let f = || {
                 v.trim()
@@ -268,8 +208,6 @@ impl FromStr for EnvChanges {
                     .map_err(|_| format!("'{item}': {v} is not a number"))
             };
             match k.as_str() {
-                "force" => c.force = Some(f()?),
-                "gravity" => c.gravity = Some(f()?),
                 "start_low" => c.start_low = Some(f()?),
                 "start_high" => c.start_high = Some(f()?),
                 "max_steps" => {
@@ -280,31 +218,22 @@ impl FromStr for EnvChanges {
                     )
                 }
                 "action_noise" => c.action_noise = Some(f()?),
-                "velocity_noise" => c.velocity_noise = Some(f()?),
-                "obs_noise_position" => c.obs_noise_position = Some(f()?),
-                "obs_noise_velocity" => c.obs_noise_velocity = Some(f()?),
-                "masscart" => c.masscart = Some(f()?),
-                "masspole" => c.masspole = Some(f()?),
-                "length" => c.length = Some(f()?),
-                "force_mag" => c.force_mag = Some(f()?),
-                "tau" => c.tau = Some(f()?),
-                "link_length_1" => c.link_length_1 = Some(f()?),
-                "link_length_2" => c.link_length_2 = Some(f()?),
-                "link_mass_1" => c.link_mass_1 = Some(f()?),
-                "link_mass_2" => c.link_mass_2 = Some(f()?),
-                "link_com_pos_1" => c.link_com_pos_1 = Some(f()?),
-                "link_com_pos_2" => c.link_com_pos_2 = Some(f()?),
-                "link_moi" => c.link_moi = Some(f()?),
-                "torque_noise_max" => c.torque_noise_max = Some(f()?),
+                other if !EnvKind::owners_of(other).is_empty() => {
+                    c.params.insert(other.to_string(), f()?);
+                }
                 other => {
                     return Err(format!(
-                        "unknown name '{other}' in '{item}': allowed names are {CHANGE_KEYS}"
+                        "unknown name '{other}' in '{item}': allowed names are {}",
+                        change_keys()
                     ));
                 }
             }
         }
         if c.is_empty() {
-            return Err(format!("no change given: name=value, names: {CHANGE_KEYS}"));
+            return Err(format!(
+                "no change given: name=value, names: {}",
+                change_keys()
+            ));
         }
         Ok(c)
     }
@@ -318,23 +247,12 @@ impl fmt::Display for EnvChanges {
                 parts.push(format!("{k}={v}"));
             }
         };
-        push("force", self.force.map(|v| v.to_string()));
-        push("gravity", self.gravity.map(|v| v.to_string()));
         push("start_low", self.start_low.map(|v| v.to_string()));
         push("start_high", self.start_high.map(|v| v.to_string()));
         push("max_steps", self.max_steps.map(|v| v.to_string()));
         push("action_noise", self.action_noise.map(|v| v.to_string()));
-        push("velocity_noise", self.velocity_noise.map(|v| v.to_string()));
-        push(
-            "obs_noise_position",
-            self.obs_noise_position.map(|v| v.to_string()),
-        );
-        push(
-            "obs_noise_velocity",
-            self.obs_noise_velocity.map(|v| v.to_string()),
-        );
-        for (k, v) in self.task_keys() {
-            push(k, v.map(|v| v.to_string()));
+        for (k, v) in &self.params {
+            push(k, Some(v.to_string()));
         }
         write!(f, "{}", parts.join(","))
     }

@@ -68,110 +68,16 @@ pub struct EvalResult {
     pub robust_success: Option<[f64; 4]>,
 }
 
-/// One perturbation of the evaluation suite.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Condition {
-    /// Column-name part (`eval_success_<name>`).
-    pub name: &'static str,
-    /// The `runs.csv` column of its success rate, `eval_success_<name>`.
-    pub column: &'static str,
-    /// How a summary line names it.
-    pub label: &'static str,
-    /// What changes, as `--shift` spells it.
-    pub changes: &'static str,
-}
+/// One perturbation of the evaluation suite; each environment declares its own
+/// ([`Environment::PERTURBATIONS`]).
+pub use crate::env::Perturbation as Condition;
 
 /// Mountain Car's perturbations, in column order.
-pub const SUITE: [Condition; 4] = [
-    Condition {
-        name: "action_noise",
-        column: "eval_success_action_noise",
-        label: "action noise 0.1",
-        changes: "action_noise=0.1",
-    },
-    Condition {
-        name: "velocity_noise",
-        column: "eval_success_velocity_noise",
-        label: "velocity noise 0.001",
-        changes: "velocity_noise=0.001",
-    },
-    Condition {
-        name: "force",
-        column: "eval_success_force",
-        label: "force 0.0008",
-        changes: "force=0.0008",
-    },
-    Condition {
-        name: "gravity",
-        column: "eval_success_gravity",
-        label: "gravity 0.0028",
-        changes: "gravity=0.0028",
-    },
-];
-
-/// CartPole-v1's perturbations (see the module docs), in column order.
-pub const CARTPOLE_SUITE: [Condition; 4] = [
-    Condition {
-        name: "action_noise",
-        column: "eval_success_action_noise",
-        label: "action noise 0.1",
-        changes: "action_noise=0.1",
-    },
-    Condition {
-        name: "force_mag",
-        column: "eval_success_force_mag",
-        label: "force_mag 8",
-        changes: "force_mag=8",
-    },
-    Condition {
-        name: "gravity",
-        column: "eval_success_gravity",
-        label: "gravity 10.976",
-        changes: "gravity=10.976",
-    },
-    Condition {
-        name: "wide_start",
-        column: "eval_success_wide_start",
-        label: "start ±0.1",
-        changes: "start_low=-0.1,start_high=0.1",
-    },
-];
-
-/// Acrobot-v1's perturbations (see the module docs), in column order.
-pub const ACROBOT_SUITE: [Condition; 4] = [
-    Condition {
-        name: "action_noise",
-        column: "eval_success_action_noise",
-        label: "action noise 0.1",
-        changes: "action_noise=0.1",
-    },
-    Condition {
-        name: "torque_noise",
-        column: "eval_success_torque_noise",
-        label: "torque noise 0.2",
-        changes: "torque_noise_max=0.2",
-    },
-    Condition {
-        name: "link_mass_2",
-        column: "eval_success_link_mass_2",
-        label: "link_mass_2 1.2",
-        changes: "link_mass_2=1.2",
-    },
-    Condition {
-        name: "wide_start",
-        column: "eval_success_wide_start",
-        label: "start ±0.2",
-        changes: "start_low=-0.2,start_high=0.2",
-    },
-];
+pub const SUITE: [Condition; 4] = <crate::env::Params as Environment>::PERTURBATIONS;
 
 /// The perturbations every learner of `env` is evaluated under, in column order.
 pub fn suite(env: EnvKind) -> &'static [Condition; 4] {
-    match env {
-        EnvKind::MountainCar => &SUITE,
-        EnvKind::CartPole => &CARTPOLE_SUITE,
-        EnvKind::Acrobot => &ACROBOT_SUITE,
-    }
+    env.perturbations()
 }
 
 /// The summary line's list of success rates under `env`'s suite (`r` in its order).
@@ -187,6 +93,7 @@ pub fn describe(env: EnvKind, r: &[f64; 4]) -> String {
 /// `base` with condition `c` applied.
 pub fn perturbed(base: &EnvSettings, c: &Condition) -> EnvSettings {
     base.with(&c.changes.parse().expect("the suite's changes parse"))
+        .expect("the suite's changes are Mountain Car's")
 }
 
 /// `episodes` greedy episodes of `policy` in `env`.
@@ -259,7 +166,10 @@ pub fn greedy_env<E: Environment>(
     stream: &mut Stream,
     policy: &mut dyn FnMut(&[f64]) -> usize,
 ) -> EvalResult {
-    let (step_reward, goal_reward) = env.rewards();
+    let crate::env::Rewards {
+        step: step_reward,
+        terminal: goal_reward,
+    } = env.rewards();
     let (mut total, mut successes) = (0.0f64, 0u32);
     for _ in 0..episodes {
         let mut state = env.reset(|| stream.next_f64());
@@ -301,7 +211,7 @@ pub fn evaluate_task<E: TabularEnv>(
     policy: &mut dyn FnMut(&[f64]) -> usize,
 ) -> EvalResult {
     let start = stream.clone();
-    let mut e = greedy_env(&E::from_task(task, cos), episodes, stream, policy);
+    let mut e = greedy_env(&of_task::<E>(task, cos), episodes, stream, policy);
     if robustness {
         let conditions = suite(task.kind());
         e.robust_success = Some(std::array::from_fn(|k| {
@@ -312,10 +222,17 @@ pub fn evaluate_task<E: TabularEnv>(
             let t = task
                 .changed(&changes)
                 .expect("the suite's changes are valid");
-            greedy_env(&E::from_task(&t, cos), episodes, &mut start.clone(), policy).success_rate
+            greedy_env(&of_task::<E>(&t, cos), episodes, &mut start.clone(), policy).success_rate
         }));
     }
     e
+}
+
+/// The parameters `task` holds, with trigonometry `cos`.
+fn of_task<E: TabularEnv>(task: &Task, cos: CosKind) -> E {
+    task.get::<E>()
+        .unwrap_or_else(|| panic!("a {} task is not {}", task.kind(), E::NAME))
+        .with_trig(cos)
 }
 
 /// The evaluation of a tabular learner's final table `q` (greedy, ties to the lowest action), in

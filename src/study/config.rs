@@ -182,6 +182,16 @@ fn bad(file: &str, msg: impl std::fmt::Display) -> Error {
 /// A range or option error, as a study-file user reads it: the key, not the CLI flag.
 fn key_error(file: &str, variant: &str, e: ConfigError) -> Error {
     let msg = match e {
+        ConfigError::Param {
+            name,
+            value,
+            allowed,
+        } => {
+            format!(
+                "key `{}` = {value} is out of range: allowed is {allowed}",
+                name.replace('-', "_")
+            )
+        }
         ConfigError::OutOfRange {
             name,
             value,
@@ -239,10 +249,10 @@ pub fn parse(file: &str, text: &str) -> Result<Study, Error> {
         .map(std::path::Path::to_path_buf)
         .unwrap_or_default();
     let resolve = |o: &mut Options| {
-        if let Some(p) = &o.q_file
+        if let Some(p) = &o.tabular.q_file
             && p.is_relative()
         {
-            o.q_file = Some(folder.join(p));
+            o.tabular.q_file = Some(folder.join(p));
         }
     };
     resolve(&mut raw.defaults);
@@ -270,7 +280,12 @@ pub fn parse(file: &str, text: &str) -> Result<Study, Error> {
         .collect::<Result<_, Error>>()?;
     let mut variants = Vec::new();
     for v in &raw_variants {
-        let algo = v.options.over(&raw.defaults).algo.unwrap_or_default();
+        let algo = v
+            .options
+            .over(&raw.defaults)
+            .common
+            .algo
+            .unwrap_or_default();
         let cfg = v
             .options
             .over(&raw.defaults.for_algo(algo))
@@ -342,7 +357,7 @@ pub fn parse(file: &str, text: &str) -> Result<Study, Error> {
         }
         for (labels, opts) in combos {
             let name = labels.join(" | ");
-            let algo = opts.over(&raw.defaults).algo.unwrap_or_default();
+            let algo = opts.over(&raw.defaults).common.algo.unwrap_or_default();
             let cfg = opts
                 .over(&raw.defaults.for_algo(algo))
                 .to_learner()

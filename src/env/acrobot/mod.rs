@@ -26,66 +26,55 @@
 //! let env = Acrobot::default();
 //! let s = env.step(&[0.0; 4], 2, None); // torque +1 from rest
 //! assert!(s[3] > 0.0 && !env.terminated(&s));
-//! assert_eq!(env.rewards(), (-1.0, 0.0));
+//! assert_eq!((env.rewards().step, env.rewards().terminal), (-1.0, 0.0));
 //! ```
 
-use super::spec::{Environment, check_common};
+use super::spec::{Environment, LaneEnv, Perturbation, Rewards};
 use super::{CosKind, poly_cos_lanes, poly_sin_lanes};
-use crate::error::{ConfigError, check_range};
+use crate::grid::{Bounds, Grid};
 use crate::simd::{Lanes, Real};
 use std::f64::consts::PI;
 
-/// Acrobot-v1's parameters, named as Gymnasium names them (docs#parameters).
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Acrobot {
-    pub link_length_1: f64,
-    /// Used only by Gymnasium's renderer; kept for the name.
-    pub link_length_2: f64,
-    pub link_mass_1: f64,
-    pub link_mass_2: f64,
-    pub link_com_pos_1: f64,
-    pub link_com_pos_2: f64,
-    pub link_moi: f64,
-    pub max_vel_1: f64,
-    pub max_vel_2: f64,
-    /// Half-width of the uniform torque noise, drawn from the environment's stream after the
-    /// action (0: off, draws nothing).
-    pub torque_noise_max: f64,
-    pub dt: f64,
-    pub max_steps: u32,
-    /// The reset box, per state component (Gymnasium: uniform(-0.1, 0.1) for each).
-    pub start_low: [f64; 4],
-    pub start_high: [f64; 4],
-    /// docs#perturbations's action noise (0: off).
-    pub action_noise: f64,
-    /// docs#perturbations's observation noise per observation dimension (0: off).
-    pub obs_noise: [f64; 6],
-    /// Not serialised: a learner's `cos` option sets it.
-    #[serde(skip)]
-    pub trig: CosKind,
-}
-
-impl Default for Acrobot {
-    fn default() -> Self {
-        Acrobot {
-            link_length_1: 1.0,
-            link_length_2: 1.0,
-            link_mass_1: 1.0,
-            link_mass_2: 1.0,
-            link_com_pos_1: 0.5,
-            link_com_pos_2: 0.5,
-            link_moi: 1.0,
-            max_vel_1: 4.0 * PI,
-            max_vel_2: 9.0 * PI,
-            torque_noise_max: 0.0,
-            dt: 0.2,
-            max_steps: 500,
-            start_low: [-0.1; 4],
-            start_high: [0.1; 4],
-            action_noise: 0.0,
-            obs_noise: [0.0; 6],
-            trig: CosKind::Libm,
+crate::env_params! {
+    /// Acrobot-v1's parameters, named as Gymnasium names them (docs#parameters).
+    pub struct Acrobot {
+        params {
+            /// Length of link 1.
+            link_length_1: f64 = 1.0, if |v| v > 0.0, "> 0 (finite)";
+            /// Length of link 2 (Gymnasium draws with it; the dynamics do not use it).
+            link_length_2: f64 = 1.0, if |v| v > 0.0, "> 0 (finite)";
+            /// Mass of link 1.
+            link_mass_1: f64 = 1.0, if |v| v > 0.0, "> 0 (finite)";
+            /// Mass of link 2.
+            link_mass_2: f64 = 1.0, if |v| v > 0.0, "> 0 (finite)";
+            /// Position of the centre of mass of link 1.
+            link_com_pos_1: f64 = 0.5, if |v| v > 0.0, "> 0 (finite)";
+            /// Position of the centre of mass of link 2.
+            link_com_pos_2: f64 = 0.5, if |v| v > 0.0, "> 0 (finite)";
+            /// Moment of inertia of both links.
+            link_moi: f64 = 1.0, if |v| v > 0.0, "> 0 (finite)";
+            /// Bound of the first joint's angular velocity.
+            max_vel_1: f64 = 4.0 * PI, if |v| v > 0.0, "> 0 (finite)";
+            /// Bound of the second joint's angular velocity.
+            max_vel_2: f64 = 9.0 * PI, if |v| v > 0.0, "> 0 (finite)";
+            /// Half-width of the uniform torque noise added after the action, one draw per step
+            /// from the learner's stream (0: off, draws nothing).
+            torque_noise_max: f64 = 0.0, if |v| v >= 0.0, ">= 0 (finite)";
+            /// Seconds per step (one RK4 step).
+            dt: f64 = 0.2, if |v| v > 0.0 && v <= 1.0, "0 < dt <= 1";
         }
+        /// Time limit (Gymnasium's `TimeLimit`, 500).
+        max_steps: u32 = 500;
+        /// The reset box, per state component (Gymnasium: uniform(-0.1, 0.1) for each).
+        start_low: [f64; 4] = [-0.1; 4];
+        start_high: [f64; 4] = [0.1; 4];
+        /// docs#perturbations's action noise (0: off).
+        action_noise: f64 = 0.0;
+        /// docs#perturbations's observation noise per observation dimension (0: off).
+        obs_noise: [f64; 6] = [0.0; 6];
+        /// Not serialised: a learner's `cos` option sets it.
+        #[serde(skip)]
+        trig: CosKind = CosKind::Libm;
     }
 }
 
@@ -110,35 +99,6 @@ pub struct LaneParams<T> {
 }
 
 impl Acrobot {
-    /// Every parameter in range; the error names it (docs#parameters, exit 2 at the CLI).
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        let pos = |v: f64| v > 0.0;
-        for (name, v) in [
-            ("link-length-1", self.link_length_1),
-            ("link-length-2", self.link_length_2),
-            ("link-mass-1", self.link_mass_1),
-            ("link-mass-2", self.link_mass_2),
-            ("link-com-pos-1", self.link_com_pos_1),
-            ("link-com-pos-2", self.link_com_pos_2),
-            ("link-moi", self.link_moi),
-        ] {
-            check_range(name, v, pos, "> 0 (finite)")?;
-        }
-        check_range(
-            "torque-noise-max",
-            self.torque_noise_max,
-            |v| v >= 0.0,
-            ">= 0 (finite)",
-        )?;
-        check_common(
-            self.max_steps,
-            &self.start_low,
-            &self.start_high,
-            self.action_noise,
-            &self.obs_noise,
-        )
-    }
-
     pub fn consts<T: Real>(&self) -> LaneParams<T> {
         LaneParams {
             m1: T::c(self.link_mass_1),
@@ -310,23 +270,56 @@ impl Environment for Acrobot {
         "dtheta1",
         "dtheta2",
     ];
+    const SUCCESS_RULE: &'static str = "the tip swung above the bar before the time limit";
+    const SUCCESS_PHRASE: &'static str = "swung up";
+    /// docs#perturbations: the same kinds of change as Mountain Car's, in Acrobot's parameters.
+    const PERTURBATIONS: [Perturbation; 4] = [
+        Perturbation {
+            name: "action_noise",
+            column: "eval_success_action_noise",
+            label: "action noise 0.1",
+            changes: "action_noise=0.1",
+        },
+        Perturbation {
+            name: "torque_noise",
+            column: "eval_success_torque_noise",
+            label: "torque noise 0.2",
+            changes: "torque_noise_max=0.2",
+        },
+        Perturbation {
+            name: "link_mass_2",
+            column: "eval_success_link_mass_2",
+            label: "link_mass_2 1.2",
+            changes: "link_mass_2=1.2",
+        },
+        Perturbation {
+            name: "wide_start",
+            column: "eval_success_wide_start",
+            label: "start ±0.2",
+            changes: "start_low=-0.2,start_high=0.2",
+        },
+    ];
+    /// rl-baselines3-zoo 2.9.2's `hyperparams/dqn.yml`, `Acrobot-v1`.
+    const DEEP_PRESET: &'static str = "
+        total_steps = 100_000
+        lr = 6.3e-4
+        batch_size = 128
+        buffer_size = 50_000
+        learning_starts = 0
+        gamma = 0.99
+        target_update_interval = 250
+        train_freq = 4
+        gradient_steps = -1
+        exploration_fraction = 0.12
+        final_eps = 0.1
+        net = [256, 256]
+    ";
     type State = [f64; 4];
     type Obs = [f64; 6];
-    type LaneState<V: Lanes> = [V; 4];
-    type LaneObs<V: Lanes> = [V; 6];
-    type LaneParams<V: Lanes> = LaneParams<V>;
 
-    fn max_steps(&self) -> u32 {
-        self.max_steps
-    }
+    crate::env_param_methods!();
 
-    fn trig(&self) -> CosKind {
-        self.trig
-    }
-
-    fn with_trig(self, trig: CosKind) -> Self {
-        Acrobot { trig, ..self }
-    }
+    crate::env_common_settings!();
 
     /// uniform(low, high) per component, then Gymnasium's `.astype(np.float32)`.
     fn reset(&self, mut unit: impl FnMut() -> f64) -> [f64; 4] {
@@ -356,8 +349,11 @@ impl Environment for Acrobot {
         -self.trig.cos(s[0]) - self.trig.cos(s[1] + s[0]) > 1.0
     }
 
-    fn rewards(&self) -> (f64, f64) {
-        (-1.0, 0.0)
+    fn rewards(&self) -> Rewards {
+        Rewards {
+            step: -1.0,
+            terminal: 0.0,
+        }
     }
 
     fn observe(&self, s: &[f64; 4]) -> [f64; 6] {
@@ -381,29 +377,36 @@ impl Environment for Acrobot {
         terminated
     }
 
-    /// docs#tabular-learners's default box (the observation space's bounds).
-    fn grid_bounds(&self) -> crate::grid::Bounds {
-        // The observation space's float32 box.
+    /// Gymnasium's float32 box: the cosines and sines in [-1, 1], the velocities bounded by
+    /// `max_vel_1` and `max_vel_2`.
+    fn observation_space(&self) -> ([f64; 6], [f64; 6]) {
         let v1 = self.max_vel_1 as f32 as f64;
         let v2 = self.max_vel_2 as f32 as f64;
-        crate::grid::Bounds::new(
-            &[-1.0, -1.0, -1.0, -1.0, -v1, -v2],
-            &[1.0, 1.0, 1.0, 1.0, v1, v2],
-        )
-        .expect("valid bounds")
+        let high = [1.0, 1.0, 1.0, 1.0, v1, v2];
+        (high.map(|h| -h), high)
     }
 
-    fn default_grid(&self) -> crate::grid::Grid {
-        crate::grid::Grid::uniform(&[6; 6]).expect("valid grid")
+    /// docs#tabular-learners's default box: the observation space.
+    fn grid_bounds(&self) -> Bounds {
+        let (low, high) = self.observation_space();
+        Bounds::new(&low, &high).expect("valid bounds")
     }
 
-    fn action_noise(&self) -> f64 {
-        self.action_noise
+    fn default_grid(&self) -> Grid {
+        Grid::uniform(&[6; 6]).expect("valid grid")
     }
 
-    fn obs_noise(&self) -> Self::Obs {
-        self.obs_noise
+    /// -1 on every step but the last (0): `[-1/(1 - gamma), 0]`, the time limit's -500 at
+    /// `gamma = 1`.
+    fn value_range(&self, gamma: f64, _goal_reward: f64) -> (f64, f64) {
+        (-super::spec::discounted_horizon(gamma, 500.0), 0.0)
     }
+}
+
+impl LaneEnv for Acrobot {
+    type LaneState<V: Lanes> = [V; 4];
+    type LaneObs<V: Lanes> = [V; 6];
+    type LaneParams<V: Lanes> = LaneParams<V>;
 
     fn lane_params<V: Lanes>(&self) -> LaneParams<V> {
         self.consts::<V>()

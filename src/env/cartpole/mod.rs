@@ -16,55 +16,45 @@
 //! assert!(s[1] < 0.0 && s[3] > 0.0); // the cart goes left, the pole tips right
 //! ```
 
-use super::spec::{Environment, check_common};
+use super::spec::{Environment, LaneEnv, Perturbation, Rewards};
 use super::{CosKind, poly_cos_lanes, poly_sin_lanes};
-use crate::error::{ConfigError, check_range};
+use crate::grid::{Bounds, Grid};
 use crate::simd::{Lanes, Real};
 
-/// CartPole-v1's parameters, named as Gymnasium names them (docs#parameters).
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct CartPole {
-    pub gravity: f64,
-    pub masscart: f64,
-    pub masspole: f64,
-    /// Half the pole's length.
-    pub length: f64,
-    pub force_mag: f64,
-    /// Seconds between state updates.
-    pub tau: f64,
-    pub x_threshold: f64,
-    pub theta_threshold_radians: f64,
-    pub max_steps: u32,
-    /// The reset box, per state component (Gymnasium: uniform(-0.05, 0.05) for each).
-    pub start_low: [f64; 4],
-    pub start_high: [f64; 4],
-    /// docs#perturbations's action noise (0: off).
-    pub action_noise: f64,
-    /// docs#perturbations's observation noise per observation dimension (0: off).
-    pub obs_noise: [f64; 4],
-    /// Not serialised: a learner's `cos` option sets it.
-    #[serde(skip)]
-    pub trig: CosKind,
-}
-
-impl Default for CartPole {
-    fn default() -> Self {
-        CartPole {
-            gravity: 9.8,
-            masscart: 1.0,
-            masspole: 0.1,
-            length: 0.5,
-            force_mag: 10.0,
-            tau: 0.02,
-            x_threshold: 2.4,
-            theta_threshold_radians: 12.0 * 2.0 * std::f64::consts::PI / 360.0,
-            max_steps: 500,
-            start_low: [-0.05; 4],
-            start_high: [0.05; 4],
-            action_noise: 0.0,
-            obs_noise: [0.0; 4],
-            trig: CosKind::Libm,
+crate::env_params! {
+    /// CartPole-v1's parameters, named as Gymnasium names them (docs#parameters).
+    pub struct CartPole {
+        params {
+            /// Gravity, m/s^2.
+            gravity: f64 = 9.8, if |v| v >= 0.0, ">= 0 (finite)";
+            /// Mass of the cart.
+            masscart: f64 = 1.0, if |v| v > 0.0, "> 0 (finite)";
+            /// Mass of the pole.
+            masspole: f64 = 0.1, if |v| v > 0.0, "> 0 (finite)";
+            /// Half the pole's length.
+            length: f64 = 0.5, if |v| v > 0.0, "> 0 (finite)";
+            /// Force of a push.
+            force_mag: f64 = 10.0, if |v| v >= 0.0, ">= 0 (finite)";
+            /// Seconds between state updates.
+            tau: f64 = 0.02, if |v| v > 0.0 && v <= 1.0, "0 < tau <= 1";
+            /// The cart's position beyond which the episode terminates.
+            x_threshold: f64 = 2.4, if |v| v > 0.0, "> 0 (finite)";
+            /// The pole's angle (radians) beyond which the episode terminates.
+            theta_threshold_radians: f64 = 12.0 * 2.0 * std::f64::consts::PI / 360.0,
+                if |v| v > 0.0, "> 0 (finite)";
         }
+        /// Time limit (Gymnasium's `TimeLimit`, 500).
+        max_steps: u32 = 500;
+        /// The reset box, per state component (Gymnasium: uniform(-0.05, 0.05) for each).
+        start_low: [f64; 4] = [-0.05; 4];
+        start_high: [f64; 4] = [0.05; 4];
+        /// docs#perturbations's action noise (0: off).
+        action_noise: f64 = 0.0;
+        /// docs#perturbations's observation noise per observation dimension (0: off).
+        obs_noise: [f64; 4] = [0.0; 4];
+        /// Not serialised: a learner's `cos` option sets it.
+        #[serde(skip)]
+        trig: CosKind = CosKind::Libm;
     }
 }
 
@@ -83,24 +73,6 @@ pub struct Derived<T> {
 }
 
 impl CartPole {
-    /// Every parameter in range; the error names it (docs#parameters, exit 2 at the CLI).
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        let pos = |v: f64| v > 0.0;
-        check_range("gravity", self.gravity, |v| v >= 0.0, ">= 0 (finite)")?;
-        check_range("masscart", self.masscart, pos, "> 0 (finite)")?;
-        check_range("masspole", self.masspole, pos, "> 0 (finite)")?;
-        check_range("length", self.length, pos, "> 0 (finite)")?;
-        check_range("force-mag", self.force_mag, |v| v >= 0.0, ">= 0 (finite)")?;
-        check_range("tau", self.tau, |v| v > 0.0 && v <= 1.0, "0 < tau <= 1")?;
-        check_common(
-            self.max_steps,
-            &self.start_low,
-            &self.start_high,
-            self.action_noise,
-            &self.obs_noise,
-        )
-    }
-
     pub fn derived<T: Real>(&self) -> Derived<T> {
         Derived {
             gravity: T::c(self.gravity),
@@ -139,23 +111,56 @@ impl Environment for CartPole {
     const N_ACTIONS: usize = 2;
     const STATE_NAMES: &'static [&'static str] = &["x", "x_dot", "theta", "theta_dot"];
     const OBS_NAMES: &'static [&'static str] = &["x", "x_dot", "theta", "theta_dot"];
+    const SUCCESS_RULE: &'static str = "the pole stayed up for the 500 steps of the time limit";
+    const SUCCESS_PHRASE: &'static str = "balanced the pole for 500 steps";
+    /// docs#perturbations: the same kinds of change as Mountain Car's, in CartPole's parameters.
+    const PERTURBATIONS: [Perturbation; 4] = [
+        Perturbation {
+            name: "action_noise",
+            column: "eval_success_action_noise",
+            label: "action noise 0.1",
+            changes: "action_noise=0.1",
+        },
+        Perturbation {
+            name: "force_mag",
+            column: "eval_success_force_mag",
+            label: "force_mag 8",
+            changes: "force_mag=8",
+        },
+        Perturbation {
+            name: "gravity",
+            column: "eval_success_gravity",
+            label: "gravity 10.976",
+            changes: "gravity=10.976",
+        },
+        Perturbation {
+            name: "wide_start",
+            column: "eval_success_wide_start",
+            label: "start ±0.1",
+            changes: "start_low=-0.1,start_high=0.1",
+        },
+    ];
+    /// rl-baselines3-zoo 2.9.2's `hyperparams/dqn.yml`, `CartPole-v1`.
+    const DEEP_PRESET: &'static str = "
+        total_steps = 50_000
+        lr = 2.3e-3
+        batch_size = 64
+        buffer_size = 100_000
+        learning_starts = 1000
+        gamma = 0.99
+        target_update_interval = 10
+        train_freq = 256
+        gradient_steps = 128
+        exploration_fraction = 0.16
+        final_eps = 0.04
+        net = [256, 256]
+    ";
     type State = [f64; 4];
     type Obs = [f64; 4];
-    type LaneState<V: Lanes> = [V; 4];
-    type LaneObs<V: Lanes> = [V; 4];
-    type LaneParams<V: Lanes> = Derived<V>;
 
-    fn max_steps(&self) -> u32 {
-        self.max_steps
-    }
+    crate::env_param_methods!();
 
-    fn trig(&self) -> CosKind {
-        self.trig
-    }
-
-    fn with_trig(self, trig: CosKind) -> Self {
-        CartPole { trig, ..self }
-    }
+    crate::env_common_settings!();
 
     fn reset(&self, mut unit: impl FnMut() -> f64) -> [f64; 4] {
         std::array::from_fn(|i| {
@@ -183,8 +188,11 @@ impl Environment for CartPole {
             || s[2] > self.theta_threshold_radians
     }
 
-    fn rewards(&self) -> (f64, f64) {
-        (1.0, 1.0)
+    fn rewards(&self) -> Rewards {
+        Rewards {
+            step: 1.0,
+            terminal: 1.0,
+        }
     }
 
     #[inline]
@@ -192,28 +200,48 @@ impl Environment for CartPole {
         *s
     }
 
+    /// Gymnasium's: twice the termination thresholds, the velocities unbounded.
+    fn observation_space(&self) -> ([f64; 4], [f64; 4]) {
+        let high = [
+            self.x_threshold * 2.0,
+            f64::INFINITY,
+            self.theta_threshold_radians * 2.0,
+            f64::INFINITY,
+        ];
+        (high.map(|h| -h), high)
+    }
+
+    /// The thresholds, and for the unbounded velocities the reach of the default grid (3 and 3.5).
+    fn scale_box(&self) -> ([f64; 4], [f64; 4]) {
+        let high = [self.x_threshold, 3.0, self.theta_threshold_radians, 3.5];
+        (high.map(|h| -h), high)
+    }
+
+    /// +1 on every step: `[0, 1/(1 - gamma)]`, the time limit's 500 at `gamma = 1`.
+    fn value_range(&self, gamma: f64, _goal_reward: f64) -> (f64, f64) {
+        (0.0, super::spec::discounted_horizon(gamma, 500.0))
+    }
+
     /// docs#success: the pole stayed up for the whole time limit.
     fn success(&self, _ret: f64, terminated: bool, steps: u32) -> bool {
         !terminated && steps >= self.max_steps
     }
 
-    /// docs#tabular-learners's default box.
-    fn grid_bounds(&self) -> crate::grid::Bounds {
-        crate::grid::Bounds::new(&[-2.4, -3.0, -0.2095, -3.5], &[2.4, 3.0, 0.2095, 3.5])
-            .expect("valid bounds")
+    /// docs#tabular-learners's default box (fixed: the committed grids' box, whatever the
+    /// thresholds).
+    fn grid_bounds(&self) -> Bounds {
+        Bounds::new(&[-2.4, -3.0, -0.2095, -3.5], &[2.4, 3.0, 0.2095, 3.5]).expect("valid bounds")
     }
 
-    fn default_grid(&self) -> crate::grid::Grid {
-        crate::grid::Grid::uniform(&[6, 6, 12, 12]).expect("valid grid")
+    fn default_grid(&self) -> Grid {
+        Grid::uniform(&[6, 6, 12, 12]).expect("valid grid")
     }
+}
 
-    fn action_noise(&self) -> f64 {
-        self.action_noise
-    }
-
-    fn obs_noise(&self) -> Self::Obs {
-        self.obs_noise
-    }
+impl LaneEnv for CartPole {
+    type LaneState<V: Lanes> = [V; 4];
+    type LaneObs<V: Lanes> = [V; 4];
+    type LaneParams<V: Lanes> = Derived<V>;
 
     fn lane_params<V: Lanes>(&self) -> Derived<V> {
         self.derived::<V>()

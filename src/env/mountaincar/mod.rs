@@ -24,7 +24,7 @@ mod scalar;
 pub use super::CosKind;
 pub use scalar::{MountainCar, StepOutcome, step_disturbed, step_state};
 
-use super::spec::Environment;
+use super::spec::{Environment, LaneEnv, Param, Perturbation, Rewards};
 use crate::simd::Lanes;
 
 use crate::error::ConfigError;
@@ -33,7 +33,7 @@ use std::str::FromStr;
 
 /// Fixed physical constants and episode rules. Kept apart from [`State`] so one `Params` can drive
 /// thousands of cars (gymnax/envpool style).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Params {
     pub force: f64,
     pub gravity: f64,
@@ -237,20 +237,197 @@ impl FromStr for Action {
     }
 }
 
+/// Mountain Car's parameters an option sets (docs#parameters, docs#perturbations): the physics
+/// the paper's robustness claims perturb, its two noises and the goal reward.
+const PARAMS: &[Param] = &[
+    Param {
+        name: "force",
+        doc: "Push of an action.",
+        allowed: ">= 0 (finite)",
+        default: 0.001,
+    },
+    Param {
+        name: "gravity",
+        doc: "Gravity.",
+        allowed: ">= 0 (finite)",
+        default: 0.0025,
+    },
+    Param {
+        name: "velocity_noise",
+        doc: "Half-width s of a uniform velocity disturbance s(2u-1) added before the clamp (0: off).",
+        allowed: ">= 0 (finite)",
+        default: 0.0,
+    },
+    Param {
+        name: "obs_noise_position",
+        doc: "Half-width of uniform noise on the observed position, true state kept (0: off).",
+        allowed: ">= 0 (finite)",
+        default: 0.0,
+    },
+    Param {
+        name: "obs_noise_velocity",
+        doc: "Half-width of uniform noise on the observed velocity, true state kept (0: off).",
+        allowed: ">= 0 (finite)",
+        default: 0.0,
+    },
+    Param {
+        name: "goal_reward",
+        doc: "Reward of the terminating step (Gymnasium: -1; the paper's text: 0.5).",
+        allowed: "any finite number",
+        default: -1.0,
+    },
+];
+
+impl Params {
+    fn field(&mut self, name: &str) -> Option<&mut f64> {
+        Some(match name {
+            "force" => &mut self.force,
+            "gravity" => &mut self.gravity,
+            "velocity_noise" => &mut self.noise.velocity,
+            "obs_noise_position" => &mut self.noise.obs_position,
+            "obs_noise_velocity" => &mut self.noise.obs_velocity,
+            "goal_reward" => &mut self.goal_reward,
+            _ => return None,
+        })
+    }
+}
+
 impl Environment for Params {
     const NAME: &'static str = "mountaincar";
     const GYM_ID: &'static str = "MountainCar-v0";
     const N_ACTIONS: usize = 3;
     const STATE_NAMES: &'static [&'static str] = &["position", "velocity"];
     const OBS_NAMES: &'static [&'static str] = &["position", "velocity"];
+    const SUCCESS_RULE: &'static str = "the car reached the top: a return above -200";
+    const SUCCESS_PHRASE: &'static str = "reached the top";
+    /// Mountain Car's reports have always counted car-steps.
+    const STEP_WORD: &'static str = "car-steps";
+    const PARAMS: &'static [Param] = PARAMS;
+    /// docs#perturbations: the paper's robustness claims made measurable.
+    const PERTURBATIONS: [Perturbation; 4] = [
+        Perturbation {
+            name: "action_noise",
+            column: "eval_success_action_noise",
+            label: "action noise 0.1",
+            changes: "action_noise=0.1",
+        },
+        Perturbation {
+            name: "velocity_noise",
+            column: "eval_success_velocity_noise",
+            label: "velocity noise 0.001",
+            changes: "velocity_noise=0.001",
+        },
+        Perturbation {
+            name: "force",
+            column: "eval_success_force",
+            label: "force 0.0008",
+            changes: "force=0.0008",
+        },
+        Perturbation {
+            name: "gravity",
+            column: "eval_success_gravity",
+            label: "gravity 0.0028",
+            changes: "gravity=0.0028",
+        },
+    ];
+    /// The zoo's tuned MountainCar-v0 DQN is the deep learners' base: nothing to change.
+    const DEEP_PRESET: &'static str = "";
     type State = [f64; 2];
     type Obs = [f64; 2];
-    type LaneState<V: Lanes> = [V; 2];
-    type LaneObs<V: Lanes> = [V; 2];
-    type LaneParams<V: Lanes> = batch::LaneParams<V>;
+
+    fn param(&self, name: &str) -> Option<f64> {
+        let mut p = *self;
+        p.field(name).map(|v| *v)
+    }
+
+    fn set_param(&mut self, name: &str, value: f64) -> bool {
+        self.field(name).map(|v| *v = value).is_some()
+    }
+
+    fn validate(&self) -> Result<(), ConfigError> {
+        use crate::error::check_range;
+        let nonneg = |v: f64| v >= 0.0;
+        check_range("force", self.force, nonneg, ">= 0 (finite)")?;
+        check_range("gravity", self.gravity, nonneg, ">= 0 (finite)")?;
+        let track = |v: f64| (-1.2..=0.6).contains(&v);
+        check_range(
+            "start-low",
+            self.start_low,
+            track,
+            "-1.2 <= start-low <= 0.6",
+        )?;
+        check_range(
+            "start-high",
+            self.start_high,
+            track,
+            "-1.2 <= start-high <= 0.6",
+        )?;
+        if self.start_low > self.start_high {
+            return Err(ConfigError::Invalid {
+                name: "start-low",
+                value: self.start_low.to_string(),
+                reason: format!(
+                    "the start range is empty: start-low must be <= start-high ({})",
+                    self.start_high
+                ),
+            });
+        }
+        if !(1..=super::spec::MAX_STEPS).contains(&self.max_steps) {
+            return Err(ConfigError::OutOfRange {
+                name: "max-steps",
+                value: self.max_steps.to_string(),
+                allowed: "1..=1000000",
+            });
+        }
+        let p = |v: f64| (0.0..=1.0).contains(&v);
+        check_range("action-noise", self.noise.action, p, "0 <= p <= 1")?;
+        for (name, v) in [
+            ("velocity-noise", self.noise.velocity),
+            ("obs-noise-position", self.noise.obs_position),
+            ("obs-noise-velocity", self.noise.obs_velocity),
+        ] {
+            check_range(name, v, nonneg, ">= 0 (finite)")?;
+        }
+        crate::error::check_finite("goal-reward", self.goal_reward)?;
+        Ok(())
+    }
 
     fn max_steps(&self) -> u32 {
         self.max_steps
+    }
+
+    fn set_max_steps(&mut self, steps: u32) {
+        self.max_steps = steps;
+    }
+
+    /// The reset draws the position only.
+    fn start_dims(&self) -> usize {
+        1
+    }
+
+    fn set_start_low(&mut self, low: &[f64]) {
+        self.start_low = low[0];
+    }
+
+    fn set_start_high(&mut self, high: &[f64]) {
+        self.start_high = high[0];
+    }
+
+    fn action_noise(&self) -> f64 {
+        self.noise.action
+    }
+
+    fn set_action_noise(&mut self, p: f64) {
+        self.noise.action = p;
+    }
+
+    fn obs_noise(&self) -> [f64; 2] {
+        [self.noise.obs_position, self.noise.obs_velocity]
+    }
+
+    fn set_obs_noise(&mut self, s: &[f64]) {
+        self.noise.obs_position = s[0];
+        self.noise.obs_velocity = s[1];
     }
 
     fn trig(&self) -> CosKind {
@@ -287,8 +464,29 @@ impl Environment for Params {
         s[0] >= self.goal_position && s[1] >= self.goal_velocity
     }
 
-    fn rewards(&self) -> (f64, f64) {
-        (self.step_reward, self.goal_reward)
+    fn rewards(&self) -> Rewards {
+        Rewards {
+            step: self.step_reward,
+            terminal: self.goal_reward,
+        }
+    }
+
+    /// Gymnasium's float32 box: the track and the speed limit.
+    fn observation_space(&self) -> ([f64; 2], [f64; 2]) {
+        let f = |v: f64| v as f32 as f64;
+        (
+            [f(self.min_position), f(-self.max_speed)],
+            [f(self.max_position), f(self.max_speed)],
+        )
+    }
+
+    /// A step's reward is -1 (the goal step's `goal_reward`), so a value lies in
+    /// `[-1/(1 - gamma), 0]`, raised to `goal_reward` when it is positive; with `gamma = 1`,
+    /// `[-200, 0]`, the time limit's worst return (truncated steps bootstrap, so values beyond it
+    /// are possible and clipped).
+    fn value_range(&self, gamma: f64, goal_reward: f64) -> (f64, f64) {
+        let v_min = -super::spec::discounted_horizon(gamma, 200.0);
+        (v_min.min(goal_reward.min(0.0)), goal_reward.max(0.0))
     }
 
     #[inline]
@@ -314,14 +512,12 @@ impl Environment for Params {
     fn default_grid(&self) -> crate::grid::Grid {
         crate::grid::Grid::Tutorial
     }
+}
 
-    fn action_noise(&self) -> f64 {
-        self.noise.action
-    }
-
-    fn obs_noise(&self) -> [f64; 2] {
-        [self.noise.obs_position, self.noise.obs_velocity]
-    }
+impl LaneEnv for Params {
+    type LaneState<V: Lanes> = [V; 2];
+    type LaneObs<V: Lanes> = [V; 2];
+    type LaneParams<V: Lanes> = batch::LaneParams<V>;
 
     fn lane_params<V: Lanes>(&self) -> batch::LaneParams<V> {
         batch::LaneParams::new(self)

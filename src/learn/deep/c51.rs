@@ -123,36 +123,19 @@ pub fn mean(s: &Support, pmf: &[f32]) -> f32 {
     s.z().iter().zip(pmf).map(|(z, p)| z * p).sum()
 }
 
-/// The C51 support that covers every discounted return of `env` under `gamma`: Mountain Car's
-/// [`default_support`]; CartPole's rewards are +1, so `[0, 1/(1 - gamma)]` (`[0, 500]`, its
-/// longest return, at `gamma = 1`); Acrobot's -1 or 0, so `[-1/(1 - gamma), 0]` (`[-500, 0]`).
+/// The C51 support that covers every discounted return of `env` under `gamma`: the
+/// environment's [`Environment::value_range`](crate::env::Environment::value_range) (CartPole
+/// `[0, 1/(1 - gamma)]`, Acrobot `[-1/(1 - gamma), 0]`, Mountain Car [`default_support`]).
 pub fn default_support_for(env: crate::env::EnvKind, gamma: f64, goal_reward: f64) -> (f64, f64) {
-    use crate::env::EnvKind;
-    // Rounded to 1e-9 so that gamma = 0.99 gives 100, not 99.99999999999991.
-    let horizon = |limit: f64| {
-        if gamma < 1.0 {
-            ((1.0 / (1.0 - gamma)).min(1e9) * 1e9).round() / 1e9
-        } else {
-            limit
-        }
-    };
-    match env {
-        EnvKind::MountainCar => default_support(gamma, goal_reward),
-        EnvKind::CartPole => (0.0, horizon(500.0)),
-        EnvKind::Acrobot => (-horizon(500.0), 0.0),
-    }
+    use crate::env::Environment;
+    crate::with_env!(env, E => E::default().value_range(gamma, goal_reward))
 }
+
 /// The C51 support that covers every discounted return of Mountain Car under `gamma`: a step's
 /// reward is -1 (the goal step's `goal_reward`), so a value lies in `[-1/(1 - gamma), 0]` (raised
 /// to `goal_reward` when it is positive); with `gamma = 1`, `[-200, 0]`, the time limit's worst
 /// return (truncated steps bootstrap, so values beyond it are possible and clipped). This is also
 /// the support of the `rainbow` preset: `[-50, 0]` at its gamma 0.98.
 pub fn default_support(gamma: f64, goal_reward: f64) -> (f64, f64) {
-    // Rounded to 1e-9 so that gamma = 0.98 gives -50, not -49.99999999999996.
-    let v_min = if gamma < 1.0 {
-        -((1.0 / (1.0 - gamma)).min(1e9) * 1e9).round() / 1e9
-    } else {
-        -200.0
-    };
-    (v_min.min(goal_reward.min(0.0)), goal_reward.max(0.0))
+    default_support_for(crate::env::EnvKind::MountainCar, gamma, goal_reward)
 }

@@ -113,7 +113,10 @@ fn train_on<E: DeepEnv>(
     let mut batch = Batch::with_dim(cfg.batch_size, dim);
     let env = E::from_deep(cfg);
     let scaler = ObsScaler::new(&env, cfg.obs_scale);
-    let (step_reward, goal_reward) = env.rewards();
+    let crate::env::Rewards {
+        step: step_reward,
+        terminal: goal_reward,
+    } = env.rewards();
     let max_steps = env.max_steps();
     let mut queue = NStepQueue::new(cfg.n_step as usize, cfg.gamma);
     let mut log = EpisodeLog::default();

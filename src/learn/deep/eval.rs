@@ -34,14 +34,7 @@ pub fn greedy_changed(
         let task = Task::of(cfg.env).changed(changes)?;
         return Ok(crate::with_env!(cfg.env, E => greedy_on::<E>(cfg, &task, tr, stream)));
     }
-    if let Some((key, _)) = changes.task_keys().into_iter().find(|(_, v)| v.is_some()) {
-        return Err(ConfigError::Invalid {
-            name: "shift",
-            value: changes.to_string(),
-            reason: format!("{key} is not a parameter of --env mountaincar"),
-        });
-    }
-    let env = EnvSettings::default().with(changes);
+    let env = EnvSettings::default().with(changes)?;
     env.validate()?;
     Ok(robustness::evaluate(
         &env,

@@ -195,43 +195,25 @@ impl DeepConfig {
     /// returns ([`default_support_for`]).
     pub fn zoo_for(env: EnvKind) -> Self {
         let z = Self::zoo();
-        let c = match env {
-            EnvKind::MountainCar => return z,
-            EnvKind::CartPole => DeepConfig {
-                total_steps: 50_000,
-                lr: 2.3e-3,
-                batch_size: 64,
-                buffer_size: 100_000,
-                learning_starts: 1000,
-                gamma: 0.99,
-                target_update_interval: 10,
-                train_freq: 256,
-                gradient_steps: 128,
-                exploration_fraction: 0.16,
-                final_eps: 0.04,
-                net: vec![256, 256],
-                env,
-                ..z
-            },
-            EnvKind::Acrobot => DeepConfig {
-                total_steps: 100_000,
-                lr: 6.3e-4,
-                batch_size: 128,
-                buffer_size: 50_000,
-                learning_starts: 0,
-                gamma: 0.99,
-                target_update_interval: 250,
-                train_freq: 4,
-                gradient_steps: -1,
-                exploration_fraction: 0.12,
-                final_eps: 0.1,
-                net: vec![256, 256],
-                env,
-                ..z
-            },
-        };
+        let preset: toml::Table = env
+            .deep_preset()
+            .parse()
+            .expect("an environment's deep preset is TOML");
+        if preset.is_empty() {
+            return z;
+        }
+        let mut keys = toml::Table::try_from(&z).expect("a config is a table");
+        keys.extend(preset);
+        let c: DeepConfig = keys
+            .try_into()
+            .expect("an environment's deep preset names DeepConfig's keys");
         let (v_min, v_max) = default_support_for(env, c.gamma, c.goal_reward);
-        DeepConfig { v_min, v_max, ..c }
+        DeepConfig {
+            v_min,
+            v_max,
+            env,
+            ..c
+        }
     }
 
     /// [`DeepConfig::rainbow`]'s schedule on `env`, with the environment's gamma, budget and C51

@@ -8,8 +8,8 @@ use super::{DeepConfig, ObsScale};
 use crate::env::Environment;
 
 /// The network input for an observation (docs#dqn): as it is, or its box mapped to [-1, 1]
-/// in f32 (Mountain Car's observation space; another environment's grid box,
-/// [`Environment::grid_bounds`]).
+/// in f32 (the environment's [`Environment::scale_box`], computed from its parameters: Mountain
+/// Car's and Acrobot's observation space, CartPole's thresholds).
 #[derive(Clone, Copy, Debug)]
 pub struct ObsScaler {
     scale: ObsScale,
@@ -20,12 +20,12 @@ pub struct ObsScaler {
 
 impl ObsScaler {
     pub fn new<E: Environment>(env: &E, scale: ObsScale) -> Self {
-        let b = env.grid_bounds();
+        let (low, high) = env.scale_box();
         let mut lo = [0.0; MAX_OBS];
         let mut hi = [0.0; MAX_OBS];
         for i in 0..E::OBS_NAMES.len() {
-            lo[i] = b.low[i] as f32;
-            hi[i] = b.high[i] as f32;
+            lo[i] = low.as_ref()[i] as f32;
+            hi[i] = high.as_ref()[i] as f32;
         }
         ObsScaler {
             scale,
@@ -65,27 +65,20 @@ pub fn scale_obs(obs: [f32; 2], scale: ObsScale) -> [f32; 2] {
     [o[0], o[1]]
 }
 
-/// The environment a deep config trains on: Mountain Car with its goal reward, the others as
-/// Gymnasium registers them; the config's trigonometry.
+/// The environment a deep config trains on: Gymnasium's registration with the config's
+/// trigonometry, and the config's goal reward where the task takes one (Mountain Car). Every
+/// environment is one.
 pub trait DeepEnv: Environment {
     fn from_deep(cfg: &DeepConfig) -> Self;
 }
 
-impl DeepEnv for crate::env::Params {
+impl<E: Environment> DeepEnv for E {
     fn from_deep(cfg: &DeepConfig) -> Self {
-        cfg.env_params()
-    }
-}
-
-impl DeepEnv for crate::env::cartpole::CartPole {
-    fn from_deep(cfg: &DeepConfig) -> Self {
-        Self::default().with_trig(cfg.cos)
-    }
-}
-
-impl DeepEnv for crate::env::acrobot::Acrobot {
-    fn from_deep(cfg: &DeepConfig) -> Self {
-        Self::default().with_trig(cfg.cos)
+        let mut e = E::default().with_trig(cfg.cos);
+        if e.param("goal_reward").is_some() {
+            e.set_param("goal_reward", cfg.goal_reward);
+        }
+        e
     }
 }
 

@@ -2,8 +2,6 @@
 //! of docs#algorithm-1, docs#algorithm-2, docs#random-streams, docs#perturbations and docs#tabular-learners, its validation, and the environment it trains in.
 
 use super::table::{QInit, initial_values};
-use crate::env::acrobot::Acrobot;
-use crate::env::cartpole::CartPole;
 use crate::env::{CosKind, EnvKind, Environment};
 use crate::error::{ConfigError, check_finite, check_range};
 use crate::grid::{Bounds, Discretiser, Grid};
@@ -22,182 +20,41 @@ pub enum Schedule {
     Constant,
 }
 
-/// The environment a tabular learner trains in (docs#cartpole-and-acrobot, docs#parameters). Mountain Car's parameters are
-/// [`LearnerConfig::env`] (as they have always been); the other tasks carry theirs here.
-/// Serialised as `{"name": "cartpole", ...parameters}` and left out for Mountain Car, so Mountain
-/// Car's study manifests read as before.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "name", rename_all = "lowercase")]
-pub enum Task {
-    #[default]
-    #[serde(rename = "mountaincar")]
-    MountainCar,
-    #[serde(rename = "cartpole")]
-    CartPole(CartPole),
-    Acrobot(Acrobot),
-}
+crate::env_registry!(__env_value!(
+    /// The environment a tabular learner trains in (docs#cartpole-and-acrobot, docs#parameters). Mountain Car's parameters are
+    /// [`LearnerConfig::env`] (as they have always been), so its `task` is left out of a manifest;
+    /// the other tasks carry theirs here, serialised as `{"name": "cartpole", ...parameters}`.
+    Task
+));
 
 impl Task {
-    pub fn kind(&self) -> EnvKind {
-        match self {
-            Task::MountainCar => EnvKind::MountainCar,
-            Task::CartPole(_) => EnvKind::CartPole,
-            Task::Acrobot(_) => EnvKind::Acrobot,
-        }
-    }
-
-    /// The default parameters of `kind`.
-    pub fn of(kind: EnvKind) -> Task {
-        match kind {
-            EnvKind::MountainCar => Task::MountainCar,
-            EnvKind::CartPole => Task::CartPole(CartPole::default()),
-            EnvKind::Acrobot => Task::Acrobot(Acrobot::default()),
-        }
-    }
-
     pub fn is_mountaincar(&self) -> bool {
-        *self == Task::MountainCar
+        self.kind() == EnvKind::MountainCar
     }
 
     /// The task after the changes `c` (a shift during training, a condition of the robustness
-    /// suite: CartPole's and Acrobot's keys, and the generic ones), validated; a key of another
-    /// environment is refused by name.
+    /// suite), validated; a key of another environment is refused by name.
     pub fn changed(self, c: &EnvChanges) -> Result<Task, ConfigError> {
-        let task = self;
-        let bad = |key: &str, env: EnvKind| ConfigError::Invalid {
-            name: "shift",
-            value: c.to_string(),
-            reason: format!("{key} is not a parameter of --env {env}"),
-        };
-        let kind = task.kind();
-        if let Some(k) = c.mountaincar_keys().first() {
-            return Err(bad(k, kind));
-        }
-        let set = |name: &str| {
-            c.task_keys()
-                .into_iter()
-                .find(|(k, _)| *k == name)
-                .and_then(|(_, v)| v)
-        };
-        let start = |low: &mut [f64; 4], high: &mut [f64; 4]| {
-            if let Some(l) = c.start_low {
-                *low = [l; 4];
-            }
-            if let Some(h) = c.start_high {
-                *high = [h; 4];
-            }
-        };
-        let own: &[&str] = match kind {
-            EnvKind::CartPole => &["masscart", "masspole", "length", "force_mag", "tau"],
-            EnvKind::Acrobot => &[
-                "link_length_1",
-                "link_length_2",
-                "link_mass_1",
-                "link_mass_2",
-                "link_com_pos_1",
-                "link_com_pos_2",
-                "link_moi",
-                "torque_noise_max",
-            ],
-            EnvKind::MountainCar => &[],
-        };
-        if let Some((k, _)) = c
-            .task_keys()
-            .into_iter()
-            .find(|(k, v)| v.is_some() && !own.contains(k))
-        {
-            return Err(bad(k, kind));
-        }
-        let out = match task {
-            Task::CartPole(p) => {
-                let mut q = CartPole {
-                    gravity: c.gravity.unwrap_or(p.gravity),
-                    masscart: set("masscart").unwrap_or(p.masscart),
-                    masspole: set("masspole").unwrap_or(p.masspole),
-                    length: set("length").unwrap_or(p.length),
-                    force_mag: set("force_mag").unwrap_or(p.force_mag),
-                    tau: set("tau").unwrap_or(p.tau),
-                    max_steps: c.max_steps.unwrap_or(p.max_steps),
-                    action_noise: c.action_noise.unwrap_or(p.action_noise),
-                    ..p
-                };
-                start(&mut q.start_low, &mut q.start_high);
-                q.validate()?;
-                Task::CartPole(q)
-            }
-            Task::Acrobot(p) => {
-                if c.gravity.is_some() {
-                    return Err(bad("gravity", kind));
-                }
-                let mut q = Acrobot {
-                    link_length_1: set("link_length_1").unwrap_or(p.link_length_1),
-                    link_length_2: set("link_length_2").unwrap_or(p.link_length_2),
-                    link_mass_1: set("link_mass_1").unwrap_or(p.link_mass_1),
-                    link_mass_2: set("link_mass_2").unwrap_or(p.link_mass_2),
-                    link_com_pos_1: set("link_com_pos_1").unwrap_or(p.link_com_pos_1),
-                    link_com_pos_2: set("link_com_pos_2").unwrap_or(p.link_com_pos_2),
-                    link_moi: set("link_moi").unwrap_or(p.link_moi),
-                    torque_noise_max: set("torque_noise_max").unwrap_or(p.torque_noise_max),
-                    max_steps: c.max_steps.unwrap_or(p.max_steps),
-                    action_noise: c.action_noise.unwrap_or(p.action_noise),
-                    ..p
-                };
-                start(&mut q.start_low, &mut q.start_high);
-                q.validate()?;
-                Task::Acrobot(q)
-            }
-            Task::MountainCar => Task::MountainCar,
-        };
-        Ok(out)
+        crate::with_env!(self.kind(), E => {
+            let p: E = self.get().expect("the task's own type");
+            Ok(Task::from_env(c.apply(p)?))
+        })
     }
 }
 
 /// An environment a tabular learner can be configured for: its parameters from a
-/// [`LearnerConfig`] (with the config's trigonometry), before or after a shift.
-pub trait TabularEnv: Environment {
+/// [`LearnerConfig`] (with the config's trigonometry), before or after a shift. Every
+/// environment with lanes is one.
+pub trait TabularEnv: crate::env::LaneEnv {
     fn from_config(cfg: &LearnerConfig, shifted: bool) -> Self;
-    /// The parameters `task` carries, with trigonometry `cos` (CartPole and Acrobot; Mountain
-    /// Car's live in [`LearnerConfig::env`], so its `task` carries none).
-    fn from_task(task: &Task, cos: CosKind) -> Self;
 }
 
-impl TabularEnv for crate::env::Params {
+impl<E: crate::env::LaneEnv> TabularEnv for E {
     fn from_config(cfg: &LearnerConfig, shifted: bool) -> Self {
-        if shifted {
-            cfg.shifted_env_params()
-        } else {
-            cfg.env_params()
-        }
-    }
-
-    fn from_task(task: &Task, _: CosKind) -> Self {
-        panic!("a {} task carries no Mountain Car parameters", task.kind())
-    }
-}
-
-impl TabularEnv for CartPole {
-    fn from_config(cfg: &LearnerConfig, shifted: bool) -> Self {
-        Self::from_task(&cfg.task_for(shifted), cfg.cos)
-    }
-
-    fn from_task(task: &Task, cos: CosKind) -> Self {
-        match task {
-            Task::CartPole(p) => p.with_trig(cos),
-            other => panic!("a {} task has no CartPole parameters", other.kind()),
-        }
-    }
-}
-
-impl TabularEnv for Acrobot {
-    fn from_config(cfg: &LearnerConfig, shifted: bool) -> Self {
-        Self::from_task(&cfg.task_for(shifted), cfg.cos)
-    }
-
-    fn from_task(task: &Task, cos: CosKind) -> Self {
-        match task {
-            Task::Acrobot(p) => p.with_trig(cos),
-            other => panic!("a {} task has no Acrobot parameters", other.kind()),
-        }
+        cfg.task_for(shifted)
+            .get::<E>()
+            .unwrap_or_else(|| panic!("a {} learner's task is not {}", cfg.task.kind(), E::NAME))
+            .with_trig(cfg.cos)
     }
 }
 
@@ -278,7 +135,7 @@ impl Default for LearnerConfig {
             q_file: None,
             eval_episodes: 0,
             robustness: false,
-            task: Task::MountainCar,
+            task: Task::default(),
             grid_bounds: None,
             shifted_task: None,
         }
@@ -291,11 +148,7 @@ pub const MAX_EPISODES: u32 = 10_000_000;
 impl LearnerConfig {
     /// The time limit of an episode before any shift (Gymnasium's `max_episode_steps`).
     pub fn episode_step_limit(&self) -> u32 {
-        match &self.task {
-            Task::MountainCar => self.env.max_steps,
-            Task::CartPole(c) => c.max_steps,
-            Task::Acrobot(a) => a.max_steps,
-        }
+        crate::with_env!(self.task.kind(), E => self.env_for::<E>(false).max_steps())
     }
 
     /// Algorithm 2 on the paper's hyper-parameters with gain `k`.
@@ -440,7 +293,15 @@ impl LearnerConfig {
     }
 
     /// The task before (`shifted = false`) or after a shift.
+    /// Mountain Car's is made from [`LearnerConfig::env`] and the shift's settings.
     pub fn task_for(&self, shifted: bool) -> Task {
+        if self.task.is_mountaincar() {
+            return Task::from_env(if shifted {
+                self.shifted_env_params()
+            } else {
+                self.env_params()
+            });
+        }
         match (shifted, self.shifted_task) {
             (true, Some(t)) => t,
             _ => self.task,
