@@ -313,7 +313,7 @@ pub struct TabularOptions {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = PERTURB)]
     pub action_noise: Option<f64>,
-    /// [cartpole, acrobot] Half-widths >= 0 of uniform noise on each observed dimension,
+    /// [ql, ftql] Half-widths >= 0 of uniform noise on each observed dimension (Mountain Car: position, velocity),
     /// comma-separated (true state kept). Default 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, value_name = "S,..", value_parser = list_arg, help_heading = ENVS)]
