@@ -15,6 +15,19 @@ from gymnasium.vector.utils import batch_space
 from . import _core
 from .envs import AcrobotEnv, CartPoleEnv, _check_seed, _observation_space, _reset_bounds
 
+def _actions(actions, num_envs: int, what: str) -> np.ndarray:
+    """One action per sub-env as a contiguous int64 array (``ValueError`` on another shape or a
+    non-integer dtype; ``what`` says what the actions must be)."""
+    a = np.asarray(actions)
+    if a.shape != (num_envs,):
+        raise ValueError(f"actions must have shape ({num_envs},), got {a.shape}")
+    if a.dtype != np.int64:
+        if not np.issubdtype(a.dtype, np.integer):
+            raise ValueError(f"actions must be {what}, got dtype {a.dtype}")
+        a = a.astype(np.int64)
+    return np.ascontiguousarray(a)
+
+
 def _vector_args(num_envs, mode, autoreset_mode, render_mode, max_episode_steps):
     """Check a vector env's arguments (``ValueError`` naming the bad one); the autoreset mode."""
     if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
@@ -99,14 +112,8 @@ class MountainCarVectorEnv(VectorEnv):
         return obs, {}
 
     def step(self, actions):
-        a = np.asarray(actions)
-        if a.shape != (self.num_envs,):
-            raise ValueError(f"actions must have shape ({self.num_envs},), got {a.shape}")
-        if a.dtype != np.int64:
-            if not np.issubdtype(a.dtype, np.integer):
-                raise ValueError(f"actions must be integers 0, 1, 2, got dtype {a.dtype}")
-            a = a.astype(np.int64)
-        obs, rewards, terminated, truncated, final_obs, ended = self._core.step(np.ascontiguousarray(a), self.copy)
+        a = _actions(actions, self.num_envs, "integers 0, 1, 2")
+        obs, rewards, terminated, truncated, final_obs, ended = self._core.step(a, self.copy)
         infos = _final_infos(self.num_envs, final_obs, ended) if self._same_step and ended.any() else {}
         return obs, rewards, terminated, truncated, infos
 
@@ -155,14 +162,8 @@ class _ClassicVectorEnv(VectorEnv):
         return obs, {}
 
     def step(self, actions):
-        a = np.asarray(actions)
-        if a.shape != (self.num_envs,):
-            raise ValueError(f"actions must have shape ({self.num_envs},), got {a.shape}")
-        if a.dtype != np.int64:
-            if not np.issubdtype(a.dtype, np.integer):
-                raise ValueError(f"actions must be integers, got dtype {a.dtype}")
-            a = a.astype(np.int64)
-        obs, rewards, terminated, truncated, final_obs, ended, reset = self._core.step(np.ascontiguousarray(a))
+        a = _actions(actions, self.num_envs, "integers")
+        obs, rewards, terminated, truncated, final_obs, ended, reset = self._core.step(a)
         if reset.any():
             self._fix_resets(obs, reset)
         infos = _final_infos(self.num_envs, final_obs, ended) if self._same_step and ended.any() else {}

@@ -19,16 +19,8 @@ pub fn envs(_: EnvsArgs) -> anyhow::Result<()> {
     println!("| flag | --env | default | allowed | meaning |");
     println!("|---|---|---|---|---|");
     for (p, owners) in EnvParams::declared() {
-        let defaults: Vec<String> = owners
-            .iter()
-            .map(|k| {
-                let d = ftql::with_env!(*k, E => {
-                    <E as ftql::env::Environment>::param(&E::default(), p.name)
-                });
-                d.expect("declared").to_string()
-            })
-            .collect();
-        let envs: Vec<&str> = owners.iter().map(|k| k.name()).collect();
+        let defaults: Vec<String> = owners.iter().map(|(_, d)| d.to_string()).collect();
+        let envs: Vec<&str> = owners.iter().map(|(k, _)| k.name()).collect();
         println!(
             "| `--{}` | {} | {} | {} | {} |",
             p.flag(),

@@ -105,14 +105,21 @@ macro_rules! __env_value {
 
             /// The value holding `env`'s parameters.
             pub fn from_env<E: $crate::env::Environment>(env: E) -> Self {
-                let kind: $crate::env::EnvKind = <E as $crate::env::Environment>::NAME.parse().expect("registered");
-                let mut out = Self::of(kind);
-                match &mut out {
-                    $( $name::$V(p) => {
-                        *p = *(&env as &dyn std::any::Any).downcast_ref::<$T>().expect("its type");
-                    } )*
-                }
-                out
+                let any = &env as &dyn std::any::Any;
+                $( if let Some(p) = any.downcast_ref::<$T>() {
+                    return $name::$V(*p);
+                } )*
+                unreachable!("every environment is registered")
+            }
+
+            /// The parameters as `E`, with trigonometry `cos`; `E` must be this value's
+            /// environment.
+            pub fn env<E: $crate::env::Environment>(&self, cos: $crate::env::CosKind) -> E {
+                self.get::<E>()
+                    .unwrap_or_else(|| {
+                        panic!("a {} task is not {}", self.kind(), <E as $crate::env::Environment>::NAME)
+                    })
+                    .with_trig(cos)
             }
         }
 

@@ -270,6 +270,17 @@ pub fn check_common(
     action_noise: f64,
     obs_noise: &[f64],
 ) -> Result<(), ConfigError> {
+    check_max_steps(max_steps)?;
+    check_start(start_low, start_high)?;
+    check_action_noise(action_noise)?;
+    for &s in obs_noise {
+        check_range("obs-noise", s, |v| v >= 0.0, ">= 0 (finite) per dimension")?;
+    }
+    Ok(())
+}
+
+/// The time limit in `1..=MAX_STEPS`.
+pub fn check_max_steps(max_steps: u32) -> Result<(), ConfigError> {
     if !(1..=MAX_STEPS).contains(&max_steps) {
         return Err(ConfigError::OutOfRange {
             name: "max-steps",
@@ -277,6 +288,11 @@ pub fn check_common(
             allowed: "1..=1000000",
         });
     }
+    Ok(())
+}
+
+/// Each start bound finite, and each component's range non-empty.
+pub fn check_start(start_low: &[f64], start_high: &[f64]) -> Result<(), ConfigError> {
     for (&l, &h) in start_low.iter().zip(start_high) {
         check_finite("start-low", l)?;
         check_finite("start-high", h)?;
@@ -288,15 +304,17 @@ pub fn check_common(
             });
         }
     }
+    Ok(())
+}
+
+/// The action noise a probability.
+pub fn check_action_noise(p: f64) -> Result<(), ConfigError> {
     check_range(
         "action-noise",
-        action_noise,
+        p,
         |v| (0.0..=1.0).contains(&v),
         "0 <= p <= 1",
     )?;
-    for &s in obs_noise {
-        check_range("obs-noise", s, |v| v >= 0.0, ">= 0 (finite) per dimension")?;
-    }
     Ok(())
 }
 

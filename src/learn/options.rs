@@ -516,14 +516,15 @@ pub struct DeepOptions {
 pub struct EnvParams(pub BTreeMap<String, f64>);
 
 impl EnvParams {
-    /// Every parameter of every environment, once, with the environments that have it.
-    pub fn declared() -> Vec<(crate::env::Param, Vec<EnvKind>)> {
-        let mut out: Vec<(crate::env::Param, Vec<EnvKind>)> = Vec::new();
+    /// Every parameter of every environment, once, with the environments that have it and each
+    /// one's default.
+    pub fn declared() -> Vec<(crate::env::Param, Vec<(EnvKind, f64)>)> {
+        let mut out: Vec<(crate::env::Param, Vec<(EnvKind, f64)>)> = Vec::new();
         for k in EnvKind::ALL {
             for p in k.params() {
                 match out.iter_mut().find(|(q, _)| q.name == p.name) {
-                    Some((_, owners)) => owners.push(*k),
-                    None => out.push((*p, vec![*k])),
+                    Some((_, owners)) => owners.push((*k, p.default)),
+                    None => out.push((*p, vec![(*k, p.default)])),
                 }
             }
         }
@@ -553,7 +554,7 @@ impl EnvParams {
                     .map(|p| format!("--{}", p.flag()))
                     .collect();
                 return Err(ConfigError::Misplaced {
-                    name: Box::leak(k.replace('_', "-").into_boxed_str()),
+                    name: leak(k.replace('_', "-")),
                     reason: format!(
                         "a parameter of {}, not of --env {}; --env {} takes {} \
                          (and start-low, start-high, max-steps, action-noise)",
@@ -612,17 +613,11 @@ impl clap::FromArgMatches for EnvParams {
 impl clap::Args for EnvParams {
     fn augment_args(mut cmd: clap::Command) -> clap::Command {
         for (p, owners) in EnvParams::declared() {
-            let defaults: Vec<String> = owners
-                .iter()
-                .map(|k| {
-                    let d = crate::with_env!(*k, E => E::default().param(p.name));
-                    format!("{k} {}", d.expect("declared"))
-                })
-                .collect();
-            let names: Vec<&str> = owners.iter().map(|k| k.name()).collect();
+            let defaults: Vec<String> = owners.iter().map(|(k, d)| format!("{k} {d}")).collect();
+            let names: Vec<&str> = owners.iter().map(|(k, _)| k.name()).collect();
             // Leaked once at start-up: clap's builder takes 'static names without its `string`
             // feature.
-            let flag: &'static str = Box::leak(p.flag().into_boxed_str());
+            let flag = leak(p.flag());
             cmd = cmd.arg(
                 clap::Arg::new(p.name)
                     .long(flag)
@@ -957,36 +952,25 @@ impl Options {
         let perturb = self.damage()?;
         let (task, shifted_task) = crate::with_env!(kind, E => {
             let e = self.env_of::<E>()?;
+            // Mountain Car's shift is its `EnvSettings` (below), the other tasks' a task.
             let shifted = match shift {
-                Some((_, changes)) => Some(changes.apply(e)?),
-                None => None,
+                Some((_, changes)) if kind != EnvKind::MountainCar => Some(changes.apply(e)?),
+                _ => None,
             };
             (Task::from_env(e), shifted.map(Task::from_env))
         });
         let (task, env, goal_reward, shift, shifted_task) = match (task, shifted_task) {
             // Mountain Car's parameters are its `EnvSettings` (its manifests read as before).
-            (Task::MountainCar(p), shifted) => {
-                if shift.is_some_and(|(_, c)| c.params.contains_key("goal_reward")) {
-                    return Err(ConfigError::Invalid {
-                        name: "shift",
-                        value: shift.map(|(_, c)| c.to_string()).unwrap_or_default(),
-                        reason: "goal_reward cannot change during training".into(),
-                    });
-                }
-                let shift = shift.zip(shifted).map(|((at, _), s)| Shift {
-                    at,
-                    env: match s {
-                        Task::MountainCar(s) => EnvSettings::of(&s),
-                        _ => unreachable!("a shift keeps the environment"),
-                    },
-                });
-                (
-                    Task::default(),
-                    EnvSettings::of(&p),
-                    p.goal_reward,
-                    shift,
-                    None,
-                )
+            (Task::MountainCar(p), _) => {
+                let env = EnvSettings::of(&p);
+                let shift = match shift {
+                    Some((at, c)) => Some(Shift {
+                        at,
+                        env: env.with(c)?,
+                    }),
+                    None => None,
+                };
+                (Task::default(), env, p.goal_reward, shift, None)
             }
             (task, shifted) => (
                 task,

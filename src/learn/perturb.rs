@@ -95,16 +95,14 @@ impl EnvSettings {
     /// These settings with `c`'s values where it has one (Mountain Car's parameters and the
     /// settings every environment has), validated.
     pub fn with(&self, c: &EnvChanges) -> Result<EnvSettings, ConfigError> {
-        let base = self.params(-1.0, CosKind::Libm);
-        let p = c.apply(base)?;
-        if p.goal_reward != base.goal_reward {
+        if c.params.contains_key("goal_reward") {
             return Err(ConfigError::Invalid {
                 name: "shift",
                 value: c.to_string(),
                 reason: "goal_reward cannot change during training".into(),
             });
         }
-        Ok(EnvSettings::of(&p))
+        Ok(EnvSettings::of(&c.apply(self.params(-1.0, CosKind::Libm))?))
     }
 
     /// The settings of Mountain Car's parameters `p`.

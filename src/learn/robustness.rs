@@ -211,7 +211,7 @@ pub fn evaluate_task<E: TabularEnv>(
     policy: &mut dyn FnMut(&[f64]) -> usize,
 ) -> EvalResult {
     let start = stream.clone();
-    let mut e = greedy_env(&of_task::<E>(task, cos), episodes, stream, policy);
+    let mut e = greedy_env(&task.env::<E>(cos), episodes, stream, policy);
     if robustness {
         let conditions = suite(task.kind());
         e.robust_success = Some(std::array::from_fn(|k| {
@@ -222,17 +222,10 @@ pub fn evaluate_task<E: TabularEnv>(
             let t = task
                 .changed(&changes)
                 .expect("the suite's changes are valid");
-            greedy_env(&of_task::<E>(&t, cos), episodes, &mut start.clone(), policy).success_rate
+            greedy_env(&t.env::<E>(cos), episodes, &mut start.clone(), policy).success_rate
         }));
     }
     e
-}
-
-/// The parameters `task` holds, with trigonometry `cos`.
-fn of_task<E: TabularEnv>(task: &Task, cos: CosKind) -> E {
-    task.get::<E>()
-        .unwrap_or_else(|| panic!("a {} task is not {}", task.kind(), E::NAME))
-        .with_trig(cos)
 }
 
 /// The evaluation of a tabular learner's final table `q` (greedy, ties to the lowest action), in

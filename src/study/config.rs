@@ -179,6 +179,13 @@ fn bad(file: &str, msg: impl std::fmt::Display) -> Error {
     Error::Input(format!("{file}: {msg}"))
 }
 
+fn out_of_range(name: &str, value: &str, allowed: &str) -> String {
+    format!(
+        "key `{}` = {value} is out of range: allowed is {allowed}",
+        name.replace('-', "_")
+    )
+}
+
 /// A range or option error, as a study-file user reads it: the key, not the CLI flag.
 fn key_error(file: &str, variant: &str, e: ConfigError) -> Error {
     let msg = match e {
@@ -186,22 +193,12 @@ fn key_error(file: &str, variant: &str, e: ConfigError) -> Error {
             name,
             value,
             allowed,
-        } => {
-            format!(
-                "key `{}` = {value} is out of range: allowed is {allowed}",
-                name.replace('-', "_")
-            )
-        }
+        } => out_of_range(&name, &value, &allowed),
         ConfigError::OutOfRange {
             name,
             value,
             allowed,
-        } => {
-            format!(
-                "key `{}` = {value} is out of range: allowed is {allowed}",
-                name.replace('-', "_")
-            )
-        }
+        } => out_of_range(name, &value, allowed),
         ConfigError::Invalid {
             name,
             value,

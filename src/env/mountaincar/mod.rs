@@ -362,25 +362,9 @@ impl Environment for Params {
             track,
             "-1.2 <= start-high <= 0.6",
         )?;
-        if self.start_low > self.start_high {
-            return Err(ConfigError::Invalid {
-                name: "start-low",
-                value: self.start_low.to_string(),
-                reason: format!(
-                    "the start range is empty: start-low must be <= start-high ({})",
-                    self.start_high
-                ),
-            });
-        }
-        if !(1..=super::spec::MAX_STEPS).contains(&self.max_steps) {
-            return Err(ConfigError::OutOfRange {
-                name: "max-steps",
-                value: self.max_steps.to_string(),
-                allowed: "1..=1000000",
-            });
-        }
-        let p = |v: f64| (0.0..=1.0).contains(&v);
-        check_range("action-noise", self.noise.action, p, "0 <= p <= 1")?;
+        super::spec::check_start(&[self.start_low], &[self.start_high])?;
+        super::spec::check_max_steps(self.max_steps)?;
+        super::spec::check_action_noise(self.noise.action)?;
         for (name, v) in [
             ("velocity-noise", self.noise.velocity),
             ("obs-noise-position", self.noise.obs_position),

@@ -51,10 +51,7 @@ pub trait TabularEnv: crate::env::LaneEnv {
 
 impl<E: crate::env::LaneEnv> TabularEnv for E {
     fn from_config(cfg: &LearnerConfig, shifted: bool) -> Self {
-        cfg.task_for(shifted)
-            .get::<E>()
-            .unwrap_or_else(|| panic!("a {} learner's task is not {}", cfg.task.kind(), E::NAME))
-            .with_trig(cfg.cos)
+        cfg.task_for(shifted).env(cfg.cos)
     }
 }
 
