@@ -17,7 +17,7 @@ pub enum ConfigError {
     OutOfRange {
         name: &'static str,
         value: String,
-        allowed: &'static str,
+        allowed: String,
     },
     #[error("--{name} applies only to --algo ftql (Algorithm 2)")]
     OnlyForFtql { name: &'static str },
@@ -92,7 +92,7 @@ pub(crate) fn check_finite(name: &'static str, v: f64) -> Result<f64, ConfigErro
         Err(ConfigError::OutOfRange {
             name,
             value: v.to_string(),
-            allowed: "any finite number",
+            allowed: "any finite number".into(),
         })
     }
 }
@@ -110,7 +110,130 @@ pub(crate) fn check_range(
         Err(ConfigError::OutOfRange {
             name,
             value: v.to_string(),
-            allowed,
+            allowed: allowed.into(),
         })
+    }
+}
+
+/// Each `(flag name, range)` checked against the field of `config` that the name (with `_` for
+/// `-`) serialises to: a table of ranges stands for a list of checks, and names no field by
+/// position.
+pub fn check_fields<T: serde::Serialize>(
+    config: &T,
+    ranges: &[(&'static str, Range)],
+) -> Result<(), ConfigError> {
+    let fields = serde_json::to_value(config).expect("a configuration serialises");
+    for (name, range) in ranges {
+        let field = fields
+            .get(name.replace('-', "_"))
+            .expect("every range names a field");
+        // JSON has no NaN or infinity: serde_json writes them as null.
+        let v = field.as_f64().unwrap_or(f64::NAN);
+        range.check(name, v)?;
+    }
+    Ok(())
+}
+
+/// An option's allowed values, declared once: [`Range::check`] tests a value against it and
+/// [`Range::text`] writes it for error messages and `--help` (`0 < lr <= 1`, `1..=65536`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Range {
+    pub lo: f64,
+    pub hi: f64,
+    /// `lo < v` rather than `lo <= v` (and the same for `hi`).
+    pub lo_open: bool,
+    pub hi_open: bool,
+    /// A count, written `lo..=hi` or `lo or more`.
+    pub int: bool,
+}
+
+impl Range {
+    /// `lo <= v <= hi`, a count.
+    pub const fn count(lo: u64, hi: u64) -> Range {
+        Range {
+            lo: lo as f64,
+            hi: hi as f64,
+            lo_open: false,
+            hi_open: false,
+            int: true,
+        }
+    }
+    /// `lo` or more, a count.
+    pub const fn count_from(lo: u64) -> Range {
+        Range {
+            hi: f64::INFINITY,
+            ..Range::count(lo, 0)
+        }
+    }
+    /// `lo <= v <= hi`.
+    pub const fn closed(lo: f64, hi: f64) -> Range {
+        Range {
+            lo,
+            hi,
+            lo_open: false,
+            hi_open: false,
+            int: false,
+        }
+    }
+    /// `lo < v <= hi`.
+    pub const fn above_to(lo: f64, hi: f64) -> Range {
+        Range {
+            lo_open: true,
+            ..Range::closed(lo, hi)
+        }
+    }
+    /// `lo < v < hi`.
+    pub const fn open(lo: f64, hi: f64) -> Range {
+        Range {
+            hi_open: true,
+            ..Range::above_to(lo, hi)
+        }
+    }
+    /// `v > lo` (finite).
+    pub const fn above(lo: f64) -> Range {
+        Range::above_to(lo, f64::INFINITY)
+    }
+
+    pub fn contains(&self, v: f64) -> bool {
+        let lo = if self.lo_open {
+            v > self.lo
+        } else {
+            v >= self.lo
+        };
+        let hi = if self.hi_open {
+            v < self.hi
+        } else {
+            v <= self.hi
+        };
+        !v.is_nan() && lo && hi && (v.is_finite() || self.int && v == self.hi)
+    }
+
+    /// As an error message and `--help` write it, for the option `name`.
+    pub fn text(&self, name: &str) -> String {
+        let (lo, hi) = (self.lo, self.hi);
+        let rel = |open: bool| if open { "<" } else { "<=" };
+        match (self.int, hi.is_finite()) {
+            (true, true) => format!("{lo}..={hi}"),
+            (true, false) => format!("{lo} or more"),
+            (false, true) => format!(
+                "{lo} {} {name} {} {hi}",
+                rel(self.lo_open),
+                rel(self.hi_open)
+            ),
+            (false, false) => format!("{name} {} {lo}", if self.lo_open { ">" } else { ">=" }),
+        }
+    }
+
+    /// `Ok(v)` inside the range, else the error naming `name`, `v` and the range.
+    pub fn check(&self, name: &'static str, v: f64) -> Result<f64, ConfigError> {
+        if self.contains(v) {
+            Ok(v)
+        } else {
+            Err(ConfigError::OutOfRange {
+                name,
+                value: v.to_string(),
+                allowed: self.text(name),
+            })
+        }
     }
 }

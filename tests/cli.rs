@@ -801,3 +801,36 @@ fn stops_on(cpu: &str, has: &[&str]) {
         assert!(line.contains("x86-64-v3"), "{line}");
     }
 }
+
+/// `--help` states each default the learners apply, from the code that applies it, and no
+/// option's doc comment writes one in prose.
+#[test]
+fn help_defaults_come_from_the_code() {
+    let o = ftql(&["run", "--help"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let help = stdout(&o);
+    let t = ftql::learn::LearnerConfig::default();
+    let z = ftql::learn::deep::DeepConfig::zoo();
+    for want in [
+        format!("Default: {} (ql, ftql)", t.alpha),
+        format!(
+            "Default: {} (ql, ftql); {} (deep on mountaincar)",
+            t.gamma, z.gamma
+        ),
+        format!("Default: {} (ql, ftql)", t.episodes),
+        format!(
+            "Default: {} (dqn, double-dqn, dueling-dqn, ft-dqn on mountaincar)",
+            z.lr
+        ),
+        "Names: force, gravity, velocity_noise".to_string(),
+    ] {
+        assert!(help.contains(&want), "{want} missing from --help");
+    }
+    // Each flag's help says its default once: the appended one.
+    for flag in help.split("\n      --").skip(1) {
+        let n = flag.matches("Default").count() + flag.matches("Zoo:").count();
+        assert!(n <= 1, "a default written twice in --{flag}");
+    }
+    let d = ftql(&["defaults", "--algo", "ftql"]);
+    assert!(stdout(&d).contains(&format!("| `--k` | `{0}` | `{0}` | `{0}` |", 1)));
+}

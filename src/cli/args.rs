@@ -3,17 +3,39 @@
 
 use clap::Args;
 use ftql::engine::parallel::{Engine, Plan};
+use ftql::learn::defaults::{defaults, ranges};
 use ftql::learn::options::{Learner, Options};
+use ftql::learn::perturb::change_keys;
 use ftql::simd::Width;
 use std::path::PathBuf;
 
 /// Hyper-parameters shared by `run` and later study commands: [`Options`], declared once in the
-/// library (each field's doc comment is its help). Defaults are the paper's for the tabular
-/// learners and rl-baselines3-zoo's for the deep ones; a flag of the other family is refused.
-#[derive(Debug, Args)]
+/// library (each field's doc comment is its help), each flag's help ending in the default the
+/// learners take ([`defaults`]: the paper's for the tabular learners, rl-baselines3-zoo's for the
+/// deep ones); a flag of the other family is refused.
+#[derive(Debug)]
 pub struct LearnerArgs {
-    #[command(flatten)]
     pub options: Options,
+}
+
+impl clap::FromArgMatches for LearnerArgs {
+    fn from_arg_matches(m: &clap::ArgMatches) -> Result<Self, clap::Error> {
+        Ok(LearnerArgs {
+            options: <Options as clap::FromArgMatches>::from_arg_matches(m)?,
+        })
+    }
+    fn update_from_arg_matches(&mut self, m: &clap::ArgMatches) -> Result<(), clap::Error> {
+        clap::FromArgMatches::update_from_arg_matches(&mut self.options, m)
+    }
+}
+
+impl Args for LearnerArgs {
+    fn augment_args(cmd: clap::Command) -> clap::Command {
+        with_defaults(Options::augment_args(cmd))
+    }
+    fn augment_args_for_update(cmd: clap::Command) -> clap::Command {
+        with_defaults(Options::augment_args_for_update(cmd))
+    }
 }
 
 impl LearnerArgs {
@@ -21,6 +43,48 @@ impl LearnerArgs {
     pub fn learner(&self) -> anyhow::Result<Learner> {
         Ok(self.options.to_learner()?)
     }
+}
+
+/// Each learner flag's help with its allowed values and default appended, and `--shift`'s with
+/// the names it takes.
+fn with_defaults(mut cmd: clap::Command) -> clap::Command {
+    let allowed = ranges();
+    let shift = ("shift".to_string(), change_keys());
+    let ids: Vec<String> = cmd
+        .get_arguments()
+        .map(|a| a.get_id().to_string())
+        .collect();
+    let defaults = defaults();
+    for key in ids {
+        let mut add = String::new();
+        if let Some(r) = allowed.get(&key) {
+            add += &format!(". Allowed: {r}");
+        }
+        if let Some(d) = defaults.get(&key) {
+            add += &format!(". Default: {d}");
+        }
+        if key == shift.0 {
+            add += &format!(". Names: {}", shift.1);
+        }
+        if add.is_empty() {
+            continue;
+        }
+        cmd = cmd.mut_arg(key, |a| {
+            let append = |h: Option<&clap::builder::StyledStr>| {
+                h.map(|h| format!("{}{add}", h.to_string().trim_end_matches('.')))
+            };
+            let (help, long) = (append(a.get_help()), append(a.get_long_help()));
+            let a = match help {
+                Some(h) => a.help(h),
+                None => a,
+            };
+            match long {
+                Some(h) => a.long_help(h),
+                None => a,
+            }
+        });
+    }
+    cmd
 }
 
 #[derive(Debug, Args)]

@@ -1,5 +1,6 @@
-//! `ftql envs`: every registered environment and the parameters an option can set, as its folder
-//! declares them (docs#parameters); the docs' parameter table is this command's output.
+//! `ftql envs`: every registered environment, the parameters an option can set and its robustness
+//! suite, as its folder declares them (docs#parameters); the docs' parameter table is this
+//! command's output.
 
 use clap::Args;
 use ftql::env::EnvKind;
@@ -29,6 +30,14 @@ pub fn envs(_: EnvsArgs) -> anyhow::Result<()> {
             p.allowed,
             p.doc.trim()
         );
+    }
+    println!();
+    println!("| --env | robustness column | change |");
+    println!("|---|---|---|");
+    for k in EnvKind::ALL {
+        for p in k.perturbations() {
+            println!("| `{k}` | `{}` | `{}` |", p.column, p.changes);
+        }
     }
     Ok(())
 }

@@ -5,6 +5,7 @@ mod args;
 mod bench;
 mod bound;
 mod deep;
+mod defaults;
 mod envs;
 mod eval;
 mod output;
@@ -57,6 +58,8 @@ pub enum Command {
     Bench(bench::BenchArgs),
     /// List the environments and the parameters each takes, with defaults and allowed ranges.
     Envs(envs::EnvsArgs),
+    /// Every learner option's default on each environment, as the code applies it.
+    Defaults(defaults::DefaultsArgs),
 }
 
 pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
@@ -70,6 +73,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Study(a) => study::study(a),
         Command::Merge(a) => study::merge(a),
         Command::Envs(a) => envs::envs(a),
+        Command::Defaults(a) => defaults::defaults(a),
     }
 }
 

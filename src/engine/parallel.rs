@@ -195,7 +195,7 @@ pub fn check_plan(cfg: &LearnerConfig, plan: &Plan) -> Result<(), Error> {
         return Err(ConfigError::OutOfRange {
             name: "group",
             value: plan.group_chunks.to_string(),
-            allowed: "1..=4096",
+            allowed: "1..=4096".into(),
         }
         .into());
     }
@@ -208,7 +208,7 @@ pub fn check_threads(threads: Option<usize>) -> Result<(), Error> {
         Some(t) if !(1..=MAX_THREADS).contains(&t) => Err(ConfigError::OutOfRange {
             name: "threads",
             value: t.to_string(),
-            allowed: "1..=1024",
+            allowed: "1..=1024".into(),
         }
         .into()),
         _ => Ok(()),

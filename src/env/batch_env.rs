@@ -221,7 +221,7 @@ fn random_scalar_with<E: Environment, const NOISY: bool>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::env::{CosKind, Params, acrobot::Acrobot, cartpole::CartPole};
+    use crate::env::{CosKind, EnvKind, Params};
 
     /// Every lane against the scalar oracle with the same stream: bit for bit, after many
     /// episodes, run in two calls (state round-trips through memory).
@@ -258,9 +258,9 @@ mod tests {
     #[test]
     fn every_environment_lanes_equal_scalar() {
         for w in [Width::X4, Width::X8] {
-            matches_scalar(Params::default(), w, 13, 1500);
-            matches_scalar(CartPole::default(), w, 13, 700);
-            matches_scalar(Acrobot::default(), w, 13, 1200);
+            for &k in EnvKind::ALL {
+                crate::with_env!(k, E => matches_scalar(E::default(), w, 13, 1500));
+            }
         }
     }
 
@@ -273,9 +273,9 @@ mod tests {
             },
             ..Params::default()
         };
-        let ac = Acrobot {
+        let ac = crate::env::acrobot::Acrobot {
             torque_noise_max: 0.3,
-            ..Acrobot::default()
+            ..Default::default()
         };
         for w in [Width::X4, Width::X8] {
             matches_scalar(mc, w, 11, 900);

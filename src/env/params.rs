@@ -119,6 +119,9 @@ macro_rules! env_common_settings {
         fn set_start_high(&mut self, high: &[f64]) {
             self.start_high.copy_from_slice(high);
         }
+        fn start_range(&self) -> (Vec<f64>, Vec<f64>) {
+            (self.start_low.to_vec(), self.start_high.to_vec())
+        }
         fn action_noise(&self) -> f64 {
             self.action_noise
         }

@@ -133,6 +133,8 @@ pub trait Environment: Copy + Default + Debug + PartialEq + Send + Sync + 'stati
     }
     fn set_start_low(&mut self, low: &[f64]);
     fn set_start_high(&mut self, high: &[f64]);
+    /// The reset box, one bound per drawn state component.
+    fn start_range(&self) -> (Vec<f64>, Vec<f64>);
     /// docs#perturbations's action noise `p`: after the agent chose, one draw; if below `p`, a second draw
     /// picks the executed action uniformly (0: off, draws nothing).
     fn action_noise(&self) -> f64;
@@ -285,7 +287,7 @@ pub fn check_max_steps(max_steps: u32) -> Result<(), ConfigError> {
         return Err(ConfigError::OutOfRange {
             name: "max-steps",
             value: max_steps.to_string(),
-            allowed: "1..=1000000",
+            allowed: "1..=1000000".into(),
         });
     }
     Ok(())

@@ -31,7 +31,7 @@
 //! }
 //! ```
 
-use crate::error::{ConfigError, check_finite, check_range};
+use crate::error::{ConfigError, Range, check_fields, check_finite};
 use crate::finite_time::{condition_holds, corrected_return};
 #[cfg(doc)]
 use crate::learn::QTable;
@@ -56,6 +56,10 @@ pub enum Reference {
     /// `R_ref = R_t`, the observed return.
     Observed,
 }
+
+/// The allowed values of `k` and `r`: what [`FiniteTime::validate`] checks and `--help` prints
+/// (`r-star` and `eta` may be any finite number).
+pub const RANGES: [(&str, Range); 2] = [("k", Range::above(0.0)), ("r", Range::open(0.0, 1.0))];
 
 /// Parameters of Algorithm 2 on top of Algorithm 1's.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -87,8 +91,7 @@ impl FiniteTime {
     }
 
     pub fn validate(&self) -> Result<(), ConfigError> {
-        check_range("k", self.k, |v| v > 0.0, "k > 0 (finite)")?;
-        check_range("r", self.r, |v| v > 0.0 && v < 1.0, "0 < r < 1")?;
+        check_fields(self, &RANGES)?;
         check_finite("r-star", self.r_star)?;
         check_finite("eta", self.eta)?;
         Ok(())

@@ -17,6 +17,7 @@
 //! ```
 
 pub mod deep;
+pub mod defaults;
 pub mod ftql;
 pub mod options;
 pub mod perturb;

@@ -220,36 +220,37 @@ pub struct CommonOptions {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, value_enum)]
     pub algo: Option<Algo>,
-    /// The environment: mountaincar (MountainCar-v0, the paper's, default), cartpole (CartPole-v1)
-    /// or acrobot (Acrobot-v1). Every learner runs on every one.
+    /// The environment: mountaincar (MountainCar-v0, the paper's, the default), cartpole
+    /// (CartPole-v1) or acrobot (Acrobot-v1). Every learner runs on every one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, value_enum, help_heading = ENVS)]
     pub env: Option<EnvKind>,
-    /// Discount factor gamma, 0 <= gamma <= 1. Default 0.9 (ql, ftql), 0.98 (deep, zoo).
+    /// Discount factor gamma.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long)]
     pub gamma: Option<f64>,
-    /// Number of episodes M (1..=10000000). Default 3000 (ql, ftql); for deep learners an optional
-    /// second budget beside --total-steps (whichever ends first).
+    /// Number of episodes M; for deep learners an optional second budget beside
+    /// --total-steps (whichever ends first).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long)]
     pub episodes: Option<u32>,
-    /// Window length w for A, B, C (1..=episodes). Default 10.
+    /// Window length w for A, B, C (ql, ftql: at most --episodes, and a shorter run's length when
+    /// not set).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long)]
     pub window: Option<u32>,
-    /// Cosine of the dynamics: poly (the engines' shared polynomial, within 1e-12 of Gymnasium;
-    /// default of ql, ftql) or libm (Gymnasium-exact; default of the deep learners; scalar engine).
+    /// Cosine of the dynamics: poly (the engines' shared polynomial, within 1e-12 of Gymnasium)
+    /// or libm (Gymnasium-exact; scalar engine).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long)]
     pub cos: Option<CosKind>,
-    /// Greedy evaluation episodes of the final policy (0..=1000000), from start states of a
-    /// separate stream. Default 100 (deep), 0 (ql, ftql; 100 with --robustness).
+    /// Greedy evaluation episodes of the final policy, from start states of a
+    /// separate stream (ql, ftql: 100 with --robustness).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long)]
     pub eval_episodes: Option<u32>,
-    /// Also evaluate the final policy, without retraining, under action noise 0.1, velocity noise
-    /// 0.001, force 0.0008 and gravity 0.0028 (docs#perturbations; success rate under each).
+    /// Also evaluate the final policy, without retraining, under its environment's four
+    /// perturbations (docs#perturbations; success rate under each; `ftql envs` lists them).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL")]
     pub robustness: Option<bool>,
@@ -258,11 +259,11 @@ pub struct CommonOptions {
 /// The tabular learners' options (`ql`, `ftql`; docs#tabular-learners), with the perturbations of docs#perturbations.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, clap::Args)]
 pub struct TabularOptions {
-    /// [ql, ftql] Learning rate alpha, 0 < alpha <= 1. Default 0.2.
+    /// [ql, ftql] Learning rate alpha.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long)]
     pub alpha: Option<f64>,
-    /// [ql, ftql] Initial exploration rate epsilon0, 0 <= epsilon <= 1. Default 0.8.
+    /// [ql, ftql] Initial exploration rate epsilon0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long)]
     pub epsilon: Option<f64>,
@@ -270,17 +271,17 @@ pub struct TabularOptions {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, value_enum)]
     pub schedule: Option<Schedule>,
-    /// [ql, ftql] Initial Q values: zero (paper, default) or uniform in [-1, 1) (tutorial).
+    /// [ql, ftql] Initial Q values: zero (the paper's) or uniform in [-1, 1) (the tutorial's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, value_enum)]
     pub q_init: Option<QInit>,
-    /// [ql, ftql] Discretisation: tutorial (19 x 15 rounding grid, default) or NxM uniform bins, e.g. 40x30.
+    /// [ql, ftql] Discretisation: tutorial (Mountain Car's 19 x 15 rounding grid) or uniform bins,
+    /// one count per observation dimension, e.g. 40x30.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long)]
     pub grid: Option<Grid>,
     /// [ql, ftql] Lower bounds of a uniform grid's box, one per observation dimension,
-    /// comma-separated. Default: the environment's (CartPole -2.4,-3,-0.2095,-3.5; Acrobot the
-    /// observation space's).
+    /// comma-separated.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, value_name = "LOW,..", value_parser = list_arg, allow_hyphen_values = true, help_heading = ENVS)]
     pub grid_low: Option<Floats>,
@@ -294,27 +295,27 @@ pub struct TabularOptions {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, value_name = "FILE.npy", help_heading = PERTURB)]
     pub q_file: Option<PathBuf>,
-    /// Lower end of the start range, -1.2..=0.6. Default -0.6. CartPole and Acrobot: one value for
-    /// every state component or one per component, comma-separated (default -0.05, -0.1).
+    /// Lower end of the start range (Mountain Car: -1.2..=0.6). CartPole and Acrobot: one value for
+    /// every state component or one per component, comma-separated.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, allow_negative_numbers = true, allow_hyphen_values = true, help_heading = PERTURB)]
     pub start_low: Option<StartBound>,
-    /// Upper end of the start range, start-low..=0.6. Default -0.4. CartPole and Acrobot: as
-    /// --start-low (default 0.05, 0.1).
+    /// Upper end of the start range (start-low..; Mountain Car: ..=0.6). CartPole and Acrobot: as
+    /// --start-low.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, allow_negative_numbers = true, allow_hyphen_values = true, help_heading = PERTURB)]
     pub start_high: Option<StartBound>,
-    /// Time limit of an episode in steps, 1..=1000000. Default 200.
+    /// Time limit of an episode in steps, 1..=1000000.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = PERTURB)]
     pub max_steps: Option<u32>,
     /// Probability p (0..=1) that the executed action is replaced by a uniform one; the learner
-    /// updates the action it chose. Default 0.
+    /// updates the action it chose.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = PERTURB)]
     pub action_noise: Option<f64>,
     /// [ql, ftql] Half-widths >= 0 of uniform noise on each observed dimension (Mountain Car: position, velocity),
-    /// comma-separated (true state kept). Default 0.
+    /// comma-separated (true state kept).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, value_name = "S,..", value_parser = list_arg, help_heading = ENVS)]
     pub obs_noise: Option<Floats>,
@@ -322,11 +323,7 @@ pub struct TabularOptions {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, value_name = "E", help_heading = PERTURB)]
     pub shift_at: Option<u32>,
-    /// The changed values, name=value[,name=value...]. Mountain Car: force, gravity, start_low,
-    /// start_high, max_steps, action_noise, velocity_noise, obs_noise_position,
-    /// obs_noise_velocity; CartPole: gravity, masscart, masspole, length, force_mag, tau; Acrobot:
-    /// link_length_1, link_length_2, link_mass_1, link_mass_2, link_com_pos_1, link_com_pos_2,
-    /// link_moi, torque_noise_max; both also start_low, start_high, max_steps, action_noise.
+    /// The changed values, name=value[,name=value...].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, value_name = "NAME=VALUE,..", allow_hyphen_values = true, help_heading = PERTURB)]
     pub shift: Option<EnvChanges>,
@@ -343,19 +340,20 @@ pub struct TabularOptions {
 /// Algorithm 2's options (`ftql`, `ft-dqn`, `ft-rainbow`; docs#algorithm-2).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, clap::Args)]
 pub struct FiniteTimeOptions {
-    /// [ftql, ft-*] Gain k of the finite-time condition, k > 0. Default 1.
+    /// [ftql, ft-*] Gain k of the finite-time condition.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = "Algorithm 2 (--algo ftql, ft-dqn, ft-rainbow)")]
     pub k: Option<f64>,
-    /// [ftql, ft-*] Exponent r, 0 < r < 1. Default 0.5.
+    /// [ftql, ft-*] Exponent r.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = "Algorithm 2 (--algo ftql, ft-dqn, ft-rainbow)")]
     pub r: Option<f64>,
-    /// [ftql, ft-*] Optimal return R*. Default 200 (the paper's; real returns never reach it).
+    /// [ftql, ft-*] Optimal return R* (the default is the paper's, which real returns never reach).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = "Algorithm 2 (--algo ftql, ft-dqn, ft-rainbow)")]
     pub r_star: Option<f64>,
-    /// [ftql, ft-*] Step size eta of the correction, any finite number. Default: alpha (ftql), 0.2 reward units (ft-dqn, ft-rainbow).
+    /// [ftql, ft-*] Step size eta of the correction, any finite number (ftql: alpha unless set; ft-dqn,
+    /// ft-rainbow: in reward units).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = "Algorithm 2 (--algo ftql, ft-dqn, ft-rainbow)")]
     pub eta: Option<f64>,
@@ -380,129 +378,128 @@ pub struct FiniteTimeOptions {
 /// The deep learners' options (docs#dqn, docs#rainbow), Stable-Baselines3's names.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, clap::Args)]
 pub struct DeepOptions {
-    /// [deep] Named settings; zoo (rl-baselines3-zoo's tuned MountainCar-v0 DQN) is the default and
+    /// [deep] Named settings; zoo (rl-baselines3-zoo's tuned DQN for each task) is the default and
     /// the values shown below.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, value_enum, help_heading = DEEP)]
     pub preset: Option<Preset>,
-    /// [deep] Hidden layer widths, comma-separated (1 to 8 layers, each 1..=4096). Zoo: 256,256.
+    /// [deep] Hidden layer widths, comma-separated (1 to 8 layers, each 1..=4096).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, value_parser = net_arg, help_heading = DEEP)]
     pub net: Option<Widths>,
-    /// [deep] Adam learning rate, 0 < lr <= 1. Zoo: 0.004; rainbow: 0.001.
+    /// [deep] Adam learning rate.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = DEEP)]
     pub lr: Option<f64>,
-    /// [deep] Adam epsilon, 0 < eps <= 1. Default 1e-8 (PyTorch's; SB3's DQN passes none).
+    /// [deep] Adam epsilon (PyTorch's default; SB3's DQN passes none).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = DEEP)]
     pub adam_eps: Option<f64>,
-    /// [deep] Transitions per gradient step (1..=65536, at most --buffer-size). Zoo: 128.
+    /// [deep] Transitions per gradient step (at most --buffer-size).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = DEEP)]
     pub batch_size: Option<usize>,
-    /// [deep] Replay buffer capacity (1..=100000000). Zoo: 10000.
+    /// [deep] Replay buffer capacity.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = DEEP)]
     pub buffer_size: Option<usize>,
-    /// [deep] Environment steps of random actions before training (0..=total-steps). Zoo: 1000.
+    /// [deep] Environment steps of random actions before training (0..=total-steps).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = DEEP)]
     pub learning_starts: Option<u64>,
-    /// [deep] Train every N environment steps (1..=1000000). Zoo: 16; rainbow: 4.
+    /// [deep] Train every N environment steps.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = DEEP)]
     pub train_freq: Option<u64>,
     /// [deep] Gradient steps per training (0..=10000, or -1: as many as the environment steps
-    /// since the last training, SB3's -1). Zoo: 8 (cartpole 128, acrobot -1); rainbow: 1.
+    /// since the last training, SB3's -1).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = DEEP)]
     pub gradient_steps: Option<i64>,
-    /// [deep] Hard target-network copy every N environment steps (1 or more). Zoo: 600.
+    /// [deep] Hard target-network copy every N environment steps.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = DEEP)]
     pub target_update_interval: Option<u64>,
-    /// [deep] Share of --total-steps over which epsilon falls linearly (0 < f <= 1). Zoo: 0.2.
+    /// [deep] Share of --total-steps over which epsilon falls linearly.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = DEEP)]
     pub exploration_fraction: Option<f64>,
-    /// [deep] Epsilon at the start, 0..=1. Default 1; 0 with noisy nets (rainbow).
+    /// [deep] Epsilon at the start (0 with noisy nets unless set).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = DEEP)]
     pub initial_eps: Option<f64>,
-    /// [deep] Epsilon after the decay, 0..=1. Zoo: 0.07; 0 with noisy nets (rainbow).
+    /// [deep] Epsilon after the decay (0 with noisy nets unless set).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = DEEP)]
     pub final_eps: Option<f64>,
-    /// [deep] Gradient clipping by global norm, > 0. Default 10.
+    /// [deep] Gradient clipping by global norm.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = DEEP)]
     pub max_grad_norm: Option<f64>,
-    /// [deep] Environment-step budget (1..=10000000000). Zoo: 120000.
+    /// [deep] Environment-step budget.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = DEEP)]
     pub total_steps: Option<u64>,
-    /// [deep] Network input: none (the f32 observation, default) or unit (the box mapped to [-1, 1]).
+    /// [deep] Network input: none (the f32 observation) or unit (the box mapped to [-1, 1]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, value_enum, help_heading = DEEP)]
     pub obs_scale: Option<ObsScale>,
     /// [deep] Double DQN's target: the online network picks the next action (--double,
-    /// --double=false). On for double-dqn and rainbow.
+    /// --double=false).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL", help_heading = RAINBOW)]
     pub double: Option<bool>,
-    /// [deep] Dueling head, Q = V + A - mean A (per atom with --c51). On for dueling-dqn and rainbow.
+    /// [deep] Dueling head, Q = V + A - mean A (per atom with --c51).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL", help_heading = RAINBOW)]
     pub dueling: Option<bool>,
-    /// [deep] Prioritized replay (proportional, sum tree). On for rainbow.
+    /// [deep] Prioritized replay (proportional, sum tree).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL", help_heading = RAINBOW)]
     pub per: Option<bool>,
-    /// [deep] Priority exponent alpha, 0..=1. Default 0.5.
+    /// [deep] Priority exponent alpha.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = RAINBOW)]
     pub per_alpha: Option<f64>,
-    /// [deep] Importance-sampling exponent at the start, 0..=1, annealed linearly to 1. Default 0.4.
+    /// [deep] Importance-sampling exponent at the start, annealed linearly to 1.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = RAINBOW)]
     pub per_beta0: Option<f64>,
-    /// [deep] Added to |delta| before the exponent, 0 < eps <= 1. Default 1e-6.
+    /// [deep] Added to |delta| before the exponent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = RAINBOW)]
     pub per_eps: Option<f64>,
-    /// [deep] n-step returns, 1..=1000 (1: the one-step target). Rainbow: 3.
+    /// [deep] n-step returns (1: the one-step target).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, value_name = "N", help_heading = RAINBOW)]
     pub n_step: Option<u32>,
-    /// [deep] Distributional head C51 (a softmax over --atoms returns per action). On for rainbow.
+    /// [deep] Distributional head C51 (a softmax over --atoms returns per action).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL", help_heading = RAINBOW)]
     pub c51: Option<bool>,
-    /// [deep] Atoms of the C51 support, 2..=1001. Default 51.
+    /// [deep] Atoms of the C51 support.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = RAINBOW)]
     pub atoms: Option<u32>,
-    /// [deep] Lowest atom, below --v-max. Default -1/(1 - gamma) (-50 at gamma 0.98): every
-    /// discounted return of Mountain Car lies in [-1/(1 - gamma), 0].
+    /// [deep] Lowest atom, below --v-max. Unless set, the support is the task's range of
+    /// discounted returns at this gamma (Mountain Car: [-1/(1 - gamma), 0]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, allow_negative_numbers = true, help_heading = RAINBOW)]
     pub v_min: Option<f64>,
-    /// [deep] Highest atom. Default 0 (the goal reward, if positive).
+    /// [deep] Highest atom (see --v-min).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, allow_negative_numbers = true, help_heading = RAINBOW)]
     pub v_max: Option<f64>,
-    /// [deep] Noisy nets (factorised Gaussian); epsilon is then 0 unless set. On for rainbow; rainbow
-    /// --noisy=false explores with the zoo's epsilon instead.
+    /// [deep] Noisy nets (factorised Gaussian); epsilon is then 0 unless set. rainbow --noisy=false
+    /// explores with the zoo's epsilon instead.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL", help_heading = RAINBOW)]
     pub noisy: Option<bool>,
-    /// [deep] Initial noise scale sigma0 of noisy layers (sigma = sigma0/sqrt(fan_in)), 0 < s <= 10.
-    /// Default 0.5.
+    /// [deep] Initial noise scale sigma0 of noisy layers (sigma = sigma0/sqrt(fan_in)).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, help_heading = RAINBOW)]
     pub noisy_sigma0: Option<f64>,
-    /// [deep] Which layers are noisy: heads (the output, or value and advantage; default) or all.
+    /// [deep] Which layers are noisy: heads (the output, or value and advantage) or all.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, value_enum, help_heading = RAINBOW)]
     pub noisy_layers: Option<NoisyLayers>,

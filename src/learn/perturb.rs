@@ -95,7 +95,7 @@ impl EnvSettings {
     /// These settings with `c`'s values where it has one (Mountain Car's parameters and the
     /// settings every environment has), validated.
     pub fn with(&self, c: &EnvChanges) -> Result<EnvSettings, ConfigError> {
-        if c.params.contains_key("goal_reward") {
+        if c.params.contains_key(FIXED_DURING_TRAINING) {
             return Err(ConfigError::Invalid {
                 name: "shift",
                 value: c.to_string(),
@@ -140,12 +140,20 @@ pub struct EnvChanges {
     pub params: BTreeMap<String, f64>,
 }
 
+/// The one parameter a shift may not change: the reward defines the task being learned.
+const FIXED_DURING_TRAINING: &str = "goal_reward";
+
 /// The names a change may use.
 pub fn change_keys() -> String {
     let mut parts: Vec<String> = EnvKind::ALL
         .iter()
         .map(|k| {
-            let names: Vec<&str> = k.params().iter().map(|p| p.name).collect();
+            let names: Vec<&str> = k
+                .params()
+                .iter()
+                .map(|p| p.name)
+                .filter(|n| *n != FIXED_DURING_TRAINING)
+                .collect();
             format!("{} ({k})", names.join(", "))
         })
         .collect();

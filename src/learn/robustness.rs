@@ -7,33 +7,15 @@
 //! action noise, the dynamics noise, the observation's noise), and report the mean return and the
 //! success rate (docs#success's rule: Mountain Car and Acrobot reach the goal within the time limit,
 //! CartPole balances to it). [`suite`] is the fixed set of four perturbations every learner of an
-//! environment is evaluated under. Mountain Car's ([`SUITE`]) are the middle levels of the
-//! uncertainty study (`studies/uncertainty.toml`):
-//!
-//! | name | change |
-//! |---|---|
-//! | `action_noise` | the executed action is a uniform one with probability 0.1 |
-//! | `velocity_noise` | a disturbance `0.001 (2u - 1)` on the velocity before its clamp |
-//! | `force` | force 0.0008 (-20%) |
-//! | `gravity` | gravity 0.0028 (+12%) |
-//!
-//! CartPole's and Acrobot's are the same kinds of change in the parameters docs#parameters names, so a row of
-//! Table 2 reads alike on every task: the same action noise, an actuator made weaker or noisier,
-//! heavier physics, and start states from twice Gymnasium's range (states the learner rarely
-//! trained from):
-//!
-//! | env | name | change |
-//! |---|---|---|
-//! | CartPole | `action_noise` | the executed action is a uniform one with probability 0.1 |
-//! | CartPole | `force_mag` | `force_mag` 8 (-20%, as Mountain Car's `force`) |
-//! | CartPole | `gravity` | `gravity` 10.976 (+12%, as Mountain Car's `gravity`) |
-//! | CartPole | `wide_start` | every state component drawn from ±0.1 instead of ±0.05 |
-//! | Acrobot | `action_noise` | the executed action is a uniform one with probability 0.1 |
-//! | Acrobot | `torque_noise` | `torque_noise_max` 0.2: a uniform ±0.2 on the ±1 torque (Gymnasium's own knob) |
-//! | Acrobot | `link_mass_2` | the lower link 20% heavier (1.2): the same torque swings more mass |
-//! | Acrobot | `wide_start` | every state component drawn from ±0.2 instead of ±0.1 |
-//!
-//! (Acrobot has no gravity parameter: Gymnasium fixes g = 9.8 inside its dynamics.)
+//! environment is evaluated under, declared in the environment's folder
+//! ([`crate::env::Environment::PERTURBATIONS`]; `ftql envs` prints
+//! them). Mountain Car's ([`SUITE`]) are the middle levels of the uncertainty study
+//! (`studies/uncertainty.toml`); the other tasks' are the same kinds of change in their own
+//! parameters, so that a row of Table 2 reads alike on every task: the same action noise, an
+//! actuator made weaker or noisier (-20% force, or Acrobot's own torque noise), heavier physics
+//! (+12% gravity, or Acrobot's lower link 20% heavier: Gymnasium fixes its gravity inside the
+//! dynamics), and start states from twice Gymnasium's range (states the learner rarely trained
+//! from).
 //!
 //! Every condition starts from the same state of the evaluation stream, so the start states of
 //! its episodes are the plain evaluation's as long as no noise draw comes between them.

@@ -89,7 +89,8 @@ pub fn per_sec(x: f64) -> String {
     }
 }
 
-/// The markdown report.
+/// The markdown report: how it was made and what A, B, C are, the effects and the main table,
+/// every metric, the wall-clock times, and the figures.
 pub fn markdown(
     study: &Study,
     results: &[VariantRuns],
@@ -98,6 +99,22 @@ pub fn markdown(
     ov: &plots::Overlaps,
 ) -> String {
     let mut s = String::new();
+    provenance(&mut s, study, meta);
+    definitions(&mut s, study);
+    effects(&mut s, stats);
+    if stats.len() <= 6 {
+        side_by_side(&mut s, stats);
+    } else {
+        one_row_per_variant(&mut s, stats);
+    }
+    every_metric(&mut s, stats);
+    wall_clock(&mut s, stats);
+    figures(&mut s, study, results, ov);
+    s
+}
+
+/// The title and how the study was made.
+fn provenance(s: &mut String, study: &Study, meta: &Meta) {
     let _ = writeln!(s, "# {}: {} seeds per variant\n", study.name, study.seeds);
     let steps = steps_word(study);
     let _ = writeln!(
@@ -117,6 +134,10 @@ pub fn markdown(
         study.base_seed,
         study.base_seed + study.seeds - 1
     );
+}
+
+/// What the metrics and the tests are (docs#metrics, docs#statistics-conventions).
+fn definitions(s: &mut String, study: &Study) {
     let _ = writeln!(
         s,
         "A = end episode of the first successful window (one that holds a successful episode: {}), B = end of the first three successful windows in a row, \
@@ -128,13 +149,10 @@ pub fn markdown(
             crate::env::EnvKind::success_rule
         )
     );
-    effects(&mut s, stats);
-    if stats.len() <= 6 {
-        side_by_side(&mut s, stats);
-    } else {
-        one_row_per_variant(&mut s, stats);
-    }
-    // Every statistic.
+}
+
+/// Every statistic of every metric and variant.
+fn every_metric(s: &mut String, stats: &[VariantStats]) {
     let _ = writeln!(s, "\n## Every metric\n");
     let _ = writeln!(
         s,
@@ -177,6 +195,10 @@ pub fn markdown(
             );
         }
     }
+}
+
+/// Wall-clock time to first success, per variant.
+fn wall_clock(s: &mut String, stats: &[VariantStats]) {
     let _ = writeln!(
         s,
         "\n## Wall-clock time to first success (hdrhistogram, ms)\n"
@@ -215,6 +237,10 @@ pub fn markdown(
          group clock is the time the learner waited. The per-learner columns divide it by the learners in the group \
          (the group's lanes), which is the compute one learner cost, comparable with a single scalar run.\n"
     );
+}
+
+/// The figures ([`plots::FIGURES`]), with the overlaps drawn specially.
+fn figures(s: &mut String, study: &Study, results: &[VariantRuns], ov: &plots::Overlaps) {
     let _ = writeln!(s, "## Figures\n");
     for &(figure, hidden, under) in &ov.exact {
         let _ = writeln!(
@@ -235,23 +261,27 @@ pub fn markdown(
     if !ov.exact.is_empty() || !ov.covered.is_empty() {
         let _ = writeln!(s);
     }
+    for f in plots::FIGURES {
+        let _ = writeln!(s, "![{}]({}.png)\n", f.alt(), f.name());
+    }
+    // The note follows the last figure, the one against environment steps.
     let _ = writeln!(
         s,
-        "![share of runs that have had a first success](reached_top.png)\n\n![learning curves](curves.png)\n\n![distribution of A](a_distribution.png)\n"
-    );
-    let _ = writeln!(
-        s,
-        "![learning curves against environment steps](curves_steps.png)\n\nThe curves are read off exact histograms of the runs' window means (one per point; their size \
+        "The curves are read off exact histograms of the runs' window means (one per point; their size \
          does not grow with the runs), so their quantiles are those of every run's value. Against environment steps, each run's \
          value at a point is the mean of the window in which that step falls; the points are every {} steps, as far as every run got \
          in whole windows.\n",
         results.first().map_or(0, |r| r.curves.step())
     );
+    let svgs: Vec<String> = plots::FIGURES
+        .iter()
+        .map(|f| format!("[{0}.svg]({0}.svg)", f.name()))
+        .collect();
     let _ = writeln!(
         s,
-        "Also as SVG: [reached_top.svg](reached_top.svg), [curves.svg](curves.svg), [a_distribution.svg](a_distribution.svg), [curves_steps.svg](curves_steps.svg). Every run: [runs.csv](runs.csv)."
+        "Also as SVG: {}. Every run: [runs.csv](runs.csv).",
+        svgs.join(", ")
     );
-    s
 }
 
 /// The summary `ftql study` prints: one row per variant under column headers, widths fitted to

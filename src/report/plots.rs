@@ -163,17 +163,17 @@ fn drawn_lines(study: &Study, results: &[VariantRuns]) -> [Drawn; 3] {
     };
     [
         (
-            "curves",
+            Figure::Curves.name(),
             by_episode.iter().map(|c| median(c)).collect(),
             span(&by_episode),
         ),
         (
-            "curves_steps",
+            Figure::CurvesSteps.name(),
             by_steps.iter().map(|c| median(c)).collect(),
             span(&by_steps),
         ),
         (
-            "reached_top",
+            Figure::ReachedTop.name(),
             idx.iter()
                 .map(|&i| {
                     let share = reached_top(&results[i], m);
@@ -362,7 +362,7 @@ fn draw_reached_top<DB: DrawingBackend>(
             pts.push((x, pts.last().map_or(0.0, |p| p.1)));
             pts.push((x, y));
         }
-        let look = look(study, ov, "reached_top", i);
+        let look = look(study, ov, Figure::ReachedTop.name(), i);
         let label = format!(
             "{} ({:.1}% by episode {m})",
             study.variants[i].name,
@@ -462,7 +462,12 @@ fn draw_curves<DB: DrawingBackend>(
         chart
             .draw_series(std::iter::once(Polygon::new(band, color.mix(0.15))))
             .map_err(plot_err)?;
-        let figure = if by_steps { "curves_steps" } else { "curves" };
+        let figure = if by_steps {
+            Figure::CurvesSteps
+        } else {
+            Figure::Curves
+        }
+        .name();
         let look = look(study, ov, figure, i);
         draw_line(
             &mut chart,
@@ -559,12 +564,44 @@ fn draw_a<DB: DrawingBackend>(
     root.present().map_err(plot_err)
 }
 
-#[derive(Clone, Copy)]
-enum Figure {
+/// One figure of a study's report.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Figure {
     Curves,
     CurvesSteps,
     ReachedTop,
     ADistribution,
+}
+
+/// Every figure, in the report's order (the one against environment steps last: the report's
+/// note on reading the curves follows it).
+pub const FIGURES: [Figure; 4] = [
+    Figure::ReachedTop,
+    Figure::Curves,
+    Figure::ADistribution,
+    Figure::CurvesSteps,
+];
+
+impl Figure {
+    /// Its file name without the extension (`.png`, `.svg`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Figure::Curves => "curves",
+            Figure::CurvesSteps => "curves_steps",
+            Figure::ReachedTop => "reached_top",
+            Figure::ADistribution => "a_distribution",
+        }
+    }
+
+    /// Its alternative text in the report.
+    pub fn alt(self) -> &'static str {
+        match self {
+            Figure::Curves => "learning curves",
+            Figure::CurvesSteps => "learning curves against environment steps",
+            Figure::ReachedTop => "share of runs that have had a first success",
+            Figure::ADistribution => "distribution of A",
+        }
+    }
 }
 
 fn draw<DB: DrawingBackend>(
@@ -624,14 +661,9 @@ pub fn all(
 ) -> Result<Vec<(String, Vec<u8>)>, Error> {
     register_font();
     let mut out = Vec::new();
-    for (name, f) in [
-        ("curves", Figure::Curves),
-        ("reached_top", Figure::ReachedTop),
-        ("a_distribution", Figure::ADistribution),
-        ("curves_steps", Figure::CurvesSteps),
-    ] {
-        out.push((format!("{name}.png"), png(f, study, results, ov)?));
-        out.push((format!("{name}.svg"), svg(f, study, results, ov)?));
+    for f in FIGURES {
+        out.push((format!("{}.png", f.name()), png(f, study, results, ov)?));
+        out.push((format!("{}.svg", f.name()), svg(f, study, results, ov)?));
     }
     Ok(out)
 }

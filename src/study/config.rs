@@ -38,9 +38,8 @@
 //! gradient_steps target_update_interval exploration_fraction initial_eps final_eps max_grad_norm
 //! total_steps eval_episodes obs_scale` (the flags of `ftql run`, with `_` for `-`; `net` is a list,
 //! `net = [256, 256]`). The environment is `env = "mountaincar" | "cartpole" | "acrobot"` (per
-//! variant or in `[defaults]`), with its parameters `masscart masspole length force_mag tau`
-//! (CartPole), `link_length_1 link_length_2 link_mass_1 link_mass_2 link_com_pos_1 link_com_pos_2
-//! link_moi torque_noise_max` (Acrobot), `obs_noise` (a list, one per observed dimension),
+//! variant or in `[defaults]`), with its parameters (`ftql envs` lists them), `obs_noise` (a
+//! list, one per observed dimension),
 //! `grid_low grid_high` (lists) and `start_low start_high` as a number or a list per component; a
 //! key of another environment is refused by name. Unknown keys, wrong types and out-of-range values
 //! are refused with the key, the variant and the allowed values.
@@ -198,7 +197,7 @@ fn key_error(file: &str, variant: &str, e: ConfigError) -> Error {
             name,
             value,
             allowed,
-        } => out_of_range(name, &value, allowed),
+        } => out_of_range(name, &value, &allowed),
         ConfigError::Invalid {
             name,
             value,

@@ -397,6 +397,10 @@ impl Environment for Params {
         self.start_high = high[0];
     }
 
+    fn start_range(&self) -> (Vec<f64>, Vec<f64>) {
+        (vec![self.start_low], vec![self.start_high])
+    }
+
     fn action_noise(&self) -> f64 {
         self.noise.action
     }

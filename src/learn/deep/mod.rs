@@ -40,7 +40,7 @@ pub mod trainer;
 
 use crate::env::CosKind;
 use crate::env::EnvKind;
-use crate::error::{ConfigError, check_finite, check_range};
+use crate::error::{ConfigError, Range, check_fields, check_finite};
 use crate::learn::FiniteTime;
 pub use crate::nn::noisy::NoisyLayers;
 use c51::default_support_for;
@@ -340,17 +340,6 @@ impl DeepConfig {
     }
 
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let int = |name: &'static str, v: u64, lo: u64, hi: u64, allowed: &'static str| {
-            if (lo..=hi).contains(&v) {
-                Ok(())
-            } else {
-                Err(ConfigError::OutOfRange {
-                    name,
-                    value: v.to_string(),
-                    allowed,
-                })
-            }
-        };
         if self.net.is_empty()
             || self.net.len() > MAX_LAYERS
             || self.net.iter().any(|&w| w == 0 || w > MAX_WIDTH)
@@ -358,26 +347,13 @@ impl DeepConfig {
             return Err(ConfigError::Invalid {
                 name: "net",
                 value: format_net(&self.net),
-                reason:
-                    "allowed: 1 to 8 comma-separated hidden widths, each 1..=4096, e.g. 256,256"
-                        .into(),
+                reason: format!(
+                    "allowed: 1 to {MAX_LAYERS} comma-separated hidden widths, each \
+                     1..={MAX_WIDTH}, e.g. 256,256"
+                ),
             });
         }
-        check_range("lr", self.lr, |v| v > 0.0 && v <= 1.0, "0 < lr <= 1")?;
-        check_range(
-            "adam-eps",
-            self.adam_eps,
-            |v| v > 0.0 && v <= 1.0,
-            "0 < adam-eps <= 1",
-        )?;
-        int("batch-size", self.batch_size as u64, 1, 65_536, "1..=65536")?;
-        int(
-            "buffer-size",
-            self.buffer_size as u64,
-            1,
-            100_000_000,
-            "1..=100000000",
-        )?;
+        check_fields(self, &RANGES)?;
         if self.batch_size > self.buffer_size {
             return Err(ConfigError::Invalid {
                 name: "batch-size",
@@ -388,97 +364,20 @@ impl DeepConfig {
                 ),
             });
         }
-        int(
-            "total-steps",
-            self.total_steps,
-            1,
-            10_000_000_000,
-            "1..=10000000000",
-        )?;
-        int(
-            "learning-starts",
-            self.learning_starts,
-            0,
-            self.total_steps,
-            "0..=total-steps",
-        )?;
-        int("train-freq", self.train_freq, 1, 1_000_000, "1..=1000000")?;
+        Range::count(0, self.total_steps).check("learning-starts", self.learning_starts as f64)?;
         if !(-1..=10_000).contains(&self.gradient_steps) {
             return Err(ConfigError::OutOfRange {
                 name: "gradient-steps",
                 value: self.gradient_steps.to_string(),
-                allowed: "-1 (SB3's: as many as environment steps since the last training) or 0..=10000",
+                allowed:
+                    "-1 (SB3's: as many as environment steps since the last training) or 0..=10000"
+                        .into(),
             });
         }
-        int(
-            "target-update-interval",
-            self.target_update_interval,
-            1,
-            u64::MAX,
-            "1 or more",
-        )?;
-        check_range(
-            "exploration-fraction",
-            self.exploration_fraction,
-            |v| v > 0.0 && v <= 1.0,
-            "0 < exploration-fraction <= 1",
-        )?;
-        for (name, v) in [
-            ("initial-eps", self.initial_eps),
-            ("final-eps", self.final_eps),
-        ] {
-            check_range(name, v, |v| (0.0..=1.0).contains(&v), "0 <= eps <= 1")?;
-        }
-        check_range(
-            "gamma",
-            self.gamma,
-            |v| (0.0..=1.0).contains(&v),
-            "0 <= gamma <= 1",
-        )?;
-        check_range(
-            "max-grad-norm",
-            self.max_grad_norm,
-            |v| v > 0.0,
-            "max-grad-norm > 0",
-        )?;
         if let Some(e) = self.episodes {
-            int(
-                "episodes",
-                e as u64,
-                1,
-                crate::learn::MAX_EPISODES as u64,
-                "1..=10000000",
-            )?;
+            Range::count(1, crate::learn::MAX_EPISODES as u64).check("episodes", e as f64)?;
         }
-        int(
-            "eval-episodes",
-            self.eval_episodes as u64,
-            0,
-            1_000_000,
-            "0..=1000000",
-        )?;
-        int("window", self.window as u64, 1, 1_000_000, "1..=1000000")?;
         check_finite("goal-reward", self.goal_reward)?;
-        check_range(
-            "per-alpha",
-            self.per_alpha,
-            |v| (0.0..=1.0).contains(&v),
-            "0 <= per-alpha <= 1",
-        )?;
-        check_range(
-            "per-beta0",
-            self.per_beta0,
-            |v| (0.0..=1.0).contains(&v),
-            "0 <= per-beta0 <= 1",
-        )?;
-        check_range(
-            "per-eps",
-            self.per_eps,
-            |v| v > 0.0 && v <= 1.0,
-            "0 < per-eps <= 1",
-        )?;
-        int("n-step", self.n_step as u64, 1, 1000, "1..=1000")?;
-        int("atoms", self.atoms as u64, 2, 1001, "2..=1001")?;
         check_finite("v-min", self.v_min)?;
         check_finite("v-max", self.v_max)?;
         if self.v_min >= self.v_max {
@@ -491,12 +390,6 @@ impl DeepConfig {
                 ),
             });
         }
-        check_range(
-            "noisy-sigma0",
-            self.noisy_sigma0,
-            |v| v > 0.0 && v <= 10.0,
-            "0 < noisy-sigma0 <= 10",
-        )?;
         if let Some(ft) = &self.ft {
             ft.validate()?;
         }
@@ -510,6 +403,33 @@ impl DeepConfig {
         Ok(())
     }
 }
+
+/// The allowed values of the deep learners' numeric options, by flag name: what
+/// [`DeepConfig::validate`] checks and `--help` prints. The ranges that depend on another option
+/// (`learning-starts` up to `total-steps`, `batch-size` up to `buffer-size`, `v-min` below
+/// `v-max`) and `gradient-steps`'s -1 are checked beside them.
+pub const RANGES: [(&str, Range); 20] = [
+    ("lr", Range::above_to(0.0, 1.0)),
+    ("adam-eps", Range::above_to(0.0, 1.0)),
+    ("batch-size", Range::count(1, 65_536)),
+    ("buffer-size", Range::count(1, 100_000_000)),
+    ("total-steps", Range::count(1, 10_000_000_000)),
+    ("train-freq", Range::count(1, 1_000_000)),
+    ("target-update-interval", Range::count_from(1)),
+    ("exploration-fraction", Range::above_to(0.0, 1.0)),
+    ("initial-eps", Range::closed(0.0, 1.0)),
+    ("final-eps", Range::closed(0.0, 1.0)),
+    ("gamma", Range::closed(0.0, 1.0)),
+    ("max-grad-norm", Range::above(0.0)),
+    ("eval-episodes", Range::count(0, 1_000_000)),
+    ("window", Range::count(1, 1_000_000)),
+    ("per-alpha", Range::closed(0.0, 1.0)),
+    ("per-beta0", Range::closed(0.0, 1.0)),
+    ("per-eps", Range::above_to(0.0, 1.0)),
+    ("n-step", Range::count(1, 1000)),
+    ("atoms", Range::count(2, 1001)),
+    ("noisy-sigma0", Range::above_to(0.0, 10.0)),
+];
 
 /// `256,256`.
 pub fn format_net(net: &[usize]) -> String {

@@ -468,12 +468,18 @@ mod tests {
 
     #[test]
     fn one_model_is_one_file_byte_for_byte() {
+        for &env in EnvKind::ALL {
+            one_file(env);
+        }
+    }
+
+    fn one_file(env: EnvKind) {
         let cfg = DeepConfig {
             total_steps: 400,
             learning_starts: 100,
             net: vec![4],
             eval_episodes: 1,
-            ..DeepConfig::zoo_for(EnvKind::CartPole)
+            ..DeepConfig::zoo_for(env)
         };
         let out = dqn::run(&cfg, 3);
         let m = Model::from_run(&cfg, &out);

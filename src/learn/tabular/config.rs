@@ -3,7 +3,7 @@
 
 use super::table::{QInit, initial_values};
 use crate::env::{CosKind, EnvKind, Environment};
-use crate::error::{ConfigError, check_finite, check_range};
+use crate::error::{ConfigError, Range, check_fields, check_finite};
 use crate::grid::{Bounds, Discretiser, Grid};
 use crate::learn::ftql::FiniteTime;
 use crate::learn::perturb::{self, EnvChanges, EnvSettings, Perturb, Shift};
@@ -54,6 +54,17 @@ impl<E: crate::env::LaneEnv> TabularEnv for E {
         cfg.task_for(shifted).env(cfg.cos)
     }
 }
+
+/// The allowed values of the tabular learners' numeric options, by flag name: what
+/// [`LearnerConfig::validate`] checks and `--help` prints (`window`'s, up to `episodes`, is
+/// checked beside them; the table's bound is the largest `episodes`).
+pub const RANGES: [(&str, Range); 5] = [
+    ("alpha", Range::above_to(0.0, 1.0)),
+    ("gamma", Range::closed(0.0, 1.0)),
+    ("epsilon", Range::closed(0.0, 1.0)),
+    ("episodes", Range::count(1, MAX_EPISODES as u64)),
+    ("window", Range::count(1, MAX_EPISODES as u64)),
+];
 
 /// Everything that defines one learner's run, except its seed.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -157,36 +168,12 @@ impl LearnerConfig {
     }
 
     pub fn validate(&self) -> Result<(), ConfigError> {
-        check_range(
-            "alpha",
-            self.alpha,
-            |v| v > 0.0 && v <= 1.0,
-            "0 < alpha <= 1",
-        )?;
-        check_range(
-            "gamma",
-            self.gamma,
-            |v| (0.0..=1.0).contains(&v),
-            "0 <= gamma <= 1",
-        )?;
-        check_range(
-            "epsilon",
-            self.epsilon,
-            |v| (0.0..=1.0).contains(&v),
-            "0 <= epsilon <= 1",
-        )?;
-        if !(1..=MAX_EPISODES).contains(&self.episodes) {
-            return Err(ConfigError::OutOfRange {
-                name: "episodes",
-                value: self.episodes.to_string(),
-                allowed: "1..=10000000",
-            });
-        }
+        check_fields(self, &RANGES)?;
         if self.window == 0 || self.window > self.episodes {
             return Err(ConfigError::OutOfRange {
                 name: "window",
                 value: self.window.to_string(),
-                allowed: "1..=episodes",
+                allowed: "1..=episodes".into(),
             });
         }
         check_finite("goal-reward", self.goal_reward)?;
@@ -229,7 +216,7 @@ impl LearnerConfig {
             return Err(ConfigError::OutOfRange {
                 name: "eval-episodes",
                 value: self.eval_episodes.to_string(),
-                allowed: "0..=1000000",
+                allowed: "0..=1000000".into(),
             });
         }
         if self.robustness && self.eval_episodes == 0 {
@@ -333,7 +320,7 @@ impl LearnerConfig {
                 Err(ConfigError::OutOfRange {
                     name,
                     value: at.to_string(),
-                    allowed: "1..episodes (a change after episode E, before the last one)",
+                    allowed: "1..episodes (a change after episode E, before the last one)".into(),
                 })
             }
         };
@@ -351,7 +338,7 @@ impl LearnerConfig {
         }
         if let Some(p) = &self.perturb {
             at_ok("perturb-at", p.at)?;
-            check_range("perturb-q", p.q, |v| v > 0.0, "> 0 (finite)")?;
+            Range::above(0.0).check("perturb-q", p.q)?;
             if self.shift.is_some() {
                 return Err(ConfigError::Invalid {
                     name: "perturb-at",
