@@ -367,6 +367,8 @@ fn bad_plans_exit_2() {
         ),
         (vec!["run", "--engine", "gpu"], "--engine"),
         (vec!["bench", "--reps", "0"], "--reps"),
+        (vec!["bench", "--warmup", "61"], "--warmup"),
+        (vec!["bench", "--only", "gpu"], "--only"),
     ] {
         let r = ftql(&args);
         assert_eq!(r.status.code(), Some(2), "{args:?}: {}", stderr(&r));
@@ -395,6 +397,25 @@ fn bench_reports_every_workload_as_json() {
     }
     assert_eq!(v["threads_all"], 2);
     assert!(v["machine"]["cpu"].as_str().is_some_and(|s| !s.is_empty()));
+    // A profile runs one workload alone and says how many car-steps it took.
+    let o = ftql(&[
+        "bench",
+        "--quick",
+        "--only",
+        "batch-env",
+        "--reps",
+        "1",
+        "--threads",
+        "1",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    // QUICK: 64 cars x 200 ticks, once on each of the two columns.
+    assert_eq!(v["batch_env"]["steps"], 2 * 64 * 200);
+    for w in ["scalar_env", "scalar_learner", "batch_learner"] {
+        assert!(v[w]["threads_1"].is_null() && v[w]["steps"] == 0, "{w} ran");
+    }
 }
 
 /// The shipped study files parse; `studies/table3.toml` is exactly what `ftql table3` runs.

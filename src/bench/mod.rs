@@ -28,6 +28,8 @@ pub struct Measure {
     pub threads_all: f64,
     pub samples_1: Vec<f64>,
     pub samples_all: Vec<f64>,
+    /// Car-steps taken by the timed samples, both columns (what a profile divides by).
+    pub steps: u64,
 }
 
 impl Measure {
@@ -125,6 +127,19 @@ impl Sizes {
         episodes: 3000,
         warmup_secs: 2.0,
     };
+    /// Big enough that set-up is a small share of the instructions, small enough for valgrind
+    /// (`scripts/zen3_limit.py`).
+    /// The learners run 1000 episodes, long enough that CartPole's and Acrobot's episodes are
+    /// past their short first ones.
+    pub const PROFILE: Sizes = Sizes {
+        scalar_env_steps: 1_000_000,
+        batch_env_cars: 1024,
+        batch_env_ticks: 2000,
+        scalar_learners: 1,
+        batch_learners: 8,
+        episodes: 1000,
+        warmup_secs: 0.0,
+    };
     pub const QUICK: Sizes = Sizes {
         scalar_env_steps: 20_000,
         batch_env_cars: 64,
@@ -136,16 +151,36 @@ impl Sizes {
     };
 }
 
-/// Car-steps/s of `work(threads)`, which returns the car-steps it took.
-fn rate(pool: &rayon::ThreadPool, work: &(dyn Fn() -> u64 + Sync)) -> f64 {
-    let t = Instant::now();
-    let steps = pool.install(work);
-    steps as f64 / t.elapsed().as_secs_f64()
+/// The four workloads, in the report's order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Workload {
+    ScalarEnv,
+    BatchEnv,
+    ScalarLearner,
+    BatchLearner,
 }
 
+/// Which workloads to run and how long to warm up: every one and 2 s by default; a profile
+/// (`scripts/zen3_limit.py`) runs one, without warm-up, so its instruction counts are that
+/// workload's alone.
+#[derive(Clone, Copy, Debug)]
+pub struct Selection {
+    pub only: Option<Workload>,
+    pub warmup_secs: Option<f64>,
+}
+
+/// `(car-steps/s, car-steps)` of `work(threads)`, which returns the car-steps it took.
+fn rate(pool: &rayon::ThreadPool, work: &(dyn Fn() -> u64 + Sync)) -> (f64, u64) {
+    let t = Instant::now();
+    let steps = pool.install(work);
+    (steps as f64 / t.elapsed().as_secs_f64(), steps)
+}
+
+/// The median; NaN (`null` in JSON, "skipped" in the table) for a workload not run.
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
-    v[v.len() / 2]
+    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
 /// Run the four workloads on `env`, `reps` times each, on 1 thread and on `threads_all`.
@@ -155,8 +190,9 @@ pub fn run(
     reps: usize,
     threads_all: usize,
     width: Width,
+    select: Selection,
 ) -> Result<Report, crate::Error> {
-    crate::with_env!(env, E => run_env::<E>(env, sizes, reps, threads_all, width))
+    crate::with_env!(env, E => run_env::<E>(env, sizes, reps, threads_all, width, select))
 }
 
 fn run_env<E: TabularEnv>(
@@ -165,6 +201,7 @@ fn run_env<E: TabularEnv>(
     reps: usize,
     threads_all: usize,
     width: Width,
+    select: Selection,
 ) -> Result<Report, crate::Error> {
     let pools = [1, threads_all].map(|t| {
         parallel::pool(&parallel::Plan {
@@ -229,26 +266,44 @@ fn run_env<E: TabularEnv>(
     // Warm-up, untimed: the first second or so of vector work runs markedly slower on these
     // machines (clock ramp / AVX-512 licence), which would otherwise land on whichever workload
     // happens to run first.
+    const ORDER: [Workload; 4] = [
+        Workload::ScalarEnv,
+        Workload::BatchEnv,
+        Workload::ScalarLearner,
+        Workload::BatchLearner,
+    ];
+    let runs = |w: usize| select.only.is_none_or(|o| o == ORDER[w]);
     let warm = Instant::now();
-    while warm.elapsed().as_secs_f64() < sizes.warmup_secs {
-        for work in &works {
-            pall.install(|| work(threads_all));
+    while warm.elapsed().as_secs_f64() < select.warmup_secs.unwrap_or(sizes.warmup_secs) {
+        for (w, work) in works.iter().enumerate() {
+            if runs(w) {
+                pall.install(|| work(threads_all));
+            }
         }
     }
     let mut samples = vec![[Vec::new(), Vec::new()]; 4];
+    let mut steps = [0u64; 4];
     for _ in 0..reps.max(1) {
         for (w, work) in works.iter().enumerate() {
-            samples[w][0].push(rate(&p1, &|| work(1)));
-            samples[w][1].push(rate(&pall, &|| work(threads_all)));
+            if !runs(w) {
+                continue;
+            }
+            for (col, (pool, t)) in [(&p1, 1), (&pall, threads_all)].into_iter().enumerate() {
+                let (r, n) = rate(pool, &|| work(t));
+                samples[w][col].push(r);
+                steps[w] += n;
+            }
         }
     }
     let m: Vec<Measure> = samples
         .into_iter()
-        .map(|[a, b]| Measure {
+        .zip(steps)
+        .map(|([a, b], steps)| Measure {
             threads_1: median(a.clone()),
             threads_all: median(b.clone()),
             samples_1: a,
             samples_all: b,
+            steps,
         })
         .collect();
     let m: Vec<Measure> = m;
@@ -276,7 +331,13 @@ fn run_env<E: TabularEnv>(
 impl Report {
     /// The human-readable table.
     pub fn render(&self) -> String {
-        let m = |x: f64| format!("{:>10.1} M", x / 1e6);
+        let m = |x: f64| {
+            if x.is_nan() {
+                format!("{:>12}", "skipped")
+            } else {
+                format!("{:>10.1} M", x / 1e6)
+            }
+        };
         let mut s = format!(
             "ftql bench --env {} ({}): {}/s, median of {} interleaved runs\nmachine: {}, {} cores, {}, lanes {}\n\n",
             self.env,

@@ -27,9 +27,18 @@ pub struct BenchArgs {
     /// (about 40 s per repetition; default 3 repetitions unless --reps is given).
     #[arg(long)]
     deep: bool,
+    /// Run only this workload (for profiles: its instruction counts are then its own).
+    #[arg(long, value_enum)]
+    only: Option<bench::Workload>,
+    /// Untimed warm-up before measuring, in seconds (0..=60). Default 2.
+    #[arg(long, value_name = "SECS")]
+    warmup: Option<f64>,
     /// Tiny workloads (seconds become milliseconds; numbers are not meaningful). For smoke tests.
     #[arg(long, hide = true)]
     quick: bool,
+    /// Workloads sized for an instruction profile under valgrind (scripts/zen3_limit.py).
+    #[arg(long, hide = true)]
+    profile: bool,
 }
 
 pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
@@ -72,14 +81,29 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
         }
         return Ok(());
     }
-    let sizes = if a.quick { Sizes::QUICK } else { Sizes::FULL };
+    let sizes = match (a.quick, a.profile) {
+        (true, _) => Sizes::QUICK,
+        (_, true) => Sizes::PROFILE,
+        _ => Sizes::FULL,
+    };
     if !a.json {
         eprintln!(
             "measuring 4 workloads x 2 thread counts x {} reps ...",
             reps
         );
     }
-    let report = bench::run(a.env, sizes, reps, threads, a.width)?;
+    if let Some(w) = a.warmup
+        && !(0.0..=60.0).contains(&w)
+    {
+        return Err(usage(format!(
+            "invalid value {w} for --warmup: allowed range is 0..=60"
+        )));
+    }
+    let select = bench::Selection {
+        only: a.only,
+        warmup_secs: a.warmup,
+    };
+    let report = bench::run(a.env, sizes, reps, threads, a.width, select)?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
