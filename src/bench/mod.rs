@@ -262,32 +262,32 @@ fn run_env<E: TabularEnv>(
             .sum()
     };
     type Work<'a> = &'a (dyn Fn(usize) -> u64 + Sync);
-    let works: [Work; 4] = [&scalar_env, &batch_env, &scalar_learner, &batch_learner];
+    let all: [(Workload, Work); 4] = [
+        (Workload::ScalarEnv, &scalar_env),
+        (Workload::BatchEnv, &batch_env),
+        (Workload::ScalarLearner, &scalar_learner),
+        (Workload::BatchLearner, &batch_learner),
+    ];
+    // The selected ones (every one by default), by their place in the report.
+    let works: Vec<(usize, Work)> = all
+        .iter()
+        .enumerate()
+        .filter(|(_, (w, _))| select.only.is_none_or(|o| o == *w))
+        .map(|(i, (_, work))| (i, *work))
+        .collect();
     // Warm-up, untimed: the first second or so of vector work runs markedly slower on these
     // machines (clock ramp / AVX-512 licence), which would otherwise land on whichever workload
     // happens to run first.
-    const ORDER: [Workload; 4] = [
-        Workload::ScalarEnv,
-        Workload::BatchEnv,
-        Workload::ScalarLearner,
-        Workload::BatchLearner,
-    ];
-    let runs = |w: usize| select.only.is_none_or(|o| o == ORDER[w]);
     let warm = Instant::now();
     while warm.elapsed().as_secs_f64() < select.warmup_secs.unwrap_or(sizes.warmup_secs) {
-        for (w, work) in works.iter().enumerate() {
-            if runs(w) {
-                pall.install(|| work(threads_all));
-            }
+        for (_, work) in &works {
+            pall.install(|| work(threads_all));
         }
     }
     let mut samples = vec![[Vec::new(), Vec::new()]; 4];
     let mut steps = [0u64; 4];
     for _ in 0..reps.max(1) {
-        for (w, work) in works.iter().enumerate() {
-            if !runs(w) {
-                continue;
-            }
+        for &(w, work) in &works {
             for (col, (pool, t)) in [(&p1, 1), (&pall, threads_all)].into_iter().enumerate() {
                 let (r, n) = rate(pool, &|| work(t));
                 samples[w][col].push(r);
@@ -306,7 +306,6 @@ fn run_env<E: TabularEnv>(
             steps,
         })
         .collect();
-    let m: Vec<Measure> = m;
     let ratios = Ratios {
         env_batch_over_scalar: m[1].threads_1 / m[0].threads_1,
         learner_batch_over_scalar: m[3].threads_1 / m[2].threads_1,

@@ -49,7 +49,6 @@ impl LearnerArgs {
 /// the names it takes.
 fn with_defaults(mut cmd: clap::Command) -> clap::Command {
     let allowed = ranges();
-    let shift = ("shift".to_string(), change_keys());
     let ids: Vec<String> = cmd
         .get_arguments()
         .map(|a| a.get_id().to_string())
@@ -63,8 +62,8 @@ fn with_defaults(mut cmd: clap::Command) -> clap::Command {
         if let Some(d) = defaults.get(&key) {
             add += &format!(". Default: {d}");
         }
-        if key == shift.0 {
-            add += &format!(". Names: {}", shift.1);
+        if key == "shift" {
+            add += &format!(". Names: {}", change_keys());
         }
         if add.is_empty() {
             continue;

@@ -83,6 +83,26 @@ pub struct Perturbation {
     pub changes: &'static str,
 }
 
+/// A [`Perturbation`] from its name, label and changes; its column is `eval_success_<name>`.
+#[macro_export]
+macro_rules! perturbation {
+    ($name:literal, $label:literal, $changes:literal) => {
+        $crate::env::Perturbation {
+            name: $name,
+            column: concat!("eval_success_", $name),
+            label: $label,
+            changes: $changes,
+        }
+    };
+}
+
+impl Perturbation {
+    /// The first perturbation of every environment's suite: the executed action replaced by a
+    /// uniform one with probability 0.1.
+    pub const ACTION_NOISE: Perturbation =
+        perturbation!("action_noise", "action noise 0.1", "action_noise=0.1");
+}
+
 /// A discrete-action environment as Gymnasium defines it (docs#cartpole-and-acrobot), implemented by its
 /// parameters: what it is called, its physics on one state, its spaces and the data the learners
 /// and reports take from it. Its SIMD form is [`LaneEnv`]. See the module docs.

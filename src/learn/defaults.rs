@@ -19,10 +19,11 @@ use std::collections::BTreeMap;
 /// Option key (as in a study file, `_` for `-`) → its default, e.g. `gamma` → `0.9 (ql, ftql);
 /// 0.98 (deep)`. Keys without a fixed default (`seed`-like or off unless set) are absent.
 pub fn defaults() -> BTreeMap<String, String> {
+    let keys = Keys::new();
     let mut by_key: BTreeMap<String, Vec<(Algo, EnvKind, String)>> = BTreeMap::new();
     for &algo in Algo::value_variants() {
         for &env in EnvKind::ALL {
-            for (k, v) in resolved(&learner_of(algo, env)) {
+            for (k, v) in resolved(&learner_of(algo, env), &keys) {
                 by_key.entry(k).or_default().push((algo, env, v));
             }
         }
@@ -96,18 +97,20 @@ fn learner_of(algo: Algo, env: EnvKind) -> Learner {
 /// `algo`'s defaults as a table, one row per option in `--help`'s order and one column per
 /// environment: `(flag, [value on each of EnvKind::ALL])`, `-` where the option has no default.
 pub fn table(algo: Algo) -> Vec<(String, Vec<String>)> {
+    let keys = Keys::new();
     let per_env: Vec<BTreeMap<String, String>> = EnvKind::ALL
         .iter()
         .map(|&env| {
-            let mut m: BTreeMap<String, String> =
-                resolved(&learner_of(algo, env)).into_iter().collect();
+            let mut m: BTreeMap<String, String> = resolved(&learner_of(algo, env), &keys)
+                .into_iter()
+                .collect();
             if !algo.is_deep() {
                 m.extend(env_settings(env));
             }
             m
         })
         .collect();
-    option_keys()
+    keys.options
         .into_iter()
         .filter(|k| per_env.iter().any(|m| m.contains_key(k)))
         .map(|k| {
@@ -122,7 +125,7 @@ pub fn table(algo: Algo) -> Vec<(String, Vec<String>)> {
 
 /// The resolved learner's options by key: its configuration's fields, with Algorithm 2's
 /// brought to the top.
-fn resolved(learner: &Learner) -> Vec<(String, String)> {
+fn resolved(learner: &Learner, keys: &Keys) -> Vec<(String, String)> {
     let v = match learner {
         Learner::Tabular(c) => serde_json::to_value(c),
         Learner::Deep(c) => serde_json::to_value(c),
@@ -141,12 +144,8 @@ fn resolved(learner: &Learner) -> Vec<(String, String)> {
         m.insert("eval_episodes".into(), c.eval_episodes.into());
         m.insert("robustness".into(), c.robustness.into());
     }
-    // The environment's own parameters print their defaults with their declaration
-    // (docs#parameters), and `env` is what is being resolved.
-    let params: Vec<&str> = EnvParams::declared().iter().map(|p| p.0.name).collect();
-    let keys = option_keys();
     m.into_iter()
-        .filter(|(k, _)| keys.contains(k) && k != "env" && !params.contains(&k.as_str()))
+        .filter(|(k, _)| keys.shown(k))
         .filter_map(|(k, v)| text(&v).map(|t| (k, t)))
         .collect()
 }
@@ -174,18 +173,37 @@ fn env_settings(env: EnvKind) -> Vec<(String, String)> {
     .collect()
 }
 
-/// The keys of [`Options`] (those some configuration field answers).
-fn option_keys() -> Vec<String> {
-    use clap::CommandFactory as _;
-    #[derive(clap::Parser)]
-    struct Probe {
-        #[command(flatten)]
-        o: Options,
+/// The keys a resolved configuration is read back for, built once per call of [`defaults`] or
+/// [`table`] (clap builds the whole `Options` command to list them).
+struct Keys {
+    /// Every key of [`Options`], in `--help`'s order.
+    options: Vec<String>,
+    /// The environments' own parameters: they print their defaults with their declaration
+    /// (docs#parameters).
+    params: Vec<&'static str>,
+}
+
+impl Keys {
+    fn new() -> Keys {
+        use clap::CommandFactory as _;
+        #[derive(clap::Parser)]
+        struct Probe {
+            #[command(flatten)]
+            o: Options,
+        }
+        Keys {
+            options: Probe::command()
+                .get_arguments()
+                .map(|a| a.get_id().to_string())
+                .collect(),
+            params: EnvParams::declared().iter().map(|p| p.0.name).collect(),
+        }
     }
-    Probe::command()
-        .get_arguments()
-        .map(|a| a.get_id().to_string())
-        .collect()
+
+    /// A learner option with a default of its own (`env` is what is being resolved).
+    fn shown(&self, k: &str) -> bool {
+        self.options.iter().any(|o| o == k) && k != "env" && !self.params.contains(&k)
+    }
 }
 
 /// A value as a flag takes it: numbers as Rust prints them, lists comma-separated (one number if
@@ -201,13 +219,14 @@ fn text(v: &Value) -> Option<String> {
         Value::String(s) => Some(s.clone()),
         Value::Array(items) => {
             let parts: Vec<String> = items.iter().filter_map(text).collect();
-            if !parts.is_empty() && parts.iter().all(|p| *p == parts[0]) && parts.len() > 1 {
-                // One bound for every component, as the flags accept it.
-                if items.iter().all(|i| i.is_f64()) {
-                    return Some(parts[0].clone());
-                }
+            // One bound for every component, as the flags accept it (numbers only: `--net
+            // 256,256` is two layers).
+            let same = parts.len() > 1 && parts.iter().all(|p| *p == parts[0]);
+            if same && items.iter().all(Value::is_f64) {
+                Some(parts[0].clone())
+            } else {
+                Some(parts.join(","))
             }
-            Some(parts.join(","))
         }
         Value::Object(_) => None,
     }

@@ -274,30 +274,10 @@ impl Environment for Acrobot {
     const SUCCESS_PHRASE: &'static str = "swung up";
     /// docs#perturbations: the same kinds of change as Mountain Car's, in Acrobot's parameters.
     const PERTURBATIONS: [Perturbation; 4] = [
-        Perturbation {
-            name: "action_noise",
-            column: "eval_success_action_noise",
-            label: "action noise 0.1",
-            changes: "action_noise=0.1",
-        },
-        Perturbation {
-            name: "torque_noise",
-            column: "eval_success_torque_noise",
-            label: "torque noise 0.2",
-            changes: "torque_noise_max=0.2",
-        },
-        Perturbation {
-            name: "link_mass_2",
-            column: "eval_success_link_mass_2",
-            label: "link_mass_2 1.2",
-            changes: "link_mass_2=1.2",
-        },
-        Perturbation {
-            name: "wide_start",
-            column: "eval_success_wide_start",
-            label: "start ±0.2",
-            changes: "start_low=-0.2,start_high=0.2",
-        },
+        Perturbation::ACTION_NOISE,
+        crate::perturbation!("torque_noise", "torque noise 0.2", "torque_noise_max=0.2"),
+        crate::perturbation!("link_mass_2", "link_mass_2 1.2", "link_mass_2=1.2"),
+        crate::perturbation!("wide_start", "start ±0.2", "start_low=-0.2,start_high=0.2"),
     ];
     /// rl-baselines3-zoo 2.9.2's `hyperparams/dqn.yml`, `Acrobot-v1`.
     const DEEP_PRESET: &'static str = "

@@ -115,30 +115,10 @@ impl Environment for CartPole {
     const SUCCESS_PHRASE: &'static str = "balanced the pole for 500 steps";
     /// docs#perturbations: the same kinds of change as Mountain Car's, in CartPole's parameters.
     const PERTURBATIONS: [Perturbation; 4] = [
-        Perturbation {
-            name: "action_noise",
-            column: "eval_success_action_noise",
-            label: "action noise 0.1",
-            changes: "action_noise=0.1",
-        },
-        Perturbation {
-            name: "force_mag",
-            column: "eval_success_force_mag",
-            label: "force_mag 8",
-            changes: "force_mag=8",
-        },
-        Perturbation {
-            name: "gravity",
-            column: "eval_success_gravity",
-            label: "gravity 10.976",
-            changes: "gravity=10.976",
-        },
-        Perturbation {
-            name: "wide_start",
-            column: "eval_success_wide_start",
-            label: "start ±0.1",
-            changes: "start_low=-0.1,start_high=0.1",
-        },
+        Perturbation::ACTION_NOISE,
+        crate::perturbation!("force_mag", "force_mag 8", "force_mag=8"),
+        crate::perturbation!("gravity", "gravity 10.976", "gravity=10.976"),
+        crate::perturbation!("wide_start", "start ±0.1", "start_low=-0.1,start_high=0.1"),
     ];
     /// rl-baselines3-zoo 2.9.2's `hyperparams/dqn.yml`, `CartPole-v1`.
     const DEEP_PRESET: &'static str = "

@@ -305,30 +305,14 @@ impl Environment for Params {
     const PARAMS: &'static [Param] = PARAMS;
     /// docs#perturbations: the paper's robustness claims made measurable.
     const PERTURBATIONS: [Perturbation; 4] = [
-        Perturbation {
-            name: "action_noise",
-            column: "eval_success_action_noise",
-            label: "action noise 0.1",
-            changes: "action_noise=0.1",
-        },
-        Perturbation {
-            name: "velocity_noise",
-            column: "eval_success_velocity_noise",
-            label: "velocity noise 0.001",
-            changes: "velocity_noise=0.001",
-        },
-        Perturbation {
-            name: "force",
-            column: "eval_success_force",
-            label: "force 0.0008",
-            changes: "force=0.0008",
-        },
-        Perturbation {
-            name: "gravity",
-            column: "eval_success_gravity",
-            label: "gravity 0.0028",
-            changes: "gravity=0.0028",
-        },
+        Perturbation::ACTION_NOISE,
+        crate::perturbation!(
+            "velocity_noise",
+            "velocity noise 0.001",
+            "velocity_noise=0.001"
+        ),
+        crate::perturbation!("force", "force 0.0008", "force=0.0008"),
+        crate::perturbation!("gravity", "gravity 0.0028", "gravity=0.0028"),
     ];
     /// The zoo's tuned MountainCar-v0 DQN is the deep learners' base: nothing to change.
     const DEEP_PRESET: &'static str = "";
