@@ -228,10 +228,10 @@ pub mod lanes {
     }
 
     /// `(x >> 11) as f64 * 2^-53` for every lane, bit for bit (every value is below 2^53, so the
-    /// integer-to-float conversion is exact); see [`Lanes::u53_to_f64`] for how.
+    /// integer-to-float conversion is exact); see [`Lanes::unit_from_raw`] for how.
     #[inline(always)]
     pub fn to_unit<V: Lanes>(x: V::U) -> V {
-        V::u53_to_f64(x >> 11) * V::splat(super::U53_SCALE)
+        V::unit_from_raw(x)
     }
 
     /// Lane i of a state array.
@@ -294,16 +294,30 @@ mod raw_tests {
 
     #[test]
     fn unit_conversion_is_exact_at_the_edges() {
-        for x in [
+        // Bit 11 (the 53rd bit, the one the lanes subtract back) on and off, with the bits around
+        // it and below it set and clear, at the bottom and top of the range.
+        let mut xs = vec![
             0u64,
             1 << 11,
+            (1 << 11) - 1,
+            (1 << 12) - 1,
+            1 << 12,
+            (1 << 12) | (1 << 11),
             u64::MAX,
+            u64::MAX - (1 << 11),
             1 << 63,
             (1 << 63) - 1,
+            (1 << 63) | (1 << 11),
             0x0000_0800_0000_0000,
-        ] {
-            let v = lanes::to_unit::<f64x4>(wide::u64x4::splat(x));
-            assert_eq!(v.lane(2).to_bits(), u64_to_unit(x).to_bits(), "{x:#x}");
+        ];
+        let mut r = RawXoshiro::seed_from_u64(5);
+        xs.extend((0..10_000).map(|_| r.next_u64()));
+        for x in xs {
+            let want = u64_to_unit(x).to_bits();
+            let v4 = lanes::to_unit::<f64x4>(wide::u64x4::splat(x));
+            let v8 = lanes::to_unit::<f64x8>(wide::u64x8::splat(x));
+            assert_eq!(v4.lane(2).to_bits(), want, "{x:#x}");
+            assert_eq!(v8.lane(7).to_bits(), want, "{x:#x}");
         }
     }
 }

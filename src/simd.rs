@@ -110,6 +110,65 @@ pub trait Lanes:
         Self::load(&out)
     }
 
+    /// `out[k]` = `base[start[i] + k]` per lane i, for k in `0..out.len()`: a row of `out.len()`
+    /// consecutive values per lane (a Q table's row). `start` holds integral values, as the
+    /// engines compute indices; every row is checked to lie inside `base` with one vector
+    /// comparison (a row outside panics). The reads are scalar loads: they beat `vgatherqpd` on
+    /// Zen 3, and one read of the indices serves the whole row (results/zen3/kernels.md).
+    #[inline(always)]
+    fn gather_rows(base: &[f64], start: Self, out: &mut [Self]) {
+        let n = out.len();
+        let inside = start.ge(Self::splat(0.0))
+            & (start + Self::splat(n as f64)).le(Self::splat(base.len() as f64));
+        assert_eq!(
+            inside.bitmask(),
+            (1 << Self::N) - 1,
+            "row outside the table"
+        );
+        let mut i = [0u64; 16];
+        start.to_index().store(&mut i);
+        for (k, o) in out.iter_mut().enumerate() {
+            let mut x = [0.0; 16];
+            for l in 0..Self::N {
+                // SAFETY: 0 <= i[l] and i[l] + n <= base.len() (checked above), k < n.
+                x[l] = unsafe { *base.get_unchecked(i[l] as usize + k) };
+            }
+            *o = Self::load(&x);
+        }
+    }
+
+    /// `base[idx[i]] = v[i]` for the lanes whose bit is set in `mask`, `idx` holding integral
+    /// values (indices must be distinct). The indices of those lanes are checked with one vector
+    /// comparison (one outside panics); when every lane is set (the common case) the stores are
+    /// straight-line, with no loop over the mask's bits.
+    #[inline(always)]
+    fn scatter_at(base: &mut [f64], idx: Self, v: Self, mask: u32) {
+        let inside = idx.ge(Self::splat(0.0)) & idx.lt(Self::splat(base.len() as f64));
+        assert_eq!(
+            inside.bitmask() & mask,
+            mask,
+            "scatter index outside the table"
+        );
+        let mut i = [0u64; 16];
+        let mut x = [0.0; 16];
+        idx.to_index().store(&mut i);
+        v.store(&mut x);
+        if mask == (1 << Self::N) - 1 {
+            for l in 0..Self::N {
+                // SAFETY: every lane's index is inside `base` (checked above).
+                unsafe { *base.get_unchecked_mut(i[l] as usize) = x[l] };
+            }
+            return;
+        }
+        let mut bits = mask;
+        while bits != 0 {
+            let l = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            // SAFETY: lane l is in `mask`, so its index is inside `base` (checked above).
+            unsafe { *base.get_unchecked_mut(i[l] as usize) = x[l] };
+        }
+    }
+
     /// `base[idx[i]] = v[i]` for the lanes whose bit is set in `mask` (indices must be distinct).
     #[inline(always)]
     fn scatter(base: &mut [f64], idx: Self::U, v: Self, mask: u32) {
@@ -155,19 +214,21 @@ pub trait Lanes:
         (self + two52).to_bits() & Self::U::splat((1u64 << 52) - 1)
     }
 
-    /// Exact conversion of integers below 2^53 to f64. `wide` has no u64 -> f64 conversion and AVX2
-    /// has no instruction for it, so by default the integer is split into 21 high and 32 low bits,
-    /// each made exact with the 2^52 exponent trick, and recombined exactly. On AVX-512DQ, f64x8
-    /// uses the native `vcvtuqq2pd` instead: the same values, 7 fewer instructions.
+    /// `(x >> 11) as f64 * 2^-53` per lane, exactly: the 53 high bits of a raw draw as a uniform
+    /// in [0, 1) (docs#random-streams). `wide` has no u64 -> f64 conversion and neither has AVX2,
+    /// so by default the 52 bits below the top one become the mantissa of `y` in [1, 2)
+    /// (`y - 1` is their value times 2^-52, exactly), and the 53rd bit `b` (bit 11) is taken
+    /// back by subtracting `c = 1 - b * 2^-53` instead of 1: `c`'s bits are 1.0's minus `b`, and
+    /// `y - c` is exact (Sterbenz: `c <= y <= 2c`). Five integer operations and one subtraction;
+    /// the split-and-recombine conversion it replaced took four integer and five float
+    /// operations (results/zen3/kernels.md). On AVX-512DQ, f64x8 uses the native
+    /// `vcvtuqq2pd` and a multiplication instead.
     #[inline(always)]
-    fn u53_to_f64(m: Self::U) -> Self {
-        const TWO52: u64 = 0x4330_0000_0000_0000; // bits of 2^52
-        let lo = m & Self::U::splat(0xFFFF_FFFF);
-        let hi = m >> 32;
-        let two52 = Self::splat(4_503_599_627_370_496.0);
-        let lo_f = Self::from_bits(lo | Self::U::splat(TWO52)) - two52;
-        let hi_f = Self::from_bits(hi | Self::U::splat(TWO52)) - two52;
-        hi_f * Self::splat(4_294_967_296.0) + lo_f
+    fn unit_from_raw(x: Self::U) -> Self {
+        const ONE: u64 = 0x3FF0_0000_0000_0000; // bits of 1.0
+        let y = Self::from_bits((x >> 12) | Self::U::splat(ONE));
+        let c = Self::from_bits(Self::U::splat(ONE) - ((x >> 11) & Self::U::splat(1)));
+        y - c
     }
 }
 
@@ -380,13 +441,14 @@ impl_lanes!(
     8,
     "f64x8",
     #[inline(always)]
-    fn u53_to_f64(m: u64x8) -> Self {
+    fn unit_from_raw(x: u64x8) -> Self {
         use std::arch::x86_64::*;
         // SAFETY: the target has AVX-512DQ; 64-byte plain-data transmutes.
-        unsafe {
-            let m = std::mem::transmute::<u64x8, __m512i>(m);
+        let m = unsafe {
+            let m = std::mem::transmute::<u64x8, __m512i>(x >> 11);
             std::mem::transmute::<__m512d, f64x8>(_mm512_cvtepu64_pd(m))
-        }
+        };
+        m * f64x8::splat(crate::rng::U53_SCALE)
     },
     #[inline(always)]
     fn gather(base: &[f64], idx: u64x8) -> Self {
@@ -397,6 +459,24 @@ impl_lanes!(
             let i = std::mem::transmute::<u64x8, __m512i>(idx);
             std::mem::transmute::<__m512d, f64x8>(_mm512_i64gather_pd::<8>(i, base.as_ptr().cast()))
         }
+    },
+    // AVX-512's gathers and scatters are fast on the Intel machine this path was measured on:
+    // one gather per row element and one masked scatter, as before gather_rows and scatter_at.
+    #[inline(always)]
+    fn gather_rows(base: &[f64], start: Self, out: &mut [Self]) {
+        let n = out.len();
+        let inside = start.ge(Self::splat(0.0))
+            & (start + Self::splat(n as f64)).le(Self::splat(base.len() as f64));
+        assert_eq!(inside.bitmask(), 0xFF, "row outside the table");
+        let mut idx = start.to_index();
+        for o in out.iter_mut() {
+            *o = Self::gather(base, idx);
+            idx = idx + u64x8::splat(1);
+        }
+    },
+    #[inline(always)]
+    fn scatter_at(base: &mut [f64], idx: Self, v: Self, mask: u32) {
+        Self::scatter(base, idx.to_index(), v, mask)
     },
     #[inline(always)]
     fn scatter(base: &mut [f64], idx: u64x8, v: Self, mask: u32) {

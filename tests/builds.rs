@@ -105,14 +105,36 @@ fn assert_same(level: &str, a: &[(String, Vec<u8>)], b: &[(String, Vec<u8>)]) {
     }
 }
 
+/// The first three runs (the SIMD batch engine, at the default f64x8) again at f64x4.
+const BATCH_RUNS: usize = 3;
+
+fn at_x4() -> Vec<String> {
+    RUNS[..BATCH_RUNS]
+        .iter()
+        .map(|r| format!("{r} --width x4"))
+        .collect()
+}
+
 #[test]
 fn every_cpu_level_gives_the_same_results_bit_for_bit() {
     let Some(builds) = other_builds() else { return };
     let dir = tempfile::tempdir().unwrap();
     let native = outputs(&[], &ftql_bin(), RUNS, &dir.path().join("native"));
-    for (level, bin) in &builds {
-        let other = outputs(&[], bin, RUNS, &dir.path().join(level));
-        assert_same(level, &native, &other);
+    let x4 = at_x4();
+    let x4: Vec<&str> = x4.iter().map(|s| s.as_str()).collect();
+    // Both lane widths on every level, this build's included: each equals this build's f64x8.
+    let levels = std::iter::once(("native".to_string(), ftql_bin())).chain(builds.clone());
+    for (level, bin) in levels {
+        if level != "native" {
+            let other = outputs(&[], &bin, RUNS, &dir.path().join(&level));
+            assert_same(&level, &native, &other);
+        }
+        let narrow = outputs(&[], &bin, &x4, &dir.path().join(format!("{level}-x4")));
+        assert_same(
+            &format!("{level} at --width x4"),
+            &native[..BATCH_RUNS],
+            &narrow,
+        );
     }
 }
 

@@ -12,7 +12,7 @@
 pub mod deep;
 
 use crate::engine::{batch, parallel, scalar};
-use crate::env::batch_env::{BatchEnv, random_scalar};
+use crate::env::batch_env::{BatchEnv, INTERLEAVE, random_scalar};
 use crate::env::{CosKind, EnvKind};
 use crate::learn::{LearnerConfig, TabularEnv, Task};
 use crate::simd::Width;
@@ -41,7 +41,12 @@ impl Measure {
 /// What the numbers were measured on.
 #[derive(Clone, Debug, Serialize)]
 pub struct Machine {
+    /// /proc/cpuinfo's model name.
     pub cpu: String,
+    /// /proc/cpuinfo's `cpu family` and `model` (e.g. 25 and 1: AMD Zen 3), which name the
+    /// microarchitecture where the model name does not.
+    pub cpu_family: Option<u32>,
+    pub cpu_model: Option<u32>,
     pub cores: usize,
     /// SIMD features this binary was compiled for.
     pub target_features: Vec<&'static str>,
@@ -51,15 +56,14 @@ pub struct Machine {
 
 impl Machine {
     pub fn detect(width: Width) -> Self {
-        let cpu = std::fs::read_to_string("/proc/cpuinfo")
-            .ok()
-            .and_then(|s| {
-                s.lines()
-                    .find(|l| l.starts_with("model name"))
-                    .and_then(|l| l.split_once(':'))
-                    .map(|(_, v)| v.trim().to_string())
-            })
-            .unwrap_or_else(|| std::env::consts::ARCH.to_string());
+        let info = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+        // The first processor's value of `key` (the keys are padded with tabs before the colon).
+        let field = |key: &str| {
+            info.lines()
+                .find_map(|l| l.split_once(':').filter(|(k, _)| k.trim() == key))
+                .map(|(_, v)| v.trim().to_string())
+        };
+        let cpu = field("model name").unwrap_or_else(|| std::env::consts::ARCH.to_string());
         let mut target_features = Vec::new();
         macro_rules! feat {
             ($($f:literal),*) => { $( if cfg!(target_feature = $f) { target_features.push($f); } )* };
@@ -69,6 +73,8 @@ impl Machine {
         );
         Machine {
             cpu,
+            cpu_family: field("cpu family").and_then(|v| v.parse().ok()),
+            cpu_model: field("model").and_then(|v| v.parse().ok()),
             cores: std::thread::available_parallelism()
                 .map(|n| n.get())
                 .unwrap_or(1),
@@ -91,6 +97,8 @@ pub struct Report {
     pub ratios: Ratios,
     pub threads_all: usize,
     pub reps: usize,
+    /// Lane vectors the batch env stepped side by side.
+    pub batch_env_interleave: usize,
     pub machine: Machine,
 }
 
@@ -168,6 +176,9 @@ pub enum Workload {
 pub struct Selection {
     pub only: Option<Workload>,
     pub warmup_secs: Option<f64>,
+    /// Lane vectors the batch env steps side by side; None for the build's default
+    /// ([`crate::env::batch_env::INTERLEAVE`]).
+    pub interleave: Option<usize>,
 }
 
 /// `(car-steps/s, car-steps)` of `work(threads)`, which returns the car-steps it took.
@@ -218,6 +229,7 @@ fn run_env<E: TabularEnv>(
         ..LearnerConfig::default()
     };
     let env_params: E = cfg.env_for::<E>(false).with_trig(CosKind::Poly);
+    let interleave = select.interleave.unwrap_or(INTERLEAVE);
 
     let scalar_env = |threads: usize| -> u64 {
         (0..threads as u64)
@@ -239,7 +251,11 @@ fn run_env<E: TabularEnv>(
                 let seeds: Vec<u64> = (0..sizes.batch_env_cars as u64)
                     .map(|i| t << 32 | i)
                     .collect();
-                BatchEnv::new(env_params, &seeds).run_random(width, sizes.batch_env_ticks)
+                BatchEnv::new(env_params, &seeds).run_random_interleaved(
+                    width,
+                    sizes.batch_env_ticks,
+                    interleave,
+                )
             })
             .sum()
     };
@@ -323,6 +339,7 @@ fn run_env<E: TabularEnv>(
         ratios,
         threads_all,
         reps,
+        batch_env_interleave: interleave,
         machine: Machine::detect(width),
     })
 }

@@ -1,5 +1,6 @@
 use super::usage;
 use clap::Args;
+use clap::builder::TypedValueParser;
 use ftql::bench::{self, Sizes};
 use ftql::env::EnvKind;
 use ftql::simd::Width;
@@ -36,6 +37,10 @@ pub struct BenchArgs {
     /// Tiny workloads (seconds become milliseconds; numbers are not meaningful). For smoke tests.
     #[arg(long, hide = true)]
     quick: bool,
+    /// Lane vectors the batch env steps side by side (1, 2 or 4; the build's default otherwise).
+    /// For measuring the default (results/zen3/kernels.md).
+    #[arg(long, hide = true, value_parser = clap::builder::PossibleValuesParser::new(["1", "2", "4"]).map(|s| s.parse::<usize>().unwrap()))]
+    interleave: Option<usize>,
     /// Workloads sized for an instruction profile under valgrind (scripts/zen3_limit.py).
     #[arg(long, hide = true)]
     profile: bool,
@@ -102,6 +107,7 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     let select = bench::Selection {
         only: a.only,
         warmup_secs: a.warmup,
+        interleave: a.interleave,
     };
     let report = bench::run(a.env, sizes, reps, threads, a.width, select)?;
     if a.json {

@@ -447,23 +447,15 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
         }
         k.rng = st;
         let state2 = grid.index_lanes(obs.as_ref());
-        let j0 = (qbase + state2 * s(na as f64)).to_index();
-        let one = V::U::splat(1);
         let mut r = [s(0.0); MAX_ACTIONS];
-        let mut idx = j0;
-        for (kk, rk) in r.iter_mut().enumerate().take(na) {
-            if kk > 0 {
-                idx = idx + one;
-            }
-            *rk = V::gather(q, idx);
-        }
+        V::gather_rows(q, qbase + state2 * s(na as f64), &mut r[..na]);
         let mut max_next = r[0];
         for &rk in r.iter().take(na).skip(1) {
             max_next = V::select(rk.gt(max_next), rk, max_next);
         }
         let td = q_sa + s(cfg.alpha) * ((reward + s(cfg.gamma) * max_next) - q_sa);
         let new_q = V::select(term, reward, td);
-        V::scatter(q, sa.to_index(), new_q, active);
+        V::scatter_at(q, sa, new_q, active);
         let same = state2.eq(state);
         for (kk, rk) in r.iter_mut().enumerate().take(na) {
             *rk = V::select(same & a.eq(s(kk as f64)), new_q, *rk);

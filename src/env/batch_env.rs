@@ -22,9 +22,19 @@ use crate::rng::{RawXoshiro, lanes as rng_lanes, unit_to_index};
 use crate::simd::{Lanes, ULanes, Width};
 use wide::{f64x4, f64x8};
 
-/// Independent lane vectors stepped side by side (the dependency chain of one step is long; K
-/// chains give the out-of-order core work to overlap). Mountain Car's measured best, kept for all.
-pub const INTERLEAVE: usize = 4;
+/// Lane vectors the batch env may step side by side ([`BatchEnv::run_random_interleaved`]).
+pub const INTERLEAVES: [usize; 3] = [1, 2, 4];
+
+/// The default number of lane vectors stepped side by side, per register file. One step is a long
+/// dependency chain, and K independent chains give the out-of-order core work to overlap, until
+/// their state no longer fits the vector registers and spills. With AVX-512's 32 registers four
+/// f64x8 chains fit (Mountain Car's best on the Intel machine); with AVX2's 16 a f64x8 chain is
+/// already two registers per value and more than two spill (results/zen3/kernels.md).
+pub const INTERLEAVE: usize = if cfg!(target_feature = "avx512f") {
+    4
+} else {
+    2
+};
 
 /// A batch of cars of environment `E`. See the module docs.
 pub struct BatchEnv<E: LaneEnv> {
@@ -86,29 +96,39 @@ impl<E: LaneEnv> BatchEnv<E> {
 
     /// Step every car `ticks` times with random actions; returns the car-steps taken by real cars.
     pub fn run_random(&mut self, width: Width, ticks: usize) -> u64 {
+        self.run_random_interleaved(width, ticks, INTERLEAVE)
+    }
+
+    /// [`run_random`](Self::run_random) with `interleave` lane vectors stepped side by side (one
+    /// of [`INTERLEAVES`]); the states do not depend on it (tested), only the speed does.
+    pub fn run_random_interleaved(&mut self, width: Width, ticks: usize, interleave: usize) -> u64 {
         match width {
-            Width::X4 => self.run_lanes::<f64x4>(ticks),
-            Width::X8 => self.run_lanes::<f64x8>(ticks),
+            Width::X4 => self.run_lanes::<f64x4>(ticks, interleave),
+            Width::X8 => self.run_lanes::<f64x8>(ticks, interleave),
         }
     }
 
-    fn run_lanes<V: Lanes>(&mut self, ticks: usize) -> u64 {
+    fn run_lanes<V: Lanes>(&mut self, ticks: usize, interleave: usize) -> u64 {
         // The dynamics-noise draw is compiled in only when it is on, so the plain kernel carries
         // no test for it (a runtime `Option` in the step cost ~7% of Mountain Car's steps/s).
-        if self.env.dynamics_noisy() {
-            self.run_chunks::<V, true>(ticks)
-        } else {
-            self.run_chunks::<V, false>(ticks)
+        match (self.env.dynamics_noisy(), interleave) {
+            (true, 1) => self.run_chunks::<V, 1, true>(ticks),
+            (true, 2) => self.run_chunks::<V, 2, true>(ticks),
+            (true, 4) => self.run_chunks::<V, 4, true>(ticks),
+            (false, 1) => self.run_chunks::<V, 1, false>(ticks),
+            (false, 2) => self.run_chunks::<V, 2, false>(ticks),
+            (false, 4) => self.run_chunks::<V, 4, false>(ticks),
+            (_, k) => panic!("interleave {k} is not one of {INTERLEAVES:?}"),
         }
     }
 
-    fn run_chunks<V: Lanes, const NOISY: bool>(&mut self, ticks: usize) -> u64 {
+    fn run_chunks<V: Lanes, const K: usize, const NOISY: bool>(&mut self, ticks: usize) -> u64 {
         let n = V::N;
         let len = self.steps.len();
         let mut c = 0;
-        while c + INTERLEAVE * n <= len {
-            self.run_group::<V, INTERLEAVE, NOISY>(c, ticks);
-            c += INTERLEAVE * n;
+        while c + K * n <= len {
+            self.run_group::<V, K, NOISY>(c, ticks);
+            c += K * n;
         }
         while c < len {
             self.run_group::<V, 1, NOISY>(c, ticks);
@@ -149,7 +169,7 @@ impl<E: LaneEnv> BatchEnv<E> {
                 });
                 let term = E::step_lanes(&p, &mut st[k], action, dyn_u);
                 steps[k] = steps[k] + V::splat(1.0);
-                let done = term | (!term & steps[k].ge(max_steps));
+                let done = term | steps[k].ge(max_steps);
                 if done.any() {
                     episodes += done.bitmask().count_ones() as u64;
                     // The reset of every lane that finished, vectorised: each of its draws
@@ -225,12 +245,30 @@ mod tests {
 
     /// Every lane against the scalar oracle with the same stream: bit for bit, after many
     /// episodes, run in two calls (state round-trips through memory).
+    /// Every interleave is run: `cars` must exceed 4 groups of 8 lanes for the widest to run at
+    /// all.
     fn matches_scalar<E: LaneEnv>(env: E, width: Width, cars: usize, ticks: usize) {
+        for k in INTERLEAVES {
+            matches_scalar_interleaved(env, width, cars, ticks, k);
+        }
+    }
+
+    fn matches_scalar_interleaved<E: LaneEnv>(
+        env: E,
+        width: Width,
+        cars: usize,
+        ticks: usize,
+        interleave: usize,
+    ) {
+        assert!(
+            cars > interleave * width.lanes(),
+            "the interleaved groups must run"
+        );
         let env = env.with_trig(CosKind::Poly);
         let seeds: Vec<u64> = (0..cars as u64).map(|i| 7 * i + 3).collect();
         let mut batch = BatchEnv::new(env, &seeds);
-        batch.run_random(width, ticks / 2);
-        batch.run_random(width, ticks - ticks / 2);
+        batch.run_random_interleaved(width, ticks / 2, interleave);
+        batch.run_random_interleaved(width, ticks - ticks / 2, interleave);
         let mut bad = 0;
         let mut episodes = 0;
         for (i, &seed) in seeds.iter().enumerate() {
@@ -247,7 +285,7 @@ mod tests {
                 eprintln!("{} seed {seed}: scalar {s:?} lanes {got:?}", E::NAME);
             }
         }
-        assert_eq!(bad, 0, "{} {width:?}", E::NAME);
+        assert_eq!(bad, 0, "{} {width:?} interleave {interleave}", E::NAME);
         assert!(
             episodes > cars as u64,
             "{}: the test must cross resets",
@@ -259,7 +297,7 @@ mod tests {
     fn every_environment_lanes_equal_scalar() {
         for w in [Width::X4, Width::X8] {
             for &k in EnvKind::ALL {
-                crate::with_env!(k, E => matches_scalar(E::default(), w, 13, 1500));
+                crate::with_env!(k, E => matches_scalar(E::default(), w, 37, 1500));
             }
         }
     }
@@ -278,8 +316,8 @@ mod tests {
             ..Default::default()
         };
         for w in [Width::X4, Width::X8] {
-            matches_scalar(mc, w, 11, 900);
-            matches_scalar(ac, w, 11, 1100);
+            matches_scalar(mc, w, 37, 900);
+            matches_scalar(ac, w, 37, 1100);
         }
     }
 }
