@@ -13,7 +13,7 @@ Actions are drawn beforehand (16 arrays, cycled) so the generator's cost is not 
 are reported; the JSON keeps every sample. Usage:
 
     python3 scripts/bench_classic_envs.py [--reps 5] [--envs 1024] [--ftql target/release/ftql]
-        [--json results/throughput-envs.json]
+        [--json results/throughput-envs.json] [--only cartpole]
 """
 
 import argparse
@@ -61,6 +61,7 @@ def main():
     ap.add_argument("--envs", type=int, default=1024, help="sub-envs of Gymnasium's vector env")
     ap.add_argument("--ftql", default="target/release/ftql")
     ap.add_argument("--json", default=None)
+    ap.add_argument("--only", choices=["cartpole", "acrobot"], help="measure one environment only")
     a = ap.parse_args()
     if a.reps < 1 or a.envs < 1:
         ap.error("--reps and --envs must be at least 1")
@@ -68,6 +69,8 @@ def main():
         "cartpole": ("CartPole-v1", "vector_entry_point", "CartPoleVectorEnv (numpy)"),
         "acrobot": ("Acrobot-v1", "sync", "SyncVectorEnv"),
     }
+    if a.only:
+        gyms = {a.only: gyms[a.only]}
     samples = {e: {} for e in gyms}
     machine = None
     for rep in range(a.reps):

@@ -631,6 +631,67 @@ mod tests {
     fn memory_and_conversion_ops_match_scalar() {
         check_memory_ops::<f64x4>();
         check_memory_ops::<f64x8>();
+        check_rows::<f64x4>();
+        check_rows::<f64x8>();
+    }
+
+    /// gather_rows and scatter_at against plain indexing: rows of 1 to 3 entries from starts up to
+    /// the table's last row, and stores with every lane, some lanes and none.
+    fn check_rows<V: Lanes>() {
+        let table: Vec<f64> = (0..60).map(|i| i as f64 * 0.25 - 3.0).collect();
+        for n in 1..=3 {
+            let starts: Vec<f64> = (0..V::N).map(|l| ((l * 7) % (61 - n)) as f64).collect();
+            let starts = if n == 3 {
+                // The last row that fits, in lane 0.
+                std::iter::once((60 - n) as f64)
+                    .chain(starts[1..].iter().copied())
+                    .collect()
+            } else {
+                starts
+            };
+            let mut out = [V::splat(f64::NAN); 3];
+            V::gather_rows(&table, V::load(&starts), &mut out[..n]);
+            for (k, o) in out.iter().enumerate().take(n) {
+                for (l, &st) in starts.iter().enumerate() {
+                    assert_eq!(o.lane(l), table[st as usize + k], "n {n} k {k} lane {l}");
+                }
+            }
+        }
+        let full = (1u32 << V::N) - 1;
+        for mask in [full, 0b101, 0] {
+            let mut t = table.clone();
+            let idx: Vec<f64> = (0..V::N).map(|l| (59 - 3 * l) as f64).collect();
+            let vals: Vec<f64> = (0..V::N).map(|l| 100.0 + l as f64).collect();
+            V::scatter_at(&mut t, V::load(&idx), V::load(&vals), mask);
+            let mut want = table.clone();
+            for l in 0..V::N {
+                if mask >> l & 1 == 1 {
+                    want[idx[l] as usize] = vals[l];
+                }
+            }
+            assert_eq!(t, want, "mask {mask:#b}");
+        }
+    }
+
+    #[test]
+    #[should_panic(expected = "row outside the table")]
+    fn a_row_past_the_end_panics() {
+        let table = vec![0.0; 10];
+        let mut out = [f64x8::splat(0.0); 3];
+        // Lane 7's row would be 8..11.
+        let starts = f64x8::from([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0]);
+        f64x8::gather_rows(&table, starts, &mut out);
+    }
+
+    #[test]
+    #[should_panic(expected = "scatter index outside the table")]
+    fn a_store_past_the_end_panics_for_an_active_lane() {
+        let mut table = vec![0.0; 10];
+        let idx = f64x4::from([0.0, 1.0, 10.0, 3.0]);
+        // Lane 2 is outside; with it masked off the store is fine, with it on it panics.
+        f64x4::scatter_at(&mut table, idx, f64x4::splat(1.0), 0b1011);
+        assert_eq!(table[..4], [1.0, 1.0, 0.0, 1.0]);
+        f64x4::scatter_at(&mut table, idx, f64x4::splat(1.0), 0b0100);
     }
 
     #[test]
