@@ -471,7 +471,7 @@ impl_lanes!(
         let mut idx = start.to_index();
         for o in out.iter_mut() {
             *o = Self::gather(base, idx);
-            idx = idx + u64x8::splat(1);
+            idx += u64x8::splat(1);
         }
     },
     #[inline(always)]
