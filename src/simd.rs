@@ -448,7 +448,7 @@ impl_lanes!(
             let m = std::mem::transmute::<u64x8, __m512i>(x >> 11);
             std::mem::transmute::<__m512d, f64x8>(_mm512_cvtepu64_pd(m))
         };
-        m * f64x8::splat(crate::rng::U53_SCALE)
+        m * f64x8::splat(f64::EPSILON / 2.0) // 2^-53
     },
     #[inline(always)]
     fn gather(base: &[f64], idx: u64x8) -> Self {

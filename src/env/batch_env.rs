@@ -27,13 +27,16 @@ pub const INTERLEAVES: [usize; 3] = [1, 2, 4];
 
 /// The default number of lane vectors stepped side by side, per register file. One step is a long
 /// dependency chain, and K independent chains give the out-of-order core work to overlap, until
-/// their state no longer fits the vector registers and spills. With AVX-512's 32 registers four
-/// f64x8 chains fit (Mountain Car's best on the Intel machine); with AVX2's 16 a f64x8 chain is
-/// already two registers per value and more than two spill (results/zen3/kernels.md).
-pub const INTERLEAVE: usize = if cfg!(target_feature = "avx512f") {
-    4
-} else {
+/// their state no longer fits the vector registers and spills. Measured per level
+/// (results/zen3/interleave.md, interleave-portable.md): with AVX-512's 32 registers four f64x8
+/// chains fit (Mountain Car's best on the Intel machine); with AVX2's 16 ymm, a f64x8 value is
+/// two registers and two chains are best; in the portable build it is four xmm registers, every
+/// chain spills anyway, and four are best again.
+pub const INTERLEAVE: usize = if cfg!(target_feature = "avx2") && !cfg!(target_feature = "avx512f")
+{
     2
+} else {
+    4
 };
 
 /// A batch of cars of environment `E`. See the module docs.
