@@ -40,8 +40,6 @@ pub trait ULanes:
     }
     fn load(s: &[u64]) -> Self;
     fn store(self, s: &mut [u64]);
-    /// Lane-wise minimum.
-    fn min(self, o: Self) -> Self;
     /// Lane-wise `if mask { t } else { f }` with a float mask.
     fn select_by<F: Lanes<U = Self>>(mask: F, t: Self, f: Self) -> Self;
     #[inline(always)]
@@ -97,19 +95,6 @@ pub trait Lanes:
     /// A mask from per-lane booleans (bit i = lane i).
     fn mask_from_bits(bits: u32) -> Self;
 
-    /// `base[idx[i]]` per lane. Indices are clamped to the slice, so this never reads out of bounds.
-    #[inline(always)]
-    fn gather(base: &[f64], idx: Self::U) -> Self {
-        let mut i = [0u64; 16];
-        idx.store(&mut i);
-        let last = base.len() - 1;
-        let mut out = [0.0; 16];
-        for l in 0..Self::N {
-            out[l] = base[(i[l] as usize).min(last)];
-        }
-        Self::load(&out)
-    }
-
     /// `out[k]` = `base[start[i] + k]` per lane i, for k in `0..out.len()`: a row of `out.len()`
     /// consecutive values per lane (a Q table's row). `start` holds integral values, as the
     /// engines compute indices; every row is checked to lie inside `base` with one vector
@@ -118,13 +103,7 @@ pub trait Lanes:
     #[inline(always)]
     fn gather_rows(base: &[f64], start: Self, out: &mut [Self]) {
         let n = out.len();
-        let inside = start.ge(Self::splat(0.0))
-            & (start + Self::splat(n as f64)).le(Self::splat(base.len() as f64));
-        assert_eq!(
-            inside.bitmask(),
-            (1 << Self::N) - 1,
-            "row outside the table"
-        );
+        assert_rows_inside(start, n, base.len());
         let mut i = [0u64; 16];
         start.to_index().store(&mut i);
         for (k, o) in out.iter_mut().enumerate() {
@@ -143,12 +122,7 @@ pub trait Lanes:
     /// straight-line, with no loop over the mask's bits.
     #[inline(always)]
     fn scatter_at(base: &mut [f64], idx: Self, v: Self, mask: u32) {
-        let inside = idx.ge(Self::splat(0.0)) & idx.lt(Self::splat(base.len() as f64));
-        assert_eq!(
-            inside.bitmask() & mask,
-            mask,
-            "scatter index outside the table"
-        );
+        assert_lanes_inside(idx, mask, base.len());
         let mut i = [0u64; 16];
         let mut x = [0.0; 16];
         idx.to_index().store(&mut i);
@@ -166,21 +140,6 @@ pub trait Lanes:
             bits &= bits - 1;
             // SAFETY: lane l is in `mask`, so its index is inside `base` (checked above).
             unsafe { *base.get_unchecked_mut(i[l] as usize) = x[l] };
-        }
-    }
-
-    /// `base[idx[i]] = v[i]` for the lanes whose bit is set in `mask` (indices must be distinct).
-    #[inline(always)]
-    fn scatter(base: &mut [f64], idx: Self::U, v: Self, mask: u32) {
-        let mut i = [0u64; 16];
-        let mut x = [0.0; 16];
-        idx.store(&mut i);
-        v.store(&mut x);
-        let mut bits = mask;
-        while bits != 0 {
-            let l = bits.trailing_zeros() as usize;
-            bits &= bits - 1;
-            base[i[l] as usize] = x[l];
         }
     }
 
@@ -230,6 +189,26 @@ pub trait Lanes:
         let c = Self::from_bits(Self::U::splat(ONE) - ((x >> 11) & Self::U::splat(1)));
         y - c
     }
+}
+
+/// Panics unless every lane's row `start[i]..start[i] + n` lies inside a table of `len` values
+/// (`start` integral): [`Lanes::gather_rows`]'s one vector check, on every level.
+#[inline(always)]
+fn assert_rows_inside<V: Lanes>(start: V, n: usize, len: usize) {
+    let inside = start.ge(V::splat(0.0)) & (start + V::splat(n as f64)).le(V::splat(len as f64));
+    assert_eq!(inside.bitmask(), (1 << V::N) - 1, "row outside the table");
+}
+
+/// Panics unless the index of every lane in `mask` lies inside a table of `len` values (`idx`
+/// integral): [`Lanes::scatter_at`]'s one vector check, on every level.
+#[inline(always)]
+fn assert_lanes_inside<V: Lanes>(idx: V, mask: u32, len: usize) {
+    let inside = idx.ge(V::splat(0.0)) & idx.lt(V::splat(len as f64));
+    assert_eq!(
+        inside.bitmask() & mask,
+        mask,
+        "scatter index outside the table"
+    );
 }
 
 /// A number the environments' dynamics are written over once: `f64` for the scalar reference and
@@ -282,10 +261,6 @@ macro_rules! impl_lanes {
                 assert!(s.len() >= $n);
                 // SAFETY: in bounds (checked).
                 unsafe { std::ptr::write_unaligned(s.as_mut_ptr().cast::<$u>(), self) }
-            }
-            #[inline(always)]
-            fn min(self, o: Self) -> Self {
-                $u::min(self, o)
             }
             #[inline(always)]
             fn select_by<F: Lanes<U = Self>>(mask: F, t: Self, f: Self) -> Self {
@@ -377,8 +352,8 @@ macro_rules! impl_lanes {
     };
 }
 
-// The native specialisations below are hand-written because `wide` has no gather, scatter or
-// f64 <-> f32 conversion. Each computes exactly what the portable default computes (IEEE
+// The native specialisations below are hand-written because `wide` has no u64 -> f64 conversion,
+// gather, scatter or f64 <-> f32 conversion. Each computes exactly what the portable default computes (IEEE
 // conversions round to nearest even under the default MXCSR; gathers and scatters move bits), and
 // the scalar-vs-lane tests run whichever the build selects.
 
@@ -391,17 +366,6 @@ impl_lanes!(
     u64x4,
     4,
     "f64x4",
-    #[inline(always)]
-    fn gather(base: &[f64], idx: u64x4) -> Self {
-        use std::arch::x86_64::*;
-        let idx = idx.min(u64x4::splat(base.len() as u64 - 1));
-        // SAFETY: indices are clamped into `base`; the target has AVX2; the types are 32-byte
-        // plain data with every bit pattern valid.
-        unsafe {
-            let i = std::mem::transmute::<u64x4, __m256i>(idx);
-            std::mem::transmute::<__m256d, f64x4>(_mm256_i64gather_pd::<8>(base.as_ptr(), i))
-        }
-    },
     #[inline(always)]
     fn round_f32(self) -> Self {
         use std::arch::x86_64::*;
@@ -450,49 +414,34 @@ impl_lanes!(
         };
         m * f64x8::splat(f64::EPSILON / 2.0) // 2^-53
     },
-    #[inline(always)]
-    fn gather(base: &[f64], idx: u64x8) -> Self {
-        use std::arch::x86_64::*;
-        let idx = idx.min(u64x8::splat(base.len() as u64 - 1));
-        // SAFETY: indices are clamped into `base`; the target has AVX-512F.
-        unsafe {
-            let i = std::mem::transmute::<u64x8, __m512i>(idx);
-            std::mem::transmute::<__m512d, f64x8>(_mm512_i64gather_pd::<8>(i, base.as_ptr().cast()))
-        }
-    },
     // AVX-512's gathers and scatters are fast on the Intel machine this path was measured on:
-    // one gather per row element and one masked scatter, as before gather_rows and scatter_at.
+    // one gather per row entry and one masked scatter.
     #[inline(always)]
     fn gather_rows(base: &[f64], start: Self, out: &mut [Self]) {
-        let n = out.len();
-        let inside = start.ge(Self::splat(0.0))
-            & (start + Self::splat(n as f64)).le(Self::splat(base.len() as f64));
-        assert_eq!(inside.bitmask(), 0xFF, "row outside the table");
+        use std::arch::x86_64::*;
+        assert_rows_inside(start, out.len(), base.len());
         let mut idx = start.to_index();
         for o in out.iter_mut() {
-            *o = Self::gather(base, idx);
+            // SAFETY: every lane's row is inside `base` (checked above); the target has
+            // AVX-512F; 64-byte plain-data transmutes.
+            *o = unsafe {
+                let i = std::mem::transmute::<u64x8, __m512i>(idx);
+                std::mem::transmute::<__m512d, f64x8>(_mm512_i64gather_pd::<8>(
+                    i,
+                    base.as_ptr().cast(),
+                ))
+            };
             idx += u64x8::splat(1);
         }
     },
     #[inline(always)]
     fn scatter_at(base: &mut [f64], idx: Self, v: Self, mask: u32) {
-        Self::scatter(base, idx.to_index(), v, mask)
-    },
-    #[inline(always)]
-    fn scatter(base: &mut [f64], idx: u64x8, v: Self, mask: u32) {
         use std::arch::x86_64::*;
-        // Bounds are checked (one vector compare) rather than clamped: a clamped scatter would
-        // write the wrong entry silently.
-        // SAFETY: the target has AVX-512F; plain-data transmutes. The scatter runs only after every
-        // enabled index is checked to be in bounds.
+        assert_lanes_inside(idx, mask, base.len());
+        // SAFETY: the index of every lane in `mask` is inside `base` (checked above); the target
+        // has AVX-512F; plain-data transmutes.
         unsafe {
-            let i = std::mem::transmute::<u64x8, __m512i>(idx);
-            let in_bounds = _mm512_cmplt_epu64_mask(i, _mm512_set1_epi64(base.len() as i64));
-            assert_eq!(
-                in_bounds & mask as __mmask8,
-                mask as __mmask8,
-                "scatter index out of bounds"
-            );
+            let i = std::mem::transmute::<u64x8, __m512i>(idx.to_index());
             let x = std::mem::transmute::<f64x8, __m512d>(v);
             _mm512_mask_i64scatter_pd::<8>(base.as_mut_ptr().cast(), mask as __mmask8, i, x);
         }
@@ -585,28 +534,7 @@ mod tests {
         }
     }
 
-    fn check_memory_ops<V: Lanes>() {
-        let table: Vec<f64> = (0..100).map(|i| i as f64 * 0.5 - 7.0).collect();
-        let idx: Vec<u64> = (0..V::N as u64).map(|i| (i * 13 + 5) % 100).collect();
-        let got = V::gather(&table, V::U::load(&idx));
-        for (l, &i) in idx.iter().enumerate() {
-            assert_eq!(got.lane(l), table[i as usize]);
-        }
-        // Out-of-range indices are clamped, never read past the end.
-        assert_eq!(V::gather(&table, V::U::splat(1_000_000)).lane(0), table[99]);
-        let mut t2 = table.clone();
-        let vals = V::load(&(0..V::N).map(|i| 1000.0 + i as f64).collect::<Vec<_>>());
-        V::scatter(&mut t2, V::U::load(&idx), vals, 0b101);
-        for (k, (a, b)) in t2.iter().zip(&table).enumerate() {
-            let want = if k == idx[0] as usize {
-                1000.0
-            } else if k == idx[2] as usize {
-                1002.0
-            } else {
-                *b
-            };
-            assert_eq!(*a, want);
-        }
+    fn check_conversions<V: Lanes>() {
         let xs: Vec<f64> = (0..V::N)
             .map(|i| -1.2 + 0.123_456_789_012_345 * i as f64)
             .collect();
@@ -629,8 +557,8 @@ mod tests {
 
     #[test]
     fn memory_and_conversion_ops_match_scalar() {
-        check_memory_ops::<f64x4>();
-        check_memory_ops::<f64x8>();
+        check_conversions::<f64x4>();
+        check_conversions::<f64x8>();
         check_rows::<f64x4>();
         check_rows::<f64x8>();
     }
