@@ -1,8 +1,8 @@
 use super::usage;
 use clap::Args;
-use clap::builder::TypedValueParser;
 use ftql::bench::{self, Sizes};
 use ftql::env::EnvKind;
+use ftql::env::batch_env::INTERLEAVES;
 use ftql::simd::Width;
 
 #[derive(Debug, Args)]
@@ -37,13 +37,20 @@ pub struct BenchArgs {
     /// Tiny workloads (seconds become milliseconds; numbers are not meaningful). For smoke tests.
     #[arg(long, hide = true)]
     quick: bool,
-    /// Lane vectors the batch env steps side by side (1, 2 or 4; the build's default otherwise).
-    /// For measuring the default (results/zen3/kernels.md).
-    #[arg(long, hide = true, value_parser = clap::builder::PossibleValuesParser::new(["1", "2", "4"]).map(|s| s.parse::<usize>().unwrap()))]
+    /// Lane vectors the batch env steps side by side (one of batch_env::INTERLEAVES; the build's
+    /// default otherwise). For measuring the default (results/zen3/kernels.md).
+    #[arg(long, hide = true, value_parser = parse_interleave)]
     interleave: Option<usize>,
     /// Workloads sized for an instruction profile under valgrind (scripts/zen3_limit.py).
     #[arg(long, hide = true)]
     profile: bool,
+}
+
+fn parse_interleave(s: &str) -> Result<usize, String> {
+    s.parse()
+        .ok()
+        .filter(|k| INTERLEAVES.contains(k))
+        .ok_or_else(|| format!("allowed values are {INTERLEAVES:?}"))
 }
 
 pub fn bench(a: BenchArgs) -> anyhow::Result<()> {

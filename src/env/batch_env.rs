@@ -247,9 +247,8 @@ mod tests {
     use crate::env::{CosKind, EnvKind, Params};
 
     /// Every lane against the scalar oracle with the same stream: bit for bit, after many
-    /// episodes, run in two calls (state round-trips through memory).
-    /// Every interleave is run: `cars` must exceed 4 groups of 8 lanes for the widest to run at
-    /// all.
+    /// episodes, run in two calls (state round-trips through memory), at every interleave
+    /// (`cars` must exceed four lane vectors for the widest to run at all).
     fn matches_scalar<E: LaneEnv>(env: E, width: Width, cars: usize, ticks: usize) {
         for k in INTERLEAVES {
             matches_scalar_interleaved(env, width, cars, ticks, k);
