@@ -8,7 +8,7 @@ use ftql::env::{CosKind, EnvKind};
 use ftql::learn::LearnerConfig;
 use ftql::simd::Width;
 
-fn same(a: &RunOutput, b: &RunOutput) -> Result<(), String> {
+pub fn same(a: &RunOutput, b: &RunOutput) -> Result<(), String> {
     if a.seed != b.seed {
         return Err(format!("seed {} vs {}", a.seed, b.seed));
     }
@@ -199,7 +199,7 @@ fn success_follows_each_environments_rule() {
             let want = match cfg.task.kind() {
                 EnvKind::CartPole => e.steps == 500 && e.ret == 500.0,
                 EnvKind::Acrobot => e.steps < 500 || e.ret > -500.0,
-                EnvKind::MountainCar => unreachable!(),
+                k => unreachable!("{k} is not one of env_configs' tasks"),
             };
             assert_eq!(e.success, want, "{name} episode {}: {e:?}", e.episode);
         }

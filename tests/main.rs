@@ -36,3 +36,4 @@ mod rainbow;
 mod robust_envs;
 mod studies;
 mod table1;
+mod toy_text;

@@ -17,7 +17,7 @@ pub struct BenchArgs {
     /// SIMD lane width of the batch workloads.
     #[arg(long, value_enum, default_value_t = Width::default())]
     width: Width,
-    /// The environment of the workloads: mountaincar (default), cartpole or acrobot.
+    /// The environment of the workloads, by name or Gymnasium id (`ftql envs` lists them).
     #[arg(long, value_enum, default_value_t = EnvKind::MountainCar)]
     env: EnvKind,
     /// Print one JSON object instead of the table.

@@ -2,8 +2,7 @@
 //! code that applies it (`ftql::learn::defaults`); the docs' default tables are this output.
 
 use clap::Args;
-use ftql::env::EnvKind;
-use ftql::learn::defaults::table;
+use ftql::learn::defaults::{envs_of, table};
 use ftql::learn::options::Algo;
 
 #[derive(Debug, Args)]
@@ -14,7 +13,7 @@ pub struct DefaultsArgs {
 }
 
 pub fn defaults(a: DefaultsArgs) -> anyhow::Result<()> {
-    let envs: Vec<String> = EnvKind::ALL.iter().map(|k| format!("`{k}`")).collect();
+    let envs: Vec<String> = envs_of(a.algo).iter().map(|k| format!("`{k}`")).collect();
     println!("| flag | {} |", envs.join(" | "));
     println!("|---|{}", "---|".repeat(envs.len()));
     for (flag, values) in table(a.algo) {

@@ -11,6 +11,7 @@ mod eval;
 mod output;
 mod replay;
 mod run;
+mod solve;
 mod study;
 
 use clap::{Parser, Subcommand};
@@ -20,7 +21,8 @@ use clap::{Parser, Subcommand};
 ///
 /// Reproduces "A finite-time Q-Learning algorithm with finite-time constraints" (Algorithm 1: Q-learning;
 /// Algorithm 2: finite-time Q-learning) on MountainCar-v0, CartPole-v1 and Acrobot-v1, beside DQN,
-/// Double, Dueling, Rainbow and their finite-time versions.
+/// Double, Dueling, Rainbow and their finite-time versions, and on Gymnasium's toy-text tasks
+/// (FrozenLake, CliffWalking, Taxi), where Q* is computed exactly.
 #[derive(Debug, Parser)]
 #[command(
     name = "ftql",
@@ -42,9 +44,14 @@ pub enum Command {
     /// Evaluate a saved network (`run --save-model`) or Q table (`run --save-q`) greedily, as
     /// training's final evaluation does, also under perturbations.
     Eval(Box<eval::EvalArgs>),
-    /// Step Mountain Car through a list of actions and print every state as CSV.
+    /// Step an environment through a list of actions and print every state as CSV (the toy-text
+    /// tasks from `reset(seed=S)`, as Gymnasium).
     #[command(allow_negative_numbers = true)]
     Replay(replay::ReplayArgs),
+    /// Exact optimal values of a toy-text task by value iteration on its model: V*(s0), and Q*
+    /// as a float64 .npy.
+    #[command(allow_negative_numbers = true)]
+    Solve(Box<solve::SolveArgs>),
     /// Lemma 1's settling-time bound and its sensitivities; `--table1` recomputes the paper's Table 1.
     #[command(allow_negative_numbers = true)]
     Bound(bound::BoundArgs),
@@ -67,6 +74,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Run(a) => run::run(*a),
         Command::Eval(a) => eval::eval(*a),
         Command::Replay(a) => replay::replay(a),
+        Command::Solve(a) => solve::solve(*a),
         Command::Bound(a) => bound::bound(a),
         Command::Bench(a) => bench::bench(a),
         Command::Table3(a) => study::table3(a),

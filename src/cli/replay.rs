@@ -7,9 +7,13 @@ use std::path::PathBuf;
 
 #[derive(Debug, Args)]
 pub struct ReplayArgs {
-    /// The environment: mountaincar (default), cartpole or acrobot.
+    /// The environment, by name or Gymnasium id.
     #[arg(long, value_enum, default_value_t = EnvKind::MountainCar)]
     env: EnvKind,
+    /// [toy-text tasks] `reset(seed=S)` as Gymnasium's: the start and every step's outcome drawn
+    /// from numpy's PCG64 seeded with S. The CSV is `step,action,state,reward,terminated,truncated,prob`.
+    #[arg(long, value_name = "S")]
+    seed: Option<u64>,
     /// The start state, comma-separated in Gymnasium's order: cartpole x,x_dot,theta,theta_dot;
     /// acrobot theta1,theta2,dtheta1,dtheta2; mountaincar position,velocity (or --position).
     #[arg(long, value_name = "A,B,..", allow_hyphen_values = true, conflicts_with_all = ["position", "velocity"])]
@@ -37,6 +41,16 @@ pub struct ReplayArgs {
 }
 
 pub fn replay(a: ReplayArgs) -> anyhow::Result<()> {
+    if a.env.is_discrete() {
+        return replay_discrete(&a);
+    }
+    if a.seed.is_some() {
+        return Err(usage(format!(
+            "--seed is for the toy-text tasks ({}); --env {} starts from --state",
+            EnvKind::discrete_names(),
+            a.env
+        )));
+    }
     if a.env != EnvKind::MountainCar {
         for (set, flag) in [
             (a.position.is_some(), "position"),
@@ -92,6 +106,60 @@ pub fn replay(a: ReplayArgs) -> anyhow::Result<()> {
         })?;
         ftql::with_env!(a.env, E => render_env(E::default().with_trig(a.cos), &state, &text)?)
     };
+    print!("{out}");
+    std::io::stdout().flush()?;
+    Ok(())
+}
+
+/// A toy-text task's trajectory after `reset(seed)`, as Gymnasium's (docs#toy-text).
+fn replay_discrete(a: &ReplayArgs) -> anyhow::Result<()> {
+    for (set, flag) in [
+        (a.state.is_some(), "state"),
+        (a.position.is_some(), "position"),
+        (a.velocity.is_some(), "velocity"),
+        (a.goal_reward.is_some(), "goal-reward"),
+    ] {
+        if set {
+            return Err(usage(format!(
+                "--{flag} does not apply to --env {}: its start is drawn after --seed S",
+                a.env
+            )));
+        }
+    }
+    let seed = a.seed.ok_or_else(|| {
+        usage(format!(
+            "--env {} starts from reset(seed=S): give --seed S",
+            a.env
+        ))
+    })?;
+    let text = read_actions(a)?;
+    let actions: Vec<usize> = text
+        .split(|c: char| c == ',' || c.is_whitespace())
+        .filter(|t| !t.is_empty())
+        .enumerate()
+        .map(|(i, t)| {
+            t.parse::<usize>()
+                .map_err(|_| usage(format!("action #{}: '{t}' is not an action number", i + 1)))
+        })
+        .collect::<Result<_, _>>()?;
+    let rows = ftql::with_env!(a.env, E => ftql::env::discrete::gym_episode(&E::default(), seed, &actions))
+        .map_err(usage)?;
+    let mut out = String::from("step,action,state,reward,terminated,truncated,prob\n");
+    for (k, r) in rows.iter().enumerate() {
+        match r.action {
+            None => out += &format!("0,,{},,,,{}\n", r.state, py_repr(r.prob)),
+            Some(act) => {
+                out += &format!(
+                    "{k},{act},{},{},{},{},{}\n",
+                    r.state,
+                    py_repr(r.reward),
+                    r.terminated as u8,
+                    r.truncated as u8,
+                    py_repr(r.prob)
+                )
+            }
+        }
+    }
     print!("{out}");
     std::io::stdout().flush()?;
     Ok(())

@@ -106,10 +106,32 @@ fn run_many(a: &RunArgs, cfg: &LearnerConfig, n: u64) -> anyhow::Result<()> {
     parallel::check_plan(cfg, &plan)?;
     let mut out = a.out.as_deref().map(AtomicFile::create).transpose()?;
     let start = Instant::now();
-    let rows = parallel::run_seeds(cfg, &seeds, &plan)?;
+    let both = parallel::run_seeds_map(cfg, &seeds, &plan, &|_, _| {}, &|o| {
+        (RunSummary::from_output(o), o.exact)
+    })?;
+    let (rows, exact): (Vec<RunSummary>, Vec<_>) = both.into_iter().unzip();
     let mut say = summary_sink(a.out.as_deref());
     let wall = start.elapsed().as_secs_f64();
     write!(say, "{}", summary_many(cfg, &plan, &rows, wall))?;
+    let exact: Vec<_> = exact.into_iter().flatten().collect();
+    if !exact.is_empty() {
+        let first: Vec<f64> = exact
+            .iter()
+            .filter_map(|e| e.first_optimal_episode.map(f64::from))
+            .collect();
+        let stay = exact.iter().filter(|e| e.stays_optimal).count();
+        writeln!(
+            say,
+            "  learners reaching an optimal policy {} of {} ({:.1}%), {} staying optimal; median first optimal episode {}",
+            first.len(),
+            exact.len(),
+            100.0 * first.len() as f64 / exact.len() as f64,
+            stay,
+            median(first)
+                .map(|m| m.to_string())
+                .unwrap_or_else(|| "never".into())
+        )?;
+    }
     if let (Some(file), Some(path)) = (out.as_mut(), a.out.as_ref()) {
         write_csv(file, path, &rows)?;
         out.take().unwrap().commit()?;

@@ -36,7 +36,8 @@
 use super::{EpisodeRecord, RunOutput};
 use crate::env::{CosKind, Environment, LaneEnv, Vector, observe_noisy};
 use crate::grid::Discretiser;
-use crate::learn::{self, LearnerConfig, MAX_ACTIONS, QTable, TabularEnv, Target, ftql::FtState};
+use crate::learn::tabular::exact;
+use crate::learn::{self, LearnerConfig, QTable, TabularEnv, Target, ftql::FtState};
 use crate::metrics::{AfterChange, WindowMetrics};
 use crate::rng::{RawXoshiro, lanes as rng_lanes};
 use crate::simd::{Lanes, ULanes, Width};
@@ -122,6 +123,8 @@ struct Lane {
     first: Option<(u64, u64)>,
     /// The episode's (state, action) pairs, for `target = episode` only.
     visited: Vec<(u32, u8)>,
+    /// docs#exact-values, on the toy-text tasks.
+    tracker: exact::Tracker,
 }
 
 /// The environment as the lanes read it: its physics and the engine's own per-lane values (time
@@ -202,7 +205,7 @@ struct Chunk<V: Lanes, E: LaneEnv> {
     last: V,
     /// `Q[state, 0..actions]`, carried from tick to tick: the row gathered for `s'` becomes the
     /// next tick's row (patched when `s' == s`), so a tick never gathers what it has just written.
-    row: [V; MAX_ACTIONS],
+    row: E::Row<V>,
     rng: [V::U; 4],
     /// Bit i: lane i is still learning.
     active: u32,
@@ -225,14 +228,16 @@ struct Group<'a, V: Lanes, E: TabularEnv> {
     q: Vec<f64>,
     lanes: Vec<Lane>,
     keep_all_visits: bool,
+    /// Q* of the unshifted task (docs#exact-values); `None` off the toy-text tasks.
+    exact: Option<std::sync::Arc<exact::Solution>>,
 }
 
 impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
     /// Actions of the environment, as the lanes count them.
     const A: usize = {
         assert!(
-            E::N_ACTIONS <= MAX_ACTIONS,
-            "raise MAX_ACTIONS for this environment"
+            E::N_ACTIONS <= size_of::<E::Row<V>>() / size_of::<V>(),
+            "the environment's Row holds fewer values than its actions"
         );
         E::N_ACTIONS
     };
@@ -251,7 +256,7 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
             state: V::splat(0.0),
             qbase: V::splat(0.0),
             last: V::splat(0.0),
-            row: [V::splat(0.0); MAX_ACTIONS],
+            row: E::Row::<V>::splat(V::splat(0.0)),
             rng: [V::U::splat(0); 4],
             active: 0,
         };
@@ -272,6 +277,7 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
             q: vec![0.0; n_chunks * n * stride],
             lanes: Vec::with_capacity(seeds.len()),
             keep_all_visits: cfg.finite_time.is_some_and(|f| f.target == Target::Episode),
+            exact: exact::shared_solution(&env, cfg.gamma),
         };
         for j in 0..n_chunks * n {
             let (c, i) = (j / n, j % n);
@@ -305,6 +311,7 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
                 total_steps: 0,
                 first: None,
                 visited: Vec::with_capacity(env.max_steps() as usize),
+                tracker: exact::Tracker::default(),
             });
         }
         g
@@ -330,7 +337,14 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
             .enumerate()
             .map(|(j, lane)| {
                 let successes: Vec<bool> = lane.records.iter().map(|r| r.success).collect();
+                let table = &q[j * stride..(j + 1) * stride];
+                let exact = self
+                    .exact
+                    .as_ref()
+                    .zip(self.env.as_discrete())
+                    .map(|(sol, task)| lane.tracker.finish(sol, task, table));
                 RunOutput {
+                    exact,
                     seed: lane.seed,
                     metrics: WindowMetrics::from_successes(&successes, window),
                     after_change: self
@@ -398,6 +412,7 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
 
         // 2. epsilon-greedy action from the carried row Q[s, .] (argmax, ties to the lowest).
         let row = k.row;
+        let row = row.as_ref();
         let mut best = row[0];
         let mut a_greedy = s(0.0);
         for (kk, &r) in row.iter().enumerate().take(na).skip(1) {
@@ -431,7 +446,7 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
         let term = E::step_lanes(&le.p, &mut k.car, act, dyn_u);
         let steps = k.steps + s(1.0);
         let trunc = !term & steps.ge(le.max_steps);
-        let reward = V::select(term, le.goal_reward, le.step_reward);
+        let reward = E::reward_lanes(&k.car, term, le.goal_reward, le.step_reward);
         k.steps = steps;
         k.ret = k.ret + reward;
 
@@ -447,7 +462,8 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
         }
         k.rng = st;
         let state2 = grid.index_lanes(obs.as_ref());
-        let mut r = [s(0.0); MAX_ACTIONS];
+        let mut rr = E::Row::<V>::splat(s(0.0));
+        let r = rr.as_mut();
         V::gather_rows(q, qbase + state2 * s(na as f64), &mut r[..na]);
         let mut max_next = r[0];
         for &rk in r.iter().take(na).skip(1) {
@@ -460,7 +476,7 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
         for (kk, rk) in r.iter_mut().enumerate().take(na) {
             *rk = V::select(same & a.eq(s(kk as f64)), new_q, *rk);
         }
-        k.row = r;
+        k.row = rr;
         k.last = sa;
         k.state = state2;
         if *keep_all_visits {
@@ -516,6 +532,10 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
             ft_fired = true;
         }
         let episode = lane.records.len() as u32 + 1;
+        if let (Some(sol), Some(task)) = (&self.exact, self.env.as_discrete()) {
+            let table = &self.q[j * stride..(j + 1) * stride];
+            lane.tracker.end_episode(sol, task, table, episode);
+        }
         let was_shifted = cfg.shift.is_some_and(|sh| episode > sh.at);
         let env_now = if was_shifted {
             &self.shifted
@@ -575,7 +595,7 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
         let ch = &mut self.chunks[c];
         let b = j * self.stride + ch.state.lanes_mut()[i] as usize * Self::A;
         for k in 0..Self::A {
-            ch.row[k].lanes_mut()[i] = self.q[b + k];
+            ch.row.as_mut()[k].lanes_mut()[i] = self.q[b + k];
         }
     }
 }

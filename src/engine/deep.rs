@@ -69,6 +69,7 @@ impl DeepSummary {
             re_success: None,
             after_change: None,
             group_lanes: 1,
+            first_optimal_episode: None,
         }
     }
 

@@ -32,6 +32,8 @@ pub struct RunOutput {
     /// Learners that shared the run's clock: the lanes of its batch group (1 on the scalar engine).
     pub group_lanes: u32,
     pub q: QTable,
+    /// Against Q*, on the toy-text tasks (docs#exact-values); `None` elsewhere and at gamma 1.
+    pub exact: Option<crate::learn::tabular::exact::ExactResult>,
 }
 
 impl RunOutput {

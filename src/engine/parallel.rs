@@ -113,6 +113,10 @@ pub struct RunSummary {
     /// Learners that shared the wall clock (the batch group's lanes; 1 for scalar and deep runs).
     #[serde(default = "one")]
     pub group_lanes: u32,
+    /// docs#exact-values, on the toy-text tasks: the first episode at whose end the greedy
+    /// policy was optimal. Kept beside the row (a study's `exact` column set), not in it.
+    #[serde(skip)]
+    pub first_optimal_episode: Option<u32>,
 }
 
 fn one() -> u32 {
@@ -135,6 +139,7 @@ impl RunSummary {
             re_success: o.after_change.and_then(|c| c.re_success),
             after_change: o.after_change.map(|c| c.share),
             group_lanes: o.group_lanes,
+            first_optimal_episode: o.exact.and_then(|e| e.first_optimal_episode),
         }
     }
 

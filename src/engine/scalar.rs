@@ -17,6 +17,7 @@
 
 use super::{EpisodeRecord, RunOutput};
 use crate::env::{executed_action, observe_noisy};
+use crate::learn::tabular::exact;
 use crate::learn::{self, LearnerConfig, QTable, TabularEnv, ftql::FtState, ql::td_update};
 use crate::metrics::{AfterChange, WindowMetrics};
 use crate::rng::Stream;
@@ -43,6 +44,7 @@ fn run_with<E: TabularEnv, const NOISY: bool>(cfg: &LearnerConfig, seed: u64) ->
     let start = Instant::now();
     let mut stream = Stream::new(seed);
     let mut env: E = cfg.env_for(false);
+    let env0 = env;
     let grid = cfg.discretiser::<E>();
     let mut q = QTable::with_actions(cfg.initial_q(|| stream.next_f64()), E::N_ACTIONS);
     let mut ft_state = FtState::default();
@@ -51,10 +53,10 @@ fn run_with<E: TabularEnv, const NOISY: bool>(cfg: &LearnerConfig, seed: u64) ->
     let mut records = Vec::with_capacity(cfg.episodes as usize);
     let mut total_steps = 0u64;
     let mut first: Option<(u64, u64)> = None;
-    let crate::env::Rewards {
-        step: step_reward,
-        terminal: goal_reward,
-    } = env.rewards();
+    let rewards = env.rewards();
+    // docs#exact-values: the toy-text tasks' runs are followed against Q* of the unshifted task.
+    let exact = exact::shared_solution(&env, cfg.gamma);
+    let mut tracker = exact::Tracker::default();
 
     for episode in 1..=cfg.episodes {
         if cfg.shift.is_some_and(|sh| episode == sh.at + 1) {
@@ -87,7 +89,7 @@ fn run_with<E: TabularEnv, const NOISY: bool>(cfg: &LearnerConfig, seed: u64) ->
             terminated = env.terminated(&state);
             // docs#mountain-car: a step that terminates is never also reported as truncated.
             let truncated = !terminated && steps >= max_steps;
-            let reward = if terminated { goal_reward } else { step_reward };
+            let reward = env.reward(&state, terminated, rewards);
             let obs = if NOISY {
                 observe_noisy(&env, &state, || stream.next_f64())
             } else {
@@ -117,6 +119,9 @@ fn run_with<E: TabularEnv, const NOISY: bool>(cfg: &LearnerConfig, seed: u64) ->
         {
             learn::ftql::apply(q.values_mut(), E::N_ACTIONS, &c, &visited);
             ft_fired = true;
+        }
+        if let (Some(sol), Some(task)) = (&exact, env0.as_discrete()) {
+            tracker.end_episode(sol, task, q.values(), episode);
         }
         let success = env.success(ret, terminated, steps);
         if first.is_none() && success {
@@ -150,6 +155,9 @@ fn run_with<E: TabularEnv, const NOISY: bool>(cfg: &LearnerConfig, seed: u64) ->
         total_steps,
         wall_ns,
         group_lanes: 1,
+        exact: exact
+            .zip(env0.as_discrete())
+            .map(|(sol, task)| tracker.finish(&sol, task, q.values())),
         q,
     }
 }

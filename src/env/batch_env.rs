@@ -299,7 +299,12 @@ mod tests {
     fn every_environment_lanes_equal_scalar() {
         for w in [Width::X4, Width::X8] {
             for &k in EnvKind::ALL {
-                crate::with_env!(k, E => matches_scalar(E::default(), w, 37, 1500));
+                crate::with_env!(k, E => {
+                    // CliffWalking has no time limit: a random walk rarely ends without one.
+                    let mut e = E::default();
+                    e.set_max_steps(e.max_steps().min(500));
+                    matches_scalar(e, w, 37, 1500)
+                });
             }
         }
     }

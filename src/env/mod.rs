@@ -28,11 +28,16 @@
 pub mod acrobot;
 pub mod batch_env;
 pub mod cartpole;
+pub mod cliffwalking;
 pub mod cos;
+pub mod discrete;
+pub mod frozenlake;
+pub mod model;
 pub mod mountaincar;
 pub mod params;
 mod registry;
 pub mod spec;
+pub mod taxi;
 pub mod vector_gym;
 
 pub use cos::{CosKind, poly_cos, poly_cos_lanes, poly_sin, poly_sin_lanes};

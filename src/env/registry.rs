@@ -20,6 +20,11 @@ macro_rules! env_registry {
             MountainCar => $crate::env::mountaincar::Params,
             CartPole => $crate::env::cartpole::CartPole,
             Acrobot => $crate::env::acrobot::Acrobot,
+            FrozenLake => $crate::env::frozenlake::FrozenLake,
+            FrozenLake8x8 => $crate::env::frozenlake::FrozenLake8x8,
+            CliffWalking => $crate::env::cliffwalking::CliffWalking,
+            CliffWalkingSlippery => $crate::env::cliffwalking::CliffWalkingSlippery,
+            Taxi => $crate::env::taxi::Taxi,
         }
     };
 }
@@ -141,6 +146,21 @@ impl EnvKind {
             .join(", ")
     }
 
+    /// The tasks with a known finite model (docs#toy-text), for error messages.
+    pub fn discrete_names() -> String {
+        EnvKind::ALL
+            .iter()
+            .filter(|k| k.is_discrete())
+            .map(|k| k.name())
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// Whether the task has a known finite model and observes a state index (docs#toy-text).
+    pub fn is_discrete(self) -> bool {
+        crate::with_env!(self, E => E::default().as_discrete().is_some())
+    }
+
     pub fn is_mountaincar(&self) -> bool {
         *self == EnvKind::MountainCar
     }
@@ -250,7 +270,11 @@ impl clap::ValueEnum for EnvKind {
     }
 
     fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
-        Some(clap::builder::PossibleValue::new(self.name()).help(self.gym_id()))
+        Some(
+            clap::builder::PossibleValue::new(self.name())
+                .alias(self.gym_id())
+                .help(self.gym_id()),
+        )
     }
 }
 

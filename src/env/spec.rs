@@ -123,6 +123,8 @@ pub trait Environment: Copy + Default + Debug + PartialEq + Send + Sync + 'stati
     const SUCCESS_PHRASE: &'static str;
     /// What reports call a step.
     const STEP_WORD: &'static str = "env steps";
+    /// Gymnasium's `reward_threshold` for this id, where it registers one.
+    const REWARD_THRESHOLD: Option<f64> = None;
     /// The physics parameters an option can set (docs#parameters), in declaration order.
     const PARAMS: &'static [Param];
     /// The robustness suite (docs#perturbations), in column order.
@@ -178,6 +180,18 @@ pub trait Environment: Copy + Default + Debug + PartialEq + Send + Sync + 'stati
     /// fall for CartPole).
     fn terminated(&self, s: &Self::State) -> bool;
     fn rewards(&self) -> Rewards;
+    /// The reward of the step that led to `s` (terminating when `terminated`), with `r` this
+    /// environment's [`Environment::rewards`] read once by the caller: `r.terminal` on the
+    /// terminating step, `r.step` otherwise; the discrete tasks (docs#toy-text) read it from `s`.
+    #[inline(always)]
+    fn reward(&self, _s: &Self::State, terminated: bool, r: Rewards) -> f64 {
+        if terminated { r.terminal } else { r.step }
+    }
+    /// The model of a discrete-state task (docs#toy-text), whose observation is the state index;
+    /// `None` for the continuous tasks.
+    fn as_discrete(&self) -> Option<&dyn super::model::DiscreteTask> {
+        None
+    }
     /// The observation of `s`, before its f32 cast.
     fn observe(&self, s: &Self::State) -> Self::Obs;
     /// Gymnasium's observation space, `(low, high)`, computed from the parameters (unbounded
@@ -212,6 +226,9 @@ pub trait LaneEnv: Environment {
     type LaneState<V: Lanes>: Vector<V>;
     /// The observation on N lanes.
     type LaneObs<V: Lanes>: Vector<V>;
+    /// A row of Q values on N lanes, one vector per action, which the batch learner carries from
+    /// tick to tick (`[V; N]` with N at least [`Environment::N_ACTIONS`]).
+    type Row<V: Lanes>: Vector<V>;
     /// The lanes' copy of the parameters (splatted once, outside the hot loop).
     type LaneParams<V: Lanes>: Copy + Send + Sync;
     fn lane_params<V: Lanes>(&self) -> Self::LaneParams<V>;
@@ -234,6 +251,12 @@ pub trait LaneEnv: Environment {
     /// The observation on N lanes (before the f32 cast), as [`Environment::observe`].
     fn observe_lanes<V: Lanes>(p: &Self::LaneParams<V>, s: &Self::LaneState<V>)
     -> Self::LaneObs<V>;
+    /// [`Environment::reward`] on N lanes: `goal` in the terminated lanes `term`, `step` in the
+    /// others.
+    #[inline(always)]
+    fn reward_lanes<V: Lanes>(_s: &Self::LaneState<V>, term: V, goal: V, step: V) -> V {
+        V::select(term, goal, step)
+    }
 }
 
 /// `1/(1 - gamma)`, the discounted sum of a reward of 1 on every step, rounded to 1e-9 (so that

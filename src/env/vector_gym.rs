@@ -141,10 +141,7 @@ impl<E: GymReset> VectorEnvs<E> {
         let mut i = 0;
         if self.mode == Mode::Fast {
             let lane = self.env.lane_params::<f64x8>();
-            let crate::env::Rewards {
-                step: step_r,
-                terminal: goal_r,
-            } = self.env.rewards();
+            let (rewards, noisy) = (self.env.rewards(), self.env.dynamics_noisy());
             while i + 8 <= n {
                 if self.pending[i..i + 8].iter().any(|&p| p) {
                     // A block with a pending reset runs sub-env by sub-env, below.
@@ -160,7 +157,20 @@ impl<E: GymReset> VectorEnvs<E> {
                     *v = f64x8::from(col);
                 }
                 let a: [f64; 8] = std::array::from_fn(|k| actions[i + k] as f64);
-                let term = E::step_lanes(&lane, &mut s, f64x8::from(a), None).bitmask();
+                // Gymnasium's dynamics draws (Acrobot's torque noise, the toy-text tasks'
+                // outcome), one per sub-env from its own generator.
+                let dyn_u = noisy.then(|| {
+                    let u: [f64; 8] = std::array::from_fn(|k| self.rng[i + k].random());
+                    (f64x8::from(u), f64x8::mask_from_bits(0xff))
+                });
+                let term = E::step_lanes(&lane, &mut s, f64x8::from(a), dyn_u);
+                let r = E::reward_lanes(
+                    &s,
+                    term,
+                    f64x8::splat(rewards.terminal),
+                    f64x8::splat(rewards.step),
+                );
+                let term = term.bitmask();
                 let ob = E::observe_lanes(&lane, &s);
                 for k in 0..8 {
                     let j = i + k;
@@ -174,7 +184,7 @@ impl<E: GymReset> VectorEnvs<E> {
                     let t = term >> k & 1 == 1;
                     o.terminated[j] = t;
                     o.truncated[j] = self.elapsed[j] >= self.limit;
-                    o.rewards[j] = if t { goal_r } else { step_r };
+                    o.rewards[j] = r.lane(k);
                     o.reset[j] = false;
                     let done = t || o.truncated[j];
                     self.end(j, done, &mut o);
@@ -199,17 +209,14 @@ impl<E: GymReset> VectorEnvs<E> {
             o.reset[k] = true;
             return;
         }
-        let s = self.env.step(&self.state[k], action as usize, None);
+        let dyn_u = self.env.dynamics_noisy().then(|| self.rng[k].random());
+        let s = self.env.step(&self.state[k], action as usize, dyn_u);
         self.state[k] = s;
         self.elapsed[k] += 1;
         let t = self.env.terminated(&s);
-        let crate::env::Rewards {
-            step: step_r,
-            terminal: goal_r,
-        } = self.env.rewards();
         o.terminated[k] = t;
         o.truncated[k] = self.elapsed[k] >= self.limit;
-        o.rewards[k] = if t { goal_r } else { step_r };
+        o.rewards[k] = self.env.reward(&s, t, self.env.rewards());
         write_obs(&self.env, &s, &mut o.obs[d * k..d * (k + 1)]);
         o.reset[k] = false;
         let done = t || o.truncated[k];

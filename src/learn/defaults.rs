@@ -22,7 +22,7 @@ pub fn defaults() -> BTreeMap<String, String> {
     let keys = Keys::new();
     let mut by_key: BTreeMap<String, Vec<(Algo, EnvKind, String)>> = BTreeMap::new();
     for &algo in Algo::value_variants() {
-        for &env in EnvKind::ALL {
+        for env in envs_of(algo) {
             for (k, v) in resolved(&learner_of(algo, env), &keys) {
                 by_key.entry(k).or_default().push((algo, env, v));
             }
@@ -94,13 +94,22 @@ fn learner_of(algo: Algo, env: EnvKind) -> Learner {
         .expect("every algorithm runs on every environment")
 }
 
+/// The environments `algo` runs on (the deep learners do not take the toy-text tasks yet).
+pub fn envs_of(algo: Algo) -> Vec<EnvKind> {
+    EnvKind::ALL
+        .iter()
+        .copied()
+        .filter(|k| !(algo.is_deep() && k.is_discrete()))
+        .collect()
+}
+
 /// `algo`'s defaults as a table, one row per option in `--help`'s order and one column per
-/// environment: `(flag, [value on each of EnvKind::ALL])`, `-` where the option has no default.
+/// environment: `(flag, [value on each of envs_of(algo)])`, `-` where the option has no default.
 pub fn table(algo: Algo) -> Vec<(String, Vec<String>)> {
     let keys = Keys::new();
-    let per_env: Vec<BTreeMap<String, String>> = EnvKind::ALL
-        .iter()
-        .map(|&env| {
+    let per_env: Vec<BTreeMap<String, String>> = envs_of(algo)
+        .into_iter()
+        .map(|env| {
             let mut m: BTreeMap<String, String> = resolved(&learner_of(algo, env), &keys)
                 .into_iter()
                 .collect();
@@ -339,7 +348,11 @@ mod tests {
         )));
         assert_eq!(d["episodes"], format!("{} (ql, ftql)", t.episodes));
         assert_eq!(d["window"], "10");
-        assert_eq!(d["max_steps"], "mountaincar 200; cartpole 500; acrobot 500");
+        assert_eq!(
+            d["max_steps"],
+            "mountaincar 200; cartpole 500; acrobot 500; frozenlake 100; frozenlake8x8 200; \
+             cliffwalking 1000000; cliffwalkingslippery 1000000; taxi 200"
+        );
         assert_eq!(d["k"], "1");
         assert!(d["lr"].starts_with(&format!(
             "{} (dqn, double-dqn, dueling-dqn, ft-dqn on mountaincar)",

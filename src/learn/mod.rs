@@ -29,6 +29,6 @@ pub mod tabular;
 pub use ftql::{FiniteTime, Reference, Target};
 pub use record::EpisodeRecord;
 pub use tabular::{
-    LearnerConfig, MAX_ACTIONS, MAX_EPISODES, N_ACTIONS, QInit, QTable, Schedule, TabularEnv, Task,
-    argmax, epsilon_greedy, initial_values, max_of, next_epsilon, ql,
+    LearnerConfig, MAX_EPISODES, N_ACTIONS, QInit, QTable, Schedule, TabularEnv, Task, argmax,
+    epsilon_greedy, initial_values, max_of, next_epsilon, ql,
 };

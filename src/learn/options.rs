@@ -220,8 +220,9 @@ pub struct CommonOptions {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, value_enum)]
     pub algo: Option<Algo>,
-    /// The environment: mountaincar (MountainCar-v0, the paper's, the default), cartpole
-    /// (CartPole-v1) or acrobot (Acrobot-v1). Every learner runs on every one.
+    /// The environment, by name or Gymnasium id: mountaincar (MountainCar-v0, the paper's, the
+    /// default), cartpole, acrobot, or a toy-text task (frozenlake, frozenlake8x8, cliffwalking,
+    /// cliffwalkingslippery, taxi; the tabular learners only, for now).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[arg(long, value_enum, help_heading = ENVS)]
     pub env: Option<EnvKind>,
@@ -749,6 +750,15 @@ impl Options {
             return self.to_config().map(Learner::Tabular);
         }
         let env = self.common.env.unwrap_or_default();
+        if env.is_discrete() {
+            return Err(ConfigError::Invalid {
+                name: "env",
+                value: env.to_string(),
+                reason: "the deep learners do not take the toy-text tasks yet (their one-hot \
+                         input is not built); use --algo ql or ftql"
+                    .into(),
+            });
+        }
         let physics = self
             .params
             .0
@@ -873,6 +883,22 @@ impl Options {
         self.params.apply(&mut e)?;
         let t = &self.tabular;
         let n = e.start_dims();
+        if n == 0
+            && let Some(name) = [
+                (t.start_low.is_some(), "start-low"),
+                (t.start_high.is_some(), "start-high"),
+            ]
+            .iter()
+            .find_map(|&(set, name)| set.then_some(name))
+        {
+            return Err(ConfigError::Misplaced {
+                name,
+                reason: format!(
+                    "--env {} draws its start state from Gymnasium's start distribution: no box",
+                    E::NAME
+                ),
+            });
+        }
         if let Some(l) = &t.start_low {
             e.set_start_low(&l.per_component("start-low", n)?);
         }
@@ -980,6 +1006,23 @@ impl Options {
                 shifted,
             ),
         };
+        if kind.is_discrete() {
+            for (set, name) in [
+                (t.grid.is_some(), "grid"),
+                (t.grid_low.is_some(), "grid-low"),
+                (t.grid_high.is_some(), "grid-high"),
+            ] {
+                if set {
+                    return Err(ConfigError::Misplaced {
+                        name,
+                        reason: format!(
+                            "--env {kind} observes a state index: its table has one row per \
+                             state, with no grid to choose"
+                        ),
+                    });
+                }
+            }
+        }
         let grid = t
             .grid
             .unwrap_or_else(|| crate::with_env!(kind, E => E::default().default_grid()));

@@ -148,10 +148,7 @@ pub fn greedy_env<E: Environment>(
     stream: &mut Stream,
     policy: &mut dyn FnMut(&[f64]) -> usize,
 ) -> EvalResult {
-    let crate::env::Rewards {
-        step: step_reward,
-        terminal: goal_reward,
-    } = env.rewards();
+    let rewards = env.rewards();
     let (mut total, mut successes) = (0.0f64, 0u32);
     for _ in 0..episodes {
         let mut state = env.reset(|| stream.next_f64());
@@ -163,7 +160,7 @@ pub fn greedy_env<E: Environment>(
             state = env.step(&state, a, dyn_u);
             steps += 1;
             let terminated = env.terminated(&state);
-            ret += if terminated { goal_reward } else { step_reward };
+            ret += env.reward(&state, terminated, rewards);
             if terminated || steps >= env.max_steps() {
                 successes += env.success(ret, terminated, steps) as u32;
                 break;

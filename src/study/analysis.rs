@@ -12,8 +12,10 @@
 //! | `wall_ns_to_first_success` | wall-clock ns up to it | lower |
 //! | `re_success` | after a shift or a damage (docs#perturbations): episodes from it to the end of the first successful window after it | lower |
 //! | `after_change` | successful windows after the change over all windows after it, as a fraction | higher |
+//! | `first_optimal_episode` | on a toy-text task (docs#exact-values): the first episode at whose end the greedy policy is optimal | lower |
 //!
-//! The last two appear only for variants with a change.
+//! `re_success` and `after_change` appear only for variants with a change, `first_optimal_episode`
+//! only on the toy-text tasks.
 //!
 //! A variant's baseline is the Algorithm 1 variant with the same settings otherwise (in Table 3: QL).
 
@@ -38,6 +40,9 @@ pub const METRICS: [&str; 6] = [
 /// The metrics after a shift or a damage (docs#perturbations), for the variants that have one.
 pub const CHANGE_METRICS: [&str; 2] = ["re_success", "after_change"];
 
+/// The metric against Q* (docs#exact-values), for the variants on a toy-text task.
+pub const EXACT_METRICS: [&str; 1] = ["first_optimal_episode"];
+
 /// Whether lower values of a metric are better.
 pub fn lower_is_better(metric: &str) -> bool {
     !matches!(metric, "C" | "after_change")
@@ -57,6 +62,7 @@ pub fn value(r: &RunSummary, metric: &str) -> Option<f64> {
         "wall_ns_to_first_success" => r.wall_ns_to_first_success.map(|v| v as f64),
         "re_success" => r.re_success.map(f64::from),
         "after_change" => r.after_change.and_then(|c| c.fraction()),
+        "first_optimal_episode" => r.first_optimal_episode.map(f64::from),
         other => panic!("unknown metric {other}"),
     }
 }
@@ -275,18 +281,26 @@ fn analyse_uncorrected(study: &Study, results: &[VariantRuns]) -> Vec<VariantSta
                     }
                 })
                 .collect();
+            // A metric some variants have, with its test against the baseline.
+            let against_base = |metric: &'static str, seed: u64| {
+                let vs = base.map(|b| compare(&r.runs, &results[b].runs, metric, seed));
+                MetricStats {
+                    metric,
+                    summary: summary(&r.runs, metric, seed),
+                    share_as_good_as_paper: None,
+                    vs_baseline: vs.as_ref().map(|c| c.0.clone()),
+                    p_holm: None,
+                    effect: vs.map(|c| c.1),
+                }
+            };
             if v.cfg.tabular().and_then(|c| c.change_at()).is_some() {
                 for (k, &metric) in CHANGE_METRICS.iter().enumerate() {
-                    let seed = (i * 16 + 8 + k) as u64;
-                    let vs = base.map(|b| compare(&r.runs, &results[b].runs, metric, seed));
-                    metrics.push(MetricStats {
-                        metric,
-                        summary: summary(&r.runs, metric, seed),
-                        share_as_good_as_paper: None,
-                        vs_baseline: vs.as_ref().map(|c| c.0.clone()),
-                        p_holm: None,
-                        effect: vs.map(|c| c.1),
-                    });
+                    metrics.push(against_base(metric, (i * 16 + 8 + k) as u64));
+                }
+            }
+            if !r.exact.is_empty() {
+                for (k, &metric) in EXACT_METRICS.iter().enumerate() {
+                    metrics.push(against_base(metric, (i * 16 + 10 + k) as u64));
                 }
             }
             let evals: Vec<_> = r.evals.iter().flatten().collect();
@@ -388,6 +402,7 @@ mod tests {
             re_success: None,
             after_change: None,
             group_lanes: 1,
+            first_optimal_episode: None,
         }
     }
 
@@ -404,6 +419,7 @@ mod tests {
             ],
             curves: crate::study::curves::CurveSummary::new(10, 1),
             evals: vec![],
+            exact: vec![],
         };
         let ft = VariantRuns {
             runs: vec![
@@ -414,6 +430,7 @@ mod tests {
             ],
             curves: crate::study::curves::CurveSummary::new(10, 1),
             evals: vec![],
+            exact: vec![],
         };
         let s = analyse(&study, &[ql, ft]);
         let a_ql = &s[0].metric("A").summary;

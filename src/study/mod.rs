@@ -31,6 +31,7 @@ use crate::error::Error;
 use crate::learn::LearnerConfig;
 use crate::learn::deep::eval::EvalResult;
 use crate::learn::options::Learner;
+use crate::learn::tabular::exact::{self, ExactRow};
 use crate::metrics::{Interval, Ratio};
 use curves::{CurveSummary, RunCurve};
 use serde::{Deserialize, Serialize};
@@ -177,6 +178,8 @@ pub struct VariantRuns {
     /// One per run for deep variants (`None` with `eval_episodes = 0`) and for tabular ones with
     /// `eval_episodes > 0`; empty for other tabular ones.
     pub evals: Vec<Option<EvalResult>>,
+    /// One per run on the toy-text tasks (docs#exact-values; `None` at gamma 1); empty elsewhere.
+    pub exact: Vec<Option<ExactRow>>,
 }
 
 impl VariantRuns {
@@ -186,6 +189,7 @@ impl VariantRuns {
             runs: Vec::new(),
             curves: CurveSummary::for_learner(cfg),
             evals: Vec::new(),
+            exact: Vec::new(),
         }
     }
 }
@@ -218,19 +222,31 @@ pub fn run_variant(
     match cfg {
         Learner::Tabular(c) => {
             let group = plan.group_size();
+            let kind = c.task.kind();
+            let readings = crate::with_env!(kind, E => {
+                let env: E = c.env_for(false);
+                exact::shared_solution(&env, c.gamma).map(|sol| exact::readings(&env, &sol))
+            });
             for slice in seeds.chunks(SLICE.div_ceil(group) * group) {
                 let rows = parallel::run_seeds_map(c, slice, plan, progress, &|o| {
                     let eval = (c.eval_episodes > 0)
                         .then(|| crate::learn::robustness::evaluate_table(c, &o.q, o.seed));
                     let curve =
                         RunCurve::from_episodes(&o.episodes, w, o.metrics.first_success_episode);
-                    (RunSummary::from_output(o), curve, eval)
+                    let ex = o.exact.zip(readings.as_ref()).map(|(res, rd)| {
+                        let returns: Vec<f64> = o.episodes.iter().map(|e| e.ret).collect();
+                        ExactRow::new(res, &returns, c.finite_time.as_ref(), rd)
+                    });
+                    (RunSummary::from_output(o), curve, eval, ex)
                 })?;
-                for (r, cv, e) in rows {
+                for (r, cv, e, ex) in rows {
                     v.runs.push(r);
                     v.curves.add(&cv);
                     if c.eval_episodes > 0 {
                         v.evals.push(e);
+                    }
+                    if kind.is_discrete() {
+                        v.exact.push(ex);
                     }
                 }
             }

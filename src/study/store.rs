@@ -116,6 +116,9 @@ pub struct Chunk {
     /// deep learners existed).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub evals: Vec<Option<EvalResult>>,
+    /// The runs against Q* on the toy-text tasks (docs#exact-values; absent elsewhere).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub exact: Vec<Option<crate::learn::tabular::exact::ExactRow>>,
     /// hdrhistogram (V2 serialisation, base64) of the runs' wall-clock ns to first success.
     pub wall_hdr: String,
 }
@@ -435,6 +438,7 @@ pub fn run_units(
             runs: r.runs,
             curves: r.curves,
             evals: r.evals,
+            exact: r.exact,
             wall_hdr,
         };
         // Mid-run, a failed write (disk full, file size limit, permissions) is the machine's
@@ -575,8 +579,13 @@ pub fn merge(study: &Study, dirs: &[(PathBuf, Manifest)]) -> Result<Vec<VariantR
                         chunk_path(d, v, lo, hi).display()
                     ))
                 })?;
-                variant_out.runs.extend(c.runs);
+                let mut runs = c.runs;
+                for (r, e) in runs.iter_mut().zip(&c.exact) {
+                    r.first_optimal_episode = e.and_then(|e| e.result.first_optimal_episode);
+                }
+                variant_out.runs.extend(runs);
                 variant_out.evals.extend(c.evals);
+                variant_out.exact.extend(c.exact);
             }
         }
     }

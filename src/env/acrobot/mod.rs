@@ -386,6 +386,8 @@ impl Environment for Acrobot {
 impl LaneEnv for Acrobot {
     type LaneState<V: Lanes> = [V; 4];
     type LaneObs<V: Lanes> = [V; 6];
+    /// Three, as the batch learner's row was before it was the environment's (its layout kept).
+    type Row<V: Lanes> = [V; 3];
     type LaneParams<V: Lanes> = LaneParams<V>;
 
     fn lane_params<V: Lanes>(&self) -> LaneParams<V> {

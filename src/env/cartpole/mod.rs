@@ -221,6 +221,8 @@ impl Environment for CartPole {
 impl LaneEnv for CartPole {
     type LaneState<V: Lanes> = [V; 4];
     type LaneObs<V: Lanes> = [V; 4];
+    /// Three, as the batch learner's row was before it was the environment's (its layout kept).
+    type Row<V: Lanes> = [V; 3];
     type LaneParams<V: Lanes> = Derived<V>;
 
     fn lane_params<V: Lanes>(&self) -> Derived<V> {

@@ -489,6 +489,7 @@ impl Environment for Params {
 impl LaneEnv for Params {
     type LaneState<V: Lanes> = [V; 2];
     type LaneObs<V: Lanes> = [V; 2];
+    type Row<V: Lanes> = [V; 3];
     type LaneParams<V: Lanes> = batch::LaneParams<V>;
 
     fn lane_params<V: Lanes>(&self) -> batch::LaneParams<V> {

@@ -468,7 +468,7 @@ mod tests {
 
     #[test]
     fn one_model_is_one_file_byte_for_byte() {
-        for &env in EnvKind::ALL {
+        for &env in EnvKind::ALL.iter().filter(|k| !k.is_discrete()) {
             one_file(env);
         }
     }

@@ -5,6 +5,7 @@
 //! [`crate::engine`].
 
 mod config;
+pub mod exact;
 pub mod ql;
 mod table;
 

@@ -27,8 +27,6 @@ pub struct QTable {
 
 /// Mountain Car's actions (the tables of the paper's task).
 pub const N_ACTIONS: usize = 3;
-/// The most actions a tabular learner's lanes carry (the batch engine's row of Q values).
-pub const MAX_ACTIONS: usize = 3;
 
 impl QTable {
     /// A new Mountain Car table, initialised as `init` says (drawing from `stream` for

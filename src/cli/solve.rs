@@ -1,0 +1,82 @@
+//! `ftql solve`: exact optimal values of a discrete task by value iteration on its model
+//! (docs#exact-values), Q* written as a float64 `.npy` of shape (states, actions).
+
+use super::args::LearnerArgs;
+use super::usage;
+use clap::Args;
+use ftql::fsio::AtomicFile;
+use ftql::learn::tabular::exact::{self, value_iteration};
+use std::path::PathBuf;
+
+#[derive(Debug, Args)]
+pub struct SolveArgs {
+    /// The task (--env), its parameters, its time limit and --gamma, read as `ftql run` reads
+    /// them; the learners' other options do not change Q*.
+    #[command(flatten)]
+    pub learner: LearnerArgs,
+    /// Stop when value iteration's error bound, gamma / (1 - gamma) times the last sweep's
+    /// largest change, is at most TOL (so |Q - Q*| <= TOL everywhere). Allowed: 0 < TOL <= 1.
+    #[arg(long, default_value_t = 1e-10)]
+    pub tol: f64,
+    /// Write Q* here as a float64 .npy of shape (states, actions): `numpy.load` reads it,
+    /// `ftql run --q-init file --q-file` starts from it.
+    #[arg(long, value_name = "FILE.npy")]
+    pub out: Option<PathBuf>,
+}
+
+pub fn solve(a: SolveArgs) -> anyhow::Result<()> {
+    let cfg = a.learner.options.to_config()?;
+    let kind = cfg.task.kind();
+    ftql::with_env!(kind, E => solve_env::<E>(&cfg, &a))
+}
+
+fn solve_env<E: ftql::learn::TabularEnv>(
+    cfg: &ftql::learn::LearnerConfig,
+    a: &SolveArgs,
+) -> anyhow::Result<()> {
+    let env: E = cfg.env_for(false);
+    let Some(task) = env.as_discrete() else {
+        return Err(usage(format!(
+            "--env {}: solve needs a task with a known finite model (a toy-text task: {})",
+            E::NAME,
+            ftql::env::EnvKind::discrete_names()
+        )));
+    };
+    let file = a.out.as_deref().map(AtomicFile::create).transpose()?;
+    let sol = value_iteration(task, E::N_ACTIONS, cfg.gamma, a.tol)?;
+    let mut out = String::new();
+    out += &format!(
+        "{} ({}) gamma={} tol={:e}: {} states x {} actions, {} sweeps\n",
+        E::NAME,
+        E::GYM_ID,
+        cfg.gamma,
+        a.tol,
+        sol.states,
+        sol.actions,
+        sol.sweeps
+    );
+    out += &format!("V*(s0) over the start distribution: {}\n", sol.v_start);
+    out += &format!(
+        "best return of an episode (undiscounted, over policies and outcomes): {}\n",
+        exact::best_return(task, E::N_ACTIONS)
+    );
+    if let Some(t) = E::REWARD_THRESHOLD {
+        out += &format!("Gymnasium's reward_threshold: {t}\n");
+    }
+    out += "start_state,probability,v_star\n";
+    for (s, &p) in sol.start.iter().enumerate().filter(|(_, p)| **p > 0.0) {
+        out += &format!("{s},{p},{}\n", sol.v[s]);
+    }
+    if let (Some(mut f), Some(path)) = (file, a.out.as_ref()) {
+        f.writer().write_all(&sol.to_npy()?)?;
+        f.commit()?;
+        out += &format!(
+            "wrote Q* ({}, {}) to {}\n",
+            sol.states,
+            sol.actions,
+            path.display()
+        );
+    }
+    print!("{out}");
+    Ok(())
+}

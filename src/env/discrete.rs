@@ -1,0 +1,310 @@
+//! What the discrete-state tasks share (Gymnasium's toy-text family: FrozenLake, CliffWalking,
+//! Taxi; docs#toy-text): a known model, Gymnasium's `env.P[s][a]`, as a pure function
+//! ([`DiscreteTask::outcomes`]) that both the step and the exact solver
+//! ([`crate::learn::tabular::exact`]) read, so the two cannot disagree.
+//!
+//! A step draws exactly one uniform `u` in [0, 1), also when the move is certain, and picks the
+//! outcome as Gymnasium's `categorical_sample` does: numpy's `cumsum` of the probabilities in
+//! list order (a sequential sum), then the first index whose running sum is `> u` (`argmax` of the
+//! comparison, 0 when none is). The reset draws one `u` the same way over the start distribution.
+//! In `ftql replay` and the Python envs the draws are numpy's `PCG64.random()` after
+//! `reset(seed=...)`, as in Gymnasium; in the learners they are the learner's stream
+//! (docs#random-streams).
+//!
+//! The state the engines carry is `[s, reward, prob, terminated]`: the index, and the reward,
+//! probability and terminated flag (0 or 1) of the transition that led to it. The step is pure,
+//! so what Gymnasium returns beside the next state travels with it;
+//! [`Environment::reward`](super::Environment::reward) and `terminated` read it. The observation is `[s]`, and the
+//! tabular learners' grid is the identity: one bin per state over `[-0.5, n - 0.5]`.
+
+pub use super::model::{
+    DiscreteTask, MAX_OUTCOMES, Outcome, Outcomes, categorical, categorical_cdf,
+};
+use crate::error::ConfigError;
+
+/// A 0/1 option given as a number (Gymnasium's booleans: `is_slippery`, `is_rainy`, ...).
+pub fn check_flag(name: &str, v: f64) -> Result<bool, ConfigError> {
+    if v == 0.0 || v == 1.0 {
+        Ok(v == 1.0)
+    } else {
+        Err(ConfigError::Param {
+            name: name.replace('_', "-"),
+            value: v.to_string(),
+            allowed: "0 (false) or 1 (true)".into(),
+        })
+    }
+}
+
+/// The smallest and largest reward of any transition of `task`.
+pub fn reward_range<T: DiscreteTask + ?Sized>(task: &T, n_actions: usize) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for s in 0..task.states() {
+        for a in 0..n_actions {
+            for o in task.outcomes(s, a).as_slice() {
+                lo = lo.min(o.reward);
+                hi = hi.max(o.reward);
+            }
+        }
+    }
+    (lo, hi)
+}
+
+/// The settings and the step of an [`Environment`](super::Environment) impl for a
+/// [`DiscreteTask`] declared with [`env_params!`](crate::env_params) with the fields
+/// `max_steps: u32`, `action_noise: f64` and `obs_noise: [f64; 1]` (refused unless 0: the
+/// observation is an index). `$n` is the number of states.
+#[macro_export]
+macro_rules! discrete_env_methods {
+    () => {
+        type State = [f64; 4];
+        type Obs = [f64; 1];
+
+        $crate::env_param_methods!();
+
+        fn validate(&self) -> Result<(), $crate::error::ConfigError> {
+            self.check_params()?;
+            self.check_task()?;
+            $crate::env::spec::check_max_steps(self.max_steps)?;
+            $crate::env::spec::check_action_noise(self.action_noise)?;
+            if self.obs_noise[0] != 0.0 {
+                return Err($crate::error::ConfigError::Invalid {
+                    name: "obs-noise",
+                    value: self.obs_noise[0].to_string(),
+                    reason: format!(
+                        "--env {} observes a state index, which takes no noise: 0 only",
+                        <Self as $crate::env::Environment>::NAME
+                    ),
+                });
+            }
+            Ok(())
+        }
+        fn max_steps(&self) -> u32 {
+            self.max_steps
+        }
+        fn set_max_steps(&mut self, steps: u32) {
+            self.max_steps = steps;
+        }
+        /// The start state is drawn from the task's start distribution: no box.
+        fn start_dims(&self) -> usize {
+            0
+        }
+        fn set_start_low(&mut self, _low: &[f64]) {}
+        fn set_start_high(&mut self, _high: &[f64]) {}
+        fn start_range(&self) -> (Vec<f64>, Vec<f64>) {
+            (Vec::new(), Vec::new())
+        }
+        fn action_noise(&self) -> f64 {
+            self.action_noise
+        }
+        fn set_action_noise(&mut self, p: f64) {
+            self.action_noise = p;
+        }
+        fn obs_noise(&self) -> [f64; 1] {
+            self.obs_noise
+        }
+        fn set_obs_noise(&mut self, s: &[f64]) {
+            self.obs_noise.copy_from_slice(s);
+        }
+        fn trig(&self) -> $crate::env::CosKind {
+            $crate::env::CosKind::Libm
+        }
+        fn with_trig(self, _trig: $crate::env::CosKind) -> Self {
+            self
+        }
+        fn reset(&self, mut unit: impl FnMut() -> f64) -> [f64; 4] {
+            use $crate::env::model::DiscreteTask;
+            [self.start(unit()) as f64, 0.0, 1.0, 0.0]
+        }
+        #[inline]
+        fn step(&self, s: &[f64; 4], action: usize, dyn_u: Option<f64>) -> [f64; 4] {
+            use $crate::env::model::DiscreteTask;
+            let u = dyn_u.expect("a discrete task's step draws its u (dynamics_noisy)");
+            let o = self.outcomes(s[0] as usize, action).sample(u);
+            [o.next as f64, o.reward, o.prob, o.terminated as u8 as f64]
+        }
+        #[inline]
+        fn terminated(&self, s: &[f64; 4]) -> bool {
+            s[3] != 0.0
+        }
+        fn rewards(&self) -> $crate::env::Rewards {
+            $crate::env::Rewards {
+                step: 0.0,
+                terminal: 0.0,
+            }
+        }
+        #[inline]
+        fn reward(&self, s: &[f64; 4], _terminated: bool, _r: $crate::env::Rewards) -> f64 {
+            s[1]
+        }
+        #[inline]
+        fn observe(&self, s: &[f64; 4]) -> [f64; 1] {
+            [s[0]]
+        }
+        fn observation_space(&self) -> ([f64; 1], [f64; 1]) {
+            use $crate::env::model::DiscreteTask;
+            ([0.0], [(self.states() - 1) as f64])
+        }
+        fn dynamics_noisy(&self) -> bool {
+            true
+        }
+        fn as_discrete(&self) -> Option<&dyn $crate::env::model::DiscreteTask> {
+            Some(self)
+        }
+        /// One bin per state, centred on the index.
+        fn grid_bounds(&self) -> $crate::grid::Bounds {
+            use $crate::env::model::DiscreteTask;
+            $crate::grid::Bounds::new(&[-0.5], &[self.states() as f64 - 0.5]).expect("valid bounds")
+        }
+        fn default_grid(&self) -> $crate::grid::Grid {
+            use $crate::env::model::DiscreteTask;
+            $crate::grid::Grid::uniform(&[self.states()]).expect("valid grid")
+        }
+        /// Every discounted return lies between the smallest and largest reward times the
+        /// discounted horizon (0 included: an episode can end at once).
+        fn value_range(&self, gamma: f64, _goal_reward: f64) -> (f64, f64) {
+            let (lo, hi) = $crate::env::discrete::reward_range(
+                self,
+                <Self as $crate::env::Environment>::N_ACTIONS,
+            );
+            let h = $crate::env::spec::discounted_horizon(gamma, self.max_steps as f64);
+            (lo.min(0.0) * h, hi.max(0.0) * h)
+        }
+    };
+}
+
+/// `impl LaneEnv` for a discrete task with `$actions` actions: each lane steps through the scalar step (the model is a
+/// table walk with a data-dependent number of outcomes; there is no arithmetic to vectorise, and
+/// the scalar step is then the lanes' step by construction).
+#[macro_export]
+macro_rules! discrete_lane_env {
+    ($T:ty, $actions:literal) => {
+        impl $crate::env::LaneEnv for $T {
+            type LaneState<V: $crate::simd::Lanes> = [V; 4];
+            type LaneObs<V: $crate::simd::Lanes> = [V; 1];
+            type Row<V: $crate::simd::Lanes> = [V; $actions];
+            /// One copy of the task per lane (a shift reaches lanes one by one).
+            type LaneParams<V: $crate::simd::Lanes> = [$T; 16];
+
+            fn lane_params<V: $crate::simd::Lanes>(&self) -> [$T; 16] {
+                [*self; 16]
+            }
+
+            fn set_lane<V: $crate::simd::Lanes>(&self, p: &mut [$T; 16], i: usize) {
+                p[i] = *self;
+            }
+
+            #[inline]
+            fn step_lanes<V: $crate::simd::Lanes>(
+                p: &[$T; 16],
+                s: &mut [V; 4],
+                action: V,
+                dyn_u: Option<(V, V)>,
+            ) -> V {
+                use $crate::env::Environment;
+                let (u, _) = dyn_u.expect("a discrete task's step draws its u (dynamics_noisy)");
+                let mut term = 0u32;
+                for l in 0..V::N {
+                    let st = [s[0].lane(l), s[1].lane(l), s[2].lane(l), s[3].lane(l)];
+                    let n = p[l].step(&st, action.lane(l) as usize, Some(u.lane(l)));
+                    for (v, x) in s.iter_mut().zip(n) {
+                        v.lanes_mut()[l] = x;
+                    }
+                    term |= (p[l].terminated(&n) as u32) << l;
+                }
+                V::mask_from_bits(term)
+            }
+
+            fn reset_lanes<V: $crate::simd::Lanes>(&self, mut draw: impl FnMut() -> V) -> [V; 4] {
+                use $crate::env::Environment;
+                let u = draw();
+                let mut s = [V::splat(0.0); 4];
+                for l in 0..V::N {
+                    let st = self.reset(|| u.lane(l));
+                    for (v, x) in s.iter_mut().zip(st) {
+                        v.lanes_mut()[l] = x;
+                    }
+                }
+                s
+            }
+
+            #[inline(always)]
+            fn observe_lanes<V: $crate::simd::Lanes>(_p: &[$T; 16], s: &[V; 4]) -> [V; 1] {
+                [s[0]]
+            }
+
+            #[inline(always)]
+            fn reward_lanes<V: $crate::simd::Lanes>(s: &[V; 4], _term: V, _goal: V, _step: V) -> V {
+                s[1]
+            }
+        }
+    };
+}
+
+/// One row of a Gymnasium trajectory: what `reset` or `step` returned.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GymStep {
+    /// The action taken (`None` for the reset).
+    pub action: Option<usize>,
+    pub state: usize,
+    pub reward: f64,
+    pub terminated: bool,
+    /// `TimeLimit`'s flag: the step count reached the limit (it is set on a terminating last
+    /// step too, as Gymnasium's wrapper sets it).
+    pub truncated: bool,
+    /// `info["prob"]`.
+    pub prob: f64,
+}
+
+/// The trajectory `gymnasium.make(id).reset(seed=seed)` and then `step(a)` for each action give,
+/// through the engines' own step: the draws are numpy's `PCG64(SeedSequence(seed)).random()`, one
+/// for the reset and one per step. Stops after the step that ends the episode; the error names the
+/// first action out of range or given after the end, or a task that is not discrete.
+pub fn gym_episode<E: super::spec::Environment>(
+    env: &E,
+    seed: u64,
+    actions: &[usize],
+) -> Result<Vec<GymStep>, String> {
+    if env.as_discrete().is_none() {
+        return Err(format!("--env {} is not a toy-text task", E::NAME));
+    }
+    // The discrete tasks' state: [s, reward, prob, terminated] (module docs).
+    let at = |s: &E::State, i: usize| s.as_ref()[i];
+    let mut rng = crate::numpy_random::Pcg64::from_seed(seed as u128);
+    let mut s = env.reset(|| rng.random());
+    let mut out = vec![GymStep {
+        action: None,
+        state: at(&s, 0) as usize,
+        reward: 0.0,
+        terminated: false,
+        truncated: false,
+        prob: 1.0,
+    }];
+    for (i, &a) in actions.iter().enumerate() {
+        if a >= E::N_ACTIONS {
+            return Err(format!(
+                "action #{}: unknown action '{a}': allowed actions are 0..{} for --env {}",
+                i + 1,
+                E::N_ACTIONS - 1,
+                E::NAME
+            ));
+        }
+        let last = out[out.len() - 1];
+        if last.terminated || last.truncated {
+            return Err(format!(
+                "{} actions given, but the episode ended at step {i}; drop the rest",
+                actions.len()
+            ));
+        }
+        s = env.step(&s, a, Some(rng.random()));
+        let terminated = env.terminated(&s);
+        out.push(GymStep {
+            action: Some(a),
+            state: at(&s, 0) as usize,
+            reward: env.reward(&s, terminated, env.rewards()),
+            terminated,
+            truncated: i as u32 + 1 >= env.max_steps(),
+            prob: at(&s, 2),
+        });
+    }
+    Ok(out)
+}

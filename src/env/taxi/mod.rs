@@ -1,0 +1,279 @@
+//! Taxi-v4, as Gymnasium 1.4 defines it (`gymnasium/envs/toy_text/taxi.py`; Dietterich 2000;
+//! docs#toy-text).
+//!
+//! A 5 x 5 grid with walls and four stands R, G, Y, B. The state is
+//! `((taxi_row * 5 + taxi_col) * 5 + passenger) * 4 + destination` (passenger 4: in the taxi).
+//! Actions 0 south, 1 north, 2 east, 3 west, 4 pick up, 5 drop off. Every step pays -1, an
+//! illegal pick-up or drop-off -10, the delivery +20 and terminates. The start is uniform over
+//! the 300 states with the passenger at a stand other than the destination. With `is_rainy = 1`
+//! a possible move goes as intended with probability `rainy_probability` (0.8) and to either
+//! side with `(1 - rainy_probability) / 2` (pick-up and drop-off stay certain). Time limit 200.
+//! Gymnasium's `fickle_passenger` is refused for now: its destination change draws an integer
+//! (`np_random.choice`) beside the step's uniform, which the engines do not yet take.
+//!
+//! ```
+//! use ftql::env::{Environment, taxi::{Taxi, encode}};
+//! let env = Taxi::default();
+//! let s = [encode(0, 0, 0, 1) as f64, 0.0, 1.0, 0.0]; // at R with the passenger, to G
+//! let s = env.step(&s, 4, Some(0.5)); // pick up
+//! assert_eq!(s[0] as usize, encode(0, 0, 4, 1));
+//! let s = env.step(&s, 5, Some(0.5)); // drop off at R: not the destination
+//! assert_eq!((s[0] as usize, s[1]), (encode(0, 0, 0, 1), -1.0));
+//! ```
+
+use super::discrete::{DiscreteTask, Outcome, Outcomes, categorical_cdf, check_flag};
+use super::spec::{Environment, Perturbation};
+use crate::error::ConfigError;
+use std::sync::OnceLock;
+
+/// Gymnasium's `MAP`.
+pub const MAP: [&str; 7] = [
+    "+---------+",
+    "|R: | : :G|",
+    "| : | : : |",
+    "| : : : : |",
+    "| | : | : |",
+    "|Y| : |B: |",
+    "+---------+",
+];
+/// The stands R, G, Y, B as (row, col).
+pub const LOCS: [(usize, usize); 4] = [(0, 0), (0, 4), (4, 0), (4, 3)];
+const MAX: usize = 4;
+pub const STATES: usize = 500;
+
+/// Gymnasium's `encode`.
+pub fn encode(row: usize, col: usize, pass: usize, dest: usize) -> usize {
+    ((row * 5 + col) * 5 + pass) * 4 + dest
+}
+
+/// Gymnasium's `decode`: (taxi_row, taxi_col, passenger, destination).
+pub fn decode(s: usize) -> (usize, usize, usize, usize) {
+    (s / 100, (s / 20) % 5, (s / 4) % 5, s % 4)
+}
+
+fn open(row: usize, i: usize) -> bool {
+    MAP[1 + row].as_bytes()[i] == b':'
+}
+
+/// `_pickup`: (passenger, reward).
+fn pickup(taxi: (usize, usize), pass: usize, reward: f64) -> (usize, f64) {
+    if pass < 4 && taxi == LOCS[pass] {
+        (4, reward)
+    } else {
+        (pass, -10.0)
+    }
+}
+
+/// `_dropoff`: (passenger, reward, terminated).
+fn dropoff(taxi: (usize, usize), pass: usize, dest: usize, reward: f64) -> (usize, f64, bool) {
+    if taxi == LOCS[dest] && pass == 4 {
+        (dest, 20.0, true)
+    } else if let (Some(i), 4) = (LOCS.iter().position(|&l| l == taxi), pass) {
+        (i, reward, false)
+    } else {
+        (pass, -10.0, false)
+    }
+}
+
+/// `_build_dry_transitions`.
+fn dry(s: usize, a: usize) -> Outcomes {
+    let (row, col, pass, dest) = decode(s);
+    let (mut r, mut c, mut p) = (row, col, pass);
+    let (mut reward, mut terminated) = (-1.0, false);
+    if a == 0 {
+        r = (row + 1).min(MAX);
+    } else if a == 1 {
+        r = row.saturating_sub(1);
+    }
+    if a == 2 && open(row, 2 * col + 2) {
+        c = (col + 1).min(MAX);
+    } else if a == 3 && open(row, 2 * col) {
+        c = col.saturating_sub(1);
+    } else if a == 4 {
+        (p, reward) = pickup((row, col), p, reward);
+    } else if a == 5 {
+        (p, reward, terminated) = dropoff((row, col), p, dest, reward);
+    }
+    Outcomes::certain(encode(r, c, p, dest), reward, terminated)
+}
+
+/// `_calc_new_position`.
+fn lateral(row: usize, col: usize, (dr, dc): (isize, isize)) -> (usize, usize) {
+    let r = (row as isize + dr).clamp(0, MAX as isize) as usize;
+    let c = (col as isize + dc).clamp(0, MAX as isize) as usize;
+    if (dc == 1 && !open(r, 2 * c)) || (dc == -1 && !open(r, 2 * c + 2)) {
+        (row, col)
+    } else {
+        (r, c)
+    }
+}
+
+/// `_build_rainy_transitions`: (forward, left, right) per heading.
+const HEADINGS: [[(isize, isize); 3]; 4] = [
+    [(1, 0), (0, 1), (0, -1)],
+    [(-1, 0), (0, -1), (0, 1)],
+    [(0, 1), (-1, 0), (1, 0)],
+    [(0, -1), (1, 0), (-1, 0)],
+];
+
+fn rainy(s: usize, a: usize, p_forward: f64) -> Outcomes {
+    let (row, col, pass, dest) = decode(s);
+    let (mut left, mut right) = ((row, col), (row, col));
+    let (mut r, mut c, mut p) = (row, col, pass);
+    let (mut reward, mut terminated) = (-1.0, false);
+    let possible = (a == 0 && row < MAX)
+        || (a == 1 && row > 0)
+        || (a == 2 && open(row, 2 * col + 2))
+        || (a == 3 && open(row, 2 * col));
+    if possible {
+        let (dr, dc) = HEADINGS[a][0];
+        r = (row as isize + dr).clamp(0, MAX as isize) as usize;
+        c = (col as isize + dc).clamp(0, MAX as isize) as usize;
+        left = lateral(row, col, HEADINGS[a][1]);
+        right = lateral(row, col, HEADINGS[a][2]);
+    } else if a == 4 {
+        (p, reward) = pickup((row, col), p, reward);
+    } else if a == 5 {
+        (p, reward, terminated) = dropoff((row, col), p, dest, reward);
+    }
+    let intended = encode(r, c, p, dest);
+    if a <= 3 {
+        let side = (1.0 - p_forward) / 2.0;
+        let o = |prob, (r, c): (usize, usize)| Outcome {
+            prob,
+            next: encode(r, c, p, dest),
+            reward: -1.0,
+            terminated,
+        };
+        Outcomes::new(&[
+            Outcome {
+                prob: p_forward,
+                next: intended,
+                reward: -1.0,
+                terminated,
+            },
+            o(side, left),
+            o(side, right),
+        ])
+    } else {
+        Outcomes::certain(intended, reward, terminated)
+    }
+}
+
+/// `initial_state_distrib`: 1 for each state with the passenger at a stand other than the
+/// destination, divided by their count (300).
+fn start_distribution() -> Vec<f64> {
+    let mut d = vec![0.0; STATES];
+    for (s, x) in d.iter_mut().enumerate() {
+        let (_, _, pass, dest) = decode(s);
+        if pass < 4 && pass != dest {
+            *x += 1.0;
+        }
+    }
+    let total: f64 = d.iter().sum();
+    d.iter_mut().for_each(|x| *x /= total);
+    d
+}
+
+/// numpy's `cumsum` of the start distribution, computed once.
+fn start_cdf() -> &'static [f64] {
+    static CDF: OnceLock<Vec<f64>> = OnceLock::new();
+    CDF.get_or_init(|| {
+        let mut sum = 0.0;
+        start_distribution()
+            .into_iter()
+            .map(|p| {
+                sum += p;
+                sum
+            })
+            .collect()
+    })
+}
+
+crate::env_params! {
+    /// Taxi-v4's parameters, named as Gymnasium names them (docs#toy-text).
+    pub struct Taxi {
+        params {
+            /// 1: moves slip sideways with probability 1 - rainy_probability.
+            is_rainy: f64 = 0.0, if |v| v == 0.0 || v == 1.0, "0 (false) or 1 (true)";
+            /// Probability of the intended move when it rains.
+            rainy_probability: f64 = 0.8, if |v| (0.0..=1.0).contains(&v), "0 <= p <= 1";
+            /// 1: the passenger may change destination once (not taken yet: 0 only).
+            fickle_passenger: f64 = 0.0, if |v| v == 0.0, "0 (a fickle passenger is not simulated yet)";
+            /// Probability that a fickle passenger changes destination.
+            fickle_probability: f64 = 0.3, if |v| (0.0..=1.0).contains(&v), "0 <= p <= 1";
+        }
+        /// Time limit (Gymnasium's `max_episode_steps`, 200).
+        max_steps: u32 = 200;
+        /// docs#perturbations's action noise (0: off).
+        action_noise: f64 = 0.0;
+        /// Always 0: the observation is a state index.
+        obs_noise: [f64; 1] = [0.0];
+    }
+}
+
+impl Taxi {
+    fn check_task(&self) -> Result<(), ConfigError> {
+        check_flag("is_rainy", self.is_rainy).map(|_| ())
+    }
+
+    /// Gymnasium's `action_mask(state)`: the actions that change the state.
+    pub fn action_mask(s: usize) -> [bool; 6] {
+        let (row, col, pass, dest) = decode(s);
+        let at_stand = LOCS.contains(&(row, col));
+        [
+            row < MAX,
+            row > 0,
+            col < MAX && open(row, 2 * col + 2),
+            col > 0 && open(row, 2 * col),
+            pass < 4 && (row, col) == LOCS[pass],
+            pass == 4 && ((row, col) == LOCS[dest] || at_stand),
+        ]
+    }
+}
+
+impl DiscreteTask for Taxi {
+    fn states(&self) -> usize {
+        STATES
+    }
+    fn outcomes(&self, s: usize, a: usize) -> Outcomes {
+        if self.is_rainy == 1.0 {
+            rainy(s, a, self.rainy_probability)
+        } else {
+            dry(s, a)
+        }
+    }
+    fn start_distribution(&self) -> Vec<f64> {
+        start_distribution()
+    }
+    fn start(&self, u: f64) -> usize {
+        categorical_cdf(start_cdf(), u)
+    }
+}
+
+impl Environment for Taxi {
+    const NAME: &'static str = "taxi";
+    const GYM_ID: &'static str = "Taxi-v4";
+    const N_ACTIONS: usize = 6;
+    const REWARD_THRESHOLD: Option<f64> = Some(8.0);
+    const STATE_NAMES: &'static [&'static str] = &["state", "reward", "prob", "terminated"];
+    const OBS_NAMES: &'static [&'static str] = &["state"];
+    const SUCCESS_RULE: &'static str = "the passenger was delivered before the time limit";
+    const SUCCESS_PHRASE: &'static str = "delivered the passenger";
+    const PERTURBATIONS: [Perturbation; 4] = [
+        Perturbation::ACTION_NOISE,
+        crate::perturbation!("rainy", "rainy", "is_rainy=1"),
+        crate::perturbation!("rainy_05", "rainy 0.5", "is_rainy=1,rainy_probability=0.5"),
+        crate::perturbation!("time_limit", "time limit 50", "max_steps=50"),
+    ];
+    const DEEP_PRESET: &'static str = "";
+
+    crate::discrete_env_methods!();
+
+    /// docs#success: the drop-off at the destination (the only termination).
+    fn success(&self, _ret: f64, terminated: bool, _steps: u32) -> bool {
+        terminated
+    }
+}
+
+crate::discrete_lane_env!(Taxi, 6);

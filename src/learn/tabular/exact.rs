@@ -1,0 +1,437 @@
+//! Exact optimal values of the discrete tasks (docs#exact-values): value iteration on the model
+//! the step itself reads ([`DiscreteTask::outcomes`]), policy evaluation, and the test of whether
+//! a greedy policy is optimal.
+//!
+//! The Bellman backup is Gymnasium's `env.P` read literally:
+//! `Q(s, a) = sum over outcomes of p * (r + gamma * V(s') * (1 - terminated))`, `V(s) = max_a
+//! Q(s, a)`, summed in list order, every state updated from the previous sweep (Jacobi, as a
+//! numpy loop over `env.P` computes it). The sweeps stop when `gamma / (1 - gamma)` times the
+//! largest change is at most the tolerance, which bounds the distance to the fixed point
+//! (`|Q - Q*|_inf <= gamma / (1 - gamma) * |Q_k - Q_{k-1}|_inf`, for `gamma < 1`).
+//!
+//! ```
+//! use ftql::env::frozenlake::FrozenLake;
+//! use ftql::learn::tabular::exact::{Solution, value_iteration};
+//! // Without slipping, the goal is six moves away and pays 1 on the sixth: V*(s0) = 0.9^5.
+//! let lake = FrozenLake { is_slippery: 0.0, ..FrozenLake::default() };
+//! let sol: Solution = value_iteration(&lake, 4, 0.9, 1e-12).unwrap();
+//! assert_eq!((sol.states, sol.actions), (16, 4));
+//! assert!((sol.v_start - 0.9f64.powi(5)).abs() < 1e-12);
+//! ```
+
+use crate::env::Environment;
+use crate::env::discrete::DiscreteTask;
+use crate::error::ConfigError;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
+
+/// The largest number of sweeps before value iteration gives up (gamma = 0.9999 at 1e-12 needs
+/// about 415,000).
+pub const MAX_SWEEPS: u32 = 10_000_000;
+
+/// Q* and what goes with it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Solution {
+    pub states: usize,
+    pub actions: usize,
+    pub gamma: f64,
+    /// The stopping tolerance: a bound on `|Q - Q*|_inf`.
+    pub tol: f64,
+    /// Q*, `states x actions` in C order.
+    pub q: Vec<f64>,
+    /// V* per state.
+    pub v: Vec<f64>,
+    /// The start distribution (Gymnasium's `initial_state_distrib`).
+    pub start: Vec<f64>,
+    /// V* averaged over the start distribution.
+    pub v_start: f64,
+    pub sweeps: u32,
+    /// The states some policy reaches from the start distribution without the episode ending:
+    /// the ones a learner's table is ever updated in.
+    pub reachable: Vec<bool>,
+}
+
+/// `gamma` in [0, 1) and `tol` in (0, 1]: the errors name the flag and its range.
+pub fn check(gamma: f64, tol: f64) -> Result<(), ConfigError> {
+    if !(gamma.is_finite() && (0.0..1.0).contains(&gamma)) {
+        return Err(ConfigError::OutOfRange {
+            name: "gamma",
+            value: gamma.to_string(),
+            allowed: "0 <= gamma < 1 (value iteration's error bound needs gamma < 1)".into(),
+        });
+    }
+    if !(tol.is_finite() && tol > 0.0 && tol <= 1.0) {
+        return Err(ConfigError::OutOfRange {
+            name: "tol",
+            value: tol.to_string(),
+            allowed: "0 < tol <= 1".into(),
+        });
+    }
+    Ok(())
+}
+
+/// One Bellman backup of `Q(s, a)` against `v`.
+#[inline]
+fn backup<T: DiscreteTask + ?Sized>(task: &T, s: usize, a: usize, gamma: f64, v: &[f64]) -> f64 {
+    task.outcomes(s, a)
+        .as_slice()
+        .iter()
+        .map(|o| o.prob * (o.reward + gamma * v[o.next] * (1.0 - o.terminated as u8 as f64)))
+        .sum()
+}
+
+/// Value iteration from `Q = 0` to the tolerance (see the module docs).
+pub fn value_iteration<T: DiscreteTask + ?Sized>(
+    task: &T,
+    actions: usize,
+    gamma: f64,
+    tol: f64,
+) -> Result<Solution, ConfigError> {
+    check(gamma, tol)?;
+    let n = task.states();
+    let mut q = vec![0.0; n * actions];
+    let mut v = vec![0.0; n];
+    let bound = if gamma > 0.0 {
+        gamma / (1.0 - gamma)
+    } else {
+        0.0
+    };
+    let mut sweeps = 0;
+    loop {
+        sweeps += 1;
+        let mut change: f64 = 0.0;
+        for s in 0..n {
+            for a in 0..actions {
+                let x = backup(task, s, a, gamma, &v);
+                change = change.max((x - q[s * actions + a]).abs());
+                q[s * actions + a] = x;
+            }
+        }
+        for (s, vs) in v.iter_mut().enumerate() {
+            *vs = row_max(&q[s * actions..(s + 1) * actions]);
+        }
+        if bound * change <= tol || sweeps >= MAX_SWEEPS {
+            break;
+        }
+    }
+    let start = task.start_distribution();
+    let v_start = dot(&start, &v);
+    let reachable = reachable(task, actions, &start);
+    Ok(Solution {
+        states: n,
+        actions,
+        gamma,
+        tol,
+        q,
+        v,
+        start,
+        v_start,
+        sweeps,
+        reachable,
+    })
+}
+
+/// The states reached with positive probability from `start` under some sequence of actions,
+/// by non-terminating transitions.
+fn reachable<T: DiscreteTask + ?Sized>(task: &T, actions: usize, start: &[f64]) -> Vec<bool> {
+    let mut seen: Vec<bool> = start.iter().map(|&p| p > 0.0).collect();
+    let mut todo: Vec<usize> = (0..seen.len()).filter(|&s| seen[s]).collect();
+    while let Some(s) = todo.pop() {
+        for a in 0..actions {
+            for o in task.outcomes(s, a).as_slice() {
+                if o.prob > 0.0 && !o.terminated && !seen[o.next] {
+                    seen[o.next] = true;
+                    todo.push(o.next);
+                }
+            }
+        }
+    }
+    seen
+}
+
+fn row_max(r: &[f64]) -> f64 {
+    r.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// The greedy action of each row of `q` (`states x actions`): the first maximum, as the
+/// learners break ties.
+pub fn greedy(q: &[f64], actions: usize) -> Vec<usize> {
+    q.chunks(actions)
+        .map(|r| {
+            let mut best = 0;
+            for (a, &x) in r.iter().enumerate().skip(1) {
+                if x > r[best] {
+                    best = a;
+                }
+            }
+            best
+        })
+        .collect()
+}
+
+impl Solution {
+    /// The value of the deterministic policy `pi` per state, by iterating its Bellman equation
+    /// to this solution's tolerance.
+    pub fn evaluate<T: DiscreteTask + ?Sized>(&self, task: &T, pi: &[usize]) -> Vec<f64> {
+        let (n, gamma) = (self.states, self.gamma);
+        let bound = if gamma > 0.0 {
+            gamma / (1.0 - gamma)
+        } else {
+            0.0
+        };
+        let mut v = vec![0.0; n];
+        for _ in 0..MAX_SWEEPS {
+            let next: Vec<f64> = (0..n).map(|s| backup(task, s, pi[s], gamma, &v)).collect();
+            let change = next
+                .iter()
+                .zip(&v)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            v = next;
+            if bound * change <= self.tol {
+                break;
+            }
+        }
+        v
+    }
+
+    /// The value of `pi` averaged over the start distribution.
+    pub fn policy_value<T: DiscreteTask + ?Sized>(&self, task: &T, pi: &[usize]) -> f64 {
+        dot(&self.start, &self.evaluate(task, pi))
+    }
+
+    /// Whether the greedy policy of `q` is optimal (docs#exact-values): in every state it
+    /// reaches with positive probability from the start distribution (until an episode ends), its
+    /// action's Q* is within twice the tolerance of V*. Then its value equals V* on all those
+    /// states, the start included; a policy that fails the test loses value at a state it
+    /// reaches.
+    pub fn is_optimal<T: DiscreteTask + ?Sized>(&self, task: &T, q: &[f64]) -> bool {
+        let na = self.actions;
+        let mut seen = vec![false; self.states];
+        let mut todo: Vec<usize> = (0..self.states).filter(|&s| self.start[s] > 0.0).collect();
+        for &s in &todo {
+            seen[s] = true;
+        }
+        while let Some(s) = todo.pop() {
+            // The greedy action of the states the walk reaches only.
+            let a = greedy(&q[s * na..(s + 1) * na], na)[0];
+            if self.q[s * self.actions + a] < self.v[s] - 2.0 * self.tol {
+                return false;
+            }
+            for o in task.outcomes(s, a).as_slice() {
+                if o.prob > 0.0 && !o.terminated && !seen[o.next] {
+                    seen[o.next] = true;
+                    todo.push(o.next);
+                }
+            }
+        }
+        true
+    }
+
+    /// `|q - Q*|_inf` over the reachable states (`reachable`; the others' rows are never
+    /// updated, whatever the learner does).
+    pub fn sup_distance(&self, q: &[f64]) -> f64 {
+        let na = self.actions;
+        (0..self.states)
+            .filter(|&s| self.reachable[s])
+            .flat_map(|s| (s * na..(s + 1) * na).map(|i| (q[i] - self.q[i]).abs()))
+            .fold(0.0, f64::max)
+    }
+
+    /// Q* as a float64 `.npy` of shape (states, actions).
+    pub fn to_npy(&self) -> std::io::Result<Vec<u8>> {
+        let grid = crate::grid::Grid::uniform(&[self.states]).expect("a task's states fit a grid");
+        crate::learn::qfile::to_npy(&self.q, grid)
+    }
+}
+
+/// What a run records against Q* (docs#exact-values).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ExactResult {
+    /// The first episode at whose end the greedy policy was optimal (`None`: never).
+    pub first_optimal_episode: Option<u32>,
+    /// Whether it stayed optimal at the end of every later episode.
+    pub stays_optimal: bool,
+    /// Whether the final greedy policy is optimal.
+    pub optimal_at_end: bool,
+    /// `|Q - Q*|_inf` of the final table over the reachable states.
+    pub q_distance: f64,
+    /// The final greedy policy's exact value over the start distribution (V*(s0) when optimal).
+    pub policy_value: f64,
+}
+
+/// Follows a run's table episode by episode against a [`Solution`]: the engines call
+/// [`Tracker::end_episode`] after each episode's update (and Algorithm 2's correction), before a
+/// damage, with the same table in both engines.
+#[derive(Clone, Debug, Default)]
+pub struct Tracker {
+    first: Option<u32>,
+    broke_after_first: bool,
+    last: bool,
+}
+
+impl Tracker {
+    pub fn end_episode<T: DiscreteTask + ?Sized>(
+        &mut self,
+        sol: &Solution,
+        task: &T,
+        q: &[f64],
+        episode: u32,
+    ) {
+        let ok = sol.is_optimal(task, q);
+        if ok && self.first.is_none() {
+            self.first = Some(episode);
+        }
+        if !ok && self.first.is_some() {
+            self.broke_after_first = true;
+        }
+        self.last = ok;
+    }
+
+    /// The run's result from its final table.
+    pub fn finish<T: DiscreteTask + ?Sized>(
+        &self,
+        sol: &Solution,
+        task: &T,
+        q: &[f64],
+    ) -> ExactResult {
+        let pi = greedy(q, sol.actions);
+        ExactResult {
+            first_optimal_episode: self.first,
+            stays_optimal: self.first.is_some() && !self.broke_after_first,
+            optimal_at_end: self.last,
+            q_distance: sol.sup_distance(q),
+            policy_value: sol.policy_value(task, &pi),
+        }
+    }
+}
+
+/// The tolerance of the solutions the runs are measured against.
+pub const RUN_TOL: f64 = 1e-10;
+
+/// Q* of `env` at `gamma` to [`RUN_TOL`], computed once per process, task and gamma (the runs of
+/// a study share it); `None` for a task without a finite model, or at gamma 1 (value iteration's
+/// bound needs gamma < 1).
+pub fn shared_solution<E: Environment>(env: &E, gamma: f64) -> Option<Arc<Solution>> {
+    static CACHE: OnceLock<Mutex<HashMap<String, Arc<Solution>>>> = OnceLock::new();
+    let task = env.as_discrete()?;
+    let actions = E::N_ACTIONS;
+    check(gamma, RUN_TOL).ok()?;
+    // Debug prints every parameter (f64s as their shortest round trip): equal keys, equal tasks.
+    let key = format!("{}|{env:?}|{}", E::NAME, gamma.to_bits());
+    let cache = CACHE.get_or_init(Default::default);
+    if let Some(s) = cache.lock().expect("not poisoned").get(&key) {
+        return Some(s.clone());
+    }
+    let sol = Arc::new(value_iteration(task, actions, gamma, RUN_TOL).ok()?);
+    cache.lock().expect("not poisoned").insert(key, sol.clone());
+    Some(sol)
+}
+
+/// The best return any episode of `task` can have from its start distribution: the largest
+/// undiscounted return over policies and outcomes (`U(s) = max_a max_outcome r + U(s')`, ended
+/// by a terminating outcome), maximised over the start states. Finite on the toy-text tasks,
+/// whose cycles never pay (FrozenLake's pay 0, the others' less).
+pub fn best_return<T: DiscreteTask + ?Sized>(task: &T, actions: usize) -> f64 {
+    let n = task.states();
+    let mut u = vec![0.0f64; n];
+    // Longest paths without a paying cycle settle within n sweeps.
+    for _ in 0..=n {
+        let next: Vec<f64> = (0..n)
+            .map(|s| {
+                (0..actions)
+                    .flat_map(|a| {
+                        let o = task.outcomes(s, a);
+                        o.as_slice()
+                            .iter()
+                            .filter(|o| o.prob > 0.0)
+                            .map(|o| o.reward + if o.terminated { 0.0 } else { u[o.next] })
+                            .collect::<Vec<_>>()
+                    })
+                    .fold(f64::NEG_INFINITY, f64::max)
+            })
+            .collect();
+        if next == u {
+            break;
+        }
+        u = next;
+    }
+    let start = task.start_distribution();
+    (0..n)
+        .filter(|&s| start[s] > 0.0)
+        .map(|s| u[s])
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// Lemma 1 on one run of Algorithm 2 (docs#exact-values): the bound `T(x0) = V(x0)^(1-r) /
+/// (k (1-r))` with `V = (R - R*)^2 / 2` of the first episode's return, in episodes after the
+/// first, and whether a return reached `R*` (`R >= R*`, V = 0 for the bound's purpose) by then.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Lemma1 {
+    pub r_star: f64,
+    /// `T(x0)`, in episodes after the first.
+    pub bound: f64,
+    /// The first episode whose return was at least `R*`.
+    pub reached: Option<u32>,
+    /// `reached - 1 <= bound`.
+    pub met: bool,
+}
+
+impl Lemma1 {
+    pub fn of(returns: &[f64], r_star: f64, k: f64, r: f64) -> Lemma1 {
+        let v0 = (returns[0] - r_star).powi(2) / 2.0;
+        let bound = crate::finite_time::settling_bound(v0, r, k);
+        let reached = returns
+            .iter()
+            .position(|&x| x >= r_star)
+            .map(|i| i as u32 + 1);
+        Lemma1 {
+            r_star,
+            bound,
+            reached,
+            met: reached.is_some_and(|e| (e - 1) as f64 <= bound),
+        }
+    }
+}
+
+/// The R* readings Lemma 1 is checked under (docs#exact-values), in column order: the best
+/// return ([`best_return`]), V*(s0) and Gymnasium's `reward_threshold` (absent for CliffWalking).
+pub const READINGS: [&str; 3] = ["best", "vstar", "threshold"];
+
+/// The values of [`READINGS`] for `env` at `sol`'s gamma.
+pub fn readings<E: Environment>(env: &E, sol: &Solution) -> [Option<f64>; 3] {
+    let task = env.as_discrete().expect("a toy-text task");
+    [
+        Some(best_return(task, E::N_ACTIONS)),
+        Some(sol.v_start),
+        E::REWARD_THRESHOLD,
+    ]
+}
+
+/// A run's row against the exact solution: [`ExactResult`], and for Algorithm 2 Lemma 1 under
+/// each of [`READINGS`] (`None` where the reading is absent).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ExactRow {
+    pub result: ExactResult,
+    pub lemma1: Option<[Option<Lemma1>; 3]>,
+}
+
+impl ExactRow {
+    /// The row of a run with these episode returns, `ft` its Algorithm 2 settings.
+    pub fn new(
+        result: ExactResult,
+        returns: &[f64],
+        ft: Option<&crate::learn::FiniteTime>,
+        readings: &[Option<f64>; 3],
+    ) -> ExactRow {
+        ExactRow {
+            result,
+            lemma1: ft.map(|ft| readings.map(|r| r.map(|r| Lemma1::of(returns, r, ft.k, ft.r)))),
+        }
+    }
+}

@@ -1,0 +1,464 @@
+//! The toy-text tasks against Gymnasium 1.4 (tests/data/toy-text-*, made by
+//! scripts/toy_text_fixtures.py): the model equals `env.P` outcome for outcome, trajectories
+//! after `reset(seed)` equal Gymnasium's bit for bit (numpy's PCG64 draws), and Q* equals a numpy
+//! value iteration on `env.P` to 1e-9.
+
+use ftql::env::Environment;
+use ftql::env::cliffwalking::{CliffWalking, CliffWalkingSlippery};
+use ftql::env::discrete::{DiscreteTask, gym_episode};
+use ftql::env::frozenlake::{FrozenLake, FrozenLake8x8};
+use ftql::env::taxi::Taxi;
+use ftql::grid::Grid;
+use ftql::learn::qfile::from_npy_for;
+use ftql::learn::tabular::exact::value_iteration;
+use std::collections::BTreeMap;
+
+const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data");
+
+fn rows(file: &str) -> Vec<BTreeMap<String, String>> {
+    let text = std::fs::read_to_string(format!("{DATA}/{file}")).unwrap();
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    lines
+        .map(|l| {
+            head.iter()
+                .cloned()
+                .zip(l.split(',').map(String::from))
+                .collect()
+        })
+        .collect()
+}
+
+/// Each fixture variant: its name and a check run on the task it names.
+fn each_variant(mut f: impl FnMut(&str, &dyn Fn(&mut dyn FnMut(&dyn Task)))) {
+    let lake_dry = FrozenLake {
+        is_slippery: 0.0,
+        ..FrozenLake::default()
+    };
+    let lake_custom = FrozenLake {
+        success_rate: 0.75,
+        reward_goal: 2.0,
+        reward_hole: -1.0,
+        reward_frozen: -0.01,
+        ..FrozenLake::default()
+    };
+    let lake8_dry = FrozenLake8x8 {
+        is_slippery: 0.0,
+        ..FrozenLake8x8::default()
+    };
+    let rainy = Taxi {
+        is_rainy: 1.0,
+        ..Taxi::default()
+    };
+    let rainy06 = Taxi {
+        is_rainy: 1.0,
+        rainy_probability: 0.6,
+        ..Taxi::default()
+    };
+    macro_rules! v {
+        ($name:literal, $e:expr) => {
+            f($name, &|g: &mut dyn FnMut(&dyn Task)| g(&$e))
+        };
+    }
+    v!("frozenlake", FrozenLake::default());
+    v!("frozenlake-dry", lake_dry);
+    v!("frozenlake-custom", lake_custom);
+    v!("frozenlake8x8", FrozenLake8x8::default());
+    v!("frozenlake8x8-dry", lake8_dry);
+    v!("cliffwalking", CliffWalking::default());
+    v!("cliffwalkingslippery", CliffWalkingSlippery::default());
+    v!("taxi", Taxi::default());
+    v!("taxi-rainy", rainy);
+    v!("taxi-rainy-06", rainy06);
+}
+
+/// What the checks need of a task, object-safe.
+trait Task {
+    fn actions(&self) -> usize;
+    fn outcomes(&self, s: usize, a: usize) -> Vec<(f64, usize, f64, bool)>;
+    fn states(&self) -> usize;
+    fn episode(&self, seed: u64, actions: &[usize]) -> Vec<ftql::env::discrete::GymStep>;
+    fn qstar(&self, gamma: f64) -> Vec<f64>;
+    fn validate(&self) -> bool;
+}
+
+impl<E: Environment<State = [f64; 4]> + DiscreteTask> Task for E {
+    fn actions(&self) -> usize {
+        E::N_ACTIONS
+    }
+    fn outcomes(&self, s: usize, a: usize) -> Vec<(f64, usize, f64, bool)> {
+        DiscreteTask::outcomes(self, s, a)
+            .as_slice()
+            .iter()
+            .map(|o| (o.prob, o.next, o.reward, o.terminated))
+            .collect()
+    }
+    fn states(&self) -> usize {
+        DiscreteTask::states(self)
+    }
+    fn episode(&self, seed: u64, actions: &[usize]) -> Vec<ftql::env::discrete::GymStep> {
+        gym_episode(self, seed, actions).unwrap()
+    }
+    fn qstar(&self, gamma: f64) -> Vec<f64> {
+        value_iteration(self, E::N_ACTIONS, gamma, 1e-12).unwrap().q
+    }
+    fn validate(&self) -> bool {
+        Environment::validate(self).is_ok()
+    }
+}
+
+#[test]
+fn the_model_is_gymnasiums_env_p_outcome_for_outcome() {
+    let all = rows("toy-text-P.csv");
+    let mut checked = 0;
+    each_variant(|name, with| {
+        let mine: Vec<_> = all.iter().filter(|r| r["variant"] == name).collect();
+        assert!(!mine.is_empty(), "{name}: no rows");
+        with(&mut |t| {
+            assert!(t.validate(), "{name}");
+            let mut k = 0;
+            for s in 0..t.states() {
+                for a in 0..t.actions() {
+                    for (i, o) in t.outcomes(s, a).into_iter().enumerate() {
+                        let r = mine[k];
+                        let at = format!("{name} s={s} a={a} #{i}");
+                        assert_eq!(
+                            (
+                                r["state"].parse::<usize>().unwrap(),
+                                r["action"].parse().unwrap()
+                            ),
+                            (s, a),
+                            "{at}: outcome count differs"
+                        );
+                        assert_eq!(r["index"].parse::<usize>().unwrap(), i, "{at}");
+                        assert_eq!(
+                            r["prob"].parse::<f64>().unwrap().to_bits(),
+                            o.0.to_bits(),
+                            "{at}"
+                        );
+                        assert_eq!(r["next"].parse::<usize>().unwrap(), o.1, "{at}");
+                        assert_eq!(r["reward"].parse::<f64>().unwrap(), o.2, "{at}");
+                        assert_eq!(r["terminated"] == "1", o.3, "{at}");
+                        k += 1;
+                    }
+                }
+            }
+            assert_eq!(k, mine.len(), "{name}: Gymnasium has more outcomes");
+            checked += 1;
+        });
+    });
+    assert_eq!(checked, 10);
+}
+
+#[test]
+fn trajectories_after_a_seeded_reset_are_gymnasiums() {
+    let all = rows("toy-text-gymnasium.csv");
+    let mut episodes = 0;
+    let (mut holes, mut cliffs, mut illegal, mut truncated, mut slips) = (0, 0, 0, 0, 0);
+    each_variant(|name, with| {
+        let mut by_seed: BTreeMap<u64, Vec<&BTreeMap<String, String>>> = BTreeMap::new();
+        for r in all.iter().filter(|r| r["variant"] == name) {
+            by_seed
+                .entry(r["seed"].parse().unwrap())
+                .or_default()
+                .push(r);
+        }
+        assert!(by_seed.len() >= 10, "{name}");
+        with(&mut |t| {
+            for (&seed, gym) in &by_seed {
+                let actions: Vec<usize> = gym[1..]
+                    .iter()
+                    .map(|r| r["action"].parse().unwrap())
+                    .collect();
+                let mine = t.episode(seed, &actions);
+                assert_eq!(mine.len(), gym.len(), "{name} seed {seed}");
+                for (k, (m, g)) in mine.iter().zip(gym).enumerate() {
+                    let at = format!("{name} seed {seed} step {k}");
+                    assert_eq!(m.state, g["state"].parse::<usize>().unwrap(), "{at}: state");
+                    assert_eq!(
+                        m.prob.to_bits(),
+                        g["prob"].parse::<f64>().unwrap().to_bits(),
+                        "{at}: prob"
+                    );
+                    if k == 0 {
+                        continue;
+                    }
+                    let reward: f64 = g["reward"].parse().unwrap();
+                    assert_eq!(m.reward, reward, "{at}: reward");
+                    assert_eq!(m.terminated, g["terminated"] == "1", "{at}: terminated");
+                    assert_eq!(m.truncated, g["truncated"] == "1", "{at}: truncated");
+                    if !g["action_mask"].is_empty() {
+                        let mask: String = Taxi::action_mask(m.state)
+                            .iter()
+                            .map(|&b| if b { '1' } else { '0' })
+                            .collect();
+                        assert_eq!(mask, g["action_mask"], "{at}: action_mask");
+                    }
+                    holes +=
+                        (name.starts_with("frozenlake") && m.terminated && reward <= 0.0) as u32;
+                    cliffs += (reward == -100.0) as u32;
+                    illegal += (reward == -10.0) as u32;
+                    truncated += m.truncated as u32;
+                    // An outcome of a slippery or rainy move.
+                    slips += (m.prob < 0.5) as u32;
+                }
+                episodes += 1;
+            }
+        });
+    });
+    assert_eq!(episodes, 120);
+    // The fixtures reach what they are meant to test.
+    assert!(
+        holes > 5 && cliffs > 5 && illegal > 5 && truncated > 5 && slips > 5,
+        "holes {holes}, cliffs {cliffs}, illegal {illegal}, truncated {truncated}, slips {slips}"
+    );
+}
+
+#[test]
+fn qstar_is_numpys_value_iteration_on_env_p_to_1e_9() {
+    let mut checked = 0;
+    each_variant(|name, with| {
+        for gamma in ["0.9", "0.99"] {
+            let path = format!("{DATA}/toy-text-qstar-{name}-{gamma}.npy");
+            let Ok(bytes) = std::fs::read(&path) else {
+                continue;
+            };
+            with(&mut |t| {
+                let grid = Grid::uniform(&[t.states()]).unwrap();
+                let numpy = from_npy_for(&bytes, grid, t.actions()).unwrap();
+                let mine = t.qstar(gamma.parse().unwrap());
+                let d = mine
+                    .iter()
+                    .zip(&numpy)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
+                assert!(d <= 1e-9, "{name} gamma {gamma}: |Q - Q_numpy| = {d}");
+                checked += 1;
+            });
+        }
+    });
+    assert_eq!(checked, 12);
+}
+
+/// Algorithms 1 and 2 on every toy-text task: the batch engine's lanes equal the scalar learner
+/// (every episode record and the final Q tables, bit for bit) at both widths, and the rows do not
+/// depend on the thread count.
+#[test]
+fn lanes_equal_the_scalar_learner_on_every_task() {
+    use crate::engines::same;
+    use ftql::engine::parallel::{Engine, Plan, run_seeds};
+    use ftql::engine::{batch, scalar};
+    use ftql::learn::options::Options;
+    use ftql::simd::Width;
+    let seeds: Vec<u64> = (0..11).map(|i| 300 + 7 * i).collect();
+    let mut wins = BTreeMap::new();
+    for env in [
+        "frozenlake",
+        "frozenlake8x8",
+        "cliffwalking",
+        "cliffwalkingslippery",
+        "taxi",
+    ] {
+        for (name, text) in [
+            ("ql", ""),
+            ("ftql k=10", "algo = 'ftql'\nk = 10.0\nr_star = 0.0"),
+            (
+                "ftql every visit",
+                "algo = 'ftql'\ntarget = 'episode'\nreference = 'observed'",
+            ),
+            ("ql gamma 0.99 noisy", "gamma = 0.99\naction_noise = 0.1"),
+            ("ql time limit 30", "max_steps = 30\nq_init = 'uniform'"),
+        ] {
+            let o = Options::from_toml(&format!("env = '{env}'\nepisodes = 150\n{text}")).unwrap();
+            let cfg = o
+                .to_config()
+                .unwrap_or_else(|e| panic!("{env} {name}: {e}"));
+            let reference: Vec<_> = seeds.iter().map(|&s| scalar::run(&cfg, s)).collect();
+            *wins.entry(env).or_insert(0) += reference
+                .iter()
+                .flat_map(|r| &r.episodes)
+                .filter(|e| e.success)
+                .count();
+            for width in [Width::X4, Width::X8] {
+                for (g, r) in batch::run(&cfg, &seeds, width).iter().zip(&reference) {
+                    same(g, r)
+                        .unwrap_or_else(|e| panic!("{env} {name} {width} seed {}: {e}", r.seed));
+                }
+            }
+            let plan = |threads, engine| Plan {
+                threads: Some(threads),
+                engine,
+                ..Plan::default()
+            };
+            let one = run_seeds(&cfg, &seeds, &plan(1, Engine::Batch)).unwrap();
+            let two = run_seeds(&cfg, &seeds, &plan(2, Engine::Batch)).unwrap();
+            for (a, b) in one.iter().zip(&two) {
+                assert!(a.same_outcome(b), "{env} {name} seed {}", a.seed);
+            }
+        }
+    }
+    assert!(
+        wins.values().all(|&n| n > 0),
+        "every task has successes: {wins:?}"
+    );
+}
+
+/// The tracker and Lemma 1's columns by hand (docs#exact-values).
+#[test]
+fn optimality_lemma_1_and_the_best_return_by_hand() {
+    use ftql::env::discrete::DiscreteTask;
+    use ftql::learn::tabular::exact::{Lemma1, Tracker, best_return};
+    let lake = FrozenLake {
+        is_slippery: 0.0,
+        ..FrozenLake::default()
+    };
+    let sol = value_iteration(&lake, 4, 0.9, 1e-12).unwrap();
+    // Q*'s own greedy policy is optimal; the all-zero table's (always left, from the start) is not.
+    let mut t = Tracker::default();
+    t.end_episode(&sol, &lake, &vec![0.0; 64], 1);
+    t.end_episode(&sol, &lake, &sol.q, 2);
+    t.end_episode(&sol, &lake, &vec![0.0; 64], 3);
+    let r = t.finish(&sol, &lake, &vec![0.0; 64]);
+    assert_eq!(r.first_optimal_episode, Some(2));
+    assert!(!r.stays_optimal && !r.optimal_at_end);
+    // Left forever from the start: value 0, and |Q - Q*| is V*(s0) = 0.9^5 at the start.
+    assert_eq!(r.policy_value, 0.0);
+    assert!((r.q_distance - sol.q.iter().copied().fold(0.0, f64::max)).abs() < 1e-12);
+    let r = t.finish(&sol, &lake, &sol.q);
+    assert!((r.policy_value - 0.9f64.powi(5)).abs() < 1e-12 && r.q_distance == 0.0);
+    // The goal's state and the holes are never updated: not reachable.
+    assert!(!sol.reachable[15] && !sol.reachable[5] && sol.reachable[14]);
+    assert_eq!(DiscreteTask::states(&lake), 16);
+    // Lemma 1: V0 = (0 - 1)^2 / 2, T = 0.5^0.5 / (1 * 0.5) = 1.414 episodes after the first.
+    let l = Lemma1::of(&[0.0, 0.0, 1.0], 1.0, 1.0, 0.5);
+    assert!((l.bound - 2f64.sqrt()).abs() < 1e-12);
+    assert_eq!((l.reached, l.met), (Some(3), false));
+    assert!(Lemma1::of(&[0.0, 1.0], 1.0, 1.0, 0.5).met);
+    assert_eq!(Lemma1::of(&[0.0, 0.5], 1.0, 1.0, 0.5).reached, None);
+    // The best returns: the goal (1), the 13-step path (-13), and Taxi from R to Y: pick up,
+    // four moves south, drop off (-1 - 4 + 20).
+    assert_eq!(best_return(&FrozenLake8x8::default(), 4), 1.0);
+    assert_eq!(best_return(&CliffWalking::default(), 4), -13.0);
+    assert_eq!(best_return(&Taxi::default(), 6), 15.0);
+}
+
+/// The runs against Q* are the same on both engines and at any thread count, and a learner on
+/// deterministic CliffWalking finds the optimal path.
+#[test]
+fn exact_columns_agree_between_engines() {
+    use ftql::engine::{batch, scalar};
+    use ftql::learn::options::Options;
+    use ftql::simd::Width;
+    for env in ["cliffwalking", "frozenlake", "taxi"] {
+        let o =
+            Options::from_toml(&format!("env = '{env}'\nepisodes = 400\ngamma = 0.99")).unwrap();
+        let cfg = o.to_config().unwrap();
+        let seeds: Vec<u64> = (0..9).collect();
+        let reference: Vec<_> = seeds.iter().map(|&s| scalar::run(&cfg, s)).collect();
+        for (g, r) in batch::run(&cfg, &seeds, Width::X8).iter().zip(&reference) {
+            assert!(r.exact.is_some(), "{env}");
+            assert_eq!(g.exact, r.exact, "{env} seed {}", r.seed);
+        }
+        if env == "cliffwalking" {
+            assert!(
+                reference
+                    .iter()
+                    .all(|r| r.exact.unwrap().first_optimal_episode.is_some())
+            );
+        }
+    }
+}
+
+/// `ftql solve`, `ftql replay --seed` and the refusals, as a user runs them.
+#[test]
+fn solve_replay_and_bad_input_from_the_command_line() {
+    use crate::common::{ftql, stderr, stdout};
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("qstar.npy");
+    let o = ftql(&[
+        "solve",
+        "--env",
+        "Taxi-v4",
+        "--gamma",
+        "0.99",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(text.contains("500 states x 6 actions"), "{text}");
+    assert_eq!(
+        text.lines()
+            .filter(|l| l.contains(",0.0033333333333333335,"))
+            .count(),
+        300
+    );
+    let bytes = std::fs::read(&out).unwrap();
+    let q = from_npy_for(&bytes, Grid::uniform(&[500]).unwrap(), 6).unwrap();
+    let numpy = std::fs::read(format!("{DATA}/toy-text-qstar-taxi-0.99.npy")).unwrap();
+    let numpy = from_npy_for(&numpy, Grid::uniform(&[500]).unwrap(), 6).unwrap();
+    assert!(q.iter().zip(&numpy).all(|(a, b)| (a - b).abs() <= 1e-9));
+    // Gymnasium's trajectory of fixture seed 3 on the rainy-free taxi.
+    let gym = rows("toy-text-gymnasium.csv");
+    let mine: Vec<_> = gym
+        .iter()
+        .filter(|r| r["variant"] == "taxi" && r["seed"] == "3")
+        .collect();
+    let acts: Vec<&str> = mine[1..].iter().map(|r| r["action"].as_str()).collect();
+    let o = ftql(&[
+        "replay",
+        "--env",
+        "taxi",
+        "--seed",
+        "3",
+        "--actions",
+        &acts.join(","),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let lines: Vec<String> = stdout(&o).lines().skip(1).map(String::from).collect();
+    assert_eq!(lines.len(), mine.len());
+    for (l, r) in lines.iter().zip(&mine) {
+        let want = format!(
+            "{},{},{},{},{},{},{}",
+            r["step"],
+            r["action"],
+            r["state"],
+            r["reward"],
+            r["terminated"],
+            r["truncated"],
+            r["prob"]
+        );
+        assert_eq!(l, &want);
+    }
+    for (args, says) in [
+        (vec!["solve", "--env", "taxi", "--gamma", "1.5"], "--gamma"),
+        (vec!["solve", "--env", "cartpole"], "known finite model"),
+        (
+            vec!["run", "--env", "frozenlake", "--grid", "4x4"],
+            "one row per state",
+        ),
+        (
+            vec!["run", "--env", "frozenlake", "--map-name", "5x5"],
+            "map-name",
+        ),
+        (
+            vec!["run", "--env", "frozenlake", "--is-slippery", "2"],
+            "0 (false) or 1 (true)",
+        ),
+        (
+            vec!["run", "--env", "taxi", "--start-low", "0"],
+            "start distribution",
+        ),
+        (vec!["run", "--env", "taxi", "--algo", "dqn"], "toy-text"),
+        (vec!["replay", "--env", "taxi", "--actions", "0"], "--seed"),
+        (
+            vec!["replay", "--env", "taxi", "--seed", "1", "--actions", "7"],
+            "allowed actions are 0..5",
+        ),
+    ] {
+        let o = ftql(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(says), "{args:?}: {}", stderr(&o));
+        assert!(stdout(&o).is_empty(), "{args:?}");
+    }
+}
