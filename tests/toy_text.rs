@@ -315,9 +315,10 @@ fn optimality_lemma_1_and_the_best_return_by_hand() {
     let sol = value_iteration(&lake, 4, 0.9, 1e-12).unwrap();
     // Q*'s own greedy policy is optimal; the all-zero table's (always left, from the start) is not.
     let mut t = Tracker::default();
-    t.end_episode(&sol, &lake, &vec![0.0; 64], 1);
-    t.end_episode(&sol, &lake, &sol.q, 2);
-    t.end_episode(&sol, &lake, &vec![0.0; 64], 3);
+    let all = || 0..16;
+    t.end_episode(&sol, &lake, &vec![0.0; 64], 1, all());
+    t.end_episode(&sol, &lake, &sol.q, 2, all());
+    t.end_episode(&sol, &lake, &vec![0.0; 64], 3, all());
     let r = t.finish(&sol, &lake, &vec![0.0; 64]);
     assert_eq!(r.first_optimal_episode, Some(2));
     assert!(!r.stays_optimal && !r.optimal_at_end);

@@ -228,6 +228,9 @@ struct Group<'a, V: Lanes, E: TabularEnv> {
     q: Vec<f64>,
     lanes: Vec<Lane>,
     keep_all_visits: bool,
+    /// Whether a tick records the visited pairs: for `target = episode`, and for the tracker
+    /// against Q* (docs#exact-values).
+    push_visits: bool,
     /// Q* of the unshifted task (docs#exact-values); `None` off the toy-text tasks.
     exact: Option<std::sync::Arc<exact::Solution>>,
 }
@@ -277,8 +280,10 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
             q: vec![0.0; n_chunks * n * stride],
             lanes: Vec::with_capacity(seeds.len()),
             keep_all_visits: cfg.finite_time.is_some_and(|f| f.target == Target::Episode),
+            push_visits: false,
             exact: exact::shared_solution(&env, cfg.gamma),
         };
+        g.push_visits = g.keep_all_visits || g.exact.is_some();
         for j in 0..n_chunks * n {
             let (c, i) = (j / n, j % n);
             g.chunks[c].qbase.lanes_mut()[i] = (j * stride) as f64;
@@ -388,7 +393,7 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
             shifting,
             chunks,
             q,
-            keep_all_visits,
+            push_visits,
             grid,
             ..
         } = self;
@@ -479,7 +484,7 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
         k.row = rr;
         k.last = sa;
         k.state = state2;
-        if *keep_all_visits {
+        if *push_visits {
             self.push_visits(c, state, a, active);
         }
 
@@ -534,7 +539,8 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
         let episode = lane.records.len() as u32 + 1;
         if let (Some(sol), Some(task)) = (&self.exact, self.env.as_discrete()) {
             let table = &self.q[j * stride..(j + 1) * stride];
-            lane.tracker.end_episode(sol, task, table, episode);
+            let states = lane.visited.iter().map(|&(s, _)| s as usize);
+            lane.tracker.end_episode(sol, task, table, episode, states);
         }
         let was_shifted = cfg.shift.is_some_and(|sh| episode > sh.at);
         let env_now = if was_shifted {
@@ -574,6 +580,7 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
         // A damaged policy, drawn after the episode's end logic and before the start draw.
         if let Some(p) = cfg.perturb.filter(|p| p.at == episode) {
             p.apply(&mut self.q[j * stride..(j + 1) * stride], || r.next_f64());
+            lane.tracker.invalidate();
         }
         let (car, state) = episode_start(&self.grid, env, &mut r);
         for w in 0..4 {

@@ -121,7 +121,8 @@ fn run_with<E: TabularEnv, const NOISY: bool>(cfg: &LearnerConfig, seed: u64) ->
             ft_fired = true;
         }
         if let (Some(sol), Some(task)) = (&exact, env0.as_discrete()) {
-            tracker.end_episode(sol, task, q.values(), episode);
+            let states = visited.iter().map(|&(s, _)| s as usize);
+            tracker.end_episode(sol, task, q.values(), episode, states);
         }
         let success = env.success(ret, terminated, steps);
         if first.is_none() && success {
@@ -139,6 +140,7 @@ fn run_with<E: TabularEnv, const NOISY: bool>(cfg: &LearnerConfig, seed: u64) ->
         epsilon = learn::next_epsilon(epsilon, cfg);
         if let Some(p) = cfg.perturb.filter(|p| p.at == episode) {
             p.apply(q.values_mut(), || stream.next_f64());
+            tracker.invalidate();
         }
     }
     let wall_ns = start.elapsed().as_nanos() as u64;

@@ -211,15 +211,21 @@ impl Solution {
     /// states, the start included; a policy that fails the test loses value at a state it
     /// reaches.
     pub fn is_optimal<T: DiscreteTask + ?Sized>(&self, task: &T, q: &[f64]) -> bool {
-        let na = self.actions;
-        let mut seen = vec![false; self.states];
+        let pi = greedy(q, self.actions);
+        self.walk(task, &pi, &mut vec![false; self.states])
+    }
+
+    /// [`Solution::is_optimal`] of the policy `pi`, marking in `seen` the states the walk
+    /// looked at (all it reaches when optimal; up to the first suboptimal one otherwise): the
+    /// answer depends on `pi` at those states only.
+    fn walk<T: DiscreteTask + ?Sized>(&self, task: &T, pi: &[usize], seen: &mut [bool]) -> bool {
+        seen.iter_mut().for_each(|x| *x = false);
         let mut todo: Vec<usize> = (0..self.states).filter(|&s| self.start[s] > 0.0).collect();
         for &s in &todo {
             seen[s] = true;
         }
         while let Some(s) = todo.pop() {
-            // The greedy action of the states the walk reaches only.
-            let a = greedy(&q[s * na..(s + 1) * na], na)[0];
+            let a = pi[s];
             if self.q[s * self.actions + a] < self.v[s] - 2.0 * self.tol {
                 return false;
             }
@@ -268,22 +274,53 @@ pub struct ExactResult {
 /// Follows a run's table episode by episode against a [`Solution`]: the engines call
 /// [`Tracker::end_episode`] after each episode's update (and Algorithm 2's correction), before a
 /// damage, with the same table in both engines.
+///
+/// Incremental, and exact: an episode changes Q only at the pairs it visited (its updates and
+/// Algorithm 2's correction), so the greedy action can change only at the states it visited;
+/// the walk of [`Solution::is_optimal`] depends only on the greedy actions of the states it looked
+/// at, so when none of those changed the answer is the last one. A damage changes every row:
+/// [`Tracker::invalidate`] then makes the next check start afresh.
 #[derive(Clone, Debug, Default)]
 pub struct Tracker {
     first: Option<u32>,
     broke_after_first: bool,
     last: bool,
+    /// The greedy action per state (empty: to be computed from the whole table).
+    pi: Vec<usize>,
+    /// The states the last walk looked at.
+    looked: Vec<bool>,
 }
 
 impl Tracker {
+    /// After the episode that ended with table `q` and visited the states `visited`.
     pub fn end_episode<T: DiscreteTask + ?Sized>(
         &mut self,
         sol: &Solution,
         task: &T,
         q: &[f64],
         episode: u32,
+        visited: impl Iterator<Item = usize>,
     ) {
-        let ok = sol.is_optimal(task, q);
+        let na = sol.actions;
+        let ok = if self.pi.is_empty() {
+            self.pi = greedy(q, na);
+            self.looked = vec![false; sol.states];
+            sol.walk(task, &self.pi, &mut self.looked)
+        } else {
+            let mut changed = false;
+            for s in visited {
+                let a = greedy(&q[s * na..(s + 1) * na], na)[0];
+                if a != self.pi[s] {
+                    self.pi[s] = a;
+                    changed |= self.looked[s];
+                }
+            }
+            if changed {
+                sol.walk(task, &self.pi, &mut self.looked)
+            } else {
+                self.last
+            }
+        };
         if ok && self.first.is_none() {
             self.first = Some(episode);
         }
@@ -291,6 +328,11 @@ impl Tracker {
             self.broke_after_first = true;
         }
         self.last = ok;
+    }
+
+    /// The whole table changed (a damage): the next check recomputes every greedy action.
+    pub fn invalidate(&mut self) {
+        self.pi.clear();
     }
 
     /// The run's result from its final table.
@@ -432,6 +474,49 @@ impl ExactRow {
         ExactRow {
             result,
             lemma1: ft.map(|ft| readings.map(|r| r.map(|r| Lemma1::of(returns, r, ft.k, ft.r)))),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::frozenlake::FrozenLake;
+    use crate::env::taxi::Taxi;
+
+    /// The incremental tracker answers as the full test does, episode after episode, when each
+    /// "episode" changes Q at a few states (it is told which) and now and then everywhere.
+    #[test]
+    fn the_incremental_tracker_is_the_full_test() {
+        let mut rng = crate::rng::Stream::new(3);
+        for task in [
+            &Taxi::default() as &dyn DiscreteTask,
+            &FrozenLake::default(),
+        ] {
+            let na = if task.states() == 500 { 6 } else { 4 };
+            let sol = value_iteration(task, na, 0.9, 1e-12).unwrap();
+            // Start near Q* so that both answers occur.
+            let mut q: Vec<f64> = sol.q.iter().map(|x| x + 1e-3 * rng.next_f64()).collect();
+            let mut t = Tracker::default();
+            let (mut yes, mut no) = (0, 0);
+            for episode in 1..=3000 {
+                let visited: Vec<usize> = (0..3)
+                    .map(|_| crate::rng::unit_to_index(rng.next_f64(), task.states()))
+                    .collect();
+                for &s in &visited {
+                    let a = crate::rng::unit_to_index(rng.next_f64(), na);
+                    q[s * na + a] = sol.q[s * na + a] + 3.0 * (rng.next_f64() - 0.5);
+                }
+                t.end_episode(&sol, task, &q, episode, visited.iter().copied());
+                let full = sol.is_optimal(task, &q);
+                assert_eq!(t.last, full, "episode {episode}");
+                (yes, no) = if full { (yes + 1, no) } else { (yes, no + 1) };
+                if episode % 50 == 0 {
+                    q = sol.q.clone();
+                    t.invalidate();
+                }
+            }
+            assert!(yes > 10 && no > 10, "both answers: {yes} {no}");
         }
     }
 }
