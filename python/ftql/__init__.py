@@ -1,4 +1,5 @@
-"""ftql from Python: Gymnasium-exact MountainCar-v0, CartPole-v1 and Acrobot-v1, vector envs at
+"""ftql from Python: Gymnasium-exact MountainCar-v0, CartPole-v1, Acrobot-v1 and the toy-text
+tasks (FrozenLake, CliffWalking, Taxi), vector envs at
 SIMD speed, every learner, and trained models you can keep.
 
 >>> import gymnasium as gym, ftql
@@ -18,6 +19,7 @@ reproduced in Rust, so ``reset(seed=s)`` seeds sub-env ``i`` with ``s + i`` exac
 The package is split by concept, and everything is re-exported here:
 
 - :mod:`ftql.envs`: the single environments;
+- :mod:`ftql.toy_text`: FrozenLake, CliffWalking and Taxi;
 - :mod:`ftql.vector`: the vector environments;
 - :mod:`ftql.training`: :func:`train` and :func:`study`;
 - :mod:`ftql.models`: :class:`Model` and :func:`load`.
@@ -35,11 +37,12 @@ import gymnasium as gym  # noqa: E402
 from . import _core  # noqa: E402
 from .envs import AcrobotEnv, CartPoleEnv, MountainCarEnv  # noqa: E402
 from .models import Model, load  # noqa: E402
+from .toy_text import CliffWalkingEnv, FrozenLakeEnv, TaxiEnv  # noqa: E402
 from .training import study, train  # noqa: E402
 from .vector import AcrobotVectorEnv, CartPoleVectorEnv, MountainCarVectorEnv  # noqa: E402
 
 __all__ = ["MountainCarEnv", "MountainCarVectorEnv", "CartPoleEnv", "AcrobotEnv", "CartPoleVectorEnv",
-           "AcrobotVectorEnv", "Model", "train", "load",
+           "AcrobotVectorEnv", "FrozenLakeEnv", "CliffWalkingEnv", "TaxiEnv", "Model", "train", "load",
            "study", "__version__"]
 __version__ = _core.__version__
 
@@ -49,3 +52,12 @@ gym.register(id="ftql/CartPole-v1", entry_point="ftql:CartPoleEnv", max_episode_
              reward_threshold=475.0, vector_entry_point="ftql:CartPoleVectorEnv")
 gym.register(id="ftql/Acrobot-v1", entry_point="ftql:AcrobotEnv", max_episode_steps=500,
              reward_threshold=-100.0, vector_entry_point="ftql:AcrobotVectorEnv")
+# The toy-text tasks, registered as Gymnasium registers them (docs#toy-text).
+gym.register(id="ftql/FrozenLake-v1", entry_point="ftql:FrozenLakeEnv", kwargs={"map_name": "4x4"},
+             max_episode_steps=100, reward_threshold=0.70)
+gym.register(id="ftql/FrozenLake8x8-v1", entry_point="ftql:FrozenLakeEnv", kwargs={"map_name": "8x8"},
+             max_episode_steps=200, reward_threshold=0.85)
+gym.register(id="ftql/CliffWalking-v1", entry_point="ftql:CliffWalkingEnv")
+gym.register(id="ftql/CliffWalkingSlippery-v1", entry_point="ftql:CliffWalkingEnv",
+             kwargs={"is_slippery": True})
+gym.register(id="ftql/Taxi-v4", entry_point="ftql:TaxiEnv", reward_threshold=8, max_episode_steps=200)

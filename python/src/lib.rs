@@ -4,6 +4,7 @@
 //! while the library works.
 
 use ftql::engine::deep::DeepSummary;
+use ftql::env::Environment;
 use ftql::env::gym::{Autoreset, Mode, StepOut, VectorCars};
 use ftql::learn::EpisodeRecord;
 use ftql::learn::deep::DeepConfig;
@@ -1110,6 +1111,114 @@ fn step_classic(env: &str, state: Vec<f64>, action: usize) -> PyResult<(Vec<f64>
     })
 }
 
+/// A toy-text task (docs#toy-text) with its parameters, for the Python envs: the library's model
+/// and step, the draws left to Python's `np_random` (one `random()` per reset and per step, as
+/// Gymnasium's `categorical_sample` draws).
+#[pyclass(module = "ftql._core")]
+struct ToyCore {
+    task: ftql::learn::Task,
+}
+
+#[pymethods]
+impl ToyCore {
+    /// `env` by name or Gymnasium id; `params` Gymnasium's keyword arguments by the library's
+    /// names (`is_slippery`, `success_rate`, `reward_goal`, ..., `is_rainy`, ...), as numbers.
+    #[new]
+    fn new(env: &str, params: std::collections::HashMap<String, f64>) -> PyResult<Self> {
+        use ftql::env::{EnvKind, Environment};
+        let kind: EnvKind = env.parse().map_err(value_error)?;
+        if !kind.is_discrete() {
+            return Err(value_error(format!(
+                "{env} is not a toy-text task: allowed are {}",
+                EnvKind::discrete_names()
+            )));
+        }
+        let task = ftql::with_env!(kind, E => {
+            let mut e = E::default();
+            for (k, &v) in &params {
+                if !e.set_param(k, v) {
+                    let names: Vec<&str> = E::PARAMS.iter().map(|p| p.name).collect();
+                    return Err(value_error(format!(
+                        "{} takes no parameter {k}: its parameters are {}",
+                        E::GYM_ID,
+                        names.join(", ")
+                    )));
+                }
+            }
+            e.validate().map_err(value_error)?;
+            ftql::learn::Task::from_env(e)
+        });
+        Ok(ToyCore { task })
+    }
+
+    #[getter]
+    fn n_states(&self) -> usize {
+        ftql::with_env!(self.task.kind(), E => {
+            let e: E = self.task.get().expect("its own kind");
+            e.as_discrete().map(|t| t.states()).unwrap_or(0)
+        })
+    }
+
+    #[getter]
+    fn n_actions(&self) -> usize {
+        self.task.kind().n_actions()
+    }
+
+    /// Gymnasium's `env.P[s][a]`: `(prob, next, reward, terminated)` per outcome.
+    fn outcomes(&self, s: usize, action: usize) -> PyResult<Vec<(f64, usize, f64, bool)>> {
+        ftql::with_env!(self.task.kind(), E => {
+            let e: E = self.task.get().expect("its own kind");
+            let t = e.as_discrete().expect("a toy-text task");
+            if s >= t.states() || action >= E::N_ACTIONS {
+                return Err(value_error(format!("state {s} or action {action} out of range")));
+            }
+            Ok(t.outcomes(s, action)
+                .as_slice()
+                .iter()
+                .map(|o| (o.prob, o.next, o.reward, o.terminated))
+                .collect())
+        })
+    }
+
+    /// The start state `categorical_sample(initial_state_distrib, np_random)` picks with `u`.
+    fn start(&self, u: f64) -> usize {
+        ftql::with_env!(self.task.kind(), E => {
+            let e: E = self.task.get().expect("its own kind");
+            e.as_discrete().expect("a toy-text task").start(u)
+        })
+    }
+
+    /// One step from state `s`: `(next, reward, terminated, prob)` for the outcome draw `u`.
+    fn step(&self, s: usize, action: usize, u: f64) -> PyResult<(usize, f64, bool, f64)> {
+        use ftql::env::Environment;
+        ftql::with_env!(self.task.kind(), E => {
+            let e: E = self.task.get().expect("its own kind");
+            let n = e.as_discrete().expect("a toy-text task").states();
+            if s >= n || action >= E::N_ACTIONS {
+                return Err(value_error(format!(
+                    "state {s} or action {action} out of range: states 0..{}, actions 0..{}",
+                    n - 1,
+                    E::N_ACTIONS - 1
+                )));
+            }
+            let o = e.as_discrete().expect("a toy-text task").outcomes(s, action).sample(u);
+            Ok((o.next, o.reward, o.terminated, o.prob))
+        })
+    }
+}
+
+/// Taxi-v4's `action_mask(state)` as 0/1 values.
+#[pyfunction]
+fn taxi_action_mask(state: usize) -> PyResult<Vec<i8>> {
+    if state >= ftql::env::taxi::STATES {
+        return Err(value_error(format!("state {state} out of range: 0..499")));
+    }
+    Ok(ftql::env::taxi::Taxi::action_mask(state)
+        .iter()
+        .map(|&b| b as i8)
+        .collect())
+}
+
 /// The start-up CPU check for `ctypes` (python/ftql/__init__.py calls it before it imports this
 /// module): the names of the features this CPU lacks into `buf`, and how many. A tail call into
 /// ftql's baseline C (src/cpu.c), so that it runs on any x86-64 CPU.
@@ -1182,6 +1291,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<VectorCore>()?;
     m.add_class::<PyModel>()?;
     m.add_class::<ClassicVectorCore>()?;
+    m.add_class::<ToyCore>()?;
+    m.add_function(wrap_pyfunction!(taxi_action_mask, m)?)?;
     m.add_function(wrap_pyfunction!(load_model, m)?)?;
     m.add_function(wrap_pyfunction!(env_info, m)?)?;
     m.add_function(wrap_pyfunction!(cpu_features, m)?)?;
