@@ -1,0 +1,83 @@
+#!/usr/bin/env python3
+"""A numpy-vectorised step of the toy-text tasks, the baseline of issue 33's speed goal
+(docs#toy-text): N copies of a task stepped at once from Gymnasium's own `env.P`, padded into
+arrays (prob, next, reward, terminated of up to three outcomes per state and action), with one
+uniform draw per copy and step compared with the running sum of the probabilities as
+`categorical_sample` does, random actions, and the start distribution's draw on every ended copy.
+
+Prints one JSON object: env steps/s of this script and of `ftql bench --env E --json`'s batch env
+(2 threads), measured one after the other in the same run, and their ratio.
+
+    python3 scripts/toy_text_numpy.py --env FrozenLake-v1 [--envs 65536] [--steps 200] [--ftql PATH]
+"""
+
+import argparse
+import json
+import subprocess
+import time
+
+import gymnasium as gym
+import numpy as np
+
+NAMES = {"FrozenLake-v1": "frozenlake", "FrozenLake8x8-v1": "frozenlake8x8",
+         "CliffWalking-v1": "cliffwalking", "CliffWalkingSlippery-v1": "cliffwalkingslippery",
+         "Taxi-v4": "taxi"}
+
+
+def tables(env):
+    P = env.unwrapped.P
+    ns, na = len(P), len(P[0])
+    prob = np.zeros((ns, na, 3))
+    nxt = np.zeros((ns, na, 3), dtype=np.int64)
+    rew = np.zeros((ns, na, 3))
+    term = np.zeros((ns, na, 3), dtype=bool)
+    for s in range(ns):
+        for a in range(na):
+            for i, (p, s2, r, t) in enumerate(P[s][a]):
+                prob[s, a, i], nxt[s, a, i], rew[s, a, i], term[s, a, i] = p, s2, r, t
+    return np.cumsum(prob, axis=2), nxt, rew, term, np.cumsum(env.unwrapped.initial_state_distrib)
+
+
+def run(env_id, n, steps, limit):
+    cdf, nxt, rew, term, start_cdf = tables(gym.make(env_id))
+    na = cdf.shape[1]
+    rng = np.random.default_rng(0)
+    s = np.searchsorted(start_cdf, rng.random(n), side="right")
+    t = np.zeros(n, dtype=np.int64)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        a = rng.integers(na, size=n)
+        u = rng.random(n)
+        c = cdf[s, a]
+        i = np.argmax(c > u[:, None], axis=1)
+        _reward = rew[s, a, i]  # what a learner would read: computed, as the step must
+        done = term[s, a, i]
+        s = nxt[s, a, i]
+        t += 1
+        done |= t >= limit
+        k = np.flatnonzero(done)
+        s[k] = np.searchsorted(start_cdf, rng.random(k.size), side="right")
+        t[k] = 0
+    return n * steps / (time.perf_counter() - t0)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--env", choices=sorted(NAMES), default="FrozenLake-v1")
+    ap.add_argument("--envs", type=int, default=65536)
+    ap.add_argument("--steps", type=int, default=200)
+    ap.add_argument("--ftql", default="target/release/ftql")
+    a = ap.parse_args()
+    limit = gym.make(a.env).spec.max_episode_steps or 1_000_000
+    numpy_sps = run(a.env, a.envs, a.steps, limit)
+    out = subprocess.run([a.ftql, "bench", "--env", NAMES[a.env], "--json", "--reps", "3"],
+                         capture_output=True, text=True, check=True)
+    bench = json.loads(out.stdout)
+    batch = bench["batch_env"]["threads_all"]
+    print(json.dumps({"env": a.env, "envs": a.envs, "numpy_steps_per_s": numpy_sps,
+                      "ftql_batch_env_steps_per_s": batch, "ratio": batch / numpy_sps,
+                      "ftql_bench": bench}, indent=1))
+
+
+if __name__ == "__main__":
+    main()
