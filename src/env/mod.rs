@@ -1,15 +1,20 @@
-//! The environments: Gymnasium's three discrete-action classic-control tasks, each in its own
-//! folder with its Gymnasium source named, all behind one abstraction ([`Environment`]).
+//! The environments: Gymnasium's three discrete-action classic-control tasks and its toy-text
+//! tasks, each in its own folder with its Gymnasium source named, all behind one abstraction
+//! ([`Environment`]).
 //!
 //! | `--env` | Gymnasium id | module | state | actions |
 //! |---|---|---|---|---|
 //! | `mountaincar` (default) | `MountainCar-v0` | [`mountaincar`] | 2 | 3 |
 //! | `cartpole` | `CartPole-v1` | [`cartpole`] | 4 | 2 |
 //! | `acrobot` | `Acrobot-v1` | [`acrobot`] | 4 (observation 6) | 3 |
+//! | `frozenlake`, `frozenlake8x8` | `FrozenLake-v1`, `FrozenLake8x8-v1` | [`frozenlake`] | 16, 64 states | 4 |
+//! | `cliffwalking`, `cliffwalkingslippery` | `CliffWalking-v1`, `CliffWalkingSlippery-v1` | [`cliffwalking`] | 48 states | 4 |
+//! | `taxi` | `Taxi-v4` | [`taxi`] | 500 states | 6 |
 //!
 //! Each environment is its parameters (a `Copy` value) with a pure step written once over
 //! [`Real`](crate::simd::Real) for the scalar reference and the SIMD lanes; [`cos`] holds the
-//! trigonometry they share. [`EnvKind`] is the registry the CLI and study files name them by:
+//! trigonometry they share. The toy-text tasks write their known model once ([`model`]) and take
+//! the rest from [`discrete`]. [`EnvKind`] is the registry the CLI and study files name them by:
 //! adding a task is one folder and one line there.
 //!
 //! Mountain Car's types stay where they have always been (`ftql::env::Params`, `MountainCar`,
