@@ -259,7 +259,14 @@ fn lanes_equal_the_scalar_learner_on_every_task() {
         "cliffwalkingslippery",
         "taxi",
     ] {
+        // A shift mid-run: the lanes of a chunk then hold two models (the one-by-one path).
+        let shift = if env == "taxi" {
+            "algo = 'ftql'\nshift_at = 60\nshift = { is_rainy = 1.0, max_steps = 40 }"
+        } else {
+            "algo = 'ftql'\nshift_at = 60\nshift = { is_slippery = 1.0, max_steps = 40 }"
+        };
         for (name, text) in [
+            ("ftql shifted", shift),
             ("ql", ""),
             ("ftql k=10", "algo = 'ftql'\nk = 10.0\nr_star = 0.0"),
             (

@@ -21,6 +21,7 @@ pub use super::model::{
     DiscreteTask, MAX_OUTCOMES, Outcome, Outcomes, categorical, categorical_cdf,
 };
 use crate::error::ConfigError;
+use crate::simd::Lanes;
 
 /// A 0/1 option given as a number (Gymnasium's booleans: `is_slippery`, `is_rainy`, ...).
 pub fn check_flag(name: &str, v: f64) -> Result<bool, ConfigError> {
@@ -172,9 +173,86 @@ macro_rules! discrete_env_methods {
     };
 }
 
-/// `impl LaneEnv` for a discrete task with `$actions` actions: each lane steps through the scalar step (the model is a
-/// table walk with a data-dependent number of outcomes; there is no arithmetic to vectorise, and
-/// the scalar step is then the lanes' step by construction).
+/// Values per (state, action) in a [`flat_model`] row: the running sums of the outcome
+/// probabilities, then the next states, rewards, probabilities and terminated flags (0 or 1) of
+/// up to [`MAX_OUTCOMES`] outcomes. A shorter list is padded with its last running sum (never
+/// `> u` where the real ones are not) and its first outcome.
+pub const ROW: usize = 5 * MAX_OUTCOMES;
+
+/// `env`'s model as one flat table of [`ROW`] values per (state, action), for the lanes; built
+/// once per process and parameter set (a study's tasks share it) from [`DiscreteTask::outcomes`],
+/// the running sums added left to right as [`categorical`] adds them.
+pub fn flat_model<E: super::spec::Environment>(env: &E) -> &'static [f64] {
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+    static CACHE: OnceLock<Mutex<HashMap<String, &'static [f64]>>> = OnceLock::new();
+    // Debug prints every parameter (f64s as their shortest round trip): equal keys, equal tasks.
+    let key = format!("{}|{env:?}", E::NAME);
+    let mut cache = CACHE
+        .get_or_init(Default::default)
+        .lock()
+        .expect("not poisoned");
+    if let Some(t) = cache.get(&key) {
+        return t;
+    }
+    let task = env.as_discrete().expect("a toy-text task");
+    let mut flat = Vec::with_capacity(task.states() * E::N_ACTIONS * ROW);
+    for s in 0..task.states() {
+        for a in 0..E::N_ACTIONS {
+            let o = task.outcomes(s, a);
+            let o = o.as_slice();
+            let at = |k: usize| o[if k < o.len() { k } else { 0 }];
+            let mut row = [0.0; ROW];
+            let mut sum = 0.0;
+            for k in 0..MAX_OUTCOMES {
+                if k < o.len() {
+                    sum += o[k].prob;
+                }
+                row[k] = sum;
+                row[MAX_OUTCOMES + k] = at(k).next as f64;
+                row[2 * MAX_OUTCOMES + k] = at(k).reward;
+                row[3 * MAX_OUTCOMES + k] = at(k).prob;
+                row[4 * MAX_OUTCOMES + k] = at(k).terminated as u8 as f64;
+            }
+            flat.extend_from_slice(&row);
+        }
+    }
+    // One table per distinct parameter set for the life of the process (a run has one, two with
+    // a shift), so leaking it costs a bounded few kilobytes.
+    let t: &'static [f64] = Box::leak(flat.into_boxed_slice());
+    cache.insert(key, t);
+    t
+}
+
+/// The lanes' copy of a toy-text task: the task per lane (a shift reaches lanes one by one) and
+/// each lane's [`flat_model`].
+#[derive(Clone, Copy, Debug)]
+pub struct LaneModel<T: Copy> {
+    pub envs: [T; 16],
+    pub flat: [&'static [f64]; 16],
+}
+
+/// One step of N lanes through a [`flat_model`] row each: the draw `u` against the running sums
+/// (the first `> u`, else the first outcome: [`categorical`]'s rule), the picked outcome's values
+/// by selects. The row is read with [`Lanes::gather_rows`] (one bounds check per row). Returns the
+/// terminated mask.
+#[inline(always)]
+pub fn step_flat<V: Lanes>(flat: &[f64], actions: usize, s: &mut [V; 4], action: V, u: V) -> V {
+    let n = MAX_OUTCOMES;
+    let start = (s[0] * V::splat(actions as f64) + action) * V::splat(ROW as f64);
+    let mut r = [V::splat(0.0); ROW];
+    V::gather_rows(flat, start, &mut r);
+    let first = r[0].gt(u);
+    let second = !first & r[1].gt(u);
+    let third = !first & !second & r[2].gt(u);
+    let pick = |k: usize| V::select(second, r[k + 1], V::select(third, r[k + 2], r[k]));
+    *s = [pick(n), pick(2 * n), pick(3 * n), pick(4 * n)];
+    s[3].eq(V::splat(1.0))
+}
+
+/// `impl LaneEnv` for a discrete task with `$actions` actions: the lanes step through the task's
+/// [`flat_model`] ([`step_flat`]); lanes whose tasks differ (during a shift) step one by one
+/// through the scalar step, the oracle of both.
 #[macro_export]
 macro_rules! discrete_lane_env {
     ($T:ty, $actions:literal) => {
@@ -182,34 +260,45 @@ macro_rules! discrete_lane_env {
             type LaneState<V: $crate::simd::Lanes> = [V; 4];
             type LaneObs<V: $crate::simd::Lanes> = [V; 1];
             type Row<V: $crate::simd::Lanes> = [V; $actions];
-            /// One copy of the task per lane (a shift reaches lanes one by one).
-            type LaneParams<V: $crate::simd::Lanes> = [$T; 16];
+            type LaneParams<V: $crate::simd::Lanes> = $crate::env::discrete::LaneModel<$T>;
 
-            fn lane_params<V: $crate::simd::Lanes>(&self) -> [$T; 16] {
-                [*self; 16]
+            fn lane_params<V: $crate::simd::Lanes>(&self) -> $crate::env::discrete::LaneModel<$T> {
+                $crate::env::discrete::LaneModel {
+                    envs: [*self; 16],
+                    flat: [$crate::env::discrete::flat_model(self); 16],
+                }
             }
 
-            fn set_lane<V: $crate::simd::Lanes>(&self, p: &mut [$T; 16], i: usize) {
-                p[i] = *self;
+            fn set_lane<V: $crate::simd::Lanes>(
+                &self,
+                p: &mut $crate::env::discrete::LaneModel<$T>,
+                i: usize,
+            ) {
+                p.envs[i] = *self;
+                p.flat[i] = $crate::env::discrete::flat_model(self);
             }
 
             #[inline]
             fn step_lanes<V: $crate::simd::Lanes>(
-                p: &[$T; 16],
+                p: &$crate::env::discrete::LaneModel<$T>,
                 s: &mut [V; 4],
                 action: V,
                 dyn_u: Option<(V, V)>,
             ) -> V {
                 use $crate::env::Environment;
                 let (u, _) = dyn_u.expect("a discrete task's step draws its u (dynamics_noisy)");
+                let one = p.flat[0];
+                if p.flat[..V::N].iter().all(|f| std::ptr::eq(*f, one)) {
+                    return $crate::env::discrete::step_flat(one, $actions, s, action, u);
+                }
                 let mut term = 0u32;
                 for l in 0..V::N {
                     let st = [s[0].lane(l), s[1].lane(l), s[2].lane(l), s[3].lane(l)];
-                    let n = p[l].step(&st, action.lane(l) as usize, Some(u.lane(l)));
+                    let n = p.envs[l].step(&st, action.lane(l) as usize, Some(u.lane(l)));
                     for (v, x) in s.iter_mut().zip(n) {
                         v.lanes_mut()[l] = x;
                     }
-                    term |= (p[l].terminated(&n) as u32) << l;
+                    term |= (p.envs[l].terminated(&n) as u32) << l;
                 }
                 V::mask_from_bits(term)
             }
@@ -228,7 +317,10 @@ macro_rules! discrete_lane_env {
             }
 
             #[inline(always)]
-            fn observe_lanes<V: $crate::simd::Lanes>(_p: &[$T; 16], s: &[V; 4]) -> [V; 1] {
+            fn observe_lanes<V: $crate::simd::Lanes>(
+                _p: &$crate::env::discrete::LaneModel<$T>,
+                s: &[V; 4],
+            ) -> [V; 1] {
                 [s[0]]
             }
 
