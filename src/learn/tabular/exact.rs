@@ -184,15 +184,24 @@ impl Solution {
         } else {
             0.0
         };
+        // The policy's outcomes once (the sweeps then only add), each backup in `backup`'s
+        // order of operations.
+        let outs: Vec<_> = (0..n).map(|s| task.outcomes(s, pi[s])).collect();
         let mut v = vec![0.0; n];
+        let mut next = vec![0.0; n];
         for _ in 0..MAX_SWEEPS {
-            let next: Vec<f64> = (0..n).map(|s| backup(task, s, pi[s], gamma, &v)).collect();
-            let change = next
-                .iter()
-                .zip(&v)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max);
-            v = next;
+            let mut change: f64 = 0.0;
+            for (s, x) in next.iter_mut().enumerate() {
+                *x = outs[s]
+                    .as_slice()
+                    .iter()
+                    .map(|o| {
+                        o.prob * (o.reward + gamma * v[o.next] * (1.0 - o.terminated as u8 as f64))
+                    })
+                    .sum();
+                change = change.max((*x - v[s]).abs());
+            }
+            std::mem::swap(&mut v, &mut next);
             if bound * change <= self.tol {
                 break;
             }
