@@ -27,12 +27,15 @@ fn env_step_of<E: LaneEnv>(c: &mut Criterion) {
         let actions: Vec<usize> = (0..steps)
             .map(|_| unit_to_index(s.next_f64(), E::N_ACTIONS))
             .collect();
+        // The dynamics draws of the tasks that take one every step (the toy-text tasks).
+        let noisy = env.dynamics_noisy();
+        let us: Vec<f64> = (0..steps).map(|_| s.next_f64()).collect();
         g.bench_function(BenchmarkId::new("scalar", trig), |b| {
             b.iter(|| {
                 let mut st = start;
                 let mut n = 0;
-                for &a in &actions {
-                    st = env.step(&st, a, None);
+                for (&a, &u) in actions.iter().zip(&us) {
+                    st = env.step(&st, a, noisy.then_some(u));
                     n += 1;
                     if env.terminated(&st) || n >= env.max_steps() {
                         st = start;
@@ -61,6 +64,11 @@ fn env_step(c: &mut Criterion) {
     env_step_of::<ftql::env::Params>(c);
     env_step_of::<ftql::env::cartpole::CartPole>(c);
     env_step_of::<ftql::env::acrobot::Acrobot>(c);
+    env_step_of::<ftql::env::frozenlake::FrozenLake>(c);
+    env_step_of::<ftql::env::frozenlake::FrozenLake8x8>(c);
+    env_step_of::<ftql::env::cliffwalking::CliffWalking>(c);
+    env_step_of::<ftql::env::cliffwalking::CliffWalkingSlippery>(c);
+    env_step_of::<ftql::env::taxi::Taxi>(c);
 }
 
 /// Algorithm 1 with the paper's defaults on `kind`, 300 episodes: one scalar learner, and 64 in
