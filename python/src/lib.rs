@@ -1153,10 +1153,7 @@ impl ToyCore {
 
     #[getter]
     fn n_states(&self) -> usize {
-        ftql::with_env!(self.task.kind(), E => {
-            let e: E = self.task.get().expect("its own kind");
-            e.as_discrete().map(|t| t.states()).unwrap_or(0)
-        })
+        self.model(|t| t.states())
     }
 
     #[getter]
@@ -1166,43 +1163,47 @@ impl ToyCore {
 
     /// Gymnasium's `env.P[s][a]`: `(prob, next, reward, terminated)` per outcome.
     fn outcomes(&self, s: usize, action: usize) -> PyResult<Vec<(f64, usize, f64, bool)>> {
-        ftql::with_env!(self.task.kind(), E => {
-            let e: E = self.task.get().expect("its own kind");
-            let t = e.as_discrete().expect("a toy-text task");
-            if s >= t.states() || action >= E::N_ACTIONS {
-                return Err(value_error(format!("state {s} or action {action} out of range")));
-            }
-            Ok(t.outcomes(s, action)
-                .as_slice()
-                .iter()
-                .map(|o| (o.prob, o.next, o.reward, o.terminated))
-                .collect())
-        })
+        Ok(self
+            .checked_outcomes(s, action)?
+            .as_slice()
+            .iter()
+            .map(|o| (o.prob, o.next, o.reward, o.terminated))
+            .collect())
     }
 
     /// The start state `categorical_sample(initial_state_distrib, np_random)` picks with `u`.
     fn start(&self, u: f64) -> usize {
-        ftql::with_env!(self.task.kind(), E => {
-            let e: E = self.task.get().expect("its own kind");
-            e.as_discrete().expect("a toy-text task").start(u)
-        })
+        self.model(|t| t.start(u))
     }
 
     /// One step from state `s`: `(next, reward, terminated, prob)` for the outcome draw `u`.
     fn step(&self, s: usize, action: usize, u: f64) -> PyResult<(usize, f64, bool, f64)> {
-        use ftql::env::Environment;
+        let o = self.checked_outcomes(s, action)?.sample(u);
+        Ok((o.next, o.reward, o.terminated, o.prob))
+    }
+}
+
+impl ToyCore {
+    /// `f` of the task's model (the registry's one `match` reaches the concrete type).
+    fn model<R>(&self, f: impl FnOnce(&dyn ftql::env::model::DiscreteTask) -> R) -> R {
         ftql::with_env!(self.task.kind(), E => {
             let e: E = self.task.get().expect("its own kind");
-            let n = e.as_discrete().expect("a toy-text task").states();
-            if s >= n || action >= E::N_ACTIONS {
+            f(e.as_discrete().expect("a toy-text task"))
+        })
+    }
+
+    /// `env.P[s][action]`, the error naming the ranges when either is outside them.
+    fn checked_outcomes(&self, s: usize, action: usize) -> PyResult<ftql::env::model::Outcomes> {
+        let na = self.task.kind().n_actions();
+        self.model(|t| {
+            if s >= t.states() || action >= na {
                 return Err(value_error(format!(
                     "state {s} or action {action} out of range: states 0..{}, actions 0..{}",
-                    n - 1,
-                    E::N_ACTIONS - 1
+                    t.states() - 1,
+                    na - 1
                 )));
             }
-            let o = e.as_discrete().expect("a toy-text task").outcomes(s, action).sample(u);
-            Ok((o.next, o.reward, o.terminated, o.prob))
+            Ok(t.outcomes(s, action))
         })
     }
 }

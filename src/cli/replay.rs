@@ -133,17 +133,9 @@ fn replay_discrete(a: &ReplayArgs) -> anyhow::Result<()> {
         ))
     })?;
     let text = read_actions(a)?;
-    let actions: Vec<usize> = text
-        .split(|c: char| c == ',' || c.is_whitespace())
-        .filter(|t| !t.is_empty())
-        .enumerate()
-        .map(|(i, t)| {
-            t.parse::<usize>()
-                .map_err(|_| usage(format!("action #{}: '{t}' is not an action number", i + 1)))
-        })
-        .collect::<Result<_, _>>()?;
-    let rows = ftql::with_env!(a.env, E => ftql::env::discrete::gym_episode(&E::default(), seed, &actions))
-        .map_err(usage)?;
+    let rows = ftql::with_env!(a.env, E => action_list::<E>(&text)
+        .and_then(|actions| ftql::env::discrete::gym_episode(&E::default(), seed, &actions)))
+    .map_err(usage)?;
     let mut out = String::from("step,action,state,reward,terminated,truncated,prob\n");
     for (k, r) in rows.iter().enumerate() {
         match r.action {
@@ -163,6 +155,26 @@ fn replay_discrete(a: &ReplayArgs) -> anyhow::Result<()> {
     print!("{out}");
     std::io::stdout().flush()?;
     Ok(())
+}
+
+/// The actions of `text` (separated by commas or spaces), each one of `E`'s; the error names the
+/// first that is not and the allowed range.
+fn action_list<E: Environment>(text: &str) -> Result<Vec<usize>, String> {
+    let n = E::N_ACTIONS;
+    text.split(|c: char| c == ',' || c.is_whitespace())
+        .filter(|t| !t.is_empty())
+        .enumerate()
+        .map(|(i, t)| {
+            t.parse::<usize>().ok().filter(|&a| a < n).ok_or_else(|| {
+                format!(
+                    "action #{} : unknown action '{t}': allowed actions are 0..{} for --env {}",
+                    i + 1,
+                    n - 1,
+                    E::NAME
+                )
+            })
+        })
+        .collect()
 }
 
 /// A start state of `env`: one finite number per state component.
@@ -217,22 +229,7 @@ fn read_actions(a: &ReplayArgs) -> anyhow::Result<String> {
 /// [`render`] for any environment: `step,action,` the state by Gymnasium's names, then
 /// `reward,terminated,truncated` (the engines' rule: a terminating step is not truncated).
 fn render_env<E: Environment>(env: E, start: &[f64], text: &str) -> anyhow::Result<String> {
-    let n = E::N_ACTIONS;
-    let actions: Vec<usize> = text
-        .split(|c: char| c == ',' || c.is_whitespace())
-        .filter(|t| !t.is_empty())
-        .enumerate()
-        .map(|(i, t)| {
-            t.parse::<usize>().ok().filter(|&a| a < n).ok_or_else(|| {
-                usage(format!(
-                    "action #{} : unknown action '{t}': allowed actions are 0..{} for --env {}",
-                    i + 1,
-                    n - 1,
-                    E::NAME
-                ))
-            })
-        })
-        .collect::<Result<_, _>>()?;
+    let actions = action_list::<E>(text).map_err(usage)?;
     let mut state = E::State::splat(0.0);
     state.as_mut().copy_from_slice(start);
     let names = E::STATE_NAMES.join(",");

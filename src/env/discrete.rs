@@ -53,7 +53,7 @@ pub fn reward_range<T: DiscreteTask + ?Sized>(task: &T, n_actions: usize) -> (f6
 /// The settings and the step of an [`Environment`](super::Environment) impl for a
 /// [`DiscreteTask`] declared with [`env_params!`](crate::env_params) with the fields
 /// `max_steps: u32`, `action_noise: f64` and `obs_noise: [f64; 1]` (refused unless 0: the
-/// observation is an index). `$n` is the number of states.
+/// observation is an index), and a method `check_task` for the checks across parameters.
 #[macro_export]
 macro_rules! discrete_env_methods {
     () => {
@@ -179,6 +179,13 @@ macro_rules! discrete_env_methods {
 /// `> u` where the real ones are not) and its first outcome.
 pub const ROW: usize = 5 * MAX_OUTCOMES;
 
+/// The key of the per-process caches of a task's derived data ([`flat_model`], the exact
+/// solutions): its name and every parameter, by `Debug`, which prints f64s as their shortest
+/// round trip, so equal keys mean equal tasks.
+pub fn task_key<E: super::spec::Environment>(env: &E) -> String {
+    format!("{}|{env:?}", E::NAME)
+}
+
 /// `env`'s model as one flat table of [`ROW`] values per (state, action), for the lanes; built
 /// once per process and parameter set (a study's tasks share it) from [`DiscreteTask::outcomes`],
 /// the running sums added left to right as [`categorical`] adds them.
@@ -186,8 +193,7 @@ pub fn flat_model<E: super::spec::Environment>(env: &E) -> &'static [f64] {
     use std::collections::HashMap;
     use std::sync::{Mutex, OnceLock};
     static CACHE: OnceLock<Mutex<HashMap<String, &'static [f64]>>> = OnceLock::new();
-    // Debug prints every parameter (f64s as their shortest round trip): equal keys, equal tasks.
-    let key = format!("{}|{env:?}", E::NAME);
+    let key = task_key(env);
     let mut cache = CACHE
         .get_or_init(Default::default)
         .lock()

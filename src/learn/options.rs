@@ -568,6 +568,13 @@ impl EnvParams {
     }
 }
 
+/// The name of the first option given among `flags` (`(given, name)` pairs).
+fn first_given(flags: &[(bool, &'static str)]) -> Option<&'static str> {
+    flags
+        .iter()
+        .find_map(|&(given, name)| given.then_some(name))
+}
+
 fn unknown_key(name: &str) -> String {
     let params: Vec<String> = EnvParams::declared()
         .iter()
@@ -884,12 +891,10 @@ impl Options {
         let t = &self.tabular;
         let n = e.start_dims();
         if n == 0
-            && let Some(name) = [
+            && let Some(name) = first_given(&[
                 (t.start_low.is_some(), "start-low"),
                 (t.start_high.is_some(), "start-high"),
-            ]
-            .iter()
-            .find_map(|&(set, name)| set.then_some(name))
+            ])
         {
             return Err(ConfigError::Misplaced {
                 name,
@@ -1006,22 +1011,20 @@ impl Options {
                 shifted,
             ),
         };
-        if kind.is_discrete() {
-            for (set, name) in [
+        if kind.is_discrete()
+            && let Some(name) = first_given(&[
                 (t.grid.is_some(), "grid"),
                 (t.grid_low.is_some(), "grid-low"),
                 (t.grid_high.is_some(), "grid-high"),
-            ] {
-                if set {
-                    return Err(ConfigError::Misplaced {
-                        name,
-                        reason: format!(
-                            "--env {kind} observes a state index: its table has one row per \
-                             state, with no grid to choose"
-                        ),
-                    });
-                }
-            }
+            ])
+        {
+            return Err(ConfigError::Misplaced {
+                name,
+                reason: format!(
+                    "--env {kind} observes a state index: its table has one row per state, with \
+                     no grid to choose"
+                ),
+            });
         }
         let grid = t
             .grid

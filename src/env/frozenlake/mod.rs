@@ -99,9 +99,10 @@ impl Lake {
     /// The one `S` tile: `initial_state_distrib` is its indicator divided by 1, and any draw in
     /// [0, 1) picks it.
     fn start(&self) -> usize {
-        let flat: Vec<u8> = self.map.iter().flat_map(|r| r.bytes()).collect();
-        flat.iter()
-            .position(|&t| t == b'S')
+        self.map
+            .iter()
+            .flat_map(|r| r.bytes())
+            .position(|t| t == b'S')
             .expect("a map has a start")
     }
 }

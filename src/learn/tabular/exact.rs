@@ -20,8 +20,9 @@
 //! ```
 
 use crate::env::Environment;
-use crate::env::discrete::DiscreteTask;
+use crate::env::discrete::{DiscreteTask, Outcome};
 use crate::error::ConfigError;
+use crate::learn::tabular::{argmax, max_of};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
@@ -71,14 +72,54 @@ pub fn check(gamma: f64, tol: f64) -> Result<(), ConfigError> {
     Ok(())
 }
 
-/// One Bellman backup of `Q(s, a)` against `v`.
+/// One Bellman backup over the outcomes of a (state, action), against `v`, summed in list order.
 #[inline]
-fn backup<T: DiscreteTask + ?Sized>(task: &T, s: usize, a: usize, gamma: f64, v: &[f64]) -> f64 {
-    task.outcomes(s, a)
-        .as_slice()
+fn backup(outcomes: &[Outcome], gamma: f64, v: &[f64]) -> f64 {
+    outcomes
         .iter()
         .map(|o| o.prob * (o.reward + gamma * v[o.next] * (1.0 - o.terminated as u8 as f64)))
         .sum()
+}
+
+/// `gamma / (1 - gamma)`: times a sweep's largest change, a bound on the distance to the fixed
+/// point (0 at gamma 0, where one sweep is exact).
+fn error_bound(gamma: f64) -> f64 {
+    if gamma > 0.0 {
+        gamma / (1.0 - gamma)
+    } else {
+        0.0
+    }
+}
+
+/// Marks in `seen` the states reached from the start distribution `start` by the
+/// positive-probability, non-terminating outcomes of `actions(s)`; stops with `false` at the first
+/// reached state that `ok` refuses (`seen` then holds the states looked at so far).
+fn search<T: DiscreteTask + ?Sized, A: Iterator<Item = usize>>(
+    task: &T,
+    start: &[f64],
+    seen: &mut [bool],
+    actions: impl Fn(usize) -> A,
+    ok: impl Fn(usize) -> bool,
+) -> bool {
+    seen.iter_mut().for_each(|x| *x = false);
+    let mut todo: Vec<usize> = (0..start.len()).filter(|&s| start[s] > 0.0).collect();
+    for &s in &todo {
+        seen[s] = true;
+    }
+    while let Some(s) = todo.pop() {
+        if !ok(s) {
+            return false;
+        }
+        for a in actions(s) {
+            for o in task.outcomes(s, a).as_slice() {
+                if o.prob > 0.0 && !o.terminated && !seen[o.next] {
+                    seen[o.next] = true;
+                    todo.push(o.next);
+                }
+            }
+        }
+    }
+    true
 }
 
 /// Value iteration from `Q = 0` to the tolerance (see the module docs).
@@ -92,24 +133,20 @@ pub fn value_iteration<T: DiscreteTask + ?Sized>(
     let n = task.states();
     let mut q = vec![0.0; n * actions];
     let mut v = vec![0.0; n];
-    let bound = if gamma > 0.0 {
-        gamma / (1.0 - gamma)
-    } else {
-        0.0
-    };
+    let bound = error_bound(gamma);
     let mut sweeps = 0;
     loop {
         sweeps += 1;
         let mut change: f64 = 0.0;
         for s in 0..n {
             for a in 0..actions {
-                let x = backup(task, s, a, gamma, &v);
+                let x = backup(task.outcomes(s, a).as_slice(), gamma, &v);
                 change = change.max((x - q[s * actions + a]).abs());
                 q[s * actions + a] = x;
             }
         }
         for (s, vs) in v.iter_mut().enumerate() {
-            *vs = row_max(&q[s * actions..(s + 1) * actions]);
+            *vs = max_of(&q[s * actions..(s + 1) * actions]);
         }
         if bound * change <= tol || sweeps >= MAX_SWEEPS {
             break;
@@ -117,7 +154,8 @@ pub fn value_iteration<T: DiscreteTask + ?Sized>(
     }
     let start = task.start_distribution();
     let v_start = dot(&start, &v);
-    let reachable = reachable(task, actions, &start);
+    let mut reachable = vec![false; n];
+    search(task, &start, &mut reachable, |_| 0..actions, |_| true);
     Ok(Solution {
         states: n,
         actions,
@@ -132,46 +170,14 @@ pub fn value_iteration<T: DiscreteTask + ?Sized>(
     })
 }
 
-/// The states reached with positive probability from `start` under some sequence of actions,
-/// by non-terminating transitions.
-fn reachable<T: DiscreteTask + ?Sized>(task: &T, actions: usize, start: &[f64]) -> Vec<bool> {
-    let mut seen: Vec<bool> = start.iter().map(|&p| p > 0.0).collect();
-    let mut todo: Vec<usize> = (0..seen.len()).filter(|&s| seen[s]).collect();
-    while let Some(s) = todo.pop() {
-        for a in 0..actions {
-            for o in task.outcomes(s, a).as_slice() {
-                if o.prob > 0.0 && !o.terminated && !seen[o.next] {
-                    seen[o.next] = true;
-                    todo.push(o.next);
-                }
-            }
-        }
-    }
-    seen
-}
-
-fn row_max(r: &[f64]) -> f64 {
-    r.iter().copied().fold(f64::NEG_INFINITY, f64::max)
-}
-
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// The greedy action of each row of `q` (`states x actions`): the first maximum, as the
-/// learners break ties.
+/// The greedy action of each row of `q` (`states x actions`): the learners' [`argmax`], ties
+/// to the first.
 pub fn greedy(q: &[f64], actions: usize) -> Vec<usize> {
-    q.chunks(actions)
-        .map(|r| {
-            let mut best = 0;
-            for (a, &x) in r.iter().enumerate().skip(1) {
-                if x > r[best] {
-                    best = a;
-                }
-            }
-            best
-        })
-        .collect()
+    q.chunks(actions).map(argmax).collect()
 }
 
 impl Solution {
@@ -179,26 +185,15 @@ impl Solution {
     /// to this solution's tolerance.
     pub fn evaluate<T: DiscreteTask + ?Sized>(&self, task: &T, pi: &[usize]) -> Vec<f64> {
         let (n, gamma) = (self.states, self.gamma);
-        let bound = if gamma > 0.0 {
-            gamma / (1.0 - gamma)
-        } else {
-            0.0
-        };
-        // The policy's outcomes once (the sweeps then only add), each backup in `backup`'s
-        // order of operations.
+        let bound = error_bound(gamma);
+        // The policy's outcomes once: the sweeps then only add.
         let outs: Vec<_> = (0..n).map(|s| task.outcomes(s, pi[s])).collect();
         let mut v = vec![0.0; n];
         let mut next = vec![0.0; n];
         for _ in 0..MAX_SWEEPS {
             let mut change: f64 = 0.0;
             for (s, x) in next.iter_mut().enumerate() {
-                *x = outs[s]
-                    .as_slice()
-                    .iter()
-                    .map(|o| {
-                        o.prob * (o.reward + gamma * v[o.next] * (1.0 - o.terminated as u8 as f64))
-                    })
-                    .sum();
+                *x = backup(outs[s].as_slice(), gamma, &v);
                 change = change.max((*x - v[s]).abs());
             }
             std::mem::swap(&mut v, &mut next);
@@ -228,24 +223,8 @@ impl Solution {
     /// looked at (all it reaches when optimal; up to the first suboptimal one otherwise): the
     /// answer depends on `pi` at those states only.
     fn walk<T: DiscreteTask + ?Sized>(&self, task: &T, pi: &[usize], seen: &mut [bool]) -> bool {
-        seen.iter_mut().for_each(|x| *x = false);
-        let mut todo: Vec<usize> = (0..self.states).filter(|&s| self.start[s] > 0.0).collect();
-        for &s in &todo {
-            seen[s] = true;
-        }
-        while let Some(s) = todo.pop() {
-            let a = pi[s];
-            if self.q[s * self.actions + a] < self.v[s] - 2.0 * self.tol {
-                return false;
-            }
-            for o in task.outcomes(s, a).as_slice() {
-                if o.prob > 0.0 && !o.terminated && !seen[o.next] {
-                    seen[o.next] = true;
-                    todo.push(o.next);
-                }
-            }
-        }
-        true
+        let optimal = |s: usize| self.q[s * self.actions + pi[s]] >= self.v[s] - 2.0 * self.tol;
+        search(task, &self.start, seen, |s| std::iter::once(pi[s]), optimal)
     }
 
     /// `|q - Q*|_inf` over the reachable states (`reachable`; the others' rows are never
@@ -318,7 +297,7 @@ impl Tracker {
         } else {
             let mut changed = false;
             for s in visited {
-                let a = greedy(&q[s * na..(s + 1) * na], na)[0];
+                let a = argmax(&q[s * na..(s + 1) * na]);
                 if a != self.pi[s] {
                     self.pi[s] = a;
                     changed |= self.looked[s];
@@ -373,8 +352,11 @@ pub fn shared_solution<E: Environment>(env: &E, gamma: f64) -> Option<Arc<Soluti
     let task = env.as_discrete()?;
     let actions = E::N_ACTIONS;
     check(gamma, RUN_TOL).ok()?;
-    // Debug prints every parameter (f64s as their shortest round trip): equal keys, equal tasks.
-    let key = format!("{}|{env:?}|{}", E::NAME, gamma.to_bits());
+    let key = format!(
+        "{}|{}",
+        crate::env::discrete::task_key(env),
+        gamma.to_bits()
+    );
     let cache = CACHE.get_or_init(Default::default);
     if let Some(s) = cache.lock().expect("not poisoned").get(&key) {
         return Some(s.clone());
