@@ -63,7 +63,8 @@ sys.path.insert(0, str(ROOT / "scripts"))
 import compare_sb3  # noqa: E402  (the SB3 checks' one definition)
 INF = float("inf")
 # Metrics where higher is better.
-HIGHER = {"C", "after_change", "eval_success_rate", "eval_mean_return"}
+# `policy_value`: the final greedy policy's exact value on a toy-text task (docs#exact-values).
+HIGHER = {"C", "after_change", "eval_success_rate", "eval_mean_return", "policy_value"}
 
 # ---------------------------------------------------------------------------------------------
 # The data
