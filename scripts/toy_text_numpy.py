@@ -9,10 +9,17 @@ Prints one JSON object: env steps/s of this script and of `ftql bench --env E --
 (2 threads), measured one after the other in the same run, and their ratio.
 
     python3 scripts/toy_text_numpy.py --env FrozenLake-v1 [--envs 65536] [--steps 200] [--ftql PATH]
+    python3 scripts/toy_text_numpy.py --table results/toy-text   # speed.csv from its speed-*.json
+
+`--table DIR` writes DIR/speed.csv, one row per `speed-*.json` there (the table
+results/throughput.md shows): the numpy and ftql steps/s, their ratio, and ftql's batch env on one
+thread and batch learner on both.
 """
 
 import argparse
+import csv
 import json
+import pathlib
 import subprocess
 import time
 
@@ -61,13 +68,33 @@ def run(env_id, n, steps, limit):
     return n * steps / (time.perf_counter() - t0)
 
 
+def table(folder):
+    rows = []
+    for f in sorted(folder.glob("speed-*.json")):
+        d = json.loads(f.read_text())
+        b = d["ftql_bench"]
+        rows.append([d["env"], d["envs"], f"{d['numpy_steps_per_s'] / 1e6:.1f}",
+                     f"{d['ftql_batch_env_steps_per_s'] / 1e6:.1f}", f"{d['ratio']:.1f}",
+                     f"{b['batch_env']['threads_1'] / 1e6:.1f}", f"{b['batch_learner']['threads_all'] / 1e6:.1f}"])
+    if not rows:
+        raise SystemExit(f"no speed-*.json in {folder}")
+    with open(folder / "speed.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["env", "envs", "numpy_msps", "ftql_batch_env_msps", "ratio", "ftql_batch_env_1_thread_msps",
+                    "ftql_batch_learner_msps"])
+        w.writerows(rows)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--env", choices=sorted(NAMES), default="FrozenLake-v1")
     ap.add_argument("--envs", type=int, default=65536)
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--ftql", default="target/release/ftql")
+    ap.add_argument("--table", metavar="DIR", help="write DIR/speed.csv from DIR/speed-*.json and stop")
     a = ap.parse_args()
+    if a.table:
+        return table(pathlib.Path(a.table))
     limit = gym.make(a.env).spec.max_episode_steps or 1_000_000
     numpy_sps = run(a.env, a.envs, a.steps, limit)
     out = subprocess.run([a.ftql, "bench", "--env", NAMES[a.env], "--json", "--reps", "3"],

@@ -39,10 +39,18 @@ from .envs import AcrobotEnv, CartPoleEnv, MountainCarEnv  # noqa: E402
 from .models import Model, load  # noqa: E402
 from .toy_text import CliffWalkingEnv, FrozenLakeEnv, TaxiEnv  # noqa: E402
 from .training import study, train  # noqa: E402
-from .vector import AcrobotVectorEnv, CartPoleVectorEnv, MountainCarVectorEnv  # noqa: E402
+from .vector import (  # noqa: E402
+    AcrobotVectorEnv,
+    CartPoleVectorEnv,
+    CliffWalkingVectorEnv,
+    FrozenLakeVectorEnv,
+    MountainCarVectorEnv,
+    TaxiVectorEnv,
+)
 
 __all__ = ["MountainCarEnv", "MountainCarVectorEnv", "CartPoleEnv", "AcrobotEnv", "CartPoleVectorEnv",
-           "AcrobotVectorEnv", "FrozenLakeEnv", "CliffWalkingEnv", "TaxiEnv", "Model", "train", "load",
+           "AcrobotVectorEnv", "FrozenLakeEnv", "CliffWalkingEnv", "TaxiEnv", "FrozenLakeVectorEnv",
+           "CliffWalkingVectorEnv", "TaxiVectorEnv", "Model", "train", "load",
            "study", "__version__"]
 __version__ = _core.__version__
 
@@ -54,10 +62,12 @@ gym.register(id="ftql/Acrobot-v1", entry_point="ftql:AcrobotEnv", max_episode_st
              reward_threshold=-100.0, vector_entry_point="ftql:AcrobotVectorEnv")
 # The toy-text tasks, registered as Gymnasium registers them (docs#toy-text).
 gym.register(id="ftql/FrozenLake-v1", entry_point="ftql:FrozenLakeEnv", kwargs={"map_name": "4x4"},
-             max_episode_steps=100, reward_threshold=0.70)
+             max_episode_steps=100, reward_threshold=0.70, vector_entry_point="ftql:FrozenLakeVectorEnv")
 gym.register(id="ftql/FrozenLake8x8-v1", entry_point="ftql:FrozenLakeEnv", kwargs={"map_name": "8x8"},
-             max_episode_steps=200, reward_threshold=0.85)
-gym.register(id="ftql/CliffWalking-v1", entry_point="ftql:CliffWalkingEnv")
+             max_episode_steps=200, reward_threshold=0.85, vector_entry_point="ftql:FrozenLakeVectorEnv")
+gym.register(id="ftql/CliffWalking-v1", entry_point="ftql:CliffWalkingEnv",
+             vector_entry_point="ftql:CliffWalkingVectorEnv")
 gym.register(id="ftql/CliffWalkingSlippery-v1", entry_point="ftql:CliffWalkingEnv",
-             kwargs={"is_slippery": True})
-gym.register(id="ftql/Taxi-v4", entry_point="ftql:TaxiEnv", reward_threshold=8, max_episode_steps=200)
+             kwargs={"is_slippery": True}, vector_entry_point="ftql:CliffWalkingVectorEnv")
+gym.register(id="ftql/Taxi-v4", entry_point="ftql:TaxiEnv", reward_threshold=8, max_episode_steps=200,
+             vector_entry_point="ftql:TaxiVectorEnv")

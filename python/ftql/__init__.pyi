@@ -90,6 +90,22 @@ class CartPoleVectorEnv(VectorEnv):
 
 class AcrobotVectorEnv(CartPoleVectorEnv): ...
 
+class FrozenLakeVectorEnv(VectorEnv):
+    num_envs: int
+    mode: str
+    def __init__(self, num_envs: int, mode: str = "exact", autoreset_mode: str | AutoresetMode = "next_step",
+                 max_episode_steps: Optional[int] = None, render_mode: Optional[str] = None,
+                 **kwargs: Any) -> None: ...
+    def reset(self, *, seed: Optional[int] = None,
+              options: Optional[dict[str, Any]] = None) -> tuple[npt.NDArray[np.int64], dict[str, Any]]: ...
+    def step(self, actions: npt.ArrayLike) -> tuple[
+        npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_],
+        dict[str, Any]]: ...
+
+class CliffWalkingVectorEnv(FrozenLakeVectorEnv): ...
+
+class TaxiVectorEnv(FrozenLakeVectorEnv): ...
+
 class Model:
     env: str
     gym_id: str

@@ -24,6 +24,16 @@ class ToyCore:
     def start(self, u: float) -> int: ...
     def step(self, s: int, action: int, u: float) -> tuple[int, float, bool, float]: ...
 
+class ToyVectorCore:
+    num_envs: int
+    def __init__(self, env: str, params: dict[str, float], num_envs: int, fast: bool, same_step: bool,
+                 max_episode_steps: int) -> None: ...
+    def reset(self, seed: Optional[int] = None) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]]: ...
+    def step(self, actions: npt.NDArray[np.int64]) -> tuple[
+        npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_], npt.NDArray[np.float64], Optional[npt.NDArray[np.int64]],
+        Optional[npt.NDArray[np.float64]], Optional[npt.NDArray[np.bool_]]]: ...
+
 class VectorCore:
     num_envs: int
     def __init__(self, num_envs: int, fast: bool, same_step: bool, goal_velocity: float,

@@ -27,7 +27,8 @@ class _ToyText(gym.Env):
     def __init__(self, name: str, core: str, params: dict, render_mode: Optional[str]):
         _check_render_mode(name, render_mode)
         self.render_mode = None
-        self._core = _core.ToyCore(core, {k: float(v) for k, v in params.items()})
+        self._core_name, self._params = core, {k: float(v) for k, v in params.items()}
+        self._core = _core.ToyCore(core, self._params)
         self.observation_space = spaces.Discrete(self._core.n_states)
         self.action_space = spaces.Discrete(self._core.n_actions)
         self.s: Optional[int] = None

@@ -14,6 +14,7 @@ from gymnasium.vector.utils import batch_space
 
 from . import _core
 from .envs import AcrobotEnv, CartPoleEnv, _check_seed, _observation_space, _reset_bounds
+from .toy_text import CliffWalkingEnv, FrozenLakeEnv, TaxiEnv
 
 def _actions(actions, num_envs: int, what: str) -> np.ndarray:
     """One action per sub-env as a contiguous int64 array (``ValueError`` on another shape or a
@@ -207,3 +208,126 @@ class AcrobotVectorEnv(_ClassicVectorEnv):
         obs[rows, 1] = np.sin(s[:, 0])
         obs[rows, 2] = np.cos(s[:, 1])
         obs[rows, 3] = np.sin(s[:, 1])
+
+
+class _ToyTextVectorEnv(VectorEnv):
+    """A toy-text task on ftql's vector core, with Gymnasium 1.x's conventions (see
+    :class:`FrozenLakeVectorEnv`)."""
+
+    _single: type = gym.Env
+    _limit: Optional[int] = None
+    metadata = {"render_modes": [], "autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP}
+
+    def __init__(self, num_envs: int, mode: str = "exact", autoreset_mode: Any = "next_step",
+                 max_episode_steps: Optional[int] = None, render_mode: Optional[str] = None, **kwargs):
+        one = self._single(**kwargs)  # checks the task's keyword arguments
+        limit = self._default_limit(kwargs) if max_episode_steps is None else max_episode_steps
+        # No time limit (CliffWalking's registration has none): the core's largest.
+        am = _vector_args(num_envs, mode, autoreset_mode, render_mode, 2**32 - 1 if limit is None else limit)
+        self.num_envs = int(num_envs)
+        self.mode = mode
+        self.render_mode = None
+        self.metadata = dict(self.metadata, autoreset_mode=am)
+        self._same_step = am == gym.vector.AutoresetMode.SAME_STEP
+        self._core = _core.ToyVectorCore(one._core_name, one._params, self.num_envs, mode == "fast",
+                                         self._same_step, 2**32 - 1 if limit is None else int(limit))
+        self._reset_prob = one._reset_prob
+        self.single_observation_space = one.observation_space
+        self.single_action_space = one.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._np_random = None
+
+    def _default_limit(self, kwargs) -> Optional[int]:
+        return self._limit
+
+    def _extra(self, obs: np.ndarray) -> dict:
+        """Infos beyond ``prob`` for the sub-envs in states ``obs`` (Taxi's ``action_mask``)."""
+        return {}
+
+    def _infos(self, obs, probs, first_is_reset: bool) -> dict:
+        """``SyncVectorEnv``'s batched infos when every sub-env reports ``prob`` (and the extras):
+        ``_add_info`` types the array after sub-env 0's value, which after a reset is the
+        ``int`` 1 on FrozenLake and CliffWalking (so the other sub-envs' probabilities are cut
+        to ints as Gymnasium cuts them)."""
+        dtype = type(self._reset_prob) if first_is_reset else float
+        n = self.num_envs
+        infos = {"prob": probs.astype(dtype), "_prob": np.ones(n, dtype=np.bool_)}
+        for k, v in self._extra(obs).items():
+            infos[k], infos["_" + k] = v, np.ones(n, dtype=np.bool_)
+        return infos
+
+    def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
+        _check_seed(seed)
+        if seed is not None:
+            self._np_random, _ = gym.utils.seeding.np_random(int(seed))
+        obs, probs = self._core.reset(None if seed is None else int(seed))
+        return obs, self._infos(obs, probs, True)
+
+    def step(self, actions):
+        a = _actions(actions, self.num_envs, f"integers 0..{self.single_action_space.n - 1}")
+        obs, rewards, terminated, truncated, reset, probs, final_obs, final_probs, ended = self._core.step(a)
+        infos = {}
+        if self._same_step and ended.any():
+            # Sub-env 0's keys come first, as SyncVectorEnv adds them.
+            fo = np.full(self.num_envs, None, dtype=object)
+            for i in np.flatnonzero(ended):
+                fo[i] = int(final_obs[i])
+            fi = {"prob": np.where(ended, final_probs, 0.0), "_prob": ended.copy()}
+            for k, v in self._extra(final_obs).items():
+                fi[k] = np.where(ended.reshape((-1,) + (1,) * (v.ndim - 1)), v, 0).astype(v.dtype)
+                fi["_" + k] = ended.copy()
+            final = {"final_obs": fo, "_final_obs": ended.copy(), "final_info": fi, "_final_info": ended.copy()}
+            rest = self._infos(obs, probs, bool(reset[0]))
+            infos = {**final, **rest} if ended[0] else {**rest, **final}
+        else:
+            infos = self._infos(obs, probs, bool(reset[0]))
+        return obs, rewards, terminated, truncated, infos
+
+    def close_extras(self, **kwargs):
+        self._core = None
+
+
+class FrozenLakeVectorEnv(_ToyTextVectorEnv):
+    """``num_envs`` FrozenLake-v1 (``map_name="8x8"``: FrozenLake8x8-v1) on ftql's vector core,
+    with Gymnasium 1.x's conventions.
+
+    - ``mode="exact"``: sub-env by sub-env, each with its own numpy PCG64 (sub-env ``i`` seeded
+      ``seed + i``, as ``SyncVectorEnv`` seeds them); with the same seed and actions it equals
+      ``gymnasium.vector.SyncVectorEnv`` of ``gymnasium.make("FrozenLake-v1", ...)`` in every
+      observation, reward, flag and info, autoresets included;
+    - ``mode="fast"``: blocks of 8 sub-envs stepped on SIMD lanes through the model's table, with
+      the same draws: the same numbers as ``exact`` (the toy-text step has no approximation).
+
+    The task's keyword arguments are the single env's (:class:`ftql.FrozenLakeEnv`).
+    ``max_episode_steps`` defaults to Gymnasium's registration (100 on 4x4, 200 on 8x8).
+    ``autoreset_mode`` is ``"next_step"`` or ``"same_step"``. Also
+    ``gymnasium.make_vec("ftql/FrozenLake-v1", num_envs, vectorization_mode="vector_entry_point")``.
+    """
+
+    _single = FrozenLakeEnv
+
+    def _default_limit(self, kwargs) -> Optional[int]:
+        return 200 if kwargs.get("map_name", "4x4") == "8x8" else 100
+
+
+class CliffWalkingVectorEnv(_ToyTextVectorEnv):
+    """``num_envs`` CliffWalking-v1 (``is_slippery=True``: CliffWalkingSlippery-v1), as
+    :class:`FrozenLakeVectorEnv`. Gymnasium registers no time limit for it, nor does this class
+    unless ``max_episode_steps`` is given."""
+
+    _single = CliffWalkingEnv
+
+
+class TaxiVectorEnv(_ToyTextVectorEnv):
+    """``num_envs`` Taxi-v4, as :class:`FrozenLakeVectorEnv`, with ``infos["action_mask"]``
+    (``(num_envs, 6)`` int8). Time limit 200."""
+
+    _single = TaxiEnv
+    _limit = 200
+    _masks: Optional[np.ndarray] = None
+
+    def _extra(self, obs: np.ndarray) -> dict:
+        if TaxiVectorEnv._masks is None:
+            TaxiVectorEnv._masks = np.array([_core.taxi_action_mask(s) for s in range(500)], dtype=np.int8)
+        return {"action_mask": TaxiVectorEnv._masks[np.asarray(obs, dtype=np.int64)]}

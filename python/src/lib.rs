@@ -56,6 +56,30 @@ fn seed_arg(seed: Option<&Bound<'_, PyAny>>) -> PyResult<Option<u128>> {
     }
 }
 
+/// A vector env's actions: one per sub-env, each in `0..n_actions` (`ValueError` naming the first
+/// that is not).
+fn checked_actions<'a>(
+    actions: &'a PyReadonlyArray1<'_, i64>,
+    n: usize,
+    n_actions: i64,
+) -> PyResult<&'a [i64]> {
+    let a = actions.as_slice().map_err(value_error)?;
+    if a.len() != n {
+        return Err(value_error(format!(
+            "actions has {} entries, the env has num_envs = {n}",
+            a.len()
+        )));
+    }
+    if let Some(i) = a.iter().position(|&x| !(0..n_actions).contains(&x)) {
+        return Err(value_error(format!(
+            "actions[{i}] = {} is not a valid action: allowed are 0..={}",
+            a[i],
+            n_actions - 1
+        )));
+    }
+    Ok(a)
+}
+
 /// A vector env's size, time limit and modes, checked (`ValueError` naming the bad one); shared by
 /// every vector core.
 fn vector_modes(
@@ -392,20 +416,7 @@ impl ClassicVectorCore {
     )> {
         let n = self.num_envs();
         let d = classic!(&self.envs, v => v.obs_dim());
-        let a = actions.as_slice().map_err(value_error)?;
-        if a.len() != n {
-            return Err(value_error(format!(
-                "actions has {} entries, the env has num_envs = {n}",
-                a.len()
-            )));
-        }
-        if let Some(i) = a.iter().position(|&x| !(0..self.n_actions).contains(&x)) {
-            return Err(value_error(format!(
-                "actions[{i}] = {} is not a valid action: allowed are 0..={}",
-                a[i],
-                self.n_actions - 1
-            )));
-        }
+        let a = checked_actions(&actions, n, self.n_actions)?;
         let fin_rows = if self.same_step { n } else { 0 };
         let obs = PyArray2::<f32>::zeros(py, [n, d], false);
         let rew = PyArray1::<f64>::zeros(py, n, false);
@@ -1111,6 +1122,180 @@ fn step_classic(env: &str, state: Vec<f64>, action: usize) -> PyResult<(Vec<f64>
     })
 }
 
+/// A toy-text task by name or Gymnasium id (`ValueError` for any other).
+fn toy_kind(env: &str) -> PyResult<ftql::env::EnvKind> {
+    use ftql::env::EnvKind;
+    let kind: EnvKind = env.parse().map_err(value_error)?;
+    if !kind.is_discrete() {
+        return Err(value_error(format!(
+            "{env} is not a toy-text task: allowed are {}",
+            EnvKind::discrete_names()
+        )));
+    }
+    Ok(kind)
+}
+
+/// Gymnasium's defaults with `params` (Gymnasium's keyword arguments by the library's names, as
+/// numbers) set and checked; the error names an unknown parameter or a value out of range.
+fn toy_env<E: ftql::env::Environment>(
+    params: &std::collections::HashMap<String, f64>,
+) -> PyResult<E> {
+    let mut e = E::default();
+    for (k, &v) in params {
+        if !e.set_param(k, v) {
+            let names: Vec<&str> = E::PARAMS.iter().map(|p| p.name).collect();
+            return Err(value_error(format!(
+                "{} takes no parameter {k}: its parameters are {}",
+                E::GYM_ID,
+                names.join(", ")
+            )));
+        }
+    }
+    e.validate().map_err(value_error)?;
+    Ok(e)
+}
+
+/// `num_envs` sub-envs of a toy-text task with Gymnasium 1.x's vector semantics (see
+/// `ftql.FrozenLakeVectorEnv`): observations as int64 state indices, and each sub-env's
+/// `info["prob"]` read from its state.
+#[pyclass(module = "ftql._core")]
+struct ToyVectorCore {
+    envs: Box<dyn ftql::env::vector_gym::AnyVectorEnvs>,
+    same_step: bool,
+    n_actions: i64,
+}
+
+#[pymethods]
+impl ToyVectorCore {
+    #[new]
+    #[pyo3(signature = (env, params, num_envs, fast, same_step, max_episode_steps))]
+    fn new(
+        env: &str,
+        params: std::collections::HashMap<String, f64>,
+        num_envs: usize,
+        fast: bool,
+        same_step: bool,
+        max_episode_steps: u32,
+    ) -> PyResult<Self> {
+        use ftql::env::vector_gym::{AnyVectorEnvs, VectorEnvs};
+        let (mode, autoreset) = vector_modes(num_envs, fast, same_step, max_episode_steps)?;
+        let kind = toy_kind(env)?;
+        let envs: Box<dyn AnyVectorEnvs> = ftql::with_env!(kind, E => Box::new(VectorEnvs::new(
+            toy_env::<E>(&params)?,
+            num_envs,
+            mode,
+            autoreset,
+            max_episode_steps,
+        )));
+        Ok(ToyVectorCore {
+            envs,
+            same_step,
+            n_actions: kind.n_actions() as i64,
+        })
+    }
+
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.envs.num_envs()
+    }
+
+    /// Reset every sub-env (sub-env `i` seeded with `seed + i`): `(obs, probs)`.
+    #[allow(clippy::type_complexity)]
+    #[pyo3(signature = (seed=None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<f64>>)> {
+        let seed = seed_arg(seed)?;
+        let mut obs = vec![0f32; self.num_envs()];
+        self.envs.reset(seed, None, &mut obs);
+        let probs = self.column(&self.envs.states(), 2);
+        Ok((indices(py, &obs), PyArray1::from_vec(py, probs)))
+    }
+
+    /// One step: `(obs, rewards, terminated, truncated, reset, probs, final_obs, final_probs,
+    /// ended)`. `reset` marks the sub-envs whose observation is a reset's, `probs` is each
+    /// sub-env's `info["prob"]` now; the last three are `None` in next-step mode.
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray1<'py, i64>,
+    ) -> PyResult<(
+        Bound<'py, PyArray1<i64>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyArray1<f64>>,
+        Option<Bound<'py, PyArray1<i64>>>,
+        Option<Bound<'py, PyArray1<f64>>>,
+        Option<Bound<'py, PyArray1<bool>>>,
+    )> {
+        let n = self.num_envs();
+        let a = checked_actions(&actions, n, self.n_actions)?;
+        let fin_rows = if self.same_step { n } else { 0 };
+        let (mut obs, mut rew) = (vec![0f32; n], vec![0f64; n]);
+        let (mut term, mut trunc, mut reset) = (vec![false; n], vec![false; n], vec![false; n]);
+        let (mut fin, mut ended) = (vec![0f32; fin_rows], vec![false; fin_rows]);
+        let envs = &mut self.envs;
+        py.detach(|| {
+            envs.step(
+                a,
+                StepOut {
+                    obs: &mut obs,
+                    rewards: &mut rew,
+                    terminated: &mut term,
+                    truncated: &mut trunc,
+                    final_obs: &mut fin,
+                    ended: &mut ended,
+                },
+                &mut reset,
+            )
+        });
+        let probs = self.column(&self.envs.states(), 2);
+        let fin_part = self.same_step.then(|| {
+            let fp = self.column(&self.envs.final_states(), 2);
+            (
+                indices(py, &fin),
+                PyArray1::from_vec(py, fp),
+                PyArray1::from_vec(py, ended),
+            )
+        });
+        let (fo, fp, en) = match fin_part {
+            Some((a, b, c)) => (Some(a), Some(b), Some(c)),
+            None => (None, None, None),
+        };
+        Ok((
+            indices(py, &obs),
+            PyArray1::from_vec(py, rew),
+            PyArray1::from_vec(py, term),
+            PyArray1::from_vec(py, trunc),
+            PyArray1::from_vec(py, reset),
+            PyArray1::from_vec(py, probs),
+            fo,
+            fp,
+            en,
+        ))
+    }
+}
+
+impl ToyVectorCore {
+    /// Component `c` of every row of a row-major state table.
+    fn column(&self, rows: &[f64], c: usize) -> Vec<f64> {
+        rows.chunks_exact(self.envs.state_dim())
+            .map(|r| r[c])
+            .collect()
+    }
+}
+
+/// State indices carried as f32 observations (exact below 2^24) as int64, Gymnasium's
+/// `Discrete` batch dtype.
+fn indices<'py>(py: Python<'py>, obs: &[f32]) -> Bound<'py, PyArray1<i64>> {
+    PyArray1::from_vec(py, obs.iter().map(|&x| x as i64).collect())
+}
+
 /// A toy-text task (docs#toy-text) with its parameters, for the Python envs: the library's model
 /// and step, the draws left to Python's `np_random` (one `random()` per reset and per step, as
 /// Gymnasium's `categorical_sample` draws).
@@ -1125,29 +1310,8 @@ impl ToyCore {
     /// names (`is_slippery`, `success_rate`, `reward_goal`, ..., `is_rainy`, ...), as numbers.
     #[new]
     fn new(env: &str, params: std::collections::HashMap<String, f64>) -> PyResult<Self> {
-        use ftql::env::{EnvKind, Environment};
-        let kind: EnvKind = env.parse().map_err(value_error)?;
-        if !kind.is_discrete() {
-            return Err(value_error(format!(
-                "{env} is not a toy-text task: allowed are {}",
-                EnvKind::discrete_names()
-            )));
-        }
-        let task = ftql::with_env!(kind, E => {
-            let mut e = E::default();
-            for (k, &v) in &params {
-                if !e.set_param(k, v) {
-                    let names: Vec<&str> = E::PARAMS.iter().map(|p| p.name).collect();
-                    return Err(value_error(format!(
-                        "{} takes no parameter {k}: its parameters are {}",
-                        E::GYM_ID,
-                        names.join(", ")
-                    )));
-                }
-            }
-            e.validate().map_err(value_error)?;
-            ftql::learn::Task::from_env(e)
-        });
+        let kind = toy_kind(env)?;
+        let task = ftql::with_env!(kind, E => ftql::learn::Task::from_env(toy_env::<E>(&params)?));
         Ok(ToyCore { task })
     }
 
@@ -1293,6 +1457,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyModel>()?;
     m.add_class::<ClassicVectorCore>()?;
     m.add_class::<ToyCore>()?;
+    m.add_class::<ToyVectorCore>()?;
     m.add_function(wrap_pyfunction!(taxi_action_mask, m)?)?;
     m.add_function(wrap_pyfunction!(load_model, m)?)?;
     m.add_function(wrap_pyfunction!(env_info, m)?)?;

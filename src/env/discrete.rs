@@ -21,7 +21,7 @@ pub use super::model::{
     DiscreteTask, MAX_OUTCOMES, Outcome, Outcomes, categorical, categorical_cdf,
 };
 use crate::error::ConfigError;
-use crate::simd::Lanes;
+use crate::simd::{Lanes, ULanes};
 
 /// A 0/1 option given as a number (Gymnasium's booleans: `is_slippery`, `is_rainy`, ...).
 pub fn check_flag(name: &str, v: f64) -> Result<bool, ConfigError> {
@@ -239,20 +239,33 @@ pub struct LaneModel<T: Copy> {
 }
 
 /// One step of N lanes through a [`flat_model`] row each: the draw `u` against the running sums
-/// (the first `> u`, else the first outcome: [`categorical`]'s rule), the picked outcome's values
-/// by selects. The row is read with [`Lanes::gather_rows`] (one bounds check per row). Returns the
-/// terminated mask.
+/// (the first `> u`, else the first outcome: [`categorical`]'s rule), then the picked outcome's
+/// four values. Returns the terminated mask.
+///
+/// Hand-written lane by lane: each lane reads its three running sums and the four values of the
+/// one outcome it picks (7 scalar loads), where gathering the whole row into vectors read 15 per
+/// lane and zeroed a 15-vector scratch every step; on Zen 3 scalar loads beat `vgatherqpd`
+/// (results/zen3/kernels.md). The pick is branch-free: a slippery step's outcome is random, so a
+/// branch on it would be mispredicted a third of the time or more.
 #[inline(always)]
 pub fn step_flat<V: Lanes>(flat: &[f64], actions: usize, s: &mut [V; 4], action: V, u: V) -> V {
     let n = MAX_OUTCOMES;
     let start = (s[0] * V::splat(actions as f64) + action) * V::splat(ROW as f64);
-    let mut r = [V::splat(0.0); ROW];
-    V::gather_rows(flat, start, &mut r);
-    let first = r[0].gt(u);
-    let second = !first & r[1].gt(u);
-    let third = !first & !second & r[2].gt(u);
-    let pick = |k: usize| V::select(second, r[k + 1], V::select(third, r[k + 2], r[k]));
-    *s = [pick(n), pick(2 * n), pick(3 * n), pick(4 * n)];
+    let (mut at, mut us) = ([0u64; 16], [0.0; 16]);
+    start.to_index().store(&mut at);
+    u.store(&mut us);
+    let mut out = [[0.0; 16]; 4];
+    for l in 0..V::N {
+        let i = at[l] as usize;
+        let row: &[f64; ROW] = flat[i..i + ROW].try_into().expect("a row inside the table");
+        let u = us[l];
+        let (b0, b1, b2) = (row[0] > u, row[1] > u, row[2] > u);
+        let k = (!b0 & b1) as usize | (((!b0 & !b1 & b2) as usize) << 1);
+        for (c, o) in out.iter_mut().enumerate() {
+            o[l] = row[(c + 1) * n + k];
+        }
+    }
+    *s = out.map(|x| V::load(&x));
     s[3].eq(V::splat(1.0))
 }
 

@@ -60,6 +60,9 @@ pub struct VectorEnvs<E: GymReset> {
     elapsed: Vec<u32>,
     /// NextStep: the sub-env ended on the previous step and resets on this one.
     pending: Vec<bool>,
+    /// SameStep: the state a sub-env ended in, before its reset (the toy-text tasks' final
+    /// `info["prob"]` is read from it).
+    finals: Vec<E::State>,
     rng: Vec<Pcg64>,
 }
 
@@ -78,6 +81,7 @@ impl<E: GymReset> VectorEnvs<E> {
             state: vec![E::State::splat(0.0); num_envs],
             elapsed: vec![0; num_envs],
             pending: vec![false; num_envs],
+            finals: vec![E::State::splat(0.0); num_envs],
             rng: (0..num_envs).map(|_| Pcg64::from_seed(0)).collect(),
         }
     }
@@ -94,6 +98,15 @@ impl<E: GymReset> VectorEnvs<E> {
     /// Every sub-env's state, row-major `num_envs x state components`.
     pub fn states(&self) -> Vec<f64> {
         self.state
+            .iter()
+            .flat_map(|s| s.as_ref().to_vec())
+            .collect()
+    }
+
+    /// SameStep: the state each sub-env ended in at its last end, row-major as
+    /// [`states`](Self::states) (zeros before a sub-env's first end).
+    pub fn final_states(&self) -> Vec<f64> {
+        self.finals
             .iter()
             .flat_map(|s| s.as_ref().to_vec())
             .collect()
@@ -233,6 +246,7 @@ impl<E: GymReset> VectorEnvs<E> {
                 o.ended[k] = done;
                 if done {
                     o.final_obs[d * k..d * (k + 1)].copy_from_slice(&o.obs[d * k..d * (k + 1)]);
+                    self.finals[k] = self.state[k];
                     self.reset_one(k, o.obs);
                     o.reset[k] = true;
                 }
@@ -246,6 +260,43 @@ impl<E: GymReset> VectorEnvs<E> {
         self.state[k] = self.env.reset(|| rng.random());
         self.elapsed[k] = 0;
         write_obs(&self.env, &self.state[k], &mut obs[d * k..d * (k + 1)]);
+    }
+}
+
+/// [`VectorEnvs`] of any environment behind one type, for a caller that picks the task at run
+/// time (the Python package's toy-text vector envs).
+pub trait AnyVectorEnvs: Send + Sync {
+    fn num_envs(&self) -> usize;
+    fn obs_dim(&self) -> usize;
+    /// State components per sub-env.
+    fn state_dim(&self) -> usize;
+    fn reset(&mut self, seed: Option<u128>, bounds: Option<(f64, f64)>, obs: &mut [f32]);
+    fn step(&mut self, actions: &[i64], out: StepOut<'_>, reset: &mut [bool]);
+    fn states(&self) -> Vec<f64>;
+    fn final_states(&self) -> Vec<f64>;
+}
+
+impl<E: GymReset + Send + Sync> AnyVectorEnvs for VectorEnvs<E> {
+    fn num_envs(&self) -> usize {
+        VectorEnvs::num_envs(self)
+    }
+    fn obs_dim(&self) -> usize {
+        VectorEnvs::obs_dim(self)
+    }
+    fn state_dim(&self) -> usize {
+        E::STATE_NAMES.len()
+    }
+    fn reset(&mut self, seed: Option<u128>, bounds: Option<(f64, f64)>, obs: &mut [f32]) {
+        VectorEnvs::reset(self, seed, bounds, obs)
+    }
+    fn step(&mut self, actions: &[i64], out: StepOut<'_>, reset: &mut [bool]) {
+        VectorEnvs::step(self, actions, out, reset)
+    }
+    fn states(&self) -> Vec<f64> {
+        VectorEnvs::states(self)
+    }
+    fn final_states(&self) -> Vec<f64> {
+        VectorEnvs::final_states(self)
     }
 }
 
