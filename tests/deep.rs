@@ -457,6 +457,7 @@ fn learning_curves_of_runs_of_unequal_length() {
             means,
             ends,
             first_success: None,
+            exact: Vec::new(),
         });
     }
     let q = s.by_episode();

@@ -366,6 +366,17 @@ fn exact_columns_agree_between_engines() {
         for (g, r) in batch::run(&cfg, &seeds, Width::X8).iter().zip(&reference) {
             assert!(r.exact.is_some(), "{env}");
             assert_eq!(g.exact, r.exact, "{env} seed {}", r.seed);
+            assert_eq!(g.exact_curve, r.exact_curve, "{env} seed {}", r.seed);
+        }
+        // The curve: a point every 400 / 50 = 8 episodes, the last at the end of the run and
+        // equal to the run's final columns.
+        for r in &reference {
+            let c = &r.exact_curve;
+            let eps: Vec<u32> = c.iter().map(|p| p.episode).collect();
+            assert_eq!(eps, (1..=50).map(|k| 8 * k).collect::<Vec<_>>(), "{env}");
+            let (last, ex) = (c[49], r.exact.unwrap());
+            assert_eq!(last.q_distance, ex.q_distance, "{env}");
+            assert_eq!(last.policy_value, ex.policy_value, "{env}");
         }
         if env == "cliffwalking" {
             assert!(
@@ -457,7 +468,22 @@ fn solve_replay_and_bad_input_from_the_command_line() {
             vec!["run", "--env", "taxi", "--start-low", "0"],
             "start distribution",
         ),
-        (vec!["run", "--env", "taxi", "--algo", "dqn"], "toy-text"),
+        (
+            vec![
+                "run",
+                "--env",
+                "taxi",
+                "--algo",
+                "dqn",
+                "--obs-scale",
+                "unit",
+            ],
+            "one-hot",
+        ),
+        (
+            vec!["run", "--env", "taxi", "--algo", "dqn", "--is-rainy", "1"],
+            "is-rainy",
+        ),
         (vec!["replay", "--env", "taxi", "--actions", "0"], "--seed"),
         (
             vec!["replay", "--env", "taxi", "--seed", "1", "--actions", "7"],
@@ -468,5 +494,98 @@ fn solve_replay_and_bad_input_from_the_command_line() {
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
         assert!(stderr(&o).contains(says), "{args:?}: {}", stderr(&o));
         assert!(stdout(&o).is_empty(), "{args:?}");
+    }
+}
+
+/// The deep learners on the toy-text tasks: the network's input is the state's one-hot vector
+/// (docs#toy-text), the run the same at 1 and 2 threads, and the saved model's Q values those of
+/// the network on that vector, computed here by hand from its tensors in f64.
+#[test]
+fn deep_learners_take_one_hot_states() {
+    use crate::common::{ftql, stderr, stdout};
+    let dir = tempfile::tempdir().unwrap();
+    for (env, algo, states) in [
+        ("frozenlake", "dqn", 16),
+        ("frozenlake8x8", "rainbow", 64),
+        ("cliffwalking", "double-dqn", 48),
+        ("taxi", "ft-dqn", 500),
+    ] {
+        let model = dir.path().join(format!("{env}.safetensors"));
+        let m = model.to_str().unwrap().to_string();
+        let run = |threads: &str, save: bool| {
+            let mut args = vec![
+                "run",
+                "--algo",
+                algo,
+                "--env",
+                env,
+                "--total-steps",
+                "1500",
+                "--learning-starts",
+                "200",
+                "--net",
+                "8",
+                // CliffWalking has no time limit: a greedy policy that never reaches the goal
+                // would walk to the engines' cap of 10^6 steps.
+                "--eval-episodes",
+                if env == "cliffwalking" { "0" } else { "3" },
+                "--threads",
+                threads,
+            ];
+            if save {
+                args.extend(["--save-model", m.as_str()]);
+            } else {
+                args.extend(["--seeds", "2"]);
+            }
+            let o = ftql(&args);
+            assert!(o.status.success(), "{env} {algo}: {}", stderr(&o));
+            // Every line but the wall clock's.
+            stdout(&o)
+                .lines()
+                .filter(|l| !l.contains("steps/s"))
+                .map(String::from)
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(run("1", false), run("2", false), "{env} {algo}");
+        run("1", true);
+        let bytes = std::fs::read(&model).unwrap();
+        let m = ftql::learn::deep::model::Model::from_bytes(&bytes).unwrap();
+        let mut policy = m.policy();
+        assert_eq!(policy.obs_dim(), 1);
+        let obs: Vec<f32> = (0..states).map(|s| s as f32).collect();
+        let q = policy.q_values(&obs);
+        let na = policy.actions();
+        let t = m.tensors();
+        let get = |k: &str| {
+            t.iter()
+                .find(|x| x.name == k)
+                .unwrap_or_else(|| panic!("{k}"))
+        };
+        let w1 = get("trunk.0.weight");
+        assert_eq!(
+            w1.shape,
+            vec![8, states],
+            "{env}: the first layer takes the one-hot vector"
+        );
+        let (w1, b1) = (&w1.data, &get("trunk.0.bias").data);
+        if algo == "rainbow" {
+            continue; // C51's head: checked through the shape only
+        }
+        let (wh, bh) = (&get("head.weight").data, &get("head.bias").data);
+        for s in 0..states {
+            // W1 times the one-hot vector of s is W1's column s.
+            let h: Vec<f64> = (0..8)
+                .map(|i| (w1[i * states + s] as f64 + b1[i] as f64).max(0.0))
+                .collect();
+            for a in 0..na {
+                let want: f64 =
+                    (0..8).map(|i| wh[a * 8 + i] as f64 * h[i]).sum::<f64>() + bh[a] as f64;
+                let got = q[s * na + a] as f64;
+                assert!(
+                    (got - want).abs() <= 1e-5 * (1.0 + want.abs()),
+                    "{env} s {s} a {a}: {got} {want}"
+                );
+            }
+        }
     }
 }

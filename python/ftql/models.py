@@ -10,11 +10,19 @@ import numpy as np
 
 from . import _core
 
-def _as_obs_batch(obs, dim: int) -> tuple[np.ndarray, bool]:
-    """``obs`` as a C-contiguous ``(n, dim)`` float32 array, and whether it was one observation."""
+def _as_obs_batch(obs, dim: int, states: Optional[int] = None) -> tuple[np.ndarray, bool]:
+    """``obs`` as a C-contiguous ``(n, dim)`` float32 array, and whether it was one observation.
+    A toy-text task's observations (``states`` of them) are state indices, as SB3 takes a
+    ``Discrete`` space's: one int, or an ``(n,)`` array of them."""
     a = np.asarray(obs)
     if not (np.issubdtype(a.dtype, np.floating) or np.issubdtype(a.dtype, np.integer)):
         raise ValueError(f"observations must be numbers, got dtype {a.dtype}")
+    if states is not None:
+        if a.ndim > 1 or not np.array_equal(a, np.floor(a)) or ((a < 0) | (a >= states)).any():
+            raise ValueError(f"observations must be state indices in 0..{states - 1} (an int or an (n,) array), "
+                             f"got {obs!r}")
+        single = a.ndim == 0
+        return np.ascontiguousarray(a.reshape(-1, 1), dtype=np.float32), single
     single = a.ndim == 1
     if single:
         a = a[None, :]
@@ -66,7 +74,15 @@ class Model:
 
     @property
     def observation_dim(self) -> int:
+        """Values per observation: 1 on a toy-text task (the state index, which the network
+        takes as its one-hot vector, as SB3 does)."""
         return self._core.obs_dim
+
+    @property
+    def _states(self) -> Optional[int]:
+        """A toy-text task's state count; ``None`` for the tasks observed as vectors."""
+        space = gym.make(self.gym_id).observation_space
+        return int(space.n) if isinstance(space, gym.spaces.Discrete) else None
 
     @property
     def n_actions(self) -> int:
@@ -74,7 +90,7 @@ class Model:
 
     def q_values(self, observation) -> np.ndarray:
         """Q values, float32: ``(n_actions,)`` for one observation, ``(n, n_actions)`` for a batch."""
-        a, single = _as_obs_batch(observation, self.observation_dim)
+        a, single = _as_obs_batch(observation, self.observation_dim, self._states)
         q = self._core.q_values(a)
         return q[0] if single else q
 
@@ -83,7 +99,7 @@ class Model:
         actions an int64 array of shape ``()`` for one observation or ``(n,)`` for a batch."""
         if not deterministic:
             raise ValueError("ftql models act greedily (deterministic=True); exploration is training's")
-        a, single = _as_obs_batch(observation, self.observation_dim)
+        a, single = _as_obs_batch(observation, self.observation_dim, self._states)
         actions = self._core.predict(a)
         return (actions[0] if single else actions), None
 

@@ -144,6 +144,24 @@ def test_sb3_state_dict_takes_ftql_actions(algo, env):
     np.testing.assert_array_equal(q_sb3.argmax(axis=1), m.predict(obs)[0])
 
 
+@pytest.mark.parametrize("algo, env, states", [("dqn", "frozenlake", 16), ("dueling-dqn", "taxi", 500)])
+def test_toy_text_models_take_state_indices_as_sb3_does(algo, env, states):
+    # SB3's preprocess_obs makes a Discrete observation its one-hot vector before the MlpPolicy.
+    m = ftql.train(algo, [2], env=env, **TINY)["models"][0]
+    assert m.observation_dim == 1
+    sd = m.to_sb3_state_dict()
+    assert sd["q_net.q_net.0.weight"].shape == (TINY["net"][0], states)
+    s = np.arange(states)
+    q_sb3 = _sb3_forward(sd, np.eye(states, dtype=np.float32)[s])
+    np.testing.assert_allclose(q_sb3, m.q_values(s), rtol=1e-5, atol=1e-5)
+    np.testing.assert_array_equal(q_sb3.argmax(axis=1), m.predict(s)[0])
+    a, _ = m.predict(3)
+    assert a.shape == () and a == q_sb3[3].argmax()
+    for bad in [states, -1, 1.5, [[0]]]:
+        with pytest.raises(ValueError, match="state indices"):
+            m.predict(bad)
+
+
 def test_sb3_itself_acts_as_ftql(trained):
     pytest.importorskip("stable_baselines3")
     torch = pytest.importorskip("torch")

@@ -316,7 +316,7 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
                 total_steps: 0,
                 first: None,
                 visited: Vec::with_capacity(env.max_steps() as usize),
-                tracker: exact::Tracker::default(),
+                tracker: exact::Tracker::every(cfg.episodes),
             });
         }
         g
@@ -349,6 +349,11 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
                     .zip(self.env.as_discrete())
                     .map(|(sol, task)| lane.tracker.finish(sol, task, table));
                 RunOutput {
+                    exact_curve: if exact.is_some() {
+                        lane.tracker.points().to_vec()
+                    } else {
+                        Vec::new()
+                    },
                     exact,
                     seed: lane.seed,
                     metrics: WindowMetrics::from_successes(&successes, window),

@@ -34,6 +34,9 @@ pub struct RunOutput {
     pub q: QTable,
     /// Against Q*, on the toy-text tasks (docs#exact-values); `None` elsewhere and at gamma 1.
     pub exact: Option<crate::learn::tabular::exact::ExactResult>,
+    /// The exact curves' points ([`crate::learn::tabular::exact::Tracker::every`]); empty
+    /// where `exact` is `None`.
+    pub exact_curve: Vec<crate::learn::tabular::exact::ExactPoint>,
 }
 
 impl RunOutput {

@@ -56,7 +56,7 @@ fn run_with<E: TabularEnv, const NOISY: bool>(cfg: &LearnerConfig, seed: u64) ->
     let rewards = env.rewards();
     // docs#exact-values: the toy-text tasks' runs are followed against Q* of the unshifted task.
     let exact = exact::shared_solution(&env, cfg.gamma);
-    let mut tracker = exact::Tracker::default();
+    let mut tracker = exact::Tracker::every(cfg.episodes);
 
     for episode in 1..=cfg.episodes {
         if cfg.shift.is_some_and(|sh| episode == sh.at + 1) {
@@ -158,8 +158,14 @@ fn run_with<E: TabularEnv, const NOISY: bool>(cfg: &LearnerConfig, seed: u64) ->
         wall_ns,
         group_lanes: 1,
         exact: exact
+            .as_ref()
             .zip(env0.as_discrete())
-            .map(|(sol, task)| tracker.finish(&sol, task, q.values())),
+            .map(|(sol, task)| tracker.finish(sol, task, q.values())),
+        exact_curve: if exact.is_some() {
+            tracker.points().to_vec()
+        } else {
+            Vec::new()
+        },
         q,
     }
 }

@@ -23,6 +23,26 @@ pub use super::model::{
 use crate::error::ConfigError;
 use crate::simd::{Lanes, ULanes};
 
+/// The deep learners' settings on every toy-text task (docs#toy-text): rl-baselines3-zoo tunes
+/// none of them, so these are SB3's `DQN` defaults (`[64, 64]`, lr 1e-4, batch 32, train every
+/// 4 steps, final epsilon 0.05, gamma 0.99) with the budget and the schedules scaled to 50,000
+/// steps: learning from step 1000, the target copied every 1000, epsilon decaying over the first
+/// fifth. ftql's own choice, not tuned; the network's input is the state's one-hot vector.
+pub const DEEP_PRESET: &str = "
+    total_steps = 50_000
+    net = [64, 64]
+    lr = 1e-4
+    batch_size = 32
+    buffer_size = 50_000
+    learning_starts = 1000
+    train_freq = 4
+    gradient_steps = 1
+    target_update_interval = 1000
+    exploration_fraction = 0.2
+    final_eps = 0.05
+    gamma = 0.99
+";
+
 /// A 0/1 option given as a number (Gymnasium's booleans: `is_slippery`, `is_rainy`, ...).
 pub fn check_flag(name: &str, v: f64) -> Result<bool, ConfigError> {
     if v == 0.0 || v == 1.0 {

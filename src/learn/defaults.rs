@@ -6,7 +6,11 @@
 //! use ftql::learn::defaults::defaults;
 //! let d = defaults();
 //! assert_eq!(d["alpha"], "0.2 (ql, ftql)");
-//! assert_eq!(d["gamma"], "0.9 (ql, ftql); 0.98 (deep on mountaincar); 0.99 (deep on cartpole, acrobot)");
+//! assert_eq!(
+//!     d["gamma"],
+//!     "0.9 (ql, ftql); 0.98 (deep on mountaincar); 0.99 (deep on cartpole, acrobot, frozenlake, \
+//!      frozenlake8x8, cliffwalking, cliffwalkingslippery, taxi)"
+//! );
 //! assert!(d["start_low"].contains("mountaincar -0.6"));
 //! ```
 
@@ -94,13 +98,10 @@ fn learner_of(algo: Algo, env: EnvKind) -> Learner {
         .expect("every algorithm runs on every environment")
 }
 
-/// The environments `algo` runs on (the deep learners do not take the toy-text tasks yet).
-pub fn envs_of(algo: Algo) -> Vec<EnvKind> {
-    EnvKind::ALL
-        .iter()
-        .copied()
-        .filter(|k| !(algo.is_deep() && k.is_discrete()))
-        .collect()
+/// The environments `algo` runs on: every one (the deep learners take a toy-text task's state as
+/// its one-hot vector, docs#toy-text).
+pub fn envs_of(_algo: Algo) -> Vec<EnvKind> {
+    EnvKind::ALL.to_vec()
 }
 
 /// `algo`'s defaults as a table, one row per option in `--help`'s order and one column per

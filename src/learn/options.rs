@@ -757,15 +757,6 @@ impl Options {
             return self.to_config().map(Learner::Tabular);
         }
         let env = self.common.env.unwrap_or_default();
-        if env.is_discrete() {
-            return Err(ConfigError::Invalid {
-                name: "env",
-                value: env.to_string(),
-                reason: "the deep learners do not take the toy-text tasks yet (their one-hot \
-                         input is not built); use --algo ql or ftql"
-                    .into(),
-            });
-        }
         let physics = self
             .params
             .0

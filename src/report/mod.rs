@@ -928,6 +928,52 @@ struct JsonReport<'a> {
     variants: &'a [VariantStats],
 }
 
+/// A toy-text study's exact curves, one row per variant and point (docs#exact-values): the
+/// quartiles over the runs of `|Q - Q*|_inf` and of the greedy policy's exact value (each run's
+/// value to three significant digits, as the mergeable summary keeps it), and V*(s0).
+pub fn exact_curves_csv(study: &Study, results: &[VariantRuns]) -> Result<Vec<u8>, Error> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let csv_err = |source| Error::Csv {
+        path: "exact_curves.csv".into(),
+        source,
+    };
+    w.write_record([
+        "variant",
+        "episode",
+        "q_distance_q25",
+        "q_distance_median",
+        "q_distance_q75",
+        "policy_value_q25",
+        "policy_value_median",
+        "policy_value_q75",
+        "v_star",
+    ])
+    .map_err(csv_err)?;
+    for (v, r) in study.variants.iter().zip(results) {
+        let v_star = match &v.cfg {
+            crate::learn::options::Learner::Tabular(c) => c.exact_v_start(),
+            _ => None,
+        };
+        let v_star = v_star.map_or(String::new(), |x| x.to_string());
+        for (q, p) in r.curves.q_distance().iter().zip(r.curves.policy_value()) {
+            let row = [
+                v.name.clone(),
+                q.0.to_string(),
+                q.1.to_string(),
+                q.2.to_string(),
+                q.3.to_string(),
+                p.1.to_string(),
+                p.2.to_string(),
+                p.3.to_string(),
+                v_star.clone(),
+            ];
+            w.write_record(&row).map_err(csv_err)?;
+        }
+    }
+    w.into_inner()
+        .map_err(|e| Error::Input(format!("exact_curves.csv: {e}")))
+}
+
 /// Write every output into `dir`; returns the files written.
 pub fn write_all(
     dir: &Path,
@@ -959,6 +1005,9 @@ pub fn write_all(
     .map_err(|e| Error::Input(format!("json: {e}")))?;
     put(format!("{}.json", study.name), json)?;
     put("runs.csv".into(), runs_csv(study, results)?)?;
+    if plots::has_exact_curves(study, results) {
+        put("exact_curves.csv".into(), exact_curves_csv(study, results)?)?;
+    }
     for (name, bytes) in plots::all(study, results, &ov)? {
         put(name, bytes)?;
     }

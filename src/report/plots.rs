@@ -270,6 +270,23 @@ struct Look<'s> {
     over: Vec<(&'s str, f64)>,
 }
 
+/// The interquartile band of a curve's `(x, q25, median, q75)` points, lightly filled.
+fn draw_band<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    c: &[(f64, f64, f64, f64)],
+    color: RGBColor,
+) -> Result<(), Error> {
+    let band: Vec<(f64, f64)> = c
+        .iter()
+        .map(|p| (p.0, p.1))
+        .chain(c.iter().rev().map(|p| (p.0, p.3)))
+        .collect();
+    chart
+        .draw_series(std::iter::once(Polygon::new(band, color.mix(0.15))))
+        .map_err(plot_err)?;
+    Ok(())
+}
+
 /// A line of a figure, drawn as its [`Look`] says, with its legend entry.
 fn draw_line<'a, DB: DrawingBackend + 'a>(
     chart: &mut Chart<'a, DB>,
@@ -396,6 +413,18 @@ fn curve_y_range(study: &Study, curves: &[Vec<(f64, f64, f64, f64)>]) -> std::op
     }
 }
 
+/// The plotted variants' indices and each one's curve of `(x, q25, median, q75)` points.
+type Quartiles = Vec<(f64, f64, f64, f64)>;
+fn plotted_curves(
+    study: &Study,
+    results: &[VariantRuns],
+    curve: impl Fn(&VariantRuns) -> Quartiles,
+) -> (Vec<usize>, Vec<Quartiles>) {
+    let idx = plotted(study);
+    let curves = idx.iter().map(|&i| curve(&results[i])).collect();
+    (idx, curves)
+}
+
 fn draw_curves<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     study: &Study,
@@ -404,17 +433,13 @@ fn draw_curves<DB: DrawingBackend>(
     by_steps: bool,
 ) -> Result<(), Error> {
     root.fill(&WHITE).map_err(plot_err)?;
-    let idx = plotted(study);
-    let curves: Vec<_> = idx
-        .iter()
-        .map(|&i| {
-            if by_steps {
-                curve_by_steps(&results[i])
-            } else {
-                curve_quantiles(&results[i])
-            }
-        })
-        .collect();
+    let (idx, curves) = plotted_curves(study, results, |r| {
+        if by_steps {
+            curve_by_steps(r)
+        } else {
+            curve_quantiles(r)
+        }
+    });
     let x_max = curves
         .iter()
         .flat_map(|c| c.last().map(|p| p.0))
@@ -454,14 +479,7 @@ fn draw_curves<DB: DrawingBackend>(
         .map_err(plot_err)?;
     for (k, (&i, c)) in idx.iter().zip(&curves).enumerate() {
         let color = COLORS[k % COLORS.len()];
-        let band: Vec<(f64, f64)> = c
-            .iter()
-            .map(|p| (p.0, p.1))
-            .chain(c.iter().rev().map(|p| (p.0, p.3)))
-            .collect();
-        chart
-            .draw_series(std::iter::once(Polygon::new(band, color.mix(0.15))))
-            .map_err(plot_err)?;
+        draw_band(&mut chart, c, color)?;
         let figure = if by_steps {
             Figure::CurvesSteps
         } else {
@@ -571,7 +589,14 @@ pub enum Figure {
     CurvesSteps,
     ReachedTop,
     ADistribution,
+    /// A toy-text study's: `|Q - Q*|_inf` over episodes (docs#exact-values).
+    ExactQDistance,
+    /// A toy-text study's: the greedy policy's exact value over episodes.
+    ExactPolicyValue,
 }
+
+/// The figures of a toy-text study beside [`FIGURES`], drawn when its runs have exact curves.
+pub const EXACT_FIGURES: [Figure; 2] = [Figure::ExactQDistance, Figure::ExactPolicyValue];
 
 /// Every figure, in the report's order (the one against environment steps last: the report's
 /// note on reading the curves follows it).
@@ -590,6 +615,8 @@ impl Figure {
             Figure::CurvesSteps => "curves_steps",
             Figure::ReachedTop => "reached_top",
             Figure::ADistribution => "a_distribution",
+            Figure::ExactQDistance => "exact_q_distance",
+            Figure::ExactPolicyValue => "exact_policy_value",
         }
     }
 
@@ -600,6 +627,8 @@ impl Figure {
             Figure::CurvesSteps => "learning curves against environment steps",
             Figure::ReachedTop => "share of runs that have had a first success",
             Figure::ADistribution => "distribution of A",
+            Figure::ExactQDistance => "distance of Q to Q* over episodes",
+            Figure::ExactPolicyValue => "exact value of the greedy policy over episodes",
         }
     }
 }
@@ -616,6 +645,8 @@ fn draw<DB: DrawingBackend>(
         Figure::CurvesSteps => draw_curves(root, study, results, ov, true),
         Figure::ReachedTop => draw_reached_top(root, study, results, ov),
         Figure::ADistribution => draw_a(root, study, results),
+        Figure::ExactQDistance => draw_exact(root, study, results, false),
+        Figure::ExactPolicyValue => draw_exact(root, study, results, true),
     }
 }
 
@@ -661,11 +692,131 @@ pub fn all(
 ) -> Result<Vec<(String, Vec<u8>)>, Error> {
     register_font();
     let mut out = Vec::new();
-    for f in FIGURES {
-        out.push((format!("{}.png", f.name()), png(f, study, results, ov)?));
-        out.push((format!("{}.svg", f.name()), svg(f, study, results, ov)?));
+    let exact = has_exact_curves(study, results);
+    for f in FIGURES.iter().chain(EXACT_FIGURES.iter().filter(|_| exact)) {
+        out.push((format!("{}.png", f.name()), png(*f, study, results, ov)?));
+        out.push((format!("{}.svg", f.name()), svg(*f, study, results, ov)?));
     }
     Ok(out)
+}
+
+/// Whether every plotted variant has exact curves (a toy-text study's tabular runs).
+pub fn has_exact_curves(study: &Study, results: &[VariantRuns]) -> bool {
+    let idx = plotted(study);
+    !idx.is_empty()
+        && idx
+            .iter()
+            .all(|&i| !results[i].curves.q_distance().is_empty())
+}
+
+/// The exact curves of the plotted variants: median and interquartile band over the runs, at the
+/// tracker's points; the policy value's figure with each gamma's V*(s0) as a grey line.
+fn draw_exact<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    study: &Study,
+    results: &[VariantRuns],
+    value: bool,
+) -> Result<(), Error> {
+    root.fill(&WHITE).map_err(plot_err)?;
+    let (idx, curves) = plotted_curves(study, results, |r| {
+        if value {
+            r.curves.policy_value()
+        } else {
+            r.curves.q_distance()
+        }
+    });
+    let v_stars: Vec<f64> = if value {
+        let mut v: Vec<f64> = idx
+            .iter()
+            .filter_map(|&i| match &study.variants[i].cfg {
+                crate::learn::options::Learner::Tabular(c) => c.exact_v_start(),
+                _ => None,
+            })
+            .collect();
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v
+    } else {
+        Vec::new()
+    };
+    let x_max = curves
+        .iter()
+        .flat_map(|c| c.last().map(|p| p.0))
+        .fold(1.0, f64::max);
+    let (lo, hi) = curves
+        .iter()
+        .flatten()
+        .map(|p| (p.1, p.3))
+        .chain(v_stars.iter().map(|&v| (v, v)))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (a, b)| {
+            (lo.min(a), hi.max(b))
+        });
+    let pad = ((hi - lo) * 0.03).max(1e-9);
+    let (what, short) = if value {
+        (
+            "exact value of the greedy policy from the start distribution",
+            "greedy policy's exact value",
+        )
+    } else {
+        ("|Q - Q*|inf over the reachable states", "|Q - Q*|inf")
+    };
+    let mut chart = frame(
+        &root,
+        format!(
+            "{}: {short}, median and IQR over {} seeds",
+            study.name, study.seeds
+        ),
+        0.0..x_max,
+        lo - pad..hi + pad,
+    )?;
+    chart
+        .configure_mesh()
+        .x_desc("episode")
+        .y_desc(what)
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .label_style(("sans-serif", 18))
+        .axis_desc_style(("sans-serif", 20))
+        .draw()
+        .map_err(plot_err)?;
+    for &v in &v_stars {
+        chart
+            .draw_series(LineSeries::new(
+                [(0.0, v), (x_max, v)],
+                RGBColor(120, 120, 120).stroke_width(2),
+            ))
+            .map_err(plot_err)?
+            .label(format!("V*(s0) = {v:.4}"))
+            .legend(|(x, y)| {
+                PathElement::new(
+                    vec![(x, y), (x + 24, y)],
+                    RGBColor(120, 120, 120).stroke_width(3),
+                )
+            });
+    }
+    let plain = Look {
+        under: None,
+        over: Vec::new(),
+    };
+    for (k, (&i, c)) in idx.iter().zip(&curves).enumerate() {
+        let color = COLORS[k % COLORS.len()];
+        draw_band(&mut chart, c, color)?;
+        draw_line(
+            &mut chart,
+            c.iter().map(|p| (p.0, p.2)).collect(),
+            color,
+            study.variants[i].name.clone(),
+            &plain,
+        )?;
+    }
+    legend(
+        &mut chart,
+        if value {
+            SeriesLabelPosition::LowerRight
+        } else {
+            SeriesLabelPosition::UpperRight
+        },
+    )?;
+    root.present().map_err(plot_err)
 }
 
 #[cfg(test)]

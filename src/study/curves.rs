@@ -120,7 +120,7 @@ impl Hist {
 }
 
 /// What one run adds to a summary: its window means, the environment steps at the end of each
-/// window, and its first successful episode.
+/// window, its first successful episode, and on a toy-text task its exact curves.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RunCurve {
     /// Mean return of each whole window.
@@ -128,6 +128,19 @@ pub struct RunCurve {
     /// Environment steps from the start of the run to the end of each whole window.
     pub ends: Vec<u64>,
     pub first_success: Option<u32>,
+    /// `|Q - Q*|_inf` and the greedy policy's exact value at the tracker's points
+    /// ([`crate::learn::tabular::exact::Tracker::every`]); empty off the toy-text tasks.
+    pub exact: Vec<crate::learn::tabular::exact::ExactPoint>,
+}
+
+/// An exact curve's value as the summary keeps it: rounded to three significant digits (Rust's
+/// decimal formatting, so the same on every machine). `|Q - Q*|` and a policy's value take a
+/// new value in almost every run; rounded, a point holds at most a few thousand distinct values
+/// whatever the number of runs, as the window means do.
+pub fn three_digits(x: f64) -> f32 {
+    format!("{x:.2e}")
+        .parse()
+        .expect("a formatted float parses")
 }
 
 impl RunCurve {
@@ -144,7 +157,14 @@ impl RunCurve {
             means: super::window_means(episodes, w),
             ends,
             first_success,
+            exact: Vec::new(),
         }
+    }
+
+    /// With the run's exact curve points.
+    pub fn with_exact(mut self, points: &[crate::learn::tabular::exact::ExactPoint]) -> Self {
+        self.exact = points.to_vec();
+        self
     }
 }
 
@@ -165,6 +185,11 @@ pub struct CurveSummary {
     by_steps: Vec<Hist>,
     /// Runs by the episode of their first success.
     first_success: BTreeMap<u32, u64>,
+    /// The exact curves' episodes (a toy-text study's; empty elsewhere), and per point the runs'
+    /// `|Q - Q*|_inf` and greedy policy value, each [`three_digits`].
+    exact_episodes: Vec<u32>,
+    q_distance: Vec<Hist>,
+    policy_value: Vec<Hist>,
 }
 
 /// Two summaries that cannot be merged (different windows or step axes).
@@ -208,7 +233,11 @@ impl CurveSummary {
     /// runs took and not on how many runs there were.
     pub fn cells(&self) -> usize {
         let h = |v: &[Hist]| v.iter().map(Hist::distinct).sum::<usize>();
-        h(&self.by_window) + h(&self.by_steps) + self.first_success.len()
+        h(&self.by_window)
+            + h(&self.by_steps)
+            + self.first_success.len()
+            + h(&self.q_distance)
+            + h(&self.policy_value)
     }
 
     pub fn add(&mut self, run: &RunCurve) {
@@ -233,6 +262,19 @@ impl CurveSummary {
             }
             h.add(run.means[j], 1);
         }
+        if self.exact_episodes.len() < run.exact.len() {
+            self.exact_episodes = run.exact.iter().map(|p| p.episode).collect();
+        }
+        grow(&mut self.q_distance, run.exact.len());
+        grow(&mut self.policy_value, run.exact.len());
+        for (k, p) in run.exact.iter().enumerate() {
+            debug_assert_eq!(
+                p.episode, self.exact_episodes[k],
+                "the runs share the points"
+            );
+            self.q_distance[k].add(three_digits(p.q_distance), 1);
+            self.policy_value[k].add(three_digits(p.policy_value), 1);
+        }
     }
 
     /// Add `other`'s runs (the summary of another, disjoint, set of runs).
@@ -256,6 +298,18 @@ impl CurveSummary {
         grow(&mut self.by_steps, other.by_steps.len());
         for (h, o) in self.by_steps.iter_mut().zip(&other.by_steps) {
             h.merge(o);
+        }
+        if self.exact_episodes.len() < other.exact_episodes.len() {
+            self.exact_episodes.clone_from(&other.exact_episodes);
+        }
+        for (mine, theirs) in [
+            (&mut self.q_distance, &other.q_distance),
+            (&mut self.policy_value, &other.policy_value),
+        ] {
+            grow(mine, theirs.len());
+            for (h, o) in mine.iter_mut().zip(theirs) {
+                h.merge(o);
+            }
         }
         Ok(())
     }
@@ -299,6 +353,19 @@ impl CurveSummary {
             .collect()
     }
 
+    /// (episode, q25, median, q75) of `|Q - Q*|_inf` at each exact curve point every run reached
+    /// (empty off the toy-text tasks).
+    pub fn q_distance(&self) -> Vec<(f64, f64, f64, f64)> {
+        let e = &self.exact_episodes;
+        self.quantiles(&self.q_distance, |k| e[k] as f64)
+    }
+
+    /// The same of the greedy policy's exact value.
+    pub fn policy_value(&self) -> Vec<(f64, f64, f64, f64)> {
+        let e = &self.exact_episodes;
+        self.quantiles(&self.policy_value, |k| e[k] as f64)
+    }
+
     /// Windows that at least one run completed.
     pub fn longest_windows(&self) -> usize {
         self.by_window.len()
@@ -320,6 +387,13 @@ struct CurveFile {
     by_window: Vec<Vec<(f32, u64)>>,
     by_steps: Vec<Vec<(f32, u64)>>,
     first_success: Vec<(u32, u64)>,
+    /// Absent from the files of studies without exact curves (and from those written before).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    exact_episodes: Vec<u32>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    q_distance: Vec<Vec<(f32, u64)>>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    policy_value: Vec<Vec<(f32, u64)>>,
 }
 
 impl From<CurveSummary> for CurveFile {
@@ -331,6 +405,9 @@ impl From<CurveSummary> for CurveFile {
             by_window: s.by_window.iter().map(Hist::pairs).collect(),
             by_steps: s.by_steps.iter().map(Hist::pairs).collect(),
             first_success: s.first_success.into_iter().collect(),
+            exact_episodes: s.exact_episodes,
+            q_distance: s.q_distance.iter().map(Hist::pairs).collect(),
+            policy_value: s.policy_value.iter().map(Hist::pairs).collect(),
         }
     }
 }
@@ -357,6 +434,11 @@ impl TryFrom<CurveFile> for CurveSummary {
         if first_success.values().sum::<u64>() > f.runs {
             return Err("more first successes than runs".into());
         }
+        if f.q_distance.len() != f.exact_episodes.len()
+            || f.policy_value.len() != f.exact_episodes.len()
+        {
+            return Err("the exact curves need one histogram of each kind per point".into());
+        }
         Ok(CurveSummary {
             runs: f.runs,
             window: f.window,
@@ -364,6 +446,9 @@ impl TryFrom<CurveFile> for CurveSummary {
             by_window: hists(&f.by_window)?,
             by_steps: hists(&f.by_steps)?,
             first_success,
+            exact_episodes: f.exact_episodes,
+            q_distance: hists(&f.q_distance)?,
+            policy_value: hists(&f.policy_value)?,
         })
     }
 }
@@ -423,7 +508,15 @@ mod tests {
                         )
                     })
                     .collect();
+                let exact: Vec<_> = (1..=4)
+                    .map(|k| crate::learn::tabular::exact::ExactPoint {
+                        episode: 3 * k,
+                        q_distance: 1.0 / (k + i) as f64,
+                        policy_value: 0.123456 * (i % 4) as f64,
+                    })
+                    .collect();
                 RunCurve::from_episodes(&eps[..12 - i as usize % 3], 3, Some(i + 1))
+                    .with_exact(&exact)
             })
             .collect();
         let mut one = CurveSummary::new(3, 70);
@@ -439,5 +532,21 @@ mod tests {
         assert_eq!(back, one);
         assert!(a.merge(&CurveSummary::new(3, 71)).is_err());
         assert!(!one.by_steps().is_empty() && one.by_episode().len() == 3);
+        // The exact curves, each value to three digits: the policy values 0, 0.123, 0.247 and
+        // 0.370 (runs 0..9 by i % 4: three zeros, two of each other), whose median is 0.123.
+        let pv = one.policy_value();
+        assert_eq!(pv.len(), 4);
+        assert_eq!((pv[0].0, pv[3].0), (3.0, 12.0));
+        assert_eq!(pv[0].2, 0.123f32 as f64);
+        assert_eq!(one.q_distance()[0].2, three_digits(1.0 / 5.0) as f64);
+    }
+
+    #[test]
+    fn three_digits_rounds_to_nearest_decimal() {
+        assert_eq!(three_digits(0.41464036178705177), 0.415);
+        assert_eq!(three_digits(-8.7349), -8.73);
+        assert_eq!(three_digits(12345.0), 12300.0);
+        assert_eq!(three_digits(0.0), 0.0);
+        assert_eq!(three_digits(1.0e-7 * 2.0 / 3.0), 6.67e-8);
     }
 }

@@ -232,7 +232,8 @@ pub fn run_variant(
                     let eval = (c.eval_episodes > 0)
                         .then(|| crate::learn::robustness::evaluate_table(c, &o.q, o.seed));
                     let curve =
-                        RunCurve::from_episodes(&o.episodes, w, o.metrics.first_success_episode);
+                        RunCurve::from_episodes(&o.episodes, w, o.metrics.first_success_episode)
+                            .with_exact(&o.exact_curve);
                     let ex = o.exact.zip(readings.as_ref()).map(|(res, rd)| {
                         let returns: Vec<f64> = o.episodes.iter().map(|e| e.ret).collect();
                         ExactRow::new(res, &returns, c.finite_time.as_ref(), rd)

@@ -116,7 +116,7 @@ macro_rules! cliff {
                 crate::perturbation!("slippery", "slippery", "is_slippery=1"),
                 crate::perturbation!("time_limit", "time limit 100", "max_steps=100"),
             ];
-            const DEEP_PRESET: &'static str = "";
+            const DEEP_PRESET: &'static str = super::discrete::DEEP_PRESET;
 
             crate::discrete_env_methods!();
 

@@ -181,7 +181,7 @@ macro_rules! lake {
                 crate::perturbation!("not_slippery", "not slippery", "is_slippery=0"),
                 crate::perturbation!("hole_penalty", "hole reward -1", "reward_hole=-1"),
             ];
-            const DEEP_PRESET: &'static str = "";
+            const DEEP_PRESET: &'static str = super::discrete::DEEP_PRESET;
 
             crate::discrete_env_methods!();
 

@@ -266,7 +266,7 @@ impl Environment for Taxi {
         crate::perturbation!("rainy_05", "rainy 0.5", "is_rainy=1,rainy_probability=0.5"),
         crate::perturbation!("time_limit", "time limit 50", "max_steps=50"),
     ];
-    const DEEP_PRESET: &'static str = "";
+    const DEEP_PRESET: &'static str = super::discrete::DEEP_PRESET;
 
     crate::discrete_env_methods!();
 

@@ -113,10 +113,7 @@ fn train_on<E: DeepEnv>(
     let mut batch = Batch::with_dim(cfg.batch_size, dim);
     let env = E::from_deep(cfg);
     let scaler = ObsScaler::new(&env, cfg.obs_scale);
-    let crate::env::Rewards {
-        step: step_reward,
-        terminal: goal_reward,
-    } = env.rewards();
+    let rewards = env.rewards();
     let max_steps = env.max_steps();
     let mut queue = NStepQueue::new(cfg.n_step as usize, cfg.gamma);
     let mut log = EpisodeLog::default();
@@ -144,13 +141,16 @@ fn train_on<E: DeepEnv>(
         } else {
             tr.act(&obs, cfg.noisy.then_some(&mut noise_s))
         };
-        state = env.step(&state, a, None);
+        // The dynamics' draw (a toy-text task's outcome) comes after the action's, from the
+        // environment stream; the continuous tasks' deep defaults draw none.
+        let dyn_u = env.dynamics_noisy().then(|| env_s.next_f64());
+        state = env.step(&state, a, dyn_u);
         steps += 1;
         t += 1;
         let terminated = env.terminated(&state);
         // docs#mountain-car: a step that terminates is never also reported as truncated.
         let truncated = !terminated && steps >= max_steps;
-        let reward = if terminated { goal_reward } else { step_reward };
+        let reward = env.reward(&state, terminated, rewards);
         ret += reward;
         let next = input(&env, &state, &scaler);
         let step = Transition {

@@ -393,6 +393,17 @@ impl DeepConfig {
         if let Some(ft) = &self.ft {
             ft.validate()?;
         }
+        if self.env.is_discrete() && self.obs_scale == ObsScale::Unit {
+            return Err(ConfigError::Invalid {
+                name: "obs-scale",
+                value: "unit".into(),
+                reason: format!(
+                    "--env {} feeds the network a one-hot vector of the state, which takes no \
+                     scaling: none only",
+                    self.env
+                ),
+            });
+        }
         if self.robustness && self.eval_episodes == 0 {
             return Err(ConfigError::Invalid {
                 name: "robustness",

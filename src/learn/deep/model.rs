@@ -317,6 +317,7 @@ impl Model {
         Policy {
             params: self.params[..spec.n_params].to_vec(),
             support: self.cfg.support().map(|s| s.z()),
+            one_hot: super::observe::one_hot_states(self.cfg.env),
             ws: Workspace::new(&spec, POLICY_BATCH),
             spec,
             scaler,
@@ -336,12 +337,19 @@ pub struct Policy {
     params: Vec<f32>,
     support: Option<Vec<f32>>,
     scaler: ObsScaler,
+    /// A toy-text task's state count: an observation is the state index, one value.
+    one_hot: Option<usize>,
     ws: Workspace,
 }
 
 impl Policy {
+    /// Values per observation: the environment's width, 1 (the state index) on a toy-text task.
     pub fn obs_dim(&self) -> usize {
-        self.spec.input
+        if self.one_hot.is_some() {
+            1
+        } else {
+            self.spec.input
+        }
     }
 
     pub fn actions(&self) -> usize {
@@ -356,24 +364,30 @@ impl Policy {
     /// Q values of `obs` (rows of [`Policy::obs_dim`] values, as the environment observes them
     /// in f32): `rows x actions`, row-major.
     pub fn q_values(&mut self, obs: &[f32]) -> Vec<f32> {
-        let dim = self.spec.input;
+        let dim = self.obs_dim();
         assert_eq!(obs.len() % dim, 0, "whole observations");
         // SAFETY: only this thread's FTZ/DAZ bits, for the call (the learner acts under them).
         unsafe { no_denormals::no_denormals(|| self.q_values_ftz(obs)) }
     }
 
     fn q_values_ftz(&mut self, obs: &[f32]) -> Vec<f32> {
-        let dim = self.spec.input;
+        let dim = self.obs_dim();
+        let width = self.spec.input;
         let na = self.spec.actions;
         let mut q = Vec::with_capacity(obs.len() / dim * na);
-        let mut x = vec![0.0f32; POLICY_BATCH * dim];
+        let mut x = vec![0.0f32; POLICY_BATCH * width];
         let mut pmf = vec![0.0f32; self.spec.outputs];
         for rows in obs.chunks(POLICY_BATCH * dim) {
             let n = rows.len() / dim;
-            for (row, xr) in rows.chunks_exact(dim).zip(x.chunks_exact_mut(dim)) {
-                xr.copy_from_slice(&self.scaler.apply(row)[..dim]);
+            match self.one_hot {
+                Some(states) => super::observe::one_hot_rows(rows, states, &mut x),
+                None => {
+                    for (row, xr) in rows.chunks_exact(dim).zip(x.chunks_exact_mut(dim)) {
+                        xr.copy_from_slice(&self.scaler.apply(row)[..dim]);
+                    }
+                }
             }
-            let out = forward_with(&self.spec, &self.params, &x[..n * dim], n, &mut self.ws);
+            let out = forward_with(&self.spec, &self.params, &x[..n * width], n, &mut self.ws);
             match &self.support {
                 None => q.extend_from_slice(&out[..n * na]),
                 Some(z) => {

@@ -59,6 +59,24 @@ impl ObsScaler {
     }
 }
 
+/// The state count of a toy-text task, whose network input is the one-hot vector of its state
+/// index (docs#dqn; what SB3's `preprocess_obs` makes of a `Discrete` observation, so an exported
+/// network takes the same input); `None` for the tasks observed as vectors. The replay buffer and
+/// the n-step queue keep the index; the trainer and [`crate::learn::deep::model::Policy`] expand
+/// it at the network's door.
+pub fn one_hot_states(env: crate::env::EnvKind) -> Option<usize> {
+    crate::with_env!(env, E => E::default().as_discrete().map(|d| d.states()))
+}
+
+/// Rows of state indices (one value each) as one-hot rows `states` wide, into `out`.
+pub fn one_hot_rows(idx: &[f32], states: usize, out: &mut Vec<f32>) {
+    out.clear();
+    out.resize(idx.len() * states, 0.0);
+    for (row, &s) in out.chunks_exact_mut(states).zip(idx) {
+        row[s as usize] = 1.0;
+    }
+}
+
 /// Mountain Car's network input for an observation (docs#dqn).
 pub fn scale_obs(obs: [f32; 2], scale: ObsScale) -> [f32; 2] {
     let o = ObsScaler::mountaincar(scale).apply(&obs);

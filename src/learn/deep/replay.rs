@@ -88,6 +88,24 @@ impl Batch {
             slots: vec![0; size],
         }
     }
+
+    /// This batch with each observation, a toy-text task's state index, as its one-hot row
+    /// `states` wide (the network's input, [`super::observe::one_hot_states`]), into `out`.
+    pub fn one_hot_into(&self, states: usize, out: &mut Batch) {
+        assert_eq!(self.dim, 1, "one-hot rows come from state indices");
+        let n = self.size;
+        super::observe::one_hot_rows(&self.obs[..n], states, &mut out.obs);
+        super::observe::one_hot_rows(&self.next_obs[..n], states, &mut out.next_obs);
+        out.size = n;
+        out.dim = states;
+        out.actions.clone_from(&self.actions);
+        out.rewards.clone_from(&self.rewards);
+        out.dones.clone_from(&self.dones);
+        out.discounts.clone_from(&self.discounts);
+        out.weights.clone_from(&self.weights);
+        out.weighted = self.weighted;
+        out.slots.clone_from(&self.slots);
+    }
 }
 
 impl Replay {

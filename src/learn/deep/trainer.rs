@@ -68,6 +68,11 @@ pub struct Trainer {
     on_pmf: Vec<f32>,
     projected: Vec<f32>,
     q: Vec<f32>,
+    /// A toy-text task's state count: observations are state indices, the network's input their
+    /// one-hot rows ([`super::observe::one_hot_states`]), expanded into the two buffers below.
+    one_hot: Option<usize>,
+    wide: Batch,
+    wide_obs: Vec<f32>,
 }
 
 /// The weights a pass runs on: this step's noisy draw `eff`, or the plain layout's part of the
@@ -140,6 +145,9 @@ impl Trainer {
             projected: vec![0.0; if cfg.c51 { batch * spec.atoms } else { 0 }],
             q: vec![0.0; batch * spec.actions],
             support,
+            one_hot: super::observe::one_hot_states(cfg.env),
+            wide: Batch::with_dim(0, 1),
+            wide_obs: Vec::new(),
             noisy,
             params,
             spec,
@@ -197,7 +205,14 @@ impl Trainer {
             }
             _ => &self.params[..spec.n_params],
         };
-        let out = forward_with(spec, p, &obs[..spec.input], 1, &mut self.ws);
+        let x = match self.one_hot {
+            Some(states) => {
+                super::observe::one_hot_rows(&obs[..1], states, &mut self.wide_obs);
+                &self.wide_obs[..]
+            }
+            None => &obs[..spec.input],
+        };
+        let out = forward_with(spec, p, x, 1, &mut self.ws);
         match &self.support {
             None => argmax(out),
             Some((_, z)) => {
@@ -213,6 +228,18 @@ impl Trainer {
     /// on). With noisy nets `noise` resamples the online and then the target network's noise
     /// for this batch.
     pub fn step(&mut self, b: &Batch, noise: Option<&mut Stream>) -> StepStats {
+        let Some(states) = self.one_hot else {
+            return self.step_on(b, noise);
+        };
+        let mut wide = std::mem::replace(&mut self.wide, Batch::with_dim(0, 1));
+        b.one_hot_into(states, &mut wide);
+        let stats = self.step_on(&wide, noise);
+        self.wide = wide;
+        stats
+    }
+
+    /// [`Trainer::step`] on a batch of network inputs.
+    fn step_on(&mut self, b: &Batch, noise: Option<&mut Stream>) -> StepStats {
         if let (Some(net), Some(stream)) = (&self.noisy, noise) {
             let (on, tg) = self.noise.as_mut().expect("noise buffers");
             on.sample(net, stream);
@@ -358,12 +385,12 @@ impl Trainer {
     }
 }
 
-/// The network shape a config trains: the environment's observation width (Mountain Car 2), the
-/// hidden widths, its actions (each with `atoms` logits under C51).
+/// The network shape a config trains: the environment's observation width (Mountain Car 2; a
+/// toy-text task's state count, its input being one-hot), the hidden widths, its actions (each with `atoms` logits under C51).
 pub fn net_spec(cfg: &DeepConfig) -> NetSpec {
     let atoms = if cfg.c51 { cfg.atoms as usize } else { 1 };
     NetSpec::distributional(
-        cfg.env.obs_dims(),
+        super::observe::one_hot_states(cfg.env).unwrap_or(cfg.env.obs_dims()),
         &cfg.net,
         cfg.env.n_actions(),
         atoms,

@@ -297,6 +297,15 @@ impl LearnerConfig {
         self.task.kind().n_actions()
     }
 
+    /// V*(s0) of the unshifted task at this config's gamma (docs#exact-values): `None` off the
+    /// toy-text tasks and at gamma 1.
+    pub fn exact_v_start(&self) -> Option<f64> {
+        crate::with_env!(self.task.kind(), E => {
+            let env: E = self.env_for(false);
+            super::exact::shared_solution(&env, self.gamma).map(|s| s.v_start)
+        })
+    }
+
     /// The environment's parameters for this learner, before (`shifted = false`) or after a
     /// shift.
     pub fn env_for<E: TabularEnv>(&self, shifted: bool) -> E {

@@ -259,6 +259,18 @@ pub struct ExactResult {
     pub policy_value: f64,
 }
 
+/// Points of a run's exact curves over its episode budget ([`Tracker::every`]).
+pub const CURVE_POINTS: u32 = 50;
+
+/// One point of a run's exact curves (docs#exact-values): at the end of `episode`, `|Q - Q*|_inf`
+/// over the reachable states and the greedy policy's exact value from the start distribution.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ExactPoint {
+    pub episode: u32,
+    pub q_distance: f64,
+    pub policy_value: f64,
+}
+
 /// Follows a run's table episode by episode against a [`Solution`]: the engines call
 /// [`Tracker::end_episode`] after each episode's update (and Algorithm 2's correction), before a
 /// damage, with the same table in both engines.
@@ -277,9 +289,30 @@ pub struct Tracker {
     pi: Vec<usize>,
     /// The states the last walk looked at.
     looked: Vec<bool>,
+    /// Episodes between two curve points (0: no curve).
+    every: u32,
+    points: Vec<ExactPoint>,
+    /// Whether the greedy policy changed since the last point (its value is then evaluated
+    /// afresh; otherwise it is the last point's, exactly).
+    pi_changed: bool,
 }
 
 impl Tracker {
+    /// A tracker that also records the exact curves: a point at the end of every episode
+    /// `k * every`, with `every = ceil(episodes / CURVE_POINTS)`.
+    pub fn every(episodes: u32) -> Tracker {
+        Tracker {
+            every: episodes.div_ceil(CURVE_POINTS).max(1),
+            pi_changed: true,
+            ..Tracker::default()
+        }
+    }
+
+    /// The curve points recorded so far, in episode order.
+    pub fn points(&self) -> &[ExactPoint] {
+        &self.points
+    }
+
     /// After the episode that ended with table `q` and visited the states `visited`.
     pub fn end_episode<T: DiscreteTask + ?Sized>(
         &mut self,
@@ -293,6 +326,7 @@ impl Tracker {
         let ok = if self.pi.is_empty() {
             self.pi = greedy(q, na);
             self.looked = vec![false; sol.states];
+            self.pi_changed = true;
             sol.walk(task, &self.pi, &mut self.looked)
         } else {
             let mut changed = false;
@@ -300,6 +334,7 @@ impl Tracker {
                 let a = argmax(&q[s * na..(s + 1) * na]);
                 if a != self.pi[s] {
                     self.pi[s] = a;
+                    self.pi_changed = true;
                     changed |= self.looked[s];
                 }
             }
@@ -316,6 +351,18 @@ impl Tracker {
             self.broke_after_first = true;
         }
         self.last = ok;
+        if self.every > 0 && episode.is_multiple_of(self.every) {
+            let policy_value = match self.points.last() {
+                Some(p) if !self.pi_changed => p.policy_value,
+                _ => sol.policy_value(task, &self.pi),
+            };
+            self.points.push(ExactPoint {
+                episode,
+                q_distance: sol.sup_distance(q),
+                policy_value,
+            });
+            self.pi_changed = false;
+        }
     }
 
     /// The whole table changed (a damage): the next check recomputes every greedy action.
@@ -488,7 +535,7 @@ mod tests {
             let sol = value_iteration(task, na, 0.9, 1e-12).unwrap();
             // Start near Q* so that both answers occur.
             let mut q: Vec<f64> = sol.q.iter().map(|x| x + 1e-3 * rng.next_f64()).collect();
-            let mut t = Tracker::default();
+            let mut t = Tracker::every(3000);
             let (mut yes, mut no) = (0, 0);
             for episode in 1..=3000 {
                 let visited: Vec<usize> = (0..3)
@@ -501,6 +548,15 @@ mod tests {
                 t.end_episode(&sol, task, &q, episode, visited.iter().copied());
                 let full = sol.is_optimal(task, &q);
                 assert_eq!(t.last, full, "episode {episode}");
+                if episode % 60 == 0 {
+                    // A curve point (every 3000 / 50 episodes), whether its value was evaluated
+                    // afresh or carried over from an unchanged policy: the full computation's.
+                    let p = *t.points().last().unwrap();
+                    assert_eq!(p.episode, episode);
+                    assert_eq!(p.q_distance, sol.sup_distance(&q));
+                    let pv = sol.policy_value(task, &greedy(&q, na));
+                    assert_eq!(p.policy_value.to_bits(), pv.to_bits(), "episode {episode}");
+                }
                 (yes, no) = if full { (yes + 1, no) } else { (yes, no + 1) };
                 if episode % 50 == 0 {
                     q = sol.q.clone();
