@@ -12,6 +12,7 @@ Writes into `tests/data/`:
   (`default_rng(10_000 + seed)`), so holes, the cliff, illegal pick-ups and the time limits all
   occur; each trajectory runs until `terminated or truncated` or 300 steps. Floats are Python's
   `repr` (shortest round-trip). `action_mask` is Taxi's `info["action_mask"]` as digits.
+  Taxi's fickle variants (`FICKLE`) pick the passenger up whenever that is legal.
 * `toy-text-P.csv`: every variant's `env.unwrapped.P`, one row per outcome:
   `variant,state,action,index,prob,next,reward,terminated`.
 * `toy-text-qstar-<variant>-<gamma>.npy`: Q* by value iteration on `env.P` in numpy (float64,
@@ -43,6 +44,14 @@ VARIANTS = [
     ("taxi-rainy", "Taxi-v4", {"is_rainy": True}),
     ("taxi-rainy-06", "Taxi-v4", {"is_rainy": True, "rainy_probability": 0.6}),
 ]
+# Taxi's fickle passenger: trajectories only (env.P does not describe the fickleness). Their
+# actions pick the passenger up whenever that is legal, so that the changes occur.
+FICKLE = [
+    ("taxi-fickle", "Taxi-v4", {"fickle_passenger": True}),
+    ("taxi-fickle-1", "Taxi-v4", {"fickle_passenger": True, "fickle_probability": 1.0}),
+    ("taxi-fickle-rainy", "Taxi-v4", {"fickle_passenger": True, "is_rainy": True,
+                                      "fickle_probability": 0.7}),
+]
 SEEDS = range(12)
 MAX_ROWS = 300
 GAMMAS = [0.9, 0.99]
@@ -58,15 +67,18 @@ def mask(info):
 
 
 def trajectories(out):
-    for name, env_id, kwargs in VARIANTS:
+    for name, env_id, kwargs in VARIANTS + FICKLE:
         env = gym.make(env_id, **kwargs)
         n = env.action_space.n
+        fickle = kwargs.get("fickle_passenger", False)
         for seed in SEEDS:
             acts = np.random.default_rng(10_000 + seed)
             s, info = env.reset(seed=seed)
             out.append(f"{name},{seed},0,,{s},,,,{fmt(info['prob'])},{mask(info)}")
             for t in range(1, MAX_ROWS + 1):
                 a = int(acts.integers(n))
+                if fickle and info["action_mask"][4]:
+                    a = 4
                 s, r, term, trunc, info = env.step(a)
                 out.append(f"{name},{seed},{t},{a},{s},{fmt(r)},{int(term)},{int(trunc)},"
                            f"{fmt(info['prob'])},{mask(info)}")

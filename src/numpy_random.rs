@@ -105,6 +105,9 @@ const PCG_MULT: u128 = 0x2360_ED05_1FC6_5DA4_4385_DF64_9FCC_F645;
 pub struct Pcg64 {
     state: u128,
     inc: u128,
+    /// numpy's `has_uint32`/`uinteger`: the upper half of the last 64 bits that a 32-bit draw
+    /// split, served by the next 32-bit draw.
+    half: Option<u32>,
 }
 
 impl Pcg64 {
@@ -117,6 +120,7 @@ impl Pcg64 {
         let mut g = Pcg64 {
             state: 0,
             inc: (initseq << 1) | 1,
+            half: None,
         };
         g.step();
         g.state = g.state.wrapping_add(initstate);
@@ -149,6 +153,38 @@ impl Pcg64 {
         (self.next_u64() >> 11) as f64 * (1.0 / 9_007_199_254_740_992.0)
     }
 
+    /// numpy's `pcg64_next32`: the lower half of a fresh 64-bit draw, its upper half kept for the
+    /// next call (64-bit draws, `random()` among them, neither use nor clear it).
+    pub fn next_u32(&mut self) -> u32 {
+        if let Some(x) = self.half.take() {
+            return x;
+        }
+        let next = self.next_u64();
+        self.half = Some((next >> 32) as u32);
+        next as u32
+    }
+
+    /// `Generator.integers(0, n)` for `1 <= n < 2^32` (what `Generator.choice` of `n` items
+    /// draws): numpy's `buffered_bounded_lemire_uint32` on `next_u32`, no draw when `n = 1`.
+    pub fn integers(&mut self, n: u32) -> u32 {
+        assert!(n >= 1, "a range of at least one value");
+        let rng = n - 1;
+        if rng == 0 {
+            return 0;
+        }
+        let excl = rng as u64 + 1;
+        let mut m = self.next_u32() as u64 * excl;
+        let mut leftover = m & 0xffff_ffff;
+        if leftover < excl {
+            let threshold = (u32::MAX - rng) as u64 % excl;
+            while leftover < threshold {
+                m = self.next_u32() as u64 * excl;
+                leftover = m & 0xffff_ffff;
+            }
+        }
+        (m >> 32) as u32
+    }
+
     /// `Generator.uniform(low, high)`: `low + (high - low) * random()`.
     #[inline]
     pub fn uniform(&mut self, low: f64, high: f64) -> f64 {
@@ -161,6 +197,10 @@ impl Pcg64 {
     }
 
     pub fn from_parts(state: u128, inc: u128) -> Self {
-        Pcg64 { state, inc }
+        Pcg64 {
+            state,
+            inc,
+            half: None,
+        }
     }
 }

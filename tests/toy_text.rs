@@ -72,6 +72,18 @@ fn each_variant(mut f: impl FnMut(&str, &dyn Fn(&mut dyn FnMut(&dyn Task)))) {
     v!("taxi-rainy-06", rainy06);
 }
 
+/// A variant's fixture rows, by seed, in step order.
+fn by_seed<'a>(
+    all: &'a [BTreeMap<String, String>],
+    name: &str,
+) -> BTreeMap<u64, Vec<&'a BTreeMap<String, String>>> {
+    let mut out: BTreeMap<u64, Vec<_>> = BTreeMap::new();
+    for r in all.iter().filter(|r| r["variant"] == name) {
+        out.entry(r["seed"].parse().unwrap()).or_default().push(r);
+    }
+    out
+}
+
 /// What the checks need of a task, object-safe.
 trait Task {
     fn actions(&self) -> usize;
@@ -156,13 +168,7 @@ fn trajectories_after_a_seeded_reset_are_gymnasiums() {
     let mut episodes = 0;
     let (mut holes, mut cliffs, mut illegal, mut truncated, mut slips) = (0, 0, 0, 0, 0);
     each_variant(|name, with| {
-        let mut by_seed: BTreeMap<u64, Vec<&BTreeMap<String, String>>> = BTreeMap::new();
-        for r in all.iter().filter(|r| r["variant"] == name) {
-            by_seed
-                .entry(r["seed"].parse().unwrap())
-                .or_default()
-                .push(r);
-        }
+        let by_seed = by_seed(&all, name);
         assert!(by_seed.len() >= 10, "{name}");
         with(&mut |t| {
             for (&seed, gym) in &by_seed {
@@ -275,7 +281,15 @@ fn lanes_equal_the_scalar_learner_on_every_task() {
             ),
             ("ql gamma 0.99 noisy", "gamma = 0.99\naction_noise = 0.1"),
             ("ql time limit 30", "max_steps = 30\nq_init = 'uniform'"),
+            // Taxi's hidden state: 2000 states, 500 observations (the lanes' modulo).
+            (
+                "ql fickle",
+                "fickle_passenger = 1.0\nfickle_probability = 0.9",
+            ),
         ] {
+            if name == "ql fickle" && env != "taxi" {
+                continue;
+            }
             let o = Options::from_toml(&format!("env = '{env}'\nepisodes = 150\n{text}")).unwrap();
             let cfg = o
                 .to_config()
@@ -588,4 +602,69 @@ fn deep_learners_take_one_hot_states() {
             }
         }
     }
+}
+
+/// Taxi's fickle passenger: Gymnasium's trajectories, bit for bit, with the destination changes
+/// they contain (the fixtures pick the passenger up whenever that is legal); the learners' model
+/// of 2000 states agrees with them in law (each change goes to one of the three other stands).
+#[test]
+fn a_fickle_passenger_changes_destination_as_gymnasiums() {
+    use ftql::env::taxi::decode;
+    let all = rows("toy-text-gymnasium.csv");
+    let mut changes = 0;
+    for (name, fickle_probability, is_rainy) in [
+        ("taxi-fickle", 0.3, 0.0),
+        ("taxi-fickle-1", 1.0, 0.0),
+        ("taxi-fickle-rainy", 0.7, 1.0),
+    ] {
+        let env = Taxi {
+            fickle_passenger: 1.0,
+            fickle_probability,
+            is_rainy,
+            ..Taxi::default()
+        };
+        assert!(Environment::validate(&env).is_ok());
+        let by_seed = by_seed(&all, name);
+        assert_eq!(by_seed.len(), 12, "{name}");
+        for (&seed, gym) in &by_seed {
+            let actions: Vec<usize> = gym[1..]
+                .iter()
+                .map(|r| r["action"].parse().unwrap())
+                .collect();
+            let mine = gym_episode(&env, seed, &actions).unwrap();
+            assert_eq!(mine.len(), gym.len(), "{name} seed {seed}");
+            for (k, (m, g)) in mine.iter().zip(gym).enumerate() {
+                let at = format!("{name} seed {seed} step {k}");
+                assert_eq!(m.state, g["state"].parse::<usize>().unwrap(), "{at}: state");
+                assert_eq!(m.prob, g["prob"].parse::<f64>().unwrap(), "{at}: prob");
+                if k > 0 {
+                    assert_eq!(m.reward, g["reward"].parse::<f64>().unwrap(), "{at}");
+                    assert_eq!(m.terminated, g["terminated"] == "1", "{at}");
+                    assert_eq!(m.truncated, g["truncated"] == "1", "{at}");
+                    changes += (decode(m.state).3 != decode(mine[k - 1].state).3) as u32;
+                }
+            }
+        }
+    }
+    assert!(changes >= 10, "destination changes exercised: {changes}");
+    // The learners' model: a fickle start is a block of its own, and the change leaves it.
+    let env = Taxi {
+        fickle_passenger: 1.0,
+        ..Taxi::default()
+    };
+    assert_eq!(
+        (DiscreteTask::states(&env), env.observations()),
+        (2000, 500)
+    );
+    let d = env.start_distribution();
+    assert!((d.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    assert!((d[500..].iter().sum::<f64>() - 0.3).abs() < 1e-12);
+    // Aboard at R (to G), fickle to the first other stand (R): south changes it, in block 0.
+    let s = ftql::env::taxi::encode(0, 0, 4, 1) + 500;
+    let o = DiscreteTask::outcomes(&env, s, 0).as_slice()[0];
+    assert_eq!(o.next, ftql::env::taxi::encode(1, 0, 4, 0));
+    // A move against the wall keeps the passenger fickle (block 1 again).
+    let o = DiscreteTask::outcomes(&env, s, 1).as_slice()[0];
+    assert_eq!(o.next, s);
+    assert!(ftql::learn::tabular::exact::shared_solution(&env, 0.9).is_none());
 }

@@ -118,22 +118,42 @@ class CliffWalkingEnv(_ToyText):
 
 
 class TaxiEnv(_ToyText):
-    """Taxi-v4, bit for bit ``gymnasium.envs.toy_text.TaxiEnv``, ``info["action_mask"]`` included.
-    ``fickle_passenger=True`` is not taken yet (ValueError): its destination change draws an
-    integer the library's one-draw step does not."""
+    """Taxi-v4, bit for bit ``gymnasium.envs.toy_text.TaxiEnv``, ``info["action_mask"]`` and
+    ``fickle_passenger`` included: the fickleness drawn at the reset and the new destination at the
+    change with Gymnasium's own ``np_random`` calls (docs#toy-text)."""
 
     _reset_prob = 1.0
 
     def __init__(self, render_mode: Optional[str] = None, is_rainy: bool = False,
                  fickle_passenger: bool = False, rainy_probability: float = 0.8,
                  fickle_probability: float = 0.3):
-        if fickle_passenger:
-            raise ValueError("fickle_passenger=True is not simulated yet by ftql (use False)")
-        self.is_rainy, self.fickle_passenger = bool(is_rainy), False
+        self.is_rainy, self.fickle_passenger = bool(is_rainy), bool(fickle_passenger)
         self.rainy_probability, self.fickle_probability = rainy_probability, fickle_probability
+        self.fickle_step = False
+        # The model without the fickleness (Gymnasium's env.P); the change is made here, with
+        # Gymnasium's draws, as its TaxiEnv.step makes it.
         super().__init__("TaxiEnv", "taxi", {"is_rainy": self.is_rainy,
                                              "rainy_probability": rainy_probability,
                                              "fickle_probability": fickle_probability}, render_mode)
+        self.locs = [(0, 0), (0, 4), (4, 0), (4, 3)]
+
+    def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
+        s, info = super().reset(seed=seed, options=options)
+        self.fickle_step = self.fickle_passenger and self.np_random.random() < self.fickle_probability
+        return s, info
+
+    def step(self, action: int):
+        shadow = self.s
+        out = super().step(action)
+        if self.fickle_step and shadow is not None:
+            row, col, pass_loc, dest = self.decode(shadow)
+            r, c, p, _ = self.decode(self.s)
+            if pass_loc == 4 and (r, c) != (row, col):
+                self.fickle_step = False
+                possible = [i for i in range(len(self.locs)) if i != dest]
+                self.s = self.encode(r, c, p, int(self.np_random.choice(possible)))
+                return (self.s, out[1], out[2], out[3], self._info(out[4]["prob"]))
+        return out
 
     def action_mask(self, state: int) -> np.ndarray:
         return np.array(_core.taxi_action_mask(int(state)), dtype=np.int8)

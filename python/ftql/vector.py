@@ -327,6 +327,11 @@ class TaxiVectorEnv(_ToyTextVectorEnv):
     _limit = 200
     _masks: Optional[np.ndarray] = None
 
+    def __init__(self, num_envs: int, *args, **kwargs):
+        if kwargs.get("fickle_passenger"):
+            raise ValueError("fickle_passenger=True is not taken by the vector envs (the single TaxiEnv takes it)")
+        super().__init__(num_envs, *args, **kwargs)
+
     def _extra(self, obs: np.ndarray) -> dict:
         if TaxiVectorEnv._masks is None:
             TaxiVectorEnv._masks = np.array([_core.taxi_action_mask(s) for s in range(500)], dtype=np.int8)

@@ -56,6 +56,30 @@ def test_bit_for_bit_against_gymnasium(env_id, kwargs):
     assert ends or env_id.startswith("CliffWalking"), "episodes end"
 
 
+@pytest.mark.parametrize("kwargs", [{"fickle_passenger": True},
+                                    {"fickle_passenger": True, "fickle_probability": 1.0, "is_rainy": True}])
+def test_a_fickle_passenger_is_gymnasiums(kwargs):
+    # Picking the passenger up whenever that is legal, so that the destination changes happen.
+    changes = 0
+    for seed in range(8):
+        ref, ours = gym.make("Taxi-v4", **kwargs), gym.make("ftql/Taxi-v4", **kwargs)
+        o1, i1 = ref.reset(seed=seed)
+        o2, i2 = ours.reset(seed=seed)
+        assert o1 == o2
+        same_info(i1, i2)
+        pick = np.random.default_rng(200 + seed)
+        for _ in range(200):
+            a = 4 if i1["action_mask"][4] else int(pick.integers(6))
+            r1, r2 = ref.step(a), ours.step(a)
+            assert r1[:4] == r2[:4] and type(r1[0]) is type(r2[0])
+            same_info(r1[4], r2[4])
+            changes += ref.unwrapped.decode(r1[0])[3] != ref.unwrapped.decode(o1)[3]
+            o1, i1 = r1[0], r1[4]
+            if r1[2] or r1[3]:
+                break
+    assert changes > 0
+
+
 @pytest.mark.parametrize("env_id,kwargs", VARIANTS)
 def test_the_model_is_gymnasiums_env_p(env_id, kwargs):
     ref = gym.make(env_id, **kwargs).unwrapped.P
@@ -84,7 +108,7 @@ def test_check_env_and_spaces(env_id):
     (lambda: ftql.FrozenLakeEnv(desc=["SF", "FG"]), "desc"),
     (lambda: ftql.FrozenLakeEnv(success_rate=1.5), "success-rate"),
     (lambda: ftql.FrozenLakeEnv(reward_schedule=(1, 0)), "reward_schedule"),
-    (lambda: ftql.TaxiEnv(fickle_passenger=True), "fickle_passenger"),
+    (lambda: ftql.TaxiEnv(fickle_probability=1.5), "fickle-probability"),
     (lambda: ftql.TaxiEnv(rainy_probability=-0.1), "rainy-probability"),
     (lambda: ftql.CliffWalkingEnv(render_mode="human"), "render_mode"),
 ])

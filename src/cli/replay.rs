@@ -35,9 +35,10 @@ pub struct ReplayArgs {
     /// Trigonometry of the dynamics: libm (Gymnasium-exact) or poly (the engines' polynomial).
     #[arg(long, default_value = "libm")]
     cos: CosKind,
-    /// [mountaincar] Reward of the terminating step. Default -1.
-    #[arg(long)]
-    goal_reward: Option<f64>,
+    /// The task's parameters, as `ftql run` takes them (Gymnasium's keyword arguments:
+    /// `--is-slippery`, `--is-rainy`, `--fickle-passenger`, ...; Mountain Car's `--goal-reward`).
+    #[command(flatten)]
+    params: ftql::learn::options::EnvParams,
 }
 
 pub fn replay(a: ReplayArgs) -> anyhow::Result<()> {
@@ -55,7 +56,6 @@ pub fn replay(a: ReplayArgs) -> anyhow::Result<()> {
         for (set, flag) in [
             (a.position.is_some(), "position"),
             (a.velocity.is_some(), "velocity"),
-            (a.goal_reward.is_some(), "goal-reward"),
         ] {
             if set {
                 return Err(usage(format!(
@@ -72,10 +72,12 @@ pub fn replay(a: ReplayArgs) -> anyhow::Result<()> {
     };
     let text = read_actions(&a)?;
     let out = if a.env == EnvKind::MountainCar {
-        let p = Params {
+        let mut p = Params {
             cos: a.cos,
-            ..Params::with_goal_reward(a.goal_reward.unwrap_or(-1.0))?
+            ..Params::default()
         };
+        a.params.apply(&mut p)?;
+        p.validate()?;
         let (position, velocity) = match &state {
             Some(s) => (s[0], s[1]),
             None => (
@@ -104,7 +106,12 @@ pub fn replay(a: ReplayArgs) -> anyhow::Result<()> {
                 ftql::with_env!(a.env, E => E::STATE_NAMES.join(","))
             ))
         })?;
-        ftql::with_env!(a.env, E => render_env(E::default().with_trig(a.cos), &state, &text)?)
+        ftql::with_env!(a.env, E => {
+            let mut e = E::default().with_trig(a.cos);
+            a.params.apply(&mut e)?;
+            e.validate()?;
+            render_env(e, &state, &text)?
+        })
     };
     print!("{out}");
     std::io::stdout().flush()?;
@@ -117,7 +124,6 @@ fn replay_discrete(a: &ReplayArgs) -> anyhow::Result<()> {
         (a.state.is_some(), "state"),
         (a.position.is_some(), "position"),
         (a.velocity.is_some(), "velocity"),
-        (a.goal_reward.is_some(), "goal-reward"),
     ] {
         if set {
             return Err(usage(format!(
@@ -133,8 +139,12 @@ fn replay_discrete(a: &ReplayArgs) -> anyhow::Result<()> {
         ))
     })?;
     let text = read_actions(a)?;
-    let rows = ftql::with_env!(a.env, E => action_list::<E>(&text)
-        .and_then(|actions| ftql::env::discrete::gym_episode(&E::default(), seed, &actions)))
+    let rows = ftql::with_env!(a.env, E => {
+        let mut e = E::default();
+        a.params.apply(&mut e)?;
+        e.validate()?;
+        action_list::<E>(&text).and_then(|actions| ftql::env::discrete::gym_episode(&e, seed, &actions))
+    })
     .map_err(usage)?;
     let mut out = String::from("step,action,state,reward,terminated,truncated,prob\n");
     for (k, r) in rows.iter().enumerate() {

@@ -42,6 +42,14 @@ fn solve_env<E: ftql::learn::TabularEnv>(
             ftql::env::EnvKind::discrete_names()
         )));
     };
+    if task.observations() < task.states() {
+        return Err(usage(format!(
+            "--env {}: with a fickle passenger the state has a hidden part (the fickleness), so \
+             the observed task is not a Markov decision process and has no Q* over its \
+             observations; use --fickle-passenger 0",
+            E::NAME
+        )));
+    }
     let file = a.out.as_deref().map(AtomicFile::create).transpose()?;
     let sol = value_iteration(task, E::N_ACTIONS, cfg.gamma, a.tol)?;
     let mut out = String::new();

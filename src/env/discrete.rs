@@ -157,13 +157,15 @@ macro_rules! discrete_env_methods {
         fn reward(&self, s: &[f64; 4], _terminated: bool, _r: $crate::env::Rewards) -> f64 {
             s[1]
         }
+        /// The state index modulo the observations (a hidden part of the state stays hidden).
         #[inline]
         fn observe(&self, s: &[f64; 4]) -> [f64; 1] {
-            [s[0]]
+            use $crate::env::model::DiscreteTask;
+            [(s[0] as usize % self.observations()) as f64]
         }
         fn observation_space(&self) -> ([f64; 1], [f64; 1]) {
             use $crate::env::model::DiscreteTask;
-            ([0.0], [(self.states() - 1) as f64])
+            ([0.0], [(self.observations() - 1) as f64])
         }
         fn dynamics_noisy(&self) -> bool {
             true
@@ -171,14 +173,15 @@ macro_rules! discrete_env_methods {
         fn as_discrete(&self) -> Option<&dyn $crate::env::model::DiscreteTask> {
             Some(self)
         }
-        /// One bin per state, centred on the index.
+        /// One bin per observation, centred on the index.
         fn grid_bounds(&self) -> $crate::grid::Bounds {
             use $crate::env::model::DiscreteTask;
-            $crate::grid::Bounds::new(&[-0.5], &[self.states() as f64 - 0.5]).expect("valid bounds")
+            $crate::grid::Bounds::new(&[-0.5], &[self.observations() as f64 - 0.5])
+                .expect("valid bounds")
         }
         fn default_grid(&self) -> $crate::grid::Grid {
             use $crate::env::model::DiscreteTask;
-            $crate::grid::Grid::uniform(&[self.states()]).expect("valid grid")
+            $crate::grid::Grid::uniform(&[self.observations()]).expect("valid grid")
         }
         /// Every discounted return lies between the smallest and largest reward times the
         /// discounted horizon (0 included: an episode can end at once).
@@ -250,12 +253,23 @@ pub fn flat_model<E: super::spec::Environment>(env: &E) -> &'static [f64] {
     t
 }
 
-/// The lanes' copy of a toy-text task: the task per lane (a shift reaches lanes one by one) and
-/// each lane's [`flat_model`].
+/// The lanes' copy of a toy-text task: the task per lane (a shift reaches lanes one by one),
+/// each lane's [`flat_model`], and the observations when fewer than the states (the observation
+/// is then the index modulo them; 0 otherwise).
 #[derive(Clone, Copy, Debug)]
 pub struct LaneModel<T: Copy> {
     pub envs: [T; 16],
     pub flat: [&'static [f64]; 16],
+    pub wrap: f64,
+}
+
+/// `task`'s [`LaneModel::wrap`].
+pub fn wrap_of<T: DiscreteTask + ?Sized>(task: &T) -> f64 {
+    if task.observations() < task.states() {
+        task.observations() as f64
+    } else {
+        0.0
+    }
 }
 
 /// One step of N lanes through a [`flat_model`] row each: the draw `u` against the running sums
@@ -305,6 +319,7 @@ macro_rules! discrete_lane_env {
                 $crate::env::discrete::LaneModel {
                     envs: [*self; 16],
                     flat: [$crate::env::discrete::flat_model(self); 16],
+                    wrap: $crate::env::discrete::wrap_of(self),
                 }
             }
 
@@ -357,10 +372,15 @@ macro_rules! discrete_lane_env {
 
             #[inline(always)]
             fn observe_lanes<V: $crate::simd::Lanes>(
-                _p: &$crate::env::discrete::LaneModel<$T>,
+                p: &$crate::env::discrete::LaneModel<$T>,
                 s: &[V; 4],
             ) -> [V; 1] {
-                [s[0]]
+                if p.wrap == 0.0 {
+                    return [s[0]];
+                }
+                // Integers below 2^52: the quotient's floor is exact.
+                let w = V::splat(p.wrap);
+                [s[0] - (s[0] / w).floor() * w]
             }
 
             #[inline(always)]
@@ -387,24 +407,25 @@ pub struct GymStep {
 }
 
 /// The trajectory `gymnasium.make(id).reset(seed=seed)` and then `step(a)` for each action give,
-/// through the engines' own step: the draws are numpy's `PCG64(SeedSequence(seed)).random()`, one
-/// for the reset and one per step. Stops after the step that ends the episode; the error names the
-/// first action out of range or given after the end, or a task that is not discrete.
+/// through the task's model: the draws are numpy's `PCG64(SeedSequence(seed))` in Gymnasium's
+/// order ([`DiscreteTask::gym_reset`], [`DiscreteTask::gym_step`]: one `random()` for the reset
+/// and one per step, and Taxi's fickle passenger's as Gymnasium draws them). Stops after the step
+/// that ends the episode; the error names the first action out of range or given after the end,
+/// or a task that is not discrete.
 pub fn gym_episode<E: super::spec::Environment>(
     env: &E,
     seed: u64,
     actions: &[usize],
 ) -> Result<Vec<GymStep>, String> {
-    if env.as_discrete().is_none() {
+    let Some(task) = env.as_discrete() else {
         return Err(format!("--env {} is not a toy-text task", E::NAME));
-    }
-    // The discrete tasks' state: [s, reward, prob, terminated] (module docs).
-    let at = |s: &E::State, i: usize| s.as_ref()[i];
+    };
+    let seen = |s: usize| s % task.observations();
     let mut rng = crate::numpy_random::Pcg64::from_seed(seed as u128);
-    let mut s = env.reset(|| rng.random());
+    let mut s = task.gym_reset(&mut rng);
     let mut out = vec![GymStep {
         action: None,
-        state: at(&s, 0) as usize,
+        state: seen(s),
         reward: 0.0,
         terminated: false,
         truncated: false,
@@ -426,15 +447,15 @@ pub fn gym_episode<E: super::spec::Environment>(
                 actions.len()
             ));
         }
-        s = env.step(&s, a, Some(rng.random()));
-        let terminated = env.terminated(&s);
+        let o = task.gym_step(s, a, &mut rng);
+        s = o.next;
         out.push(GymStep {
             action: Some(a),
-            state: at(&s, 0) as usize,
-            reward: env.reward(&s, terminated, env.rewards()),
-            terminated,
+            state: seen(s),
+            reward: o.reward,
+            terminated: o.terminated,
             truncated: i as u32 + 1 >= env.max_steps(),
-            prob: at(&s, 2),
+            prob: o.prob,
         });
     }
     Ok(out)

@@ -58,6 +58,11 @@ impl Outcomes {
         &self.list[..self.len]
     }
 
+    /// The outcomes, to change in place.
+    pub fn list_mut(&mut self) -> &mut [Outcome] {
+        &mut self.list[..self.len]
+    }
+
     /// The outcome Gymnasium's `categorical_sample` picks with draw `u`.
     #[inline]
     pub fn sample(&self, u: f64) -> Outcome {
@@ -102,4 +107,20 @@ pub trait DiscreteTask {
     fn start_distribution(&self) -> Vec<f64>;
     /// The start state `categorical_sample(initial_state_distrib)` picks with draw `u`.
     fn start(&self, u: f64) -> usize;
+    /// The number of observations, the state index modulo it (Gymnasium's `observation_space.n`):
+    /// [`states`](Self::states) but where the task keeps a hidden part in its state (Taxi's
+    /// fickle passenger).
+    fn observations(&self) -> usize {
+        self.states()
+    }
+    /// `reset(seed)`'s start drawn from Gymnasium's own generator, as Gymnasium draws it
+    /// (`ftql replay`): one `random()` for [`start`](Self::start), unless the task draws more.
+    fn gym_reset(&self, rng: &mut crate::numpy_random::Pcg64) -> usize {
+        self.start(rng.random())
+    }
+    /// A step drawn from Gymnasium's own generator as Gymnasium draws it: one `random()` against
+    /// the outcomes, unless the task draws more.
+    fn gym_step(&self, s: usize, a: usize, rng: &mut crate::numpy_random::Pcg64) -> Outcome {
+        self.outcomes(s, a).sample(rng.random())
+    }
 }

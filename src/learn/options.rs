@@ -540,7 +540,7 @@ impl EnvParams {
     }
 
     /// `E` with these parameters set; a parameter `E` does not have is refused by name.
-    fn apply<E: Environment>(&self, env: &mut E) -> Result<(), ConfigError> {
+    pub fn apply<E: Environment>(&self, env: &mut E) -> Result<(), ConfigError> {
         for (k, &v) in &self.0 {
             if !env.set_param(k, v) {
                 let owners: Vec<String> = EnvKind::owners_of(k)

@@ -8,8 +8,14 @@
 //! the 300 states with the passenger at a stand other than the destination. With `is_rainy = 1`
 //! a possible move goes as intended with probability `rainy_probability` (0.8) and to either
 //! side with `(1 - rainy_probability) / 2` (pick-up and drop-off stay certain). Time limit 200.
-//! Gymnasium's `fickle_passenger` is refused for now: its destination change draws an integer
-//! (`np_random.choice`) beside the step's uniform, which the engines do not yet take.
+//! With `fickle_passenger = 1`, after a reset the passenger is fickle with probability
+//! `fickle_probability` (0.3): on the first move of the taxi with the passenger aboard, the
+//! destination changes to one of the three others, uniformly. The learners' state then carries
+//! that hidden part as a block of the index (`s + 500 * f`: `f = 0` not fickle, or no longer;
+//! `f = 1 + j` fickle, to the `j`-th other stand), so the model stays a Markov chain of 2000 states
+//! that the step, the lanes and the reset read; the observation is `s mod 500`. Gymnasium draws the
+//! fickleness at the reset and the new destination at the change (`np_random.choice`), and so
+//! does `ftql replay` ([`DiscreteTask::gym_reset`], [`DiscreteTask::gym_step`]).
 //!
 //! ```
 //! use ftql::env::{Environment, taxi::{Taxi, encode}};
@@ -198,8 +204,8 @@ crate::env_params! {
             is_rainy: f64 = 0.0, if |v| v == 0.0 || v == 1.0, "0 (false) or 1 (true)";
             /// Probability of the intended move when it rains.
             rainy_probability: f64 = 0.8, if |v| (0.0..=1.0).contains(&v), "0 <= p <= 1";
-            /// 1: the passenger may change destination once (not taken yet: 0 only).
-            fickle_passenger: f64 = 0.0, if |v| v == 0.0, "0 (a fickle passenger is not simulated yet)";
+            /// 1: the passenger may change destination once, on the taxi's first move with them.
+            fickle_passenger: f64 = 0.0, if |v| v == 0.0 || v == 1.0, "0 (false) or 1 (true)";
             /// Probability that a fickle passenger changes destination.
             fickle_probability: f64 = 0.3, if |v| (0.0..=1.0).contains(&v), "0 <= p <= 1";
         }
@@ -214,7 +220,32 @@ crate::env_params! {
 
 impl Taxi {
     fn check_task(&self) -> Result<(), ConfigError> {
-        check_flag("is_rainy", self.is_rainy).map(|_| ())
+        check_flag("is_rainy", self.is_rainy)?;
+        check_flag("fickle_passenger", self.fickle_passenger).map(|_| ())
+    }
+
+    fn fickle(&self) -> bool {
+        self.fickle_passenger == 1.0
+    }
+
+    /// Gymnasium's `env.P[s][a]` (500 states, no fickleness).
+    fn base(&self, s: usize, a: usize) -> Outcomes {
+        if self.is_rainy == 1.0 {
+            rainy(s, a, self.rainy_probability)
+        } else {
+            dry(s, a)
+        }
+    }
+
+    /// Where a fickle passenger's change happens: the passenger was aboard at `s` and the taxi
+    /// has moved in `next`. Then the new state, to the `j`-th stand other than the destination.
+    fn changed(s: usize, next: usize, j: usize) -> Option<usize> {
+        let (row, col, pass, dest) = decode(s);
+        let (r, c, p, _) = decode(next);
+        (pass == 4 && (r, c) != (row, col)).then(|| {
+            let other = (0..4).filter(|&d| d != dest).nth(j).expect("three others");
+            encode(r, c, p, other)
+        })
     }
 
     /// Gymnasium's `action_mask(state)`: the actions that change the state.
@@ -234,20 +265,70 @@ impl Taxi {
 
 impl DiscreteTask for Taxi {
     fn states(&self) -> usize {
+        if self.fickle() { 4 * STATES } else { STATES }
+    }
+    fn observations(&self) -> usize {
         STATES
     }
-    fn outcomes(&self, s: usize, a: usize) -> Outcomes {
-        if self.is_rainy == 1.0 {
-            rainy(s, a, self.rainy_probability)
-        } else {
-            dry(s, a)
+    fn outcomes(&self, si: usize, a: usize) -> Outcomes {
+        let (s, f) = (si % STATES, si / STATES);
+        let mut o = self.base(s, a);
+        if f > 0 {
+            for x in o.list_mut() {
+                x.next = Self::changed(s, x.next, f - 1).unwrap_or(x.next + f * STATES);
+            }
         }
+        o
     }
+    /// Fickle: each start `s` as not fickle with `1 - fickle_probability` of its probability, and
+    /// as fickle to each of the three other stands with a third of the rest.
     fn start_distribution(&self) -> Vec<f64> {
-        start_distribution()
+        let base = start_distribution();
+        if !self.fickle() {
+            return base;
+        }
+        let p = self.fickle_probability;
+        let mut d = base.iter().map(|q| q * (1.0 - p)).collect::<Vec<_>>();
+        for _ in 0..3 {
+            d.extend(base.iter().map(|q| q * p / 3.0));
+        }
+        d
     }
     fn start(&self, u: f64) -> usize {
-        categorical_cdf(start_cdf(), u)
+        if !self.fickle() {
+            return categorical_cdf(start_cdf(), u);
+        }
+        let mut sum = 0.0;
+        let d = self.start_distribution();
+        d.iter()
+            .position(|&q| {
+                sum += q;
+                sum > u
+            })
+            .unwrap_or(0)
+    }
+    /// Gymnasium's reset: the start, then (fickle only) `random() < fickle_probability`; a fickle
+    /// passenger is marked with block 1, whose stand is drawn at the change ([`Taxi::gym_step`]).
+    fn gym_reset(&self, rng: &mut crate::numpy_random::Pcg64) -> usize {
+        let s = categorical_cdf(start_cdf(), rng.random());
+        if self.fickle() && rng.random() < self.fickle_probability {
+            s + STATES
+        } else {
+            s
+        }
+    }
+    /// Gymnasium's step: the outcome by one `random()`; at a fickle passenger's change the new
+    /// destination by `np_random.choice` of the three others (numpy's `integers(0, 3)`).
+    fn gym_step(&self, si: usize, a: usize, rng: &mut crate::numpy_random::Pcg64) -> Outcome {
+        let (s, f) = (si % STATES, si / STATES);
+        let mut o = self.base(s, a).sample(rng.random());
+        if f > 0 {
+            o.next = match Self::changed(s, o.next, 0) {
+                Some(_) => Self::changed(s, o.next, rng.integers(3) as usize).expect("a change"),
+                None => o.next + f * STATES,
+            };
+        }
+        o
     }
 }
 

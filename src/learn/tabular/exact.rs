@@ -392,11 +392,17 @@ impl Tracker {
 pub const RUN_TOL: f64 = 1e-10;
 
 /// Q* of `env` at `gamma` to [`RUN_TOL`], computed once per process, task and gamma (the runs of
-/// a study share it); `None` for a task without a finite model, or at gamma 1 (value iteration's
+/// a study share it); `None` for a task without a finite model or with a hidden part of its state
+/// (Taxi's fickle passenger), or at gamma 1 (value iteration's
 /// bound needs gamma < 1).
 pub fn shared_solution<E: Environment>(env: &E, gamma: f64) -> Option<Arc<Solution>> {
     static CACHE: OnceLock<Mutex<HashMap<String, Arc<Solution>>>> = OnceLock::new();
     let task = env.as_discrete()?;
+    if task.observations() < task.states() {
+        // A hidden part of the state (Taxi's fickle passenger): Q* of the states is not a table
+        // over the observations the learner keeps (docs#exact-values).
+        return None;
+    }
     let actions = E::N_ACTIONS;
     check(gamma, RUN_TOL).ok()?;
     let key = format!(
