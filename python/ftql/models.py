@@ -3,6 +3,7 @@ Stable-Baselines3."""
 
 from __future__ import annotations
 
+import functools
 from typing import Optional
 
 import gymnasium as gym
@@ -78,9 +79,10 @@ class Model:
         takes as its one-hot vector, as SB3 does)."""
         return self._core.obs_dim
 
-    @property
+    @functools.cached_property
     def _states(self) -> Optional[int]:
-        """A toy-text task's state count; ``None`` for the tasks observed as vectors."""
+        """A toy-text task's state count; ``None`` for the tasks observed as vectors (read once:
+        ``predict`` runs every step)."""
         space = gym.make(self.gym_id).observation_space
         return int(space.n) if isinstance(space, gym.spaces.Discrete) else None
 

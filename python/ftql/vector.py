@@ -222,15 +222,16 @@ class _ToyTextVectorEnv(VectorEnv):
                  max_episode_steps: Optional[int] = None, render_mode: Optional[str] = None, **kwargs):
         one = self._single(**kwargs)  # checks the task's keyword arguments
         limit = self._default_limit(kwargs) if max_episode_steps is None else max_episode_steps
-        # No time limit (CliffWalking's registration has none): the core's largest.
-        am = _vector_args(num_envs, mode, autoreset_mode, render_mode, 2**32 - 1 if limit is None else limit)
+        if limit is None:  # no time limit (CliffWalking's registration has none): the core's largest
+            limit = 2**32 - 1
+        am = _vector_args(num_envs, mode, autoreset_mode, render_mode, limit)
         self.num_envs = int(num_envs)
         self.mode = mode
         self.render_mode = None
         self.metadata = dict(self.metadata, autoreset_mode=am)
         self._same_step = am == gym.vector.AutoresetMode.SAME_STEP
         self._core = _core.ToyVectorCore(one._core_name, one._params, self.num_envs, mode == "fast",
-                                         self._same_step, 2**32 - 1 if limit is None else int(limit))
+                                         self._same_step, int(limit))
         self._reset_prob = one._reset_prob
         self.single_observation_space = one.observation_space
         self.single_action_space = one.action_space
@@ -267,7 +268,6 @@ class _ToyTextVectorEnv(VectorEnv):
     def step(self, actions):
         a = _actions(actions, self.num_envs, f"integers 0..{self.single_action_space.n - 1}")
         obs, rewards, terminated, truncated, reset, probs, final_obs, final_probs, ended = self._core.step(a)
-        infos = {}
         if self._same_step and ended.any():
             # Sub-env 0's keys come first, as SyncVectorEnv adds them.
             fo = np.full(self.num_envs, None, dtype=object)

@@ -349,11 +349,7 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
                     .zip(self.env.as_discrete())
                     .map(|(sol, task)| lane.tracker.finish(sol, task, table));
                 RunOutput {
-                    exact_curve: if exact.is_some() {
-                        lane.tracker.points().to_vec()
-                    } else {
-                        Vec::new()
-                    },
+                    exact_curve: lane.tracker.into_points(),
                     exact,
                     seed: lane.seed,
                     metrics: WindowMetrics::from_successes(&successes, window),

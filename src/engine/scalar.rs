@@ -161,11 +161,7 @@ fn run_with<E: TabularEnv, const NOISY: bool>(cfg: &LearnerConfig, seed: u64) ->
             .as_ref()
             .zip(env0.as_discrete())
             .map(|(sol, task)| tracker.finish(sol, task, q.values())),
-        exact_curve: if exact.is_some() {
-            tracker.points().to_vec()
-        } else {
-            Vec::new()
-        },
+        exact_curve: tracker.into_points(),
         q,
     }
 }

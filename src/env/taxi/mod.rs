@@ -167,18 +167,21 @@ fn rainy(s: usize, a: usize, p_forward: f64) -> Outcomes {
 }
 
 /// `initial_state_distrib`: 1 for each state with the passenger at a stand other than the
-/// destination, divided by their count (300).
-fn start_distribution() -> Vec<f64> {
-    let mut d = vec![0.0; STATES];
-    for (s, x) in d.iter_mut().enumerate() {
-        let (_, _, pass, dest) = decode(s);
-        if pass < 4 && pass != dest {
-            *x += 1.0;
+/// destination, divided by their count (300), computed once.
+fn start_probs() -> &'static [f64] {
+    static P: OnceLock<Vec<f64>> = OnceLock::new();
+    P.get_or_init(|| {
+        let mut d = vec![0.0; STATES];
+        for (s, x) in d.iter_mut().enumerate() {
+            let (_, _, pass, dest) = decode(s);
+            if pass < 4 && pass != dest {
+                *x += 1.0;
+            }
         }
-    }
-    let total: f64 = d.iter().sum();
-    d.iter_mut().for_each(|x| *x /= total);
-    d
+        let total: f64 = d.iter().sum();
+        d.iter_mut().for_each(|x| *x /= total);
+        d
+    })
 }
 
 /// numpy's `cumsum` of the start distribution, computed once.
@@ -186,8 +189,8 @@ fn start_cdf() -> &'static [f64] {
     static CDF: OnceLock<Vec<f64>> = OnceLock::new();
     CDF.get_or_init(|| {
         let mut sum = 0.0;
-        start_distribution()
-            .into_iter()
+        start_probs()
+            .iter()
             .map(|p| {
                 sum += p;
                 sum
@@ -237,14 +240,31 @@ impl Taxi {
         }
     }
 
-    /// Where a fickle passenger's change happens: the passenger was aboard at `s` and the taxi
-    /// has moved in `next`. Then the new state, to the `j`-th stand other than the destination.
-    fn changed(s: usize, next: usize, j: usize) -> Option<usize> {
-        let (row, col, pass, dest) = decode(s);
+    /// Whether a fickle passenger changes destination on the step from `s` to `next`: the
+    /// passenger was aboard at `s` and the taxi has moved.
+    fn changes(s: usize, next: usize) -> bool {
+        let (row, col, pass, _) = decode(s);
+        let (r, c, _, _) = decode(next);
+        pass == 4 && (r, c) != (row, col)
+    }
+
+    /// `next` with the destination changed to the `j`-th stand other than `s`'s destination.
+    fn redirected(s: usize, next: usize, j: usize) -> usize {
+        let (_, _, _, dest) = decode(s);
         let (r, c, p, _) = decode(next);
-        (pass == 4 && (r, c) != (row, col)).then(|| {
-            let other = (0..4).filter(|&d| d != dest).nth(j).expect("three others");
-            encode(r, c, p, other)
+        let other = (0..4).filter(|&d| d != dest).nth(j).expect("three others");
+        encode(r, c, p, other)
+    }
+
+    /// The fickle task's start distribution over its 2000 states, in index order: each start
+    /// `s` as not fickle with `1 - fickle_probability` of its probability, and as fickle to each
+    /// of the three other stands with a third of the rest.
+    fn fickle_starts(&self) -> impl Iterator<Item = f64> + '_ {
+        let p = self.fickle_probability;
+        (0..4).flat_map(move |f| {
+            start_probs()
+                .iter()
+                .map(move |&q| if f == 0 { q * (1.0 - p) } else { q * p / 3.0 })
         })
     }
 
@@ -275,33 +295,32 @@ impl DiscreteTask for Taxi {
         let mut o = self.base(s, a);
         if f > 0 {
             for x in o.list_mut() {
-                x.next = Self::changed(s, x.next, f - 1).unwrap_or(x.next + f * STATES);
+                x.next = if Self::changes(s, x.next) {
+                    Self::redirected(s, x.next, f - 1)
+                } else {
+                    x.next + f * STATES
+                };
             }
         }
         o
     }
-    /// Fickle: each start `s` as not fickle with `1 - fickle_probability` of its probability, and
-    /// as fickle to each of the three other stands with a third of the rest.
+    /// Fickle: [`Taxi::fickle_starts`].
     fn start_distribution(&self) -> Vec<f64> {
-        let base = start_distribution();
-        if !self.fickle() {
-            return base;
+        if self.fickle() {
+            self.fickle_starts().collect()
+        } else {
+            start_probs().to_vec()
         }
-        let p = self.fickle_probability;
-        let mut d = base.iter().map(|q| q * (1.0 - p)).collect::<Vec<_>>();
-        for _ in 0..3 {
-            d.extend(base.iter().map(|q| q * p / 3.0));
-        }
-        d
     }
+    /// Fickle: the running sum of [`Taxi::fickle_starts`], added as it goes (no table: the
+    /// fickle probability is a parameter), with `categorical_sample`'s rule.
     fn start(&self, u: f64) -> usize {
         if !self.fickle() {
             return categorical_cdf(start_cdf(), u);
         }
         let mut sum = 0.0;
-        let d = self.start_distribution();
-        d.iter()
-            .position(|&q| {
+        self.fickle_starts()
+            .position(|q| {
                 sum += q;
                 sum > u
             })
@@ -323,9 +342,10 @@ impl DiscreteTask for Taxi {
         let (s, f) = (si % STATES, si / STATES);
         let mut o = self.base(s, a).sample(rng.random());
         if f > 0 {
-            o.next = match Self::changed(s, o.next, 0) {
-                Some(_) => Self::changed(s, o.next, rng.integers(3) as usize).expect("a change"),
-                None => o.next + f * STATES,
+            o.next = if Self::changes(s, o.next) {
+                Self::redirected(s, o.next, rng.integers(3) as usize)
+            } else {
+                o.next + f * STATES
             };
         }
         o

@@ -313,6 +313,11 @@ impl Tracker {
         &self.points
     }
 
+    /// The run's curve points (none when it was never followed: no [`Solution`]).
+    pub fn into_points(self) -> Vec<ExactPoint> {
+        self.points
+    }
+
     /// After the episode that ended with table `q` and visited the states `visited`.
     pub fn end_episode<T: DiscreteTask + ?Sized>(
         &mut self,
