@@ -304,7 +304,8 @@ impl DiscreteTask for Taxi {
         }
         o
     }
-    /// Fickle: [`Taxi::fickle_starts`].
+    /// Fickle: each start as not fickle with `1 - fickle_probability` of its probability, and as
+    /// fickle to each of the three other stands with a third of the rest.
     fn start_distribution(&self) -> Vec<f64> {
         if self.fickle() {
             self.fickle_starts().collect()
@@ -312,7 +313,7 @@ impl DiscreteTask for Taxi {
             start_probs().to_vec()
         }
     }
-    /// Fickle: the running sum of [`Taxi::fickle_starts`], added as it goes (no table: the
+    /// Fickle: the running sum of that distribution, added as it goes (no table: the
     /// fickle probability is a parameter), with `categorical_sample`'s rule.
     fn start(&self, u: f64) -> usize {
         if !self.fickle() {
