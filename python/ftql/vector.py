@@ -230,7 +230,7 @@ class _ToyTextVectorEnv(VectorEnv):
         self.render_mode = None
         self.metadata = dict(self.metadata, autoreset_mode=am)
         self._same_step = am == gym.vector.AutoresetMode.SAME_STEP
-        self._core = _core.ToyVectorCore(one._core_name, one._params, self.num_envs, mode == "fast",
+        self._core = _core.ToyVectorCore(one._core_name, self._core_params(one), self.num_envs, mode == "fast",
                                          self._same_step, int(limit))
         self._reset_prob = one._reset_prob
         self.single_observation_space = one.observation_space
@@ -241,6 +241,10 @@ class _ToyTextVectorEnv(VectorEnv):
 
     def _default_limit(self, kwargs) -> Optional[int]:
         return self._limit
+
+    def _core_params(self, one) -> dict:
+        """The task's parameters for the Rust core, by the library's names."""
+        return one._params
 
     def _extra(self, obs: np.ndarray) -> dict:
         """Infos beyond ``prob`` for the sub-envs in states ``obs`` (Taxi's ``action_mask``)."""
@@ -327,10 +331,10 @@ class TaxiVectorEnv(_ToyTextVectorEnv):
     _limit = 200
     _masks: Optional[np.ndarray] = None
 
-    def __init__(self, num_envs: int, *args, **kwargs):
-        if kwargs.get("fickle_passenger"):
-            raise ValueError("fickle_passenger=True is not taken by the vector envs (the single TaxiEnv takes it)")
-        super().__init__(num_envs, *args, **kwargs)
+    def _core_params(self, one) -> dict:
+        # The single env draws the fickleness in Python; the vector core draws it itself, with
+        # the same numpy calls (the fast mode then steps sub-env by sub-env).
+        return dict(one._params, fickle_passenger=float(one.fickle_passenger))
 
     def _extra(self, obs: np.ndarray) -> dict:
         if TaxiVectorEnv._masks is None:

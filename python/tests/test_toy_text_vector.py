@@ -17,6 +17,8 @@ VARIANTS = [
     ("CliffWalkingSlippery-v1", {}),
     ("Taxi-v4", {}),
     ("Taxi-v4", {"is_rainy": True}),
+    ("Taxi-v4", {"fickle_passenger": True}),
+    ("Taxi-v4", {"fickle_passenger": True, "is_rainy": True, "fickle_probability": 0.9}),
 ]
 
 
@@ -56,18 +58,28 @@ def test_vector_env_equals_sync_vector_env(env_id, kwargs, autoreset, mode):
     assert ours.observation_space == theirs.observation_space
     assert ours.action_space == theirs.action_space
     rng = np.random.default_rng(3)
-    ends = truncs = 0
+    ends = truncs = changes = 0
     for seed in [0, 77]:
-        same(ours.reset(seed=seed), theirs.reset(seed=seed), "reset")
+        obs, _ = theirs.reset(seed=seed)
+        same(ours.reset(seed=seed), (obs, _), "reset")
+        was_reset = np.zeros(n, dtype=bool)
         for _ in range(250):
             a = rng.integers(0, ours.single_action_space.n, size=n)
             r1, r2 = ours.step(a), theirs.step(a)
             same(tuple(r1), tuple(r2), "step")
             ends += int(r2[2].sum())
             truncs += int(r2[3].sum())
+            done = r2[2] | r2[3]
+            # Taxi: a fickle passenger's new destination changes the state's last field (the
+            # destination) within an episode.
+            fresh = was_reset | (done if autoreset == "same_step" else False)
+            changes += int(((r2[0] % 4 != obs % 4) & ~fresh).sum())
+            obs, was_reset = r2[0], (done if autoreset == "next_step" else np.zeros(n, dtype=bool))
     # Autoresets exercised: FrozenLake ends in holes, CliffWalking (whose cliff does not end an
     # episode) on the time limit, Taxi on both.
     assert ends + truncs > n, (ends, truncs)
+    if env_id.startswith("Taxi"):
+        assert (changes > 0) == bool(kwargs.get("fickle_passenger")), changes
 
 
 def test_default_time_limits_are_the_registrations():
@@ -92,8 +104,8 @@ def test_bad_arguments_are_value_errors():
         ftql.TaxiVectorEnv(2, mode="quick")
     with pytest.raises(ValueError, match="map_name"):
         ftql.FrozenLakeVectorEnv(2, map_name="5x5")
-    with pytest.raises(ValueError, match="fickle"):
-        ftql.TaxiVectorEnv(2, fickle_passenger=True)
+    with pytest.raises(ValueError, match="fickle.probability"):
+        ftql.TaxiVectorEnv(2, fickle_passenger=True, fickle_probability=1.5)
     env = ftql.CliffWalkingVectorEnv(2)
     env.reset(seed=0)
     with pytest.raises(ValueError, match="not a valid action"):

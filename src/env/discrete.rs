@@ -170,6 +170,26 @@ macro_rules! discrete_env_methods {
         fn dynamics_noisy(&self) -> bool {
             true
         }
+        fn gym_reset_state(&self, rng: &mut $crate::numpy_random::Pcg64) -> [f64; 4] {
+            use $crate::env::model::DiscreteTask;
+            [DiscreteTask::gym_reset(self, rng) as f64, 0.0, 1.0, 0.0]
+        }
+        fn gym_step_state(
+            &self,
+            s: &[f64; 4],
+            action: usize,
+            rng: &mut $crate::numpy_random::Pcg64,
+        ) -> [f64; 4] {
+            use $crate::env::model::DiscreteTask;
+            let o = DiscreteTask::gym_step(self, s[0] as usize, action, rng);
+            [o.next as f64, o.reward, o.prob, o.terminated as u8 as f64]
+        }
+        /// A hidden part of the state (Taxi's fickle passenger) is drawn as Gymnasium draws it,
+        /// beyond the outcome's one `random()`.
+        fn gym_draws_more(&self) -> bool {
+            use $crate::env::model::DiscreteTask;
+            self.observations() != self.states()
+        }
         fn as_discrete(&self) -> Option<&dyn $crate::env::model::DiscreteTask> {
             Some(self)
         }

@@ -206,6 +206,28 @@ pub trait Environment: Copy + Default + Debug + PartialEq + Send + Sync + 'stati
     fn dynamics_noisy(&self) -> bool {
         false
     }
+    /// Gymnasium's reset drawn from its own generator (the vector envs): the reset fed by `rng`,
+    /// unless the task draws otherwise (a discrete task's [`gym_reset`](super::model::DiscreteTask::gym_reset)).
+    fn gym_reset_state(&self, rng: &mut crate::numpy_random::Pcg64) -> Self::State {
+        self.reset(|| rng.random())
+    }
+    /// Gymnasium's step drawn from its own generator: the step with one `random()` when
+    /// [`dynamics_noisy`](Self::dynamics_noisy), unless the task draws otherwise (a discrete task's
+    /// [`gym_step`](super::model::DiscreteTask::gym_step)).
+    fn gym_step_state(
+        &self,
+        s: &Self::State,
+        action: usize,
+        rng: &mut crate::numpy_random::Pcg64,
+    ) -> Self::State {
+        let u = self.dynamics_noisy().then(|| rng.random());
+        self.step(s, action, u)
+    }
+    /// Whether [`gym_step_state`](Self::gym_step_state) draws more than the lanes' one `u` a
+    /// step (Taxi's fickle passenger): the vector envs then step sub-env by sub-env.
+    fn gym_draws_more(&self) -> bool {
+        false
+    }
     /// docs#success: whether an episode with return `ret` that ended after `steps` steps (by termination
     /// when `terminated`) is a success.
     fn success(&self, ret: f64, terminated: bool, steps: u32) -> bool;

@@ -8,7 +8,8 @@
 //! - `exact`: each sub-env stepped by the scalar reference with the C library's trigonometry:
 //!   bit for bit Gymnasium's states, rewards and flags;
 //! - `fast`: blocks of 8 sub-envs on SIMD lanes ([`LaneEnv::step_lanes`], the shared
-//!   polynomial trigonometry), the resets scalar.
+//!   polynomial trigonometry), the resets scalar; sub-env by sub-env where Gymnasium draws more
+//!   than one number a step ([`Environment::gym_draws_more`]: Taxi's fickle passenger).
 //!
 //! One detail stays in Python: Acrobot's reset observation is numpy's *float32* cos and sin of
 //! the float32 start state, which differ from the correctly rounded values in about 1 input in
@@ -127,8 +128,7 @@ impl<E: GymReset> VectorEnvs<E> {
                 None => entropy_seed(),
             };
             self.rng[i] = Pcg64::from_seed(s);
-            let rng = &mut self.rng[i];
-            self.state[i] = env.reset(|| rng.random());
+            self.state[i] = env.gym_reset_state(&mut self.rng[i]);
             self.elapsed[i] = 0;
             self.pending[i] = false;
             write_obs(&self.env, &self.state[i], &mut obs[d * i..d * (i + 1)]);
@@ -152,7 +152,7 @@ impl<E: GymReset> VectorEnvs<E> {
             reset,
         };
         let mut i = 0;
-        if self.mode == Mode::Fast {
+        if self.mode == Mode::Fast && !self.env.gym_draws_more() {
             let lane = self.env.lane_params::<f64x8>();
             let (rewards, noisy) = (self.env.rewards(), self.env.dynamics_noisy());
             while i + 8 <= n {
@@ -222,8 +222,9 @@ impl<E: GymReset> VectorEnvs<E> {
             o.reset[k] = true;
             return;
         }
-        let dyn_u = self.env.dynamics_noisy().then(|| self.rng[k].random());
-        let s = self.env.step(&self.state[k], action as usize, dyn_u);
+        let s = self
+            .env
+            .gym_step_state(&self.state[k], action as usize, &mut self.rng[k]);
         self.state[k] = s;
         self.elapsed[k] += 1;
         let t = self.env.terminated(&s);
@@ -256,8 +257,7 @@ impl<E: GymReset> VectorEnvs<E> {
 
     fn reset_one(&mut self, k: usize, obs: &mut [f32]) {
         let d = self.obs_dim();
-        let rng = &mut self.rng[k];
-        self.state[k] = self.env.reset(|| rng.random());
+        self.state[k] = self.env.gym_reset_state(&mut self.rng[k]);
         self.elapsed[k] = 0;
         write_obs(&self.env, &self.state[k], &mut obs[d * k..d * (k + 1)]);
     }
