@@ -1151,8 +1151,42 @@ fn toy_env<E: ftql::env::Environment>(
             )));
         }
     }
-    e.validate().map_err(value_error)?;
+    e.validate().map_err(param_error)?;
     Ok(e)
+}
+
+/// A task parameter's error in Python's words: the keyword argument (`success_rate`) where the
+/// library names the command line's flag (`--success-rate`).
+fn param_error(e: ftql::error::ConfigError) -> PyErr {
+    use ftql::error::ConfigError as C;
+    let kwarg = |name: &str| name.replace('-', "_");
+    match e {
+        C::Param {
+            name,
+            value,
+            allowed,
+        } => value_error(format!(
+            "invalid value {value} for {}: allowed range is {allowed}",
+            kwarg(&name)
+        )),
+        C::OutOfRange {
+            name,
+            value,
+            allowed,
+        } => value_error(format!(
+            "invalid value {value} for {}: allowed range is {allowed}",
+            kwarg(name)
+        )),
+        C::Invalid {
+            name,
+            value,
+            reason,
+        } => value_error(format!(
+            "invalid value '{value}' for {}: {reason}",
+            kwarg(name)
+        )),
+        e => value_error(e),
+    }
 }
 
 /// `num_envs` sub-envs of a toy-text task with Gymnasium 1.x's vector semantics (see

@@ -106,10 +106,10 @@ def test_check_env_and_spaces(env_id):
 @pytest.mark.parametrize("make,match", [
     (lambda: ftql.FrozenLakeEnv(map_name="5x5"), "map_name"),
     (lambda: ftql.FrozenLakeEnv(desc=["SF", "FG"]), "desc"),
-    (lambda: ftql.FrozenLakeEnv(success_rate=1.5), "success-rate"),
+    (lambda: ftql.FrozenLakeEnv(success_rate=1.5), "for success_rate: allowed range is 0 <= p <= 1"),
     (lambda: ftql.FrozenLakeEnv(reward_schedule=(1, 0)), "reward_schedule"),
-    (lambda: ftql.TaxiEnv(fickle_probability=1.5), "fickle-probability"),
-    (lambda: ftql.TaxiEnv(rainy_probability=-0.1), "rainy-probability"),
+    (lambda: ftql.TaxiEnv(fickle_probability=1.5), "for fickle_probability"),
+    (lambda: ftql.TaxiEnv(rainy_probability=-0.1), "for rainy_probability"),
     (lambda: ftql.CliffWalkingEnv(render_mode="human"), "render_mode"),
 ])
 def test_bad_arguments_are_value_errors(make, match):

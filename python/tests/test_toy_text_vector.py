@@ -104,7 +104,7 @@ def test_bad_arguments_are_value_errors():
         ftql.TaxiVectorEnv(2, mode="quick")
     with pytest.raises(ValueError, match="map_name"):
         ftql.FrozenLakeVectorEnv(2, map_name="5x5")
-    with pytest.raises(ValueError, match="fickle.probability"):
+    with pytest.raises(ValueError, match="for fickle_probability: allowed range is 0 <= p <= 1"):
         ftql.TaxiVectorEnv(2, fickle_passenger=True, fickle_probability=1.5)
     env = ftql.CliffWalkingVectorEnv(2)
     env.reset(seed=0)
