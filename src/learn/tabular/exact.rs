@@ -295,6 +295,11 @@ pub struct Tracker {
     /// Whether the greedy policy changed since the last point (its value is then evaluated
     /// afresh; otherwise it is the last point's, exactly).
     pi_changed: bool,
+    /// Per state, the [`end_episode`](Self::end_episode) call that last recomputed its greedy
+    /// action: an episode lists a state once per visit, and a long episode's repeats (thousands
+    /// of steps over 48 states on CliffWalkingSlippery) would otherwise redo the same argmax.
+    checked: Vec<u32>,
+    calls: u32,
 }
 
 impl Tracker {
@@ -331,11 +336,20 @@ impl Tracker {
         let ok = if self.pi.is_empty() {
             self.pi = greedy(q, na);
             self.looked = vec![false; sol.states];
+            self.checked = vec![0; sol.states];
+            self.calls = 0;
             self.pi_changed = true;
             sol.walk(task, &self.pi, &mut self.looked)
         } else {
+            // Stamps from 1; 0 marks a state never checked (the counter would wrap only after
+            // 2^32 episodes, beyond any budget).
+            self.calls += 1;
             let mut changed = false;
             for s in visited {
+                if self.checked[s] == self.calls {
+                    continue;
+                }
+                self.checked[s] = self.calls;
                 let a = argmax(&q[s * na..(s + 1) * na]);
                 if a != self.pi[s] {
                     self.pi[s] = a;
