@@ -181,6 +181,17 @@ fn sigint_stops_cleanly_and_says_how_to_resume() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("resuming:"), "{}", stderr(&o));
+    // Without a terminal, the progress is logged as lines, the last one at the end.
+    let last = stderr(&o)
+        .lines()
+        .rfind(|l| l.contains(" learners ("))
+        .map(str::to_string);
+    assert!(
+        last.as_deref()
+            .is_some_and(|l| l.contains("(100.0%)") && l.ends_with("0:00:00 left")),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]

@@ -170,7 +170,8 @@ fn execute(
     let (done, units) = store::count_done(out, &study, shard, chunk);
     let (lo, hi) = shard.range(study.seeds);
     let total = (hi - lo) * study.variants.len() as u64;
-    let bar = if std::io::stderr().is_terminal() {
+    let tty = std::io::stderr().is_terminal();
+    let bar = if tty {
         ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr())
     } else {
         ProgressBar::hidden()
@@ -184,14 +185,30 @@ fn execute(
     bar.set_position(done as u64 * chunk.min(hi - lo));
     let start = Instant::now();
     let steps = AtomicU64::new(0);
+    let first = bar.position();
+    // Without a terminal (Slurm, nohup) the bar is hidden: a line instead, at most every
+    // LOG_EVERY and at the end, so a log file shows the progress and the time left.
+    let logged = std::sync::Mutex::new(start);
     let progress = |n: usize, s: u64| {
         let total_steps = steps.fetch_add(s, Ordering::Relaxed) + s;
         bar.inc(n as u64);
-        bar.set_message(format!(
+        let rate = format!(
             "{} {}/s",
             report::per_sec(total_steps as f64 / start.elapsed().as_secs_f64()),
             report::steps_word(&study)
-        ));
+        );
+        if !tty && n > 0 {
+            let pos = bar.position();
+            let mut last = logged.lock().expect("not poisoned");
+            if pos == total || last.elapsed() >= LOG_EVERY {
+                *last = Instant::now();
+                eprintln!(
+                    "{}",
+                    progress_line(pos, first, total, start.elapsed(), &rate)
+                );
+            }
+        }
+        bar.set_message(rate);
     };
     // Ctrl-C: finish the chunk under way, then stop (finished chunks are already on disk).
     let stop = Arc::new(AtomicBool::new(false));
@@ -246,6 +263,35 @@ fn execute(
         threads,
         &plan.engine.to_string(),
         &plan.width.to_string(),
+    )
+}
+
+/// How often a study without a terminal logs its progress.
+const LOG_EVERY: std::time::Duration = std::time::Duration::from_secs(60);
+
+/// `12000/32000 learners (37.5%), 61.2 M steps/s, 0:18:40 elapsed, 0:31:06 left`: the time left
+/// from this process's pace (`first` learners were done before it started).
+fn progress_line(
+    pos: u64,
+    first: u64,
+    total: u64,
+    elapsed: std::time::Duration,
+    rate: &str,
+) -> String {
+    let hms = |secs: f64| {
+        let t = secs.round() as u64;
+        format!("{}:{:02}:{:02}", t / 3600, t / 60 % 60, t % 60)
+    };
+    let e = elapsed.as_secs_f64();
+    let left = if pos > first {
+        hms(e * (total - pos) as f64 / (pos - first) as f64)
+    } else {
+        "?".to_string()
+    };
+    format!(
+        "{pos}/{total} learners ({:.1}%), {rate}, {} elapsed, {left} left",
+        100.0 * pos as f64 / total.max(1) as f64,
+        hms(e)
     )
 }
 
