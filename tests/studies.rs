@@ -722,3 +722,119 @@ fn slices_of_seeds_keep_every_row() {
     assert!(sliced.runs.iter().map(strip).eq(whole.iter().map(strip)));
     assert_eq!(sliced.curves.runs(), 5000);
 }
+
+/// A study's report from its outputs that do not depend on the wall clock: runs.csv and the tidy
+/// table without wall-clock columns, the exact curves, and every figure (SVG, byte for byte).
+fn study_outcome(dir: &Path, name: &str) -> Vec<String> {
+    let mut v = runs_without_wall(dir);
+    let tidy = std::fs::read_to_string(dir.join(format!("{name}.csv"))).unwrap();
+    // The wall-clock rows: wall_ns_to_first_success and ratio_median_wall.
+    v.extend(
+        tidy.lines()
+            .filter(|l| !l.contains("wall"))
+            .map(str::to_string),
+    );
+    v.push(std::fs::read_to_string(dir.join("exact_curves.csv")).unwrap());
+    for f in [
+        "curves",
+        "curves_steps",
+        "reached_top",
+        "a_distribution",
+        "exact_q_distance",
+        "exact_policy_value",
+    ] {
+        v.push(std::fs::read_to_string(dir.join(format!("{f}.svg"))).unwrap());
+    }
+    v
+}
+
+/// `--condense` writes each finished variant to variants/, and a folder holding only its
+/// study.json and some finished variants (what a session commits; the chunks are never
+/// committed) resumes on another machine to the same results bit for bit, computing only the
+/// missing variants. A tampered finished variant is named and recomputed; a shard refuses it.
+#[test]
+fn condensed_variants_carry_a_study_to_another_machine() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("c.toml");
+    std::fs::write(
+        &file,
+        "name = \"c\"\nseeds = 12\n[defaults]\nenv = \"cliffwalking\"\nepisodes = 80\nalpha = 0.2\n[cross]\n\
+         b = [ { label = \"QL\", algo = \"ql\" }, \
+         { label = \"k=1\", algo = \"ftql\", k = 1.0, r = 0.5, r_star = -13.0 } ]\n",
+    )
+    .unwrap();
+    let run = |out: &Path, extra: &[&str]| {
+        let mut a = vec![
+            "study",
+            "--config",
+            file.to_str().unwrap(),
+            "--chunk",
+            "4",
+            "--threads",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        a.extend(extra);
+        ftql(&a)
+    };
+    let plain = dir.path().join("plain");
+    let o = run(&plain, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!plain.join("variants").exists());
+    let want = study_outcome(&plain, "c");
+
+    let condensed = dir.path().join("condensed");
+    let o = run(&condensed, &["--condense"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let finished = |d: &Path, v: usize| d.join("variants").join(format!("v{v:05}.json"));
+    assert!(finished(&condensed, 0).exists() && finished(&condensed, 1).exists());
+    assert_eq!(study_outcome(&condensed, "c"), want);
+
+    // Another machine: the manifest and variant 0 finished, no chunks.
+    let moved = dir.path().join("moved");
+    std::fs::create_dir_all(moved.join("variants")).unwrap();
+    std::fs::copy(condensed.join("study.json"), moved.join("study.json")).unwrap();
+    std::fs::copy(finished(&condensed, 0), finished(&moved, 0)).unwrap();
+    let o = run(&moved, &["--resume", "--condense"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("resuming: 3 of 6 chunks already done"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(study_outcome(&moved, "c"), want);
+    // Variant 0 came from its finished file: none of its chunks was computed.
+    let v0_chunks = std::fs::read_dir(moved.join("chunks"))
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_str()
+                .unwrap()
+                .starts_with("v00000")
+        })
+        .count();
+    assert_eq!(v0_chunks, 0);
+    assert!(finished(&moved, 1).exists());
+
+    // One digit of a finished variant edited: named, recomputed, the same results.
+    let text = std::fs::read_to_string(finished(&moved, 0)).unwrap();
+    let at = text.find("\"runs\":[[").unwrap() + "\"runs\":[[".len();
+    let mut bytes = text.into_bytes();
+    bytes[at] = if bytes[at] == b'1' { b'2' } else { b'1' };
+    std::fs::write(finished(&moved, 0), &bytes).unwrap();
+    let o = run(&moved, &["--resume"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("v00000.json") && e.contains("fails its checksum") && e.contains("recomputing"),
+        "{e}"
+    );
+    assert_eq!(study_outcome(&moved, "c"), want);
+
+    let o = run(&dir.path().join("shard"), &["--shard", "0/2", "--condense"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--condense"), "{}", stderr(&o));
+}

@@ -30,6 +30,12 @@ pub struct StoreArgs {
     /// [default: 1000, or for studies of over 32,000 seeds at most 32 chunks a variant]
     #[arg(long)]
     chunk: Option<u64>,
+    /// Also write each variant, once all its chunks are done, to --out's variants/: its rows and
+    /// its curves condensed to what the reports read, a file that stands for its chunks. Commit
+    /// the folder's study.json and variants/ to carry a study longer than one machine's session to
+    /// another (whole studies only; a resume reads the finished variants with or without it)
+    #[arg(long)]
+    condense: bool,
 }
 
 #[derive(Debug, Args)]
@@ -158,6 +164,13 @@ fn execute(
         )));
     }
     let shard = st.shard.unwrap_or(Shard::WHOLE);
+    if st.condense && shard != Shard::WHOLE {
+        return Err(usage(
+            "--condense applies to a whole study, not to a shard: condensed curves do not merge \
+             across shards (their chunks do)"
+                .to_string(),
+        ));
+    }
     let _writer = store::open(out, &study, shard, chunk, st.resume)?;
     // A chunk changed or damaged since it was written is never used: report it, recompute it.
     for (path, why) in store::damaged_chunks(out, &study, shard, chunk) {
@@ -226,7 +239,16 @@ fn execute(
     if done > 0 {
         eprintln!("resuming: {done} of {units} chunks already done");
     }
-    let outcome = store::run_units(out, &study, shard, chunk, &plan, &stop, &progress)?;
+    let outcome = store::run_units(
+        out,
+        &study,
+        shard,
+        chunk,
+        st.condense,
+        &plan,
+        &stop,
+        &progress,
+    )?;
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
     let new_steps = steps.load(Ordering::Relaxed);

@@ -7,7 +7,8 @@
 //! run; at millions of runs that is gigabytes. A [`CurveSummary`] keeps instead, for each point of
 //! a curve, how many runs had each value there: an exact histogram. Returns are whole numbers on
 //! every environment, so a window mean takes at most a few thousand distinct values, whatever the
-//! number of runs. The histograms are keyed by the exact `f32` a run's curve held, so they do not
+//! number of runs, where returns stay within a few hundred (on CliffWalkingSlippery, where they
+//! reach -20000, almost every run adds a value, hence [`Condensed`]). The histograms are keyed by the exact `f32` a run's curve held, so they do not
 //! even rely on that: quantiles read off them are bit for bit those of the sorted per-run values
 //! ([`crate::stats::quantile_by`] shares [`crate::stats::quantile`]'s arithmetic).
 //!
@@ -169,7 +170,7 @@ impl RunCurve {
 }
 
 /// The learning curves and the reached-the-top share of a set of runs, as exact histograms.
-#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(into = "CurveFile", try_from = "CurveFile")]
 pub struct CurveSummary {
     /// Runs added.
@@ -190,12 +191,43 @@ pub struct CurveSummary {
     exact_episodes: Vec<u32>,
     q_distance: Vec<Hist>,
     policy_value: Vec<Hist>,
+    /// Set on a summary read back from its [`Condensed`] form: the histograms above are then
+    /// empty and the curves are read from here.
+    condensed: Option<Box<Condensed>>,
 }
 
-/// Two summaries that cannot be merged (different windows or step axes).
+/// A summary's curves as the reports read them, without the histograms: the quartiles at every
+/// point, the first successes, and the number of windows. A whole variant's summary condenses to
+/// a few hundred kilobytes where its histograms can take a gigabyte (a window mean of
+/// CliffWalkingSlippery's returns, which reach -20000, takes a new value in almost every run), so
+/// a study can keep its finished variants in files small enough to commit
+/// ([`crate::study::store`]). A condensed summary cannot be merged or added to.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Condensed {
+    pub runs: u64,
+    pub window: u32,
+    pub step: u64,
+    /// [`CurveSummary::by_episode`].
+    pub by_episode: Vec<(f64, f64, f64, f64)>,
+    /// [`CurveSummary::by_steps`].
+    pub by_steps: Vec<(f64, f64, f64, f64)>,
+    /// Runs by the episode of their first success.
+    pub first_success: Vec<(u32, u64)>,
+    /// [`CurveSummary::q_distance`] and [`CurveSummary::policy_value`].
+    pub q_distance: Vec<(f64, f64, f64, f64)>,
+    pub policy_value: Vec<(f64, f64, f64, f64)>,
+    /// [`CurveSummary::longest_windows`].
+    pub longest_windows: usize,
+}
+
+/// Two summaries that cannot be merged (different windows or step axes, or a condensed one).
 #[derive(Debug, thiserror::Error)]
-#[error("curve summaries of different axes: window {0} and {1}, step {2} and {3}")]
-pub struct AxisMismatch(u32, u32, u64, u64);
+pub enum AxisMismatch {
+    #[error("curve summaries of different axes: window {0} and {1}, step {2} and {3}")]
+    Axes(u32, u32, u64, u64),
+    #[error("a condensed curve summary cannot be merged")]
+    Condensed,
+}
 
 impl CurveSummary {
     pub fn new(window: u32, step: u64) -> Self {
@@ -241,6 +273,10 @@ impl CurveSummary {
     }
 
     pub fn add(&mut self, run: &RunCurve) {
+        assert!(
+            self.condensed.is_none(),
+            "a condensed summary takes no runs"
+        );
         self.runs += 1;
         if let Some(e) = run.first_success {
             *self.first_success.entry(e).or_insert(0) += 1;
@@ -279,8 +315,11 @@ impl CurveSummary {
 
     /// Add `other`'s runs (the summary of another, disjoint, set of runs).
     pub fn merge(&mut self, other: &CurveSummary) -> Result<(), AxisMismatch> {
+        if self.condensed.is_some() || other.condensed.is_some() {
+            return Err(AxisMismatch::Condensed);
+        }
         if (self.window, self.step) != (other.window, other.step) {
-            return Err(AxisMismatch(
+            return Err(AxisMismatch::Axes(
                 self.window,
                 other.window,
                 self.step,
@@ -328,12 +367,18 @@ impl CurveSummary {
     /// (runs on a step budget end after different numbers of episodes; no point rests on a subset
     /// of the runs).
     pub fn by_episode(&self) -> Vec<(f64, f64, f64, f64)> {
+        if let Some(c) = &self.condensed {
+            return c.by_episode.clone();
+        }
         let w = self.window;
         self.quantiles(&self.by_window, |j| ((j as u32 + 1) * w) as f64)
     }
 
     /// (environment steps, q25, median, q75) at every `step` steps that every run reached.
     pub fn by_steps(&self) -> Vec<(f64, f64, f64, f64)> {
+        if let Some(c) = &self.condensed {
+            return c.by_steps.clone();
+        }
         let s = self.step;
         self.quantiles(&self.by_steps, |k| ((k as u64 + 1) * s) as f64)
     }
@@ -356,19 +401,65 @@ impl CurveSummary {
     /// (episode, q25, median, q75) of `|Q - Q*|_inf` at each exact curve point every run reached
     /// (empty off the toy-text tasks).
     pub fn q_distance(&self) -> Vec<(f64, f64, f64, f64)> {
+        if let Some(c) = &self.condensed {
+            return c.q_distance.clone();
+        }
         let e = &self.exact_episodes;
         self.quantiles(&self.q_distance, |k| e[k] as f64)
     }
 
     /// The same of the greedy policy's exact value.
     pub fn policy_value(&self) -> Vec<(f64, f64, f64, f64)> {
+        if let Some(c) = &self.condensed {
+            return c.policy_value.clone();
+        }
         let e = &self.exact_episodes;
         self.quantiles(&self.policy_value, |k| e[k] as f64)
     }
 
     /// Windows that at least one run completed.
     pub fn longest_windows(&self) -> usize {
-        self.by_window.len()
+        self.condensed
+            .as_ref()
+            .map_or(self.by_window.len(), |c| c.longest_windows)
+    }
+
+    /// The curves as the reports read them (see [`Condensed`]).
+    pub fn condense(&self) -> Condensed {
+        if let Some(c) = &self.condensed {
+            return (**c).clone();
+        }
+        Condensed {
+            runs: self.runs,
+            window: self.window,
+            step: self.step,
+            by_episode: self.by_episode(),
+            by_steps: self.by_steps(),
+            first_success: self.first_success.iter().map(|(&e, &c)| (e, c)).collect(),
+            q_distance: self.q_distance(),
+            policy_value: self.policy_value(),
+            longest_windows: self.longest_windows(),
+        }
+    }
+
+    /// A summary that reads its curves from `c`: every method a report calls returns what it
+    /// returned on the summary `c` was condensed from.
+    pub fn from_condensed(c: Condensed) -> Result<Self, String> {
+        if c.window == 0 || c.step == 0 {
+            return Err("a curve summary's window and step must be positive".into());
+        }
+        let first_success: BTreeMap<u32, u64> = c.first_success.iter().copied().collect();
+        if first_success.values().sum::<u64>() > c.runs {
+            return Err("more first successes than runs".into());
+        }
+        Ok(CurveSummary {
+            runs: c.runs,
+            window: c.window,
+            step: c.step,
+            first_success,
+            condensed: Some(Box::new(c)),
+            ..CurveSummary::default()
+        })
     }
 }
 
@@ -398,6 +489,11 @@ struct CurveFile {
 
 impl From<CurveSummary> for CurveFile {
     fn from(s: CurveSummary) -> Self {
+        // Chunks hold histograms; a condensed summary is written as its `Condensed`.
+        assert!(
+            s.condensed.is_none(),
+            "a condensed curve summary is not written as histograms"
+        );
         CurveFile {
             runs: s.runs,
             window: s.window,
@@ -449,6 +545,7 @@ impl TryFrom<CurveFile> for CurveSummary {
             exact_episodes: f.exact_episodes,
             q_distance: hists(&f.q_distance)?,
             policy_value: hists(&f.policy_value)?,
+            condensed: None,
         })
     }
 }
@@ -539,6 +636,26 @@ mod tests {
         assert_eq!((pv[0].0, pv[3].0), (3.0, 12.0));
         assert_eq!(pv[0].2, 0.123f32 as f64);
         assert_eq!(one.q_distance()[0].2, three_digits(1.0 / 5.0) as f64);
+
+        // Condensed, through JSON: every curve a report reads is the same, bit for bit; it takes
+        // no merge.
+        let text = serde_json::to_string(&one.condense()).unwrap();
+        let c = CurveSummary::from_condensed(serde_json::from_str(&text).unwrap()).unwrap();
+        let bits = |v: Vec<(f64, f64, f64, f64)>| -> Vec<[u64; 4]> {
+            v.iter()
+                .map(|t| [t.0.to_bits(), t.1.to_bits(), t.2.to_bits(), t.3.to_bits()])
+                .collect()
+        };
+        assert_eq!(bits(c.by_episode()), bits(one.by_episode()));
+        assert_eq!(bits(c.by_steps()), bits(one.by_steps()));
+        assert_eq!(bits(c.q_distance()), bits(one.q_distance()));
+        assert_eq!(bits(c.policy_value()), bits(one.policy_value()));
+        assert_eq!(c.reached_top(14), one.reached_top(14));
+        assert_eq!(
+            (c.runs(), c.window(), c.step(), c.longest_windows()),
+            (9, 3, 70, 4)
+        );
+        assert!(c.clone().merge(&one).is_err() && one.clone().merge(&c).is_err());
     }
 
     #[test]

@@ -12,6 +12,15 @@
 //! `--shard I/N` runs the I-th of N contiguous slices of every variant's seeds; [`merge`] checks
 //! that a set of shard folders belongs to one study and covers every seed exactly once.
 //!
+//! **Finished variants.** With `--condense`, in a whole (unsharded) study, a variant whose chunks
+//! are all present is also written to `variants/vNNNNN.json`: its rows, evaluations and exact rows, and its curves
+//! [condensed](super::curves::Condensed) to what the reports read. Such a file stands for all the
+//! variant's chunks: `--resume` skips the variant and [`merge`] reads it instead of them, to the same
+//! results bit for bit. Chunks are large where window means rarely repeat (a gigabyte a variant on
+//! CliffWalkingSlippery) and are not committed; the finished variants are, so a study longer than
+//! one machine's session goes on elsewhere from what was committed (docs/guide/studies.md).
+//! Shards keep only chunks, which merge across shards; condensed curves do not.
+//!
 //! **Integrity.** Every chunk and the manifest are written as `{"sha256": "<hex>", "body": {..}}`,
 //! the SHA-256 of the body's exact bytes (RustCrypto's `sha2`: the standard digest, pure Rust, no
 //! build script; the files are small, so speed does not matter). A chunk that fails its check, does
@@ -19,7 +28,7 @@
 //! (runs are deterministic) and `merge` refuses the folder. Results are only ever built from
 //! chunks that pass.
 
-use super::curves::CurveSummary;
+use super::curves::{Condensed, CurveSummary};
 use super::{Study, VariantRuns};
 use crate::engine::parallel::{Plan, RunSummary};
 use crate::error::Error;
@@ -123,6 +132,23 @@ pub struct Chunk {
     pub wall_hdr: String,
 }
 
+/// A finished variant of a whole study: everything its chunks hold, with the curves condensed.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Finished {
+    pub variant: usize,
+    /// The study's seeds, all of which it holds, in seed order.
+    pub seeds: u64,
+    #[serde(with = "rows")]
+    pub runs: Vec<RunSummary>,
+    pub curves: Condensed,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub evals: Vec<Option<EvalResult>>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub exact: Vec<Option<crate::learn::tabular::exact::ExactRow>>,
+    /// As a chunk's, of all the variant's runs.
+    pub wall_hdr: String,
+}
+
 /// A chunk's runs as arrays in [`RunSummary`]'s field order, about 80 bytes a run where objects
 /// take 260. Reading needs no code: serde's derived `Deserialize` of a struct reads a sequence of
 /// its fields as well as a map.
@@ -177,6 +203,86 @@ mod rows {
 fn chunk_path(dir: &Path, variant: usize, lo: u64, hi: u64) -> PathBuf {
     dir.join("chunks")
         .join(format!("v{variant:05}-{lo:09}-{hi:09}.json"))
+}
+
+fn finished_path(dir: &Path, variant: usize) -> PathBuf {
+    dir.join("variants").join(format!("v{variant:05}.json"))
+}
+
+/// Whether `dir` holds variant `v` finished (in a whole study only; checked when read).
+fn is_finished(dir: &Path, shard: Shard, v: usize) -> bool {
+    shard == Shard::WHOLE && finished_path(dir, v).exists()
+}
+
+/// Whether unit `(v, lo, hi)` needs no computing: its chunk, or its whole variant, is on disk.
+fn unit_done(dir: &Path, shard: Shard, (v, lo, hi): (usize, u64, u64)) -> bool {
+    is_finished(dir, shard, v) || chunk_path(dir, v, lo, hi).exists()
+}
+
+/// Finished variant `v` of `study` in `dir`, checked: its checksum, and that it holds that
+/// variant's every seed.
+pub fn read_finished(dir: &Path, study: &Study, v: usize) -> Result<Finished, FileProblem> {
+    let f: Finished = read_checked(&finished_path(dir, v))?;
+    let n = study.seeds;
+    let exact_ok = f.exact.is_empty() || f.exact.len() as u64 == n;
+    let evals_ok = f.evals.is_empty() || f.evals.len() as u64 == n;
+    if f.variant != v
+        || f.seeds != n
+        || f.runs.len() as u64 != n
+        || f.curves.runs != n
+        || !exact_ok
+        || !evals_ok
+    {
+        return Err(FileProblem::Mismatch(format!(
+            "variant {} of {} seeds with {} runs and curves of {}, expected variant {v} of {n} seeds",
+            f.variant,
+            f.seeds,
+            f.runs.len(),
+            f.curves.runs
+        )));
+    }
+    Ok(f)
+}
+
+/// Write every variant of a whole study whose chunks are all in `dir` and which is not yet
+/// finished there to `variants/` (see the module's doc). Returns how many it wrote.
+pub fn finish_variants(
+    dir: &Path,
+    study: &Study,
+    shard: Shard,
+    chunk: u64,
+) -> Result<usize, Error> {
+    if shard != Shard::WHOLE {
+        return Ok(0);
+    }
+    let all = units(study, shard, chunk);
+    let mut wrote = 0;
+    for v in 0..study.variants.len() {
+        let mine: Vec<_> = all.iter().filter(|u| u.0 == v).collect();
+        if is_finished(dir, shard, v)
+            || !mine
+                .iter()
+                .all(|&&(v, lo, hi)| chunk_path(dir, v, lo, hi).exists())
+        {
+            continue;
+        }
+        let mut r = VariantRuns::empty(&study.variants[v].cfg);
+        add_chunks(&mut r, dir, study, shard, chunk, v)?;
+        let f = Finished {
+            variant: v,
+            seeds: study.seeds,
+            wall_hdr: hdr_base64(r.runs.iter().filter_map(|r| r.wall_ns_to_first_success)),
+            curves: r.curves.condense(),
+            runs: r.runs,
+            evals: r.evals,
+            exact: r.exact,
+        };
+        let path = finished_path(dir, v);
+        crate::fsio::prepare_dir(path.parent().expect("in variants/"))?;
+        write_atomic(&path, &checked_bytes(&f))?;
+        wrote += 1;
+    }
+    Ok(wrote)
 }
 
 fn units(study: &Study, shard: Shard, chunk: u64) -> Vec<(usize, u64, u64)> {
@@ -377,6 +483,9 @@ pub fn open(
                 dir.display()
             )));
         }
+        // A folder carried to another machine holds its manifest (and its finished variants)
+        // but not the chunks, which are never committed.
+        crate::fsio::prepare_dir(&dir.join("chunks"))?;
         return Ok(guard);
     }
     if resume {
@@ -404,21 +513,27 @@ fn older_format(dir: &Path, m: &Manifest) -> Result<(), Error> {
     )))
 }
 
-/// Run every missing unit of the folder's shard. `stop` is polled between units.
+/// Run every missing unit of the folder's shard. `stop` is polled between units. With `condense`,
+/// each variant is written finished as soon as its last chunk is ([`finish_variants`]).
+#[allow(clippy::too_many_arguments)]
 pub fn run_units(
     dir: &Path,
     study: &Study,
     shard: Shard,
     chunk: u64,
+    condense: bool,
     plan: &Plan,
     stop: &AtomicBool,
     progress: &(dyn Fn(usize, u64) + Sync),
 ) -> Result<Outcome, Error> {
+    if condense {
+        finish_variants(dir, study, shard, chunk)?;
+    }
     let all = units(study, shard, chunk);
     let todo: Vec<_> = all
         .iter()
         .copied()
-        .filter(|&(v, lo, hi)| !chunk_path(dir, v, lo, hi).exists())
+        .filter(|&u| !unit_done(dir, shard, u))
         .collect();
     let already = all.len() - todo.len();
     for (done, (v, lo, hi)) in (already..).zip(todo) {
@@ -453,36 +568,43 @@ pub fn run_units(
             },
             e => e,
         })?;
+        if condense {
+            finish_variants(dir, study, shard, chunk)?;
+        }
     }
     Ok(Outcome::Complete)
 }
 
-/// The chunk files of a shard that are present but cannot be used (failed checksum, unparsable,
-/// or holding another unit), with why. `--resume` reports and recomputes them.
+/// The finished variants and chunk files of a shard that are present but cannot be used (failed
+/// checksum, unparsable, or holding another unit), with why. `--resume` reports and recomputes them.
 pub fn damaged_chunks(
     dir: &Path,
     study: &Study,
     shard: Shard,
     chunk: u64,
 ) -> Vec<(PathBuf, FileProblem)> {
-    units(study, shard, chunk)
+    let finished = (0..study.variants.len())
+        .filter(|&v| is_finished(dir, shard, v))
+        .filter_map(|v| {
+            read_finished(dir, study, v)
+                .err()
+                .map(|e| (finished_path(dir, v), e))
+        });
+    let chunks = units(study, shard, chunk)
         .into_iter()
         .filter(|&(v, lo, hi)| chunk_path(dir, v, lo, hi).exists())
         .filter_map(|(v, lo, hi)| {
             read_chunk(dir, v, lo, hi)
                 .err()
                 .map(|e| (chunk_path(dir, v, lo, hi), e))
-        })
-        .collect()
+        });
+    finished.chain(chunks).collect()
 }
 
 /// Units of a shard that are present.
 pub fn count_done(dir: &Path, study: &Study, shard: Shard, chunk: u64) -> (usize, usize) {
     let all = units(study, shard, chunk);
-    let done = all
-        .iter()
-        .filter(|&&(v, lo, hi)| chunk_path(dir, v, lo, hi).exists())
-        .count();
+    let done = all.iter().filter(|&&u| unit_done(dir, shard, u)).count();
     (done, all.len())
 }
 
@@ -557,39 +679,74 @@ pub fn merge(study: &Study, dirs: &[(PathBuf, Manifest)]) -> Result<Vec<VariantR
     }
     for (v, variant_out) in out.iter_mut().enumerate() {
         for (d, m) in &ordered {
-            for (uv, lo, hi) in units(study, m.shard, m.chunk) {
-                if uv != v {
-                    continue;
-                }
-                let c = read_chunk(d, v, lo, hi).map_err(|e| {
+            if is_finished(d, m.shard, v) {
+                let f = read_finished(d, study, v).map_err(|e| {
                     Error::Input(format!(
-                        "{}: {e}; refusing to merge (rerun that shard with --resume to recompute it)",
-                        chunk_path(d, v, lo, hi).display()
+                        "{}: {e}; refusing to merge (delete it and rerun with --resume to recompute it)",
+                        finished_path(d, v).display()
                     ))
                 })?;
-                if study.variants[v].cfg.has_evals() && c.evals.len() != c.runs.len() {
-                    return Err(Error::Input(format!(
-                        "{}: chunk {v}/{lo}-{hi} of an evaluated variant has no evaluations",
-                        d.display()
-                    )));
-                }
-                variant_out.curves.merge(&c.curves).map_err(|e| {
-                    Error::Input(format!(
-                        "{}: {e}; refusing to merge",
-                        chunk_path(d, v, lo, hi).display()
-                    ))
-                })?;
-                let mut runs = c.runs;
-                for (r, e) in runs.iter_mut().zip(&c.exact) {
-                    r.first_optimal_episode = e.and_then(|e| e.result.first_optimal_episode);
-                }
-                variant_out.runs.extend(runs);
-                variant_out.evals.extend(c.evals);
-                variant_out.exact.extend(c.exact);
+                variant_out.curves = CurveSummary::from_condensed(f.curves)
+                    .map_err(|e| Error::Input(format!("{}: {e}", finished_path(d, v).display())))?;
+                add_rows(variant_out, f.runs, f.evals, f.exact);
+            } else {
+                add_chunks(variant_out, d, study, m.shard, m.chunk, v)?;
             }
         }
     }
     Ok(out)
+}
+
+/// Add the chunks of variant `v` in shard folder `d` to `variant_out`, in seed order.
+fn add_chunks(
+    variant_out: &mut VariantRuns,
+    d: &Path,
+    study: &Study,
+    shard: Shard,
+    chunk: u64,
+    v: usize,
+) -> Result<(), Error> {
+    for (uv, lo, hi) in units(study, shard, chunk) {
+        if uv != v {
+            continue;
+        }
+        let c = read_chunk(d, v, lo, hi).map_err(|e| {
+            Error::Input(format!(
+                "{}: {e}; refusing to merge (rerun that shard with --resume to recompute it)",
+                chunk_path(d, v, lo, hi).display()
+            ))
+        })?;
+        if study.variants[v].cfg.has_evals() && c.evals.len() != c.runs.len() {
+            return Err(Error::Input(format!(
+                "{}: chunk {v}/{lo}-{hi} of an evaluated variant has no evaluations",
+                d.display()
+            )));
+        }
+        variant_out.curves.merge(&c.curves).map_err(|e| {
+            Error::Input(format!(
+                "{}: {e}; refusing to merge",
+                chunk_path(d, v, lo, hi).display()
+            ))
+        })?;
+        add_rows(variant_out, c.runs, c.evals, c.exact);
+    }
+    Ok(())
+}
+
+/// Append a unit's rows; the rows on disk leave out `first_optimal_episode`, which their exact
+/// rows hold.
+fn add_rows(
+    out: &mut VariantRuns,
+    mut runs: Vec<RunSummary>,
+    evals: Vec<Option<EvalResult>>,
+    exact: Vec<Option<crate::learn::tabular::exact::ExactRow>>,
+) {
+    for (r, e) in runs.iter_mut().zip(&exact) {
+        r.first_optimal_episode = e.and_then(|e| e.result.first_optimal_episode);
+    }
+    out.runs.extend(runs);
+    out.evals.extend(evals);
+    out.exact.extend(exact);
 }
 
 /// Read a folder's manifest.
