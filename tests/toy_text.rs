@@ -304,6 +304,14 @@ fn lanes_equal_the_scalar_learner_on_every_task() {
                 for (g, r) in batch::run(&cfg, &seeds, width).iter().zip(&reference) {
                     same(g, r)
                         .unwrap_or_else(|e| panic!("{env} {name} {width} seed {}: {e}", r.seed));
+                    // The runs against Q* too: the lanes' tracker sees only the states whose
+                    // greedy action moved, the scalar one every visit (docs#exact-values).
+                    assert_eq!(g.exact, r.exact, "{env} {name} {width} seed {}", r.seed);
+                    assert_eq!(
+                        g.exact_curve, r.exact_curve,
+                        "{env} {name} {width} seed {}",
+                        r.seed
+                    );
                 }
             }
             let plan = |threads, engine| Plan {

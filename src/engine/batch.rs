@@ -121,7 +121,8 @@ struct Lane {
     epsilon: f64,
     total_steps: u64,
     first: Option<(u64, u64)>,
-    /// The episode's (state, action) pairs, for `target = episode` only.
+    /// The episode's (state, action) pairs for `target = episode`; for the tracker alone, the
+    /// pairs whose update moved their state's greedy action, and a corrected last pair.
     visited: Vec<(u32, u8)>,
     /// docs#exact-values, on the toy-text tasks.
     tracker: exact::Tracker,
@@ -395,6 +396,7 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
             chunks,
             q,
             push_visits,
+            keep_all_visits,
             grid,
             ..
         } = self;
@@ -485,8 +487,26 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
         k.row = rr;
         k.last = sa;
         k.state = state2;
-        if *push_visits {
+        if *keep_all_visits {
             self.push_visits(c, state, a, active);
+        } else if *push_visits {
+            // The tracker alone (docs#exact-values) needs only the states whose greedy action may
+            // have changed in the episode: those where an update moved the row's argmax (same
+            // comparisons as `argmax`, ties to the lowest). A state whose argmax differs at the
+            // episode's end from its start had such an update, so the tracker sees the same
+            // changes as from every visit, without a scalar push per lane and step.
+            let mut best_new = V::select(a.eq(s(0.0)), new_q, row[0]);
+            let mut a_new = s(0.0);
+            for (kk, &r) in row.iter().enumerate().take(na).skip(1) {
+                let v = V::select(a.eq(s(kk as f64)), new_q, r);
+                let m = v.gt(best_new);
+                best_new = V::select(m, v, best_new);
+                a_new = V::select(m, s(kk as f64), a_new);
+            }
+            let moved = (!a_new.eq(a_greedy)).bitmask() & active;
+            if moved != 0 {
+                self.push_visits(c, state, a, moved);
+            }
         }
 
         // 5. episode ends.
@@ -499,9 +519,9 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
         }
     }
 
-    /// Record every visited pair (only `target = episode` needs them).
-    fn push_visits(&mut self, c: usize, state: V, a: V, active: u32) {
-        let mut bits = active;
+    /// Record the lanes' (state, action) pairs, for the lanes in `lanes`.
+    fn push_visits(&mut self, c: usize, state: V, a: V, lanes: u32) {
+        let mut bits = lanes;
         while bits != 0 {
             let i = bits.trailing_zeros() as usize;
             bits &= bits - 1;
@@ -534,6 +554,8 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
                 let flat = last - j * stride;
                 let pair = ((flat / Self::A) as u32, (flat % Self::A) as u8);
                 learn::ftql::apply(table, Self::A, &corr, &[pair]);
+                // The corrected state's greedy action may move too: the tracker checks it.
+                lane.visited.push(pair);
             }
             ft_fired = true;
         }
