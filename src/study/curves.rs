@@ -198,7 +198,7 @@ pub struct CurveSummary {
 
 /// A summary's curves as the reports read them, without the histograms: the quartiles at every
 /// point, the first successes, and the number of windows. A whole variant's summary condenses to
-/// a few hundred kilobytes where its histograms can take a gigabyte (a window mean of
+/// under a megabyte where its histograms take over a hundred megabytes (a window mean of
 /// CliffWalkingSlippery's returns, which reach -20000, takes a new value in almost every run), so
 /// a study can keep its finished variants in files small enough to commit
 /// ([`crate::study::store`]). A condensed summary cannot be merged or added to.

@@ -16,7 +16,7 @@
 //! are all present is also written to `variants/vNNNNN.json`: its rows, evaluations and exact rows, and its curves
 //! [condensed](super::curves::Condensed) to what the reports read. Such a file stands for all the
 //! variant's chunks: `--resume` skips the variant and [`merge`] reads it instead of them, to the same
-//! results bit for bit. Chunks are large where window means rarely repeat (a gigabyte a variant on
+//! results bit for bit. Chunks are large where window means rarely repeat (136 MB a variant on
 //! CliffWalkingSlippery) and are not committed; the finished variants are, so a study longer than
 //! one machine's session goes on elsewhere from what was committed (docs/guide/studies.md).
 //! Shards keep only chunks, which merge across shards; condensed curves do not.
