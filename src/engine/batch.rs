@@ -102,6 +102,20 @@ fn episode_start<E: Environment>(
     (state, grid.index(obs.as_ref()) as f64)
 }
 
+/// The greedy action of each lane's row (`row[k]`: the lanes' values of action `k`), by the
+/// comparisons of the learners' `argmax`: ties to the lowest action.
+#[inline(always)]
+fn greedy_lanes<V: Lanes>(row: &[V]) -> V {
+    let mut best = row[0];
+    let mut a = V::splat(0.0);
+    for (k, &r) in row.iter().enumerate().skip(1) {
+        let m = r.gt(best);
+        best = V::select(m, r, best);
+        a = V::select(m, V::splat(k as f64), a);
+    }
+    a
+}
+
 /// One masked draw: the lanes in `on` advance their streams and get `u` in [0, 1); the others keep
 /// their state (their value is unused).
 #[inline(always)]
@@ -419,15 +433,9 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
         };
 
         // 2. epsilon-greedy action from the carried row Q[s, .] (argmax, ties to the lowest).
-        let row = k.row;
-        let row = row.as_ref();
-        let mut best = row[0];
-        let mut a_greedy = s(0.0);
-        for (kk, &r) in row.iter().enumerate().take(na).skip(1) {
-            let m = r.gt(best);
-            best = V::select(m, r, best);
-            a_greedy = V::select(m, s(kk as f64), a_greedy);
-        }
+        let row_before = k.row;
+        let row = row_before.as_ref();
+        let a_greedy = greedy_lanes(&row[..na]);
         let a = V::select(greedy, a_greedy, a_rand);
         let mut q_sa = row[na - 1];
         for kk in (0..na - 1).rev() {
@@ -495,15 +503,11 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
             // comparisons as `argmax`, ties to the lowest). A state whose argmax differs at the
             // episode's end from its start had such an update, so the tracker sees the same
             // changes as from every visit, without a scalar push per lane and step.
-            let mut best_new = V::select(a.eq(s(0.0)), new_q, row[0]);
-            let mut a_new = s(0.0);
-            for (kk, &r) in row.iter().enumerate().take(na).skip(1) {
-                let v = V::select(a.eq(s(kk as f64)), new_q, r);
-                let m = v.gt(best_new);
-                best_new = V::select(m, v, best_new);
-                a_new = V::select(m, s(kk as f64), a_new);
+            let mut after = row_before;
+            for (kk, v) in after.as_mut().iter_mut().enumerate().take(na) {
+                *v = V::select(a.eq(s(kk as f64)), new_q, *v);
             }
-            let moved = (!a_new.eq(a_greedy)).bitmask() & active;
+            let moved = (!greedy_lanes(&after.as_ref()[..na]).eq(a_greedy)).bitmask() & active;
             if moved != 0 {
                 self.push_visits(c, state, a, moved);
             }

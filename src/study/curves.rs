@@ -8,8 +8,8 @@
 //! a curve, how many runs had each value there: an exact histogram. Returns are whole numbers on
 //! every environment, so a window mean takes at most a few thousand distinct values, whatever the
 //! number of runs, where returns stay within a few hundred (on CliffWalkingSlippery, where they
-//! reach -20000, almost every run adds a value, hence [`Condensed`]). The histograms are keyed by the exact `f32` a run's curve held, so they do not
-//! even rely on that: quantiles read off them are bit for bit those of the sorted per-run values
+//! reach -20000, almost every run adds a value, hence [`Condensed`]). The histograms are keyed by
+//! the exact `f32` a run's curve held, so they do not even rely on that: quantiles read off them are bit for bit those of the sorted per-run values
 //! ([`crate::stats::quantile_by`] shares [`crate::stats::quantile`]'s arithmetic).
 //!
 //! Summaries of disjoint sets of runs [`merge`](CurveSummary::merge) by adding counts, so chunks,

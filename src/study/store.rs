@@ -13,10 +13,10 @@
 //! that a set of shard folders belongs to one study and covers every seed exactly once.
 //!
 //! **Finished variants.** With `--condense`, in a whole (unsharded) study, a variant whose chunks
-//! are all present is also written to `variants/vNNNNN.json`: its rows, evaluations and exact rows, and its curves
-//! [condensed](super::curves::Condensed) to what the reports read. Such a file stands for all the
-//! variant's chunks: `--resume` skips the variant and [`merge`] reads it instead of them, to the same
-//! results bit for bit. Chunks are large where window means rarely repeat (136 MB a variant on
+//! are all present is also written to `variants/vNNNNN.json`: its rows, evaluations and exact
+//! rows, and its curves [condensed](super::curves::Condensed) to what the reports read. Such a file
+//! stands for all the variant's chunks: `--resume` skips the variant and [`merge`] reads it instead
+//! of them, to the same results bit for bit. Chunks are large where window means rarely repeat (136 MB a variant on
 //! CliffWalkingSlippery) and are not committed; the finished variants are, so a study longer than
 //! one machine's session goes on elsewhere from what was committed (docs/guide/studies.md).
 //! Shards keep only chunks, which merge across shards; condensed curves do not.
@@ -245,44 +245,42 @@ pub fn read_finished(dir: &Path, study: &Study, v: usize) -> Result<Finished, Fi
 }
 
 /// Write every variant of a whole study whose chunks are all in `dir` and which is not yet
-/// finished there to `variants/` (see the module's doc). Returns how many it wrote.
-pub fn finish_variants(
+/// finished there to `variants/` (see the module's doc).
+pub fn finish_variants(dir: &Path, study: &Study, shard: Shard, chunk: u64) -> Result<(), Error> {
+    (0..study.variants.len()).try_for_each(|v| finish_variant(dir, study, shard, chunk, v))
+}
+
+/// [`finish_variants`] of variant `v` alone.
+fn finish_variant(
     dir: &Path,
     study: &Study,
     shard: Shard,
     chunk: u64,
-) -> Result<usize, Error> {
-    if shard != Shard::WHOLE {
-        return Ok(0);
+    v: usize,
+) -> Result<(), Error> {
+    let all_chunks = || {
+        units(study, shard, chunk)
+            .into_iter()
+            .filter(|u| u.0 == v)
+            .all(|(v, lo, hi)| chunk_path(dir, v, lo, hi).exists())
+    };
+    if shard != Shard::WHOLE || is_finished(dir, shard, v) || !all_chunks() {
+        return Ok(());
     }
-    let all = units(study, shard, chunk);
-    let mut wrote = 0;
-    for v in 0..study.variants.len() {
-        let mine: Vec<_> = all.iter().filter(|u| u.0 == v).collect();
-        if is_finished(dir, shard, v)
-            || !mine
-                .iter()
-                .all(|&&(v, lo, hi)| chunk_path(dir, v, lo, hi).exists())
-        {
-            continue;
-        }
-        let mut r = VariantRuns::empty(&study.variants[v].cfg);
-        add_chunks(&mut r, dir, study, shard, chunk, v)?;
-        let f = Finished {
-            variant: v,
-            seeds: study.seeds,
-            wall_hdr: hdr_base64(r.runs.iter().filter_map(|r| r.wall_ns_to_first_success)),
-            curves: r.curves.condense(),
-            runs: r.runs,
-            evals: r.evals,
-            exact: r.exact,
-        };
-        let path = finished_path(dir, v);
-        crate::fsio::prepare_dir(path.parent().expect("in variants/"))?;
-        write_atomic(&path, &checked_bytes(&f))?;
-        wrote += 1;
-    }
-    Ok(wrote)
+    let mut r = VariantRuns::empty(&study.variants[v].cfg);
+    add_chunks(&mut r, dir, study, shard, chunk, v)?;
+    let f = Finished {
+        variant: v,
+        seeds: study.seeds,
+        wall_hdr: hdr_base64(r.runs.iter().filter_map(|r| r.wall_ns_to_first_success)),
+        curves: r.curves.condense(),
+        runs: r.runs,
+        evals: r.evals,
+        exact: r.exact,
+    };
+    let path = finished_path(dir, v);
+    crate::fsio::prepare_dir(path.parent().expect("in variants/"))?;
+    write_atomic(&path, &checked_bytes(&f))
 }
 
 fn units(study: &Study, shard: Shard, chunk: u64) -> Vec<(usize, u64, u64)> {
@@ -514,7 +512,8 @@ fn older_format(dir: &Path, m: &Manifest) -> Result<(), Error> {
 }
 
 /// Run every missing unit of the folder's shard. `stop` is polled between units. With `condense`,
-/// each variant is written finished as soon as its last chunk is ([`finish_variants`]).
+/// each variant is written finished as soon as its last chunk is ([`finish_variants`]), and so is
+/// any variant whose chunks were all there already.
 #[allow(clippy::too_many_arguments)]
 pub fn run_units(
     dir: &Path,
@@ -568,8 +567,9 @@ pub fn run_units(
             },
             e => e,
         })?;
+        // Only this unit's variant can have just become whole.
         if condense {
-            finish_variants(dir, study, shard, chunk)?;
+            finish_variant(dir, study, shard, chunk, v)?;
         }
     }
     Ok(Outcome::Complete)
