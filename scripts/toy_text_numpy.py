@@ -6,9 +6,11 @@ uniform draw per copy and step compared with the running sum of the probabilitie
 `categorical_sample` does, random actions, and the start distribution's draw on every ended copy.
 
 Prints one JSON object: env steps/s of this script and of `ftql bench --env E --json`'s batch env
-(2 threads), measured one after the other in the same run, and their ratio.
+(2 threads), measured one after the other in the same run, and their ratio. With `--rounds N` the
+two alternate N times (a noisy machine drifts): the steps/s are the medians, the ratio is the
+median of the same-round ratios, and every round is kept under `rounds`.
 
-    python3 scripts/toy_text_numpy.py --env FrozenLake-v1 [--envs 65536] [--steps 200] [--ftql PATH]
+    python3 scripts/toy_text_numpy.py --env FrozenLake-v1 [--envs 65536] [--steps 200] [--rounds 1] [--ftql PATH]
     python3 scripts/toy_text_numpy.py --table results/toy-text   # speed.csv from its speed-*.json
 
 `--table DIR` writes DIR/speed.csv, one row per `speed-*.json` there (the table
@@ -20,6 +22,7 @@ import argparse
 import csv
 import json
 import pathlib
+import statistics
 import subprocess
 import time
 
@@ -73,15 +76,18 @@ def table(folder):
     for f in sorted(folder.glob("speed-*.json")):
         d = json.loads(f.read_text())
         b = d["ftql_bench"]
+        # The same-round ratios' range (one round: the ratio itself).
+        rs = [r["ftql_batch_env_steps_per_s"] / r["numpy_steps_per_s"] for r in d.get("rounds", [d])]
         rows.append([d["env"], d["envs"], f"{d['numpy_steps_per_s'] / 1e6:.1f}",
                      f"{d['ftql_batch_env_steps_per_s'] / 1e6:.1f}", f"{d['ratio']:.1f}",
-                     f"{b['batch_env']['threads_1'] / 1e6:.1f}", f"{b['batch_learner']['threads_all'] / 1e6:.1f}"])
+                     f"{b['batch_env']['threads_1'] / 1e6:.1f}", f"{b['batch_learner']['threads_all'] / 1e6:.1f}",
+                     len(rs), f"{min(rs):.1f}", f"{max(rs):.1f}"])
     if not rows:
         raise SystemExit(f"no speed-*.json in {folder}")
     with open(folder / "speed.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["env", "envs", "numpy_msps", "ftql_batch_env_msps", "ratio", "ftql_batch_env_1_thread_msps",
-                    "ftql_batch_learner_msps"])
+                    "ftql_batch_learner_msps", "rounds", "ratio_min", "ratio_max"])
         w.writerows(rows)
 
 
@@ -90,21 +96,32 @@ def main():
     ap.add_argument("--env", choices=sorted(NAMES), default="FrozenLake-v1")
     ap.add_argument("--envs", type=int, default=65536)
     ap.add_argument("--steps", type=int, default=200)
+    ap.add_argument("--rounds", type=int, default=1, help="numpy and ftql alternated this many times")
     ap.add_argument("--ftql", default="target/release/ftql")
     ap.add_argument("--table", metavar="DIR", help="write DIR/speed.csv from DIR/speed-*.json and stop")
     a = ap.parse_args()
     if a.table:
         return table(pathlib.Path(a.table))
+    if a.rounds < 1:
+        ap.error(f"--rounds {a.rounds}: must be at least 1")
     limit = gym.make(a.env).spec.max_episode_steps or 1_000_000
-    numpy_sps = run(a.env, a.envs, a.steps, limit)
-    out = subprocess.run([a.ftql, "bench", "--env", NAMES[a.env], "--json", "--reps", "3"],
-                         capture_output=True, text=True, check=True)
-    bench = json.loads(out.stdout)
-    batch = bench["batch_env"]["threads_all"]
-    print(json.dumps({"env": a.env, "envs": a.envs, "numpy_steps_per_s": numpy_sps,
-                      "ftql_batch_env_steps_per_s": batch, "ratio": batch / numpy_sps,
-                      "ftql_bench": bench}, indent=1))
-
+    rounds = []
+    for _ in range(a.rounds):
+        numpy_sps = run(a.env, a.envs, a.steps, limit)
+        out = subprocess.run([a.ftql, "bench", "--env", NAMES[a.env], "--json", "--reps", "3"],
+                             capture_output=True, text=True, check=True)
+        bench = json.loads(out.stdout)
+        rounds.append({"numpy_steps_per_s": numpy_sps, "ftql_batch_env_steps_per_s": bench["batch_env"]["threads_all"],
+                       "ftql_bench": bench})
+    med = lambda f: statistics.median(f(r) for r in rounds)
+    # The round whose ratio is the median one (the lower middle for an even count) gives the bench.
+    ratios = sorted(rounds, key=lambda r: r["ftql_batch_env_steps_per_s"] / r["numpy_steps_per_s"])
+    print(json.dumps({"env": a.env, "envs": a.envs,
+                      "numpy_steps_per_s": med(lambda r: r["numpy_steps_per_s"]),
+                      "ftql_batch_env_steps_per_s": med(lambda r: r["ftql_batch_env_steps_per_s"]),
+                      "ratio": med(lambda r: r["ftql_batch_env_steps_per_s"] / r["numpy_steps_per_s"]),
+                      "ftql_bench": ratios[(len(ratios) - 1) // 2]["ftql_bench"],
+                      "rounds": [{k: v for k, v in r.items() if k != "ftql_bench"} for r in rounds]}, indent=1))
 
 if __name__ == "__main__":
     main()

@@ -94,6 +94,41 @@ pub trait Lanes:
     fn from_bits(u: Self::U) -> Self;
     /// A mask from per-lane booleans (bit i = lane i).
     fn mask_from_bits(bits: u32) -> Self;
+    /// The vector whose lane `i` is `f(i)`, built in registers (lanes stored one by one and
+    /// loaded as a vector would stall: a load is not forwarded from several smaller stores).
+    fn from_fn(f: impl FnMut(usize) -> f64) -> Self;
+
+    /// `[c]`'s lane `l` = `base[start[l] + c]` for `c` in `0..4`: four consecutive values per
+    /// lane (one table entry each) as four vectors. `start` holds integral values; every lane's
+    /// four are checked to lie inside `base` with one vector comparison (one outside panics).
+    /// With AVX2 each lane's four are one 256-bit load and the vectors come from a 4 x 4
+    /// transpose in registers (`transpose4`): scalar reads stored into an array and loaded
+    /// as vectors stall (a load is not forwarded from several smaller stores), and
+    /// `vgatherqpd` is slow on Zen 3 and on Intel machines with the gather (GDS) mitigation.
+    #[inline(always)]
+    fn gather4(base: &[f64], start: Self) -> [Self; 4] {
+        assert_rows_inside(start, 4, base.len());
+        let mut idx = [0u64; 16];
+        start.to_index().store(&mut idx);
+        // SAFETY (both): every lane's entry is inside `base` (checked above); the target has AVX2.
+        #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+        if Self::N == 4 {
+            let a = unsafe { transpose4(base, &idx[..4]) };
+            let c = bytemuck::cast::<f64x4, Self>;
+            return [c(a[0]), c(a[1]), c(a[2]), c(a[3])];
+        } else if Self::N == 8 {
+            let (a, b) = unsafe { (transpose4(base, &idx[..4]), transpose4(base, &idx[4..8])) };
+            let c = |x, y| bytemuck::cast::<f64x8, Self>(join8(x, y));
+            return [c(a[0], b[0]), c(a[1], b[1]), c(a[2], b[2]), c(a[3], b[3])];
+        }
+        let mut x = [[0.0; 16]; 4];
+        for l in 0..Self::N {
+            for (c, v) in x.iter_mut().enumerate() {
+                v[l] = base[idx[l] as usize + c];
+            }
+        }
+        x.map(|v| Self::load(&v))
+    }
 
     /// `out[k]` = `base[start[i] + k]` per lane i, for k in `0..out.len()`: a row of `out.len()`
     /// consecutive values per lane (a Q table's row). `start` holds integral values, as the
@@ -191,6 +226,55 @@ pub trait Lanes:
     }
 }
 
+/// `[x, y]` as one f64x8: a 256-bit insert in registers with AVX-512 (a cast through memory
+/// would store two halves and load them as one, which stalls), two halves otherwise.
+#[inline(always)]
+fn join8(x: f64x4, y: f64x4) -> f64x8 {
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx512f"))]
+    {
+        use std::arch::x86_64::*;
+        // SAFETY: the target has AVX-512F; plain-data transmutes.
+        unsafe {
+            let (x, y) = (
+                std::mem::transmute::<f64x4, __m256d>(x),
+                std::mem::transmute::<f64x4, __m256d>(y),
+            );
+            std::mem::transmute::<__m512d, f64x8>(_mm512_insertf64x4::<1>(
+                _mm512_castpd256_pd512(x),
+                y,
+            ))
+        }
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx512f")))]
+    bytemuck::cast([x, y])
+}
+
+/// The four entries `base[idx[l]..idx[l] + 4]` of lanes `l` in `0..4` as four vectors, the
+/// `c`-th holding value `c` of each lane: four 256-bit loads, then unpacks and 128-bit swaps.
+///
+/// # Safety
+/// Every `idx[l] + 4 <= base.len()`, and the CPU has AVX2.
+#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+#[inline(always)]
+unsafe fn transpose4(base: &[f64], idx: &[u64]) -> [f64x4; 4] {
+    use std::arch::x86_64::*;
+    // SAFETY: the caller's contract; plain-data transmutes.
+    unsafe {
+        let r = |l: usize| _mm256_loadu_pd(base.as_ptr().add(idx[l] as usize));
+        let (r0, r1, r2, r3) = (r(0), r(1), r(2), r(3));
+        // [a0 b0 a2 b2] and [a1 b1 a3 b3] from rows a and b.
+        let (lo01, hi01) = (_mm256_unpacklo_pd(r0, r1), _mm256_unpackhi_pd(r0, r1));
+        let (lo23, hi23) = (_mm256_unpacklo_pd(r2, r3), _mm256_unpackhi_pd(r2, r3));
+        let v = std::mem::transmute::<__m256d, f64x4>;
+        [
+            v(_mm256_permute2f128_pd::<0x20>(lo01, lo23)),
+            v(_mm256_permute2f128_pd::<0x20>(hi01, hi23)),
+            v(_mm256_permute2f128_pd::<0x31>(lo01, lo23)),
+            v(_mm256_permute2f128_pd::<0x31>(hi01, hi23)),
+        ]
+    }
+}
+
 /// Panics unless every lane's row `start[i]..start[i] + n` lies inside a table of `len` values
 /// (`start` integral): [`Lanes::gather_rows`]'s one vector check, on every level.
 #[inline(always)]
@@ -241,8 +325,18 @@ impl<V: Lanes> Real for V {
     }
 }
 
+/// `$f::from([f(0), ..., f(n - 1)])`, spelled out (`std::array::from_fn` is not always inlined).
+macro_rules! from_fn_lanes {
+    ($f:ident, $g:ident, 4) => {
+        $f::from([$g(0), $g(1), $g(2), $g(3)])
+    };
+    ($f:ident, $g:ident, 8) => {
+        $f::from([$g(0), $g(1), $g(2), $g(3), $g(4), $g(5), $g(6), $g(7)])
+    };
+}
+
 macro_rules! impl_lanes {
-    ($f:ident, $u:ident, $n:literal, $name:literal $(, $native:item)*) => {
+    ($f:ident, $u:ident, $n:tt, $name:literal $(, $native:item)*) => {
         impl ULanes for $u {
             #[inline(always)]
             fn splat(x: u64) -> Self {
@@ -338,6 +432,10 @@ macro_rules! impl_lanes {
                 bytemuck::cast(u)
             }
             $($native)*
+            #[inline(always)]
+            fn from_fn(mut f: impl FnMut(usize) -> f64) -> Self {
+                from_fn_lanes!($f, f, $n)
+            }
             #[inline(always)]
             fn mask_from_bits(bits: u32) -> Self {
                 let mut a = [0u64; $n];
@@ -585,6 +683,24 @@ mod tests {
                 }
             }
         }
+        // Four per lane, unaligned and overlapping, the last entry that fits in lane 1.
+        let starts: Vec<f64> = (0..V::N)
+            .map(|l| if l == 1 { 56.0 } else { ((l * 13) % 57) as f64 })
+            .collect();
+        let four = V::gather4(&table, V::load(&starts));
+        for (c, v) in four.iter().enumerate() {
+            for (l, &st) in starts.iter().enumerate() {
+                assert_eq!(
+                    v.lane(l),
+                    table[st as usize + c],
+                    "gather4 value {c} lane {l}"
+                );
+            }
+        }
+        let built = V::from_fn(|l| table[3 * l]);
+        for l in 0..V::N {
+            assert_eq!(built.lane(l), table[3 * l], "from_fn lane {l}");
+        }
         let full = (1u32 << V::N) - 1;
         for mask in [full, 0b101, 0] {
             let mut t = table.clone();
@@ -609,6 +725,14 @@ mod tests {
         // Lane 7's row would be 8..11.
         let starts = f64x8::from([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0]);
         f64x8::gather_rows(&table, starts, &mut out);
+    }
+
+    #[test]
+    #[should_panic(expected = "row outside the table")]
+    fn four_values_past_the_end_panic() {
+        let table = vec![0.0; 10];
+        // Lane 2's entry would be 7..11.
+        f64x4::gather4(&table, f64x4::from([0.0, 6.0, 7.0, 1.0]));
     }
 
     #[test]

@@ -21,7 +21,7 @@ pub use super::model::{
     DiscreteTask, MAX_OUTCOMES, Outcome, Outcomes, categorical, categorical_cdf,
 };
 use crate::error::ConfigError;
-use crate::simd::{Lanes, ULanes};
+use crate::simd::Lanes;
 
 /// The deep learners' settings on every toy-text task (docs#toy-text): rl-baselines3-zoo tunes
 /// none of them, so these are SB3's `DQN` defaults (`[64, 64]`, lr 1e-4, batch 32, train every
@@ -217,10 +217,11 @@ macro_rules! discrete_env_methods {
 }
 
 /// Values per (state, action) in a [`flat_model`] row: the running sums of the outcome
-/// probabilities, then the next states, rewards, probabilities and terminated flags (0 or 1) of
-/// up to [`MAX_OUTCOMES`] outcomes. A shorter list is padded with its last running sum (never
-/// `> u` where the real ones are not) and its first outcome.
-pub const ROW: usize = 5 * MAX_OUTCOMES;
+/// probabilities (one pad value after them), then per outcome its next state, reward,
+/// probability and terminated flag (0 or 1), four values side by side, for up to
+/// [`MAX_OUTCOMES`] outcomes. A shorter list is padded with its last running sum (never `> u`
+/// where the real ones are not) and its first outcome.
+pub const ROW: usize = 4 + 4 * MAX_OUTCOMES;
 
 /// The key of the per-process caches of a task's derived data ([`flat_model`], the exact
 /// solutions): its name and every parameter, by `Debug`, which prints f64s as their shortest
@@ -245,30 +246,32 @@ pub fn flat_model<E: super::spec::Environment>(env: &E) -> &'static [f64] {
         return t;
     }
     let task = env.as_discrete().expect("a toy-text task");
-    let mut flat = Vec::with_capacity(task.states() * E::N_ACTIONS * ROW);
-    for s in 0..task.states() {
-        for a in 0..E::N_ACTIONS {
-            let o = task.outcomes(s, a);
-            let o = o.as_slice();
-            let at = |k: usize| o[if k < o.len() { k } else { 0 }];
-            let mut row = [0.0; ROW];
-            let mut sum = 0.0;
-            for k in 0..MAX_OUTCOMES {
-                if k < o.len() {
-                    sum += o[k].prob;
-                }
-                row[k] = sum;
-                row[MAX_OUTCOMES + k] = at(k).next as f64;
-                row[2 * MAX_OUTCOMES + k] = at(k).reward;
-                row[3 * MAX_OUTCOMES + k] = at(k).prob;
-                row[4 * MAX_OUTCOMES + k] = at(k).terminated as u8 as f64;
+    let len = task.states() * E::N_ACTIONS * ROW;
+    // Rows start on a 64-byte boundary, so no outcome's four values straddle a cache line.
+    let mut buf = vec![0.0; len + 8];
+    let off = buf.as_ptr().align_offset(64);
+    let flat = &mut buf[off..off + len];
+    for (i, row) in flat.chunks_exact_mut(ROW).enumerate() {
+        let o = task.outcomes(i / E::N_ACTIONS, i % E::N_ACTIONS);
+        let o = o.as_slice();
+        let mut sum = 0.0;
+        for k in 0..MAX_OUTCOMES {
+            if k < o.len() {
+                sum += o[k].prob;
             }
-            flat.extend_from_slice(&row);
+            row[k] = sum;
+            let x = o[if k < o.len() { k } else { 0 }];
+            row[4 + 4 * k..8 + 4 * k].copy_from_slice(&[
+                x.next as f64,
+                x.reward,
+                x.prob,
+                x.terminated as u8 as f64,
+            ]);
         }
     }
     // One table per distinct parameter set for the life of the process (a run has one, two with
     // a shift), so leaking it costs a bounded few kilobytes.
-    let t: &'static [f64] = Box::leak(flat.into_boxed_slice());
+    let t: &'static [f64] = &Box::leak(buf.into_boxed_slice())[off..off + len];
     cache.insert(key, t);
     t
 }
@@ -296,31 +299,45 @@ pub fn wrap_of<T: DiscreteTask + ?Sized>(task: &T) -> f64 {
 /// (the first `> u`, else the first outcome: [`categorical`]'s rule), then the picked outcome's
 /// four values. Returns the terminated mask.
 ///
-/// Hand-written lane by lane: each lane reads its three running sums and the four values of the
-/// one outcome it picks (7 scalar loads), where gathering the whole row into vectors read 15 per
-/// lane and zeroed a 15-vector scratch every step; on Zen 3 scalar loads beat `vgatherqpd`
-/// (results/zen3/kernels.md). The pick is branch-free: a slippery step's outcome is random, so a
-/// branch on it would be mispredicted a third of the time or more.
+/// Vectorised throughout: each lane's running sums, then its picked outcome, come in as one
+/// load per lane ([`Lanes::gather4`]), and the pick is three comparisons and selects, with no
+/// branch (a slippery step's outcome is random, so a branch on it would be mispredicted a
+/// third of the time or more). Reading the values lane by lane as scalars, as before, cost a
+/// stalled store-to-load round trip per vector (results/toy-text/vector-step.md).
 #[inline(always)]
 pub fn step_flat<V: Lanes>(flat: &[f64], actions: usize, s: &mut [V; 4], action: V, u: V) -> V {
-    let n = MAX_OUTCOMES;
     let start = (s[0] * V::splat(actions as f64) + action) * V::splat(ROW as f64);
-    let (mut at, mut us) = ([0u64; 16], [0.0; 16]);
-    start.to_index().store(&mut at);
-    u.store(&mut us);
-    let mut out = [[0.0; 16]; 4];
-    for l in 0..V::N {
-        let i = at[l] as usize;
-        let row: &[f64; ROW] = flat[i..i + ROW].try_into().expect("a row inside the table");
-        let u = us[l];
-        let (b0, b1, b2) = (row[0] > u, row[1] > u, row[2] > u);
-        let k = (!b0 & b1) as usize | (((!b0 & !b1 & b2) as usize) << 1);
-        for (c, o) in out.iter_mut().enumerate() {
-            o[l] = row[(c + 1) * n + k];
+    let [c0, c1, c2, _] = V::gather4(flat, start);
+    let (zero, one, two) = (V::splat(0.0), V::splat(1.0), V::splat(2.0));
+    let k = V::select(
+        c0.gt(u),
+        zero,
+        V::select(c1.gt(u), one, V::select(c2.gt(u), two, zero)),
+    );
+    *s = V::gather4(flat, start + V::splat(4.0) * (k + one));
+    s[3].eq(one)
+}
+
+/// The step of lanes whose tasks differ (during a shift): lane by lane through the scalar step,
+/// the oracle of both. Out of line, so the common path stays small.
+#[cold]
+#[inline(never)]
+pub fn step_mixed<T: super::spec::Environment<State = [f64; 4]>, V: Lanes>(
+    envs: &[T; 16],
+    s: &mut [V; 4],
+    action: V,
+    u: V,
+) -> V {
+    let mut term = 0u32;
+    for (l, env) in envs.iter().enumerate().take(V::N) {
+        let st = [s[0].lane(l), s[1].lane(l), s[2].lane(l), s[3].lane(l)];
+        let n = env.step(&st, action.lane(l) as usize, Some(u.lane(l)));
+        for (v, x) in s.iter_mut().zip(n) {
+            v.lanes_mut()[l] = x;
         }
+        term |= (env.terminated(&n) as u32) << l;
     }
-    *s = out.map(|x| V::load(&x));
-    s[3].eq(V::splat(1.0))
+    V::mask_from_bits(term)
 }
 
 /// `impl LaneEnv` for a discrete task with `$actions` actions: the lanes step through the task's
@@ -352,42 +369,36 @@ macro_rules! discrete_lane_env {
                 p.flat[i] = $crate::env::discrete::flat_model(self);
             }
 
-            #[inline]
+            // Inlined into the engines' loops: a call returns the state through memory, which
+            // (as 256-bit halves read back as one 512-bit vector) stalls.
+            #[inline(always)]
             fn step_lanes<V: $crate::simd::Lanes>(
                 p: &$crate::env::discrete::LaneModel<$T>,
                 s: &mut [V; 4],
                 action: V,
                 dyn_u: Option<(V, V)>,
             ) -> V {
-                use $crate::env::Environment;
                 let (u, _) = dyn_u.expect("a discrete task's step draws its u (dynamics_noisy)");
                 let one = p.flat[0];
                 if p.flat[..V::N].iter().all(|f| std::ptr::eq(*f, one)) {
                     return $crate::env::discrete::step_flat(one, $actions, s, action, u);
                 }
-                let mut term = 0u32;
-                for l in 0..V::N {
-                    let st = [s[0].lane(l), s[1].lane(l), s[2].lane(l), s[3].lane(l)];
-                    let n = p.envs[l].step(&st, action.lane(l) as usize, Some(u.lane(l)));
-                    for (v, x) in s.iter_mut().zip(n) {
-                        v.lanes_mut()[l] = x;
-                    }
-                    term |= (p.envs[l].terminated(&n) as u32) << l;
-                }
-                V::mask_from_bits(term)
+                $crate::env::discrete::step_mixed(&p.envs, s, action, u)
             }
 
+            #[inline(always)]
             fn reset_lanes<V: $crate::simd::Lanes>(&self, mut draw: impl FnMut() -> V) -> [V; 4] {
-                use $crate::env::Environment;
-                let u = draw();
-                let mut s = [V::splat(0.0); 4];
-                for l in 0..V::N {
-                    let st = self.reset(|| u.lane(l));
-                    for (v, x) in s.iter_mut().zip(st) {
-                        v.lanes_mut()[l] = x;
-                    }
-                }
-                s
+                use $crate::env::model::DiscreteTask;
+                // The scalar reset's [start, 0, 1, 0], the starts built in registers (lanes
+                // stored one by one and loaded as a vector would stall).
+                let mut us = [0.0; 16];
+                draw().store(&mut us);
+                [
+                    V::from_fn(|l| self.start(us[l]) as f64),
+                    V::splat(0.0),
+                    V::splat(1.0),
+                    V::splat(0.0),
+                ]
             }
 
             #[inline(always)]
