@@ -228,6 +228,7 @@ pub trait Lanes:
 
 /// `[x, y]` as one f64x8: a 256-bit insert in registers with AVX-512 (a cast through memory
 /// would store two halves and load them as one, which stalls), two halves otherwise.
+#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
 #[inline(always)]
 fn join8(x: f64x4, y: f64x4) -> f64x8 {
     #[cfg(all(target_arch = "x86_64", target_feature = "avx512f"))]

@@ -37,13 +37,16 @@ fn other_builds() -> Option<Vec<(String, PathBuf)>> {
     Some(builds)
 }
 
-/// The runs every build repeats: the SIMD batch engine on each environment, Algorithm 2, and the
+/// The runs every build repeats: the SIMD batch engine on each kind of environment (the toy-text
+/// lane step has its own per-level kernel, `Lanes::gather4`), Algorithm 2, and the
 /// deep learners whose kernels differ most between CPU levels (AVX-512, AVX2+FMA, or
 /// `f32::mul_add`).
 const RUNS: &[&str] = &[
     "run --algo ftql --k 10 --episodes 300 --seeds 24 --base-seed 3",
     "run --env cartpole --algo ql --episodes 200 --seeds 16",
     "run --env acrobot --algo ftql --k 10 --r-star -100 --episodes 20 --seeds 8",
+    "run --env cliffwalkingslippery --algo ftql --k 1 --r-star -13 --episodes 150 --seeds 16",
+    "run --env taxi --algo ql --episodes 150 --seeds 16 --is-rainy 1",
     "run --algo ql --episodes 200 --save-q {dir}/q.npy",
     "run --algo dqn --env cartpole --total-steps 1500 --learning-starts 200 --net 24 --eval-episodes 3 --save-model {dir}/dqn.safetensors",
     "run --algo rainbow --total-steps 1200 --learning-starts 200 --net 16 --eval-episodes 2 --save-model {dir}/rainbow.safetensors",
@@ -105,8 +108,8 @@ fn assert_same(level: &str, a: &[(String, Vec<u8>)], b: &[(String, Vec<u8>)]) {
     }
 }
 
-/// The first three runs (the SIMD batch engine, at the default f64x8) again at f64x4.
-const BATCH_RUNS: usize = 3;
+/// The first five runs (the SIMD batch engine, at the default f64x8) again at f64x4.
+const BATCH_RUNS: usize = 5;
 
 fn at_x4() -> Vec<String> {
     RUNS[..BATCH_RUNS]
@@ -166,7 +169,10 @@ fn each_level_runs_on_the_oldest_cpu_it_is_built_for() {
     // Short runs: qemu emulates some 20 times slower.
     let runs = [
         RUNS[0].replace("--seeds 24", "--seeds 4"),
-        RUNS[6].to_string(),
+        RUNS.iter()
+            .find(|r| r.contains("ft-dqn"))
+            .expect("an ft-dqn run")
+            .to_string(),
     ];
     let runs: Vec<&str> = runs.iter().map(|s| s.as_str()).collect();
     let dir = tempfile::tempdir().unwrap();
