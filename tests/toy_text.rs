@@ -16,7 +16,13 @@ use std::collections::BTreeMap;
 const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data");
 
 fn rows(file: &str) -> Vec<BTreeMap<String, String>> {
-    let text = std::fs::read_to_string(format!("{DATA}/{file}")).unwrap();
+    csv_maps(&std::path::Path::new(DATA).join(file))
+}
+
+/// A CSV file's rows as column -> cell maps (ftql's files and the fixtures: no quoted commas;
+/// the fixtures' `#` lines say what made them).
+fn csv_maps(path: &std::path::Path) -> Vec<BTreeMap<String, String>> {
+    let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines().filter(|l| !l.starts_with('#'));
     let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
     lines
@@ -407,6 +413,72 @@ fn exact_columns_agree_between_engines() {
                     .all(|r| r.exact.unwrap().first_optimal_episode.is_some())
             );
         }
+    }
+}
+
+/// `ftql run --seeds N --out` rows carry the columns against Q* (and Lemma 1's for Algorithm 2)
+/// that a study's runs.csv has, with the same values for the same runs.
+#[test]
+fn run_rows_carry_the_exact_columns_of_a_study() {
+    use crate::common::{ftql, stderr};
+    use ftql::learn::tabular::exact::ExactRow;
+    let dir = tempfile::tempdir().unwrap();
+    let study = dir.path().join("s.toml");
+    std::fs::write(
+        &study,
+        "name = \"s\"\nseeds = 4\n[defaults]\nenv = \"cliffwalking\"\nepisodes = 120\n[cross]\n\
+         a = [ { label = \"QL\", algo = \"ql\" }, { label = \"FT\", algo = \"ftql\", k = 1.0, r_star = -13.0 } ]\n",
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let o = ftql(&[
+        "study",
+        "--config",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let studied = csv_maps(&out.join("runs.csv"));
+    for (label, algo, lemma) in [
+        ("QL", &["--algo", "ql"][..], false),
+        (
+            "FT",
+            &["--algo", "ftql", "--k", "1", "--r-star", "-13"][..],
+            true,
+        ),
+    ] {
+        let csv = dir.path().join(format!("{label}.csv"));
+        let mut args = vec![
+            "run",
+            "--env",
+            "cliffwalking",
+            "--episodes",
+            "120",
+            "--seeds",
+            "4",
+            "--out",
+            csv.to_str().unwrap(),
+        ];
+        args.extend(algo);
+        let o = ftql(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let run = csv_maps(&csv);
+        let want: Vec<_> = studied.iter().filter(|r| r["variant"] == label).collect();
+        assert_eq!(run.len(), 4);
+        assert_eq!(want.len(), 4);
+        // Lemma 1's columns only for Algorithm 2.
+        assert_eq!(run[0].contains_key("lemma1_bound_best"), lemma, "{label}");
+        for (r, w) in run.iter().zip(&want) {
+            assert_eq!(r["seed"], w["seed"]);
+            for col in ExactRow::header(lemma) {
+                assert_eq!(r[&col], w[&col], "{label} seed {} column {col}", r["seed"]);
+            }
+        }
+        assert!(
+            run.iter().any(|r| !r["first_optimal_episode"].is_empty()),
+            "{label}"
+        );
     }
 }
 

@@ -35,6 +35,38 @@ pub fn write_csv<T: serde::Serialize>(
     Ok(())
 }
 
+/// [`write_csv`] with more columns after each row's own: `header` names them and `extra[i]` is
+/// row `i`'s cells. The rows' columns come from serde, read back as records to be extended.
+pub fn write_csv_extra<T: serde::Serialize>(
+    file: &mut AtomicFile,
+    path: &std::path::Path,
+    rows: &[T],
+    header: &[String],
+    extra: &[Vec<String>],
+) -> anyhow::Result<()> {
+    let err = |source| ftql::Error::Csv {
+        path: path.display().to_string(),
+        source,
+    };
+    let mut own = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        own.serialize(r).map_err(err)?;
+    }
+    let own = own.into_inner().map_err(|e| anyhow::anyhow!("csv: {e}"))?;
+    let mut read = csv::Reader::from_reader(own.as_slice());
+    let mut head = read.headers().map_err(err)?.clone();
+    head.extend(header);
+    let mut w = csv::Writer::from_writer(file.writer());
+    w.write_record(&head).map_err(err)?;
+    for (rec, cells) in read.records().zip(extra) {
+        let mut rec = rec.map_err(err)?;
+        rec.extend(cells);
+        w.write_record(&rec).map_err(err)?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
 pub fn median(mut v: Vec<f64>) -> Option<f64> {
     if v.is_empty() {
         return None;

@@ -9,10 +9,11 @@ use ftql::fsio::AtomicFile;
 use ftql::learn::LearnerConfig;
 use ftql::learn::options::Learner;
 use ftql::learn::perturb::EnvSettings;
+use ftql::learn::tabular::exact;
 use std::time::Instant;
 
 use super::args::RunArgs;
-use super::output::{abc_lines, median, seed_range, summary_sink, write_csv};
+use super::output::{abc_lines, median, seed_range, summary_sink, write_csv, write_csv_extra};
 use std::io::Write;
 
 pub fn run(a: RunArgs) -> anyhow::Result<()> {
@@ -106,14 +107,25 @@ fn run_many(a: &RunArgs, cfg: &LearnerConfig, n: u64) -> anyhow::Result<()> {
     parallel::check_plan(cfg, &plan)?;
     let mut out = a.out.as_deref().map(AtomicFile::create).transpose()?;
     let start = Instant::now();
+    // docs#exact-values: on the toy-text tasks every row also gets its columns against Q*, and
+    // Lemma 1's under each reading of R* for Algorithm 2, as a study's runs.csv has them.
+    let kind = cfg.task.kind();
+    let readings = ftql::with_env!(kind, E => {
+        let env: E = cfg.env_for(false);
+        exact::shared_solution(&env, cfg.gamma).map(|sol| exact::readings(&env, &sol))
+    });
     let both = parallel::run_seeds_map(cfg, &seeds, &plan, &|_, _| {}, &|o| {
-        (RunSummary::from_output(o), o.exact)
+        let row = o.exact.zip(readings.as_ref()).map(|(res, rd)| {
+            let returns: Vec<f64> = o.episodes.iter().map(|e| e.ret).collect();
+            exact::ExactRow::new(res, &returns, cfg.finite_time.as_ref(), rd)
+        });
+        (RunSummary::from_output(o), row)
     })?;
-    let (rows, exact): (Vec<RunSummary>, Vec<_>) = both.into_iter().unzip();
+    let (rows, exact_rows): (Vec<RunSummary>, Vec<_>) = both.into_iter().unzip();
+    let exact: Vec<_> = exact_rows.iter().flatten().map(|r| r.result).collect();
     let mut say = summary_sink(a.out.as_deref());
     let wall = start.elapsed().as_secs_f64();
     write!(say, "{}", summary_many(cfg, &plan, &rows, wall))?;
-    let exact: Vec<_> = exact.into_iter().flatten().collect();
     if !exact.is_empty() {
         let first: Vec<f64> = exact
             .iter()
@@ -133,7 +145,16 @@ fn run_many(a: &RunArgs, cfg: &LearnerConfig, n: u64) -> anyhow::Result<()> {
         )?;
     }
     if let (Some(file), Some(path)) = (out.as_mut(), a.out.as_ref()) {
-        write_csv(file, path, &rows)?;
+        if exact.is_empty() {
+            write_csv(file, path, &rows)?;
+        } else {
+            let lemma = exact_rows.iter().flatten().any(|r| r.lemma1.is_some());
+            let cells: Vec<Vec<String>> = exact_rows
+                .iter()
+                .map(|r| exact::ExactRow::fields(r.as_ref(), lemma))
+                .collect();
+            write_csv_extra(file, path, &rows, &exact::ExactRow::header(lemma), &cells)?;
+        }
         out.take().unwrap().commit()?;
         writeln!(say, "wrote {} seed rows to {}", rows.len(), path.display())?;
     }

@@ -833,27 +833,9 @@ pub fn runs_csv(study: &Study, results: &[VariantRuns]) -> Result<Vec<u8>, Error
     let lemma = results
         .iter()
         .any(|r| r.exact.iter().flatten().any(|e| e.lemma1.is_some()));
-    let lemma_names: Vec<String> = crate::learn::tabular::exact::READINGS
-        .iter()
-        .flat_map(|r| {
-            [
-                format!("lemma1_bound_{r}"),
-                format!("lemma1_reached_{r}"),
-                format!("lemma1_met_{r}"),
-            ]
-        })
-        .collect();
+    let exact_names = crate::learn::tabular::exact::ExactRow::header(lemma);
     if exact {
-        header.extend([
-            "first_optimal_episode",
-            "stays_optimal",
-            "optimal_at_end",
-            "q_distance",
-            "policy_value",
-        ]);
-    }
-    if lemma {
-        header.extend(lemma_names.iter().map(String::as_str));
+        header.extend(exact_names.iter().map(String::as_str));
     }
     header.push("group_lanes");
     w.write_record(&header).map_err(csv_err)?;
@@ -893,24 +875,12 @@ pub fn runs_csv(study: &Study, results: &[VariantRuns]) -> Result<Vec<u8>, Error
                 rec.push(opt(run.re_success.map(|x| x.to_string())));
                 rec.push(opt(run.after_change.map(|x| x.to_string())));
             }
-            let ex = r.exact.get(k).copied().flatten();
             if exact {
-                let e = ex.map(|e| e.result);
-                rec.push(opt(
-                    e.and_then(|e| e.first_optimal_episode.map(|x| x.to_string()))
+                let ex = r.exact.get(k).copied().flatten();
+                rec.extend(crate::learn::tabular::exact::ExactRow::fields(
+                    ex.as_ref(),
+                    lemma,
                 ));
-                rec.push(opt(e.map(|e| (e.stays_optimal as u8).to_string())));
-                rec.push(opt(e.map(|e| (e.optimal_at_end as u8).to_string())));
-                rec.push(opt(e.map(|e| e.q_distance.to_string())));
-                rec.push(opt(e.map(|e| e.policy_value.to_string())));
-            }
-            if lemma {
-                for j in 0..3 {
-                    let l = ex.and_then(|e| e.lemma1).and_then(|l| l[j]);
-                    rec.push(opt(l.map(|l| l.bound.to_string())));
-                    rec.push(opt(l.and_then(|l| l.reached.map(|x| x.to_string()))));
-                    rec.push(opt(l.map(|l| (l.met as u8).to_string())));
-                }
             }
             rec.push(run.group_lanes.to_string());
             w.write_record(&rec).map_err(csv_err)?;

@@ -539,6 +539,53 @@ impl ExactRow {
             lemma1: ft.map(|ft| readings.map(|r| r.map(|r| Lemma1::of(returns, r, ft.k, ft.r)))),
         }
     }
+
+    /// The column names of [`ExactRow::fields`] (docs#exact-values): the run's five against
+    /// Q*, then with `lemma` Lemma 1's bound, reached episode and met flag per reading.
+    pub fn header(lemma: bool) -> Vec<String> {
+        let mut h: Vec<String> = [
+            "first_optimal_episode",
+            "stays_optimal",
+            "optimal_at_end",
+            "q_distance",
+            "policy_value",
+        ]
+        .map(String::from)
+        .to_vec();
+        if lemma {
+            for r in READINGS {
+                h.extend([
+                    format!("lemma1_bound_{r}"),
+                    format!("lemma1_reached_{r}"),
+                    format!("lemma1_met_{r}"),
+                ]);
+            }
+        }
+        h
+    }
+
+    /// A run's cells under [`ExactRow::header`], empty where a value is absent (no row, never
+    /// optimal, not Algorithm 2, a reading the task lacks); flags are 0 or 1.
+    pub fn fields(row: Option<&ExactRow>, lemma: bool) -> Vec<String> {
+        let opt = |x: Option<String>| x.unwrap_or_default();
+        let e = row.map(|r| r.result);
+        let mut f = vec![
+            opt(e.and_then(|e| e.first_optimal_episode.map(|x| x.to_string()))),
+            opt(e.map(|e| (e.stays_optimal as u8).to_string())),
+            opt(e.map(|e| (e.optimal_at_end as u8).to_string())),
+            opt(e.map(|e| e.q_distance.to_string())),
+            opt(e.map(|e| e.policy_value.to_string())),
+        ];
+        if lemma {
+            for j in 0..READINGS.len() {
+                let l = row.and_then(|r| r.lemma1).and_then(|l| l[j]);
+                f.push(opt(l.map(|l| l.bound.to_string())));
+                f.push(opt(l.and_then(|l| l.reached.map(|x| x.to_string()))));
+                f.push(opt(l.map(|l| (l.met as u8).to_string())));
+            }
+        }
+        f
+    }
 }
 
 #[cfg(test)]
