@@ -109,16 +109,9 @@ fn run_many(a: &RunArgs, cfg: &LearnerConfig, n: u64) -> anyhow::Result<()> {
     let start = Instant::now();
     // docs#exact-values: on the toy-text tasks every row also gets its columns against Q*, and
     // Lemma 1's under each reading of R* for Algorithm 2, as a study's runs.csv has them.
-    let kind = cfg.task.kind();
-    let readings = ftql::with_env!(kind, E => {
-        let env: E = cfg.env_for(false);
-        exact::shared_solution(&env, cfg.gamma).map(|sol| exact::readings(&env, &sol))
-    });
+    let readings = exact::readings_of(cfg);
     let both = parallel::run_seeds_map(cfg, &seeds, &plan, &|_, _| {}, &|o| {
-        let row = o.exact.zip(readings.as_ref()).map(|(res, rd)| {
-            let returns: Vec<f64> = o.episodes.iter().map(|e| e.ret).collect();
-            exact::ExactRow::new(res, &returns, cfg.finite_time.as_ref(), rd)
-        });
+        let row = o.exact_row(cfg.finite_time.as_ref(), readings.as_ref());
         (RunSummary::from_output(o), row)
     })?;
     let (rows, exact_rows): (Vec<RunSummary>, Vec<_>) = both.into_iter().unzip();

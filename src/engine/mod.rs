@@ -13,6 +13,7 @@ pub mod scalar;
 
 pub use crate::learn::EpisodeRecord;
 use crate::learn::QTable;
+use crate::learn::tabular::exact;
 use crate::metrics::{AfterChange, WindowMetrics};
 
 /// Everything one learner's run produced.
@@ -33,10 +34,10 @@ pub struct RunOutput {
     pub group_lanes: u32,
     pub q: QTable,
     /// Against Q*, on the toy-text tasks (docs#exact-values); `None` elsewhere and at gamma 1.
-    pub exact: Option<crate::learn::tabular::exact::ExactResult>,
-    /// The exact curves' points ([`crate::learn::tabular::exact::Tracker::every`]); empty
+    pub exact: Option<exact::ExactResult>,
+    /// The exact curves' points ([`exact::Tracker::every`]); empty
     /// where `exact` is `None`.
-    pub exact_curve: Vec<crate::learn::tabular::exact::ExactPoint>,
+    pub exact_curve: Vec<exact::ExactPoint>,
 }
 
 impl RunOutput {
@@ -47,6 +48,17 @@ impl RunOutput {
     /// Each episode's success (docs#success).
     pub fn successes(&self) -> Vec<bool> {
         self.episodes.iter().map(|e| e.success).collect()
+    }
+
+    /// The run's row against the exact solution, with Lemma 1's columns for Algorithm 2 (`ft`)
+    /// under `readings` ([`exact::readings_of`]); `None` off the toy-text tasks.
+    pub fn exact_row(
+        &self,
+        ft: Option<&crate::learn::FiniteTime>,
+        readings: Option<&[Option<f64>; 3]>,
+    ) -> Option<exact::ExactRow> {
+        let (res, rd) = self.exact.zip(readings)?;
+        Some(exact::ExactRow::new(res, &self.returns(), ft, rd))
     }
 
     /// Car-steps per second over the whole run.

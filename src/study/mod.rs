@@ -223,10 +223,7 @@ pub fn run_variant(
         Learner::Tabular(c) => {
             let group = plan.group_size();
             let kind = c.task.kind();
-            let readings = crate::with_env!(kind, E => {
-                let env: E = c.env_for(false);
-                exact::shared_solution(&env, c.gamma).map(|sol| exact::readings(&env, &sol))
-            });
+            let readings = exact::readings_of(c);
             for slice in seeds.chunks(SLICE.div_ceil(group) * group) {
                 let rows = parallel::run_seeds_map(c, slice, plan, progress, &|o| {
                     let eval = (c.eval_episodes > 0)
@@ -234,10 +231,7 @@ pub fn run_variant(
                     let curve =
                         RunCurve::from_episodes(&o.episodes, w, o.metrics.first_success_episode)
                             .with_exact(&o.exact_curve);
-                    let ex = o.exact.zip(readings.as_ref()).map(|(res, rd)| {
-                        let returns: Vec<f64> = o.episodes.iter().map(|e| e.ret).collect();
-                        ExactRow::new(res, &returns, c.finite_time.as_ref(), rd)
-                    });
+                    let ex = o.exact_row(c.finite_time.as_ref(), readings.as_ref());
                     (RunSummary::from_output(o), curve, eval, ex)
                 })?;
                 for (r, cv, e, ex) in rows {

@@ -518,6 +518,15 @@ pub fn readings<E: Environment>(env: &E, sol: &Solution) -> [Option<f64>; 3] {
     ]
 }
 
+/// [`readings`] of `c`'s task at its gamma, from the shared solution; `None` where the task has
+/// no exact solution ([`shared_solution`]). The one place a run's and a study's rows get them.
+pub fn readings_of(c: &crate::learn::LearnerConfig) -> Option<[Option<f64>; 3]> {
+    crate::with_env!(c.task.kind(), E => {
+        let env: E = c.env_for(false);
+        shared_solution(&env, c.gamma).map(|sol| readings(&env, &sol))
+    })
+}
+
 /// A run's row against the exact solution: [`ExactResult`], and for Algorithm 2 Lemma 1 under
 /// each of [`READINGS`] (`None` where the reading is absent).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
