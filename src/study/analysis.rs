@@ -128,7 +128,8 @@ pub struct VariantStats {
     /// figure comparable with one scalar run.
     pub wall_per_learner: WallPercentiles,
     /// The paper's speed-increase formula on medians of A:
-    /// `1 + (med A_hi(base) - med A_hi(var)) / (med A_hi(base) - w)`.
+    /// `1 + (med A_hi(base) - med A_hi(var)) / (med A_hi(base) - w)`; `None` where a median
+    /// never comes or the baseline's is the first window (`w`), where the formula divides by 0.
     pub speed_increase_medians: Option<f64>,
     /// `median(base) / median(variant)` of the first success episode (> 1: variant sooner).
     pub ratio_median_first_success: Option<f64>,
@@ -340,7 +341,9 @@ fn analyse_uncorrected(study: &Study, results: &[VariantRuns]) -> Vec<VariantSta
                 let a = |k: usize| finite_median(&summaries[k][0]);
                 if let (Some(ab), Some(av)) = (a(b), a(i)) {
                     let w = study.variants[b].cfg.window() as f64;
-                    speed = Some(1.0 + (ab - av) / (ab - w));
+                    // Undefined (0/0 or x/0) when the baseline's median A is the first window,
+                    // as on CliffWalking's best reading: "n/a", not NaN.
+                    speed = (ab > w).then(|| 1.0 + (ab - av) / (ab - w));
                 }
                 let ratio = |m: usize| match (
                     finite_median(&summaries[b][m]),
@@ -456,6 +459,25 @@ mod tests {
         assert_eq!(c.n_finite, 3);
         assert!((c.median - 0.5833333333333334).abs() < 1e-12, "{c:?}");
         assert!(s[0].metric("A").vs_baseline.is_none());
+    }
+
+    #[test]
+    fn speed_increase_is_undefined_when_the_baseline_succeeds_in_the_first_window() {
+        // The paper's formula divides by `med A(base) - w`: 0 when the baseline's median A is the
+        // first window's end (CliffWalking's best reading). No NaN reaches the report.
+        let mut study = Study::table3(2, 0);
+        study.variants.truncate(2);
+        let runs = |a: [u32; 2]| VariantRuns {
+            runs: vec![run(0, Some(a[0]), None), run(1, Some(a[1]), None)],
+            curves: crate::study::curves::CurveSummary::new(10, 1),
+            evals: vec![],
+            exact: vec![],
+        };
+        let s = analyse(&study, &[runs([10, 10]), runs([10, 20])]);
+        assert_eq!(s[1].speed_increase_medians, None);
+        // One window later it is defined again: 1 + (20 - 15) / (20 - 10).
+        let s = analyse(&study, &[runs([20, 20]), runs([10, 20])]);
+        assert_eq!(s[1].speed_increase_medians, Some(1.5));
     }
 
     #[test]
