@@ -13,7 +13,7 @@
 //! ```
 //! use ftql::metrics::{Interval, speed_increase, WindowMetrics};
 //! // The paper's own Table 3: QL A = 680-690, FTQL k=10 A = 540-550.
-//! let s = speed_increase(Interval::new(680, 690), Interval::new(540, 550));
+//! let s = speed_increase(Interval::new(680, 690), Interval::new(540, 550)).unwrap();
 //! assert_eq!(format!("{:.2}%", 100.0 * s), "120.59%");
 //!
 //! let mut returns = vec![-200.0; 60];
@@ -198,9 +198,16 @@ impl AfterChange {
 }
 
 /// The paper's "speed increase" of a variant over QL (docs#metrics):
-/// `1 + (A_hi(QL) - A_hi(variant)) / A_lo(QL)`. 1.0 is "100%".
-pub fn speed_increase(ql: Interval, variant: Interval) -> f64 {
-    1.0 + (ql.hi as f64 - variant.hi as f64) / ql.lo as f64
+/// `1 + (A_hi(QL) - A_hi(variant)) / A_lo(QL)`. 1.0 is "100%". `None` where QL's A is the first
+/// window (`A_lo(QL)` = 0), where the formula divides by zero.
+pub fn speed_increase(ql: Interval, variant: Interval) -> Option<f64> {
+    speed_increase_of(ql.lo as f64, ql.hi as f64, variant.hi as f64)
+}
+
+/// [`speed_increase`] from the windows' ends as numbers, as a study applies it to the medians of A
+/// (`ql_lo` is then QL's median minus the window).
+pub fn speed_increase_of(ql_lo: f64, ql_hi: f64, variant_hi: f64) -> Option<f64> {
+    (ql_lo > 0.0).then(|| 1.0 + (ql_hi - variant_hi) / ql_lo)
 }
 
 /// Plain ratio `baseline / variant` (> 1 means the variant is faster), e.g. of medians of the first
@@ -221,10 +228,15 @@ mod tests {
     #[test]
     fn paper_table3_speed_increases() {
         let ql = Interval::new(680, 690);
-        let pct = |v: Interval| format!("{:.2}%", 100.0 * speed_increase(ql, v));
+        let pct = |v: Interval| format!("{:.2}%", 100.0 * speed_increase(ql, v).unwrap());
         assert_eq!(pct(ql), "100.00%");
         assert_eq!(pct("540-550".parse().unwrap()), "120.59%");
         assert_eq!(pct("670-680".parse().unwrap()), "101.47%");
+        // QL successful in the first window: the formula divides by its start, 0.
+        assert_eq!(
+            speed_increase(Interval::new(0, 10), Interval::new(0, 10)),
+            None
+        );
     }
 
     #[test]

@@ -58,7 +58,12 @@ fn table3_speed_increase_from_the_papers_intervals() {
     let ql = Interval::new(680, 690);
     let got: Vec<String> = ["540-550", "670-680", "540-550"]
         .iter()
-        .map(|s| format!("{:.2}", 100.0 * speed_increase(ql, s.parse().unwrap())))
+        .map(|s| {
+            format!(
+                "{:.2}",
+                100.0 * speed_increase(ql, s.parse().unwrap()).unwrap()
+            )
+        })
         .collect();
     assert_eq!(got, vec!["120.59", "101.47", "120.59"]);
 }

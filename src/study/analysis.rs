@@ -23,7 +23,7 @@ use super::{PaperColumn, Study, VariantRuns};
 use crate::engine::parallel::RunSummary;
 use crate::learn::LearnerConfig;
 use crate::learn::options::Learner;
-use crate::metrics::speed_increase;
+use crate::metrics::{speed_increase, speed_increase_of};
 use crate::stats::{self, Effect, MannWhitney, Summary, WallPercentiles};
 use serde::Serialize;
 
@@ -341,9 +341,7 @@ fn analyse_uncorrected(study: &Study, results: &[VariantRuns]) -> Vec<VariantSta
                 let a = |k: usize| finite_median(&summaries[k][0]);
                 if let (Some(ab), Some(av)) = (a(b), a(i)) {
                     let w = study.variants[b].cfg.window() as f64;
-                    // Undefined (0/0 or x/0) when the baseline's median A is the first window,
-                    // as on CliffWalking's best reading: "n/a", not NaN.
-                    speed = (ab > w).then(|| 1.0 + (ab - av) / (ab - w));
+                    speed = speed_increase_of(ab - w, ab, av);
                 }
                 let ratio = |m: usize| match (
                     finite_median(&summaries[b][m]),
@@ -381,7 +379,7 @@ fn analyse_uncorrected(study: &Study, results: &[VariantRuns]) -> Vec<VariantSta
 }
 
 /// The paper's own speed increase recomputed from its intervals (a check on our formula).
-pub fn paper_speed_increase(base: &PaperColumn, v: &PaperColumn) -> f64 {
+pub fn paper_speed_increase(base: &PaperColumn, v: &PaperColumn) -> Option<f64> {
     speed_increase(base.a, v.a)
 }
 
@@ -485,11 +483,11 @@ mod tests {
         let s = Study::table3(1, 0);
         let p = |i: usize| s.variants[i].paper.unwrap();
         assert_eq!(
-            format!("{:.2}", 100.0 * paper_speed_increase(&p(0), &p(1))),
+            format!("{:.2}", 100.0 * paper_speed_increase(&p(0), &p(1)).unwrap()),
             "120.59"
         );
         assert_eq!(
-            format!("{:.2}", 100.0 * paper_speed_increase(&p(0), &p(2))),
+            format!("{:.2}", 100.0 * paper_speed_increase(&p(0), &p(2)).unwrap()),
             "101.47"
         );
     }
