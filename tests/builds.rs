@@ -108,13 +108,19 @@ fn assert_same(level: &str, a: &[(String, Vec<u8>)], b: &[(String, Vec<u8>)]) {
     }
 }
 
-/// The first five runs (the SIMD batch engine, at the default f64x8) again at f64x4.
+/// The first five runs (the SIMD batch engine, at the default f64x8 and interleave) again at
+/// f64x4 with four chunks side by side, and at f64x8 with one.
 const BATCH_RUNS: usize = 5;
 
 fn at_x4() -> Vec<String> {
     RUNS[..BATCH_RUNS]
         .iter()
-        .map(|r| format!("{r} --width x4"))
+        .flat_map(|r| {
+            [
+                format!("{r} --width x4 --interleave 4"),
+                format!("{r} --width x8 --interleave 1"),
+            ]
+        })
         .collect()
 }
 
@@ -133,9 +139,13 @@ fn every_cpu_level_gives_the_same_results_bit_for_bit() {
             assert_same(&level, &native, &other);
         }
         let narrow = outputs(&[], &bin, &x4, &dir.path().join(format!("{level}-x4")));
+        let twice: Vec<_> = native[..BATCH_RUNS]
+            .iter()
+            .flat_map(|r| [r.clone(), r.clone()])
+            .collect();
         assert_same(
-            &format!("{level} at --width x4"),
-            &native[..BATCH_RUNS],
+            &format!("{level} at --width x4 --interleave 4 and x8 --interleave 1"),
+            &twice,
             &narrow,
         );
     }

@@ -156,7 +156,7 @@ fn env_configs() -> Vec<(String, LearnerConfig)> {
 #[test]
 fn every_environment_batch_equals_scalar() {
     let mut failures = 0;
-    let seeds: Vec<u64> = (0..11).map(|i| 2000 + 13 * i).collect();
+    let seeds: Vec<u64> = (0..19).map(|i| 2000 + 13 * i).collect();
     let mut successes = std::collections::BTreeMap::new();
     for (name, cfg) in env_configs() {
         let reference: Vec<RunOutput> = seeds.iter().map(|&s| scalar::run(&cfg, s)).collect();
@@ -166,13 +166,19 @@ fn every_environment_batch_equals_scalar() {
             .filter(|e| e.success)
             .count();
         *successes.entry(cfg.task.kind().to_string()).or_insert(0) += wins;
+        // Groups of 1 and 8 chunks (at f64x4 the 19 seeds fill 5 chunks, at f64x8 3), each
+        // interleave: blocks of K chunks and a remainder, re-formed as chunks finish.
         for width in [Width::X4, Width::X8] {
-            for chunks in [1, 4] {
-                let got = batch::run_grouped(&cfg, &seeds, width, chunks);
+            let plans = [(1, batch::INTERLEAVE)].into_iter();
+            for (chunks, k) in plans.chain(batch::INTERLEAVES.map(|k| (8, k))) {
+                let got = batch::run_interleaved(&cfg, &seeds, width, chunks, k);
                 for (g, r) in got.iter().zip(&reference) {
                     if let Err(e) = same(g, r) {
                         failures += 1;
-                        eprintln!("{name} {width} x{chunks} seed {}: {e}", r.seed);
+                        eprintln!(
+                            "{name} {width} x{chunks} interleave {k} seed {}: {e}",
+                            r.seed
+                        );
                     }
                 }
             }

@@ -77,18 +77,19 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
 
     /// Every lane of the batch engine equals the scalar reference, record for record and in the
-    /// final Q table, whatever the options, seeds, width and group size; and the summary rows are
+    /// final Q table, whatever the options, seeds, width, group size and interleave; and the summary rows are
     /// the same at 1 and 2 threads on either engine.
     #[test]
     fn scalar_and_batch_engines_agree(
         cfg in config(),
         seeds in prop::collection::vec(any::<u64>(), 1..20),
         x8 in prop::bool::ANY,
-        group in 1usize..4,
+        group in 1usize..6,
+        k in prop::sample::select(batch::INTERLEAVES.to_vec()),
     ) {
         cfg.validate().unwrap();
         let width = if x8 { Width::X8 } else { Width::X4 };
-        let lanes = batch::run_grouped(&cfg, &seeds, width, group);
+        let lanes = batch::run_interleaved(&cfg, &seeds, width, group, k);
         for (s, lane) in seeds.iter().zip(&lanes) {
             let r = scalar::run(&cfg, *s);
             prop_assert_eq!(&r.episodes, &lane.episodes, "seed {}", s);

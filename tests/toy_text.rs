@@ -253,8 +253,8 @@ fn qstar_is_numpys_value_iteration_on_env_p_to_1e_9() {
 }
 
 /// Algorithms 1 and 2 on every toy-text task: the batch engine's lanes equal the scalar learner
-/// (every episode record and the final Q tables, bit for bit) at both widths, and the rows do not
-/// depend on the thread count.
+/// (every episode record and the final Q tables, bit for bit) at both widths and every
+/// interleave, and the rows do not depend on the thread count.
 #[test]
 fn lanes_equal_the_scalar_learner_on_every_task() {
     use crate::engines::same;
@@ -262,7 +262,7 @@ fn lanes_equal_the_scalar_learner_on_every_task() {
     use ftql::engine::{batch, scalar};
     use ftql::learn::options::Options;
     use ftql::simd::Width;
-    let seeds: Vec<u64> = (0..11).map(|i| 300 + 7 * i).collect();
+    let seeds: Vec<u64> = (0..19).map(|i| 300 + 7 * i).collect();
     let mut wins = BTreeMap::new();
     for env in [
         "frozenlake",
@@ -306,18 +306,18 @@ fn lanes_equal_the_scalar_learner_on_every_task() {
                 .flat_map(|r| &r.episodes)
                 .filter(|e| e.success)
                 .count();
-            for width in [Width::X4, Width::X8] {
-                for (g, r) in batch::run(&cfg, &seeds, width).iter().zip(&reference) {
-                    same(g, r)
-                        .unwrap_or_else(|e| panic!("{env} {name} {width} seed {}: {e}", r.seed));
+            for (width, k) in [Width::X4, Width::X8]
+                .into_iter()
+                .flat_map(|w| batch::INTERLEAVES.map(|k| (w, k)))
+            {
+                let lanes = batch::run_interleaved(&cfg, &seeds, width, batch::GROUP_CHUNKS, k);
+                for (g, r) in lanes.iter().zip(&reference) {
+                    let at = format!("{env} {name} {width} interleave {k} seed {}", r.seed);
+                    same(g, r).unwrap_or_else(|e| panic!("{at}: {e}"));
                     // The runs against Q* too: the lanes' tracker sees only the states whose
                     // greedy action moved, the scalar one every visit (docs#exact-values).
-                    assert_eq!(g.exact, r.exact, "{env} {name} {width} seed {}", r.seed);
-                    assert_eq!(
-                        g.exact_curve, r.exact_curve,
-                        "{env} {name} {width} seed {}",
-                        r.seed
-                    );
+                    assert_eq!(g.exact, r.exact, "{at}");
+                    assert_eq!(g.exact_curve, r.exact_curve, "{at}");
                 }
             }
             let plan = |threads, engine| Plan {

@@ -11,7 +11,8 @@
 
 pub mod deep;
 
-use crate::engine::{batch, parallel, scalar};
+use crate::engine::batch::{self, Probe};
+use crate::engine::{parallel, scalar};
 use crate::env::batch_env::{BatchEnv, INTERLEAVE, random_scalar};
 use crate::env::{CosKind, EnvKind};
 use crate::learn::{LearnerConfig, TabularEnv, Task};
@@ -99,6 +100,10 @@ pub struct Report {
     pub reps: usize,
     /// Lane vectors the batch env stepped side by side.
     pub batch_env_interleave: usize,
+    /// Chunks the batch learner's tick advanced side by side.
+    pub batch_learner_interleave: usize,
+    /// The batch learner's stage stand-in, `None` for the real learner.
+    pub probe: String,
     pub machine: Machine,
 }
 
@@ -136,15 +141,16 @@ impl Sizes {
         warmup_secs: 2.0,
     };
     /// Big enough that set-up is a small share of the instructions, small enough for valgrind
-    /// (`scripts/zen3_limit.py`).
+    /// (`scripts/zen3_limit.py`, `scripts/zen3_tick.py`).
     /// The learners run 1000 episodes, long enough that CartPole's and Acrobot's episodes are
-    /// past their short first ones.
+    /// past their short first ones; 32 batch learners are one group of 4 f64x8 chunks, the
+    /// group the batch engine uses (so its cache footprint is the real one).
     pub const PROFILE: Sizes = Sizes {
         scalar_env_steps: 1_000_000,
         batch_env_cars: 1024,
         batch_env_ticks: 2000,
         scalar_learners: 1,
-        batch_learners: 8,
+        batch_learners: 32,
         episodes: 1000,
         warmup_secs: 0.0,
     };
@@ -179,6 +185,12 @@ pub struct Selection {
     /// Lane vectors the batch env steps side by side; None for the build's default
     /// ([`crate::env::batch_env::INTERLEAVE`]).
     pub interleave: Option<usize>,
+    /// Chunks the batch learner's tick advances side by side; None for the build's default
+    /// ([`batch::INTERLEAVE`]).
+    pub learner_interleave: Option<usize>,
+    /// A stand-in for one stage of the batch learner's tick (a diagnosis; [`Probe::None`] is
+    /// the real learner).
+    pub probe: Probe,
 }
 
 /// `(car-steps/s, car-steps)` of `work(threads)`, which returns the car-steps it took.
@@ -230,6 +242,7 @@ fn run_env<E: TabularEnv>(
     };
     let env_params: E = cfg.env_for::<E>(false).with_trig(CosKind::Poly);
     let interleave = select.interleave.unwrap_or(INTERLEAVE);
+    let learner_interleave = select.learner_interleave.unwrap_or(batch::INTERLEAVE);
 
     let scalar_env = |threads: usize| -> u64 {
         (0..threads as u64)
@@ -270,7 +283,8 @@ fn run_env<E: TabularEnv>(
         seeds
             .par_chunks(batch::group_lanes(width))
             .map(|c| {
-                batch::run(&cfg, c, width)
+                let g = batch::GROUP_CHUNKS;
+                batch::run_probe(&cfg, c, width, g, learner_interleave, select.probe)
                     .iter()
                     .map(|o| o.total_steps)
                     .sum::<u64>()
@@ -340,6 +354,8 @@ fn run_env<E: TabularEnv>(
         threads_all,
         reps,
         batch_env_interleave: interleave,
+        batch_learner_interleave: learner_interleave,
+        probe: format!("{:?}", select.probe),
         machine: Machine::detect(width),
     })
 }

@@ -2,6 +2,7 @@
 //! every learner option documented once, `--help` generated from these doc comments.
 
 use clap::Args;
+use ftql::engine::batch;
 use ftql::engine::parallel::{Engine, Plan};
 use ftql::learn::defaults::{defaults, ranges};
 use ftql::learn::options::{Learner, Options};
@@ -125,15 +126,29 @@ pub struct ExecArgs {
     /// SIMD lane width of the batch engine.
     #[arg(long, value_enum, default_value_t = Width::default())]
     pub width: Width,
+    /// Chunks of lanes a batch-engine tick advances side by side (one of 1, 2, 4; the build's
+    /// default otherwise). Results do not depend on it; for tests across builds and measurement.
+    #[arg(long, hide = true, value_parser = parse_interleave)]
+    pub interleave: Option<usize>,
+}
+
+/// One of [`batch::INTERLEAVES`].
+pub fn parse_interleave(s: &str) -> Result<usize, String> {
+    s.parse()
+        .ok()
+        .filter(|k| batch::INTERLEAVES.contains(k))
+        .ok_or_else(|| format!("allowed values are {:?}", batch::INTERLEAVES))
 }
 
 impl ExecArgs {
     pub fn plan(&self, default_engine: Engine) -> Plan {
+        let d = Plan::default();
         Plan {
             engine: self.engine.unwrap_or(default_engine),
             width: self.width,
             threads: self.threads,
-            ..Plan::default()
+            interleave: self.interleave.unwrap_or(d.interleave),
+            ..d
         }
     }
 }

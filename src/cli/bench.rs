@@ -41,6 +41,15 @@ pub struct BenchArgs {
     /// default otherwise). For measuring the default (results/zen3/kernels.md).
     #[arg(long, hide = true, value_parser = parse_interleave)]
     interleave: Option<usize>,
+    /// Chunks of lanes the batch learner's tick advances side by side (one of 1, 2, 4; the
+    /// build's default otherwise). For measuring the default (results/zen3/learner.md).
+    #[arg(long, hide = true, value_parser = super::args::parse_interleave)]
+    learner_interleave: Option<usize>,
+    /// A stand-in for one stage of the batch learner's tick (results/zen3/learner.md's stage
+    /// table); the learner's results then differ from the reference.
+    #[cfg(feature = "stage-probes")]
+    #[arg(long, hide = true, value_enum)]
+    probe: Option<ftql::engine::batch::Probe>,
     /// Workloads sized for an instruction profile under valgrind (scripts/zen3_limit.py).
     #[arg(long, hide = true)]
     profile: bool,
@@ -115,6 +124,11 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
         only: a.only,
         warmup_secs: a.warmup,
         interleave: a.interleave,
+        learner_interleave: a.learner_interleave,
+        #[cfg(feature = "stage-probes")]
+        probe: a.probe.unwrap_or(ftql::engine::batch::Probe::None),
+        #[cfg(not(feature = "stage-probes"))]
+        probe: ftql::engine::batch::Probe::None,
     };
     let report = bench::run(a.env, sizes, reps, threads, a.width, select)?;
     if a.json {

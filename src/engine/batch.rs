@@ -60,16 +60,60 @@ pub fn run_grouped(
     width: Width,
     group_chunks: usize,
 ) -> Vec<RunOutput> {
+    run_interleaved(cfg, seeds, width, group_chunks, INTERLEAVE)
+}
+
+/// [`run_grouped`] with `interleave` chunks advanced side by side in a tick (one of
+/// [`INTERLEAVES`]; results do not depend on it, tested).
+pub fn run_interleaved(
+    cfg: &LearnerConfig,
+    seeds: &[u64],
+    width: Width,
+    group_chunks: usize,
+    interleave: usize,
+) -> Vec<RunOutput> {
+    run_probe(cfg, seeds, width, group_chunks, interleave, Probe::None)
+}
+
+/// [`run_interleaved`] with one stage of the tick swapped for a stand-in ([`Probe`]): a
+/// diagnosis, whose results differ from the reference but for [`Probe::None`]. Probes other
+/// than `None` are compiled in with the `stage-probes` feature only (they multiply the tick's
+/// copies); without it they panic.
+pub fn run_probe(
+    cfg: &LearnerConfig,
+    seeds: &[u64],
+    width: Width,
+    group_chunks: usize,
+    interleave: usize,
+    probe: Probe,
+) -> Vec<RunOutput> {
     assert_eq!(
         cfg.cos,
         CosKind::Poly,
         "the batch engine computes trigonometry with the shared polynomial"
     );
     assert!(group_chunks > 0);
+    assert!(
+        INTERLEAVES.contains(&interleave),
+        "interleave {interleave} is not one of {INTERLEAVES:?}"
+    );
+    let p = Plan {
+        group_chunks,
+        interleave,
+        probe,
+    };
     crate::with_env!(cfg.task.kind(), E => match width {
-        Width::X4 => run_lanes::<f64x4, E>(cfg, seeds, group_chunks),
-        Width::X8 => run_lanes::<f64x8, E>(cfg, seeds, group_chunks),
+        Width::X4 => run_lanes::<f64x4, E>(cfg, seeds, p),
+        Width::X8 => run_lanes::<f64x8, E>(cfg, seeds, p),
     })
+}
+
+/// How a run's groups are stepped (none of it changes the results, but the probe).
+#[derive(Clone, Copy)]
+struct Plan {
+    group_chunks: usize,
+    interleave: usize,
+    probe: Probe,
 }
 
 /// Lanes per group for a width.
@@ -80,12 +124,12 @@ pub fn group_lanes(width: Width) -> usize {
 fn run_lanes<V: Lanes, E: TabularEnv>(
     cfg: &LearnerConfig,
     seeds: &[u64],
-    group_chunks: usize,
+    p: Plan,
 ) -> Vec<RunOutput> {
-    let g = group_chunks * V::N;
+    let g = p.group_chunks * V::N;
     let mut out = Vec::with_capacity(seeds.len());
     for group in seeds.chunks(g) {
-        out.extend(Group::<V, E>::new(cfg, group).run());
+        out.extend(Group::<V, E>::new(cfg, group, p.interleave).run(p.probe));
     }
     out
 }
@@ -125,6 +169,266 @@ fn draw<V: Lanes>(st: &mut [V::U; 4], on: V) -> V {
         *w = V::U::select_by(on, nx, *w);
     }
     rng_lanes::to_unit::<V>(x)
+}
+
+/// Lane vectors (chunks) the batch learner may advance side by side ([`run_interleaved`]).
+pub const INTERLEAVES: [usize; 3] = [1, 2, 4];
+
+/// The default chunks a tick advances side by side, chosen by measurement on AVX2 (AMD Zen 3,
+/// results/zen3/learner.md): two chunks side by side ran no faster than one (no difference
+/// detected over 7 interleaved rounds) and four 0.6 times as fast, as the extra live values
+/// spill. Not measured with AVX-512 or in the portable build, which keep one as well.
+pub const INTERLEAVE: usize = 1;
+
+/// Diagnosis stand-ins for one stage of the tick (results/zen3/learner.md's stage table): the
+/// tick with that stage swapped for one of known cost. Results then differ from the reference;
+/// only `ftql bench --probe` (built with the `stage-probes` feature) runs them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "stage-probes", derive(clap::ValueEnum, serde::Serialize))]
+#[cfg_attr(feature = "stage-probes", serde(rename_all = "kebab-case"))]
+#[repr(u8)]
+pub enum Probe {
+    /// The real tick.
+    None = 0,
+    /// No random draw: `u = 0`, so every lane is greedy and no stream advances.
+    NoDraw = 1,
+    /// Every lane reads and writes lane 0's Q table, which fits L1.
+    L1Table = 2,
+    /// No row read: the row of `s'` is the carried row of `s`.
+    FixedRow = 3,
+    /// No car step: the cars stand still (episodes end at the time limit).
+    NoStep = 4,
+    /// No discretisation: `s' = s`.
+    NoIndex = 5,
+}
+
+/// `$body` for `$j` = 0, ..., `$k - 1` (at most 4, [`INTERLEAVES`]), spelled out in place: LLVM
+/// does not unroll a loop over a stage this long, nor inline a closure called K times, and either
+/// way the K chunks' values go through the stack (measured: a third more instructions per step).
+macro_rules! unrolled {
+    ($k:expr, $j:ident => $body:expr) => {{
+        const { assert!($k <= 4) };
+        {
+            let $j = 0;
+            $body;
+        }
+        if 1 < $k {
+            let $j = 1;
+            $body;
+        }
+        if 2 < $k {
+            let $j = 2;
+            $body;
+        }
+        if 3 < $k {
+            let $j = 3;
+            $body;
+        }
+    }};
+}
+
+/// What one chunk's tick carries from one stage to the next (see [`Group::tick_block`]).
+#[derive(Clone, Copy)]
+struct Flight<V: Lanes, E: LaneEnv> {
+    /// The chunk's `active` at the start of the tick.
+    active: u32,
+    /// The streams after this tick's draws.
+    st: [V::U; 4],
+    state: V,
+    a: V,
+    a_greedy: V,
+    /// The executed action (`a`, or the action noise's pick).
+    act: V,
+    dyn_u: V,
+    /// The lanes' table offsets (lane 0's for every lane under [`Probe::L1Table`]).
+    qbase: V,
+    q_sa: V,
+    sa: V,
+    term: V,
+    trunc: V,
+    reward: V,
+    state2: V,
+    row: E::Row<V>,
+    /// Lanes whose update moved their row's greedy action (the tracker's visits).
+    moved: u32,
+}
+
+impl<V: Lanes, E: LaneEnv> Flight<V, E> {
+    #[inline(always)]
+    fn blank() -> Self {
+        let z = V::splat(0.0);
+        Flight {
+            active: 0,
+            st: [V::U::splat(0); 4],
+            state: z,
+            a: z,
+            a_greedy: z,
+            act: z,
+            dyn_u: z,
+            qbase: z,
+            q_sa: z,
+            sa: z,
+            term: z,
+            trunc: z,
+            reward: z,
+            state2: z,
+            row: E::Row::<V>::splat(z),
+            moved: 0,
+        }
+    }
+}
+
+/// Stage 1: the epsilon test, a second draw for the explorers, the epsilon-greedy action from the
+/// carried row Q[s, .] (argmax, ties to the lowest), Q[s, a] and its index; with `NOISY`, the
+/// action-noise draws (docs#perturbations, in its order).
+#[inline(always)]
+fn stage_act<V: Lanes, E: LaneEnv, const NOISY: bool, const P: u8>(
+    k: &mut Chunk<V, E>,
+    le: &LaneTask<V, E>,
+    f: &mut Flight<V, E>,
+) {
+    let s = V::splat;
+    let na = E::N_ACTIONS;
+    f.active = k.active;
+    let (greedy, a_rand) = if P == Probe::NoDraw as u8 {
+        f.st = k.rng;
+        (s(0.0).lt(k.thr), s(0.0))
+    } else {
+        let (x, mut st) = rng_lanes::next(k.rng);
+        let greedy = rng_lanes::to_unit::<V>(x).lt(k.thr);
+        let explore = !greedy;
+        // A branch, not a select: the draw for every lane on every tick measured no faster
+        // (5 more instructions a step; results/zen3/learner.md).
+        let a_rand = if explore.bitmask() & k.active != 0 {
+            let (x2, st2) = rng_lanes::next(st);
+            for (w, w2) in st.iter_mut().zip(st2) {
+                *w = V::U::select_by(explore, w2, *w);
+            }
+            (s(na as f64) * rng_lanes::to_unit::<V>(x2)).floor()
+        } else {
+            s(0.0)
+        };
+        f.st = st;
+        (greedy, a_rand)
+    };
+    let row = k.row.as_ref();
+    f.a_greedy = greedy_lanes(&row[..na]);
+    let a = V::select(greedy, f.a_greedy, a_rand);
+    let mut q_sa = row[na - 1];
+    for kk in (0..na - 1).rev() {
+        q_sa = V::select(a.eq(s(kk as f64)), row[kk], q_sa);
+    }
+    f.state = k.state;
+    f.a = a;
+    f.q_sa = q_sa;
+    f.qbase = if P == Probe::L1Table as u8 {
+        s(0.0)
+    } else {
+        k.qbase
+    };
+    f.sa = f.qbase + k.state * s(na as f64) + a;
+    f.act = a;
+    if NOISY {
+        let on = le.action_noise.gt(s(0.0));
+        let fire = on & draw(&mut f.st, on).lt(le.action_noise);
+        let pick = (s(na as f64) * draw(&mut f.st, fire)).floor();
+        f.act = V::select(fire, pick, a);
+        f.dyn_u = draw(&mut f.st, le.dyn_on);
+    }
+}
+
+/// Stage 2: the cars, the episode-end masks and the reward, then the observed next state `s'`
+/// (the observation noise draws come last, in observation order).
+#[inline(always)]
+fn stage_step<V: Lanes, E: LaneEnv, const NOISY: bool, const P: u8>(
+    k: &mut Chunk<V, E>,
+    le: &LaneTask<V, E>,
+    grid: &Discretiser,
+    f: &mut Flight<V, E>,
+) {
+    let s = V::splat;
+    let dyn_u = NOISY.then_some((f.dyn_u, le.dyn_on));
+    f.term = if P == Probe::NoStep as u8 {
+        s(0.0).lt(s(0.0))
+    } else {
+        E::step_lanes(&le.p, &mut k.car, f.act, dyn_u)
+    };
+    let steps = k.steps + s(1.0);
+    f.trunc = !f.term & steps.ge(le.max_steps);
+    f.reward = E::reward_lanes(&k.car, f.term, le.goal_reward, le.step_reward);
+    k.steps = steps;
+    k.ret = k.ret + f.reward;
+    let mut obs = E::observe_lanes(&le.p, &k.car);
+    if NOISY {
+        for (o, &sd) in obs.as_mut().iter_mut().zip(le.obs_noise.as_ref()) {
+            let on = sd.gt(s(0.0));
+            let noisy = *o + sd * (s(2.0) * draw(&mut f.st, on) - s(1.0));
+            *o = V::select(on, noisy, *o);
+        }
+    }
+    k.rng = f.st;
+    f.state2 = if P == Probe::NoIndex as u8 {
+        f.state
+    } else {
+        grid.index_lanes(obs.as_ref())
+    };
+}
+
+/// Stage 3: Q[s', .] per lane.
+#[inline(always)]
+fn stage_read<V: Lanes, E: LaneEnv, const P: u8>(q: &[f64], f: &mut Flight<V, E>) {
+    let na = E::N_ACTIONS;
+    if P == Probe::FixedRow as u8 {
+        return;
+    }
+    let r = f.row.as_mut();
+    V::gather_rows(q, f.qbase + f.state2 * V::splat(na as f64), &mut r[..na]);
+}
+
+/// Stage 4: the Bellman target from Q[s', .], Q[s, a] stored for the lanes still learning, the
+/// row carried to the next tick (patched when `s' == s`); for the tracker, the lanes whose
+/// update moved the greedy action.
+#[inline(always)]
+fn stage_update<V: Lanes, E: LaneEnv, const P: u8>(
+    q: &mut [f64],
+    k: &mut Chunk<V, E>,
+    cfg: &LearnerConfig,
+    track: bool,
+    f: &mut Flight<V, E>,
+) {
+    let s = V::splat;
+    let na = E::N_ACTIONS;
+    if P == Probe::FixedRow as u8 {
+        f.row = k.row;
+    }
+    let r = f.row.as_mut();
+    let mut max_next = r[0];
+    for &rk in r.iter().take(na).skip(1) {
+        max_next = V::select(rk.gt(max_next), rk, max_next);
+    }
+    let q_sa = f.q_sa;
+    let td = q_sa + s(cfg.alpha) * ((f.reward + s(cfg.gamma) * max_next) - q_sa);
+    let new_q = V::select(f.term, f.reward, td);
+    V::scatter_at(q, f.sa, new_q, f.active);
+    let same = f.state2.eq(f.state);
+    for (kk, rk) in r.iter_mut().enumerate().take(na) {
+        *rk = V::select(same & f.a.eq(s(kk as f64)), new_q, *rk);
+    }
+    // The tracker alone (docs#exact-values) needs only the states whose greedy action may have
+    // changed in the episode: those where an update moved the row's argmax (same comparisons as
+    // `argmax`, ties to the lowest). A state whose argmax differs at the episode's end from its
+    // start had such an update, so the tracker sees the same changes as from every visit,
+    // without a scalar push per lane and step.
+    if track {
+        let mut after = k.row;
+        for (kk, v) in after.as_mut().iter_mut().enumerate().take(na) {
+            *v = V::select(f.a.eq(s(kk as f64)), new_q, *v);
+        }
+        f.moved = (!greedy_lanes(&after.as_ref()[..na]).eq(f.a_greedy)).bitmask() & f.active;
+    }
+    k.row = f.row;
+    k.last = f.sa;
+    k.state = f.state2;
 }
 
 /// Per-lane bookkeeping that only changes at episode ends.
@@ -248,6 +552,8 @@ struct Group<'a, V: Lanes, E: TabularEnv> {
     push_visits: bool,
     /// Q* of the unshifted task (docs#exact-values); `None` off the toy-text tasks.
     exact: Option<std::sync::Arc<exact::Solution>>,
+    /// Chunks a tick advances side by side (one of [`INTERLEAVES`]).
+    interleave: usize,
 }
 
 impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
@@ -260,7 +566,7 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
         E::N_ACTIONS
     };
 
-    fn new(cfg: &'a LearnerConfig, seeds: &[u64]) -> Self {
+    fn new(cfg: &'a LearnerConfig, seeds: &[u64], interleave: usize) -> Self {
         let n = V::N;
         let n_chunks = seeds.len().div_ceil(n);
         let stride = cfg.grid.states() * Self::A;
@@ -297,6 +603,7 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
             keep_all_visits: cfg.finite_time.is_some_and(|f| f.target == Target::Episode),
             push_visits: false,
             exact: exact::shared_solution(&env, cfg.gamma),
+            interleave,
         };
         g.push_visits = g.keep_all_visits || g.exact.is_some();
         for j in 0..n_chunks * n {
@@ -337,15 +644,17 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
         g
     }
 
-    fn run(mut self) -> Vec<RunOutput> {
+    fn run(mut self, probe: Probe) -> Vec<RunOutput> {
         let start = Instant::now();
         // The noise draws are compiled in only when some noise is on, so the default path stays
         // exactly the code it was.
-        match (self.cfg.noisy(), self.cfg.shift.is_some()) {
-            (false, false) => self.ticks::<false, false>(&start),
-            (false, true) => self.ticks::<false, true>(&start),
-            (true, false) => self.ticks::<true, false>(&start),
-            (true, true) => self.ticks::<true, true>(&start),
+        match (self.cfg.noisy(), self.cfg.shift.is_some(), probe) {
+            (false, false, Probe::None) => self.ticks::<false, false, 0>(&start),
+            (false, true, Probe::None) => self.ticks::<false, true, 0>(&start),
+            (true, false, Probe::None) => self.ticks::<true, false, 0>(&start),
+            (true, true, Probe::None) => self.ticks::<true, true, 0>(&start),
+            (false, false, p) => self.probe_ticks(p, &start),
+            (_, _, p) => panic!("the probe {p:?} runs without noise and shifts only"),
         }
         let wall_ns = start.elapsed().as_nanos() as u64;
         let stride = self.stride;
@@ -384,138 +693,123 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
             .collect()
     }
 
-    /// Every chunk, tick after tick, until every lane has finished.
-    fn ticks<const NOISY: bool, const SHIFT: bool>(&mut self, start: &Instant) {
-        while self.chunks.iter().any(|c| c.active != 0) {
-            for c in 0..self.chunks.len() {
-                if self.chunks[c].active != 0 {
-                    self.tick::<NOISY, SHIFT>(c, start);
+    /// The ticks with a stand-in ([`Probe`]); compiled with the `stage-probes` feature only.
+    fn probe_ticks(&mut self, probe: Probe, start: &Instant) {
+        #[cfg(feature = "stage-probes")]
+        match probe {
+            Probe::None => self.ticks::<false, false, 0>(start),
+            Probe::NoDraw => self.ticks::<false, false, 1>(start),
+            Probe::L1Table => self.ticks::<false, false, 2>(start),
+            Probe::FixedRow => self.ticks::<false, false, 3>(start),
+            Probe::NoStep => self.ticks::<false, false, 4>(start),
+            Probe::NoIndex => self.ticks::<false, false, 5>(start),
+        }
+        #[cfg(not(feature = "stage-probes"))]
+        {
+            let _ = start;
+            panic!("the probe {probe:?} needs a build with the stage-probes feature");
+        }
+    }
+
+    /// Every chunk, tick after tick, until every lane has finished: the active chunks in blocks
+    /// of `K = self.interleave`, each block's ticks advanced stage by stage ([`Self::tick_block`]),
+    /// and the chunks left over one at a time. Chunks never interact, so the order is free.
+    fn ticks<const NOISY: bool, const SHIFT: bool, const P: u8>(&mut self, start: &Instant) {
+        match self.interleave {
+            1 => self.ticks_k::<1, NOISY, SHIFT, P>(start),
+            2 => self.ticks_k::<2, NOISY, SHIFT, P>(start),
+            4 => self.ticks_k::<4, NOISY, SHIFT, P>(start),
+            k => panic!("interleave {k} is not one of {INTERLEAVES:?}"),
+        }
+    }
+
+    fn ticks_k<const K: usize, const NOISY: bool, const SHIFT: bool, const P: u8>(
+        &mut self,
+        start: &Instant,
+    ) {
+        if K == 1 {
+            // One chunk at a time needs no list of the live ones (its building cost 6% more
+            // instructions a step and mispredicted; results/zen3/learner.md).
+            while self.chunks.iter().any(|c| c.active != 0) {
+                for c in 0..self.chunks.len() {
+                    if self.chunks[c].active != 0 {
+                        self.tick_block::<1, NOISY, SHIFT, P>([c], start);
+                    }
                 }
+            }
+            return;
+        }
+        let mut live: Vec<usize> = Vec::with_capacity(self.chunks.len());
+        loop {
+            live.clear();
+            live.extend((0..self.chunks.len()).filter(|&c| self.chunks[c].active != 0));
+            if live.is_empty() {
+                return;
+            }
+            let mut blocks = live.chunks_exact(K);
+            for b in &mut blocks {
+                let cs: [usize; K] = b.try_into().expect("a block of K chunks");
+                self.tick_block::<K, NOISY, SHIFT, P>(cs, start);
+            }
+            for &c in blocks.remainder() {
+                self.tick_block::<1, NOISY, SHIFT, P>([c], start);
             }
         }
     }
 
-    /// One step of the N lanes of chunk `c`; `NOISY` adds docs#perturbations's per-step draws, `SHIFT` reads
-    /// the per-chunk environment of a shift during training.
+    /// One step of the N lanes of each chunk in `cs`, stage by stage across the chunks: every
+    /// chunk's draws and action, then every chunk's cars and next state, then every chunk's row
+    /// reads, then every chunk's update, so that K independent dependency chains lie side by side
+    /// in the instruction stream (results/zen3/learner.md measures what that buys: on AVX2,
+    /// nothing at K = 2, a loss at K = 4).
+    /// `NOISY` adds docs#perturbations's per-step draws, `SHIFT` reads the per-chunk environment
+    /// of a shift during training, `P` is a diagnosis stand-in ([`Probe`], 0 for the real tick).
     #[inline(always)]
-    fn tick<const NOISY: bool, const SHIFT: bool>(&mut self, c: usize, start: &Instant) {
-        let cfg = self.cfg;
-        let s = V::splat;
-        let na = Self::A;
-        // Fields are read and written in place: copying the whole chunk by value would go through
-        // memcpy's narrower moves and stall store forwarding on every vector load after it.
-        let Group {
-            lanes_env,
-            shifting,
-            chunks,
-            q,
-            push_visits,
-            keep_all_visits,
-            grid,
-            ..
-        } = self;
-        let le = if SHIFT { &shifting[c] } else { &*lanes_env };
-        let k = &mut chunks[c];
-        let active = k.active;
-
-        // 1. epsilon test, and a second draw for the explorers only.
-        let (x, mut st) = rng_lanes::next(k.rng);
-        let greedy = rng_lanes::to_unit::<V>(x).lt(k.thr);
-        let explore = !greedy;
-        let a_rand = if explore.bitmask() & active != 0 {
-            let (x2, st2) = rng_lanes::next(st);
-            for (w, w2) in st.iter_mut().zip(st2) {
-                *w = V::U::select_by(explore, w2, *w);
-            }
-            (s(na as f64) * rng_lanes::to_unit::<V>(x2)).floor()
-        } else {
-            s(0.0)
-        };
-
-        // 2. epsilon-greedy action from the carried row Q[s, .] (argmax, ties to the lowest).
-        let row_before = k.row;
-        let row = row_before.as_ref();
-        let a_greedy = greedy_lanes(&row[..na]);
-        let a = V::select(greedy, a_greedy, a_rand);
-        let mut q_sa = row[na - 1];
-        for kk in (0..na - 1).rev() {
-            q_sa = V::select(a.eq(s(kk as f64)), row[kk], q_sa);
+    fn tick_block<const K: usize, const NOISY: bool, const SHIFT: bool, const P: u8>(
+        &mut self,
+        cs: [usize; K],
+        start: &Instant,
+    ) {
+        let mut fl = [Flight::<V, E>::blank(); K];
+        {
+            // Fields are read and written in place: copying a whole chunk by value would go
+            // through memcpy's narrower moves and stall store forwarding on the loads after it.
+            let Group {
+                lanes_env,
+                shifting,
+                chunks,
+                q,
+                push_visits,
+                keep_all_visits,
+                grid,
+                cfg,
+                ..
+            } = self;
+            let track = *push_visits && !*keep_all_visits;
+            let ks = chunks
+                .get_disjoint_mut(cs)
+                .expect("a block's chunks are distinct");
+            let le = |c: usize| if SHIFT { &shifting[c] } else { &*lanes_env };
+            unrolled!(K, j => stage_act::<V, E, NOISY, P>(ks[j], le(cs[j]), &mut fl[j]));
+            unrolled!(K, j => stage_step::<V, E, NOISY, P>(ks[j], le(cs[j]), grid, &mut fl[j]));
+            unrolled!(K, j => stage_read::<V, E, P>(q, &mut fl[j]));
+            unrolled!(K, j => stage_update::<V, E, P>(q, ks[j], cfg, track, &mut fl[j]));
         }
-        let state = k.state;
-        let qbase = k.qbase;
-        let sa = qbase + state * s(na as f64) + a;
-
-        // docs#perturbations, in its order: the action-noise test, its pick where it fired, the dynamics
-        // noise; each lane draws only for the options that are on for it.
-        let (act, dyn_u) = if NOISY {
-            let on = le.action_noise.gt(s(0.0));
-            let fire = on & draw(&mut st, on).lt(le.action_noise);
-            let pick = (s(na as f64) * draw(&mut st, fire)).floor();
-            let executed = V::select(fire, pick, a);
-            let u = draw(&mut st, le.dyn_on);
-            (executed, Some((u, le.dyn_on)))
-        } else {
-            (a, None)
-        };
-
-        // 3. the cars.
-        let term = E::step_lanes(&le.p, &mut k.car, act, dyn_u);
-        let steps = k.steps + s(1.0);
-        let trunc = !term & steps.ge(le.max_steps);
-        let reward = E::reward_lanes(&k.car, term, le.goal_reward, le.step_reward);
-        k.steps = steps;
-        k.ret = k.ret + reward;
-
-        // 4. Bellman target from Q[s', .] of the observed s', then Q[s, a] for the lanes still
-        // learning. The observation noise draws come last, in observation order.
-        let mut obs = E::observe_lanes(&le.p, &k.car);
-        if NOISY {
-            for (o, &sd) in obs.as_mut().iter_mut().zip(le.obs_noise.as_ref()) {
-                let on = sd.gt(s(0.0));
-                let noisy = *o + sd * (s(2.0) * draw(&mut st, on) - s(1.0));
-                *o = V::select(on, noisy, *o);
-            }
+        for (j, &c) in cs.iter().enumerate() {
+            self.finish_tick(c, &fl[j], start);
         }
-        k.rng = st;
-        let state2 = grid.index_lanes(obs.as_ref());
-        let mut rr = E::Row::<V>::splat(s(0.0));
-        let r = rr.as_mut();
-        V::gather_rows(q, qbase + state2 * s(na as f64), &mut r[..na]);
-        let mut max_next = r[0];
-        for &rk in r.iter().take(na).skip(1) {
-            max_next = V::select(rk.gt(max_next), rk, max_next);
-        }
-        let td = q_sa + s(cfg.alpha) * ((reward + s(cfg.gamma) * max_next) - q_sa);
-        let new_q = V::select(term, reward, td);
-        V::scatter_at(q, sa, new_q, active);
-        let same = state2.eq(state);
-        for (kk, rk) in r.iter_mut().enumerate().take(na) {
-            *rk = V::select(same & a.eq(s(kk as f64)), new_q, *rk);
-        }
-        k.row = rr;
-        k.last = sa;
-        k.state = state2;
-        if *keep_all_visits {
-            self.push_visits(c, state, a, active);
-        } else if *push_visits {
-            // The tracker alone (docs#exact-values) needs only the states whose greedy action may
-            // have changed in the episode: those where an update moved the row's argmax (same
-            // comparisons as `argmax`, ties to the lowest). A state whose argmax differs at the
-            // episode's end from its start had such an update, so the tracker sees the same
-            // changes as from every visit, without a scalar push per lane and step.
-            let mut after = row_before;
-            for (kk, v) in after.as_mut().iter_mut().enumerate().take(na) {
-                *v = V::select(a.eq(s(kk as f64)), new_q, *v);
-            }
-            let moved = (!greedy_lanes(&after.as_ref()[..na]).eq(a_greedy)).bitmask() & active;
-            if moved != 0 {
-                self.push_visits(c, state, a, moved);
-            }
-        }
+    }
 
-        // 5. episode ends.
-        let term_bits = term.bitmask();
-        let mut ended = (term | trunc).bitmask() & active;
+    /// A tick's scalar tail for chunk `c`: the visited pairs, then the episode ends.
+    #[inline(always)]
+    fn finish_tick(&mut self, c: usize, f: &Flight<V, E>, start: &Instant) {
+        if self.keep_all_visits {
+            self.push_visits(c, f.state, f.a, f.active);
+        } else if f.moved != 0 {
+            self.push_visits(c, f.state, f.a, f.moved);
+        }
+        let term_bits = f.term.bitmask();
+        let mut ended = (f.term | f.trunc).bitmask() & f.active;
         while ended != 0 {
             let i = ended.trailing_zeros() as usize;
             ended &= ended - 1;

@@ -56,6 +56,8 @@ pub struct Plan {
     pub threads: Option<usize>,
     /// Chunks of lanes per batch-engine group.
     pub group_chunks: usize,
+    /// Chunks a batch-engine tick advances side by side (one of [`batch::INTERLEAVES`]).
+    pub interleave: usize,
 }
 
 impl Plan {
@@ -76,6 +78,7 @@ impl Default for Plan {
             width: Width::default(),
             threads: None,
             group_chunks: batch::GROUP_CHUNKS,
+            interleave: batch::INTERLEAVE,
         }
     }
 }
@@ -253,7 +256,13 @@ pub fn run_seeds_map<T: Send>(
             .map(|chunk| {
                 let outs: Vec<RunOutput> = match plan.engine {
                     Engine::Scalar => chunk.iter().map(|&s| scalar::run(cfg, s)).collect(),
-                    Engine::Batch => batch::run_grouped(cfg, chunk, plan.width, plan.group_chunks),
+                    Engine::Batch => batch::run_interleaved(
+                        cfg,
+                        chunk,
+                        plan.width,
+                        plan.group_chunks,
+                        plan.interleave,
+                    ),
                 };
                 on_done(chunk.len(), outs.iter().map(|o| o.total_steps).sum());
                 outs.iter().map(f).collect::<Vec<_>>()
