@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """results/zen3/learner.md: the batch learner's diagnosis and speed, every number from the files
-beside it (issue 44's protocol: each wall-clock ratio over interleaved rounds with its range,
+beside it (the measurement protocol for this noisy VM: each wall-clock ratio over interleaved rounds with its range,
 beside callgrind's instructions per step and llvm-mca's cycles per step).
 
     python3 scripts/zen3_learner_report.py [--dir results/zen3] > results/zen3/learner.md
@@ -126,8 +126,9 @@ def main():
         rows = read(inter)
         p("## K chunks side by side (Mountain Car, f64x8)")
         p("")
-        p("`k1`, `k2`, `k4`: this tick with `--learner-interleave K` (measured with the explorers' "
-          "second draw as a select; the branch is back, see README.md), against `before`.")
+        p("`k1`, `k2`, `k4`: this tick with `--learner-interleave K`, against `before`. They ran "
+          "with the explorers' second draw computed for every lane and kept by a select; `k1` "
+          "was no faster than `before`, so the tick has the branch again.")
         p("")
         p("| threads | build | M learner-steps/s | / before | rounds | verdict |")
         p("|---|---|---|---|---|---|")

@@ -43,6 +43,8 @@ import subprocess
 import sys
 import tempfile
 
+import zen3_tick
+
 ENVS = ["mountaincar", "cartpole", "acrobot"]
 WORKLOADS = ["batch-env", "batch-learner"]
 # Only what `ftql bench` runs inside its workload function is counted (with --only, the one
@@ -157,36 +159,9 @@ def class_of(mnem, use):
 
 
 def read_callgrind(path):
-    """Instruction address -> executed count (self cost, not call costs)."""
-    counts = collections.Counter()
-    last = 0
-    skip_next = False
-    with open(path) as f:
-        for line in f:
-            if line.startswith("calls="):
-                skip_next = True
-                continue
-            c = line[0]
-            if not (c.isdigit() or c in "+-*"):
-                continue
-            parts = line.split()
-            if len(parts) < 2:
-                continue
-            pos, ir = parts[0], parts[1]
-            if pos == "*":
-                addr = last
-            elif pos.startswith("+"):
-                addr = last + int(pos[1:], 0)
-            elif pos.startswith("-"):
-                addr = last - int(pos[1:], 0)
-            else:
-                addr = int(pos, 0)
-            last = addr
-            if skip_next:
-                skip_next = False
-                continue
-            counts[addr] += int(ir)
-    return counts
+    """Instruction address -> executed count (self cost, not call costs): the Ir column of
+    zen3_tick.read_callgrind, which reads every event."""
+    return collections.Counter({a: c["Ir"] for a, c in zen3_tick.read_callgrind(path).items()})
 
 
 def disassemble(binary, wanted):

@@ -23,7 +23,7 @@ lines), counting every instruction at its address. The tick is then read off the
 * **mispredicted branches per tick** (conditional and indirect, the whole workload);
 * **spills**: executed stack loads and stores (`(%rsp)` operands) per tick, inside the loop.
 
-Outputs `OUT/NAME-kK.s` (the loop llvm-mca read), `OUT/NAME-kK.mca.txt` (its report) and one row
+Outputs `OUT/NAME-ENV-WIDTH-kK.s` (the loop llvm-mca read), `OUT/NAME-ENV-WIDTH-kK.mca.txt` (its report) and one row
 per K in `OUT/tick.csv` (appended; pandas reads it). Deterministic: callgrind's counts and
 llvm-mca's model do not depend on the machine's load.
 """
@@ -164,11 +164,11 @@ def dependency_share(text):
 
 def profile(a, k, tmp):
     """Callgrind's costs of `BIN run --seeds 32 --episodes E --threads 1` inside the batch
-    group's `run` (the learners alone), and the learner-steps they took (runs.csv)."""
+    engine's entry (the learners alone), and the learner-steps they took (runs.csv)."""
     out, rows = os.path.join(tmp, f"k{k}.cg"), os.path.join(tmp, f"k{k}.csv")
     cmd = ["valgrind", "--tool=callgrind", "--dump-instr=yes", "--dump-line=no", "--cache-sim=yes",
            "--branch-sim=yes", "--D1=32768,8,64", "--LL=524288,8,64", "--I1=32768,8,64",
-           f"--toggle-collect={entry(a.bin)}", f"--callgrind-out-file={out}", a.bin, "run",
+           f"--toggle-collect={a.entry}", f"--callgrind-out-file={out}", a.bin, "run",
            "--env", a.env, "--seeds", str(a.seeds), "--episodes", str(a.episodes), "--threads", "1",
            "--width", a.width, "--out", rows]
     if k is not None:
@@ -188,7 +188,7 @@ def analyse(a, k, costs, steps, dis, marks):
         tot.update(c)
     if tot["Ir"] < steps:
         sys.exit(f"callgrind collected {tot['Ir']} instructions for {steps} learner-steps: "
-                 f"does {entry(a.bin)} name the batch engine's entry in this build?")
+                 f"does {a.entry} name the batch engine's entry in this build?")
     # The hottest function and its passes.
     by_fn = collections.Counter()
     for addr, c in costs.items():
@@ -253,6 +253,7 @@ def main():
     ap.add_argument("--out", default="results/zen3/tick")
     ap.add_argument("--mcpu", default="znver3")
     a = ap.parse_args()
+    a.entry = entry(a.bin)
     os.makedirs(a.out, exist_ok=True)
     here = os.path.dirname(os.path.abspath(__file__))
     marks = source_lines(os.path.join(here, "..", "src", "simd.rs"), ["gather_rows", "scatter_at"])

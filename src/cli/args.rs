@@ -132,7 +132,7 @@ pub struct ExecArgs {
     pub interleave: Option<usize>,
 }
 
-/// One of [`batch::INTERLEAVES`].
+/// One of [`batch::INTERLEAVES`] (`--interleave`, `--learner-interleave`).
 pub fn parse_interleave(s: &str) -> Result<usize, String> {
     s.parse()
         .ok()

@@ -2,7 +2,6 @@ use super::usage;
 use clap::Args;
 use ftql::bench::{self, Sizes};
 use ftql::env::EnvKind;
-use ftql::env::batch_env::INTERLEAVES;
 use ftql::simd::Width;
 
 #[derive(Debug, Args)]
@@ -39,7 +38,7 @@ pub struct BenchArgs {
     quick: bool,
     /// Lane vectors the batch env steps side by side (one of batch_env::INTERLEAVES; the build's
     /// default otherwise). For measuring the default (results/zen3/kernels.md).
-    #[arg(long, hide = true, value_parser = parse_interleave)]
+    #[arg(long, hide = true, value_parser = super::args::parse_interleave)]
     interleave: Option<usize>,
     /// Chunks of lanes the batch learner's tick advances side by side (one of 1, 2, 4; the
     /// build's default otherwise). For measuring the default (results/zen3/learner.md).
@@ -53,13 +52,6 @@ pub struct BenchArgs {
     /// Workloads sized for an instruction profile under valgrind (scripts/zen3_limit.py).
     #[arg(long, hide = true)]
     profile: bool,
-}
-
-fn parse_interleave(s: &str) -> Result<usize, String> {
-    s.parse()
-        .ok()
-        .filter(|k| INTERLEAVES.contains(k))
-        .ok_or_else(|| format!("allowed values are {INTERLEAVES:?}"))
 }
 
 pub fn bench(a: BenchArgs) -> anyhow::Result<()> {

@@ -93,10 +93,6 @@ pub fn run_probe(
         "the batch engine computes trigonometry with the shared polynomial"
     );
     assert!(group_chunks > 0);
-    assert!(
-        INTERLEAVES.contains(&interleave),
-        "interleave {interleave} is not one of {INTERLEAVES:?}"
-    );
     let p = Plan {
         group_chunks,
         interleave,
@@ -129,7 +125,7 @@ fn run_lanes<V: Lanes, E: TabularEnv>(
     let g = p.group_chunks * V::N;
     let mut out = Vec::with_capacity(seeds.len());
     for group in seeds.chunks(g) {
-        out.extend(Group::<V, E>::new(cfg, group, p.interleave).run(p.probe));
+        out.extend(Group::<V, E>::new(cfg, group).run(p));
     }
     out
 }
@@ -171,8 +167,9 @@ fn draw<V: Lanes>(st: &mut [V::U; 4], on: V) -> V {
     rng_lanes::to_unit::<V>(x)
 }
 
-/// Lane vectors (chunks) the batch learner may advance side by side ([`run_interleaved`]).
-pub const INTERLEAVES: [usize; 3] = [1, 2, 4];
+/// Chunks the batch learner may advance side by side ([`run_interleaved`]): the same choices
+/// of K as the batch env's lane vectors.
+pub use crate::env::batch_env::INTERLEAVES;
 
 /// The default chunks a tick advances side by side, chosen by measurement on AVX2 (AMD Zen 3,
 /// results/zen3/learner.md): two chunks side by side ran no faster than one (no difference
@@ -203,8 +200,9 @@ pub enum Probe {
 }
 
 /// `$body` for `$j` = 0, ..., `$k - 1` (at most 4, [`INTERLEAVES`]), spelled out in place: LLVM
-/// does not unroll a loop over a stage this long, nor inline a closure called K times, and either
-/// way the K chunks' values go through the stack (measured: a third more instructions per step).
+/// does not unroll a loop over a stage this long, nor inline a closure called K times, and
+/// either way the K chunks' values go through the stack indexed at run time (callgrind, Zen 3,
+/// 2026-12-24: at K = 2 the rolled loop took 16% more instructions a step than this).
 macro_rules! unrolled {
     ($k:expr, $j:ident => $body:expr) => {{
         const { assert!($k <= 4) };
@@ -298,7 +296,7 @@ fn stage_act<V: Lanes, E: LaneEnv, const NOISY: bool, const P: u8>(
         let greedy = rng_lanes::to_unit::<V>(x).lt(k.thr);
         let explore = !greedy;
         // A branch, not a select: the draw for every lane on every tick measured no faster
-        // (5 more instructions a step; results/zen3/learner.md).
+        // (results/zen3/learner/interleave.csv's k1 ran with the select).
         let a_rand = if explore.bitmask() & k.active != 0 {
             let (x2, st2) = rng_lanes::next(st);
             for (w, w2) in st.iter_mut().zip(st2) {
@@ -552,8 +550,6 @@ struct Group<'a, V: Lanes, E: TabularEnv> {
     push_visits: bool,
     /// Q* of the unshifted task (docs#exact-values); `None` off the toy-text tasks.
     exact: Option<std::sync::Arc<exact::Solution>>,
-    /// Chunks a tick advances side by side (one of [`INTERLEAVES`]).
-    interleave: usize,
 }
 
 impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
@@ -566,7 +562,7 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
         E::N_ACTIONS
     };
 
-    fn new(cfg: &'a LearnerConfig, seeds: &[u64], interleave: usize) -> Self {
+    fn new(cfg: &'a LearnerConfig, seeds: &[u64]) -> Self {
         let n = V::N;
         let n_chunks = seeds.len().div_ceil(n);
         let stride = cfg.grid.states() * Self::A;
@@ -603,7 +599,6 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
             keep_all_visits: cfg.finite_time.is_some_and(|f| f.target == Target::Episode),
             push_visits: false,
             exact: exact::shared_solution(&env, cfg.gamma),
-            interleave,
         };
         g.push_visits = g.keep_all_visits || g.exact.is_some();
         for j in 0..n_chunks * n {
@@ -644,16 +639,17 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
         g
     }
 
-    fn run(mut self, probe: Probe) -> Vec<RunOutput> {
+    fn run(mut self, plan: Plan) -> Vec<RunOutput> {
         let start = Instant::now();
         // The noise draws are compiled in only when some noise is on, so the default path stays
         // exactly the code it was.
-        match (self.cfg.noisy(), self.cfg.shift.is_some(), probe) {
-            (false, false, Probe::None) => self.ticks::<false, false, 0>(&start),
-            (false, true, Probe::None) => self.ticks::<false, true, 0>(&start),
-            (true, false, Probe::None) => self.ticks::<true, false, 0>(&start),
-            (true, true, Probe::None) => self.ticks::<true, true, 0>(&start),
-            (false, false, p) => self.probe_ticks(p, &start),
+        let k = plan.interleave;
+        match (self.cfg.noisy(), self.cfg.shift.is_some(), plan.probe) {
+            (false, false, Probe::None) => self.ticks::<false, false, 0>(k, &start),
+            (false, true, Probe::None) => self.ticks::<false, true, 0>(k, &start),
+            (true, false, Probe::None) => self.ticks::<true, false, 0>(k, &start),
+            (true, true, Probe::None) => self.ticks::<true, true, 0>(k, &start),
+            (false, false, p) => self.probe_ticks(p, k, &start),
             (_, _, p) => panic!("the probe {p:?} runs without noise and shifts only"),
         }
         let wall_ns = start.elapsed().as_nanos() as u64;
@@ -694,28 +690,32 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
     }
 
     /// The ticks with a stand-in ([`Probe`]); compiled with the `stage-probes` feature only.
-    fn probe_ticks(&mut self, probe: Probe, start: &Instant) {
+    fn probe_ticks(&mut self, probe: Probe, k: usize, start: &Instant) {
         #[cfg(feature = "stage-probes")]
         match probe {
-            Probe::None => self.ticks::<false, false, 0>(start),
-            Probe::NoDraw => self.ticks::<false, false, 1>(start),
-            Probe::L1Table => self.ticks::<false, false, 2>(start),
-            Probe::FixedRow => self.ticks::<false, false, 3>(start),
-            Probe::NoStep => self.ticks::<false, false, 4>(start),
-            Probe::NoIndex => self.ticks::<false, false, 5>(start),
+            Probe::None => self.ticks::<false, false, 0>(k, start),
+            Probe::NoDraw => self.ticks::<false, false, 1>(k, start),
+            Probe::L1Table => self.ticks::<false, false, 2>(k, start),
+            Probe::FixedRow => self.ticks::<false, false, 3>(k, start),
+            Probe::NoStep => self.ticks::<false, false, 4>(k, start),
+            Probe::NoIndex => self.ticks::<false, false, 5>(k, start),
         }
         #[cfg(not(feature = "stage-probes"))]
         {
-            let _ = start;
+            let _ = (k, start);
             panic!("the probe {probe:?} needs a build with the stage-probes feature");
         }
     }
 
     /// Every chunk, tick after tick, until every lane has finished: the active chunks in blocks
-    /// of `K = self.interleave`, each block's ticks advanced stage by stage ([`Self::tick_block`]),
+    /// of `interleave`, each block's ticks advanced stage by stage ([`Self::tick_block`]),
     /// and the chunks left over one at a time. Chunks never interact, so the order is free.
-    fn ticks<const NOISY: bool, const SHIFT: bool, const P: u8>(&mut self, start: &Instant) {
-        match self.interleave {
+    fn ticks<const NOISY: bool, const SHIFT: bool, const P: u8>(
+        &mut self,
+        interleave: usize,
+        start: &Instant,
+    ) {
+        match interleave {
             1 => self.ticks_k::<1, NOISY, SHIFT, P>(start),
             2 => self.ticks_k::<2, NOISY, SHIFT, P>(start),
             4 => self.ticks_k::<4, NOISY, SHIFT, P>(start),
@@ -728,8 +728,8 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
         start: &Instant,
     ) {
         if K == 1 {
-            // One chunk at a time needs no list of the live ones (its building cost 6% more
-            // instructions a step and mispredicted; results/zen3/learner.md).
+            // One chunk at a time needs no list of the live ones (with it, 3% more instructions
+            // a step and 0.63 mispredicts a tick against 0.38; callgrind, Zen 3, 2026-12-24).
             while self.chunks.iter().any(|c| c.active != 0) {
                 for c in 0..self.chunks.len() {
                     if self.chunks[c].active != 0 {
