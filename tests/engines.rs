@@ -167,10 +167,13 @@ fn every_environment_batch_equals_scalar() {
             .count();
         *successes.entry(cfg.task.kind().to_string()).or_insert(0) += wins;
         // Groups of 1 and 8 chunks (at f64x4 the 19 seeds fill 5 chunks, at f64x8 3), each
-        // interleave: blocks of K chunks and a remainder, re-formed as chunks finish.
+        // interleave: blocks of K chunks and a remainder, re-formed as chunks finish. Runs with
+        // noise or a shift tick one chunk at a time whatever K is, so they run at K = 1 only.
+        let plain = !cfg.noisy() && cfg.shift.is_none();
+        let ks = batch::INTERLEAVES.into_iter().filter(|&k| plain || k == 1);
         for width in [Width::X4, Width::X8] {
             let plans = [(1, batch::INTERLEAVE)].into_iter();
-            for (chunks, k) in plans.chain(batch::INTERLEAVES.map(|k| (8, k))) {
+            for (chunks, k) in plans.chain(ks.clone().map(|k| (8, k))) {
                 let got = batch::run_interleaved(&cfg, &seeds, width, chunks, k);
                 for (g, r) in got.iter().zip(&reference) {
                     if let Err(e) = same(g, r) {

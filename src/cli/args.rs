@@ -127,7 +127,8 @@ pub struct ExecArgs {
     #[arg(long, value_enum, default_value_t = Width::default())]
     pub width: Width,
     /// Chunks of lanes a batch-engine tick advances side by side (one of 1, 2, 4; the build's
-    /// default otherwise). Results do not depend on it; for tests across builds and measurement.
+    /// default otherwise; runs with noise or a shift take one at a time). Results do not depend
+    /// on it; for tests across builds and measurement.
     #[arg(long, hide = true, value_parser = parse_interleave)]
     pub interleave: Option<usize>,
 }

@@ -64,7 +64,8 @@ pub fn run_grouped(
 }
 
 /// [`run_grouped`] with `interleave` chunks advanced side by side in a tick (one of
-/// [`INTERLEAVES`]; results do not depend on it, tested).
+/// [`INTERLEAVES`]; results do not depend on it, tested). Runs with noise or a shift advance one
+/// chunk at a time whatever `interleave` is.
 pub fn run_interleaved(
     cfg: &LearnerConfig,
     seeds: &[u64],
@@ -93,6 +94,10 @@ pub fn run_probe(
         "the batch engine computes trigonometry with the shared polynomial"
     );
     assert!(group_chunks > 0);
+    assert!(
+        INTERLEAVES.contains(&interleave),
+        "interleave {interleave} is not one of {INTERLEAVES:?}"
+    );
     let p = Plan {
         group_chunks,
         interleave,
@@ -643,12 +648,15 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
         let start = Instant::now();
         // The noise draws are compiled in only when some noise is on, so the default path stays
         // exactly the code it was.
+        // Only the plain tick is interleaved: every copy of the tick costs compile time (with
+        // every K on every path the library took 3.4 times as long to build), and noise and
+        // shifts run one chunk at a time, with the same results (tested).
         let k = plan.interleave;
         match (self.cfg.noisy(), self.cfg.shift.is_some(), plan.probe) {
             (false, false, Probe::None) => self.ticks::<false, false, 0>(k, &start),
-            (false, true, Probe::None) => self.ticks::<false, true, 0>(k, &start),
-            (true, false, Probe::None) => self.ticks::<true, false, 0>(k, &start),
-            (true, true, Probe::None) => self.ticks::<true, true, 0>(k, &start),
+            (false, true, Probe::None) => self.ticks_k::<1, false, true, 0>(&start),
+            (true, false, Probe::None) => self.ticks_k::<1, true, false, 0>(&start),
+            (true, true, Probe::None) => self.ticks_k::<1, true, true, 0>(&start),
             (false, false, p) => self.probe_ticks(p, k, &start),
             (_, _, p) => panic!("the probe {p:?} runs without noise and shifts only"),
         }
@@ -752,9 +760,20 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
                 self.tick_block::<K, NOISY, SHIFT, P>(cs, start);
             }
             for &c in blocks.remainder() {
-                self.tick_block::<1, NOISY, SHIFT, P>([c], start);
+                self.tick_one::<NOISY, SHIFT, P>(c, start);
             }
         }
+    }
+
+    /// A block's left-over chunk: one copy of the single-chunk tick for every K, called rather
+    /// than inlined, as it runs at most K - 1 times a round.
+    #[inline(never)]
+    fn tick_one<const NOISY: bool, const SHIFT: bool, const P: u8>(
+        &mut self,
+        c: usize,
+        start: &Instant,
+    ) {
+        self.tick_block::<1, NOISY, SHIFT, P>([c], start);
     }
 
     /// One step of the N lanes of each chunk in `cs`, stage by stage across the chunks: every
