@@ -10,7 +10,9 @@ For each environment, interleaved `--reps` times:
   Acrobot, which has none, a `SyncVectorEnv` (`vectorization_mode="sync"`), at `--envs` sub-envs.
 
 Actions are drawn beforehand (16 arrays, cycled) so the generator's cost is not counted. Medians
-are reported; the JSON keeps every sample. Usage:
+are reported, and for ftql's batch env on all cores over Gymnasium the same-round ratios (median,
+least, most: a noisy machine moves both sides of a round alike); the JSON keeps every sample.
+Usage:
 
     python3 scripts/bench_classic_envs.py [--reps 5] [--envs 1024] [--ftql target/release/ftql]
         [--json results/throughput-envs.json] [--only cartpole]
@@ -82,19 +84,29 @@ def main():
             for k, v in rates.items():
                 samples[env].setdefault("ftql " + k, []).append(v)
         print(f"rep {rep + 1}/{a.reps} done", flush=True)
+    ratios = {}
+    for env, smp in samples.items():
+        gym_key = next(k for k in smp if k.startswith("gymnasium"))
+        rs = [f / g for f, g in zip(smp["ftql batch_env all cores"], smp[gym_key])]
+        ratios[env] = {"ftql batch_env all cores / " + gym_key: {
+            "median": statistics.median(rs), "min": min(rs), "max": max(rs), "rounds": rs}}
     report = {
         "reps": a.reps,
+        "date": time.strftime("%Y-%m-%d", time.gmtime()),
         "gymnasium": gym.__version__,
         "numpy": np.__version__,
         "python": platform.python_version(),
         "ftql_machine": machine,
         "median": {e: {k: statistics.median(v) for k, v in s.items()} for e, s in samples.items()},
+        "same_round_ratios": ratios,
         "samples": samples,
     }
     for env, med in report["median"].items():
         print(f"\n{env}")
         for k, v in med.items():
             print(f"  {k:45} {v / 1e6:10.3f} M steps/s")
+        for k, r in ratios[env].items():
+            print(f"  {k}: {r['median']:.1f}x [{r['min']:.1f}-{r['max']:.1f}], {len(r['rounds'])} rounds")
     if a.json:
         with open(a.json, "w") as f:
             json.dump(report, f, indent=1)

@@ -400,6 +400,10 @@ class Table:
     def median(self, name, **where):
         return quantile(sorted(self.col(name, **where)), 0.5)
 
+    def count(self, **where):
+        """The rows whose columns equal `where` (a verdict's count: `count(verdict='slower')`)."""
+        return sum(all(str(r.get(k)) == str(v) for k, v in where.items()) for r in self.rows)
+
     def min(self, name, **where):
         return min(self.col(name, **where))
 
@@ -950,11 +954,11 @@ SETTINGS = [
 ]
 LEVELS = {"@level": {95.0, 90.0}, "@familywise": {5.0}, "@half": {0.5}}
 # A number right after one of these words names something (Table 3, Algorithm 2, issue 23, Tables 2
-# and 3), and so does one glued to letters or dots (v1, SB3, x86-64, 2.9.2).
+# and 3, Zen 3), and so does one glued to letters or dots (v1, SB3, x86-64, 2.9.2).
 NAMES = re.compile(r"(?:[Tt]ables?|Algorithms?|Figures?|Lemmas?|Remarks?|[Ii]ssues?|Sections?|§|"
                    r"[Cc]onditions?|[Ss]tages?|Python|SB3|versions?|[Pp]arts?|Theorem|Eq\.|"
                    r"[Cc]hapter|[Ss]tops?|[Ss]essions?|[Cc]olumns?|[Ll]evels?|rows?|[Ss]teps? of|"
-                   r"ranks?|[Ll]ines?|[Ss]eeds?)"
+                   r"ranks?|[Ll]ines?|[Ss]eeds?|Zen)"
                    r"\s+(?:\d+(?:\.\d+)?(?:, | and | or |–| to ))*$")
 
 
@@ -970,6 +974,8 @@ def number_spans(text):
             continue  # x86-64
         if re.match(r"\.\d|[A-Za-z_]\d|[A-Za-z]{2}\d", text[e:e + 3]):
             continue  # 2.9.2, 3x8
+        if re.match(r"-\d\d-\d\d", text[e:e + 6]):
+            continue  # a date, 2026-12-24
         if re.match(r"^\d+\.\d+$", m.group()) and before == "(" and after[:1] == ")":
             continue  # an equation, (3.3)
         if NAMES.search(text[max(0, s - 60):s]):

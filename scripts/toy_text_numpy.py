@@ -13,9 +13,10 @@ median of the same-round ratios, and every round is kept under `rounds`.
     python3 scripts/toy_text_numpy.py --env FrozenLake-v1 [--envs 65536] [--steps 200] [--rounds 1] [--ftql PATH]
     python3 scripts/toy_text_numpy.py --table results/toy-text   # speed.csv from its speed-*.json
 
-`--table DIR` writes DIR/speed.csv, one row per `speed-*.json` there (the table
-results/throughput.md shows): the numpy and ftql steps/s, their ratio, and ftql's batch env on one
-thread and batch learner on both.
+`--table DIR` writes DIR/speed.csv, one row per `speed-*.json` there (the tables
+results/throughput.md shows): the numpy and ftql steps/s, their ratio and its range over the
+rounds, ftql's batch env on one thread and batch learner on both, and the CPU family and model
+`ftql bench --json` recorded; and DIR/speed.md, the same as a Markdown table.
 """
 
 import argparse
@@ -81,14 +82,22 @@ def table(folder):
         rows.append([d["env"], d["envs"], f"{d['numpy_steps_per_s'] / 1e6:.1f}",
                      f"{d['ftql_batch_env_steps_per_s'] / 1e6:.1f}", f"{d['ratio']:.1f}",
                      f"{b['batch_env']['threads_1'] / 1e6:.1f}", f"{b['batch_learner']['threads_all'] / 1e6:.1f}",
-                     len(rs), f"{min(rs):.1f}", f"{max(rs):.1f}"])
+                     len(rs), f"{min(rs):.1f}", f"{max(rs):.1f}",
+                     b["machine"].get("cpu_family"), b["machine"].get("cpu_model")])
     if not rows:
         raise SystemExit(f"no speed-*.json in {folder}")
     with open(folder / "speed.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["env", "envs", "numpy_msps", "ftql_batch_env_msps", "ratio", "ftql_batch_env_1_thread_msps",
-                    "ftql_batch_learner_msps", "rounds", "ratio_min", "ratio_max"])
+                    "ftql_batch_learner_msps", "rounds", "ratio_min", "ratio_max", "cpu_family", "cpu_model"])
         w.writerows(rows)
+    # The same as a table to read (M env steps/s; ratio: the median same-round one, and its range).
+    md = ["| task | numpy | ftql batch env, 2 threads | ratio | ratio's range | rounds | batch env, 1 thread "
+          "| batch learner, 2 threads | CPU family, model |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        md.append(f"| {r[0]} | {r[2]} | {r[3]} | {r[4]}× | {r[8]}–{r[9]}× | {r[7]} | {r[5]} | {r[6]} | "
+                  f"{r[10]}, {r[11]} |")
+    (folder / "speed.md").write_text("\n".join(md) + "\n")
 
 
 def main():
