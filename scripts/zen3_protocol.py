@@ -14,7 +14,7 @@ counting inside the bench's workload function only (zen3_limit.py's `COLLECT`). 
 * **instructions per step**: every instruction collected, over the steps the bench reports (car-
   steps or learner-steps);
 * **the hot loop**: the hottest function's instructions executed in at least half of its passes,
-  a pass being the count most of its instructions share (zen3_tick.py's rule); its share of the
+  a pass being the count most of its instructions share (`zen3_tick.hot_loop`); its share of the
   instructions, and llvm-mca's (`-mcpu=znver3`) cycles per pass with the dependencies counted and
   its port bound, both per step (passes times cycles over steps). llvm-mca assumes every load hits
   L1 and reads the loop without its jumps, so the loop's cycles per step bound the workload's from
@@ -33,7 +33,6 @@ build.
 """
 
 import argparse
-import collections
 import concurrent.futures
 import csv
 import json
@@ -65,20 +64,9 @@ def measure(name, binary, env, workload, dis, out):
         steps = json.loads(r.stdout)[workload.replace("-", "_")]["steps"]
         counts = {a: c["Ir"] for a, c in zen3_tick.read_callgrind(cg).items()}
     total = sum(counts.values())
-    by_fn = collections.Counter()
-    for addr, n in counts.items():
-        if addr in dis:
-            by_fn[dis[addr][0]] += n
-    hot = by_fn.most_common(1)[0][0]
-    mine = {a: n for a, n in counts.items() if a in dis and dis[a][0] == hot}
-    # A pass's count is the one most of the function's instructions share, among those executed
-    # at least a twentieth as often as its hottest (set-up and rare branches, such as episode
-    # ends, are below that; with a thousandth, Taxi's batch env picked a rare branch's count).
-    top = max(mine.values())
-    passes = collections.Counter(n for n in mine.values() if n >= top / 20).most_common(1)[0][0]
-    loop = sorted(a for a, n in mine.items() if n >= 0.5 * passes)
-    region = [(dis[a][1], dis[a][2]) for a in loop
-              if not dis[a][1].startswith(("j", "call", "ret"))]
+    # With a thousandth of the hottest count as the floor, Taxi's batch env took a rare branch's
+    # count for a pass; zen3_tick.hot_loop's default, a twentieth, does not.
+    hot, passes, loop, region = zen3_tick.hot_loop(counts, dis)
     path = os.path.join(out, "mca", f"{name}-{env}-{workload}")
     m = zen3_tick.mca(region, "znver3", path)
     trim(path + ".mca.txt")

@@ -10,9 +10,11 @@ ran them), `limit.csv`, `table3-time.csv`, `classic-cartpole.json`
 (python/benchmarks/bench_step.py) and `zoo-speed.json` (scripts/zoo_speed.py). Also writes
 `targets.csv` beside them for pandas.
 
-    python3 scripts/zen3_targets.py --issue 44 --dir results/zen3/protocol > results/zen3/protocol/targets.md
+    python3 scripts/zen3_targets.py --protocol --dir results/zen3/protocol > results/zen3/protocol/targets.md
 
-Issue 44's targets, from the files of a protocol folder: `bench.csv` (scripts/bench_interleaved.sh,
+With `--protocol`, the goals set for the batch learner's interleaved tick (the learners' rates and
+shares of their limits, Table 3's time, the env kernels against their limit, Gymnasium and numpy),
+from the files of a protocol folder: `bench.csv` (scripts/bench_interleaved.sh,
 the builds `before` and `after`; rates are the `after` build's medians over the rounds, the
 learner-over-learner ratio the median and range of the same-round ratios), `limit.csv`
 (scripts/zen3_limit.py with the `after` build), `table3-time.csv`, `classic-cartpole.json`
@@ -31,10 +33,11 @@ import statistics
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--dir", default="results/zen3")
-    ap.add_argument("--issue", type=int, choices=[32, 44], default=32)
+    ap.add_argument("--protocol", action="store_true",
+                    help="the tick's goals, from a protocol folder (see above)")
     a = ap.parse_args()
-    if a.issue == 44:
-        return targets44(a.dir)
+    if a.protocol:
+        return protocol_targets(a.dir)
     d = a.dir
     load = lambda f: json.load(open(os.path.join(d, f)))
     mc = load("bench-mountaincar.json")
@@ -85,8 +88,8 @@ def main():
         print(f"| {r['target']} | {m:.3g} | {r['goal']:g} | {r['unit']} | {r['met']} | `{r['source']}` |")
 
 
-def targets44(d):
-    """Issue 44's targets (see the module docs), printed as Markdown; targets.csv beside them."""
+def protocol_targets(d):
+    """The tick's goals (see the module docs), printed as Markdown; targets.csv beside them."""
     path = lambda f: os.path.join(d, f)
     bench = list(csv.DictReader(open(path("bench.csv"))))
     after = [r for r in bench if r["build"] == "after"]
@@ -147,8 +150,8 @@ def targets44(d):
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    print("# Issue 44's targets on this machine\n")
-    print(f"Made by `scripts/zen3_targets.py --issue 44 --dir {d}` from the files named in the "
+    print("# The batch learner's tick: its speed goals on this machine\n")
+    print(f"Made by `scripts/zen3_targets.py --protocol --dir {d}` from the files named in the "
           "`from` column. Rates are medians over the rounds; ranges are the least and most "
           "same-round ratio (or run). `at the limit` is what the workload's limit (`limit.csv`: "
           "its instruction mix on the Zen 3 port model, every core at the measured clock) would "

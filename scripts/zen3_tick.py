@@ -180,6 +180,27 @@ def profile(a, k, tmp):
     return read_callgrind(out), steps
 
 
+def hot_loop(counts, dis, floor=None):
+    """The hot loop in `counts` (address -> executed count), as (function, passes, the loop's
+    addresses, its instructions without jumps for llvm-mca). The function is the one with the
+    most executed instructions; a pass's count is the count most of its instructions share
+    among those executed more than `floor` times (by default a twentieth of its hottest
+    instruction's count: set-up and rare branches, such as episode ends, lie below); the loop is
+    every instruction of it executed in at least half the passes."""
+    by_fn = collections.Counter()
+    for addr, n in counts.items():
+        if addr in dis:
+            by_fn[dis[addr][0]] += n
+    hot = by_fn.most_common(1)[0][0]
+    mine = {x: n for x, n in counts.items() if x in dis and dis[x][0] == hot}
+    if floor is None:
+        floor = max(mine.values()) / 20
+    passes = collections.Counter(n for n in mine.values() if n > floor).most_common(1)[0][0]
+    loop = sorted(x for x, n in mine.items() if n >= 0.5 * passes)
+    region = [(dis[x][1], dis[x][2]) for x in loop if not dis[x][1].startswith(("j", "call", "ret"))]
+    return hot, passes, loop, region
+
+
 def analyse(a, k, costs, steps, dis, marks):
     lanes = 8 if a.width == "x8" else 4
     ticks = steps / lanes  # chunk-ticks of N lanes (padding lanes step too; none here)
@@ -189,19 +210,8 @@ def analyse(a, k, costs, steps, dis, marks):
     if tot["Ir"] < steps:
         sys.exit(f"callgrind collected {tot['Ir']} instructions for {steps} learner-steps: "
                  f"does {a.entry} name the batch engine's entry in this build?")
-    # The hottest function and its passes.
-    by_fn = collections.Counter()
-    for addr, c in costs.items():
-        if addr in dis:
-            by_fn[dis[addr][0]] += c["Ir"]
-    hot = by_fn.most_common(1)[0][0]
     # (Counts below a twentieth of the ticks are set-up and episode ends, not the loop.)
-    counts = collections.Counter(c["Ir"] for addr, c in costs.items()
-                                 if addr in dis and dis[addr][0] == hot and c["Ir"] > ticks / 20)
-    passes = counts.most_common(1)[0][0]
-    loop = sorted(addr for addr, c in costs.items()
-                  if addr in dis and dis[addr][0] == hot and c["Ir"] >= 0.5 * passes)
-    region = [(dis[x][1], dis[x][2]) for x in loop if not dis[x][1].startswith(("j", "call", "ret"))]
+    _, passes, loop, region = hot_loop({x: c["Ir"] for x, c in costs.items()}, dis, ticks / 20)
     row = {"name": a.name, "env": a.env, "width": a.width, "interleave": k,
            "seeds": a.seeds, "episodes": a.episodes, "learner_steps": steps, "chunk_ticks": round(ticks),
            "loop_passes": passes, "chunk_ticks_per_pass": round(ticks / passes, 3)}
