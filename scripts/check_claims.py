@@ -388,7 +388,7 @@ class Table:
             raise ClaimError(f"no file {rel(self.path)}")
         self.rows = list(csv.DictReader(open(self.path)))
 
-    def col(self, name, **where):
+    def col(self, name, /, **where):
         out = []
         for r in self.rows:
             if all(str(r.get(k)) == str(v) for k, v in where.items()):
@@ -397,17 +397,17 @@ class Table:
             raise ClaimError(f"{rel(self.path)}: no rows for column {name!r} where {where}")
         return out
 
-    def median(self, name, **where):
+    def median(self, name, /, **where):
         return quantile(sorted(self.col(name, **where)), 0.5)
 
     def count(self, **where):
         """The rows whose columns equal `where` (a verdict's count: `count(verdict='slower')`)."""
         return sum(all(str(r.get(k)) == str(v) for k, v in where.items()) for r in self.rows)
 
-    def min(self, name, **where):
+    def min(self, name, /, **where):
         return min(self.col(name, **where))
 
-    def max(self, name, **where):
+    def max(self, name, /, **where):
         return max(self.col(name, **where))
 
 

@@ -6,6 +6,7 @@ each build, callgrind's instructions per step and llvm-mca's cycles per step.
     python3 scripts/zen3_protocol.py figures --bin before=BIN --bin after=BIN
         [--envs mountaincar ...] [--workloads batch-env ...] [--jobs 2] [--out results/zen3/protocol]
     python3 scripts/zen3_protocol.py report --bench BENCH.csv --base before [--out results/zen3/protocol]
+    python3 scripts/zen3_protocol.py window [--out results/zen3/protocol] [--ticks results/zen3/tick]
 
 `figures`: for every build, environment and workload, `BIN bench --only W --profile --reps 1
 --threads 1 --warmup 0 --env E --json` runs under `valgrind --tool=callgrind --dump-instr=yes`,
@@ -33,6 +34,8 @@ build.
 """
 
 import argparse
+import glob
+import re
 import concurrent.futures
 import csv
 import json
@@ -106,13 +109,7 @@ def figures(a):
             rows.append(f.result())
             print(f"{n} {e} {w}: {rows[-1]['instructions_per_step']} instructions/step, "
                   f"{rows[-1]['mca_cycles_per_step']} mca cycles/step", file=sys.stderr, flush=True)
-    path = os.path.join(a.out, "figures.csv")
-    tmp = path + ".partial"
-    with open(tmp, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    os.replace(tmp, path)
+    write_csv(os.path.join(a.out, "figures.csv"), rows)
 
 
 def report(a):
@@ -184,6 +181,114 @@ def render(rows, base, rounds):
     return "\n".join(lines)
 
 
+STALLS = {"RAT": "register_unavailable", "RCU": "rob_full", "SCHEDQ": "scheduler_full",
+          "LQ": "load_queue_full", "SQ": "store_queue_full"}
+
+
+def window(a):
+    """Why the batch loops stay above their port bound: for each batch workload's hot loop in
+    OUT/mca, llvm-mca (znver3) on one pass alone (the pass's own dependency chain, start to end)
+    and in the steady state of 200 passes, with its dispatch stalls by cause and the FP
+    scheduler's occupancy. When the steady cycles per pass come close to one pass alone,
+    consecutive passes (independent chunks, for a learner) hardly overlap; the stall that stops
+    dispatch says which buffer keeps them apart. Beside them, the measured cycles per pass of
+    protocol.csv's one-thread median at limit.csv's clock."""
+    ghz = float(next(csv.DictReader(open(os.path.join(a.out, "limit.csv"))))["ghz"])
+    fig = {(r["build"], r["env"], r["workload"]): r
+           for r in csv.DictReader(open(os.path.join(a.out, "figures.csv")))}
+    rate = {(r["build"], r["env"], r["workload"]): float(r["threads_1_median_per_s"])
+            for r in csv.DictReader(open(os.path.join(a.out, "protocol.csv")))}
+    rows = []
+    for f in fig.values():
+        if not f["workload"].startswith("batch-"):
+            continue
+        key = (f["build"], f["env"], f["workload"])
+        path = os.path.join(a.out, "mca", "-".join(key) + ".s")
+        per_step = float(f["loop_passes_per_step"])
+        measured = round(ghz * 1e9 / rate[key] / per_step, 1) if key in rate else ""
+        rows.append(window_row(path, *key, 1, measured))
+    # zen3_tick.py's loops, named NAME-ENV-WIDTH-kK, hold K chunks' ticks a pass.
+    for path in sorted(glob.glob(os.path.join(a.ticks, "*-k[0-9]*.s")) if a.ticks else []):
+        name, env, width, k = re.fullmatch(r"(\w+)-(\w+)-(x\d)-k(\d+)\.s",
+                                           os.path.basename(path)).groups()
+        rows.append(window_row(path, name, env, f"batch-learner {width}", int(k), ""))
+    order = {b: i for i, b in enumerate(dict.fromkeys(r["build"] for r in rows))}
+    rows.sort(key=lambda r: (ENVS.index(r["env"]), r["workload"], r["chunks_per_pass"],
+                             order[r["build"]]))
+    write_csv(os.path.join(a.out, "window.csv"), rows)
+    text = render_window(rows, ghz)
+    open(os.path.join(a.out, "window.md"), "w").write(text + "\n")
+    print(text)
+
+
+def window_row(path, build, env, workload, chunks, measured):
+    one, many = mca_stats(path, 1), mca_stats(path, 200)
+    row = {"build": build, "env": env, "workload": workload, "chunks_per_pass": chunks,
+           "loop_instructions": sum(1 for _ in open(path)),
+           "one_pass_cycles": one["cycles"],
+           "steady_cycles_per_pass": round(many["cycles"] / 200, 2),
+           "port_bound_per_pass": many["rthroughput"],
+           "measured_cycles_per_pass": measured}
+    row["overlap"] = round(1 - row["steady_cycles_per_pass"] / row["one_pass_cycles"], 3)
+    for k, v in STALLS.items():
+        row[f"{v}_share"] = round(many["stalls"][k] / many["cycles"], 4)
+    row["fp_scheduler_mean"], row["fp_scheduler_size"] = many["fp_scheduler"]
+    row["rob_size"] = many["rob"]
+    return row
+
+
+def mca_stats(path, iterations):
+    """llvm-mca's total cycles, block throughput, dispatch stall cycles by cause, the FP
+    scheduler's mean and size, and the reorder buffer's size, for `iterations` passes."""
+    r = subprocess.run(["llvm-mca", "-mcpu=znver3", f"-iterations={iterations}",
+                        "-dispatch-stats", "-scheduler-stats", "-retire-stats", path],
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        sys.exit(f"llvm-mca failed on {path}:\n{r.stderr[-2000:]}")
+    t = r.stdout
+    num = lambda pat: float(re.search(pat, t).group(1))
+    stalls = {k: num(rf"\n{k}\s+- [^:]*:\s+([0-9]+)") for k in STALLS}
+    fp = re.search(r"\nZn3FP\s+([0-9]+)\s+[0-9]+\s+([0-9]+)", t)
+    return {"cycles": num(r"Total Cycles:\s+([0-9]+)"),
+            "rthroughput": num(r"Block RThroughput:\s+([0-9.]+)"), "stalls": stalls,
+            "fp_scheduler": (int(fp.group(1)), int(fp.group(2))),
+            "rob": int(num(r"Total ROB Entries:\s+([0-9]+)"))}
+
+
+def write_csv(path, rows):
+    tmp = path + ".partial"
+    with open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    os.replace(tmp, path)
+
+
+def render_window(rows, ghz):
+    lines = [
+        f"Measured: the one-thread median of protocol.csv at {ghz} GHz. Overlap: 1 - steady / one "
+        "pass alone. Stalls: the share of the steady state's cycles in which dispatch stopped "
+        "for that cause.",
+        "",
+        "| env | workload | build | chunks / pass | instructions / pass | one pass alone | steady, per pass | port "
+        "bound | measured | overlap | scheduler full | reorder buffer full | FP scheduler used "
+        "(mean / size) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        m = r["measured_cycles_per_pass"]
+        measured = f"{m:.1f}" if m != "" else "–"
+        lines.append(
+            f"| {r['env']} | {r['workload']} | {r['build']} | {r['chunks_per_pass']} | "
+            f"{r['loop_instructions']} | "
+            f"{r['one_pass_cycles']:.0f} | {r['steady_cycles_per_pass']:.1f} | "
+            f"{r['port_bound_per_pass']:.1f} | {measured} | "
+            f"{100 * r['overlap']:.0f}% | {100 * r['scheduler_full_share']:.0f}% | "
+            f"{100 * r['rob_full_share']:.0f}% | {r['fp_scheduler_mean']} / "
+            f"{r['fp_scheduler_size']} |")
+    return "\n".join(lines)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -197,8 +302,12 @@ def main():
     r.add_argument("--bench", required=True)
     r.add_argument("--base", required=True)
     r.add_argument("--out", default="results/zen3/protocol")
+    w = sub.add_parser("window", help="how far llvm-mca lets consecutive passes overlap")
+    w.add_argument("--out", default="results/zen3/protocol")
+    w.add_argument("--ticks", default="results/zen3/tick",
+                   help="zen3_tick.py's output, whose loops are added ('' for none)")
     a = ap.parse_args()
-    figures(a) if a.cmd == "figures" else report(a)
+    {"figures": figures, "report": report, "window": window}[a.cmd](a)
 
 
 if __name__ == "__main__":
