@@ -45,6 +45,10 @@ pub enum Error {
     Config(#[from] ConfigError),
     #[error("{0}")]
     Input(String),
+    /// A computation stopped short of its stated accuracy (exit code 1): the sweep cap or the
+    /// rounding of doubles, named in the message with what would reach it.
+    #[error("{0}")]
+    Accuracy(String),
     #[error("cannot write {path}: {source}")]
     Write {
         path: String,

@@ -238,6 +238,123 @@ fn bad_input_exits_2_names_the_flag_and_writes_nothing() {
     }
 }
 
+/// docs#exact-values: what `solve` and the runs cannot compute exactly is an error that names
+/// it (2 for the options, 1 for an accuracy doubles cannot give), and no file is written.
+#[test]
+fn the_exact_optimum_refuses_what_it_cannot_compute() {
+    let dir = tempfile::tempdir().unwrap();
+    let q = dir.path().join("q.npy");
+    let qo = q.to_str().unwrap();
+    let cases: Vec<(Vec<&str>, i32, &str)> = vec![
+        (
+            vec!["solve", "--env", "FrozenLake-v1", "--max-steps", "5"],
+            2,
+            "--horizon 5",
+        ),
+        (
+            vec!["solve", "--env", "CliffWalking-v1", "--action-noise", "0.3"],
+            2,
+            "--action-noise",
+        ),
+        (
+            vec!["solve", "--env", "FrozenLake-v1", "--horizon", "0"],
+            2,
+            "--horizon",
+        ),
+        (
+            vec!["solve", "--env", "FrozenLake-v1", "--tol", "1e-16"],
+            1,
+            "rounding of doubles",
+        ),
+        (
+            vec![
+                "solve",
+                "--env",
+                "FrozenLake8x8-v1",
+                "--gamma",
+                "0.99",
+                "--reward-goal",
+                "1e8",
+            ],
+            1,
+            "rounding of doubles",
+        ),
+        (
+            vec![
+                "run",
+                "--env",
+                "FrozenLake8x8-v1",
+                "--gamma",
+                "0.99",
+                "--reward-goal",
+                "1e8",
+                "--seeds",
+                "2",
+                "--episodes",
+                "5",
+            ],
+            2,
+            "--gamma",
+        ),
+    ];
+    for (mut args, code, needle) in cases {
+        args.extend(["--out", qo]);
+        let r = ftql(&args);
+        assert_eq!(r.status.code(), Some(code), "{args:?}: {}", stderr(&r));
+        assert!(stderr(&r).contains(needle), "{args:?}: {}", stderr(&r));
+        assert!(!q.exists(), "{args:?} wrote a file");
+    }
+    // A coarser accuracy is given, and the cut task's optimum is printed beside Q*'s.
+    let r = ftql(&[
+        "solve",
+        "--env",
+        "FrozenLake8x8-v1",
+        "--gamma",
+        "0.99",
+        "--reward-goal",
+        "1e8",
+        "--tol",
+        "1e-3",
+        "--horizon",
+        "200",
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    assert!(
+        stdout(&r).contains("V*_200(s0) of the task cut at 200 steps"),
+        "{}",
+        stdout(&r)
+    );
+    // A run whose options change the task gets no columns against Q*, and says so.
+    let rows = dir.path().join("rows.csv");
+    let r = ftql(&[
+        "run",
+        "--env",
+        "CliffWalking-v1",
+        "--action-noise",
+        "0.3",
+        "--seeds",
+        "2",
+        "--episodes",
+        "5",
+        "--out",
+        rows.to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    assert!(
+        stderr(&r).contains("no columns against Q*"),
+        "{}",
+        stderr(&r)
+    );
+    let header = std::fs::read_to_string(&rows).unwrap();
+    assert!(
+        !header
+            .lines()
+            .next()
+            .unwrap()
+            .contains("first_optimal_episode")
+    );
+}
+
 #[test]
 fn unwritable_output_fails_before_running() {
     for target in ["/nonexistent-dir/out.csv", "/proc/ftql.csv"] {

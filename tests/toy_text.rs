@@ -118,7 +118,7 @@ impl<E: Environment<State = [f64; 4]> + DiscreteTask> Task for E {
         gym_episode(self, seed, actions).unwrap()
     }
     fn qstar(&self, gamma: f64) -> Vec<f64> {
-        value_iteration(self, E::N_ACTIONS, gamma, 1e-12).unwrap().q
+        value_iteration(self, E::N_ACTIONS, gamma, 1e-10).unwrap().q
     }
     fn validate(&self) -> bool {
         Environment::validate(self).is_ok()
@@ -373,9 +373,120 @@ fn optimality_lemma_1_and_the_best_return_by_hand() {
     assert_eq!(Lemma1::of(&[0.0, 0.5], 1.0, 1.0, 0.5).reached, None);
     // The best returns: the goal (1), the 13-step path (-13), and Taxi from R to Y: pick up,
     // four moves south, drop off (-1 - 4 + 20).
-    assert_eq!(best_return(&FrozenLake8x8::default(), 4), 1.0);
-    assert_eq!(best_return(&CliffWalking::default(), 4), -13.0);
-    assert_eq!(best_return(&Taxi::default(), 6), 15.0);
+    assert_eq!(best_return(&FrozenLake8x8::default(), 4, 200), 1.0);
+    assert_eq!(best_return(&CliffWalking::default(), 4, 1000), -13.0);
+    assert_eq!(
+        best_return(&CliffWalkingSlippery::default(), 4, 1000),
+        -13.0
+    );
+    assert_eq!(best_return(&Taxi::default(), 6, 200), 15.0);
+    // Within the time limit, a paying cycle is paid for: 99 frozen tiles at 0.1, then the goal
+    // on the last step (the goal is 6 moves away, an even number, so a back-and-forth fills the
+    // rest); 5 steps cannot reach the goal, 6 can.
+    let paying = FrozenLake {
+        is_slippery: 0.0,
+        reward_frozen: 0.1,
+        ..FrozenLake::default()
+    };
+    assert!((best_return(&paying, 4, 100) - 10.9).abs() < 1e-12);
+    assert_eq!(best_return(&lake, 4, 5), 0.0);
+    assert_eq!(best_return(&lake, 4, 6), 1.0);
+}
+
+/// docs#exact-values at reward scales and discounts no study used, against Gymnasium's own
+/// `env.P` solved by numpy with linear solves (scripts/exact_scales_fixture.py): V* to a
+/// millionth of its size, the optimum of the task cut at its time limit, the best return within
+/// it; a run's tolerance relative to the values below 1, and value iteration refusing what doubles
+/// cannot give.
+#[test]
+fn the_exact_optimum_at_every_scale() {
+    let text = std::fs::read_to_string(format!("{DATA}/exact-scales.json")).unwrap();
+    let doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let cases = doc["cases"].as_array().unwrap();
+    for c in cases {
+        let f = |k: &str| c[k].as_f64().unwrap();
+        let (goal, hole, frozen) = (f("reward_goal"), f("reward_hole"), f("reward_frozen"));
+        if c["env"] == "FrozenLake8x8-v1" {
+            let lake = FrozenLake8x8 {
+                reward_goal: goal,
+                reward_hole: hole,
+                reward_frozen: frozen,
+                ..FrozenLake8x8::default()
+            };
+            exact_case(&lake, c);
+        } else {
+            let lake = FrozenLake {
+                reward_goal: goal,
+                reward_hole: hole,
+                reward_frozen: frozen,
+                ..FrozenLake::default()
+            };
+            exact_case(&lake, c);
+        }
+    }
+    assert_eq!(cases.len(), 7);
+}
+
+fn exact_case<T: DiscreteTask>(lake: &T, c: &serde_json::Value) {
+    use ftql::learn::tabular::exact::{RUN_TOL, best_return, finite_horizon};
+    let f = |k: &str| c[k].as_f64().unwrap();
+    let vec = |k: &str| -> Vec<f64> {
+        c[k].as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let (goal, gamma, horizon) = (f("reward_goal"), f("gamma"), f("horizon") as u32);
+    let at = format!(
+        "{} goal {goal} frozen {} gamma {gamma}",
+        c["env"],
+        f("reward_frozen")
+    );
+    let scale = goal.max(f("reward_frozen")) / (1.0 - gamma);
+    let near = |a: &[f64], b: &[f64], rel: f64| {
+        let d = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            d <= rel * scale,
+            "{at}: |ftql - numpy| = {d:e}, scale {scale:e}"
+        );
+    };
+    let sol = match value_iteration(lake, 4, gamma, RUN_TOL) {
+        Ok(sol) => {
+            // Relative below 1: a tenth of a billionth of the values' scale, not an absolute
+            // 1e-10 that every value of a 1e-10 task lies within.
+            let rel = sol.tol / (RUN_TOL * scale.min(1.0));
+            assert!((rel - 1.0).abs() < 1e-12, "{at}: tol {}", sol.tol);
+            // The all-zero table's greedy policy (always left) never reaches the goal.
+            assert!(!sol.is_optimal(lake, &vec![0.0; sol.q.len()]), "{at}");
+            assert!(sol.is_optimal(lake, &sol.q), "{at}");
+            sol
+        }
+        Err(e) => {
+            // Only at 1e8, where doubles round values of 1e7 by 1e-9 and more.
+            assert!(goal >= 1e8, "{at}: {e}");
+            assert!(e.to_string().contains("rounding of doubles"), "{at}: {e}");
+            let sol = value_iteration(lake, 4, gamma, 1e-3).unwrap();
+            assert_eq!(sol.tol, 1e-3, "{at}");
+            // Q*'s own greedy policy, ties computed apart by rounding included, is optimal.
+            assert!(sol.is_optimal(lake, &sol.q), "{at}");
+            sol
+        }
+    };
+    near(&sol.v, &vec("v_star"), 1e-9);
+    let fh = finite_horizon(lake, 4, gamma, horizon);
+    near(&fh.v, &vec("v_horizon"), 1e-9);
+    // The time limit costs: the cut task's optimum lies below the discounted one's.
+    assert!(fh.v_start <= sol.v_start + sol.tol, "{at}");
+    let best = best_return(lake, 4, f("max_steps") as u32);
+    assert!(
+        (best - f("best_return")).abs() <= 1e-12 * best.abs(),
+        "{at}: {best}"
+    );
 }
 
 /// The runs against Q* are the same on both engines and at any thread count, and a learner on

@@ -32,6 +32,7 @@ fn run_one(a: &RunArgs, cfg: &LearnerConfig) -> anyhow::Result<()> {
     }
     let plan = a.exec.plan(Engine::Scalar);
     parallel::check_plan(cfg, &plan)?;
+    ftql::learn::tabular::exact::check_config(cfg)?;
     let mut out = a.out.as_deref().map(AtomicFile::create).transpose()?;
     // Created before the work, so an unwritable path fails at once (exit 2) and no file appears.
     let save_q = a.save_q.as_deref().map(AtomicFile::create).transpose()?;
@@ -110,6 +111,9 @@ fn run_many(a: &RunArgs, cfg: &LearnerConfig, n: u64) -> anyhow::Result<()> {
     // docs#exact-values: on the toy-text tasks every row also gets its columns against Q*, and
     // Lemma 1's under each reading of R* for Algorithm 2, as a study's runs.csv has them.
     let readings = exact::readings_of(cfg);
+    if let Some(why) = exact::refusal(cfg) {
+        eprintln!("note: no columns against Q* in these rows: {why} (docs#exact-values)");
+    }
     let both = parallel::run_seeds_map(cfg, &seeds, &plan, &|_, _| {}, &|o| {
         let row = o.exact_row(cfg.finite_time.as_ref(), readings.as_ref());
         (RunSummary::from_output(o), row)

@@ -18,8 +18,15 @@ pub struct SolveArgs {
     /// largest change, is at most TOL (so |Q - Q*| <= TOL everywhere). Allowed: 0 < TOL <= 1.
     #[arg(long, default_value_t = 1e-10)]
     pub tol: f64,
-    /// Write Q* here as a float64 .npy of shape (states, actions): `numpy.load` reads it,
-    /// `ftql run --q-init file --q-file` starts from it.
+    /// Also solve the task cut at T steps, by backward induction: the optimum of the
+    /// time-limited task, whose best policy depends on the steps left (`--horizon 100` is
+    /// FrozenLake's time limit). Without it, Q* is the optimum of the discounted task without a
+    /// time limit. Allowed: 1..=1000000.
+    #[arg(long, value_name = "T")]
+    pub horizon: Option<u32>,
+    /// Write Q* here as a float64 .npy of shape (states, actions) (with --horizon, the first
+    /// step's Q of the task cut at T steps): `numpy.load` reads it, `ftql run --q-init file
+    /// --q-file` starts from it.
     #[arg(long, value_name = "FILE.npy")]
     pub out: Option<PathBuf>,
 }
@@ -50,23 +57,65 @@ fn solve_env<E: ftql::learn::TabularEnv>(
             E::NAME
         )));
     }
+    if env.action_noise() != 0.0 {
+        return Err(usage(format!(
+            "--action-noise {}: solve computes the optimum of the noise-free task, which action \
+             noise changes; leave it at 0",
+            env.action_noise()
+        )));
+    }
+    let default_steps = E::default().max_steps();
+    if a.horizon.is_none() && env.max_steps() != default_steps {
+        return Err(usage(format!(
+            "--max-steps {}: Q* is the optimum of the discounted task without a time limit, which \
+             --max-steps does not change; --horizon {} gives the optimum of the task cut at that \
+             many steps",
+            env.max_steps(),
+            env.max_steps()
+        )));
+    }
+    if let Some(t) = a.horizon
+        && !(1..=ftql::env::spec::MAX_STEPS).contains(&t)
+    {
+        return Err(usage(format!(
+            "invalid value {t} for --horizon: allowed range is 1..={}",
+            ftql::env::spec::MAX_STEPS
+        )));
+    }
     let file = a.out.as_deref().map(AtomicFile::create).transpose()?;
     let sol = value_iteration(task, E::N_ACTIONS, cfg.gamma, a.tol)?;
+    let scale = exact::value_scale(task, E::N_ACTIONS, cfg.gamma);
     let mut out = String::new();
     out += &format!(
-        "{} ({}) gamma={} tol={:e}: {} states x {} actions, {} sweeps\n",
+        "{} ({}) gamma={} tol={:e}: {} states x {} actions, {} sweeps, |Q - Q*| <= {:e} \
+         (value scale max|r|/(1-gamma) = {:.3e})\n",
         E::NAME,
         E::GYM_ID,
         cfg.gamma,
         a.tol,
         sol.states,
         sol.actions,
-        sol.sweeps
+        sol.sweeps,
+        sol.tol,
+        scale
     );
-    out += &format!("V*(s0) over the start distribution: {}\n", sol.v_start);
     out += &format!(
-        "best return of an episode (undiscounted, over policies and outcomes): {}\n",
-        exact::best_return(task, E::N_ACTIONS)
+        "V*(s0) over the start distribution (discounted, no time limit): {}\n",
+        sol.v_start
+    );
+    let fh = a
+        .horizon
+        .map(|t| exact::finite_horizon(task, E::N_ACTIONS, cfg.gamma, t));
+    if let Some(fh) = &fh {
+        out += &format!(
+            "V*_{}(s0) of the task cut at {} steps (backward induction): {}\n",
+            fh.horizon, fh.horizon, fh.v_start
+        );
+    }
+    out += &format!(
+        "best return of an episode within {} steps (undiscounted, over policies and outcomes): {}\n",
+        env.max_steps(),
+        exact::best_return(task, E::N_ACTIONS, env.max_steps())
     );
     if let Some(t) = E::REWARD_THRESHOLD {
         out += &format!("Gymnasium's reward_threshold: {t}\n");
@@ -76,10 +125,20 @@ fn solve_env<E: ftql::learn::TabularEnv>(
         out += &format!("{s},{p},{}\n", sol.v[s]);
     }
     if let (Some(mut f), Some(path)) = (file, a.out.as_ref()) {
-        f.writer().write_all(&sol.to_npy()?)?;
+        let (q, what) = match &fh {
+            Some(fh) => (
+                exact::Solution {
+                    q: fh.q.clone(),
+                    ..sol.clone()
+                },
+                format!("Q of the first of {} steps", fh.horizon),
+            ),
+            None => (sol.clone(), "Q*".to_string()),
+        };
+        f.writer().write_all(&q.to_npy()?)?;
         f.commit()?;
         out += &format!(
-            "wrote Q* ({}, {}) to {}\n",
+            "wrote {what} ({}, {}) to {}\n",
             sol.states,
             sol.actions,
             path.display()

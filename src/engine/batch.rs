@@ -603,7 +603,7 @@ impl<'a, V: Lanes, E: TabularEnv> Group<'a, V, E> {
             lanes: Vec::with_capacity(seeds.len()),
             keep_all_visits: cfg.finite_time.is_some_and(|f| f.target == Target::Episode),
             push_visits: false,
-            exact: exact::shared_solution(&env, cfg.gamma),
+            exact: exact::run_solution(cfg, &env),
         };
         g.push_visits = g.keep_all_visits || g.exact.is_some();
         for j in 0..n_chunks * n {

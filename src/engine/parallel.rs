@@ -247,6 +247,7 @@ pub fn run_seeds_map<T: Send>(
     f: &(dyn Fn(&RunOutput) -> T + Sync),
 ) -> Result<Vec<T>, Error> {
     cfg.validate()?;
+    crate::learn::tabular::exact::check_config(cfg)?;
     check_plan(cfg, plan)?;
     let pool = pool(plan)?;
     let group = plan.group_size();

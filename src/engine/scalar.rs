@@ -55,7 +55,7 @@ fn run_with<E: TabularEnv, const NOISY: bool>(cfg: &LearnerConfig, seed: u64) ->
     let mut first: Option<(u64, u64)> = None;
     let rewards = env.rewards();
     // docs#exact-values: the toy-text tasks' runs are followed against Q* of the unshifted task.
-    let exact = exact::shared_solution(&env, cfg.gamma);
+    let exact = exact::run_solution(cfg, &env);
     let mut tracker = exact::Tracker::every(cfg.episodes);
 
     for episode in 1..=cfg.episodes {

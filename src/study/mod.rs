@@ -140,6 +140,9 @@ impl Study {
                 return Err(Error::Input(format!("two variants are named '{}'", v.name)));
             }
             v.cfg.validate()?;
+            if let Learner::Tabular(c) = &v.cfg {
+                crate::learn::tabular::exact::check_config(c)?;
+            }
             if let Some(env) = self.robust_env()
                 && v.cfg.robustness()
                 && v.cfg.env() != env

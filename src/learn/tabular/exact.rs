@@ -9,6 +9,12 @@
 //! largest change is at most the tolerance, which bounds the distance to the fixed point
 //! (`|Q - Q*|_inf <= gamma / (1 - gamma) * |Q_k - Q_{k-1}|_inf`, for `gamma < 1`).
 //!
+//! The tolerance is relative to the task's value scale `S = max |r| / (1 - gamma)` (a bound on
+//! `|Q*|`) where values stay below 1, and absolute above ([`absolute_tol`]). Value iteration
+//! that cannot reach it, stopped by [`MAX_SWEEPS`] or by the rounding of doubles at the values'
+//! size, is an error, never a silent answer. Q* is the optimum of the discounted task without
+//! its time limit; [`finite_horizon`] is the optimum of the task cut at `T` steps.
+//!
 //! ```
 //! use ftql::env::frozenlake::FrozenLake;
 //! use ftql::learn::tabular::exact::{Solution, value_iteration};
@@ -27,9 +33,28 @@ use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 
-/// The largest number of sweeps before value iteration gives up (gamma = 0.9999 at 1e-12 needs
-/// about 415,000).
+/// The largest number of sweeps before value iteration gives up, with an error (gamma = 0.9999
+/// at 1e-12 needs about 415,000).
 pub const MAX_SWEEPS: u32 = 10_000_000;
+
+/// The largest reward magnitude of any outcome over `1 - gamma`: a bound on `|Q*|` and on the
+/// value of any policy (0 when no outcome pays anything).
+pub fn value_scale<T: DiscreteTask + ?Sized>(task: &T, actions: usize, gamma: f64) -> f64 {
+    let r = (0..task.states())
+        .flat_map(|s| (0..actions).map(move |a| (s, a)))
+        .flat_map(|(s, a)| task.outcomes(s, a).as_slice().to_vec())
+        .filter(|o| o.prob > 0.0)
+        .fold(0.0f64, |m, o| m.max(o.reward.abs()));
+    r / (1.0 - gamma)
+}
+
+/// The absolute accuracy `tol` stands for on a task of value scale `scale`: `tol * scale` where
+/// the values stay below 1 (rewards of 1e-10 are then judged to 1e-10 of their own size, not to
+/// an absolute 1e-10 that every value is within), and `tol` itself from 1 up. Absolute there,
+/// because every study's task has `scale >= 1` and its committed runs were judged so.
+pub fn absolute_tol(tol: f64, scale: f64) -> f64 {
+    tol * scale.min(1.0)
+}
 
 /// Q* and what goes with it.
 #[derive(Clone, Debug, PartialEq)]
@@ -37,7 +62,8 @@ pub struct Solution {
     pub states: usize,
     pub actions: usize,
     pub gamma: f64,
-    /// The stopping tolerance: a bound on `|Q - Q*|_inf`.
+    /// The stopping tolerance, absolute ([`absolute_tol`] of the one asked for): a bound on
+    /// `|Q - Q*|_inf`.
     pub tol: f64,
     /// Q*, `states x actions` in C order.
     pub q: Vec<f64>,
@@ -122,18 +148,87 @@ fn search<T: DiscreteTask + ?Sized, A: Iterator<Item = usize>>(
     true
 }
 
-/// Value iteration from `Q = 0` to the tolerance (see the module docs).
+/// How far rounding alone may move the computed Q* from the exact one: a backup over `k`
+/// outcomes rounds `k + 3` times at most, each by `EPSILON` times the values' size, and the
+/// contraction carries every sweep's rounding forward, summing to `1 / (1 - gamma)` of it. The
+/// error bound of the sweeps assumes exact arithmetic, so it holds only above this floor.
+fn rounding_floor<T: DiscreteTask + ?Sized>(
+    task: &T,
+    actions: usize,
+    gamma: f64,
+    q: &[f64],
+) -> f64 {
+    let k = (0..task.states() * actions)
+        .map(|i| task.outcomes(i / actions, i % actions).as_slice().len())
+        .max()
+        .unwrap_or(0);
+    let qmax = q.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    (k + 3) as f64 * f64::EPSILON * qmax / (1.0 - gamma)
+}
+
+/// Sweeps without a new smallest change after which value iteration has reached the rounding
+/// floor: in exact arithmetic every sweep's largest change is at most `gamma` times the last
+/// one's, so only rounding keeps it from falling; `10 / (1 - gamma)` sweeps of honest progress
+/// would shrink it by `e^10`.
+fn stall_patience(gamma: f64) -> u64 {
+    (10.0 / (1.0 - gamma)).ceil().max(100.0) as u64
+}
+
+/// Tracks a sweep's largest change against the smallest so far ([`stall_patience`]).
+struct Stall {
+    best: f64,
+    since: u64,
+    patience: u64,
+}
+
+impl Stall {
+    fn new(gamma: f64) -> Stall {
+        Stall {
+            best: f64::INFINITY,
+            since: 0,
+            patience: stall_patience(gamma),
+        }
+    }
+
+    /// Whether the changes have stopped falling.
+    fn stalled(&mut self, change: f64) -> bool {
+        if change < self.best {
+            self.best = change;
+            self.since = 0;
+        } else {
+            self.since += 1;
+        }
+        self.since >= self.patience
+    }
+}
+
+/// Value iteration from `Q = 0` to the tolerance, relative to the task's value scale below 1
+/// ([`absolute_tol`]; see the module docs). An error when the sweep cap or the rounding of
+/// doubles stops it short of that accuracy.
 pub fn value_iteration<T: DiscreteTask + ?Sized>(
     task: &T,
     actions: usize,
     gamma: f64,
     tol: f64,
-) -> Result<Solution, ConfigError> {
+) -> Result<Solution, crate::Error> {
+    iterate(task, actions, gamma, tol, MAX_SWEEPS)
+}
+
+/// [`value_iteration`] with a sweep cap of `cap`.
+fn iterate<T: DiscreteTask + ?Sized>(
+    task: &T,
+    actions: usize,
+    gamma: f64,
+    tol: f64,
+    cap: u32,
+) -> Result<Solution, crate::Error> {
     check(gamma, tol)?;
+    let tol = absolute_tol(tol, value_scale(task, actions, gamma));
     let n = task.states();
     let mut q = vec![0.0; n * actions];
     let mut v = vec![0.0; n];
     let bound = error_bound(gamma);
+    let mut stall = Stall::new(gamma);
     let mut sweeps = 0;
     loop {
         sweeps += 1;
@@ -148,9 +243,39 @@ pub fn value_iteration<T: DiscreteTask + ?Sized>(
         for (s, vs) in v.iter_mut().enumerate() {
             *vs = max_of(&q[s * actions..(s + 1) * actions]);
         }
-        if bound * change <= tol || sweeps >= MAX_SWEEPS {
+        if bound * change <= tol {
             break;
         }
+        let reached = bound * change;
+        if sweeps >= cap {
+            let more = (tol / reached).ln() / gamma.ln();
+            return Err(crate::Error::Accuracy(format!(
+                "value iteration at gamma {gamma} stopped at its cap of {cap} sweeps with \
+                 an error bound of {reached:.3e}, above the stated accuracy {tol:.3e}: a gamma \
+                 this close to 1 needs about {:.2e} sweeps",
+                sweeps as f64 + more
+            )));
+        }
+        if stall.stalled(change) {
+            let qmax = q.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            return Err(crate::Error::Accuracy(format!(
+                "value iteration at gamma {gamma} stalled after {sweeps} sweeps at an error bound \
+                 of {reached:.3e}, above the stated accuracy {tol:.3e}: with values up to \
+                 {qmax:.3e}, doubles round by about {:.1e} a step, and the bound multiplies that \
+                 by {bound:.3e}; ask for a coarser accuracy (solve's --tol) or scale the rewards \
+                 down",
+                qmax * f64::EPSILON
+            )));
+        }
+    }
+    let floor = rounding_floor(task, actions, gamma, &q);
+    if floor > tol {
+        return Err(crate::Error::Accuracy(format!(
+            "Q* at gamma {gamma} cannot be trusted to the stated accuracy {tol:.3e}: with values \
+             up to {:.3e}, the rounding of doubles alone may move it by {floor:.3e}; ask for a \
+             coarser accuracy (solve's --tol) or scale the rewards down",
+            q.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+        )));
     }
     let start = task.start_distribution();
     let v_start = dot(&start, &v);
@@ -190,6 +315,9 @@ impl Solution {
         let outs: Vec<_> = (0..n).map(|s| task.outcomes(s, pi[s])).collect();
         let mut v = vec![0.0; n];
         let mut next = vec![0.0; n];
+        // Value iteration reached the tolerance at this scale, so the policy's evaluation, the
+        // same contraction, does too; the stall test only bounds the work if rounding differs.
+        let mut stall = Stall::new(gamma);
         for _ in 0..MAX_SWEEPS {
             let mut change: f64 = 0.0;
             for (s, x) in next.iter_mut().enumerate() {
@@ -197,7 +325,7 @@ impl Solution {
                 change = change.max((*x - v[s]).abs());
             }
             std::mem::swap(&mut v, &mut next);
-            if bound * change <= self.tol {
+            if bound * change <= self.tol || stall.stalled(change) {
                 break;
             }
         }
@@ -210,8 +338,9 @@ impl Solution {
     }
 
     /// Whether the greedy policy of `q` is optimal (docs#exact-values): in every state it
-    /// reaches with positive probability from the start distribution (until an episode ends), its
-    /// action's Q* is within twice the tolerance of V*. Then its value equals V* on all those
+    /// reaches with positive probability from the start distribution (until an episode ends),
+    /// Q* of the action it takes there (its greedy action under `q`) is within twice the
+    /// tolerance of V*. Then its value equals V* on all those
     /// states, the start included; a policy that fails the test loses value at a state it
     /// reaches.
     pub fn is_optimal<T: DiscreteTask + ?Sized>(&self, task: &T, q: &[f64]) -> bool {
@@ -412,18 +541,30 @@ pub const RUN_TOL: f64 = 1e-10;
 
 /// Q* of `env` at `gamma` to [`RUN_TOL`], computed once per process, task and gamma (the runs of
 /// a study share it); `None` for a task without a finite model or with a hidden part of its state
-/// (Taxi's fickle passenger), or at gamma 1 (value iteration's
-/// bound needs gamma < 1).
+/// (Taxi's fickle passenger), at gamma 1 (value iteration's bound needs gamma < 1), or where value
+/// iteration cannot reach the tolerance (which [`check_config`] reports before a run).
 pub fn shared_solution<E: Environment>(env: &E, gamma: f64) -> Option<Arc<Solution>> {
+    solution_for(env, gamma).ok().flatten()
+}
+
+/// [`shared_solution`], with the reason when value iteration stops short of [`RUN_TOL`].
+pub fn solution_for<E: Environment>(
+    env: &E,
+    gamma: f64,
+) -> Result<Option<Arc<Solution>>, crate::Error> {
     static CACHE: OnceLock<Mutex<HashMap<String, Arc<Solution>>>> = OnceLock::new();
-    let task = env.as_discrete()?;
+    let Some(task) = env.as_discrete() else {
+        return Ok(None);
+    };
     if task.observations() < task.states() {
         // A hidden part of the state (Taxi's fickle passenger): Q* of the states is not a table
         // over the observations the learner keeps (docs#exact-values).
-        return None;
+        return Ok(None);
     }
     let actions = E::N_ACTIONS;
-    check(gamma, RUN_TOL).ok()?;
+    if check(gamma, RUN_TOL).is_err() {
+        return Ok(None);
+    }
     let key = format!(
         "{}|{}",
         crate::env::discrete::task_key(env),
@@ -431,37 +572,87 @@ pub fn shared_solution<E: Environment>(env: &E, gamma: f64) -> Option<Arc<Soluti
     );
     let cache = CACHE.get_or_init(Default::default);
     if let Some(s) = cache.lock().expect("not poisoned").get(&key) {
-        return Some(s.clone());
+        return Ok(Some(s.clone()));
     }
-    let sol = Arc::new(value_iteration(task, actions, gamma, RUN_TOL).ok()?);
+    let sol = Arc::new(value_iteration(task, actions, gamma, RUN_TOL)?);
     cache.lock().expect("not poisoned").insert(key, sol.clone());
-    Some(sol)
+    Ok(Some(sol))
 }
 
-/// The best return any episode of `task` can have from its start distribution: the largest
-/// undiscounted return over policies and outcomes (`U(s) = max_a max_outcome r + U(s')`, ended
-/// by a terminating outcome), maximised over the start states. Finite on the toy-text tasks,
-/// whose cycles never pay (FrozenLake's pay 0, the others' less).
-pub fn best_return<T: DiscreteTask + ?Sized>(task: &T, actions: usize) -> f64 {
+/// Why the runs of `c` get no columns against Q* although their task has a model: an option
+/// that changes the task Q* is computed for (docs#exact-values). `None`: they get them.
+pub fn refusal(c: &crate::learn::LearnerConfig) -> Option<String> {
+    let noise = crate::with_env!(c.task.kind(), E => {
+        let env: E = c.env_for(false);
+        env.as_discrete().map(|_| env.action_noise())
+    })?;
+    if noise != 0.0 {
+        return Some(format!(
+            "--action-noise {noise} changes the task's dynamics, and Q* is the noise-free task's"
+        ));
+    }
+    if c.shift.is_some() {
+        return Some(
+            "a shift changes the task during the run, and Q* is the unshifted task's".into(),
+        );
+    }
+    None
+}
+
+/// Q* for the runs of `c` on `env` (its unshifted task): [`shared_solution`], or `None` when
+/// [`refusal`] gives a reason.
+pub fn run_solution<E: Environment>(
+    c: &crate::learn::LearnerConfig,
+    env: &E,
+) -> Option<Arc<Solution>> {
+    if refusal(c).is_some() {
+        return None;
+    }
+    shared_solution(env, c.gamma)
+}
+
+/// A config whose task has a model but whose Q* value iteration cannot compute to [`RUN_TOL`]
+/// (the sweep cap, or the rounding of doubles at the values' size): an error before any run,
+/// rather than runs whose exact columns are missing or wrong.
+pub fn check_config(c: &crate::learn::LearnerConfig) -> Result<(), ConfigError> {
+    if refusal(c).is_some() {
+        return Ok(());
+    }
+    let r = crate::with_env!(c.task.kind(), E => {
+        let env: E = c.env_for(false);
+        solution_for(&env, c.gamma).map(|_| ())
+    });
+    r.map_err(|e| ConfigError::Invalid {
+        name: "gamma",
+        value: c.gamma.to_string(),
+        reason: format!("the runs' columns against Q* need it to {RUN_TOL:e}, and {e}"),
+    })
+}
+
+/// The best return any episode of `task` can have from its start distribution within its time
+/// limit of `max_steps` steps: the largest undiscounted return over policies and outcomes, by
+/// backward induction over the steps left (`U_t(s) = max_a max_outcome r + U_{t-1}(s')`, `U_0 =
+/// 0`, a terminating outcome adding nothing after it), maximised over the start states. Exact
+/// whatever the rewards: a cycle that pays is paid for as often as the limit allows.
+pub fn best_return<T: DiscreteTask + ?Sized>(task: &T, actions: usize, max_steps: u32) -> f64 {
     let n = task.states();
+    let outs: Vec<Vec<Outcome>> = (0..n * actions)
+        .map(|i| task.outcomes(i / actions, i % actions).as_slice().to_vec())
+        .collect();
     let mut u = vec![0.0f64; n];
-    // Longest paths without a paying cycle settle within n sweeps.
-    for _ in 0..=n {
+    for _ in 0..max_steps {
         let next: Vec<f64> = (0..n)
             .map(|s| {
-                (0..actions)
-                    .flat_map(|a| {
-                        let o = task.outcomes(s, a);
-                        o.as_slice()
-                            .iter()
-                            .filter(|o| o.prob > 0.0)
-                            .map(|o| o.reward + if o.terminated { 0.0 } else { u[o.next] })
-                            .collect::<Vec<_>>()
-                    })
+                outs[s * actions..(s + 1) * actions]
+                    .iter()
+                    .flatten()
+                    .filter(|o| o.prob > 0.0)
+                    .map(|o| o.reward + if o.terminated { 0.0 } else { u[o.next] })
                     .fold(f64::NEG_INFINITY, f64::max)
             })
             .collect();
         if next == u {
+            // A fixed point: every later step gives the same values.
             break;
         }
         u = next;
@@ -471,6 +662,47 @@ pub fn best_return<T: DiscreteTask + ?Sized>(task: &T, actions: usize) -> f64 {
         .filter(|&s| start[s] > 0.0)
         .map(|s| u[s])
         .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// The optimum of the task cut at `horizon` steps (docs#exact-values): backward induction over
+/// the steps left, `Q_t(s, a) = sum over outcomes of p * (r + gamma * V_{t-1}(s') * (1 -
+/// terminated))`, `V_0 = 0`. Its optimal policy depends on the steps left; `q` is `Q_horizon`,
+/// the first step's, and `v_start` its value over the start distribution.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FiniteHorizon {
+    pub horizon: u32,
+    pub q: Vec<f64>,
+    pub v: Vec<f64>,
+    pub v_start: f64,
+}
+
+/// [`FiniteHorizon`] of `task` at `gamma` in [0, 1] (a finite horizon needs no discount).
+pub fn finite_horizon<T: DiscreteTask + ?Sized>(
+    task: &T,
+    actions: usize,
+    gamma: f64,
+    horizon: u32,
+) -> FiniteHorizon {
+    let n = task.states();
+    let mut q = vec![0.0; n * actions];
+    let mut v = vec![0.0; n];
+    for _ in 0..horizon {
+        for s in 0..n {
+            for a in 0..actions {
+                q[s * actions + a] = backup(task.outcomes(s, a).as_slice(), gamma, &v);
+            }
+        }
+        for (s, vs) in v.iter_mut().enumerate() {
+            *vs = max_of(&q[s * actions..(s + 1) * actions]);
+        }
+    }
+    let v_start = dot(&task.start_distribution(), &v);
+    FiniteHorizon {
+        horizon,
+        q,
+        v,
+        v_start,
+    }
 }
 
 /// Lemma 1 on one run of Algorithm 2 (docs#exact-values): the bound `T(x0) = V(x0)^(1-r) /
@@ -505,14 +737,14 @@ impl Lemma1 {
 }
 
 /// The R* readings Lemma 1 is checked under (docs#exact-values), in column order: the best
-/// return ([`best_return`]), V*(s0) and Gymnasium's `reward_threshold` (absent for CliffWalking).
+/// return within the time limit ([`best_return`]), V*(s0) and Gymnasium's `reward_threshold` (absent for CliffWalking).
 pub const READINGS: [&str; 3] = ["best", "vstar", "threshold"];
 
 /// The values of [`READINGS`] for `env` at `sol`'s gamma.
 pub fn readings<E: Environment>(env: &E, sol: &Solution) -> [Option<f64>; 3] {
     let task = env.as_discrete().expect("a toy-text task");
     [
-        Some(best_return(task, E::N_ACTIONS)),
+        Some(best_return(task, E::N_ACTIONS, env.max_steps())),
         Some(sol.v_start),
         E::REWARD_THRESHOLD,
     ]
@@ -523,7 +755,7 @@ pub fn readings<E: Environment>(env: &E, sol: &Solution) -> [Option<f64>; 3] {
 pub fn readings_of(c: &crate::learn::LearnerConfig) -> Option<[Option<f64>; 3]> {
     crate::with_env!(c.task.kind(), E => {
         let env: E = c.env_for(false);
-        shared_solution(&env, c.gamma).map(|sol| readings(&env, &sol))
+        run_solution(c, &env).map(|sol| readings(&env, &sol))
     })
 }
 
@@ -602,6 +834,35 @@ mod tests {
     use super::*;
     use crate::env::frozenlake::FrozenLake;
     use crate::env::taxi::Taxi;
+
+    /// A gamma this close to 1 on a lake whose every step pays: the sweep cap stops value
+    /// iteration short of the tolerance, an error that names what would reach it (the CLI's cap
+    /// is MAX_SWEEPS; a small one here keeps the test short). Asking for more accuracy than
+    /// doubles have is one too.
+    #[test]
+    fn value_iteration_refuses_what_it_cannot_reach() {
+        let lake = FrozenLake {
+            is_slippery: 0.0,
+            reward_frozen: 0.1,
+            ..FrozenLake::default()
+        };
+        let e = iterate(&lake, 4, 0.9999999, RUN_TOL, 1000)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("cap of 1000 sweeps"), "{e}");
+        assert!(iterate(&lake, 4, 0.9, RUN_TOL, 1000).is_ok());
+        let e = value_iteration(&FrozenLake::default(), 4, 0.9, 1e-16)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("rounding of doubles"), "{e}");
+        // Every reward zero: Q* = 0 exactly, after one sweep.
+        let flat = FrozenLake {
+            reward_goal: 0.0,
+            ..FrozenLake::default()
+        };
+        let sol = value_iteration(&flat, 4, 0.99, RUN_TOL).unwrap();
+        assert_eq!((sol.sweeps, sol.v_start, sol.tol), (1, 0.0, 0.0));
+    }
 
     /// The incremental tracker answers as the full test does, episode after episode, when each
     /// "episode" changes Q at a few states (it is told which) and now and then everywhere.
