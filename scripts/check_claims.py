@@ -598,6 +598,21 @@ def gen_claims_table(study, pairs, metric="A"):
 HELPERS["claims_table"] = gen_claims_table
 
 
+def findings_table(path="results/findings.toml"):
+    """README's findings table from the findings file (scripts/verdicts.py)."""
+    import verdicts
+    return verdicts.findings_table(path)
+
+
+def verdict(*args, **kwargs):
+    """A verdict's words from a study's tests (scripts/verdicts.py's `verdict`)."""
+    import verdicts
+    return verdicts.verdict(*args, **kwargs)
+
+
+HELPERS.update(findings_table=findings_table, verdict=verdict)
+
+
 def table2_tests(study):
     """scripts/table2.py's comparisons of a Table 2 study: {(first, second, column): (P(better),
     p, Holm p)}, each family as that script prints it."""
@@ -841,7 +856,8 @@ def disk_cached(what, files, compute):
     code (and the scripts it calls) and the size and time of `files`: the tests check changed
     copies of a text many times over the same data."""
     key = hashlib.sha256(what.encode())
-    for src in (__file__, ROOT / "scripts" / "claims.py", ROOT / "scripts" / "table2.py"):
+    for src in (__file__, ROOT / "scripts" / "claims.py", ROOT / "scripts" / "table2.py",
+                ROOT / "scripts" / "verdicts.py", ROOT / "results" / "findings.toml"):
         key.update(pathlib.Path(src).read_bytes())
     for f in sorted(files):
         st = f.stat()

@@ -87,9 +87,20 @@ fn findings_prose_median() {
 fn readme_table_cell() {
     fails_naming(
         "README.md",
-        "QL's median A 1830<!--=T3.median('QL', 'A')-->",
-        "QL's median A 1840<!--=T3.median('QL', 'A')-->",
-        "stated 1840, computed 1830",
+        "QL's median A 1,830;",
+        "QL's median A 1,840;",
+        "generated block differs",
+    );
+}
+
+/// README's verdicts are computed (scripts/verdicts.py): a typed one fails.
+#[test]
+fn readme_typed_verdict() {
+    fails_naming(
+        "README.md",
+        "| does not hold (A) | QL's median A",
+        "| holds (A) | QL's median A",
+        "generated block differs",
     );
 }
 
@@ -107,9 +118,9 @@ fn findings_table_cell() {
 fn readme_count() {
     fails_naming(
         "README.md",
-        "0<!--=sum(T3.ever(v, 'first_success_episode') for v in T3.each('FTQL*'))--> of 30,000",
-        "2<!--=sum(T3.ever(v, 'first_success_episode') for v in T3.each('FTQL*'))--> of 30,000",
-        "stated 2, computed 0",
+        "0 of 30,000 Algorithm 2 runs ever succeed",
+        "2 of 30,000 Algorithm 2 runs ever succeed",
+        "generated block differs",
     );
 }
 
@@ -209,9 +220,9 @@ fn results_cartpole_share() {
 fn readme_link_anchor() {
     fails_naming(
         "README.md",
-        "results/table3/README.md#the-papers-post-ascent-success)",
-        "results/table3/README.md#the-papers-post-ascent)",
-        "has no heading with the anchor #the-papers-post-ascent",
+        "docs/statistics.md#metrics-of-the-toy-text-tasks)",
+        "docs/statistics.md#metrics-of-the-toy-text)",
+        "has no heading with the anchor #metrics-of-the-toy-text",
     );
 }
 
