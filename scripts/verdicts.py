@@ -15,8 +15,10 @@ then names each other metric on which comparisons go significantly the other way
 and their P(better).
 """
 
-import math
 import tomllib
+
+import table2
+from table2 import holm
 
 ALPHA = 0.05
 # The metrics a verdict looks at beside its own (docs/statistics.md, "Verdicts name their metric").
@@ -33,35 +35,9 @@ def name(metric):
 
 
 def mann_whitney_p(xs, ys):
-    """Two-sided Mann-Whitney p, normal approximation with the tie correction (inf ranks last)."""
-    pooled = sorted([(x, 0) for x in xs] + [(y, 1) for y in ys], key=lambda t: t[0])
-    n1, n2, n = len(xs), len(ys), len(xs) + len(ys)
-    r1, ties, i = 0.0, 0.0, 0
-    while i < n:
-        j = i
-        while j < n and pooled[j][0] == pooled[i][0]:
-            j += 1
-        mid = (i + 1 + j) / 2
-        r1 += mid * sum(1 for k in range(i, j) if pooled[k][1] == 0)
-        t = j - i
-        ties += t ** 3 - t
-        i = j
-    u = r1 - n1 * (n1 + 1) / 2
-    var = n1 * n2 / 12 * ((n + 1) - ties / (n * (n - 1)))
-    if var <= 0:
-        return 1.0
-    z = abs(u - n1 * n2 / 2) / math.sqrt(var)
-    return math.erfc(z / math.sqrt(2))
-
-
-def holm(ps):
-    """Holm's step-down adjustment of a family of p values, in their order."""
-    order = sorted(range(len(ps)), key=lambda i: ps[i])
-    out, running = [0.0] * len(ps), 0.0
-    for rank, i in enumerate(order):
-        running = max(running, min(1.0, (len(ps) - rank) * ps[i]))
-        out[i] = running
-    return out
+    """Two-sided Mann-Whitney p, normal approximation with the tie correction (scripts/table2.py's,
+    on values where lower is better, never ranking last)."""
+    return table2.mann_whitney(xs, ys, True)[1]
 
 
 def classify(pb, p):
