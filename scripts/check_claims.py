@@ -21,6 +21,9 @@ render:
 - **A generated block**: `<!--gen EXPR-->` on its own line, the block, `<!--/gen-->`. EXPR gives
   the block's text (a table from `scripts/claims.py`, say); the check is equality, and `--write`
   puts the computed text in.
+- **Computed words**: `<!--say EXPR-->words<!--/say-->` in a sentence or a table cell. EXPR gives
+  the words (a verdict from `verdict(...)`, say); the check is equality up to white space, and
+  `--write` puts the computed words in. A verdict is never typed: it is said this way.
 - **A setting stated as such** (`k = 10`, `gamma 0.99`, `R* = 500`, `500 seeds`, ...) is
   checked against the configuration of the file's studies without a comment: the value must be one
   that some variant of some study named in the file has.
@@ -886,6 +889,8 @@ NUMBER = (r"[+−-]?(?:\d{1,3}(?:,\d{3})+|\d+)(?:\.\d+)?(?:[eE][−-]?\d+)?"
 TOKEN_AT_END = re.compile(r"(?:[+−-]?never|" + NUMBER + r"×?)$")
 CHECK = re.compile(r"<!--=(.*?)-->", re.S)
 GEN = re.compile(r"^<!--gen (.*?)-->\n(.*?)^<!--/gen-->$", re.S | re.M)
+# Words computed in place, a verdict in a sentence or a cell: <!--say EXPR-->text<!--/say-->.
+SAY = re.compile(r"<!--say (.*?)-->(.*?)<!--/say-->", re.S)
 ALIASES = re.compile(r"<!--claims (.*?)-->", re.S)
 FINDINGS = re.compile(r"<!--findings-->(.*?)<!--/findings-->", re.S)
 LINK = re.compile(r"\]\(([^)\s]+)(?:\s+\"[^\"]*\")?\)")
@@ -1069,7 +1074,7 @@ class Doc:
     def check(self, write=False):
         tied = []  # spans of text whose numbers are tied
         # generated blocks
-        new_text, shift = self.text, 0
+        edits = []  # (start, end, text) of the blocks and words that --write replaces
         code = self.code_masked()
         for m in GEN.finditer(code):
             expr, body = self.text[m.start(1):m.end(1)], self.text[m.start(2):m.end(2)]
@@ -1081,9 +1086,7 @@ class Doc:
             want = str(value).rstrip("\n") + "\n"
             if body != want:
                 if write:
-                    s, e = m.start(2) + shift, m.end(2) + shift
-                    new_text = new_text[:s] + want + new_text[e:]
-                    shift += len(want) - (e - s)
+                    edits.append((m.start(2), m.end(2), want))
                 else:
                     got = body.splitlines()
                     exp = want.splitlines()
@@ -1092,6 +1095,23 @@ class Doc:
                                f"generated block differs: stated {got[i] if i < len(got) else '(nothing)'!r}, "
                                f"computed {exp[i] if i < len(exp) else '(nothing)'!r} "
                                f"(python3 scripts/check_claims.py --write puts the computed block in)")
+        for m in SAY.finditer(code):
+            expr, body = self.text[m.start(1):m.end(1)], self.text[m.start(2):m.end(2)]
+            value, ok = self.cached(expr, m.start())
+            tied.append((m.start(), m.end()))
+            self.checked += 1
+            if not ok:
+                continue
+            want = " ".join(str(value).split())
+            if " ".join(body.split()) != want:
+                if write:
+                    edits.append((m.start(2), m.end(2), want))
+                else:
+                    self.error(m.start(2), f"stated words {' '.join(body.split())!r}, computed "
+                               f"{want!r} (python3 scripts/check_claims.py --write puts them in)")
+        new_text = self.text
+        for start, end, want in sorted(edits, reverse=True):
+            new_text = new_text[:start] + want + new_text[end:]
         if write and new_text != self.text:
             self.path.write_text(new_text)
             self.text = new_text
