@@ -15,7 +15,8 @@ render:
   value to the precision printed: `62.3` agrees with 62.25 to 62.35. The expression is Python,
   evaluated with the file's studies bound to names (below) and the helpers of this module. Its
   value may be a number, `inf` (for `never`), a string (equal to the text), a bool (True: a
-  stated inequality such as `p below 1e-260<!--=T.holm(...) < 1e-260-->` holds), a list or set
+  stated inequality such as `p below 1e-260<!--=T.holm(...) < 1e-260-->` holds; the stated number
+  must be one of the condition's literals, its bound), a list or set
   (the number is one of them: a setting that several variants have), or `about(x, rel)`.
   A `|` inside a table cell's expression is written `\\|`, as Markdown tables want.
 - **A generated block**: `<!--gen EXPR-->` on its own line, the block, `<!--/gen-->`. EXPR gives
@@ -38,8 +39,16 @@ first table of a committed generated Markdown file). Helpers for expressions: `p
 `stage_table`, `ambiguity_summary`, `models_table`.
 
 The findings are a file's text between `<!--findings-->` and `<!--/findings-->`, or, in a results
-README with no such marks, the whole file (docs/statistics.md, "Stated numbers"). Every number
-there that no comment, block or setting ties is counted as untied; names (Table 3, Algorithm 2,
+README with no such marks, the whole file less what `<!--record-->` and `<!--/record-->` mark
+as a record of how the runs were made (docs/statistics.md, "Stated numbers"). Every number
+there that no comment, block or setting ties is untied, and an untied number fails the check as a
+disagreement does. Numbers written as words count ("twelve variants", "a hundred times", "four
+tenths"; not "one", which is a pronoun as often), and a word can be tied as digits are
+(`twelve<!--=len(...)-->`). Numbers that the code defines (`DEFINITIONS`: B's "three in a row",
+the curves' "fifty points", the SB3 comparison's "three checks", how many values of k or discounts
+a file's studies have, the benchmark's thread counts) are checked against the code. A p value,
+and any number below 1 in size, agrees only in its significant digits: "0.1%" is not 0.05%, and
+"Holm p 1" is not 0.5. names (Table 3, Algorithm 2,
 CartPole-v1, issue 23, seed 6, version numbers) are not numbers. Every study a file binds is also
 checked against itself: its report's n, share never and quartiles against its runs. Relative
 links in every checked file must resolve to files git tracks, and their anchors to headings.
@@ -569,10 +578,14 @@ def model_meta(path, key):
 
 
 def paper_says(text):
-    """True when the paper (docs/paper/, the copy the repository keeps) contains the text: for a
-    number quoted from the paper rather than measured."""
+    """A number quoted from the paper rather than measured: the number `text` states when the
+    paper (docs/paper/, the copy the repository keeps) contains the text, else None (which agrees
+    with nothing). `62.3%<!--=paper_says('62.3%')-->`."""
     paper = (ROOT / "docs" / "paper" / "finite-time-q-learning.md").read_text()
-    return " ".join(text.split()) in " ".join(paper.split())
+    if " ".join(text.split()) not in " ".join(paper.split()):
+        return None
+    t = TOKEN_AT_END.search(text.strip())
+    return parse_token(t.group())[0] if t else None
 
 
 HELPERS = {
@@ -886,7 +899,54 @@ def rel(p):
 SUPER = str.maketrans("⁰¹²³⁴⁵⁶⁷⁸⁹⁻⁺", "0123456789-+")
 NUMBER = (r"[+−-]?(?:\d{1,3}(?:,\d{3})+|\d+)(?:\.\d+)?(?:[eE][−-]?\d+)?"
           r"(?: ?× ?10(?:[⁻⁺]?[⁰¹²³⁴⁵⁶⁷⁸⁹]+|\^[−-]?\d+))?%?")
-TOKEN_AT_END = re.compile(r"(?:[+−-]?never|" + NUMBER + r"×?)$")
+# Numbers written as words (docs/statistics.md, "Stated numbers"): "twelve variants", "a hundred
+# times", "four tenths", "two dozen runs", "half". "One" is left out: it is a pronoun as often as
+# a count ("the one faster workload"); vague plurals ("hundreds of") are no numbers.
+UNITS = {w: i for i, w in enumerate(
+    "zero one two three four five six seven eight nine ten eleven twelve thirteen fourteen fifteen "
+    "sixteen seventeen eighteen nineteen".split())}
+TENS = {w: 10 * (i + 2) for i, w in enumerate("twenty thirty forty fifty sixty seventy eighty ninety".split())}
+SCALES = {"hundred": 100, "thousand": 1000, "million": 10 ** 6, "billion": 10 ** 9, "dozen": 12}
+_UNIT = r"(?:" + "|".join(sorted(UNITS, key=len, reverse=True)) + r")"
+_TEN = r"(?:" + "|".join(TENS) + r")(?:-" + _UNIT + r")?"
+_BASE = r"(?:" + _TEN + r"|" + _UNIT + r"|an?)"
+WORD_NUMBER = (r"(?<![\w-])(?:" + _BASE + r"(?: (?:hundred|thousand|million|billion|dozen))?(?: tenths?)?"
+               r"|half|a half)(?![\w-])")
+WORD_RE = re.compile(WORD_NUMBER, re.I)
+
+
+def word_value(text):
+    """(value, unit) of a number written in words, or None ("one", "a" alone are no numbers)."""
+    t = text.lower().split()
+    if t in (["half"], ["a", "half"]):
+        return 0.5, 0.05
+    tenths = t[-1] in ("tenth", "tenths")
+    if tenths:
+        t = t[:-1]
+    scale = SCALES.get(t[-1], 1) if t else 1
+    if scale != 1:
+        t = t[:-1]
+    if not t:
+        return None
+    w = t[0]
+    if w in ("a", "an"):
+        base = 1
+    elif "-" in w:
+        a, b = w.split("-", 1)
+        base = TENS[a] + UNITS[b]
+    elif w in TENS:
+        base = TENS[w]
+    else:
+        base = UNITS[w]
+    if scale == 1 and not tenths and base in (0, 1):
+        return None
+    if scale == 1 and not tenths and w in ("a", "an"):
+        return None
+    value = base * scale / (10 if tenths else 1)
+    return value, 0.1 if tenths else 1.0
+
+
+TOKEN_AT_END = re.compile(r"(?:[+−-]?never|" + NUMBER + r"×?|" + WORD_NUMBER + r")$", re.I)
 CHECK = re.compile(r"<!--=(.*?)-->", re.S)
 GEN = re.compile(r"^<!--gen (.*?)-->\n(.*?)^<!--/gen-->$", re.S | re.M)
 # Words computed in place, a verdict in a sentence or a cell: <!--say EXPR-->text<!--/say-->.
@@ -898,6 +958,10 @@ LINK = re.compile(r"\]\(([^)\s]+)(?:\s+\"[^\"]*\")?\)")
 
 def parse_token(tok):
     """(value, unit of the last printed digit) of a printed number; 'never' is inf."""
+    if re.fullmatch(WORD_NUMBER, tok, re.I):
+        wv = word_value(tok)
+        if wv is not None:
+            return wv
     t = tok.replace("−", "-").replace(",", "")
     if t.endswith("never"):
         return (-INF if t.startswith("-") else INF), 0.0
@@ -927,6 +991,57 @@ def agrees(stated, unit, computed):
     if math.isinf(stated) or math.isinf(computed):
         return stated == computed
     return abs(stated - computed) <= unit / 2 * (1 + 1e-9) + 1e-12 * abs(computed)
+
+
+def literals(expr):
+    """The number literals of a Python expression (the bounds a condition compares with)."""
+    import ast
+    try:
+        tree = ast.parse(expr.replace("\\|", "|").strip(), mode="eval")
+    except SyntaxError:
+        return []
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) \
+                and not isinstance(node.value, bool):
+            out.append(float(node.value))
+        elif isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub) \
+                and isinstance(node.operand, ast.Constant) and isinstance(node.operand.value, (int, float)):
+            out.append(-float(node.operand.value))
+    return out
+
+
+P_BEFORE = re.compile(r"(?:\bp|Holm p|p value|p-value)\s*(?:=|<|≤|of|at most|below|is)?\s*$")
+
+
+def sig_digits(tok):
+    """The significant digits a printed number shows (0.0046: 2; 1: 1; 1830: 3 or 4 read as 4)."""
+    t = tok.replace("−", "-").replace(",", "").lstrip("+-").rstrip("%×")
+    t = re.split(r"[eE×]", t)[0].strip()
+    digits = t.replace(".", "").lstrip("0")
+    return max(1, len(digits))
+
+
+def needs_sig(tok, before, stated):
+    """Whether a number is read in significant digits: a p value, and any number below 1 in size
+    (a share of 0.1% is then not 0.05%). docs/statistics.md, "Rounding"."""
+    return stated != 0 and not math.isinf(stated) and (P_BEFORE.search(before) is not None
+                                                        or abs(stated) < 1)
+
+
+def agrees_sig(tok, stated, computed):
+    """The computed value, rounded to the stated number's significant digits, is the stated one."""
+    if isinstance(computed, (list, tuple, set, frozenset)):
+        return any(agrees_sig(tok, stated, c) for c in computed)
+    if isinstance(computed, About) or computed is None or isinstance(computed, bool):
+        return True
+    c = float(computed)
+    if c == 0 or math.isinf(c):
+        return c == stated
+    # Half a unit of the stated digits at the computed value's own size: 0.096 prints as 0.1 to
+    # one digit, 0.05 as 0.05, not 0.1.
+    unit = 10.0 ** (math.floor(math.log10(abs(c))) - sig_digits(tok) + 1)
+    return abs(c - stated) <= 0.5 * unit * (1 + 1e-9)
 
 
 def show(computed):
@@ -974,6 +1089,46 @@ SETTINGS = [
     (re.compile(r"(" + NUMBER + r")-episode window"), ["window"]),
 ]
 LEVELS = {"@level": {95.0, 90.0}, "@familywise": {5.0}, "@half": {0.5}}
+
+
+def _code_const(path, name):
+    """A Rust constant's value, read from the source (`pub const NAME: T = 50;`)."""
+    m = re.search(rf"const {name}: \w+ = ([0-9_]+);", (ROOT / path).read_text())
+    if not m:
+        raise ClaimError(f"{path} defines no constant {name}")
+    return float(m.group(1).replace("_", ""))
+
+
+def _sb3_checks():
+    return float(len(compare_sb3.METRICS))
+
+
+# Numbers that definitions in the code fix, stated in prose: checked against the code, the
+# stated number (digits or words) the pattern's group.
+_NW = r"(\d+|" + "|".join(sorted(list(UNITS) + list(TENS), key=len, reverse=True)) + r")"
+DEFINITIONS = [
+    (re.compile(r"(?i)\b" + _NW + r"\s+(?:successful\s+)?(?:windows\s+)?in\s+a\s+row"),
+     lambda: _code_const("src/metrics.rs", "B_WINDOWS")),
+    (re.compile(r"(?i)\b" + _NW + r"\s+successful\s+windows"),
+     lambda: _code_const("src/metrics.rs", "B_WINDOWS")),
+    (re.compile(r"(?i)\bB's " + _NW + r"\b"), lambda: _code_const("src/metrics.rs", "B_WINDOWS")),
+    (re.compile(r"(?i)\b" + _NW + r" points"),
+     lambda: _code_const("src/learn/tabular/exact.rs", "CURVE_POINTS")),
+    (re.compile(r"(?i)\b(?:the|all|same)\s+" + _NW + r"\s+(?:checks|hold)"), _sb3_checks),
+    # How many values a study's variants take: "three values of k", "two discounts".
+    (re.compile(r"(?i)\b" + _NW + r"\s+values\s+of\s+k\b"), "#finite_time.k"),
+    (re.compile(r"(?i)\b" + _NW + r"\s+discounts\b"), "#gamma"),
+    # The thread counts an interleaved benchmark records (scripts/bench_interleaved.sh's columns).
+    (re.compile(r"(?i)\b" + _NW + r" threads?\b"),
+     lambda: {float(x) for x in re.findall(r"threads_(\d+)",
+                                            (ROOT / "scripts/bench_interleaved.sh").read_text())}),
+    (re.compile(r"(?i)\bto\s+" + _NW + r"(?:\s+significant)?\s+digits"),
+     lambda: float(re.search(r'format!\("\{x:\.(\d)e\}"\)',
+                             (ROOT / "src/study/curves.rs").read_text()).group(1)) + 1),
+]
+# What a text says about how a run was made, marked as a record inside a results README that is
+# findings from top to bottom: its numbers are not counted as untied (docs/statistics.md).
+RECORD = re.compile(r"<!--record-->(.*?)<!--/record-->", re.S)
 # A number right after one of these words names something (Table 3, Algorithm 2, issue 23, Tables 2
 # and 3, Zen 3), and so does one glued to letters or dots (v1, SB3, x86-64, 2.9.2).
 NAMES = re.compile(r"(?:[Tt]ables?|Algorithms?|Figures?|Lemmas?|Remarks?|[Ii]ssues?|Sections?|§|"
@@ -1129,11 +1284,24 @@ class Doc:
             value, ok = self.evaluate(self.text[m.start(1):m.end(1)], m.start())
             if not ok:
                 continue
+            expr = self.text[m.start(1):m.end(1)]
             if isinstance(value, str):
                 good = value == tok
+            elif isinstance(value, bool):
+                # A condition ties a number only as its bound: `below 1e-200<!--=p < 1e-200-->`.
+                # Any other number before a condition would pass whatever it said.
+                stated, unit = parse_token(tok)
+                if not any(agrees(stated, unit, b) for b in literals(expr)):
+                    self.error(m.start(), f"stated {tok} before a condition that does not compare "
+                               f"with it (`{expr.strip()}`): tie the number to its value, and put "
+                               f"a condition in as `VALUE if CONDITION else None`")
+                    continue
+                good = value
             else:
                 stated, unit = parse_token(tok)
                 good = agrees(stated, unit, value)
+                if good and needs_sig(tok, before[:len(before) - len(tok)], stated):
+                    good = agrees_sig(tok, stated, value)
             if not good:
                 self.error(m.start(), f"stated {tok}, computed {show(value)} (`{m.group(1).strip()}`)")
         # settings and untied numbers, in the findings
@@ -1145,8 +1313,9 @@ class Doc:
         # everywhere in it, its untied numbers counted in its findings.
         whole = rel(self.path).startswith("results/") and self.path.name == "README.md"
         covered = self.settings(plain, [(0, len(plain))] if whole else regions, tied)
+        records = [(m.start(), m.end()) for m in RECORD.finditer(self.text)]
         for lo, hi in regions:
-            self.scan(plain, lo, hi, tied, covered)
+            self.scan(plain, lo, hi, tied + records, covered)
         for s in self.studies:
             files = [f for f in s.folder.iterdir() if f.is_file()]
             report = disk_cached(f"consistency:{s.folder}", files, lambda: "\n".join(s.consistency()))
@@ -1200,11 +1369,34 @@ class Doc:
                 if not agrees(stated, unit, [float(a) for a in allowed if isinstance(a, (int, float))]):
                     self.error(s, f"stated setting {m.group(0).strip()!r}: no study of this file has it "
                                   f"(they have {show(allowed)})")
+        for (pattern, value), (lo, hi) in ((d, r) for d in DEFINITIONS for r in regions):
+            for m in pattern.finditer(plain, lo, hi):
+                s = m.start(1)
+                if any(a <= s < b for a, b in tied):
+                    continue
+                self.checked += 1
+                covered.add(s)
+                w = m.group(1).lower()
+                stated, unit = (float(UNITS.get(w, TENS.get(w, 0))), 1.0) if w.isalpha() \
+                    else parse_token(w)
+                if isinstance(value, str):
+                    counts = {float(len(s.cfgs(value[1:]))) for s in self.studies}
+                    got = counts or None
+                    if not agrees(stated, unit, got):
+                        self.error(s, f"stated {m.group(0).strip()!r}; the file's studies have "
+                                      f"{show(got)}")
+                    continue
+                if not agrees(stated, unit, value()):
+                    self.error(s, f"stated {m.group(0).strip()!r}, but the code defines "
+                                  f"{show(value())}")
         return covered
 
     def scan(self, plain, lo, hi, tied, covered):
-        """Counts the numbers in plain[lo:hi] that nothing ties."""
-        for s, e in number_spans(plain[lo:hi]):
+        """Counts the numbers in plain[lo:hi] that nothing ties, digits and words."""
+        words = [(m.start(), m.end()) for m in WORD_RE.finditer(plain[lo:hi])
+                 if word_value(m.group()) is not None
+                 and not NAMES.search(plain[lo:hi][max(0, m.start() - 60):m.start()])]
+        for s, e in number_spans(plain[lo:hi]) + words:
             s, e = s + lo, e + lo
             if s in covered or any(a <= s < b for a, b in tied):
                 continue
@@ -1345,7 +1537,8 @@ def main(argv=None):
             print(f"untied numbers in {f}'s findings: {c} (--untied lists them)")
     print(f"{len(errors)} disagreements; {checked} statements checked; "
           f"{len(untied)} numbers in the findings not tied to data")
-    return 1 if errors else 0
+    # An untied number in the findings fails as a disagreement does (docs/statistics.md).
+    return 1 if errors or untied else 0
 
 
 if __name__ == "__main__":

@@ -188,7 +188,7 @@ def quote(text):
     """A number quoted from the paper: the text itself, when the paper's copy in docs/paper/
     holds it."""
     import check_claims
-    if not check_claims.paper_says(text):
+    if check_claims.paper_says(text) is None:
         raise check_claims.ClaimError(f"the paper does not say {text!r}")
     return text
 

@@ -24,6 +24,8 @@
 //! assert_eq!(m.c.unwrap().to_string(), "1/2");
 //! ```
 
+/// Successful windows in a row that make B (the paper's Table 3).
+pub const B_WINDOWS: usize = 3;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -125,10 +127,10 @@ impl WindowMetrics {
         let ok: Vec<bool> = success.chunks_exact(w).map(|c| c.contains(&true)).collect();
         let interval = |j: usize, len: usize| Interval::new((j * w) as u32, ((j + len) * w) as u32);
         let a = ok.iter().position(|&s| s).map(|j| interval(j, 1));
-        let jb = ok.windows(3).position(|t| t.iter().all(|&s| s));
-        let b = jb.map(|j| interval(j, 3));
+        let jb = ok.windows(B_WINDOWS).position(|t| t.iter().all(|&s| s));
+        let b = jb.map(|j| interval(j, B_WINDOWS));
         let c = jb.map(|j| {
-            let after = &ok[j + 3..];
+            let after = &ok[j + B_WINDOWS..];
             Ratio {
                 num: after.iter().filter(|&&s| s).count() as u32,
                 den: after.len() as u32,

@@ -255,3 +255,87 @@ fn results_table3_count() {
         "stated 5, computed 0",
     );
 }
+
+/// A number written in words is checked like digits (issue 45).
+#[test]
+fn results_changed_number_in_words() {
+    fails_naming(
+        "results/toy-text/cliffwalkingslippery/README.md",
+        "over the twelve<!--=len(W.each('* | k=*'))--> variants",
+        "over the eleven<!--=len(W.each('* | k=*'))--> variants",
+        "stated eleven, computed 12",
+    );
+}
+
+/// A number before a condition is the condition's bound, or it is not tied at all.
+#[test]
+fn results_changed_bool_tied_number() {
+    fails_naming(
+        "results/toy-text/frozenlake/README.md",
+        "1e-200<!--=max(F.holm(v, 'first_optimal_episode') for v in F.each('* | k=*')) < 1e-200-->",
+        "1e-100<!--=max(F.holm(v, 'first_optimal_episode') for v in F.each('* | k=*')) < 1e-200-->",
+        "does not compare with it",
+    );
+}
+
+/// A definition the code fixes (B is three successful windows in a row, src/metrics.rs).
+#[test]
+fn findings_definition_from_the_code() {
+    fails_naming(
+        "docs/findings.md",
+        "Sustained success (B, three\nsuccessful windows in a row)",
+        "Sustained success (B, four\nsuccessful windows in a row)",
+        "the code defines 3",
+    );
+}
+
+/// Small numbers agree in their significant digits: one run in 2000 is 0.05%, not 0.1%.
+#[test]
+fn results_small_share_in_significant_digits() {
+    fails_naming(
+        "results/toy-text/taxi/README.md",
+        "0.05%<!--=pct(X.mean('g0.99 | best | k=10', 'lemma1_met_best'))",
+        "0.1%<!--=pct(X.mean('g0.99 | best | k=10', 'lemma1_met_best'))",
+        "stated 0.1%, computed 0.05",
+    );
+}
+
+/// A typed verdict in a sentence fails as a typed number does (`<!--say ...-->`).
+#[test]
+fn results_typed_verdict_in_words() {
+    let file = "results/toy-text/frozenlake/README.md";
+    let text = std::fs::read_to_string(Path::new(ROOT).join(file)).unwrap();
+    let at = text
+        .find("<!--say verdict(F,")
+        .expect("the headline's computed verdict");
+    let body = at + text[at..].find("-->").unwrap() + 3;
+    let end = body + text[body..].find("<!--/say-->").unwrap();
+    let changed = format!(
+        "{}holds (first optimal episode){}",
+        &text[..body],
+        &text[end..]
+    );
+    let out = check(file, Some(&changed));
+    let report = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{report}");
+    assert!(
+        report.contains("stated words 'holds (first optimal episode)'"),
+        "{report}"
+    );
+}
+
+/// An untied number in a findings section fails the check, not only counts.
+#[test]
+fn an_untied_number_in_the_findings_fails() {
+    let file = "results/toy-text/taxi/README.md";
+    let text = std::fs::read_to_string(Path::new(ROOT).join(file)).unwrap();
+    let changed = text.replacen("## Findings\n", "## Findings\n\nAbout 37 runs differ.\n", 1);
+    assert_ne!(changed, text);
+    let out = check(file, Some(&changed));
+    let report = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{report}");
+    assert!(
+        report.contains("1 numbers in the findings not tied to data"),
+        "{report}"
+    );
+}
