@@ -626,7 +626,13 @@ def verdict(*args, **kwargs):
     return verdicts.verdict(*args, **kwargs)
 
 
-HELPERS.update(findings_table=findings_table, verdict=verdict)
+def verdict_of(*args, **kwargs):
+    """A verdict's words from a table of tests (scripts/verdicts.py's `verdict_of`)."""
+    import verdicts
+    return verdicts.verdict_of(*args, **kwargs)
+
+
+HELPERS.update(findings_table=findings_table, verdict=verdict, verdict_of=verdict_of)
 
 
 def table2_tests(study):
