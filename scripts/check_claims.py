@@ -632,7 +632,14 @@ def verdict_of(*args, **kwargs):
     return verdicts.verdict_of(*args, **kwargs)
 
 
-HELPERS.update(findings_table=findings_table, verdict=verdict, verdict_of=verdict_of)
+def interleaved_table(path, base, column="rate"):
+    """scripts/interleaved.py's summary of an interleaved benchmark (path from the repository)."""
+    import interleaved
+    return interleaved.table(ROOT / path, base, column)
+
+
+HELPERS.update(findings_table=findings_table, verdict=verdict, verdict_of=verdict_of,
+               interleaved_table=interleaved_table)
 
 
 def table2_tests(study):
@@ -1312,7 +1319,10 @@ class Doc:
                 self.error(m.start(), f"stated {tok}, computed {show(value)} (`{m.group(1).strip()}`)")
         # settings and untied numbers, in the findings
         regions = [(m.start(1), m.end(1)) for m in FINDINGS.finditer(self.text)]
-        if not regions and rel(self.path).startswith("results/") and self.path.name == "README.md":
+        # A results README, or any hand-written results page (one that binds data), is findings
+        # from top to bottom unless it marks them.
+        if not regions and rel(self.path).startswith("results/") and (
+                self.path.name == "README.md" or ALIASES.search(self.text) or GEN.search(self.text)):
             regions = [(0, len(self.text))]
         plain = self.plain_text()
         # A results README is about its committed runs from top to bottom: its settings are checked

@@ -14,26 +14,20 @@ import statistics
 from collections import defaultdict
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("csv")
-    ap.add_argument("base")
-    ap.add_argument("--column", default="rate")
-    ap.add_argument("--title", default="Interleaved benchmark")
-    a = ap.parse_args()
-    rows = list(csv.DictReader(open(a.csv)))
+def table(path, base, column="rate"):
+    """The summary of RESULTS.csv at `path` against `base`, as Markdown (without the title)."""
+    rows = list(csv.DictReader(open(path)))
     builds = list(dict.fromkeys(r["build"] for r in rows))
     keys = list(dict.fromkeys((r["env"], r["workload"]) for r in rows))
-    val = {(r["round"], r["env"], r["workload"], r["build"]): float(r[a.column]) for r in rows}
+    val = {(r["round"], r["env"], r["workload"], r["build"]): float(r[column]) for r in rows}
     rounds = sorted({r["round"] for r in rows}, key=int)
-    others = [b for b in builds if b != a.base]
-    print(f"# {a.title}\n")
-    print(f"Made by `scripts/interleaved.py {a.csv.split('/')[-1]} {a.base} --column {a.column}` from "
-          f"{len(rounds)} interleaved rounds. Medians in M steps/s; each ratio is the median over the rounds "
-          f"of the same-round ratio to `{a.base}`, with its range.\n")
-    head = "| env | workload | " + " | ".join(f"`{b}`" for b in builds) + " | " + " | ".join(f"`{b}` / `{a.base}`" for b in others) + " |"
-    print(head)
-    print("|---|---|" + "---|" * (len(builds) + len(others)))
+    others = [b for b in builds if b != base]
+    out = [f"Made by `scripts/interleaved.py {str(path).split('/')[-1]} {base} --column {column}` from "
+           f"{len(rounds)} interleaved rounds. Medians in M steps/s; each ratio is the median over the rounds "
+           f"of the same-round ratio to `{base}`, with its range.\n"]
+    out.append("| env | workload | " + " | ".join(f"`{b}`" for b in builds) + " | "
+               + " | ".join(f"`{b}` / `{base}`" for b in others) + " |")
+    out.append("|---|---|" + "---|" * (len(builds) + len(others)))
     for env, w in keys:
         med = []
         for b in builds:
@@ -41,10 +35,22 @@ def main():
             med.append(f"{statistics.median(xs) / 1e6:.1f}" if xs else "–")
         rat = []
         for b in others:
-            rs = [val[(r, env, w, b)] / val[(r, env, w, a.base)] for r in rounds
-                  if (r, env, w, b) in val and (r, env, w, a.base) in val]
+            rs = [val[(r, env, w, b)] / val[(r, env, w, base)] for r in rounds
+                  if (r, env, w, b) in val and (r, env, w, base) in val]
             rat.append(f"{statistics.median(rs):.2f} [{min(rs):.2f}–{max(rs):.2f}]" if rs else "–")
-        print(f"| {env} | {w.replace('_', ' ')} | " + " | ".join(med) + " | " + " | ".join(rat) + " |")
+        out.append(f"| {env} | {w.replace('_', ' ')} | " + " | ".join(med) + " | " + " | ".join(rat) + " |")
+    return "\n".join(out)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("csv")
+    ap.add_argument("base")
+    ap.add_argument("--column", default="rate")
+    ap.add_argument("--title", default="Interleaved benchmark")
+    a = ap.parse_args()
+    print(f"# {a.title}\n")
+    print(table(a.csv, a.base, a.column))
 
 
 if __name__ == "__main__":

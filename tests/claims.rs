@@ -339,3 +339,15 @@ fn an_untied_number_in_the_findings_fails() {
         "{report}"
     );
 }
+
+/// A hand-written results page's benchmark tables are generated from their rounds
+/// (scripts/interleaved.py): a changed ratio fails.
+#[test]
+fn results_interleaved_table() {
+    fails_naming(
+        "results/toy-text/vector-step.md",
+        "| frozenlake8x8 | batch env | 202.0 | 324.8 | 1.61 [1.53–1.87] |",
+        "| frozenlake8x8 | batch env | 202.0 | 324.8 | 1.71 [1.53–1.87] |",
+        "generated block differs",
+    );
+}
