@@ -124,6 +124,36 @@ def p_better(xs, ys, lower_better=True):
     return a, (max(0.0, a - z * se), min(1.0, a + z * se))
 
 
+def mann_whitney_p_ftql(xs, ys):
+    """src/stats.rs's two-sided Mann-Whitney p: the exact permutation p up to 50 values a side,
+    else the normal approximation with the tie correction and a continuity correction."""
+    n1, n2 = len(xs), len(ys)
+    if n1 <= 50 and n2 <= 50:
+        return exact_mw_p(xs, ys)
+    pooled = sorted([(x, 0) for x in xs] + [(y, 1) for y in ys], key=lambda t: t[0])
+    n, r1, tie, i = len(pooled), 0.0, 0.0, 0
+    while i < n:
+        j = i
+        while j < n and pooled[j][0] == pooled[i][0]:
+            j += 1
+        r1 += (i + 1 + j) / 2 * sum(1 for k in range(i, j) if pooled[k][1] == 0)
+        tie += (j - i) ** 3 - (j - i)
+        i = j
+    u = r1 - n1 * (n1 + 1) / 2
+    var = n1 * n2 / 12 * ((n + 1) - tie / (n * (n - 1)))
+    if var <= 0:
+        return 1.0
+    d = u - n1 * n2 / 2
+    z = (d + (-0.5 if d > 0 else 0.5 if d < 0 else 0.0)) / math.sqrt(var)
+    return min(1.0, math.erfc(abs(z) / math.sqrt(2)))
+
+
+def _close_p(a, b):
+    """Two p values alike to a millionth of their size (or both below 1e-290, where doubles
+    underflow differently)."""
+    return (a < 1e-290 and b < 1e-290) or abs(a - b) <= 1e-6 * max(abs(b), 1e-300)
+
+
 class Study:
     """A committed study's folder: runs, configuration and the report's tidy statistics. One
     object a folder (`Study.of`), so that a run of the checker reads each folder once."""
@@ -388,6 +418,41 @@ class Study:
                 got = self.q(variant, metric, {"median": 0.5, "q25": 0.25, "q75": 0.75}[statistic])
             if not (got == value or abs(got - value) <= 1e-9 * max(1.0, abs(value))):
                 bad.append(f"{variant} {metric} {statistic}: report {value}, runs {got}")
+        return bad + self.tests_from_runs()
+
+    def tests_from_runs(self):
+        """The report's tests against the runs, recomputed here: per variant with a baseline and
+        metric, P(better) and DeLong's interval, the Mann-Whitney p (src/stats.rs's: exact up to
+        50 runs a side, else normal with the tie correction and a continuity correction), and
+        Holm's correction over each metric's comparisons in the study."""
+        bad, family = [], {}
+        base = {v["name"]: v.get("baseline") for v in self.report.get("variants", [])}
+        effects = {(v["name"], m["metric"]): m for v in self.report.get("variants", [])
+                   for m in v.get("metrics", [])}
+        for (variant, metric, statistic), value in sorted(self.tidy.items()):
+            if statistic != "mann_whitney_p" or value is None or not base.get(variant):
+                continue
+            try:
+                xs, ys = self.lower(variant, metric), self.lower(base[variant], metric)
+            except (ClaimError, KeyError, ValueError):
+                continue
+            p = mann_whitney_p_ftql(xs, ys)
+            family.setdefault(metric, []).append((variant, p))
+            if not _close_p(p, value):
+                bad.append(f"{variant} {metric} Mann-Whitney p: report {value}, runs {p}")
+            pb, ci = p_better(xs, ys)
+            want = self.tidy.get((variant, metric, "prob_better_than_baseline"))
+            if want is not None and abs(pb - want) > 1e-9:
+                bad.append(f"{variant} {metric} P(better): report {want}, runs {pb}")
+            eff = (effects.get((variant, metric)) or {}).get("effect") or {}
+            if eff.get("p_better_ci95") and max(abs(a - b) for a, b in zip(ci, eff["p_better_ci95"])) > 1e-9:
+                bad.append(f"{variant} {metric} P(better)'s interval: report {eff['p_better_ci95']}, runs {list(ci)}")
+        import table2
+        for metric, tests in family.items():
+            for (variant, _), h in zip(tests, table2.holm([p for _, p in tests])):
+                want = self.tidy.get((variant, metric, "mann_whitney_p_holm"))
+                if want is not None and not _close_p(h, want):
+                    bad.append(f"{variant} {metric} Holm p: report {want}, runs {h}")
         return bad
 
 

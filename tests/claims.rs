@@ -351,3 +351,41 @@ fn results_interleaved_table() {
         "generated block differs",
     );
 }
+
+/// The self-check recomputes every report's tests from its runs: a report whose Holm p was
+/// changed disagrees with them.
+#[test]
+fn a_report_whose_tests_disagree_with_its_runs_fails() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = Path::new(ROOT).join("results/toy-text/taxi");
+    for f in std::fs::read_dir(&study).unwrap() {
+        let f = f.unwrap().path();
+        if f.is_file() {
+            std::fs::copy(&f, dir.path().join(f.file_name().unwrap())).unwrap();
+        }
+    }
+    let tidy = dir.path().join("taxi-table3.csv");
+    let text = std::fs::read_to_string(&tidy).unwrap();
+    let line = text
+        .lines()
+        .find(|l| {
+            l.contains(",first_optimal_episode,mann_whitney_p_holm,")
+                && !l.ends_with(",1")
+                && !l.ends_with(',')
+        })
+        .expect("a Holm p below 1")
+        .to_string();
+    let (head, _) = line.rsplit_once(',').unwrap();
+    std::fs::write(&tidy, text.replacen(&line, &format!("{head},0.5"), 1)).unwrap();
+    let page = dir.path().join("page.md");
+    std::fs::write(&page, "<!--claims X=.-->\nA page that binds the study.\n").unwrap();
+    let out = Command::new("python3")
+        .current_dir(ROOT)
+        .arg("scripts/check_claims.py")
+        .arg(&page)
+        .output()
+        .unwrap();
+    let report = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{report}");
+    assert!(report.contains("Holm p: report 0.5, runs"), "{report}");
+}
