@@ -1136,7 +1136,7 @@ SETTINGS = [
     (re.compile(r"(?<![\w*])r ?= ?(" + NUMBER + ")"), ["finite_time.r", "ft.r"]),
     (re.compile(r"R\\?\* ?= ?(" + NUMBER + ")"), ["finite_time.r_star", "ft.r_star"]),
     (re.compile(r"(?:gamma|γ)\s*=?\s*(" + NUMBER + ")"), ["gamma"]),
-    (re.compile(r"(?<!PER )(?<!Adam )(?<!Adam's )(?<!/ )(?:ε|epsilon|eps) ?=? ?(" + NUMBER + ")"), ["epsilon"]),
+    (re.compile(r"(?<!PER )(?<!Adam )(?<!Adam's )(?<!/ )(?<![\w])(?:ε|epsilon|eps) ?=? ?(" + NUMBER + ")"), ["epsilon"]),
     (re.compile(r"(?<!PER )(?:α|alpha) ?=? ?(" + NUMBER + ")"), ["alpha"]),
     (re.compile(r"η ?= ?(" + NUMBER + ")"), ["finite_time.eta"]),
     (re.compile(r"(" + NUMBER + r") (?:seeds|learners per variant|runs per variant|seeds per variant|seeds a variant|seeds per row|seeds a row)"),
@@ -1393,8 +1393,8 @@ class Doc:
         # A results README is about its committed runs from top to bottom: its settings are checked
         # everywhere in it, its untied numbers counted in its findings.
         whole = rel(self.path).startswith("results/") and self.path.name == "README.md"
-        covered = self.settings(plain, [(0, len(plain))] if whole else regions, tied)
         records = [(m.start(), m.end()) for m in RECORD.finditer(self.text)]
+        covered = self.settings(plain, [(0, len(plain))] if whole else regions, tied + records)
         for lo, hi in regions:
             self.scan(plain, lo, hi, tied + records, covered)
         for s in self.studies:
