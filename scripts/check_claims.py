@@ -27,7 +27,8 @@ render:
   `--write` puts the computed words in. A verdict is never typed: it is said this way.
 - **A setting stated as such** (`k = 10`, `gamma 0.99`, `R* = 500`, `500 seeds`, ...) is
   checked against the configuration of the file's studies without a comment: the value must be one
-  that some variant of some study named in the file has.
+  that some variant of the studies its sentence names has, those whose names the ties of its
+  paragraph or list item use (every study the file binds where it has no tie).
 
 `<!--claims T3=results/table3 C=cartpole/table3-->` (anywhere in a file, paths relative to the
 file) binds names: a folder is a `Study` (its `runs.csv` or `runs.csv.gz`, `study.json`, the
@@ -1440,8 +1441,19 @@ class Doc:
                 if any(a <= s < b for a, b in tied):
                     continue
                 allowed = set()
+                named = self.named_studies(s)
                 for p in paths:
-                    allowed |= settings_values.get(p, set())
+                    if named and not p.startswith("@"):
+                        for study in named:
+                            allowed |= set(study.cfgs(p))
+                    elif named and p in ("@seeds", "@base_seed", "@last_seed"):
+                        for study in named:
+                            c = study.config
+                            if c:
+                                allowed.add({"@seeds": c["seeds"], "@base_seed": c["base_seed"],
+                                             "@last_seed": c["base_seed"] + c["seeds"] - 1}[p])
+                    else:
+                        allowed |= settings_values.get(p, set())
                 if not allowed:
                     continue
                 self.checked += 1
@@ -1471,6 +1483,26 @@ class Doc:
                     self.error(s, f"stated {m.group(0).strip()!r}, but the code defines "
                                   f"{show(value())}")
         return covered
+
+    def named_studies(self, offset):
+        """The studies a sentence names through its ties: those whose names the checked
+        expressions of its paragraph (or table row) use. Its settings are checked against them
+        alone; a sentence with no tie falls back to every study the file binds."""
+        t = self.text
+        if t.rfind("\n", 0, offset) + 1 < len(t) and t[t.rfind("\n", 0, offset) + 1:].startswith("|"):
+            lo, hi = t.rfind("\n", 0, offset) + 1, t.find("\n", offset)
+        else:
+            # A paragraph, or an item of a list or quote: a blank line, a quote's empty line or
+            # the start of an item ends it.
+            bound = re.compile(r"\n(?:>?[ \t]*\n|(?:> )?[ \t]*[-*] )")
+            starts = [m.end() for m in bound.finditer(t, 0, offset)]
+            lo = starts[-1] if starts else 0
+            m = bound.search(t, offset)
+            hi = m.start() if m else len(t)
+        names = set()
+        for m in CHECK.finditer(t, lo, hi):
+            names |= set(re.findall(r"\b([A-Z][A-Z0-9]*)\.", m.group(1)))
+        return [self.env[n] for n in sorted(names) if isinstance(self.env.get(n), Study)]
 
     def scan(self, plain, lo, hi, tied, covered):
         """Counts the numbers in plain[lo:hi] that nothing ties, digits and words."""

@@ -389,3 +389,15 @@ fn a_report_whose_tests_disagree_with_its_runs_fails() {
     assert_eq!(out.status.code(), Some(1), "{report}");
     assert!(report.contains("Holm p: report 0.5, runs"), "{report}");
 }
+
+/// A setting is checked against the studies its sentence's ties name, not against any study the
+/// file binds: another study has gamma 0.98, CartPole's Table 3 does not.
+#[test]
+fn findings_setting_of_the_named_study() {
+    fails_naming(
+        "docs/findings.md",
+        "gamma 0.99 it is slower than QL (P(better) on A",
+        "gamma 0.98 it is slower than QL (P(better) on A",
+        "stated setting 'gamma 0.98'",
+    );
+}
