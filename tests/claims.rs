@@ -108,8 +108,8 @@ fn readme_typed_verdict() {
 fn findings_table_cell() {
     fails_naming(
         "docs/findings.md",
-        "holds (first success) | episode 106<!--=C2.median('Rainbow', 'first_success_episode')-->",
-        "holds (first success) | episode 108<!--=C2.median('Rainbow', 'first_success_episode')-->",
+        "| episode 106<!--=C2.median('Rainbow', 'first_success_episode')-->",
+        "| episode 108<!--=C2.median('Rainbow', 'first_success_episode')-->",
         "stated 108, computed 106.5",
     );
 }
