@@ -1182,28 +1182,57 @@ def _sb3_checks():
     return float(len(compare_sb3.METRICS))
 
 
+def _value_counts(doc, path):
+    """How many values a setting takes in each of the file's studies (None without studies)."""
+    return {float(len(st.cfgs(path))) for st in doc.studies} or None
+
+
+def _study_setting(study, path):
+    """The values a study's configuration gives a setting (`@seeds`, `@base_seed`, `@last_seed`
+    from the study itself)."""
+    if path in ("@seeds", "@base_seed", "@last_seed"):
+        c = study.config
+        if not c:
+            return set()
+        return {{"@seeds": c["seeds"], "@base_seed": c["base_seed"],
+                 "@last_seed": c["base_seed"] + c["seeds"] - 1}[path]}
+    return set(study.cfgs(path))
+
+
+def _word_int(w):
+    """A counted number in digits or as a word ("one" included: here it is a count)."""
+    w = w.lower()
+    return (float(UNITS.get(w, TENS.get(w, 0))), 1.0) if w.isalpha() else parse_token(w)
+
+
 # Numbers that definitions in the code fix, stated in prose: checked against the code, the
 # stated number (digits or words) the pattern's group.
 _NW = r"(\d+|" + "|".join(sorted(list(UNITS) + list(TENS), key=len, reverse=True)) + r")"
 DEFINITIONS = [
     (re.compile(r"(?i)\b" + _NW + r"\s+(?:successful\s+)?(?:windows\s+)?in\s+a\s+row"),
-     lambda: _code_const("src/metrics.rs", "B_WINDOWS")),
+     lambda doc: _code_const("src/metrics.rs", "B_WINDOWS"), "the code defines"),
     (re.compile(r"(?i)\b" + _NW + r"\s+successful\s+windows"),
-     lambda: _code_const("src/metrics.rs", "B_WINDOWS")),
-    (re.compile(r"(?i)\bB's " + _NW + r"\b"), lambda: _code_const("src/metrics.rs", "B_WINDOWS")),
+     lambda doc: _code_const("src/metrics.rs", "B_WINDOWS"), "the code defines"),
+    (re.compile(r"(?i)\bB's " + _NW + r"\b"),
+     lambda doc: _code_const("src/metrics.rs", "B_WINDOWS"), "the code defines"),
     (re.compile(r"(?i)\b" + _NW + r" points"),
-     lambda: _code_const("src/learn/tabular/exact.rs", "CURVE_POINTS")),
-    (re.compile(r"(?i)\b(?:the|all|same)\s+" + _NW + r"\s+(?:checks|hold)"), _sb3_checks),
+     lambda doc: _code_const("src/learn/tabular/exact.rs", "CURVE_POINTS"), "the code defines"),
+    (re.compile(r"(?i)\b(?:the|all|same)\s+" + _NW + r"\s+(?:checks|hold)"),
+     lambda doc: _sb3_checks(), "the code defines"),
     # How many values a study's variants take: "three values of k", "two discounts".
-    (re.compile(r"(?i)\b" + _NW + r"\s+values\s+of\s+k\b"), "#finite_time.k"),
-    (re.compile(r"(?i)\b" + _NW + r"\s+discounts\b"), "#gamma"),
+    (re.compile(r"(?i)\b" + _NW + r"\s+values\s+of\s+k\b"),
+     lambda doc: _value_counts(doc, "finite_time.k"), "the file's studies have"),
+    (re.compile(r"(?i)\b" + _NW + r"\s+discounts\b"),
+     lambda doc: _value_counts(doc, "gamma"), "the file's studies have"),
     # The thread counts an interleaved benchmark records (scripts/bench_interleaved.sh's columns).
     (re.compile(r"(?i)\b" + _NW + r" threads?\b"),
-     lambda: {float(x) for x in re.findall(r"threads_(\d+)",
-                                            (ROOT / "scripts/bench_interleaved.sh").read_text())}),
+     lambda doc: {float(x) for x in re.findall(r"threads_(\d+)",
+                                                (ROOT / "scripts/bench_interleaved.sh").read_text())},
+     "the code defines"),
     (re.compile(r"(?i)\bto\s+" + _NW + r"(?:\s+significant)?\s+digits"),
-     lambda: float(re.search(r'format!\("\{x:\.(\d)e\}"\)',
-                             (ROOT / "src/study/curves.rs").read_text()).group(1)) + 1),
+     lambda doc: float(re.search(r'format!\("\{x:\.(\d)e\}"\)',
+                                 (ROOT / "src/study/curves.rs").read_text()).group(1)) + 1,
+     "the code defines"),
 ]
 # What a text says about how a run was made, marked as a record inside a results README that is
 # findings from top to bottom: its numbers are not counted as untied (docs/statistics.md).
@@ -1422,38 +1451,17 @@ class Doc:
     def settings(self, plain, regions, tied):
         """Checks every setting stated in `regions` against the file's studies; returns where
         the checked ones start."""
-        settings_values = {k: set(v) for k, v in LEVELS.items()}
-        for study in self.studies:
-            for _, paths in SETTINGS:
-                for p in paths:
-                    if p in ("@seeds", "@base_seed", "@last_seed"):
-                        if study.config:
-                            c = study.config
-                            settings_values.setdefault(p, set()).add(
-                                {"@seeds": c["seeds"], "@base_seed": c["base_seed"],
-                                 "@last_seed": c["base_seed"] + c["seeds"] - 1}[p])
-                    else:
-                        settings_values.setdefault(p, set()).update(study.cfgs(p))
         covered = set()
         for (pattern, paths), (lo, hi) in ((sp, r) for sp in SETTINGS for r in regions):
             for m in pattern.finditer(plain, lo, hi):
                 s = m.start(1)
                 if any(a <= s < b for a, b in tied):
                     continue
+                studies = self.named_studies(s) or self.studies
                 allowed = set()
-                named = self.named_studies(s)
                 for p in paths:
-                    if named and not p.startswith("@"):
-                        for study in named:
-                            allowed |= set(study.cfgs(p))
-                    elif named and p in ("@seeds", "@base_seed", "@last_seed"):
-                        for study in named:
-                            c = study.config
-                            if c:
-                                allowed.add({"@seeds": c["seeds"], "@base_seed": c["base_seed"],
-                                             "@last_seed": c["base_seed"] + c["seeds"] - 1}[p])
-                    else:
-                        allowed |= settings_values.get(p, set())
+                    allowed |= set(LEVELS[p]) if p in LEVELS else \
+                        set().union(*(_study_setting(st, p) for st in studies))
                 if not allowed:
                     continue
                 self.checked += 1
@@ -1462,26 +1470,17 @@ class Doc:
                 if not agrees(stated, unit, [float(a) for a in allowed if isinstance(a, (int, float))]):
                     self.error(s, f"stated setting {m.group(0).strip()!r}: no study of this file has it "
                                   f"(they have {show(allowed)})")
-        for (pattern, value), (lo, hi) in ((d, r) for d in DEFINITIONS for r in regions):
+        for (pattern, value, what), (lo, hi) in ((d, r) for d in DEFINITIONS for r in regions):
             for m in pattern.finditer(plain, lo, hi):
                 s = m.start(1)
                 if any(a <= s < b for a, b in tied):
                     continue
                 self.checked += 1
                 covered.add(s)
-                w = m.group(1).lower()
-                stated, unit = (float(UNITS.get(w, TENS.get(w, 0))), 1.0) if w.isalpha() \
-                    else parse_token(w)
-                if isinstance(value, str):
-                    counts = {float(len(s.cfgs(value[1:]))) for s in self.studies}
-                    got = counts or None
-                    if not agrees(stated, unit, got):
-                        self.error(s, f"stated {m.group(0).strip()!r}; the file's studies have "
-                                      f"{show(got)}")
-                    continue
-                if not agrees(stated, unit, value()):
-                    self.error(s, f"stated {m.group(0).strip()!r}, but the code defines "
-                                  f"{show(value())}")
+                stated, unit = _word_int(m.group(1))
+                got = value(self)
+                if not agrees(stated, unit, got):
+                    self.error(s, f"stated {m.group(0).strip()!r}, but {what} {show(got)}")
         return covered
 
     def named_studies(self, offset):

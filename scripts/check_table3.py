@@ -11,18 +11,14 @@ Usage: python3 scripts/check_table3.py [--seeds 10000] [--ftql target/release/ft
 """
 
 import argparse
-import csv
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
-EXECUTION = {"wall_ns_to_first_success", "group_lanes"}
+from check_rows import compare, rows
 
-
-def rows(path):
-    with open(path) as f:
-        return {(r["variant"], r["seed"]): r for r in csv.DictReader(f)}
+TABLE3 = "results/table3/runs.csv"
 
 
 def main():
@@ -35,34 +31,16 @@ def main():
     a = ap.parse_args()
     if not 1 <= a.seeds <= 10000:
         ap.error("--seeds must be in 1..=10000 (the committed study's seeds)")
-    committed = rows(root / "results/table3/runs.csv")
+    committed = rows(root / TABLE3)
     if a.runs:
         for d in a.runs:
             if not (Path(d) / "runs.csv").is_file():
                 ap.error(f"--runs {d}: no runs.csv there")
-        sys.exit(max(compare(committed, rows(Path(d) / "runs.csv"), d) for d in a.runs))
+        sys.exit(max(compare(committed, rows(Path(d) / "runs.csv"), d, TABLE3) for d in a.runs))
     out = Path(a.out or tempfile.mkdtemp(prefix="ftql-table3-"))
     subprocess.run([a.ftql, "table3", "--seeds", str(a.seeds), "--out", str(out)], check=True,
                    stdout=subprocess.DEVNULL)
-    sys.exit(compare(committed, rows(out / "runs.csv"), str(out)))
-
-
-def compare(committed, fresh, name):
-    """Prints every cell of `fresh` that differs from the committed row, then the counts; 1 on
-    any difference."""
-    bad, cells = 0, 0
-    for key, r in fresh.items():
-        c = committed[key]
-        for col, v in r.items():
-            if col in EXECUTION:
-                continue
-            cells += 1
-            if c[col] != v:
-                bad += 1
-                print(f"{key} {col}: committed {c[col]!r}, now {v!r}")
-    print(f"{name}: {len(fresh)} rows, {cells} cells compared with results/table3/runs.csv: "
-          f"{bad} differ")
-    return 1 if bad else 0
+    sys.exit(compare(committed, rows(out / "runs.csv"), str(out), TABLE3))
 
 
 if __name__ == "__main__":

@@ -6,8 +6,8 @@ A comparison of a variant with its baseline on a metric is **better** when the H
 Mann-Whitney p is below 0.05 and P(better) above 0.5, **worse** when the p is below 0.05 and
 P(better) below 0.5, and **no difference detected** otherwise (an uncorrected interval alone
 carries no finding). P(better) and the Holm p are the study report's, against the baseline each
-variant has there; a metric the report does not test (`policy_value`) is tested here, Mann-Whitney
-with the normal approximation and ties, Holm over the comparisons the verdict names.
+variant has there; a metric the report does not test (`policy_value`) is tested here, by the
+reports' own Mann-Whitney test, Holm over the comparisons the verdict names.
 
 A claim over several comparisons (every k, every R*) holds when every comparison is better on
 its metric, does not hold when every one is worse, and is otherwise said as counts. The verdict
@@ -17,7 +17,6 @@ and their P(better).
 
 import tomllib
 
-import table2
 from table2 import holm
 
 ALPHA = 0.05
@@ -35,9 +34,10 @@ def name(metric):
 
 
 def mann_whitney_p(xs, ys):
-    """Two-sided Mann-Whitney p, normal approximation with the tie correction (scripts/table2.py's,
-    on values where lower is better, never ranking last)."""
-    return table2.mann_whitney(xs, ys, True)[1]
+    """Two-sided Mann-Whitney p as src/stats.rs computes the reports' (check_claims'
+    `mann_whitney_p_ftql`), so a test computed here is the one a report would have made."""
+    import check_claims
+    return check_claims.mann_whitney_p_ftql(xs, ys)
 
 
 def classify(pb, p):
@@ -66,11 +66,6 @@ def better(study, variants, metric="A", vs=None):
     """The variants whose comparison on `metric` is better (module docs)."""
     got = tests(study, list(variants), metric, vs=vs)
     return [v for v, (pb, p) in zip(variants, got) if classify(pb, p) == "better"]
-
-
-def worse(study, variants, metric="A", vs=None):
-    got = tests(study, list(variants), metric, vs=vs)
-    return [v for v, (pb, p) in zip(variants, got) if classify(pb, p) == "worse"]
 
 
 # docs/statistics.md's equivalence margin, fixed before looking: the 90% interval of P(better)
@@ -201,7 +196,7 @@ def findings_table(path="results/findings.toml"):
     root = check_claims.ROOT
     doc = tomllib.loads((root / path).read_text())
     env = dict(check_claims.HELPERS)
-    env.update(verdict=verdict, verdict_of=verdict_of, better=better, worse=worse,
+    env.update(verdict=verdict, verdict_of=verdict_of, better=better,
                sameness=sameness, num=num, pc=pc, span=span, quote=quote)
     for alias, target in doc["studies"].items():
         env[alias] = (check_claims.Table(root / target) if target.endswith(".csv")

@@ -40,14 +40,19 @@ def fmt_ratio(t):
     return f"{t[1]:.2f} [{t[2]:.2f}–{t[3]:.2f}]"
 
 
-def verdict(t, more="faster", less="slower"):
-    """Every same-round ratio above 1: `more`; every one below: `less`; else no difference
-    detected (the rounds' range holds 1)."""
-    if t[2] > 1:
+def range_verdict(lo, hi, more="faster", less="slower"):
+    """Every same-round ratio above 1 (the least, `lo`, is): `more`; every one below (the most,
+    `hi`): `less`; else no difference detected (the rounds' range holds 1)."""
+    if lo > 1:
         return more
-    if t[3] < 1:
+    if hi < 1:
         return less
     return "no difference detected"
+
+
+def verdict(t, more="faster", less="slower"):
+    """`range_verdict` of a ratio tuple (median, ..., least, most, ...)."""
+    return range_verdict(t[2], t[3], more, less)
 
 
 def main():

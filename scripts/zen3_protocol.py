@@ -47,6 +47,7 @@ import tempfile
 
 import zen3_limit
 import zen3_tick
+from zen3_learner_report import range_verdict
 
 ENVS = ["mountaincar", "cartpole", "acrobot", "frozenlake", "frozenlake8x8", "cliffwalking",
         "cliffwalkingslippery", "taxi"]
@@ -141,7 +142,7 @@ def report(a):
                 row[k] = f.get(k, "")
             if b != a.base:
                 for t in ("threads_1", "threads_2"):
-                    row[f"{t}_verdict"] = verdict(row[f"{t}_ratio_min"], row[f"{t}_ratio_max"])
+                    row[f"{t}_verdict"] = range_verdict(row[f"{t}_ratio_min"], row[f"{t}_ratio_max"])
             rows.append(row)
     with open(os.path.join(a.out, "protocol.csv"), "w", newline="") as fh:
         names = list(dict.fromkeys(k for r in rows for k in r))
@@ -152,12 +153,6 @@ def report(a):
     with open(os.path.join(a.out, "protocol.md"), "w") as fh:
         fh.write(text + "\n")
     print(text)
-
-
-def verdict(lo, hi):
-    """A ratio's verdict from its range over the rounds: faster or slower only when every round
-    agrees (results/zen3/learner.md's rule)."""
-    return "faster" if lo > 1 else "slower" if hi < 1 else "no difference detected"
 
 
 def render(rows, base, rounds):
@@ -171,7 +166,7 @@ def render(rows, base, rounds):
             if r["build"] == base:
                 return "1"
             lo, hi = r[t + "_ratio_min"], r[t + "_ratio_max"]
-            return f"{r[t + '_ratio_median']:.2f} [{lo:.2f}–{hi:.2f}], {verdict(lo, hi)}"
+            return f"{r[t + '_ratio_median']:.2f} [{lo:.2f}–{hi:.2f}], {range_verdict(lo, hi)}"
         fig = (f"{float(r['instructions_per_step']):.1f} | {float(r['mca_cycles_per_step']):.2f} "
                f"({float(r['mca_port_bound_per_step']):.2f}) | {100 * float(r['loop_share']):.0f}%"
                if r["instructions_per_step"] != "" else "– | – | –")

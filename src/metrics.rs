@@ -24,10 +24,11 @@
 //! assert_eq!(m.c.unwrap().to_string(), "1/2");
 //! ```
 
-/// Successful windows in a row that make B (the paper's Table 3).
-pub const B_WINDOWS: usize = 3;
 use serde::{Deserialize, Serialize};
 use std::fmt;
+
+/// Successful windows in a row that make B (the paper's Table 3).
+pub const B_WINDOWS: usize = 3;
 
 /// A return counts as a success when it beats the failed-episode return.
 pub const FAIL_RETURN: f64 = -200.0;

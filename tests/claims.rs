@@ -256,7 +256,7 @@ fn results_table3_count() {
     );
 }
 
-/// A number written in words is checked like digits (issue 45).
+/// A number written in words is checked like digits.
 #[test]
 fn results_changed_number_in_words() {
     fails_naming(

@@ -126,16 +126,10 @@ fn solve_env<E: ftql::learn::TabularEnv>(
     }
     if let (Some(mut f), Some(path)) = (file, a.out.as_ref()) {
         let (q, what) = match &fh {
-            Some(fh) => (
-                exact::Solution {
-                    q: fh.q.clone(),
-                    ..sol.clone()
-                },
-                format!("Q of the first of {} steps", fh.horizon),
-            ),
-            None => (sol.clone(), "Q*".to_string()),
+            Some(fh) => (&fh.q, format!("Q of the first of {} steps", fh.horizon)),
+            None => (&sol.q, "Q*".to_string()),
         };
-        f.writer().write_all(&q.to_npy()?)?;
+        f.writer().write_all(&exact::table_npy(q, sol.states)?)?;
         f.commit()?;
         out += &format!(
             "wrote {what} ({}, {}) to {}\n",

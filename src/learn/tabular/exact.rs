@@ -40,12 +40,21 @@ pub const MAX_SWEEPS: u32 = 10_000_000;
 /// The largest reward magnitude of any outcome over `1 - gamma`: a bound on `|Q*|` and on the
 /// value of any policy (0 when no outcome pays anything).
 pub fn value_scale<T: DiscreteTask + ?Sized>(task: &T, actions: usize, gamma: f64) -> f64 {
-    let r = (0..task.states())
-        .flat_map(|s| (0..actions).map(move |a| (s, a)))
-        .flat_map(|(s, a)| task.outcomes(s, a).as_slice().to_vec())
-        .filter(|o| o.prob > 0.0)
-        .fold(0.0f64, |m, o| m.max(o.reward.abs()));
+    let r = (0..task.states() * actions)
+        .map(|i| {
+            let o = task.outcomes(i / actions, i % actions);
+            o.as_slice()
+                .iter()
+                .filter(|o| o.prob > 0.0)
+                .fold(0.0f64, |m, o| m.max(o.reward.abs()))
+        })
+        .fold(0.0f64, f64::max);
     r / (1.0 - gamma)
+}
+
+/// The largest `|x|` of a table (0 when empty).
+fn max_abs(q: &[f64]) -> f64 {
+    q.iter().fold(0.0f64, |m, x| m.max(x.abs()))
 }
 
 /// The absolute accuracy `tol` stands for on a task of value scale `scale`: `tol * scale` where
@@ -162,8 +171,7 @@ fn rounding_floor<T: DiscreteTask + ?Sized>(
         .map(|i| task.outcomes(i / actions, i % actions).as_slice().len())
         .max()
         .unwrap_or(0);
-    let qmax = q.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    (k + 3) as f64 * f64::EPSILON * qmax / (1.0 - gamma)
+    (k + 3) as f64 * f64::EPSILON * max_abs(q) / (1.0 - gamma)
 }
 
 /// Sweeps without a new smallest change after which value iteration has reached the rounding
@@ -257,7 +265,7 @@ fn iterate<T: DiscreteTask + ?Sized>(
             )));
         }
         if stall.stalled(change) {
-            let qmax = q.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let qmax = max_abs(&q);
             return Err(crate::Error::Accuracy(format!(
                 "value iteration at gamma {gamma} stalled after {sweeps} sweeps at an error bound \
                  of {reached:.3e}, above the stated accuracy {tol:.3e}: with values up to \
@@ -274,7 +282,7 @@ fn iterate<T: DiscreteTask + ?Sized>(
             "Q* at gamma {gamma} cannot be trusted to the stated accuracy {tol:.3e}: with values \
              up to {:.3e}, the rounding of doubles alone may move it by {floor:.3e}; ask for a \
              coarser accuracy (solve's --tol) or scale the rewards down",
-            q.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+            max_abs(&q)
         )));
     }
     let start = task.start_distribution();
@@ -368,9 +376,14 @@ impl Solution {
 
     /// Q* as a float64 `.npy` of shape (states, actions).
     pub fn to_npy(&self) -> std::io::Result<Vec<u8>> {
-        let grid = crate::grid::Grid::uniform(&[self.states]).expect("a task's states fit a grid");
-        crate::learn::qfile::to_npy(&self.q, grid)
+        table_npy(&self.q, self.states)
     }
+}
+
+/// A `states x actions` table as a float64 `.npy` of shape (states, actions).
+pub fn table_npy(q: &[f64], states: usize) -> std::io::Result<Vec<u8>> {
+    let grid = crate::grid::Grid::uniform(&[states]).expect("a task's states fit a grid");
+    crate::learn::qfile::to_npy(q, grid)
 }
 
 /// What a run records against Q* (docs#exact-values).
