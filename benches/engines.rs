@@ -6,7 +6,8 @@
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group};
 use ftql::engine::{batch, scalar};
 use ftql::env::batch_env::BatchEnv;
-use ftql::env::{CosKind, EnvKind, Environment, LaneEnv};
+use ftql::env::{CosKind, EnvKind, LaneEnv};
+use ftql::learn::profile::Profile;
 use ftql::learn::{LearnerConfig, Task};
 use ftql::rng::{Stream, unit_to_index};
 use ftql::simd::Width;
@@ -16,12 +17,12 @@ use std::time::Duration;
 /// One car of `E` stepped through pre-drawn random actions (reset to the start box's middle when
 /// an episode ends, so the timed loop draws nothing), and a batch of 4096 random-action cars.
 fn env_step_of<E: LaneEnv>(c: &mut Criterion) {
-    let mut g = c.benchmark_group(format!("env_step/{}", E::NAME));
+    let mut g = c.benchmark_group(format!("env_step/{}", E::SPEC.name));
     g.measurement_time(Duration::from_secs(3)).sample_size(20);
     let steps = 100_000u64;
     g.throughput(Throughput::Elements(steps));
     for trig in [CosKind::Libm, CosKind::Poly] {
-        let env = E::default().with_trig(trig);
+        let env = ftql::env::with_trig(E::default(), trig);
         let mut s = Stream::new(1);
         let start = env.reset(|| 0.5);
         let actions: Vec<usize> = (0..steps)
@@ -37,7 +38,7 @@ fn env_step_of<E: LaneEnv>(c: &mut Criterion) {
                 for (&a, &u) in actions.iter().zip(&us) {
                     st = env.step(&st, a, noisy.then_some(u));
                     n += 1;
-                    if env.terminated(&st) || n >= env.max_steps() {
+                    if env.terminated(&st) || n >= env.settings().max_steps {
                         st = start;
                         n = 0;
                     }
@@ -49,7 +50,7 @@ fn env_step_of<E: LaneEnv>(c: &mut Criterion) {
     let cars = 4096usize;
     let ticks = 100usize;
     g.throughput(Throughput::Elements((cars * ticks) as u64));
-    let env = E::default().with_trig(CosKind::Poly);
+    let env = ftql::env::with_trig(E::default(), CosKind::Poly);
     for width in [Width::X4, Width::X8] {
         let seeds: Vec<u64> = (0..cars as u64).collect();
         let mut b_env = BatchEnv::new(env, &seeds);

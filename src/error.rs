@@ -21,13 +21,10 @@ pub enum ConfigError {
     },
     /// A key of one family of learners given to another (`algos` lists the ones it applies to).
     #[error("--{name} applies only to --algo {algos}")]
-    OnlyFor {
-        name: &'static str,
-        algos: &'static str,
-    },
+    OnlyFor { name: String, algos: &'static str },
     /// A key given without the other it needs, or to the wrong environment: no value to blame.
     #[error("--{name}: {reason}")]
-    Misplaced { name: &'static str, reason: String },
+    Misplaced { name: String, reason: String },
     #[error("invalid value '{value}' for --{name}: {reason}")]
     Invalid {
         name: &'static str,

@@ -9,7 +9,7 @@
 //! Every environment takes a [`Grid::Uniform`] grid, one count per observation dimension
 //! (`6x6x12x12`): `floor((f64(obs_i) - low_i) / (high_i - low_i) * n_i)` clamped to
 //! `[0, n_i - 1]`, the row index in C order over the dimensions. The bounds are the
-//! environment's ([`Environment::grid_bounds`](crate::env::Environment::grid_bounds)) unless
+//! environment's ([`Profile::grid_bounds`](crate::learn::profile::Profile::grid_bounds)) unless
 //! given; [`Discretiser`] is a grid resolved against them, what the engines call.
 //!
 //! ```

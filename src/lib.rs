@@ -31,6 +31,12 @@
 //! println!("A = {:?}, first success = {:?}", out.metrics.a, out.metrics.first_success_episode);
 //! ```
 //!
+//! ## Features
+//!
+//! `cli` (on by default) adds the command line's option parsing (clap), the report's Markdown and
+//! figures (plotters) and `ftql defaults`' tables; `--no-default-features` builds the
+//! environments, learners, engines and studies without them.
+//!
 //! ## Map
 //!
 //! Arrows run downward: a module uses only those below it in its room (`scripts/check_layout.py`).

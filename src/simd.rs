@@ -568,17 +568,9 @@ impl_lanes!(
 
 /// Lane widths the engines are built for.
 #[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    Hash,
-    clap::ValueEnum,
-    serde::Serialize,
-    serde::Deserialize,
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
 )]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Width {
     /// 4 lanes (one AVX2 register).
@@ -623,13 +615,18 @@ mod tests {
         assert_eq!(V::mask_from_bits(m.bitmask()).bitmask(), m.bitmask());
         let u = V::U::load(
             &(0..V::N as u64)
-                .map(|i| i * 0x9e37_79b9_7f4a_7c15)
+                .map(|i| i.wrapping_mul(0x9e37_79b9_7f4a_7c15))
                 .collect::<Vec<_>>(),
         );
         let mut out = vec![0u64; V::N];
         u.rotl(23).store(&mut out);
         for (i, o) in out.iter().enumerate() {
-            assert_eq!(*o, (i as u64 * 0x9e37_79b9_7f4a_7c15).rotate_left(23));
+            assert_eq!(
+                *o,
+                (i as u64)
+                    .wrapping_mul(0x9e37_79b9_7f4a_7c15)
+                    .rotate_left(23)
+            );
         }
     }
 

@@ -28,8 +28,9 @@ fn fixture<E: Environment>(file: &str) -> Vec<Vec<Row>> {
         .unwrap();
     let header: Vec<String> = rdr.headers().unwrap().iter().map(str::to_string).collect();
     let col = |name: &str| header.iter().position(|h| h == name).unwrap();
-    let states: Vec<usize> = E::STATE_NAMES.iter().map(|n| col(n)).collect();
-    let obs: Vec<usize> = E::OBS_NAMES
+    let states: Vec<usize> = E::SPEC.state_names.iter().map(|n| col(n)).collect();
+    let obs: Vec<usize> = E::SPEC
+        .obs_names
         .iter()
         .map(|n| col(&format!("obs_{n}")))
         .collect();
@@ -78,7 +79,7 @@ fn replay<E: Environment>(env: E, file: &str) -> (u32, u32, usize) {
     let mut fail = |what: String| {
         failures += 1;
         if failures <= 10 {
-            eprintln!("{}: {what}", E::NAME);
+            eprintln!("{}: {what}", E::SPEC.name);
         }
     };
     for traj in fixture::<E>(file) {
@@ -116,7 +117,7 @@ fn replay<E: Environment>(env: E, file: &str) -> (u32, u32, usize) {
                 .zip(&row.obs)
                 .all(|(&a, &b)| a as f32 == b as f32);
             // Gymnasium's TimeLimit sets truncated on the last step, terminating or not.
-            let truncated = row.step >= env.max_steps();
+            let truncated = row.step >= env.settings().max_steps;
             let checks = [
                 ("state", same_state),
                 ("obs", same_obs),
@@ -199,7 +200,7 @@ fn resets_draw_one_uniform_per_component_in_order() {
 #[test]
 fn poly_trig_tracks_gymnasium() {
     fn worst<E: Environment>(file: &str, horizon: u32) -> f64 {
-        let env = E::default().with_trig(CosKind::Poly);
+        let env = ftql::env::with_trig(E::default(), CosKind::Poly);
         let mut worst: f64 = 0.0;
         for traj in fixture::<E>(file) {
             let mut s = to_state::<E>(&traj[0].state);

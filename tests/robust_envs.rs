@@ -5,7 +5,7 @@
 
 use ftql::env::acrobot::Acrobot;
 use ftql::env::cartpole::CartPole;
-use ftql::env::{CosKind, EnvKind, Environment};
+use ftql::env::{CosKind, EnvKind};
 use ftql::learn::Task;
 use ftql::learn::robustness::{evaluate_task, greedy_env, suite};
 use ftql::rng::Stream;
@@ -137,7 +137,7 @@ fn the_suite_evaluates_each_perturbed_task_from_the_same_stream() {
     let r = e.robust_success.unwrap();
     for (k, env) in by_hand.iter().enumerate() {
         let h = greedy_env(
-            &env.with_trig(CosKind::Libm),
+            &ftql::env::with_trig(*env, CosKind::Libm),
             30,
             &mut Stream::new(11),
             &mut balance,

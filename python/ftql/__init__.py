@@ -11,16 +11,20 @@ SIMD speed, every learner, and trained models you can keep.
 >>> out = ftql.train("dqn", [0], env="cartpole", total_steps=2000, net=[16])
 >>> actions, _ = out["models"][0].predict(env.reset(seed=1)[0])  # greedy, as SB3's predict
 
-The single envs follow ``gymnasium.envs.classic_control`` (C library cos, Gymnasium's own seeding
-through ``self.np_random``); the vector envs run on ftql's batch engine with numpy's PCG64
-reproduced in Rust, so ``reset(seed=s)`` seeds sub-env ``i`` with ``s + i`` exactly as
-``gymnasium.vector.SyncVectorEnv`` does.
+The single envs follow ``gymnasium.envs.classic_control`` and ``gymnasium.envs.toy_text`` (the
+library's step, C library cos, Gymnasium's own seeding and draws through ``self.np_random``); the
+vector envs run on ftql's batch engine with numpy's PCG64 reproduced in Rust, so
+``reset(seed=s)`` seeds sub-env ``i`` with ``s + i`` exactly as ``gymnasium.vector.SyncVectorEnv``
+does. Every task of the Rust registry (``ftql._core.env_names()``) is registered as
+``ftql/<Gymnasium id>`` with its registration data (time limit, ``reward_threshold``, keyword
+arguments) from the registry; a task that no named class serves gets generic classes.
 
 The package is split by concept, and everything is re-exported here:
 
-- :mod:`ftql.envs`: the single environments;
+- :mod:`ftql.envs`: the single environments of MountainCar, CartPole and Acrobot;
 - :mod:`ftql.toy_text`: FrozenLake, CliffWalking and Taxi;
 - :mod:`ftql.vector`: the vector environments;
+- ``ftql._registry``: the registry's data, and which class serves which task;
 - :mod:`ftql.training`: :func:`train` and :func:`study`;
 - :mod:`ftql.models`: :class:`Model` and :func:`load`.
 """
@@ -34,10 +38,10 @@ _cpu.check()
 
 import gymnasium as gym  # noqa: E402
 
-from . import _core  # noqa: E402
-from .envs import AcrobotEnv, CartPoleEnv, MountainCarEnv  # noqa: E402
+from . import _core, _registry  # noqa: E402
+from .envs import AcrobotEnv, CartPoleEnv, MountainCarEnv, _ClassicEnv  # noqa: E402
 from .models import Model, load  # noqa: E402
-from .toy_text import CliffWalkingEnv, FrozenLakeEnv, TaxiEnv  # noqa: E402
+from .toy_text import CliffWalkingEnv, FrozenLakeEnv, TaxiEnv, _ToyText  # noqa: E402
 from .training import study, train  # noqa: E402
 from .vector import (  # noqa: E402
     AcrobotVectorEnv,
@@ -46,6 +50,8 @@ from .vector import (  # noqa: E402
     FrozenLakeVectorEnv,
     MountainCarVectorEnv,
     TaxiVectorEnv,
+    _RegistryVectorEnv,
+    _ToyTextVectorEnv,
 )
 
 __all__ = ["MountainCarEnv", "MountainCarVectorEnv", "CartPoleEnv", "AcrobotEnv", "CartPoleVectorEnv",
@@ -54,20 +60,36 @@ __all__ = ["MountainCarEnv", "MountainCarVectorEnv", "CartPoleEnv", "AcrobotEnv"
            "study", "__version__"]
 __version__ = _core.__version__
 
-gym.register(id="ftql/MountainCar-v0", entry_point="ftql:MountainCarEnv", max_episode_steps=200,
-             reward_threshold=-110.0, vector_entry_point="ftql:MountainCarVectorEnv")
-gym.register(id="ftql/CartPole-v1", entry_point="ftql:CartPoleEnv", max_episode_steps=500,
-             reward_threshold=475.0, vector_entry_point="ftql:CartPoleVectorEnv")
-gym.register(id="ftql/Acrobot-v1", entry_point="ftql:AcrobotEnv", max_episode_steps=500,
-             reward_threshold=-100.0, vector_entry_point="ftql:AcrobotVectorEnv")
-# The toy-text tasks, registered as Gymnasium registers them (docs#toy-text).
-gym.register(id="ftql/FrozenLake-v1", entry_point="ftql:FrozenLakeEnv", kwargs={"map_name": "4x4"},
-             max_episode_steps=100, reward_threshold=0.70, vector_entry_point="ftql:FrozenLakeVectorEnv")
-gym.register(id="ftql/FrozenLake8x8-v1", entry_point="ftql:FrozenLakeEnv", kwargs={"map_name": "8x8"},
-             max_episode_steps=200, reward_threshold=0.85, vector_entry_point="ftql:FrozenLakeVectorEnv")
-gym.register(id="ftql/CliffWalking-v1", entry_point="ftql:CliffWalkingEnv",
-             vector_entry_point="ftql:CliffWalkingVectorEnv")
-gym.register(id="ftql/CliffWalkingSlippery-v1", entry_point="ftql:CliffWalkingEnv",
-             kwargs={"is_slippery": True}, vector_entry_point="ftql:CliffWalkingVectorEnv")
-gym.register(id="ftql/Taxi-v4", entry_point="ftql:TaxiEnv", reward_threshold=8, max_episode_steps=200,
-             vector_entry_point="ftql:TaxiVectorEnv")
+
+def _generic_env(name: str) -> type:
+    """A single env class for task ``name`` of the registry, which no named class serves: the
+    toy-text or continuous-state generic one, named after its Gymnasium id."""
+    base = _ToyText if _registry.INFO[name]["toy_text"] else _ClassicEnv
+    return type(_registry.gym_base(name).replace("-", "_") + "Env", (base,),
+                {"_task": name, "__module__": __name__,
+                 "__doc__": f"{_registry.INFO[name]['gym_id']} of the registry, keyword arguments its parameters."})
+
+
+def _generic_vector_env(single: type) -> type:
+    """The vector env class of the single env class ``single``."""
+    base = _ToyTextVectorEnv if issubclass(single, _ToyText) else _RegistryVectorEnv
+    return type(single.__name__[:-len("Env")] + "VectorEnv", (base,),
+                {"_single": single, "__module__": __name__,
+                 "__doc__": f"``num_envs`` sub-envs of :class:`{single.__name__}` on ftql's vector core."})
+
+
+# Every task of the Rust registry, registered as Gymnasium registers its id, from the registry's
+# data: the named classes that serve it (with its family's keyword arguments: FrozenLake8x8-v1 is
+# FrozenLakeEnv(map_name="8x8")), or generic ones made here, so a new task needs no line here.
+for _name, _info in _registry.INFO.items():
+    _single = _registry.serving(_name) or _generic_env(_name)
+    _vector_name = _single.__name__[:-len("Env")] + "VectorEnv"
+    _vector = globals().get(_vector_name) or _generic_vector_env(_single)
+    for _cls in (_single, _vector):
+        if _cls.__name__ not in globals():
+            globals()[_cls.__name__] = _cls
+            __all__.append(_cls.__name__)
+    gym.register(id="ftql/" + _info["gym_id"], entry_point=f"{__name__}:{_single.__name__}",
+                 max_episode_steps=_info["max_episode_steps"], reward_threshold=_info["reward_threshold"],
+                 kwargs=_single._registration_kwargs(_name), vector_entry_point=f"{__name__}:{_vector.__name__}")
+del _name, _info, _single, _vector_name, _vector, _cls

@@ -1,4 +1,5 @@
-"""Type stubs of the ftql package's public API."""
+"""Type stubs of the ftql package's public API (the named classes; a registry task that no named class
+serves gets generic classes at import, not listed here)."""
 
 from typing import Any, Iterable, Optional, SupportsFloat
 
@@ -44,6 +45,8 @@ class FrozenLakeEnv(gym.Env[int, int]):
 
 class CliffWalkingEnv(gym.Env[int, int]):
     s: Optional[int]
+    shape: tuple[int, int]
+    start_state_index: int
     P: dict[int, dict[int, list[tuple[float, int, Any, bool]]]]
     def __init__(self, render_mode: Optional[str] = None, is_slippery: bool = False) -> None: ...
     def step(self, action: int) -> tuple[int, SupportsFloat, bool, bool, dict[str, Any]]: ...
@@ -52,6 +55,8 @@ class CliffWalkingEnv(gym.Env[int, int]):
 
 class TaxiEnv(gym.Env[int, int]):
     s: Optional[int]
+    fickle_step: bool
+    locs: list[tuple[int, int]]
     P: dict[int, dict[int, list[tuple[float, int, Any, bool]]]]
     def __init__(self, render_mode: Optional[str] = None, is_rainy: bool = False,
                  fickle_passenger: bool = False, rainy_probability: float = 0.8,
@@ -69,7 +74,7 @@ class MountainCarVectorEnv(VectorEnv):
     num_envs: int
     mode: str
     def __init__(self, num_envs: int, mode: str = "exact", autoreset_mode: str | AutoresetMode = "next_step",
-                 goal_velocity: float = 0, max_episode_steps: int = 200,
+                 goal_velocity: float = 0, max_episode_steps: Optional[int] = None,
                  render_mode: Optional[str] = None, copy: bool = True) -> None: ...
     def reset(self, *, seed: Optional[int] = None,
               options: Optional[dict[str, Any]] = None) -> tuple[npt.NDArray[np.float32], dict[str, Any]]: ...
@@ -81,7 +86,8 @@ class CartPoleVectorEnv(VectorEnv):
     num_envs: int
     mode: str
     def __init__(self, num_envs: int, mode: str = "exact", autoreset_mode: str | AutoresetMode = "next_step",
-                 max_episode_steps: int = 500, render_mode: Optional[str] = None, copy: bool = True) -> None: ...
+                 max_episode_steps: Optional[int] = None, render_mode: Optional[str] = None,
+                 copy: bool = True) -> None: ...
     def reset(self, *, seed: Optional[int] = None,
               options: Optional[dict[str, Any]] = None) -> tuple[npt.NDArray[np.float32], dict[str, Any]]: ...
     def step(self, actions: npt.ArrayLike) -> tuple[
@@ -95,7 +101,7 @@ class FrozenLakeVectorEnv(VectorEnv):
     mode: str
     def __init__(self, num_envs: int, mode: str = "exact", autoreset_mode: str | AutoresetMode = "next_step",
                  max_episode_steps: Optional[int] = None, render_mode: Optional[str] = None,
-                 **kwargs: Any) -> None: ...
+                 copy: bool = True, **kwargs: Any) -> None: ...
     def reset(self, *, seed: Optional[int] = None,
               options: Optional[dict[str, Any]] = None) -> tuple[npt.NDArray[np.int64], dict[str, Any]]: ...
     def step(self, actions: npt.ArrayLike) -> tuple[

@@ -1,67 +1,193 @@
-//! The vector environments' cores: Mountain Car's, CartPole's and Acrobot's.
+//! The vector envs' one core: any task of the registry as `gymnasium.vector.SyncVectorEnv` gives
+//! it, the library's [`VectorEnvs`] behind its type-erased [`AnyVectorEnvs`].
 
-use crate::{checked_actions, seed_arg, value_error, vector_modes};
-use ftql::env::vector_gym::{StepOut, VectorEnvs};
+use crate::single::reset_bounds;
+use crate::{seed_arg, task_arg, value_error};
+use ftql::env::vector_gym::{AnyVectorEnvs, Autoreset, Mode, StepOut, VectorEnvs};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
-/// `num_envs` Mountain Cars with Gymnasium 1.x's vector semantics (see `ftql.MountainCarVectorEnv`).
-#[pyclass(module = "ftql._core")]
-pub(crate) struct VectorCore {
-    cars: VectorEnvs<ftql::env::Params>,
-    /// Which sub-envs' observation a step's is a reset's (Python does not read it).
-    reset_mask: Vec<bool>,
-    same_step: bool,
-    /// The env's own output arrays, for `copy=False` (Gymnasium's vector-env option): overwritten
-    /// by every step, so nothing is allocated or first-touched per call.
-    own: Option<Outputs>,
+/// A vector env's actions: one per sub-env, each in `0..n_actions` (`ValueError` naming the first
+/// that is not).
+fn checked_actions<'a>(
+    actions: &'a PyReadonlyArray1<'_, i64>,
+    n: usize,
+    n_actions: i64,
+) -> PyResult<&'a [i64]> {
+    let a = actions.as_slice().map_err(value_error)?;
+    if a.len() != n {
+        return Err(value_error(format!(
+            "actions has {} entries, the env has num_envs = {n}",
+            a.len()
+        )));
+    }
+    if let Some(i) = a.iter().position(|&x| !(0..n_actions).contains(&x)) {
+        return Err(value_error(format!(
+            "actions[{i}] = {} is not a valid action: allowed are 0..={}",
+            a[i],
+            n_actions - 1
+        )));
+    }
+    Ok(a)
 }
 
-type Outputs = (
-    Py<PyArray2<f32>>,
-    Py<PyArray1<f64>>,
-    Py<PyArray1<bool>>,
-    Py<PyArray1<bool>>,
-    Py<PyArray2<f32>>,
-    Py<PyArray1<bool>>,
-);
+/// What a step returns, numpy arrays the step writes into: fresh, or the env's own with
+/// `copy=False` (Gymnasium's vector-env option), overwritten by every step so that nothing is
+/// allocated or first-touched per call.
+struct Arrays {
+    obs: Py<PyArray2<f32>>,
+    rewards: Py<PyArray1<f64>>,
+    terminated: Py<PyArray1<bool>>,
+    truncated: Py<PyArray1<bool>>,
+    /// Which sub-envs' observation is a reset's.
+    reset: Py<PyArray1<bool>>,
+    /// SameStep only (no rows otherwise): the observation before the reset, and whether the
+    /// sub-env ended.
+    final_obs: Py<PyArray2<f32>>,
+    ended: Py<PyArray1<bool>>,
+    /// A `Discrete` observation as int64 state indices, Gymnasium's batch dtype (no rows for a
+    /// `Box`): `obs` and `final_obs` cast.
+    index: Py<PyArray1<i64>>,
+    final_index: Py<PyArray1<i64>>,
+}
+
+impl Arrays {
+    fn new(py: Python<'_>, n: usize, d: usize, fin: usize, discrete: bool) -> Arrays {
+        let k = if discrete { n } else { 0 };
+        // SAFETY: the step writes every entry of these before they reach Python (zeroing them
+        // first cost ~10% at 65536 sub-envs, measured on Mountain Car); the final rows are only
+        // written for the sub-envs that ended, so they start at zero.
+        let (obs, rewards, terminated, truncated, reset, index) = unsafe {
+            (
+                PyArray2::<f32>::new(py, [n, d], false),
+                PyArray1::<f64>::new(py, n, false),
+                PyArray1::<bool>::new(py, n, false),
+                PyArray1::<bool>::new(py, n, false),
+                PyArray1::<bool>::new(py, n, false),
+                PyArray1::<i64>::new(py, k, false),
+            )
+        };
+        Arrays {
+            obs: obs.unbind(),
+            rewards: rewards.unbind(),
+            terminated: terminated.unbind(),
+            truncated: truncated.unbind(),
+            reset: reset.unbind(),
+            final_obs: PyArray2::<f32>::zeros(py, [fin, d], false).unbind(),
+            ended: PyArray1::<bool>::zeros(py, fin, false).unbind(),
+            index: index.unbind(),
+            final_index: PyArray1::<i64>::zeros(py, if discrete { fin } else { 0 }, false).unbind(),
+        }
+    }
+
+    fn clone_ref(&self, py: Python<'_>) -> Arrays {
+        Arrays {
+            obs: self.obs.clone_ref(py),
+            rewards: self.rewards.clone_ref(py),
+            terminated: self.terminated.clone_ref(py),
+            truncated: self.truncated.clone_ref(py),
+            reset: self.reset.clone_ref(py),
+            final_obs: self.final_obs.clone_ref(py),
+            ended: self.ended.clone_ref(py),
+            index: self.index.clone_ref(py),
+            final_index: self.final_index.clone_ref(py),
+        }
+    }
+}
+
+/// Observations carried as f32 (state indices are exact below 2^24) into int64 `out`.
+fn cast_indices(obs: &Bound<'_, PyArray2<f32>>, out: &Bound<'_, PyArray1<i64>>) {
+    let o = obs.readonly();
+    let mut w = out.readwrite();
+    for (y, &x) in w
+        .as_slice_mut()
+        .expect("contiguous")
+        .iter_mut()
+        .zip(o.as_slice().expect("contiguous"))
+    {
+        *y = x as i64;
+    }
+}
+
+/// `num_envs` sub-envs of any task of the registry with Gymnasium 1.x's vector semantics (see
+/// `ftql.CartPoleVectorEnv`): sub-env `i` seeded with `seed + i`, `TimeLimit`, both autoreset
+/// modes, exact or on SIMD lanes.
+#[pyclass(module = "ftql._core")]
+pub(crate) struct VectorCore {
+    envs: Box<dyn AnyVectorEnvs>,
+    n_actions: i64,
+    /// The task observes a state index (`Discrete`): observations come back as int64.
+    discrete: bool,
+    same_step: bool,
+    own: Option<Arrays>,
+}
 
 #[pymethods]
 impl VectorCore {
+    /// `env` with `params` as `EnvCore` takes them; `max_episode_steps` `None` for no time
+    /// limit (CliffWalking's registration).
     #[new]
-    #[pyo3(signature = (num_envs, fast, same_step, goal_velocity, max_episode_steps))]
+    #[pyo3(signature = (env, params, num_envs, fast, same_step, max_episode_steps))]
     fn new(
+        env: &str,
+        params: Option<&Bound<'_, PyDict>>,
         num_envs: usize,
         fast: bool,
         same_step: bool,
-        goal_velocity: f64,
-        max_episode_steps: u32,
+        max_episode_steps: Option<u32>,
     ) -> PyResult<Self> {
-        if !goal_velocity.is_finite() {
+        if num_envs == 0 || num_envs > 100_000_000 {
             return Err(value_error(format!(
-                "goal_velocity must be finite, got {goal_velocity}"
+                "num_envs must be in 1..=100000000, got {num_envs}"
             )));
         }
-        let (mode, autoreset) = vector_modes(num_envs, fast, same_step, max_episode_steps)?;
+        if max_episode_steps == Some(0) {
+            return Err(value_error(
+                "max_episode_steps must be at least 1 (None: no time limit), got 0",
+            ));
+        }
+        let limit = max_episode_steps.unwrap_or(u32::MAX);
+        let mode = if fast { Mode::Fast } else { Mode::Exact };
+        let autoreset = if same_step {
+            Autoreset::SameStep
+        } else {
+            Autoreset::NextStep
+        };
+        let task = task_arg(env, params)?;
+        let envs: Box<dyn AnyVectorEnvs> = ftql::with_env!(task.kind(), E => {
+            let e: E = task.get().expect("the task's own type");
+            Box::new(VectorEnvs::new(e, num_envs, mode, autoreset, limit))
+        });
         Ok(VectorCore {
-            cars: VectorEnvs::new(
-                ftql::env::Params {
-                    goal_velocity,
-                    ..Default::default()
-                },
-                num_envs,
-                mode,
-                autoreset,
-                max_episode_steps,
-            ),
-            reset_mask: vec![false; num_envs],
+            envs,
+            n_actions: task.kind().n_actions() as i64,
+            discrete: task.kind().is_discrete(),
             same_step,
             own: None,
         })
     }
 
-    /// Reset every sub-env (sub-env `i` seeded with `seed + i`); returns the `(num_envs, 2)`
-    /// float32 observations.
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.envs.num_envs()
+    }
+
+    /// Every sub-env's state, `(num_envs, state components)` float64 (the toy-text tasks'
+    /// `[state, reward, prob, terminated]`).
+    fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        PyArray1::from_vec(py, self.envs.states()).reshape([self.num_envs(), self.envs.state_dim()])
+    }
+
+    /// SameStep: the state each sub-env ended in at its last end, as `states`.
+    fn final_states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        PyArray1::from_vec(py, self.envs.final_states())
+            .reshape([self.num_envs(), self.envs.state_dim()])
+    }
+
+    /// Reset every sub-env (sub-env `i` seeded with `seed + i`; `low` and `high` the reset box of
+    /// every component, Gymnasium's `options`): the observations, `(num_envs, obs_dim)` float32
+    /// or `(num_envs,)` int64 state indices.
     #[pyo3(signature = (seed=None, low=None, high=None))]
     fn reset<'py>(
         &mut self,
@@ -69,33 +195,28 @@ impl VectorCore {
         seed: Option<&Bound<'py, PyAny>>,
         low: Option<f64>,
         high: Option<f64>,
-    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    ) -> PyResult<Bound<'py, PyAny>> {
         let seed = seed_arg(seed)?;
-        let bounds = match (low, high) {
-            (None, None) => None,
-            (l, h) => {
-                let (l, h) = (l.unwrap_or(-0.6), h.unwrap_or(-0.4));
-                if !(l.is_finite() && h.is_finite() && l <= h) {
-                    return Err(value_error(format!(
-                        "reset bounds must be finite with low <= high, got low={l} high={h}"
-                    )));
-                }
-                Some((l, h))
-            }
-        };
-        let n = self.cars.num_envs();
-        let obs = PyArray2::<f32>::zeros(py, [n, 2], false);
-        {
-            let mut w = obs.readwrite();
-            let o = w.as_slice_mut().expect("contiguous");
-            self.cars.reset(seed, bounds, o);
+        let bounds = reset_bounds(low, high)?;
+        let (n, d) = (self.num_envs(), self.envs.obs_dim());
+        let obs = PyArray2::<f32>::zeros(py, [n, d], false);
+        self.envs.reset(
+            seed,
+            bounds,
+            obs.readwrite().as_slice_mut().expect("contiguous"),
+        );
+        if !self.discrete {
+            return Ok(obs.into_any());
         }
-        Ok(obs)
+        let index = PyArray1::<i64>::zeros(py, n, false);
+        cast_indices(&obs, &index);
+        Ok(index.into_any())
     }
 
-    /// One step: `(obs, rewards, terminated, truncated, final_obs, ended)`; the last two are
-    /// `None` in next-step mode. `actions` is int64 of shape `(num_envs,)`, values 0, 1, 2. With
-    /// `copy=False` the arrays are the env's own, overwritten by the next step.
+    /// One step: `(obs, rewards, terminated, truncated, reset, final_obs, ended)`; `reset` marks
+    /// the sub-envs whose observation is a reset's, and the last two are `None` in next-step
+    /// mode. `actions` is int64 of shape `(num_envs,)`. With `copy=False` the arrays are the
+    /// env's own, overwritten by the next step.
     #[allow(clippy::type_complexity)]
     #[pyo3(signature = (actions, copy=true))]
     fn step<'py>(
@@ -104,239 +225,29 @@ impl VectorCore {
         actions: PyReadonlyArray1<'py, i64>,
         copy: bool,
     ) -> PyResult<(
-        Bound<'py, PyArray2<f32>>,
+        Bound<'py, PyAny>,
         Bound<'py, PyArray1<f64>>,
         Bound<'py, PyArray1<bool>>,
         Bound<'py, PyArray1<bool>>,
-        Option<Bound<'py, PyArray2<f32>>>,
+        Bound<'py, PyArray1<bool>>,
+        Option<Bound<'py, PyAny>>,
         Option<Bound<'py, PyArray1<bool>>>,
     )> {
-        let n = self.cars.num_envs();
-        let a = actions.as_slice().map_err(value_error)?;
-        if a.len() != n {
-            return Err(value_error(format!(
-                "actions has {} entries, the env has num_envs = {n}",
-                a.len()
-            )));
-        }
-        if let Some(i) = a.iter().position(|&x| !(0..=2).contains(&x)) {
-            return Err(value_error(format!(
-                "actions[{i}] = {} is not a valid action: allowed are 0, 1, 2",
-                a[i]
-            )));
-        }
-        let fin_len = if self.same_step { n } else { 0 };
-        let fresh = |py: Python<'py>| {
-            // SAFETY: the step writes every entry of the first four before they reach Python
-            // (measured: zeroing them first cost ~10% at 65536 sub-envs).
-            let (obs, rew, term, trunc) = unsafe {
-                (
-                    PyArray2::<f32>::new(py, [n, 2], false),
-                    PyArray1::<f64>::new(py, n, false),
-                    PyArray1::<bool>::new(py, n, false),
-                    PyArray1::<bool>::new(py, n, false),
-                )
-            };
-            let fin = PyArray2::<f32>::zeros(py, [fin_len, 2], false);
-            let ended = PyArray1::<bool>::zeros(py, fin_len, false);
-            (obs, rew, term, trunc, fin, ended)
-        };
-        let (obs, rew, term, trunc, fin, ended) = if copy {
-            fresh(py)
-        } else {
-            let own = self.own.get_or_insert_with(|| {
-                let (a, b, c, d, e, f) = fresh(py);
-                (
-                    a.unbind(),
-                    b.unbind(),
-                    c.unbind(),
-                    d.unbind(),
-                    e.unbind(),
-                    f.unbind(),
-                )
-            });
-            (
-                own.0.bind(py).clone(),
-                own.1.bind(py).clone(),
-                own.2.bind(py).clone(),
-                own.3.bind(py).clone(),
-                own.4.bind(py).clone(),
-                own.5.bind(py).clone(),
-            )
-        };
-        {
-            let mut o = obs.readwrite();
-            let mut r = rew.readwrite();
-            let mut t = term.readwrite();
-            let mut u = trunc.readwrite();
-            let mut f = fin.readwrite();
-            let mut e = ended.readwrite();
-            let out = StepOut {
-                obs: o.as_slice_mut().expect("contiguous"),
-                rewards: r.as_slice_mut().expect("contiguous"),
-                terminated: t.as_slice_mut().expect("contiguous"),
-                truncated: u.as_slice_mut().expect("contiguous"),
-                final_obs: f.as_slice_mut().expect("contiguous"),
-                ended: e.as_slice_mut().expect("contiguous"),
-            };
-            let (cars, mask) = (&mut self.cars, &mut self.reset_mask);
-            py.detach(|| cars.step(a, out, mask));
-        }
-        if self.same_step {
-            Ok((obs, rew, term, trunc, Some(fin), Some(ended)))
-        } else {
-            Ok((obs, rew, term, trunc, None, None))
-        }
-    }
-
-    #[getter]
-    fn num_envs(&self) -> usize {
-        self.cars.num_envs()
-    }
-}
-
-/// The vector env of CartPole-v1 or Acrobot-v1 (`ftql.env.vector_gym`).
-enum Classic {
-    CartPole(ftql::env::vector_gym::VectorEnvs<ftql::env::cartpole::CartPole>),
-    Acrobot(ftql::env::vector_gym::VectorEnvs<ftql::env::acrobot::Acrobot>),
-}
-
-macro_rules! classic {
-    ($c:expr, $v:ident => $body:expr) => {
-        match $c {
-            Classic::CartPole($v) => $body,
-            Classic::Acrobot($v) => $body,
-        }
-    };
-}
-
-/// `num_envs` CartPole-v1 or Acrobot-v1 with Gymnasium 1.x's vector semantics (see
-/// `ftql.CartPoleVectorEnv`, `ftql.AcrobotVectorEnv`).
-#[pyclass(module = "ftql._core")]
-pub(crate) struct ClassicVectorCore {
-    envs: Classic,
-    same_step: bool,
-    n_actions: i64,
-}
-
-#[pymethods]
-impl ClassicVectorCore {
-    #[new]
-    #[pyo3(signature = (env, num_envs, fast, same_step, max_episode_steps))]
-    fn new(
-        env: &str,
-        num_envs: usize,
-        fast: bool,
-        same_step: bool,
-        max_episode_steps: u32,
-    ) -> PyResult<Self> {
-        use ftql::env::vector_gym::VectorEnvs;
-        let (mode, autoreset) = vector_modes(num_envs, fast, same_step, max_episode_steps)?;
-        let (envs, n_actions) = match env {
-            "cartpole" => (
-                Classic::CartPole(VectorEnvs::new(
-                    Default::default(),
-                    num_envs,
-                    mode,
-                    autoreset,
-                    max_episode_steps,
-                )),
-                2,
-            ),
-            "acrobot" => (
-                Classic::Acrobot(VectorEnvs::new(
-                    Default::default(),
-                    num_envs,
-                    mode,
-                    autoreset,
-                    max_episode_steps,
-                )),
-                3,
-            ),
-            other => {
-                return Err(value_error(format!(
-                    "env must be 'cartpole' or 'acrobot', got {other:?}"
-                )));
-            }
-        };
-        Ok(ClassicVectorCore {
-            envs,
-            same_step,
-            n_actions,
-        })
-    }
-
-    #[getter]
-    fn num_envs(&self) -> usize {
-        classic!(&self.envs, v => v.num_envs())
-    }
-
-    /// Every sub-env's state, `(num_envs, 4)` float64.
-    fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let n = self.num_envs();
-        let s = classic!(&self.envs, v => v.states());
-        PyArray1::from_vec(py, s).reshape([n, 4])
-    }
-
-    /// Reset every sub-env (sub-env `i` seeded with `seed + i`); the `(num_envs, obs_dim)`
-    /// float32 observations.
-    #[pyo3(signature = (seed=None, low=None, high=None))]
-    fn reset<'py>(
-        &mut self,
-        py: Python<'py>,
-        seed: Option<&Bound<'py, PyAny>>,
-        low: Option<f64>,
-        high: Option<f64>,
-    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let seed = seed_arg(seed)?;
-        let bounds = match (low, high) {
-            (Some(l), Some(h)) if l.is_finite() && h.is_finite() && l <= h => Some((l, h)),
-            (None, None) => None,
-            (l, h) => {
-                return Err(value_error(format!(
-                    "reset bounds must be finite with low <= high, got low={l:?} high={h:?}"
-                )));
-            }
-        };
-        let n = self.num_envs();
-        let d = classic!(&self.envs, v => v.obs_dim());
-        let obs = PyArray2::<f32>::zeros(py, [n, d], false);
-        {
-            let mut w = obs.readwrite();
-            let o = w.as_slice_mut().expect("contiguous");
-            classic!(&mut self.envs, v => v.reset(seed, bounds, o));
-        }
-        Ok(obs)
-    }
-
-    /// One step: `(obs, rewards, terminated, truncated, final_obs, ended, reset)`; `final_obs`
-    /// and `ended` are `None` in next-step mode, `reset` marks the sub-envs whose observation
-    /// is a reset's.
-    #[allow(clippy::type_complexity)]
-    fn step<'py>(
-        &mut self,
-        py: Python<'py>,
-        actions: PyReadonlyArray1<'py, i64>,
-    ) -> PyResult<(
-        Bound<'py, PyArray2<f32>>,
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<bool>>,
-        Bound<'py, PyArray1<bool>>,
-        Option<Bound<'py, PyArray2<f32>>>,
-        Option<Bound<'py, PyArray1<bool>>>,
-        Bound<'py, PyArray1<bool>>,
-    )> {
-        let n = self.num_envs();
-        let d = classic!(&self.envs, v => v.obs_dim());
+        let (n, d) = (self.num_envs(), self.envs.obs_dim());
         let a = checked_actions(&actions, n, self.n_actions)?;
-        let fin_rows = if self.same_step { n } else { 0 };
-        let obs = PyArray2::<f32>::zeros(py, [n, d], false);
-        let rew = PyArray1::<f64>::zeros(py, n, false);
-        let term = PyArray1::<bool>::zeros(py, n, false);
-        let trunc = PyArray1::<bool>::zeros(py, n, false);
-        let fin = PyArray2::<f32>::zeros(py, [fin_rows, d], false);
-        let ended = PyArray1::<bool>::zeros(py, fin_rows, false);
-        let reset = PyArray1::<bool>::zeros(py, n, false);
+        let fin = if self.same_step { n } else { 0 };
+        let arrays = if copy {
+            Arrays::new(py, n, d, fin, self.discrete)
+        } else {
+            let discrete = self.discrete;
+            self.own
+                .get_or_insert_with(|| Arrays::new(py, n, d, fin, discrete))
+                .clone_ref(py)
+        };
+        let (obs, fin_obs) = (arrays.obs.bind(py), arrays.final_obs.bind(py));
+        let (rew, term) = (arrays.rewards.bind(py), arrays.terminated.bind(py));
+        let (trunc, reset) = (arrays.truncated.bind(py), arrays.reset.bind(py));
+        let ended = arrays.ended.bind(py);
         {
             let (mut o, mut r, mut t, mut u) = (
                 obs.readwrite(),
@@ -344,7 +255,7 @@ impl ClassicVectorCore {
                 term.readwrite(),
                 trunc.readwrite(),
             );
-            let (mut f, mut e, mut z) = (fin.readwrite(), ended.readwrite(), reset.readwrite());
+            let (mut f, mut e, mut z) = (fin_obs.readwrite(), ended.readwrite(), reset.readwrite());
             let out = StepOut {
                 obs: o.as_slice_mut().expect("contiguous"),
                 rewards: r.as_slice_mut().expect("contiguous"),
@@ -355,12 +266,29 @@ impl ClassicVectorCore {
             };
             let z = z.as_slice_mut().expect("contiguous");
             let envs = &mut self.envs;
-            py.detach(|| classic!(envs, v => v.step(a, out, z)));
+            py.detach(|| envs.step(a, out, z));
         }
-        if self.same_step {
-            Ok((obs, rew, term, trunc, Some(fin), Some(ended), reset))
+        let (obs, fin_obs) = if self.discrete {
+            let (index, fin_index) = (arrays.index.bind(py), arrays.final_index.bind(py));
+            cast_indices(obs, index);
+            cast_indices(fin_obs, fin_index);
+            (index.clone().into_any(), fin_index.clone().into_any())
         } else {
-            Ok((obs, rew, term, trunc, None, None, reset))
+            (obs.clone().into_any(), fin_obs.clone().into_any())
+        };
+        let (rew, term, trunc, reset) = (rew.clone(), term.clone(), trunc.clone(), reset.clone());
+        if self.same_step {
+            Ok((
+                obs,
+                rew,
+                term,
+                trunc,
+                reset,
+                Some(fin_obs),
+                Some(ended.clone()),
+            ))
+        } else {
+            Ok((obs, rew, term, trunc, reset, None, None))
         }
     }
 }

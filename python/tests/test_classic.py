@@ -59,11 +59,11 @@ def test_bad_arguments_raise_value_error(cls):
         cls().step(0)
 
 
-def test_step_classic_refuses_bad_states():
+def test_the_core_step_refuses_bad_states():
     with pytest.raises(ValueError, match="4 finite numbers"):
-        ftql._core.step_classic("cartpole", [0.0, 0.0], 0)
+        ftql._core.EnvCore("cartpole").step([0.0, 0.0], 0, np.random.default_rng(0).random)
     with pytest.raises(ValueError, match="unknown environment"):
-        ftql._core.step_classic("pendulum", [0.0] * 4, 0)
+        ftql._core.EnvCore("pendulum")
 
 
 def test_train_on_every_environment():

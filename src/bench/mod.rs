@@ -166,7 +166,8 @@ impl Sizes {
 }
 
 /// The four workloads, in the report's order.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum Workload {
     ScalarEnv,
@@ -240,7 +241,7 @@ fn run_env<E: TabularEnv>(
         grid: E::default().default_grid(),
         ..LearnerConfig::default()
     };
-    let env_params: E = cfg.env_for::<E>(false).with_trig(CosKind::Poly);
+    let env_params: E = crate::env::with_trig(cfg.env_for::<E>(false), CosKind::Poly);
     let interleave = select.interleave.unwrap_or(INTERLEAVE);
     let learner_interleave = select.learner_interleave.unwrap_or(batch::INTERLEAVE);
 

@@ -13,7 +13,8 @@ pub fn envs(_: EnvsArgs) -> anyhow::Result<()> {
     println!("| --env | Gymnasium id | actions | observation |");
     println!("|---|---|---|---|");
     for k in EnvKind::ALL {
-        let names = ftql::with_env!(*k, E => <E as ftql::env::Environment>::OBS_NAMES.join(", "));
+        let names =
+            ftql::with_env!(*k, E => <E as ftql::env::Environment>::SPEC.obs_names.join(", "));
         println!("| `{k}` | `{}` | {} | {names} |", k.gym_id(), k.n_actions());
     }
     println!();

@@ -61,7 +61,7 @@ pub fn replay(a: ReplayArgs) -> anyhow::Result<()> {
                 return Err(usage(format!(
                     "--{flag} is Mountain Car's; --env {} starts from --state {}",
                     a.env,
-                    ftql::with_env!(a.env, E => E::STATE_NAMES.join(","))
+                    ftql::with_env!(a.env, E => E::SPEC.state_names.join(","))
                 )));
             }
         }
@@ -103,11 +103,11 @@ pub fn replay(a: ReplayArgs) -> anyhow::Result<()> {
         let state = state.ok_or_else(|| {
             usage(format!(
                 "give the start state: --state {}",
-                ftql::with_env!(a.env, E => E::STATE_NAMES.join(","))
+                ftql::with_env!(a.env, E => E::SPEC.state_names.join(","))
             ))
         })?;
         ftql::with_env!(a.env, E => {
-            let mut e = E::default().with_trig(a.cos);
+            let mut e = ftql::env::with_trig(E::default(), a.cos);
             a.params.apply(&mut e)?;
             e.validate()?;
             render_env(e, &state, &text)?
@@ -180,7 +180,7 @@ fn action_list<E: Environment>(text: &str) -> Result<Vec<usize>, String> {
                     "action #{} : unknown action '{t}': allowed actions are 0..{} for --env {}",
                     i + 1,
                     n - 1,
-                    E::NAME
+                    E::SPEC.name
                 )
             })
         })
@@ -189,7 +189,7 @@ fn action_list<E: Environment>(text: &str) -> Result<Vec<usize>, String> {
 
 /// A start state of `env`: one finite number per state component.
 fn parse_state(env: EnvKind, text: &str) -> anyhow::Result<Vec<f64>> {
-    let names = ftql::with_env!(env, E => E::STATE_NAMES);
+    let names = ftql::with_env!(env, E => E::SPEC.state_names);
     let v: Vec<f64> = text
         .split(',')
         .map(|t| t.trim().parse::<f64>())
@@ -242,7 +242,7 @@ fn render_env<E: Environment>(env: E, start: &[f64], text: &str) -> anyhow::Resu
     let actions = action_list::<E>(text).map_err(usage)?;
     let mut state = E::State::splat(0.0);
     state.as_mut().copy_from_slice(start);
-    let names = E::STATE_NAMES.join(",");
+    let names = E::SPEC.state_names.join(",");
     let row = |s: &E::State| {
         s.as_ref()
             .iter()
@@ -260,7 +260,7 @@ fn render_env<E: Environment>(env: E, start: &[f64], text: &str) -> anyhow::Resu
         state = env.step(&state, a, None);
         let steps = i as u32 + 1;
         let terminated = env.terminated(&state);
-        let truncated = !terminated && steps >= env.max_steps();
+        let truncated = !terminated && steps >= env.settings().max_steps;
         let reward = if terminated { goal_r } else { step_r };
         out.push_str(&format!(
             "{steps},{a},{},{},{},{}\n",

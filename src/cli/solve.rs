@@ -45,7 +45,7 @@ fn solve_env<E: ftql::learn::TabularEnv>(
     let Some(task) = env.as_discrete() else {
         return Err(usage(format!(
             "--env {}: solve needs a task with a known finite model (a toy-text task: {})",
-            E::NAME,
+            E::SPEC.name,
             ftql::env::EnvKind::discrete_names()
         )));
     };
@@ -54,24 +54,24 @@ fn solve_env<E: ftql::learn::TabularEnv>(
             "--env {}: with a fickle passenger the state has a hidden part (the fickleness), so \
              the observed task is not a Markov decision process and has no Q* over its \
              observations; use --fickle-passenger 0",
-            E::NAME
+            E::SPEC.name
         )));
     }
-    if env.action_noise() != 0.0 {
+    if env.settings().action_noise != 0.0 {
         return Err(usage(format!(
             "--action-noise {}: solve computes the optimum of the noise-free task, which action \
              noise changes; leave it at 0",
-            env.action_noise()
+            env.settings().action_noise
         )));
     }
-    let default_steps = E::default().max_steps();
-    if a.horizon.is_none() && env.max_steps() != default_steps {
+    let default_steps = E::default().settings().max_steps;
+    if a.horizon.is_none() && env.settings().max_steps != default_steps {
         return Err(usage(format!(
             "--max-steps {}: Q* is the optimum of the discounted task without a time limit, which \
              --max-steps does not change; --horizon {} gives the optimum of the task cut at that \
              many steps",
-            env.max_steps(),
-            env.max_steps()
+            env.settings().max_steps,
+            env.settings().max_steps
         )));
     }
     if let Some(t) = a.horizon
@@ -89,8 +89,8 @@ fn solve_env<E: ftql::learn::TabularEnv>(
     out += &format!(
         "{} ({}) gamma={} tol={:e}: {} states x {} actions, {} sweeps, |Q - Q*| <= {:e} \
          (value scale max|r|/(1-gamma) = {:.3e})\n",
-        E::NAME,
-        E::GYM_ID,
+        E::SPEC.name,
+        E::SPEC.gym_id,
         cfg.gamma,
         a.tol,
         sol.states,
@@ -114,10 +114,10 @@ fn solve_env<E: ftql::learn::TabularEnv>(
     }
     out += &format!(
         "best return of an episode within {} steps (undiscounted, over policies and outcomes): {}\n",
-        env.max_steps(),
-        exact::best_return(task, E::N_ACTIONS, env.max_steps())
+        env.settings().max_steps,
+        exact::best_return(task, E::N_ACTIONS, env.settings().max_steps)
     );
-    if let Some(t) = E::REWARD_THRESHOLD {
+    if let Some(t) = E::SPEC.reward_threshold {
         out += &format!("Gymnasium's reward_threshold: {t}\n");
     }
     out += "start_state,probability,v_star\n";

@@ -39,6 +39,9 @@ pub fn run_env<E: TabularEnv>(cfg: &LearnerConfig, seed: u64) -> RunOutput {
     }
 }
 
+// One piece, longer than a screen: this is the reference every other engine is tested against,
+// and it reads top to bottom in the order the stream is drawn (reset, action, step, update, episode
+// end), which a split into helpers passing a dozen locals would hide.
 fn run_with<E: TabularEnv, const NOISY: bool>(cfg: &LearnerConfig, seed: u64) -> RunOutput {
     debug_assert!(cfg.validate().is_ok());
     let start = Instant::now();
@@ -49,7 +52,7 @@ fn run_with<E: TabularEnv, const NOISY: bool>(cfg: &LearnerConfig, seed: u64) ->
     let mut q = QTable::with_actions(cfg.initial_q(|| stream.next_f64()), E::N_ACTIONS);
     let mut ft_state = FtState::default();
     let mut epsilon = cfg.epsilon;
-    let mut visited: Vec<(u32, u8)> = Vec::with_capacity(env.max_steps() as usize);
+    let mut visited: Vec<(u32, u8)> = Vec::with_capacity(env.settings().max_steps as usize);
     let mut records = Vec::with_capacity(cfg.episodes as usize);
     let mut total_steps = 0u64;
     let mut first: Option<(u64, u64)> = None;
@@ -62,7 +65,7 @@ fn run_with<E: TabularEnv, const NOISY: bool>(cfg: &LearnerConfig, seed: u64) ->
         if cfg.shift.is_some_and(|sh| episode == sh.at + 1) {
             env = cfg.env_for(true);
         }
-        let max_steps = env.max_steps();
+        let max_steps = env.settings().max_steps;
         // docs#random-streams and docs#perturbations: the reset draws, then the start observation's noise draws.
         let mut state = env.reset(&mut || stream.next_f64());
         let obs = if NOISY {

@@ -10,9 +10,9 @@
 //! for every environment, both widths).
 //!
 //! ```
-//! use ftql::env::{batch_env::BatchEnv, cartpole::CartPole, CosKind, Environment};
+//! use ftql::env::{batch_env::BatchEnv, cartpole::CartPole, with_trig, CosKind};
 //! use ftql::simd::Width;
-//! let mut env = BatchEnv::new(CartPole::default().with_trig(CosKind::Poly), &[1, 2, 3]);
+//! let mut env = BatchEnv::new(with_trig(CartPole::default(), CosKind::Poly), &[1, 2, 3]);
 //! assert_eq!(env.run_random(Width::X4, 100), 300); // padding lanes not counted
 //! assert!(env.episodes() > 0); // random pushes drop the pole within ~20 steps
 //! ```
@@ -52,10 +52,10 @@ pub struct BatchEnv<E: LaneEnv> {
 
 impl<E: LaneEnv> BatchEnv<E> {
     /// One car per seed, each reset from its stream. The lanes compute the polynomial
-    /// trigonometry whatever `env.trig()` says; the scalar oracle follows `env.trig()`.
+    /// trigonometry whatever `env.settings().trig` says; the scalar oracle follows `env.settings().trig`.
     pub fn new(env: E, seeds: &[u64]) -> Self {
         let padded = seeds.len().div_ceil(8) * 8;
-        let dim = E::STATE_NAMES.len();
+        let dim = E::SPEC.state_names.len();
         let mut b = BatchEnv {
             env,
             cars: seeds.len(),
@@ -145,7 +145,7 @@ impl<E: LaneEnv> BatchEnv<E> {
         let p = self.env.lane_params::<V>();
         let n = V::N;
         let n_actions = V::splat(E::N_ACTIONS as f64);
-        let max_steps = V::splat(self.env.max_steps() as f64);
+        let max_steps = V::splat(self.env.settings().max_steps as f64);
         let mut st: [E::LaneState<V>; K] = std::array::from_fn(|k| {
             let mut s = E::LaneState::<V>::splat(V::splat(0.0));
             for (comp, v) in s.as_mut().iter_mut().enumerate() {
@@ -226,7 +226,7 @@ fn random_scalar_with<E: Environment, const NOISY: bool>(
     let mut r = RawXoshiro::seed_from_u64(seed);
     let mut s = env.reset(|| r.next_f64());
     let (mut steps, mut episodes) = (0u32, 0u64);
-    let max_steps = env.max_steps();
+    let max_steps = env.settings().max_steps;
     for _ in 0..ticks {
         let a = unit_to_index(r.next_f64(), E::N_ACTIONS);
         let dyn_u = if NOISY { Some(r.next_f64()) } else { None };
@@ -266,7 +266,7 @@ mod tests {
             cars > interleave * width.lanes(),
             "the interleaved groups must run"
         );
-        let env = env.with_trig(CosKind::Poly);
+        let env = crate::env::with_trig(env, CosKind::Poly);
         let seeds: Vec<u64> = (0..cars as u64).map(|i| 7 * i + 3).collect();
         let mut batch = BatchEnv::new(env, &seeds);
         batch.run_random_interleaved(width, ticks / 2, interleave);
@@ -284,14 +284,14 @@ mod tests {
                 .all(|(a, b)| a.to_bits() == b.to_bits());
             if !same {
                 bad += 1;
-                eprintln!("{} seed {seed}: scalar {s:?} lanes {got:?}", E::NAME);
+                eprintln!("{} seed {seed}: scalar {s:?} lanes {got:?}", E::SPEC.name);
             }
         }
-        assert_eq!(bad, 0, "{} {width:?} interleave {interleave}", E::NAME);
+        assert_eq!(bad, 0, "{} {width:?} interleave {interleave}", E::SPEC.name);
         assert!(
             episodes > cars as u64,
             "{}: the test must cross resets",
-            E::NAME
+            E::SPEC.name
         );
     }
 
@@ -302,7 +302,9 @@ mod tests {
                 crate::with_env!(k, E => {
                     // CliffWalking has no time limit: a random walk rarely ends without one.
                     let mut e = E::default();
-                    e.set_max_steps(e.max_steps().min(500));
+                    let mut s = e.settings();
+                    s.max_steps = s.max_steps.min(500);
+                    e.set_settings(s);
                     matches_scalar(e, w, 37, 1500)
                 });
             }

@@ -22,25 +22,19 @@ pub use super::model::{
 };
 use crate::simd::Lanes;
 
-/// The deep learners' settings on every toy-text task (docs#toy-text): rl-baselines3-zoo tunes
-/// none of them, so these are SB3's `DQN` defaults (`[64, 64]`, lr 1e-4, batch 32, train every
-/// 4 steps, final epsilon 0.05, gamma 0.99) with the budget and the schedules scaled to 50,000
-/// steps: learning from step 1000, the target copied every 1000, epsilon decaying over the first
-/// fifth. ftql's own choice, not tuned; the network's input is the state's one-hot vector.
-pub const DEEP_PRESET: &str = "
-    total_steps = 50_000
-    net = [64, 64]
-    lr = 1e-4
-    batch_size = 32
-    buffer_size = 50_000
-    learning_starts = 1000
-    train_freq = 4
-    gradient_steps = 1
-    target_update_interval = 1000
-    exploration_fraction = 0.2
-    final_eps = 0.05
-    gamma = 0.99
-";
+/// The components of the state the engines carry (see the module docs).
+pub const STATE_NAMES: [&str; 4] = ["state", "reward", "prob", "terminated"];
+
+/// The state the engines carry after `o`: the next index and the transition's reward,
+/// probability and terminated flag.
+pub fn state_after(o: &Outcome) -> [f64; 4] {
+    [o.next as f64, o.reward, o.prob, o.terminated as u8 as f64]
+}
+
+/// The state the engines carry at a start `s` (no transition led to it).
+pub fn start_state(s: usize) -> [f64; 4] {
+    [s as f64, 0.0, 1.0, 0.0]
+}
 
 /// The smallest and largest reward of any transition of `task`.
 pub fn reward_range<T: DiscreteTask + ?Sized>(task: &T, n_actions: usize) -> (f64, f64) {
@@ -66,10 +60,8 @@ macro_rules! discrete_env_methods {
         type State = [f64; 4];
         type Obs = [f64; 1];
 
-        $crate::env_param_methods!();
-
         fn validate(&self) -> Result<(), $crate::error::ConfigError> {
-            self.check_params()?;
+            $crate::env::TaskParams::check_params(self)?;
             self.check_task()?;
             $crate::env::params::check_max_steps(self.max_steps)?;
             $crate::env::params::check_action_noise(self.action_noise)?;
@@ -79,55 +71,37 @@ macro_rules! discrete_env_methods {
                     value: self.obs_noise[0].to_string(),
                     reason: format!(
                         "--env {} observes a state index, which takes no noise: 0 only",
-                        <Self as $crate::env::Environment>::NAME
+                        <Self as $crate::env::Environment>::SPEC.name
                     ),
                 });
             }
             Ok(())
         }
-        fn max_steps(&self) -> u32 {
-            self.max_steps
+        /// The start state is drawn from the task's start distribution (no box), and nothing
+        /// takes a trigonometry.
+        fn settings(&self) -> $crate::env::Settings<[f64; 1]> {
+            $crate::env::Settings {
+                max_steps: self.max_steps,
+                start: $crate::env::StartBox::NONE,
+                action_noise: self.action_noise,
+                obs_noise: self.obs_noise,
+                trig: $crate::env::CosKind::Libm,
+            }
         }
-        fn set_max_steps(&mut self, steps: u32) {
-            self.max_steps = steps;
-        }
-        /// The start state is drawn from the task's start distribution: no box.
-        fn start_dims(&self) -> usize {
-            0
-        }
-        fn set_start_low(&mut self, _low: &[f64]) {}
-        fn set_start_high(&mut self, _high: &[f64]) {}
-        fn start_range(&self) -> (Vec<f64>, Vec<f64>) {
-            (Vec::new(), Vec::new())
-        }
-        fn action_noise(&self) -> f64 {
-            self.action_noise
-        }
-        fn set_action_noise(&mut self, p: f64) {
-            self.action_noise = p;
-        }
-        fn obs_noise(&self) -> [f64; 1] {
-            self.obs_noise
-        }
-        fn set_obs_noise(&mut self, s: &[f64]) {
-            self.obs_noise.copy_from_slice(s);
-        }
-        fn trig(&self) -> $crate::env::CosKind {
-            $crate::env::CosKind::Libm
-        }
-        fn with_trig(self, _trig: $crate::env::CosKind) -> Self {
-            self
+        fn set_settings(&mut self, s: $crate::env::Settings<[f64; 1]>) {
+            self.max_steps = s.max_steps;
+            self.action_noise = s.action_noise;
+            self.obs_noise = s.obs_noise;
         }
         fn reset(&self, mut unit: impl FnMut() -> f64) -> [f64; 4] {
             use $crate::env::model::DiscreteTask;
-            [self.start(unit()) as f64, 0.0, 1.0, 0.0]
+            $crate::env::discrete::start_state(self.start(unit()))
         }
         #[inline]
         fn step(&self, s: &[f64; 4], action: usize, dyn_u: Option<f64>) -> [f64; 4] {
             use $crate::env::model::DiscreteTask;
             let u = dyn_u.expect("a discrete task's step draws its u (dynamics_noisy)");
-            let o = self.outcomes(s[0] as usize, action).sample(u);
-            [o.next as f64, o.reward, o.prob, o.terminated as u8 as f64]
+            $crate::env::discrete::state_after(&self.outcomes(s[0] as usize, action).sample(u))
         }
         #[inline]
         fn terminated(&self, s: &[f64; 4]) -> bool {
@@ -149,55 +123,15 @@ macro_rules! discrete_env_methods {
             use $crate::env::model::DiscreteTask;
             [(s[0] as usize % self.observations()) as f64]
         }
-        fn observation_space(&self) -> ([f64; 1], [f64; 1]) {
+        fn observation_space(&self) -> $crate::env::Space<[f64; 1]> {
             use $crate::env::model::DiscreteTask;
-            ([0.0], [(self.observations() - 1) as f64])
+            $crate::env::Space::Discrete(self.observations())
         }
         fn dynamics_noisy(&self) -> bool {
             true
         }
-        fn gym_reset_state(&self, rng: &mut $crate::numpy_random::Pcg64) -> [f64; 4] {
-            use $crate::env::model::DiscreteTask;
-            [DiscreteTask::gym_reset(self, rng) as f64, 0.0, 1.0, 0.0]
-        }
-        fn gym_step_state(
-            &self,
-            s: &[f64; 4],
-            action: usize,
-            rng: &mut $crate::numpy_random::Pcg64,
-        ) -> [f64; 4] {
-            use $crate::env::model::DiscreteTask;
-            let o = DiscreteTask::gym_step(self, s[0] as usize, action, rng);
-            [o.next as f64, o.reward, o.prob, o.terminated as u8 as f64]
-        }
-        /// A hidden part of the state (Taxi's fickle passenger) is drawn as Gymnasium draws it,
-        /// beyond the outcome's one `random()`.
-        fn gym_draws_more(&self) -> bool {
-            use $crate::env::model::DiscreteTask;
-            self.observations() != self.states()
-        }
         fn as_discrete(&self) -> Option<&dyn $crate::env::model::DiscreteTask> {
             Some(self)
-        }
-        /// One bin per observation, centred on the index.
-        fn grid_bounds(&self) -> $crate::grid::Bounds {
-            use $crate::env::model::DiscreteTask;
-            $crate::grid::Bounds::new(&[-0.5], &[self.observations() as f64 - 0.5])
-                .expect("valid bounds")
-        }
-        fn default_grid(&self) -> $crate::grid::Grid {
-            use $crate::env::model::DiscreteTask;
-            $crate::grid::Grid::uniform(&[self.observations()]).expect("valid grid")
-        }
-        /// Every discounted return lies between the smallest and largest reward times the
-        /// discounted horizon (0 included: an episode can end at once).
-        fn value_range(&self, gamma: f64, _goal_reward: f64) -> (f64, f64) {
-            let (lo, hi) = $crate::env::discrete::reward_range(
-                self,
-                <Self as $crate::env::Environment>::N_ACTIONS,
-            );
-            let h = $crate::env::spec::discounted_horizon(gamma, self.max_steps as f64);
-            (lo.min(0.0) * h, hi.max(0.0) * h)
         }
     };
 }
@@ -213,7 +147,7 @@ pub const ROW: usize = 4 + 4 * MAX_OUTCOMES;
 /// solutions): its name and every parameter, by `Debug`, which prints f64s as their shortest
 /// round trip, so equal keys mean equal tasks.
 pub fn task_key<E: super::spec::Environment>(env: &E) -> String {
-    format!("{}|{env:?}", E::NAME)
+    format!("{}|{env:?}", E::SPEC.name)
 }
 
 /// `env`'s model as one flat table of [`ROW`] values per (state, action), for the lanes; built
@@ -435,7 +369,7 @@ pub fn gym_episode<E: super::spec::Environment>(
     actions: &[usize],
 ) -> Result<Vec<GymStep>, String> {
     let Some(task) = env.as_discrete() else {
-        return Err(format!("--env {} is not a toy-text task", E::NAME));
+        return Err(format!("--env {} is not a toy-text task", E::SPEC.name));
     };
     let seen = |s: usize| s % task.observations();
     let mut rng = crate::numpy_random::Pcg64::from_seed(seed as u128);
@@ -454,7 +388,7 @@ pub fn gym_episode<E: super::spec::Environment>(
                 "action #{}: unknown action '{a}': allowed actions are 0..{} for --env {}",
                 i + 1,
                 E::N_ACTIONS - 1,
-                E::NAME
+                E::SPEC.name
             ));
         }
         let last = out[out.len() - 1];
@@ -471,7 +405,7 @@ pub fn gym_episode<E: super::spec::Environment>(
             state: seen(s),
             reward: o.reward,
             terminated: o.terminated,
-            truncated: i as u32 + 1 >= env.max_steps(),
+            truncated: i as u32 + 1 >= env.settings().max_steps,
             prob: o.prob,
         });
     }

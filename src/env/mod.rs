@@ -53,6 +53,6 @@ pub use mountaincar::{
 pub use params::{MAX_STEPS, Param, ParamKind};
 pub use registry::EnvKind;
 pub use spec::{
-    Environment, LaneEnv, Perturbation, Rewards, Vector, discounted_horizon, draws_noise,
-    executed_action, observe_noisy,
+    Environment, LaneEnv, MAX_START, Rewards, Settings, Space, Spec, StartBox, TaskParams, Vector,
+    discounted_horizon, draws_noise, executed_action, observe_noisy, space_bounds, with_trig,
 };

@@ -1,9 +1,9 @@
 //! The one declaration of an environment's parameters ([`env_params!`](crate::env_params)): a
 //! struct whose fields are Gymnasium's parameters, each with its doc line, default and allowed
-//! range, from which the struct, its `Default`, the name-keyed access of
-//! [`Environment::param`](super::Environment::param) and the range checks are generated. The
-//! options of `ftql run`, study files, `--shift`, Python's keyword arguments and the docs' tables
-//! read [`Environment::PARAMS`](super::Environment::PARAMS), so a parameter added here reaches all
+//! range, from which the struct, its `Default` and its [`TaskParams`](super::TaskParams) (the
+//! name-keyed access and the range checks) are generated. The options of `ftql run`, study
+//! files, `--shift`, Python's keyword arguments and the docs' tables read
+//! [`TaskParams::PARAMS`](super::TaskParams::PARAMS), so a parameter added here reaches all
 //! of them (docs#parameters). A parameter is a number or a switch ([`ParamKind`]); the checks
 //! every task's settings share (time limit, start box, noises) are here too.
 
@@ -80,9 +80,8 @@ impl Param {
 
 /// Declare an environment's parameter struct. The first block lists the parameters an option
 /// sets: numbers (`name: f64 = default, if |v| ok, "allowed range";`) and switches
-/// (`name: bool = default;`), the second the other fields with their defaults. Inside `impl
-/// Environment for T`, [`env_param_methods!`](crate::env_param_methods) supplies `PARAMS`,
-/// `param`, `set_param` and the parameter checks. By name (`param`, `set_param`, a shift's
+/// (`name: bool = default;`), the second the other fields with their defaults; the type's
+/// [`TaskParams`](super::TaskParams) is generated from the first. By name (`param`, `set_param`, a shift's
 /// changes) a switch is the number 1 or 0, and it is stored so (`study.json`).
 #[macro_export]
 macro_rules! env_params {
@@ -108,9 +107,8 @@ macro_rules! env_params {
             }
         }
 
-        impl $T {
-            /// Every parameter of the declaration, in order.
-            pub const DECLARED: &'static [$crate::env::Param] = &[
+        impl $crate::env::TaskParams for $T {
+            const PARAMS: &'static [$crate::env::Param] = &[
                 $( $crate::env::Param {
                     name: stringify!($p),
                     doc: concat!($($doc),+),
@@ -120,17 +118,14 @@ macro_rules! env_params {
                 }, )*
             ];
 
-            /// The parameter named `name` (a switch as 1 or 0).
-            pub fn get_param(&self, name: &str) -> Option<f64> {
+            fn param(&self, name: &str) -> Option<f64> {
                 match name {
                     $( stringify!($p) => Some($crate::env::params::Value::number(self.$p)), )*
                     _ => None,
                 }
             }
 
-            /// Set the parameter named `name`; false when there is none, or when `value` is
-            /// not a switch's 1 or 0.
-            pub fn put_param(&mut self, name: &str, value: f64) -> bool {
+            fn set_param(&mut self, name: &str, value: f64) -> bool {
                 match name {
                     $( stringify!($p) => match $crate::env::params::Value::of_number(value) {
                         Some(v) => { self.$p = v; true }
@@ -140,8 +135,7 @@ macro_rules! env_params {
                 }
             }
 
-            /// Each number finite and in its range, the first that is not named.
-            pub fn check_params(&self) -> Result<(), $crate::error::ConfigError> {
+            fn check_params(&self) -> Result<(), $crate::error::ConfigError> {
                 $( $crate::__param_check!(self, $p, $pt $(, $ok, $allowed)?); )*
                 Ok(())
             }
@@ -149,70 +143,34 @@ macro_rules! env_params {
     };
 }
 
-/// `PARAMS`, `param` and `set_param` of an [`Environment`](super::Environment) impl whose type was
-/// declared with [`env_params!`](crate::env_params).
-#[macro_export]
-macro_rules! env_param_methods {
-    () => {
-        const PARAMS: &'static [$crate::env::Param] = Self::DECLARED;
-        fn param(&self, name: &str) -> Option<f64> {
-            self.get_param(name)
-        }
-        fn set_param(&mut self, name: &str, value: f64) -> bool {
-            self.put_param(name, value)
-        }
-    };
-}
-
-/// The settings every environment has, for a parameter struct with the fields `max_steps`,
-/// `start_low`, `start_high` and `obs_noise` (arrays, one value per drawn state component and per
-/// observed dimension), `action_noise` and `trig`: their accessors in `impl Environment`, and
-/// `validate` (the parameters' ranges, then the settings').
+/// The settings of an [`Environment`](super::Environment) impl whose parameter struct has the
+/// fields `max_steps`, `start_low` and `start_high` (arrays, one value per drawn state
+/// component), `action_noise`, `obs_noise` (an array, one value per observed dimension) and
+/// `trig`: `settings`, `set_settings` and `validate` (the parameters' ranges, then the
+/// settings').
 #[macro_export]
 macro_rules! env_common_settings {
     () => {
         fn validate(&self) -> Result<(), $crate::error::ConfigError> {
-            self.check_params()?;
-            $crate::env::params::check_common(
-                self.max_steps,
-                &self.start_low,
-                &self.start_high,
-                self.action_noise,
-                &self.obs_noise,
-            )
+            $crate::env::TaskParams::check_params(self)?;
+            $crate::env::params::check_common(&$crate::env::Environment::settings(self))
         }
-        fn max_steps(&self) -> u32 {
-            self.max_steps
+        fn settings(&self) -> $crate::env::Settings<Self::Obs> {
+            $crate::env::Settings {
+                max_steps: self.max_steps,
+                start: $crate::env::StartBox::new(&self.start_low, &self.start_high),
+                action_noise: self.action_noise,
+                obs_noise: self.obs_noise,
+                trig: self.trig,
+            }
         }
-        fn set_max_steps(&mut self, steps: u32) {
-            self.max_steps = steps;
-        }
-        fn set_start_low(&mut self, low: &[f64]) {
-            self.start_low.copy_from_slice(low);
-        }
-        fn set_start_high(&mut self, high: &[f64]) {
-            self.start_high.copy_from_slice(high);
-        }
-        fn start_range(&self) -> (Vec<f64>, Vec<f64>) {
-            (self.start_low.to_vec(), self.start_high.to_vec())
-        }
-        fn action_noise(&self) -> f64 {
-            self.action_noise
-        }
-        fn set_action_noise(&mut self, p: f64) {
-            self.action_noise = p;
-        }
-        fn obs_noise(&self) -> Self::Obs {
-            self.obs_noise
-        }
-        fn set_obs_noise(&mut self, s: &[f64]) {
-            self.obs_noise.copy_from_slice(s);
-        }
-        fn trig(&self) -> $crate::env::CosKind {
-            self.trig
-        }
-        fn with_trig(self, trig: $crate::env::CosKind) -> Self {
-            Self { trig, ..self }
+        fn set_settings(&mut self, s: $crate::env::Settings<Self::Obs>) {
+            self.max_steps = s.max_steps;
+            self.start_low.copy_from_slice(s.start.low());
+            self.start_high.copy_from_slice(s.start.high());
+            self.action_noise = s.action_noise;
+            self.obs_noise = s.obs_noise;
+            self.trig = s.trig;
         }
     };
 }
@@ -354,17 +312,11 @@ pub const MAX_STEPS: u32 = 1_000_000;
 /// Checks shared by the environments' validation: each value finite and inside its
 /// range (the error names the key and the range), the start box non-empty, the time limit and the
 /// noises in range.
-pub fn check_common(
-    max_steps: u32,
-    start_low: &[f64],
-    start_high: &[f64],
-    action_noise: f64,
-    obs_noise: &[f64],
-) -> Result<(), ConfigError> {
-    check_max_steps(max_steps)?;
-    check_start(start_low, start_high)?;
-    check_action_noise(action_noise)?;
-    for &s in obs_noise {
+pub fn check_common<O: super::Vector<f64>>(s: &super::Settings<O>) -> Result<(), ConfigError> {
+    check_max_steps(s.max_steps)?;
+    check_start(s.start.low(), s.start.high())?;
+    check_action_noise(s.action_noise)?;
+    for &s in s.obs_noise.as_ref() {
         check_range("obs-noise", s, |v| v >= 0.0, ">= 0 (finite) per dimension")?;
     }
     Ok(())

@@ -3,14 +3,14 @@
 //! type, are generated from the list in [`env_registry!`](crate::env_registry); everything else
 //! is generic over [`Environment`](super::Environment) and reads what a task is from its folder.
 
-use super::Environment;
+use super::{Environment, TaskParams};
 use crate::error::ConfigError;
 use std::fmt;
 use std::str::FromStr;
 
 /// The list of environments, `Variant => parameter type`, in the order `--help` shows them (the
 /// first is the default). Registering an environment is its line here; the variant's name in
-/// lower case is the environment's [`Environment::NAME`] (tested). `$cb` is a macro of this crate
+/// lower case is the environment's [`Spec::name`](super::Spec::name) (tested). `$cb` is a macro of this crate
 /// that receives the list after `($args)`.
 #[macro_export]
 #[doc(hidden)]
@@ -56,7 +56,7 @@ macro_rules! with_env {
 macro_rules! __env_kind {
     (() $first:ident => $FT:ty, $($V:ident => $T:ty,)*) => {
         /// Which environment (`--env`, `env = "..."` in study files), by its
-        /// [`Environment::NAME`](crate::env::Environment::NAME) or Gymnasium id.
+        /// [`Spec::name`](crate::env::Spec::name) or Gymnasium id.
         #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
         pub enum EnvKind {
             #[default]
@@ -120,11 +120,10 @@ macro_rules! __env_value {
             /// The parameters as `E`, with trigonometry `cos`; `E` must be this value's
             /// environment.
             pub fn env<E: $crate::env::Environment>(&self, cos: $crate::env::CosKind) -> E {
-                self.get::<E>()
-                    .unwrap_or_else(|| {
-                        panic!("a {} task is not {}", self.kind(), <E as $crate::env::Environment>::NAME)
-                    })
-                    .with_trig(cos)
+                let env = self.get::<E>().unwrap_or_else(|| {
+                    panic!("a {} task is not {}", self.kind(), <E as $crate::env::Environment>::SPEC.name)
+                });
+                $crate::env::with_trig(env, cos)
             }
         }
 
@@ -166,35 +165,20 @@ impl EnvKind {
     }
 
     pub fn name(self) -> &'static str {
-        crate::with_env!(self, E => E::NAME)
+        crate::with_env!(self, E => E::SPEC.name)
     }
 
     pub fn gym_id(self) -> &'static str {
-        crate::with_env!(self, E => E::GYM_ID)
+        crate::with_env!(self, E => E::SPEC.gym_id)
     }
 
     pub fn n_actions(self) -> usize {
         crate::with_env!(self, E => E::N_ACTIONS)
     }
 
-    /// What a successful episode is (docs#success), for reports.
-    pub fn success_rule(self) -> &'static str {
-        crate::with_env!(self, E => E::SUCCESS_RULE)
-    }
-
-    /// What a first success is called in figure titles.
-    pub fn success_phrase(self) -> &'static str {
-        crate::with_env!(self, E => E::SUCCESS_PHRASE)
-    }
-
-    /// What reports call a step.
-    pub fn step_word(self) -> &'static str {
-        crate::with_env!(self, E => E::STEP_WORD)
-    }
-
     /// Observation dimensions.
     pub fn obs_dims(self) -> usize {
-        crate::with_env!(self, E => E::OBS_NAMES.len())
+        crate::with_env!(self, E => E::SPEC.obs_names.len())
     }
 
     /// The physics parameters an option can set (docs#parameters).
@@ -202,22 +186,25 @@ impl EnvKind {
         crate::with_env!(self, E => E::PARAMS)
     }
 
-    /// The robustness suite (docs#perturbations), in column order.
-    pub fn perturbations(self) -> &'static [super::Perturbation; 4] {
-        crate::with_env!(self, E => &E::PERTURBATIONS)
-    }
-
-    /// The deep learners' tuned settings on this task, as study-file keys.
-    pub fn deep_preset(self) -> &'static str {
-        crate::with_env!(self, E => E::DEEP_PRESET)
-    }
-
-    /// Gymnasium's observation space `(low, high)` with the default parameters.
-    pub fn observation_space(self) -> (Vec<f64>, Vec<f64>) {
-        crate::with_env!(self, E => {
-            let (l, h) = E::default().observation_space();
-            (l.as_ref().to_vec(), h.as_ref().to_vec())
+    /// Gymnasium's observation space with the default parameters, a box's bounds as vectors.
+    pub fn observation_space(self) -> super::Space<Vec<f64>> {
+        crate::with_env!(self, E => match E::default().observation_space() {
+            super::Space::Box { low, high } => super::Space::Box {
+                low: low.as_ref().to_vec(),
+                high: high.as_ref().to_vec(),
+            },
+            super::Space::Discrete(n) => super::Space::Discrete(n),
         })
+    }
+
+    /// Gymnasium's `reward_threshold` for this id, where it registers one.
+    pub fn reward_threshold(self) -> Option<f64> {
+        crate::with_env!(self, E => E::SPEC.reward_threshold)
+    }
+
+    /// The time limit with the default parameters (Gymnasium's `max_episode_steps`).
+    pub fn max_steps(self) -> u32 {
+        crate::with_env!(self, E => E::default().settings().max_steps)
     }
 
     /// The environments that have a parameter `name`.
@@ -272,6 +259,7 @@ impl<'de> serde::Deserialize<'de> for EnvKind {
     }
 }
 
+#[cfg(feature = "cli")]
 impl clap::ValueEnum for EnvKind {
     fn value_variants<'a>() -> &'a [Self] {
         EnvKind::ALL

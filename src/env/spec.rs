@@ -4,10 +4,11 @@
 //! implements [`Environment`]. The per-car state is a plain array of f64 kept apart from it, and
 //! the step is a pure function of `(params, state, action)`, written once over [`Real`] so that
 //! the scalar reference (`f64`) and the SIMD lanes ([`Lanes`]) compute the same operations in the
-//! same order. What differs between tasks is data of the environment: state and observation
-//! widths, the number of actions, the reset box, the time limit, the success rule (docs#success) and the
-//! default grid (docs#tabular-learners). The engines own the stream draws, the step counter, the time limit and
-//! auto-reset, once for every task.
+//! same order. What differs between tasks is data of the environment: its [`Spec`], state and
+//! observation widths, the number of actions, its [`Settings`] and its spaces ([`Space`]). The
+//! engines own the stream draws, the step counter, the time limit and auto-reset, once for every
+//! task. What a task means to the learners and reports (its success rule, default grid, report
+//! words) is not here: it is the task's profile, `ftql::learn::profile`.
 //!
 //! ```
 //! use ftql::env::Environment;
@@ -24,7 +25,6 @@
 use super::CosKind;
 use super::params::Param;
 use crate::error::ConfigError;
-use crate::grid::{Bounds, Grid};
 use crate::simd::Lanes;
 #[cfg(doc)]
 use crate::simd::Real;
@@ -50,113 +50,139 @@ pub struct Rewards {
     pub terminal: f64,
 }
 
-/// One perturbation of the robustness suite (docs#perturbations): the final policy evaluated,
-/// without retraining, in the environment after `changes`.
+/// What a task is called and what it shows (envpool's spec): its names, Gymnasium's registration
+/// data and the names of its state and observation components.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Perturbation {
-    /// Column-name part (`eval_success_<name>`).
-    pub name: &'static str,
-    /// The `runs.csv` column of its success rate, `eval_success_<name>`.
-    pub column: &'static str,
-    /// How a summary line names it.
-    pub label: &'static str,
-    /// What changes, as `--shift` spells it.
-    pub changes: &'static str,
-}
-
-/// A [`Perturbation`] from its name, label and changes; its column is `eval_success_<name>`.
-#[macro_export]
-macro_rules! perturbation {
-    ($name:literal, $label:literal, $changes:literal) => {
-        $crate::env::Perturbation {
-            name: $name,
-            column: concat!("eval_success_", $name),
-            label: $label,
-            changes: $changes,
-        }
-    };
-}
-
-impl Perturbation {
-    /// The first perturbation of every environment's suite: the executed action replaced by a
-    /// uniform one with probability 0.1.
-    pub const ACTION_NOISE: Perturbation =
-        perturbation!("action_noise", "action noise 0.1", "action_noise=0.1");
-}
-
-/// A discrete-action environment as Gymnasium defines it (docs#cartpole-and-acrobot), implemented by its
-/// parameters: what it is called, its physics on one state, its spaces and the data the learners
-/// and reports take from it. Its SIMD form is [`LaneEnv`]. See the module docs.
-/// `Default` is the environment as Gymnasium registers it.
-pub trait Environment: Copy + Default + Debug + PartialEq + Send + Sync + 'static {
+pub struct Spec {
     /// The name `--env` takes, e.g. `cartpole`.
-    const NAME: &'static str;
+    pub name: &'static str,
     /// Gymnasium's id, e.g. `CartPole-v1`.
-    const GYM_ID: &'static str;
-    const N_ACTIONS: usize;
-    /// Gymnasium's names of the state components (`ftql replay` column names).
-    const STATE_NAMES: &'static [&'static str];
-    /// Names of the observation components.
-    const OBS_NAMES: &'static [&'static str];
-    /// What a successful episode is (docs#success), for reports.
-    const SUCCESS_RULE: &'static str;
-    /// What a first success is called in figure titles.
-    const SUCCESS_PHRASE: &'static str;
-    /// What reports call a step.
-    const STEP_WORD: &'static str = "env steps";
+    pub gym_id: &'static str,
     /// Gymnasium's `reward_threshold` for this id, where it registers one.
-    const REWARD_THRESHOLD: Option<f64> = None;
-    /// The physics parameters an option can set (docs#parameters), in declaration order.
-    const PARAMS: &'static [Param];
-    /// The robustness suite (docs#perturbations), in column order.
-    const PERTURBATIONS: [Perturbation; 4];
-    /// The deep learners' tuned settings on this task (rl-baselines3-zoo's), as study-file keys
-    /// over the zoo's Mountain Car DQN (docs#deep-learners-on-cartpole-and-acrobot).
-    const DEEP_PRESET: &'static str;
+    pub reward_threshold: Option<f64>,
+    /// Gymnasium's names of the state components (`ftql replay` column names).
+    pub state_names: &'static [&'static str],
+    /// Names of the observation components.
+    pub obs_names: &'static [&'static str],
+}
+
+/// Most state components a reset box bounds (CartPole's and Acrobot's four).
+pub const MAX_START: usize = 4;
+
+/// The settings every task shares (docs#perturbations), one struct that the options set and the
+/// engines apply: the time limit, the reset box, action and observation noise, and the
+/// trigonometry. A task holds them as its own fields (their stored names); [`Environment::settings`]
+/// reads them and [`Environment::set_settings`] writes them back, leaving alone what the task does
+/// not have (a toy-text task has no reset box and a fixed trigonometry).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings<O> {
+    /// The time limit (Gymnasium's `TimeLimit`).
+    pub max_steps: u32,
+    /// The reset box, one bound per drawn state component.
+    pub start: StartBox,
+    /// The executed action replaced by a uniform one with this probability (0: off).
+    pub action_noise: f64,
+    /// The half-width of uniform noise per observation dimension (0: off).
+    pub obs_noise: O,
+    /// The trigonometry of the dynamics (docs#cartpole-and-acrobot).
+    pub trig: CosKind,
+}
+
+/// A reset box: `dims` components, each drawn uniformly from `[low, high]`; none when the task
+/// draws its start from its own distribution.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StartBox {
+    low: [f64; MAX_START],
+    high: [f64; MAX_START],
+    dims: usize,
+}
+
+impl StartBox {
+    /// The box `[low, high]`, one bound per component (at most [`MAX_START`]).
+    pub fn new(low: &[f64], high: &[f64]) -> StartBox {
+        assert!(low.len() == high.len() && low.len() <= MAX_START);
+        let mut b = StartBox::NONE;
+        b.dims = low.len();
+        b.low[..b.dims].copy_from_slice(low);
+        b.high[..b.dims].copy_from_slice(high);
+        b
+    }
+
+    /// No box: the task draws its start itself.
+    pub const NONE: StartBox = StartBox {
+        low: [0.0; MAX_START],
+        high: [0.0; MAX_START],
+        dims: 0,
+    };
+
+    /// How many state components the reset draws from the box.
+    pub fn dims(&self) -> usize {
+        self.dims
+    }
+
+    pub fn low(&self) -> &[f64] {
+        &self.low[..self.dims]
+    }
+
+    pub fn high(&self) -> &[f64] {
+        &self.high[..self.dims]
+    }
+
+    /// Every component's lower bound `l` (a flag's one value for every component).
+    pub fn set_low(&mut self, l: &[f64]) {
+        self.low[..self.dims].copy_from_slice(l);
+    }
+
+    pub fn set_high(&mut self, h: &[f64]) {
+        self.high[..self.dims].copy_from_slice(h);
+    }
+}
+
+/// Gymnasium's spaces, computed from a task's parameters; the Python package turns them into
+/// `gymnasium.spaces`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Space<O> {
+    /// `Box(low, high, dtype=float32)`: unbounded components are infinite.
+    Box { low: O, high: O },
+    /// `Discrete(n)`: the integers `0..n`.
+    Discrete(usize),
+}
+
+/// A discrete-action environment as Gymnasium defines it (docs#cartpole-and-acrobot),
+/// implemented by its parameters: what it is, its physics on one state, and its spaces. The
+/// parameters an option sets come from [`env_params!`](crate::env_params) ([`TaskParams`]); what
+/// the learners and reports take from a task (its success rule, grid, report words) is its
+/// profile in `learn::profile`. Its SIMD form is [`LaneEnv`]. See the module docs. `Default` is
+/// the environment as Gymnasium registers it.
+pub trait Environment: TaskParams {
+    /// Its names and Gymnasium's registration data.
+    const SPEC: Spec;
+    const N_ACTIONS: usize;
     /// The state, in f64 as Gymnasium keeps it.
     type State: Vector<f64> + Debug + PartialEq + Send + Sync;
     /// The observation *before* its cast to f32: the agent sees `obs[i] as f32`. Kept in f64 so
-    /// that observation noise (docs#perturbations) is added before the cast, and so the lanes can delay the
-    /// cast to the discretisation.
+    /// that observation noise (docs#perturbations) is added before the cast, and so the lanes can
+    /// delay the cast to the discretisation.
     type Obs: Vector<f64> + Debug + PartialEq + Send + Sync;
 
-    /// A physics parameter by its name (`None`: not one of [`Environment::PARAMS`]).
-    fn param(&self, name: &str) -> Option<f64>;
-    /// Set a physics parameter by its name; false when it is not one.
-    fn set_param(&mut self, name: &str, value: f64) -> bool;
-    /// Every parameter in range; the error names the first that is not (exit 2 at the CLI).
+    /// Every parameter and setting in range; the error names the first that is not (exit 2 at
+    /// the CLI).
     fn validate(&self) -> Result<(), ConfigError>;
-    /// The settings every environment has (docs#perturbations): the time limit, the reset box
-    /// (one bound per drawn state component), action noise and observation noise.
-    fn max_steps(&self) -> u32;
-    fn set_max_steps(&mut self, steps: u32);
-    /// How many state components the reset draws (the length of a start bound).
-    fn start_dims(&self) -> usize {
-        Self::STATE_NAMES.len()
-    }
-    fn set_start_low(&mut self, low: &[f64]);
-    fn set_start_high(&mut self, high: &[f64]);
-    /// The reset box, one bound per drawn state component.
-    fn start_range(&self) -> (Vec<f64>, Vec<f64>);
-    /// docs#perturbations's action noise `p`: after the agent chose, one draw; if below `p`, a second draw
-    /// picks the executed action uniformly (0: off, draws nothing).
-    fn action_noise(&self) -> f64;
-    fn set_action_noise(&mut self, p: f64);
-    /// docs#perturbations's observation noise, the half-width per observation dimension (0: off).
-    fn obs_noise(&self) -> Self::Obs;
-    fn set_obs_noise(&mut self, s: &[f64]);
-    /// The trigonometry of the dynamics (docs#cartpole-and-acrobot: the C library's for Gymnasium-exactness, or the
-    /// polynomial the lanes share).
-    fn trig(&self) -> CosKind;
-    /// A copy using another trigonometry.
-    fn with_trig(self, trig: CosKind) -> Self;
+    /// The settings every task has (docs#perturbations).
+    fn settings(&self) -> Settings<Self::Obs>;
+    /// Take `s` (what the task has of it).
+    fn set_settings(&mut self, s: Settings<Self::Obs>);
     /// The reset, from the learner's stream: one draw per state component in state order
     /// (docs#cartpole-and-acrobot; Mountain Car draws one, docs#mountain-car).
     fn reset(&self, unit: impl FnMut() -> f64) -> Self::State;
-    /// One step of the physics. `dyn_u` is the draw of the environment's dynamics noise (docs#perturbations:
-    /// Mountain Car's velocity noise, Acrobot's torque noise), `Some` exactly when
-    /// [`Environment::dynamics_noisy`].
+    /// One step of the physics. `dyn_u` is the draw of the environment's dynamics noise
+    /// (docs#perturbations: Mountain Car's velocity noise, Acrobot's torque noise), `Some`
+    /// exactly when [`Environment::dynamics_noisy`].
     fn step(&self, s: &Self::State, action: usize, dyn_u: Option<f64>) -> Self::State;
+    /// Whether a step draws a dynamics-noise `u` from the stream.
+    fn dynamics_noisy(&self) -> bool {
+        false
+    }
     /// Whether the episode terminated in state `s` (the goal for Mountain Car and Acrobot, the
     /// fall for CartPole).
     fn terminated(&self, s: &Self::State) -> bool;
@@ -168,57 +194,49 @@ pub trait Environment: Copy + Default + Debug + PartialEq + Send + Sync + 'stati
     fn reward(&self, _s: &Self::State, terminated: bool, r: Rewards) -> f64 {
         if terminated { r.terminal } else { r.step }
     }
+    /// The observation of `s`, before its f32 cast.
+    fn observe(&self, s: &Self::State) -> Self::Obs;
+    /// Gymnasium's observation space, computed from the parameters.
+    fn observation_space(&self) -> Space<Self::Obs>;
+    /// Gymnasium's action space, `Discrete(N_ACTIONS)`.
+    fn action_space(&self) -> Space<Self::Obs> {
+        Space::Discrete(Self::N_ACTIONS)
+    }
     /// The model of a discrete-state task (docs#toy-text), whose observation is the state index;
     /// `None` for the continuous tasks.
     fn as_discrete(&self) -> Option<&dyn super::model::DiscreteTask> {
         None
     }
-    /// The observation of `s`, before its f32 cast.
-    fn observe(&self, s: &Self::State) -> Self::Obs;
-    /// Gymnasium's observation space, `(low, high)`, computed from the parameters (unbounded
-    /// components are infinite).
-    fn observation_space(&self) -> (Self::Obs, Self::Obs);
-    /// The box the deep learners' `obs_scale = "unit"` maps to [-1, 1] (docs#dqn): the
-    /// observation space where it is finite, a documented reach where it is not.
-    fn scale_box(&self) -> (Self::Obs, Self::Obs) {
-        self.observation_space()
+}
+
+/// The parameters an option can set (docs#parameters), by name: generated for a task by
+/// [`env_params!`](crate::env_params), never written by hand.
+pub trait TaskParams: Copy + Default + Debug + PartialEq + Send + Sync + 'static {
+    /// The parameters, in declaration order.
+    const PARAMS: &'static [Param];
+    /// A parameter by its name (`None`: not one of [`TaskParams::PARAMS`]; a switch as 1 or 0).
+    fn param(&self, name: &str) -> Option<f64>;
+    /// Set a parameter by its name; false when it is not one, or a switch is not given 1 or 0.
+    fn set_param(&mut self, name: &str, value: f64) -> bool;
+    /// Each parameter finite and in its range, the first that is not named.
+    fn check_params(&self) -> Result<(), ConfigError>;
+}
+
+/// `env` with the trigonometry `trig` (the C library's for Gymnasium-exactness, or the
+/// polynomial the lanes share; a toy-text task has none).
+pub fn with_trig<E: Environment>(mut env: E, trig: CosKind) -> E {
+    let mut s = env.settings();
+    s.trig = trig;
+    env.set_settings(s);
+    env
+}
+
+/// The low and high of a [`Space::Box`] (a discrete space's `[0, n - 1]` in its one component).
+pub fn space_bounds<O: Vector<f64>>(space: Space<O>) -> (O, O) {
+    match space {
+        Space::Box { low, high } => (low, high),
+        Space::Discrete(n) => (O::splat(0.0), O::splat(n as f64 - 1.0)),
     }
-    /// Whether a step draws a dynamics-noise `u` from the stream.
-    fn dynamics_noisy(&self) -> bool {
-        false
-    }
-    /// Gymnasium's reset drawn from its own generator (the vector envs): the reset fed by `rng`,
-    /// unless the task draws otherwise (a discrete task's [`gym_reset`](super::model::DiscreteTask::gym_reset)).
-    fn gym_reset_state(&self, rng: &mut crate::numpy_random::Pcg64) -> Self::State {
-        self.reset(|| rng.random())
-    }
-    /// Gymnasium's step drawn from its own generator: the step with one `random()` when
-    /// [`dynamics_noisy`](Self::dynamics_noisy), unless the task draws otherwise (a discrete task's
-    /// [`gym_step`](super::model::DiscreteTask::gym_step)).
-    fn gym_step_state(
-        &self,
-        s: &Self::State,
-        action: usize,
-        rng: &mut crate::numpy_random::Pcg64,
-    ) -> Self::State {
-        let u = self.dynamics_noisy().then(|| rng.random());
-        self.step(s, action, u)
-    }
-    /// Whether [`gym_step_state`](Self::gym_step_state) draws more than the lanes' one `u` a
-    /// step (Taxi's fickle passenger): the vector envs then step sub-env by sub-env.
-    fn gym_draws_more(&self) -> bool {
-        false
-    }
-    /// docs#success: whether an episode with return `ret` that ended after `steps` steps (by termination
-    /// when `terminated`) is a success.
-    fn success(&self, ret: f64, terminated: bool, steps: u32) -> bool;
-    /// The box of a uniform grid by default (docs#tabular-learners).
-    fn grid_bounds(&self) -> Bounds;
-    /// The grid of the tabular learners by default (docs#tabular-learners).
-    fn default_grid(&self) -> Grid;
-    /// The interval every discounted return lies in under `gamma` (C51's default support,
-    /// docs#rainbow), with `goal_reward` the terminating step's reward where the task takes one.
-    fn value_range(&self, gamma: f64, goal_reward: f64) -> (f64, f64);
 }
 
 /// An environment on N SIMD lanes: the same operations as [`Environment`]'s scalar step, in the
@@ -281,7 +299,11 @@ pub fn observe_noisy<E: Environment>(
     mut unit: impl FnMut() -> f64,
 ) -> E::Obs {
     let mut obs = env.observe(state);
-    for (x, &s) in obs.as_mut().iter_mut().zip(env.obs_noise().as_ref()) {
+    for (x, &s) in obs
+        .as_mut()
+        .iter_mut()
+        .zip(env.settings().obs_noise.as_ref())
+    {
         if s > 0.0 {
             *x += s * (2.0 * unit() - 1.0);
         }
@@ -297,7 +319,7 @@ pub fn executed_action<E: Environment>(
     chosen: usize,
     mut unit: impl FnMut() -> f64,
 ) -> usize {
-    let p = env.action_noise();
+    let p = env.settings().action_noise;
     if p > 0.0 && unit() < p {
         crate::rng::unit_to_index(unit(), E::N_ACTIONS)
     } else {
@@ -307,7 +329,6 @@ pub fn executed_action<E: Environment>(
 
 /// Whether any of docs#perturbations's per-step noises of `env` is on (each then draws from the stream).
 pub fn draws_noise<E: Environment>(env: &E) -> bool {
-    env.action_noise() > 0.0
-        || env.dynamics_noisy()
-        || env.obs_noise().as_ref().iter().any(|&s| s > 0.0)
+    let s = env.settings();
+    s.action_noise > 0.0 || env.dynamics_noisy() || s.obs_noise.as_ref().iter().any(|&x| x > 0.0)
 }

@@ -9,7 +9,7 @@
 //!   bit for bit Gymnasium's states, rewards and flags;
 //! - `fast`: blocks of 8 sub-envs on SIMD lanes ([`LaneEnv::step_lanes`], the shared
 //!   polynomial trigonometry), the resets scalar; sub-env by sub-env where Gymnasium draws more
-//!   than one number a step ([`Environment::gym_draws_more`]: Taxi's fickle passenger).
+//!   than one number a step (Taxi's fickle passenger).
 //!
 //! One detail stays in Python: Acrobot's reset observation is numpy's *float32* cos and sin of
 //! the float32 start state, which differ from the correctly rounded values in about 1 input in
@@ -29,6 +29,7 @@
 //! ```
 
 use super::CosKind;
+use super::discrete;
 use super::spec::{Environment, LaneEnv, Vector};
 use crate::numpy_random::Pcg64;
 use crate::simd::Lanes;
@@ -94,11 +95,53 @@ pub trait GymReset: LaneEnv {
 
 impl<E: LaneEnv> GymReset for E {
     fn with_reset_bounds(mut self, low: f64, high: f64) -> Self {
-        let n = self.start_dims();
-        self.set_start_low(&vec![low; n]);
-        self.set_start_high(&vec![high; n]);
+        let mut s = self.settings();
+        let n = s.start.dims();
+        s.start.set_low(&vec![low; n]);
+        s.start.set_high(&vec![high; n]);
+        self.set_settings(s);
         self
     }
+}
+
+/// Gymnasium's reset drawn from its own generator: a toy-text task's
+/// [`DiscreteTask::gym_reset`](super::model::DiscreteTask::gym_reset), else the reset fed by `rng`.
+fn gym_reset<E: Environment>(env: &E, rng: &mut Pcg64) -> E::State {
+    match env.as_discrete() {
+        Some(d) => state_from(&discrete::start_state(d.gym_reset(rng))),
+        None => env.reset(|| rng.random()),
+    }
+}
+
+/// Gymnasium's step drawn from its own generator: a toy-text task's
+/// [`DiscreteTask::gym_step`](super::model::DiscreteTask::gym_step), else the step with one
+/// `random()` when the dynamics are noisy.
+fn gym_step<E: Environment>(env: &E, s: &E::State, action: usize, rng: &mut Pcg64) -> E::State {
+    match env.as_discrete() {
+        Some(d) => state_from(&discrete::state_after(&d.gym_step(
+            s.as_ref()[0] as usize,
+            action,
+            rng,
+        ))),
+        None => {
+            let u = env.dynamics_noisy().then(|| rng.random());
+            env.step(s, action, u)
+        }
+    }
+}
+
+/// Whether Gymnasium's step draws more than the lanes' one `u` (a hidden part of the state, Taxi's
+/// fickle passenger): the sub-envs then step one by one.
+fn draws_more<E: Environment>(env: &E) -> bool {
+    env.as_discrete()
+        .is_some_and(|d| d.observations() != d.states())
+}
+
+/// A toy-text state (`discrete`'s four values) as `S`.
+fn state_from<S: Vector<f64>>(x: &[f64; 4]) -> S {
+    let mut s = S::splat(0.0);
+    s.as_mut().copy_from_slice(x);
+    s
 }
 
 /// One sub-env: its state, step count and generator.
@@ -142,7 +185,7 @@ impl<E: GymReset> VectorEnvs<E> {
             rng: Pcg64::from_seed(0),
         };
         VectorEnvs {
-            env: env.with_trig(trig),
+            env: super::with_trig(env, trig),
             mode,
             autoreset,
             limit,
@@ -158,7 +201,7 @@ impl<E: GymReset> VectorEnvs<E> {
 
     /// Observation width.
     pub fn obs_dim(&self) -> usize {
-        E::OBS_NAMES.len()
+        E::SPEC.obs_names.len()
     }
 
     /// Every sub-env's state, row-major `num_envs x state components`.
@@ -193,7 +236,7 @@ impl<E: GymReset> VectorEnvs<E> {
                 None => entropy_seed(),
             };
             sub.rng = Pcg64::from_seed(s);
-            sub.state = env.gym_reset_state(&mut sub.rng);
+            sub.state = gym_reset(&env, &mut sub.rng);
             sub.elapsed = 0;
             sub.pending = false;
             write_obs(&self.env, &sub.state, &mut obs[d * i..d * (i + 1)]);
@@ -257,9 +300,9 @@ impl<E: GymReset> Stepper<E> {
     /// One step of the sub-envs `subs` (outputs `o`): blocks of 8 on SIMD lanes in fast mode, the
     /// rest (and every sub-env in exact mode) one by one.
     fn step(&self, subs: &mut [Sub<E::State>], actions: &[i64], o: &mut Outs<'_>) {
-        let (n, d) = (subs.len(), E::OBS_NAMES.len());
+        let (n, d) = (subs.len(), E::SPEC.obs_names.len());
         let mut i = 0;
-        if self.mode == Mode::Fast && !self.env.gym_draws_more() {
+        if self.mode == Mode::Fast && !draws_more(&self.env) {
             let lane = self.env.lane_params::<f64x8>();
             let (rewards, noisy) = (self.env.rewards(), self.env.dynamics_noisy());
             while i + 8 <= n {
@@ -320,7 +363,7 @@ impl<E: GymReset> Stepper<E> {
 
     /// Sub-env `sub`, number `k` of the chunk, one step.
     fn step_one(&self, sub: &mut Sub<E::State>, k: usize, action: i64, o: &mut Outs<'_>) {
-        let d = E::OBS_NAMES.len();
+        let d = E::SPEC.obs_names.len();
         if self.autoreset == Autoreset::NextStep && sub.pending {
             // Gymnasium ignores the action: the reset replaces the step, reward 0, flags false.
             self.reset_one(sub, k, o.obs);
@@ -331,9 +374,7 @@ impl<E: GymReset> Stepper<E> {
             o.reset[k] = true;
             return;
         }
-        let s = self
-            .env
-            .gym_step_state(&sub.state, action as usize, &mut sub.rng);
+        let s = gym_step(&self.env, &sub.state, action as usize, &mut sub.rng);
         sub.state = s;
         sub.elapsed += 1;
         let t = self.env.terminated(&s);
@@ -349,7 +390,7 @@ impl<E: GymReset> Stepper<E> {
     /// After sub-env `k`'s step: NextStep marks an ended sub-env for the next step; SameStep keeps
     /// its observation as the final one and resets it now.
     fn end(&self, sub: &mut Sub<E::State>, k: usize, done: bool, o: &mut Outs<'_>) {
-        let d = E::OBS_NAMES.len();
+        let d = E::SPEC.obs_names.len();
         match self.autoreset {
             Autoreset::NextStep => sub.pending = done,
             Autoreset::SameStep => {
@@ -365,8 +406,8 @@ impl<E: GymReset> Stepper<E> {
     }
 
     fn reset_one(&self, sub: &mut Sub<E::State>, k: usize, obs: &mut [f32]) {
-        let d = E::OBS_NAMES.len();
-        sub.state = self.env.gym_reset_state(&mut sub.rng);
+        let d = E::SPEC.obs_names.len();
+        sub.state = gym_reset(&self.env, &mut sub.rng);
         sub.elapsed = 0;
         write_obs(&self.env, &sub.state, &mut obs[d * k..d * (k + 1)]);
     }
@@ -393,7 +434,7 @@ impl<E: GymReset + Send + Sync> AnyVectorEnvs for VectorEnvs<E> {
         VectorEnvs::obs_dim(self)
     }
     fn state_dim(&self) -> usize {
-        E::STATE_NAMES.len()
+        E::SPEC.state_names.len()
     }
     fn reset(&mut self, seed: Option<u128>, bounds: Option<(f64, f64)>, obs: &mut [f32]) {
         VectorEnvs::reset(self, seed, bounds, obs)

@@ -16,6 +16,7 @@
 
 use super::options::{Algo, EnvParams, Learner, Options};
 use crate::env::{EnvKind, Environment};
+use crate::learn::profile::Profile;
 use clap::ValueEnum;
 use serde_json::Value;
 use std::collections::BTreeMap;
@@ -165,15 +166,15 @@ fn resolved(learner: &Learner, keys: &Keys) -> Vec<(String, String)> {
 fn env_settings(env: EnvKind) -> Vec<(String, String)> {
     crate::with_env!(env, E => {
         let e = E::default();
-        let (low, high) = e.start_range();
+        let s = e.settings();
         let grid = e.grid_bounds();
         let list = |v: &[f64]| Value::from(v.to_vec());
         vec![
-            ("start_low".to_string(), list(&low)),
-            ("start_high".to_string(), list(&high)),
-            ("max_steps".to_string(), e.max_steps().into()),
-            ("action_noise".to_string(), e.action_noise().into()),
-            ("obs_noise".to_string(), list(e.obs_noise().as_ref())),
+            ("start_low".to_string(), list(s.start.low())),
+            ("start_high".to_string(), list(s.start.high())),
+            ("max_steps".to_string(), s.max_steps.into()),
+            ("action_noise".to_string(), s.action_noise.into()),
+            ("obs_noise".to_string(), list(s.obs_noise.as_ref())),
             ("grid_low".to_string(), list(&grid.low[..grid.len as usize])),
             ("grid_high".to_string(), list(&grid.high[..grid.len as usize])),
         ]

@@ -38,7 +38,8 @@ use crate::learn::QTable;
 use serde::{Deserialize, Serialize};
 
 /// Which Q entries the finite-time correction moves (docs#algorithm-2).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Target {
     /// The last state-action pair of the episode (Algorithm 2, line 13).
@@ -48,7 +49,8 @@ pub enum Target {
 }
 
 /// What the reference return becomes after a correction (docs#algorithm-2).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Reference {
     /// `R_ref = R_hat` (the text's "update R").

@@ -17,10 +17,12 @@
 //! ```
 
 pub mod deep;
+#[cfg(feature = "cli")]
 pub mod defaults;
 pub mod ftql;
 pub mod options;
 pub mod perturb;
+pub mod profile;
 pub mod qfile;
 mod record;
 pub mod robustness;

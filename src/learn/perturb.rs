@@ -41,7 +41,7 @@ pub struct EnvChanges {
     pub max_steps: Option<u32>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub action_noise: Option<f64>,
-    /// The environment's parameters by name ([`Environment::PARAMS`]; a switch as 1 or 0).
+    /// The environment's parameters by name ([`TaskParams::PARAMS`](crate::env::TaskParams::PARAMS); a switch as 1 or 0).
     #[serde(flatten, deserialize_with = "given_params")]
     pub params: BTreeMap<String, f64>,
 }
@@ -114,23 +114,25 @@ impl EnvChanges {
                 return Err(ConfigError::Invalid {
                     name: "shift",
                     value: self.to_string(),
-                    reason: format!("{k} is not a parameter of --env {}", E::NAME),
+                    reason: format!("{k} is not a parameter of --env {}", E::SPEC.name),
                 });
             }
         }
-        let n = env.start_dims();
+        let mut s = env.settings();
+        let n = s.start.dims();
         if let Some(l) = self.start_low {
-            env.set_start_low(&vec![l; n]);
+            s.start.set_low(&vec![l; n]);
         }
         if let Some(h) = self.start_high {
-            env.set_start_high(&vec![h; n]);
+            s.start.set_high(&vec![h; n]);
         }
         if let Some(m) = self.max_steps {
-            env.set_max_steps(m);
+            s.max_steps = m;
         }
         if let Some(p) = self.action_noise {
-            env.set_action_noise(p);
+            s.action_noise = p;
         }
+        env.set_settings(s);
         env.validate().map_err(|e| ConfigError::Invalid {
             name: "shift",
             value: self.to_string(),

@@ -8,7 +8,7 @@
 //! success rate (docs#success's rule: Mountain Car and Acrobot reach the goal within the time limit,
 //! CartPole balances to it). [`suite`] is the fixed set of four perturbations every learner of an
 //! environment is evaluated under, declared in the environment's folder
-//! ([`crate::env::Environment::PERTURBATIONS`]; `ftql envs` prints
+//! ([`crate::learn::profile::Profile::PERTURBATIONS`]; `ftql envs` prints
 //! them). Mountain Car's ([`SUITE`]) are the middle levels of the uncertainty study
 //! (`studies/uncertainty.toml`); the other tasks' are the same kinds of change in their own
 //! parameters, so that a row of Table 2 reads alike on every task: the same action noise, an
@@ -30,6 +30,7 @@
 //! ```
 
 use crate::env::{CosKind, EnvKind, Environment, Params, executed_action, observe_noisy};
+use crate::learn::profile::Profile;
 use crate::learn::{LearnerConfig, QTable, TabularEnv, Task};
 use crate::rng::Stream;
 use serde::{Deserialize, Serialize};
@@ -47,11 +48,11 @@ pub struct EvalResult {
 }
 
 /// One perturbation of the evaluation suite; each environment declares its own
-/// ([`Environment::PERTURBATIONS`]).
-pub use crate::env::Perturbation as Condition;
+/// ([`Profile::PERTURBATIONS`]).
+pub use super::profile::Perturbation as Condition;
 
 /// Mountain Car's perturbations, in column order.
-pub const SUITE: [Condition; 4] = <crate::env::Params as Environment>::PERTURBATIONS;
+pub const SUITE: [Condition; 4] = <crate::env::Params as Profile>::PERTURBATIONS;
 
 /// The perturbations every learner of `env` is evaluated under, in column order.
 pub fn suite(env: EnvKind) -> &'static [Condition; 4] {
@@ -114,7 +115,7 @@ pub fn evaluate(
 
 /// `episodes` greedy episodes of `policy` (a function of the observation before its f32 cast) in
 /// `env`, any environment, with the training engines' draws from `stream`; success by docs#success's rule.
-pub fn greedy_env<E: Environment>(
+pub fn greedy_env<E: Profile>(
     env: &E,
     episodes: u32,
     stream: &mut Stream,
@@ -127,7 +128,7 @@ pub fn greedy_env<E: Environment>(
 
 /// The episodes of [`greedy_env`], an episode's success decided by `success(return, terminated,
 /// steps)`.
-fn run_greedy<E: Environment>(
+fn run_greedy<E: Profile>(
     env: &E,
     episodes: u32,
     stream: &mut Stream,
@@ -147,7 +148,7 @@ fn run_greedy<E: Environment>(
             steps += 1;
             let terminated = env.terminated(&state);
             ret += env.reward(&state, terminated, rewards);
-            if terminated || steps >= env.max_steps() {
+            if terminated || steps >= env.settings().max_steps {
                 successes += success(ret, terminated, steps) as u32;
                 break;
             }

@@ -35,9 +35,8 @@ use crate::rng::Stream;
 use serde::{Deserialize, Serialize};
 
 /// Which layers are noisy (docs#rainbow `noisy_layers`).
-#[derive(
-    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
-)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum NoisyLayers {
     /// The head: the output layer, or the value and advantage layers of a dueling head.

@@ -1,22 +1,32 @@
 //! Study outputs: a markdown report beside the paper's numbers, a tidy CSV and a JSON of every
 //! figure, one CSV row per run, and figures (PNG and SVG). Every file is written atomically
-//! ([`crate::fsio`]), so a reader never sees a half-written one.
+//! ([`crate::fsio`]), so a reader never sees a half-written one. The markdown report and the
+//! figures, which plotters draws, come with the `cli` feature; the tables do not need it.
 
 mod console;
+#[cfg(feature = "cli")]
 mod markdown;
+#[cfg(feature = "cli")]
 pub mod plots;
 mod tables;
 
 pub use console::console_table;
+#[cfg(feature = "cli")]
 pub use markdown::markdown;
+#[cfg(feature = "cli")]
 use tables::JsonReport;
 pub use tables::{exact_curves_csv, runs_csv, tidy_csv};
 
 use crate::bench::Machine;
+#[cfg(feature = "cli")]
 use crate::error::Error;
-use crate::study::analysis::{METRICS, MetricStats, VariantStats};
+#[cfg(feature = "cli")]
+use crate::study::analysis::METRICS;
+use crate::study::analysis::{MetricStats, VariantStats};
+#[cfg(feature = "cli")]
 use crate::study::{Study, VariantRuns};
 use serde::Serialize;
+#[cfg(feature = "cli")]
 use std::path::{Path, PathBuf};
 
 /// How the study was run (recorded with its results).
@@ -33,6 +43,7 @@ pub struct Meta {
     pub machine: Machine,
 }
 
+#[cfg(feature = "cli")]
 /// What a study's reports call a step: "car-steps" on Mountain Car (as they always have), "env
 /// steps" on the other environments and in studies that mix them.
 pub fn steps_word(study: &Study) -> &'static str {
@@ -135,11 +146,13 @@ fn vs_base(v: &VariantStats, m: &str) -> String {
 
 /// A variant's name as a Markdown table cell: the `|` of cross-product names (`damage 5 | QL`)
 /// escaped, so that it does not split the cell.
+#[cfg(feature = "cli")]
 fn md_cell(name: &str) -> String {
     name.replace('|', "\\|")
 }
 
 /// Write every output into `dir`; returns the files written.
+#[cfg(feature = "cli")]
 pub fn write_all(
     dir: &Path,
     study: &Study,
@@ -179,7 +192,7 @@ pub fn write_all(
     Ok(written)
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "cli"))]
 mod tests {
     use super::markdown::{p_better_interval, p_better_reading};
     use crate::stats::effect;

@@ -1,10 +1,12 @@
 //! The study's machine-readable outputs: the tidy CSV of every figure, one CSV row per run, the
 //! JSON report and the exact-optimum curves.
 
+#[cfg(feature = "cli")]
 use super::Meta;
 use crate::error::Error;
 use crate::study::analysis::VariantStats;
 use crate::study::{Study, VariantRuns};
+#[cfg(feature = "cli")]
 use serde::Serialize;
 
 /// Tidy CSV: `variant,metric,statistic,value`, every figure of the report.
@@ -213,6 +215,7 @@ pub fn runs_csv(study: &Study, results: &[VariantRuns]) -> Result<Vec<u8>, Error
         .map_err(|e| Error::Input(format!("csv: {e}")))
 }
 
+#[cfg(feature = "cli")]
 #[derive(Serialize)]
 pub(super) struct JsonReport<'a> {
     pub(super) study: &'a Study,

@@ -29,9 +29,8 @@
 //! assert_eq!((env.rewards().step, env.rewards().terminal), (-1.0, 0.0));
 //! ```
 
-use super::spec::{Environment, LaneEnv, Perturbation, Rewards};
+use super::spec::{Environment, LaneEnv, Rewards, Space, Spec};
 use super::{CosKind, poly_cos_lanes, poly_sin_lanes};
-use crate::grid::{Bounds, Grid};
 use crate::simd::{Lanes, Real};
 use std::f64::consts::PI;
 
@@ -258,46 +257,23 @@ fn bound_lanes<V: Lanes>(x: V, m: V, big: V) -> V {
 }
 
 impl Environment for Acrobot {
-    const NAME: &'static str = "acrobot";
-    const GYM_ID: &'static str = "Acrobot-v1";
+    const SPEC: Spec = Spec {
+        name: "acrobot",
+        gym_id: "Acrobot-v1",
+        reward_threshold: Some(-100.0),
+        state_names: &["theta1", "theta2", "dtheta1", "dtheta2"],
+        obs_names: &[
+            "cos_theta1",
+            "sin_theta1",
+            "cos_theta2",
+            "sin_theta2",
+            "dtheta1",
+            "dtheta2",
+        ],
+    };
     const N_ACTIONS: usize = 3;
-    const STATE_NAMES: &'static [&'static str] = &["theta1", "theta2", "dtheta1", "dtheta2"];
-    const OBS_NAMES: &'static [&'static str] = &[
-        "cos_theta1",
-        "sin_theta1",
-        "cos_theta2",
-        "sin_theta2",
-        "dtheta1",
-        "dtheta2",
-    ];
-    const SUCCESS_RULE: &'static str = "the tip swung above the bar before the time limit";
-    const SUCCESS_PHRASE: &'static str = "swung up";
-    /// docs#perturbations: the same kinds of change as Mountain Car's, in Acrobot's parameters.
-    const PERTURBATIONS: [Perturbation; 4] = [
-        Perturbation::ACTION_NOISE,
-        crate::perturbation!("torque_noise", "torque noise 0.2", "torque_noise_max=0.2"),
-        crate::perturbation!("link_mass_2", "link_mass_2 1.2", "link_mass_2=1.2"),
-        crate::perturbation!("wide_start", "start ±0.2", "start_low=-0.2,start_high=0.2"),
-    ];
-    /// rl-baselines3-zoo 2.9.2's `hyperparams/dqn.yml`, `Acrobot-v1`.
-    const DEEP_PRESET: &'static str = "
-        total_steps = 100_000
-        lr = 6.3e-4
-        batch_size = 128
-        buffer_size = 50_000
-        learning_starts = 0
-        gamma = 0.99
-        target_update_interval = 250
-        train_freq = 4
-        gradient_steps = -1
-        exploration_fraction = 0.12
-        final_eps = 0.1
-        net = [256, 256]
-    ";
     type State = [f64; 4];
     type Obs = [f64; 6];
-
-    crate::env_param_methods!();
 
     crate::env_common_settings!();
 
@@ -352,34 +328,16 @@ impl Environment for Acrobot {
         self.torque_noise_max > 0.0
     }
 
-    /// docs#success: the tip swung above the bar before the time limit.
-    fn success(&self, _ret: f64, terminated: bool, _steps: u32) -> bool {
-        terminated
-    }
-
     /// Gymnasium's float32 box: the cosines and sines in [-1, 1], the velocities bounded by
     /// `max_vel_1` and `max_vel_2`.
-    fn observation_space(&self) -> ([f64; 6], [f64; 6]) {
+    fn observation_space(&self) -> Space<[f64; 6]> {
         let v1 = self.max_vel_1 as f32 as f64;
         let v2 = self.max_vel_2 as f32 as f64;
         let high = [1.0, 1.0, 1.0, 1.0, v1, v2];
-        (high.map(|h| -h), high)
-    }
-
-    /// docs#tabular-learners's default box: the observation space.
-    fn grid_bounds(&self) -> Bounds {
-        let (low, high) = self.observation_space();
-        Bounds::new(&low, &high).expect("valid bounds")
-    }
-
-    fn default_grid(&self) -> Grid {
-        Grid::uniform(&[6; 6]).expect("valid grid")
-    }
-
-    /// -1 on every step but the last (0): `[-1/(1 - gamma), 0]`, the time limit's -500 at
-    /// `gamma = 1`.
-    fn value_range(&self, gamma: f64, _goal_reward: f64) -> (f64, f64) {
-        (-super::spec::discounted_horizon(gamma, 500.0), 0.0)
+        Space::Box {
+            low: high.map(|h| -h),
+            high,
+        }
     }
 }
 

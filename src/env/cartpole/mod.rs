@@ -16,9 +16,8 @@
 //! assert!(s[1] < 0.0 && s[3] > 0.0); // the cart goes left, the pole tips right
 //! ```
 
-use super::spec::{Environment, LaneEnv, Perturbation, Rewards};
+use super::spec::{Environment, LaneEnv, Rewards, Space, Spec};
 use super::{CosKind, poly_cos_lanes, poly_sin_lanes};
-use crate::grid::{Bounds, Grid};
 use crate::simd::{Lanes, Real};
 
 crate::env_params! {
@@ -106,39 +105,16 @@ pub fn dynamics<T: Real>(p: &Derived<T>, s: [T; 4], force: T, sintheta: T, costh
 }
 
 impl Environment for CartPole {
-    const NAME: &'static str = "cartpole";
-    const GYM_ID: &'static str = "CartPole-v1";
+    const SPEC: Spec = Spec {
+        name: "cartpole",
+        gym_id: "CartPole-v1",
+        reward_threshold: Some(475.0),
+        state_names: &["x", "x_dot", "theta", "theta_dot"],
+        obs_names: &["x", "x_dot", "theta", "theta_dot"],
+    };
     const N_ACTIONS: usize = 2;
-    const STATE_NAMES: &'static [&'static str] = &["x", "x_dot", "theta", "theta_dot"];
-    const OBS_NAMES: &'static [&'static str] = &["x", "x_dot", "theta", "theta_dot"];
-    const SUCCESS_RULE: &'static str = "the pole stayed up for the 500 steps of the time limit";
-    const SUCCESS_PHRASE: &'static str = "balanced the pole for 500 steps";
-    /// docs#perturbations: the same kinds of change as Mountain Car's, in CartPole's parameters.
-    const PERTURBATIONS: [Perturbation; 4] = [
-        Perturbation::ACTION_NOISE,
-        crate::perturbation!("force_mag", "force_mag 8", "force_mag=8"),
-        crate::perturbation!("gravity", "gravity 10.976", "gravity=10.976"),
-        crate::perturbation!("wide_start", "start ±0.1", "start_low=-0.1,start_high=0.1"),
-    ];
-    /// rl-baselines3-zoo 2.9.2's `hyperparams/dqn.yml`, `CartPole-v1`.
-    const DEEP_PRESET: &'static str = "
-        total_steps = 50_000
-        lr = 2.3e-3
-        batch_size = 64
-        buffer_size = 100_000
-        learning_starts = 1000
-        gamma = 0.99
-        target_update_interval = 10
-        train_freq = 256
-        gradient_steps = 128
-        exploration_fraction = 0.16
-        final_eps = 0.04
-        net = [256, 256]
-    ";
     type State = [f64; 4];
     type Obs = [f64; 4];
-
-    crate::env_param_methods!();
 
     crate::env_common_settings!();
 
@@ -181,40 +157,17 @@ impl Environment for CartPole {
     }
 
     /// Gymnasium's: twice the termination thresholds, the velocities unbounded.
-    fn observation_space(&self) -> ([f64; 4], [f64; 4]) {
+    fn observation_space(&self) -> Space<[f64; 4]> {
         let high = [
             self.x_threshold * 2.0,
             f64::INFINITY,
             self.theta_threshold_radians * 2.0,
             f64::INFINITY,
         ];
-        (high.map(|h| -h), high)
-    }
-
-    /// The thresholds, and for the unbounded velocities the reach of the default grid (3 and 3.5).
-    fn scale_box(&self) -> ([f64; 4], [f64; 4]) {
-        let high = [self.x_threshold, 3.0, self.theta_threshold_radians, 3.5];
-        (high.map(|h| -h), high)
-    }
-
-    /// +1 on every step: `[0, 1/(1 - gamma)]`, the time limit's 500 at `gamma = 1`.
-    fn value_range(&self, gamma: f64, _goal_reward: f64) -> (f64, f64) {
-        (0.0, super::spec::discounted_horizon(gamma, 500.0))
-    }
-
-    /// docs#success: the pole stayed up for the whole time limit.
-    fn success(&self, _ret: f64, terminated: bool, steps: u32) -> bool {
-        !terminated && steps >= self.max_steps
-    }
-
-    /// docs#tabular-learners's default box (fixed: the committed grids' box, whatever the
-    /// thresholds).
-    fn grid_bounds(&self) -> Bounds {
-        Bounds::new(&[-2.4, -3.0, -0.2095, -3.5], &[2.4, 3.0, 0.2095, 3.5]).expect("valid bounds")
-    }
-
-    fn default_grid(&self) -> Grid {
-        Grid::uniform(&[6, 6, 12, 12]).expect("valid grid")
+        Space::Box {
+            low: high.map(|h| -h),
+            high,
+        }
     }
 }
 

@@ -19,8 +19,9 @@
 //! ```
 
 use super::MAX_STEPS;
+use super::discrete::STATE_NAMES;
 use super::discrete::{DiscreteTask, Outcome, Outcomes};
-use super::spec::{Environment, Perturbation};
+use super::spec::{Environment, Spec};
 use crate::error::ConfigError;
 
 const ROWS: usize = 4;
@@ -103,29 +104,16 @@ macro_rules! cliff {
         }
 
         impl Environment for $T {
-            const NAME: &'static str = $name;
-            const GYM_ID: &'static str = $id;
+            const SPEC: Spec = Spec {
+                name: $name,
+                gym_id: $id,
+                reward_threshold: None,
+                state_names: &STATE_NAMES,
+                obs_names: &["state"],
+            };
             const N_ACTIONS: usize = 4;
-            const STATE_NAMES: &'static [&'static str] = &["state", "reward", "prob", "terminated"];
-            const OBS_NAMES: &'static [&'static str] = &["state"];
-            const SUCCESS_RULE: &'static str =
-                "the walker reached the goal without once stepping into the cliff";
-            const SUCCESS_PHRASE: &'static str = "crossed without falling";
-            const PERTURBATIONS: [Perturbation; 4] = [
-                Perturbation::ACTION_NOISE,
-                crate::perturbation!("action_noise_03", "action noise 0.3", "action_noise=0.3"),
-                crate::perturbation!("slippery", "slippery", "is_slippery=true"),
-                crate::perturbation!("time_limit", "time limit 100", "max_steps=100"),
-            ];
-            const DEEP_PRESET: &'static str = super::discrete::DEEP_PRESET;
 
             crate::discrete_env_methods!();
-
-            /// docs#success: terminated with a return above -100 after `steps` steps, that is
-            /// every step paid -1 (one fall pays -100).
-            fn success(&self, ret: f64, terminated: bool, steps: u32) -> bool {
-                terminated && ret == -(steps as f64)
-            }
         }
 
         crate::discrete_lane_env!($T, 4);

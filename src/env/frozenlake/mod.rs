@@ -22,8 +22,9 @@
 //! assert_eq!((s[0], lake.terminated(&s)), (8.0, false));
 //! ```
 
+use super::discrete::STATE_NAMES;
 use super::discrete::{DiscreteTask, Outcome, Outcomes};
-use super::spec::{Environment, Perturbation};
+use super::spec::{Environment, Spec};
 use crate::error::ConfigError;
 
 /// Gymnasium's `MAPS["4x4"]`.
@@ -167,33 +168,16 @@ macro_rules! lake {
         }
 
         impl Environment for $T {
-            const NAME: &'static str = $name;
-            const GYM_ID: &'static str = $id;
+            const SPEC: Spec = Spec {
+                name: $name,
+                gym_id: $id,
+                reward_threshold: Some($threshold),
+                state_names: &STATE_NAMES,
+                obs_names: &["state"],
+            };
             const N_ACTIONS: usize = 4;
-            const REWARD_THRESHOLD: Option<f64> = Some($threshold);
-            const STATE_NAMES: &'static [&'static str] = &["state", "reward", "prob", "terminated"];
-            const OBS_NAMES: &'static [&'static str] = &["state"];
-            const SUCCESS_RULE: &'static str = "the walker reached the goal before the time limit";
-            const SUCCESS_PHRASE: &'static str = "reached the goal";
-            const PERTURBATIONS: [Perturbation; 4] = [
-                Perturbation::ACTION_NOISE,
-                crate::perturbation!("success_rate", "success_rate 0.5", "success_rate=0.5"),
-                crate::perturbation!("not_slippery", "not slippery", "is_slippery=false"),
-                crate::perturbation!("hole_penalty", "hole reward -1", "reward_hole=-1"),
-            ];
-            const DEEP_PRESET: &'static str = super::discrete::DEEP_PRESET;
 
             crate::discrete_env_methods!();
-
-            /// docs#success: the episode ended on the goal. A terminated episode's return is
-            /// `(steps - 1) * reward_frozen` plus the goal's or a hole's reward: whichever it is
-            /// nearer to (the two differ unless the schedule makes them equal).
-            fn success(&self, ret: f64, terminated: bool, steps: u32) -> bool {
-                let before = (steps.max(1) - 1) as f64 * self.reward_frozen;
-                terminated
-                    && (ret - (before + self.reward_goal)).abs()
-                        < (ret - (before + self.reward_hole)).abs()
-            }
         }
 
         crate::discrete_lane_env!($T, 4);

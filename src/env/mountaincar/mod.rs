@@ -23,7 +23,7 @@ mod scalar;
 pub use super::CosKind;
 pub use scalar::{MountainCar, StepOutcome, step_disturbed, step_state};
 
-use super::spec::{Environment, LaneEnv, Perturbation, Rewards};
+use super::spec::{Environment, LaneEnv, Rewards, Settings, Space, Spec, StartBox, TaskParams};
 use crate::simd::Lanes;
 
 use crate::error::ConfigError;
@@ -165,32 +165,16 @@ impl FromStr for Action {
 }
 
 impl Environment for Params {
-    const NAME: &'static str = "mountaincar";
-    const GYM_ID: &'static str = "MountainCar-v0";
+    const SPEC: Spec = Spec {
+        name: "mountaincar",
+        gym_id: "MountainCar-v0",
+        reward_threshold: Some(-110.0),
+        state_names: &["position", "velocity"],
+        obs_names: &["position", "velocity"],
+    };
     const N_ACTIONS: usize = 3;
-    const STATE_NAMES: &'static [&'static str] = &["position", "velocity"];
-    const OBS_NAMES: &'static [&'static str] = &["position", "velocity"];
-    const SUCCESS_RULE: &'static str = "the car reached the top: a return above -200";
-    const SUCCESS_PHRASE: &'static str = "reached the top";
-    /// Mountain Car's reports have always counted car-steps.
-    const STEP_WORD: &'static str = "car-steps";
-    /// docs#perturbations: the paper's robustness claims made measurable.
-    const PERTURBATIONS: [Perturbation; 4] = [
-        Perturbation::ACTION_NOISE,
-        crate::perturbation!(
-            "velocity_noise",
-            "velocity noise 0.001",
-            "velocity_noise=0.001"
-        ),
-        crate::perturbation!("force", "force 0.0008", "force=0.0008"),
-        crate::perturbation!("gravity", "gravity 0.0028", "gravity=0.0028"),
-    ];
-    /// The zoo's tuned MountainCar-v0 DQN is the deep learners' base: nothing to change.
-    const DEEP_PRESET: &'static str = "";
     type State = [f64; 2];
     type Obs = [f64; 2];
-
-    crate::env_param_methods!();
 
     fn validate(&self) -> Result<(), ConfigError> {
         use crate::error::check_range;
@@ -213,55 +197,23 @@ impl Environment for Params {
         super::params::check_action_noise(self.action_noise)
     }
 
-    fn max_steps(&self) -> u32 {
-        self.max_steps
+    /// The reset box is the position's; the observation noise is two of the parameters.
+    fn settings(&self) -> Settings<[f64; 2]> {
+        Settings {
+            max_steps: self.max_steps,
+            start: StartBox::new(&[self.start_low], &[self.start_high]),
+            action_noise: self.action_noise,
+            obs_noise: [self.obs_noise_position, self.obs_noise_velocity],
+            trig: self.trig,
+        }
     }
 
-    fn set_max_steps(&mut self, steps: u32) {
-        self.max_steps = steps;
-    }
-
-    /// The reset draws the position only.
-    fn start_dims(&self) -> usize {
-        1
-    }
-
-    fn set_start_low(&mut self, low: &[f64]) {
-        self.start_low = low[0];
-    }
-
-    fn set_start_high(&mut self, high: &[f64]) {
-        self.start_high = high[0];
-    }
-
-    fn start_range(&self) -> (Vec<f64>, Vec<f64>) {
-        (vec![self.start_low], vec![self.start_high])
-    }
-
-    fn action_noise(&self) -> f64 {
-        self.action_noise
-    }
-
-    fn set_action_noise(&mut self, p: f64) {
-        self.action_noise = p;
-    }
-
-    /// Mountain Car's observation noise is two of its parameters.
-    fn obs_noise(&self) -> [f64; 2] {
-        [self.obs_noise_position, self.obs_noise_velocity]
-    }
-
-    fn set_obs_noise(&mut self, s: &[f64]) {
-        self.obs_noise_position = s[0];
-        self.obs_noise_velocity = s[1];
-    }
-
-    fn trig(&self) -> CosKind {
-        self.trig
-    }
-
-    fn with_trig(self, trig: CosKind) -> Self {
-        Params { trig, ..self }
+    fn set_settings(&mut self, s: Settings<[f64; 2]>) {
+        self.max_steps = s.max_steps;
+        (self.start_low, self.start_high) = (s.start.low()[0], s.start.high()[0]);
+        self.action_noise = s.action_noise;
+        [self.obs_noise_position, self.obs_noise_velocity] = s.obs_noise;
+        self.trig = s.trig;
     }
 
     /// One draw for the position, velocity 0 (docs#mountain-car).
@@ -298,21 +250,12 @@ impl Environment for Params {
     }
 
     /// Gymnasium's float32 box: the track and the speed limit.
-    fn observation_space(&self) -> ([f64; 2], [f64; 2]) {
+    fn observation_space(&self) -> Space<[f64; 2]> {
         let f = |v: f64| v as f32 as f64;
-        (
-            [f(self.min_position), f(-self.max_speed)],
-            [f(self.max_position), f(self.max_speed)],
-        )
-    }
-
-    /// A step's reward is -1 (the goal step's `goal_reward`), so a value lies in
-    /// `[-1/(1 - gamma), 0]`, raised to `goal_reward` when it is positive; with `gamma = 1`,
-    /// `[-200, 0]`, the time limit's worst return (truncated steps bootstrap, so values beyond it
-    /// are possible and clipped).
-    fn value_range(&self, gamma: f64, goal_reward: f64) -> (f64, f64) {
-        let v_min = -super::spec::discounted_horizon(gamma, 200.0);
-        (v_min.min(goal_reward.min(0.0)), goal_reward.max(0.0))
+        Space::Box {
+            low: [f(self.min_position), f(-self.max_speed)],
+            high: [f(self.max_position), f(self.max_speed)],
+        }
     }
 
     #[inline]
@@ -322,21 +265,6 @@ impl Environment for Params {
 
     fn dynamics_noisy(&self) -> bool {
         self.velocity_noise > 0.0
-    }
-
-    /// docs#metrics, the paper's rule: a return above -200. Under the default reward and time limit
-    /// this is docs#success's "terminated before the time limit" (a car that reaches the top on the 200th
-    /// step returns -200 and does not count, as in every committed result).
-    fn success(&self, ret: f64, _terminated: bool, _steps: u32) -> bool {
-        crate::metrics::is_success(ret)
-    }
-
-    fn grid_bounds(&self) -> crate::grid::Bounds {
-        crate::grid::Discretiser::mountaincar_bounds()
-    }
-
-    fn default_grid(&self) -> crate::grid::Grid {
-        crate::grid::Grid::Tutorial
     }
 }
 

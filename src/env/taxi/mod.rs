@@ -27,8 +27,9 @@
 //! assert_eq!((s[0] as usize, s[1]), (encode(0, 0, 0, 1), -1.0));
 //! ```
 
+use super::discrete::STATE_NAMES;
 use super::discrete::{DiscreteTask, Outcome, Outcomes, categorical_cdf};
-use super::spec::{Environment, Perturbation};
+use super::spec::{Environment, Spec};
 use crate::error::ConfigError;
 use std::sync::OnceLock;
 
@@ -353,32 +354,16 @@ impl DiscreteTask for Taxi {
 }
 
 impl Environment for Taxi {
-    const NAME: &'static str = "taxi";
-    const GYM_ID: &'static str = "Taxi-v4";
+    const SPEC: Spec = Spec {
+        name: "taxi",
+        gym_id: "Taxi-v4",
+        reward_threshold: Some(8.0),
+        state_names: &STATE_NAMES,
+        obs_names: &["state"],
+    };
     const N_ACTIONS: usize = 6;
-    const REWARD_THRESHOLD: Option<f64> = Some(8.0);
-    const STATE_NAMES: &'static [&'static str] = &["state", "reward", "prob", "terminated"];
-    const OBS_NAMES: &'static [&'static str] = &["state"];
-    const SUCCESS_RULE: &'static str = "the passenger was delivered before the time limit";
-    const SUCCESS_PHRASE: &'static str = "delivered the passenger";
-    const PERTURBATIONS: [Perturbation; 4] = [
-        Perturbation::ACTION_NOISE,
-        crate::perturbation!("rainy", "rainy", "is_rainy=true"),
-        crate::perturbation!(
-            "rainy_05",
-            "rainy 0.5",
-            "is_rainy=true,rainy_probability=0.5"
-        ),
-        crate::perturbation!("time_limit", "time limit 50", "max_steps=50"),
-    ];
-    const DEEP_PRESET: &'static str = super::discrete::DEEP_PRESET;
 
     crate::discrete_env_methods!();
-
-    /// docs#success: the drop-off at the destination (the only termination).
-    fn success(&self, _ret: f64, terminated: bool, _steps: u32) -> bool {
-        terminated
-    }
 }
 
 crate::discrete_lane_env!(Taxi, 6);

@@ -124,10 +124,10 @@ pub fn mean(s: &Support, pmf: &[f32]) -> f32 {
 }
 
 /// The C51 support that covers every discounted return of `env` under `gamma`: the
-/// environment's [`Environment::value_range`](crate::env::Environment::value_range) (CartPole
+/// environment's [`Profile::value_range`](crate::learn::profile::Profile::value_range) (CartPole
 /// `[0, 1/(1 - gamma)]`, Acrobot `[-1/(1 - gamma), 0]`, Mountain Car [`default_support`]).
 pub fn default_support_for(env: crate::env::EnvKind, gamma: f64, goal_reward: f64) -> (f64, f64) {
-    use crate::env::Environment;
+    use crate::learn::profile::Profile;
     crate::with_env!(env, E => E::default().value_range(gamma, goal_reward))
 }
 

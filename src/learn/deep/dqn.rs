@@ -95,6 +95,9 @@ fn train(cfg: &DeepConfig, seed: u64, progress: &mut dyn FnMut(u64)) -> DeepRunO
     crate::with_env!(cfg.env, E => train_on::<E>(cfg, seed, progress))
 }
 
+// One piece, longer than a screen: SB3's `learn` loop with its steps in SB3's order (the
+// module docs' list), each a call; split further, the steps' shared state (replay, queue,
+// streams, schedules) would travel through a dozen arguments.
 fn train_on<E: DeepEnv>(
     cfg: &DeepConfig,
     seed: u64,
@@ -104,7 +107,7 @@ fn train_on<E: DeepEnv>(
     let start = Instant::now();
     let [mut env_s, mut init_s, mut replay_s, mut noise_s, mut eval_s] = Stream::split::<5>(seed);
     let mut tr = Trainer::new(Trainer::init(cfg, &mut init_s), cfg);
-    let dim = E::OBS_NAMES.len();
+    let dim = E::SPEC.obs_names.len();
     let mut replay = if cfg.per {
         Replay::prioritized_with_dim(cfg.buffer_size, dim, cfg.per_alpha, cfg.per_eps)
     } else {
@@ -114,7 +117,7 @@ fn train_on<E: DeepEnv>(
     let env = E::from_deep(cfg);
     let scaler = ObsScaler::new(&env, cfg.obs_scale);
     let rewards = env.rewards();
-    let max_steps = env.max_steps();
+    let max_steps = env.settings().max_steps;
     let mut queue = NStepQueue::new(cfg.n_step as usize, cfg.gamma);
     let mut log = EpisodeLog::default();
     let mut ft_state = FtState::default();

@@ -47,9 +47,8 @@ use c51::default_support_for;
 use serde::{Deserialize, Serialize};
 
 /// Input scaling of the network (docs#dqn).
-#[derive(
-    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
-)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum ObsScale {
     /// The f32 observation as Gymnasium returns it.

@@ -8,7 +8,7 @@ use super::{DeepConfig, ObsScale};
 use crate::env::Environment;
 
 /// The network input for an observation (docs#dqn): as it is, or its box mapped to [-1, 1]
-/// in f32 (the environment's [`Environment::scale_box`], computed from its parameters: Mountain
+/// in f32 (the environment's [`Profile::scale_box`](crate::learn::profile::Profile::scale_box), computed from its parameters: Mountain
 /// Car's and Acrobot's observation space, CartPole's thresholds).
 #[derive(Clone, Copy, Debug)]
 pub struct ObsScaler {
@@ -19,17 +19,17 @@ pub struct ObsScaler {
 }
 
 impl ObsScaler {
-    pub fn new<E: Environment>(env: &E, scale: ObsScale) -> Self {
+    pub fn new<E: crate::learn::profile::Profile>(env: &E, scale: ObsScale) -> Self {
         let (low, high) = env.scale_box();
         let mut lo = [0.0; MAX_OBS];
         let mut hi = [0.0; MAX_OBS];
-        for i in 0..E::OBS_NAMES.len() {
+        for i in 0..E::SPEC.obs_names.len() {
             lo[i] = low.as_ref()[i] as f32;
             hi[i] = high.as_ref()[i] as f32;
         }
         ObsScaler {
             scale,
-            dim: E::OBS_NAMES.len(),
+            dim: E::SPEC.obs_names.len(),
             lo,
             hi,
         }
@@ -86,13 +86,13 @@ pub fn scale_obs(obs: [f32; 2], scale: ObsScale) -> [f32; 2] {
 /// The environment a deep config trains on: Gymnasium's registration with the config's
 /// trigonometry, and the config's goal reward where the task takes one (Mountain Car). Every
 /// environment is one.
-pub trait DeepEnv: Environment {
+pub trait DeepEnv: Environment + crate::learn::profile::Profile {
     fn from_deep(cfg: &DeepConfig) -> Self;
 }
 
-impl<E: Environment> DeepEnv for E {
+impl<E: Environment + crate::learn::profile::Profile> DeepEnv for E {
     fn from_deep(cfg: &DeepConfig) -> Self {
-        let mut e = E::default().with_trig(cfg.cos);
+        let mut e = crate::env::with_trig(E::default(), cfg.cos);
         if e.param("goal_reward").is_some() {
             e.set_param("goal_reward", cfg.goal_reward);
         }

@@ -2,15 +2,18 @@
 //! when the learner is built, a flag each on the command line) and the start range's bounds
 //! ([`StartBound`]).
 
-use super::{ENVS, leak};
+#[cfg(feature = "cli")]
+use super::ENVS;
+#[cfg(feature = "cli")]
+use crate::env::ParamKind;
 use crate::env::params::Given;
-use crate::env::{EnvKind, Environment, ParamKind};
+use crate::env::{EnvKind, Environment};
 use crate::error::ConfigError;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// Physics parameters by name (docs#parameters): every key is a parameter of some environment
-/// ([`Environment::PARAMS`]), checked against `--env` when the learner is built. On the command
+/// ([`TaskParams::PARAMS`](crate::env::TaskParams::PARAMS)), checked against `--env` when the learner is built. On the command
 /// line each parameter is a flag (`--masscart 2`), generated from the environments' declarations.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 #[serde(transparent)]
@@ -57,13 +60,13 @@ impl EnvParams {
                     .map(|p| format!("--{}", p.flag()))
                     .collect();
                 return Err(ConfigError::Misplaced {
-                    name: leak(k.replace('_', "-")),
+                    name: k.replace('_', "-"),
                     reason: format!(
                         "a parameter of {}, not of --env {}; --env {} takes {} \
                          (and start-low, start-high, max-steps, action-noise)",
                         owners.join(" and "),
-                        E::NAME,
-                        E::NAME,
+                        E::SPEC.name,
+                        E::SPEC.name,
                         own.join(", ")
                     ),
                 });
@@ -97,6 +100,7 @@ impl<'de> Deserialize<'de> for EnvParams {
     }
 }
 
+#[cfg(feature = "cli")]
 impl clap::FromArgMatches for EnvParams {
     fn from_arg_matches(m: &clap::ArgMatches) -> Result<Self, clap::Error> {
         let mut s = EnvParams::default();
@@ -114,6 +118,7 @@ impl clap::FromArgMatches for EnvParams {
     }
 }
 
+#[cfg(feature = "cli")]
 impl clap::Args for EnvParams {
     fn augment_args(mut cmd: clap::Command) -> clap::Command {
         for (p, owners) in EnvParams::declared() {
@@ -122,11 +127,8 @@ impl clap::Args for EnvParams {
                 .map(|(k, d)| format!("{k} {}", p.show(*d)))
                 .collect();
             let names: Vec<&str> = owners.iter().map(|(k, _)| k.name()).collect();
-            // Leaked once at start-up: clap's builder takes 'static names without its `string`
-            // feature.
-            let flag = leak(p.flag());
             let arg = clap::Arg::new(p.name)
-                .long(flag)
+                .long(p.flag())
                 .value_parser(clap::builder::ValueParser::new(move |s: &str| p.parse(s)));
             let arg = match p.kind {
                 ParamKind::Number => arg.value_name("X").allow_negative_numbers(true),

@@ -4,13 +4,14 @@
 
 use super::{
     Algo, DEEP_ALGOS, DeepOptions, FT_ALGOS, FiniteTimeOptions, Learner, Options, Preset,
-    TABULAR_ALGOS, TabularOptions, leak,
+    TABULAR_ALGOS, TabularOptions,
 };
 use crate::env::{EnvKind, Environment};
 use crate::error::ConfigError;
 use crate::learn::deep::DeepConfig;
 use crate::learn::deep::c51::default_support_for;
 use crate::learn::perturb::{EnvChanges, Perturb, Shift};
+use crate::learn::profile::Profile;
 use crate::learn::qfile::QFile;
 use crate::learn::{FiniteTime, LearnerConfig, Task};
 use serde::Serialize;
@@ -95,7 +96,7 @@ impl Options {
             .or(physics.map(|k| k.replace('_', "-")))
         {
             return Err(ConfigError::OnlyFor {
-                name: leak(k),
+                name: k,
                 algos: TABULAR_ALGOS,
             });
         }
@@ -103,7 +104,7 @@ impl Options {
             && let Some(k) = keys_set(&self.finite_time).first()
         {
             return Err(ConfigError::OnlyFor {
-                name: leak(k.clone()),
+                name: k.clone(),
                 algos: FT_ALGOS,
             });
         }
@@ -207,7 +208,8 @@ impl Options {
         let mut e = E::default();
         self.params.apply(&mut e)?;
         let t = &self.tabular;
-        let n = e.start_dims();
+        let mut s = e.settings();
+        let n = s.start.dims();
         if n == 0
             && let Some(name) = first_given(&[
                 (t.start_low.is_some(), "start-low"),
@@ -215,39 +217,40 @@ impl Options {
             ])
         {
             return Err(ConfigError::Misplaced {
-                name,
+                name: name.into(),
                 reason: format!(
                     "--env {} draws its start state from Gymnasium's start distribution: no box",
-                    E::NAME
+                    E::SPEC.name
                 ),
             });
         }
         if let Some(l) = &t.start_low {
-            e.set_start_low(&l.per_component("start-low", n)?);
+            s.start.set_low(&l.per_component("start-low", n)?);
         }
         if let Some(h) = &t.start_high {
-            e.set_start_high(&h.per_component("start-high", n)?);
+            s.start.set_high(&h.per_component("start-high", n)?);
         }
         if let Some(m) = t.max_steps {
-            e.set_max_steps(m);
+            s.max_steps = m;
         }
         if let Some(p) = t.action_noise {
-            e.set_action_noise(p);
+            s.action_noise = p;
         }
         if let Some(v) = &t.obs_noise {
-            let dims = E::OBS_NAMES.len();
+            let dims = E::SPEC.obs_names.len();
             if v.len() != dims {
                 return Err(ConfigError::Invalid {
                     name: "obs-noise",
                     value: format!("{v:?}"),
                     reason: format!(
                         "--env {} observes {dims} dimensions: give one half-width each",
-                        E::NAME
+                        E::SPEC.name
                     ),
                 });
             }
-            e.set_obs_noise(v);
+            s.obs_noise.as_mut().copy_from_slice(v);
         }
+        e.set_settings(s);
         e.validate()?;
         Ok(e)
     }
@@ -260,7 +263,7 @@ impl Options {
         let alpha = t.alpha.unwrap_or(d.alpha);
         if let Some(k) = keys_set(&self.deep).first() {
             return Err(ConfigError::OnlyFor {
-                name: leak(k.clone()),
+                name: k.clone(),
                 algos: DEEP_ALGOS,
             });
         }
@@ -275,7 +278,7 @@ impl Options {
             Algo::Ql => {
                 if let Some(k) = keys_set(ft).first() {
                     return Err(ConfigError::OnlyFor {
-                        name: leak(k.clone()),
+                        name: k.clone(),
                         algos: FT_ALGOS,
                     });
                 }
@@ -315,7 +318,7 @@ impl Options {
             ])
         {
             return Err(ConfigError::Misplaced {
-                name,
+                name: name.into(),
                 reason: format!(
                     "--env {kind} observes a state index: its table has one row per state, with \
                      no grid to choose"
@@ -334,7 +337,8 @@ impl Options {
                         "grid-low"
                     } else {
                         "grid-high"
-                    },
+                    }
+                    .into(),
                     reason: "a grid's box needs both --grid-low and --grid-high".into(),
                 });
             }

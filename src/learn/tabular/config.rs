@@ -7,11 +7,13 @@ use crate::error::{ConfigError, Range, check_fields};
 use crate::grid::{Bounds, Discretiser, Grid};
 use crate::learn::ftql::FiniteTime;
 use crate::learn::perturb::{self, EnvChanges, Perturb, Shift};
+use crate::learn::profile::Profile;
 use crate::learn::qfile::QFile;
 use serde::{Deserialize, Serialize};
 
 /// Epsilon schedule (docs#algorithm-1).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Schedule {
     /// After each episode `epsilon -= epsilon0 / M`, never below 0 (the tutorial's decay).
@@ -44,11 +46,11 @@ impl Task {
 /// An environment a tabular learner can be configured for: its parameters from a
 /// [`LearnerConfig`] (with the config's trigonometry), before or after a shift. Every
 /// environment with lanes is one.
-pub trait TabularEnv: crate::env::LaneEnv {
+pub trait TabularEnv: crate::env::LaneEnv + Profile {
     fn from_config(cfg: &LearnerConfig, shifted: bool) -> Self;
 }
 
-impl<E: crate::env::LaneEnv> TabularEnv for E {
+impl<E: crate::env::LaneEnv + Profile> TabularEnv for E {
     fn from_config(cfg: &LearnerConfig, shifted: bool) -> Self {
         cfg.task_for(shifted).env(cfg.cos)
     }
@@ -99,7 +101,7 @@ pub struct LearnerConfig {
     /// The environment trained in, with its parameters (docs#perturbations; the paper's Mountain
     /// Car by default).
     pub task: Task,
-    /// The box of a uniform grid, when not the environment's ([`Environment::grid_bounds`]).
+    /// The box of a uniform grid, when not the environment's ([`Profile::grid_bounds`](crate::learn::profile::Profile::grid_bounds)).
     pub grid_bounds: Option<Bounds>,
 }
 
@@ -135,7 +137,7 @@ pub const MAX_EPISODES: u32 = 10_000_000;
 impl LearnerConfig {
     /// The time limit of an episode before any shift (Gymnasium's `max_episode_steps`).
     pub fn episode_step_limit(&self) -> u32 {
-        crate::with_env!(self.task.kind(), E => self.env_for::<E>(false).max_steps())
+        crate::with_env!(self.task.kind(), E => self.env_for::<E>(false).settings().max_steps)
     }
 
     /// Algorithm 2 on the paper's hyper-parameters with gain `k`.
@@ -211,8 +213,8 @@ impl LearnerConfig {
     /// uniform grid has one count per observation dimension, and so do its bounds.
     fn validate_grid(&self) -> Result<(), ConfigError> {
         let kind = self.task.kind();
-        let dims = crate::with_env!(kind, E => E::OBS_NAMES.len());
-        let names = crate::with_env!(kind, E => E::OBS_NAMES.join(", "));
+        let dims = crate::with_env!(kind, E => E::SPEC.obs_names.len());
+        let names = crate::with_env!(kind, E => E::SPEC.obs_names.join(", "));
         let shape = self.grid.shape();
         if self.grid == Grid::Tutorial && kind != EnvKind::MountainCar {
             return Err(ConfigError::Invalid {

@@ -6,7 +6,8 @@ use crate::rng::Stream;
 use serde::{Deserialize, Serialize};
 
 /// Initial Q values (docs#algorithm-1).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum QInit {
     /// All zero (the paper's text).

@@ -122,9 +122,9 @@ pub const READINGS: [&str; 3] = ["best", "vstar", "threshold"];
 pub fn readings<E: Environment>(env: &E, sol: &Solution) -> [Option<f64>; 3] {
     let task = env.as_discrete().expect("a toy-text task");
     [
-        Some(best_return(task, E::N_ACTIONS, env.max_steps())),
+        Some(best_return(task, E::N_ACTIONS, env.settings().max_steps)),
         Some(sol.v_start),
-        E::REWARD_THRESHOLD,
+        E::SPEC.reward_threshold,
     ]
 }
 

@@ -222,7 +222,7 @@ pub fn solution_for<E: Environment>(
 pub fn refusal(c: &crate::learn::LearnerConfig) -> Option<String> {
     let noise = crate::with_env!(c.task.kind(), E => {
         let env: E = c.env_for(false);
-        env.as_discrete().map(|_| env.action_noise())
+        env.as_discrete().map(|_| env.settings().action_noise)
     })?;
     if noise != 0.0 {
         return Some(format!(
