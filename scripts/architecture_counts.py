@@ -170,6 +170,18 @@ def largest(root, n=8):
     return sorted(sizes, reverse=True)[:n]
 
 
+def python_footprint(root):
+    """Per task, the Python package's modules whose code names it (task_footprint.py's rule)."""
+    from task_footprint import python_code
+    rows = {}
+    for folder in sorted((root / "src/env").iterdir()):
+        if (folder / "mod.rs").exists():
+            word = re.compile(folder.name, re.I)
+            rows[folder.name] = sum(1 for p in sorted((root / "python/ftql").glob("*.py"))
+                                    if word.search(python_code(p.read_text())))
+    return rows
+
+
 def footprint(root):
     sources = rust_files(root)
     rows = {}
@@ -203,6 +215,8 @@ def counts(root):
     fp = footprint(root)
     c["files outside a task's folder naming it (max over tasks)"] = f"{max(fp.values())} ({max(fp, key=fp.get)})"
     c["files outside Mountain Car's folder naming its module"] = str(fp.get("mountaincar", 0))
+    pf = python_footprint(root)
+    c["Python modules naming a task (max over tasks)"] = f"{max(pf.values())} ({max(pf, key=pf.get)})"
     over = [f for f in fns if f[2] > 80]
     c["non-test functions over 80 lines / over 120"] = f"{len(over)} / {sum(1 for f in fns if f[2] > 120)}"
     big = [(n, f) for n, f in largest(root, 50) if n > 800 and f not in KERNELS]

@@ -20,6 +20,7 @@ use crate::env::cartpole::CartPole;
 use crate::env::cliffwalking::{CliffWalking, CliffWalkingSlippery};
 use crate::env::frozenlake::{FrozenLake, FrozenLake8x8};
 use crate::env::model::DiscreteTask;
+use crate::env::mountaincar::Params as MountainCar;
 use crate::env::taxi::Taxi;
 use crate::env::{EnvKind, Environment, discounted_horizon, space_bounds};
 use crate::grid::{Bounds, Discretiser, Grid};
@@ -87,7 +88,7 @@ pub trait Profile: Environment {
     }
 }
 
-impl Profile for crate::env::Params {
+impl Profile for MountainCar {
     const SUCCESS_RULE: &'static str = "the car reached the top: a return above -200";
     const SUCCESS_PHRASE: &'static str = "reached the top";
     /// Mountain Car's reports have always counted car-steps.
