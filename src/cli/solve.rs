@@ -57,21 +57,21 @@ fn solve_env<E: ftql::learn::TabularEnv>(
             E::SPEC.name
         )));
     }
-    if env.settings().action_noise != 0.0 {
+    let settings = env.settings();
+    if settings.action_noise != 0.0 {
         return Err(usage(format!(
             "--action-noise {}: solve computes the optimum of the noise-free task, which action \
              noise changes; leave it at 0",
-            env.settings().action_noise
+            settings.action_noise
         )));
     }
     let default_steps = E::default().settings().max_steps;
-    if a.horizon.is_none() && env.settings().max_steps != default_steps {
+    if a.horizon.is_none() && settings.max_steps != default_steps {
         return Err(usage(format!(
             "--max-steps {}: Q* is the optimum of the discounted task without a time limit, which \
              --max-steps does not change; --horizon {} gives the optimum of the task cut at that \
              many steps",
-            env.settings().max_steps,
-            env.settings().max_steps
+            settings.max_steps, settings.max_steps
         )));
     }
     if let Some(t) = a.horizon
@@ -114,8 +114,8 @@ fn solve_env<E: ftql::learn::TabularEnv>(
     }
     out += &format!(
         "best return of an episode within {} steps (undiscounted, over policies and outcomes): {}\n",
-        env.settings().max_steps,
-        exact::best_return(task, E::N_ACTIONS, env.settings().max_steps)
+        settings.max_steps,
+        exact::best_return(task, E::N_ACTIONS, settings.max_steps)
     );
     if let Some(t) = E::SPEC.reward_threshold {
         out += &format!("Gymnasium's reward_threshold: {t}\n");

@@ -79,6 +79,7 @@ macro_rules! discrete_env_methods {
         }
         /// The start state is drawn from the task's start distribution (no box), and nothing
         /// takes a trigonometry.
+        #[inline]
         fn settings(&self) -> $crate::env::Settings<[f64; 1]> {
             $crate::env::Settings {
                 max_steps: self.max_steps,

@@ -155,6 +155,8 @@ macro_rules! env_common_settings {
             $crate::env::TaskParams::check_params(self)?;
             $crate::env::params::check_common(&$crate::env::Environment::settings(self))
         }
+        // Read on every step (the noises, the time limit): inlined, only the fields used remain.
+        #[inline]
         fn settings(&self) -> $crate::env::Settings<Self::Obs> {
             $crate::env::Settings {
                 max_steps: self.max_steps,

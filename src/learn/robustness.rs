@@ -137,6 +137,7 @@ fn run_greedy<E: Profile>(
 ) -> EvalResult {
     let rewards = env.rewards();
     let (mut total, mut successes) = (0.0f64, 0u32);
+    let max_steps = env.settings().max_steps;
     for _ in 0..episodes {
         let mut state = env.reset(|| stream.next_f64());
         let mut obs = observe_noisy(env, &state, || stream.next_f64());
@@ -148,7 +149,7 @@ fn run_greedy<E: Profile>(
             steps += 1;
             let terminated = env.terminated(&state);
             ret += env.reward(&state, terminated, rewards);
-            if terminated || steps >= env.settings().max_steps {
+            if terminated || steps >= max_steps {
                 successes += success(ret, terminated, steps) as u32;
                 break;
             }

@@ -198,6 +198,7 @@ impl Environment for Params {
     }
 
     /// The reset box is the position's; the observation noise is two of the parameters.
+    #[inline]
     fn settings(&self) -> Settings<[f64; 2]> {
         Settings {
             max_steps: self.max_steps,
