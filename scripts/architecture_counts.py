@@ -105,9 +105,10 @@ def mountaincar_outside(root):
 
 def declarations(root, name):
     pats = [
-        re.compile(rf"\bpub(\([\w:]+\))?\s+{name}\s*:"),  # a field `pub name: Type`
+        # a field `pub name: Type`, or an entry of the option macros (`opt name: T = ...`)
+        re.compile(rf"\b(pub(\([\w:]+\))?|opt|flag)\s+{name}\s*:"),
         re.compile(rf"\b{name}\s*:\s*-?[0-9.]"),  # a default `name: 0.2`
-        re.compile(rf"[\"']{name}[\"']"),  # a string key
+        re.compile(rf"(?<!set_item\()[\"']{name}[\"']"),  # a string key (not a result column)
         re.compile(rf"\b{name}\s*(:\s*[\w\[\]|. ]+)?\s*=\s*[-0-9.N]"),  # a Python default
     ]
     places = []

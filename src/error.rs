@@ -13,7 +13,10 @@ pub enum ConfigError {
         value: String,
         allowed: String,
     },
-    #[error("invalid value {value} for --{name}: allowed range is {allowed}")]
+    #[error(
+        "invalid value {value} for --{}: allowed range is {allowed}",
+        flag(name)
+    )]
     OutOfRange {
         name: &'static str,
         value: String,
@@ -25,12 +28,18 @@ pub enum ConfigError {
     /// A key given without the other it needs, or to the wrong environment: no value to blame.
     #[error("--{name}: {reason}")]
     Misplaced { name: String, reason: String },
-    #[error("invalid value '{value}' for --{name}: {reason}")]
+    #[error("invalid value '{value}' for --{}: {reason}", flag(name))]
     Invalid {
         name: &'static str,
         value: String,
         reason: String,
     },
+}
+
+/// An option's flag from its key (`batch_size` → `batch-size`): the declared options name their
+/// errors by field.
+fn flag(name: &str) -> String {
+    name.replace('_', "-")
 }
 
 /// Every error the library reports.
@@ -114,25 +123,6 @@ pub(crate) fn check_range(
     }
 }
 
-/// Each `(flag name, range)` checked against the field of `config` that the name (with `_` for
-/// `-`) serialises to: a table of ranges stands for a list of checks, and names no field by
-/// position.
-pub fn check_fields<T: serde::Serialize>(
-    config: &T,
-    ranges: &[(&'static str, Range)],
-) -> Result<(), ConfigError> {
-    let fields = serde_json::to_value(config).expect("a configuration serialises");
-    for (name, range) in ranges {
-        let field = fields
-            .get(name.replace('-', "_"))
-            .expect("every range names a field");
-        // JSON has no NaN or infinity: serde_json writes them as null.
-        let v = field.as_f64().unwrap_or(f64::NAN);
-        range.check(name, v)?;
-    }
-    Ok(())
-}
-
 /// An option's allowed values, declared once: [`Range::check`] tests a value against it and
 /// [`Range::text`] writes it for error messages and `--help` (`0 < lr <= 1`, `1..=65536`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -207,8 +197,9 @@ impl Range {
         !v.is_nan() && lo && hi && (v.is_finite() || self.int && v == self.hi)
     }
 
-    /// As an error message and `--help` write it, for the option `name`.
+    /// As an error message and `--help` write it, for the option `name` (a key or a flag).
     pub fn text(&self, name: &str) -> String {
+        let name = flag(name);
         let (lo, hi) = (self.lo, self.hi);
         let rel = |open: bool| if open { "<" } else { "<=" };
         match (self.int, hi.is_finite()) {

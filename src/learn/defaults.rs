@@ -16,7 +16,9 @@
 
 use super::options::{Algo, EnvParams, Learner, Options};
 use crate::env::{EnvKind, Environment};
+use crate::learn::deep::DeepConfig;
 use crate::learn::profile::Profile;
+use crate::learn::{FiniteTime, LearnerConfig};
 use clap::ValueEnum;
 use serde_json::Value;
 use std::collections::BTreeMap;
@@ -55,22 +57,19 @@ pub fn defaults() -> BTreeMap<String, String> {
     out
 }
 
-/// Option key → its allowed values as `--help` writes them, from the tables the learners check
-/// ([`crate::learn::tabular::RANGES`], [`crate::learn::ftql::RANGES`],
-/// [`crate::learn::deep::RANGES`]); where the families differ, each family's.
+/// Option key → its allowed values as `--help` writes them, from the ranges declared with the
+/// options ([`LearnerConfig::ranges`], [`FiniteTime::ranges`], [`DeepConfig::ranges`]); where
+/// the families differ, each family's.
 pub fn ranges() -> BTreeMap<String, String> {
-    use crate::learn::{deep, ftql, tabular};
     let mut seen: BTreeMap<String, Vec<(&str, crate::error::Range)>> = BTreeMap::new();
     let families = [
-        ("ql, ftql", &tabular::RANGES[..]),
-        ("ftql, ft-*", &ftql::RANGES[..]),
-        ("deep", &deep::RANGES[..]),
+        ("ql, ftql", LearnerConfig::ranges()),
+        ("ftql, ft-*", FiniteTime::ranges()),
+        ("deep", DeepConfig::ranges()),
     ];
     for (family, table) in families {
         for (name, r) in table {
-            seen.entry(name.replace('-', "_"))
-                .or_default()
-                .push((family, *r));
+            seen.entry(name.to_string()).or_default().push((family, r));
         }
     }
     seen.into_iter()

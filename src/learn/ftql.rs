@@ -31,10 +31,12 @@
 //! }
 //! ```
 
-use crate::error::{ConfigError, Range, check_fields, check_finite};
+use crate::error::{ConfigError, Range, check_finite};
 use crate::finite_time::{condition_holds, corrected_return};
 #[cfg(doc)]
 use crate::learn::QTable;
+#[cfg(feature = "cli")]
+use crate::learn::options::declare::FT;
 use serde::{Deserialize, Serialize};
 
 /// Which Q entries the finite-time correction moves (docs#algorithm-2).
@@ -59,23 +61,30 @@ pub enum Reference {
     Observed,
 }
 
-/// The allowed values of `k` and `r`: what [`FiniteTime::validate`] checks and `--help` prints
-/// (`r-star` and `eta` may be any finite number).
-pub const RANGES: [(&str, Range); 2] = [("k", Range::above(0.0)), ("r", Range::open(0.0, 1.0))];
+crate::learner_config! {
+    /// Parameters of Algorithm 2 on top of Algorithm 1's; the declared defaults are the paper's
+    /// at `k = 1` (`r = 0.5`, `R* = 200`, `eta = alpha = 0.2`, last pair, corrected reference).
+    #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+    pub struct FiniteTime;
 
-/// Parameters of Algorithm 2 on top of Algorithm 1's.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct FiniteTime {
-    /// Gain of the finite-time condition, `k > 0`.
-    pub k: f64,
-    /// Exponent, `0 < r < 1`.
-    pub r: f64,
-    /// Optimal return `R*` (the paper: 200).
-    pub r_star: f64,
-    /// Step size of the correction (any finite number; default = alpha).
-    pub eta: f64,
-    pub target: Target,
-    pub reference: Reference,
+    /// Algorithm 2's options (`ftql`, `ft-dqn`, `ft-rainbow`; docs#algorithm-2).
+    #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+    #[cfg_attr(feature = "cli", derive(clap::Args))]
+    pub struct FiniteTimeOptions;
+
+    /// [ftql, ft-*] Gain k of the finite-time condition.
+    opt k: f64 = 1.0; in Range::above(0.0); arg(help_heading = FT),
+    /// [ftql, ft-*] Exponent r.
+    opt r: f64 = 0.5; in Range::open(0.0, 1.0); arg(help_heading = FT),
+    /// [ftql, ft-*] Optimal return R* (the default is the paper's, which real returns never reach).
+    opt r_star: f64 = 200.0; arg(help_heading = FT),
+    /// [ftql, ft-*] Step size eta of the correction, any finite number (ftql: alpha unless set; ft-dqn,
+    /// ft-rainbow: in reward units).
+    opt eta: f64 = 0.2; arg(help_heading = FT),
+    /// [ftql, ft-*] Entries corrected: last (the episode's last state-action pair, or its last reward) or episode (every visit or step, by 1/T).
+    opt target: Target = Target::Last; arg(value_enum, help_heading = FT),
+    /// [ftql, ft-*] Reference return after a correction: corrected (R_hat) or observed (R_t).
+    opt reference: Reference = Reference::Corrected; arg(value_enum, help_heading = FT),
 }
 
 impl FiniteTime {
@@ -84,16 +93,12 @@ impl FiniteTime {
     pub fn paper(k: f64) -> Self {
         FiniteTime {
             k,
-            r: 0.5,
-            r_star: 200.0,
-            eta: 0.2,
-            target: Target::Last,
-            reference: Reference::Corrected,
+            ..FiniteTime::default()
         }
     }
 
     pub fn validate(&self) -> Result<(), ConfigError> {
-        check_fields(self, &RANGES)?;
+        self.check_ranges()?;
         check_finite("r-star", self.r_star)?;
         check_finite("eta", self.eta)?;
         Ok(())

@@ -40,11 +40,28 @@ pub mod trainer;
 
 use crate::env::CosKind;
 use crate::env::EnvKind;
-use crate::error::{ConfigError, Range, check_fields, check_finite};
+use crate::error::{ConfigError, Range, check_finite};
 use crate::learn::FiniteTime;
+use crate::learn::options::declare::Widths;
+#[cfg(feature = "cli")]
+use crate::learn::options::declare::{DEEP, RAINBOW};
 pub use crate::nn::noisy::NoisyLayers;
 use c51::default_support_for;
 use serde::{Deserialize, Serialize};
+
+/// Named settings of the deep learners.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+#[serde(rename_all = "lowercase")]
+pub enum Preset {
+    /// rl-baselines3-zoo's tuned MountainCar-v0 DQN (the default of the deep learners).
+    Zoo,
+}
+
+#[cfg(feature = "cli")]
+fn net_arg(s: &str) -> Result<Widths, String> {
+    parse_net(s).map_err(|e| e.to_string())
+}
 
 /// Input scaling of the network (docs#dqn).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -58,84 +75,110 @@ pub enum ObsScale {
     Unit,
 }
 
-/// Every hyper-parameter of a DQN-family learner; names follow SB3's `DQN` and, for Rainbow's
-/// parts, docs#rainbow. A key missing from a serialised config takes [`DeepConfig::zoo`]'s value,
-/// so manifests written before a part existed still read.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
-pub struct DeepConfig {
+crate::learner_config! {
+    /// Every hyper-parameter of a DQN-family learner; names follow SB3's `DQN` and, for Rainbow's
+    /// parts, docs#rainbow. The declared defaults are [`DeepConfig::zoo`]'s. A key missing from a
+    /// serialised config takes its default, so manifests written before a part existed still read.
+    // The help texts' `[deep]` is a tag `--help` shows, not a link.
+    #[allow(rustdoc::broken_intra_doc_links)]
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    #[serde(default)]
+    pub struct DeepConfig;
+
+    /// The deep learners' options (docs#dqn, docs#rainbow), Stable-Baselines3's names.
+    #[allow(rustdoc::broken_intra_doc_links)]
+    #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+    #[cfg_attr(feature = "cli", derive(clap::Args))]
+    pub struct DeepOptions;
+
+    /// [deep] Named settings; zoo (rl-baselines3-zoo's tuned DQN for each task) is the default and
+    /// the values shown below.
+    flag preset: Preset; arg(value_enum, help_heading = DEEP),
     /// Double DQN: the online network picks the next action, the target network values it.
-    pub double: bool,
+    pub double: bool = false,
     /// Dueling head: `Q = V + A - mean_a A`.
-    pub dueling: bool,
-    /// Hidden layer widths (each followed by ReLU).
-    pub net: Vec<usize>,
-    /// Adam learning rate.
-    pub lr: f64,
-    /// Adam epsilon (SB3's DQN passes none, so PyTorch's default 1e-8).
-    pub adam_eps: f64,
-    pub batch_size: usize,
-    pub buffer_size: usize,
-    /// Environment steps of uniform random actions before training starts.
-    pub learning_starts: u64,
-    /// Train every `train_freq` environment steps ...
-    pub train_freq: u64,
-    /// ... with this many gradient steps; -1 is SB3's "as many as the environment steps since
-    /// the last training" (with one environment, `train_freq`).
-    pub gradient_steps: i64,
-    /// Hard copy of the online network into the target every this many environment steps.
-    pub target_update_interval: u64,
-    /// Share of `total_steps` over which epsilon falls linearly from `initial_eps` to `final_eps`.
-    pub exploration_fraction: f64,
-    pub initial_eps: f64,
-    pub final_eps: f64,
-    pub gamma: f64,
-    pub max_grad_norm: f64,
-    /// Environment-step budget.
-    pub total_steps: u64,
+    pub dueling: bool = false,
+    /// [deep] Hidden layer widths, comma-separated (1 to 8 layers, each 1..=4096).
+    opt net: Widths = vec![256, 256]; arg(value_parser = net_arg, help_heading = DEEP),
+    /// [deep] Adam learning rate.
+    opt lr: f64 = 4e-3; in Range::above_to(0.0, 1.0); arg(help_heading = DEEP),
+    /// [deep] Adam epsilon (PyTorch's default; SB3's DQN passes none).
+    opt adam_eps: f64 = 1e-8; in Range::above_to(0.0, 1.0); arg(help_heading = DEEP),
+    /// [deep] Transitions per gradient step (at most --buffer-size).
+    opt batch_size: usize = 128; in Range::count(1, 65_536); arg(help_heading = DEEP),
+    /// [deep] Replay buffer capacity.
+    opt buffer_size: usize = 10_000; in Range::count(1, 100_000_000); arg(help_heading = DEEP),
+    /// [deep] Environment steps of random actions before training (0..=total-steps).
+    opt learning_starts: u64 = 1000; arg(help_heading = DEEP),
+    /// [deep] Train every N environment steps.
+    opt train_freq: u64 = 16; in Range::count(1, 1_000_000); arg(help_heading = DEEP),
+    /// [deep] Gradient steps per training (0..=10000, or -1: as many as the environment steps
+    /// since the last training, SB3's -1).
+    opt gradient_steps: i64 = 8; arg(help_heading = DEEP),
+    /// [deep] Hard target-network copy every N environment steps.
+    opt target_update_interval: u64 = 600; in Range::count_from(1); arg(help_heading = DEEP),
+    /// [deep] Share of --total-steps over which epsilon falls linearly.
+    opt exploration_fraction: f64 = 0.2; in Range::above_to(0.0, 1.0); arg(help_heading = DEEP),
+    /// [deep] Epsilon at the start (0 with noisy nets unless set).
+    opt initial_eps: f64 = 1.0; in Range::closed(0.0, 1.0); arg(help_heading = DEEP),
+    /// [deep] Epsilon after the decay (0 with noisy nets unless set).
+    opt final_eps: f64 = 0.07; in Range::closed(0.0, 1.0); arg(help_heading = DEEP),
+    pub gamma: f64 = 0.98; in Range::closed(0.0, 1.0),
+    /// [deep] Gradient clipping by global norm.
+    opt max_grad_norm: f64 = 10.0; in Range::above(0.0); arg(help_heading = DEEP),
+    /// [deep] Environment-step budget.
+    opt total_steps: u64 = 120_000; in Range::count(1, 10_000_000_000); arg(help_heading = DEEP),
     /// Optional episode budget; the run stops at whichever budget comes first.
-    pub episodes: Option<u32>,
+    pub episodes: Option<u32> = None,
     /// Greedy evaluation episodes at the end (0: none).
-    pub eval_episodes: u32,
+    pub eval_episodes: u32 = 100; in Range::count(0, 1_000_000),
     /// Also evaluate under [`crate::learn::robustness::SUITE`]'s perturbations.
-    pub robustness: bool,
-    pub obs_scale: ObsScale,
+    pub robustness: bool = false,
+    /// [deep] Network input: none (the f32 observation) or unit (the box mapped to [-1, 1]).
+    opt obs_scale: ObsScale = ObsScale::None; arg(value_enum, help_heading = DEEP),
     /// Reward of the terminating step (Gymnasium -1).
-    pub goal_reward: f64,
+    pub goal_reward: f64 = -1.0,
     /// Window length of the A/B/C metrics.
-    pub window: u32,
+    pub window: u32 = 10; in Range::count(1, 1_000_000),
     /// Cosine of the dynamics; `libm` is Gymnasium-exact (the deep learners run the scalar env).
-    pub cos: CosKind,
-    /// Prioritized replay (Schaul et al. 2016, proportional; [`per`]).
-    pub per: bool,
-    /// Priority exponent: priorities are `(|delta| + per_eps)^per_alpha`.
-    pub per_alpha: f64,
-    /// Importance-sampling exponent at the start, annealed linearly to 1 over `total_steps`.
-    pub per_beta0: f64,
-    pub per_eps: f64,
-    /// n-step returns ([`nstep`]); 1 is the one-step target.
-    pub n_step: u32,
-    /// The distributional head (C51, [`c51`]).
-    pub c51: bool,
-    pub atoms: u32,
-    pub v_min: f64,
-    pub v_max: f64,
-    /// Noisy nets (Fortunato et al. 2018, factorised; [`crate::nn::noisy`]).
-    pub noisy: bool,
-    pub noisy_sigma0: f64,
-    pub noisy_layers: NoisyLayers,
+    pub cos: CosKind = CosKind::Libm,
+    // Options only: their default follows --algo (double-dqn, dueling-dqn), resolved by hand.
+    /// [deep] Double DQN's target: the online network picks the next action (--double,
+    /// --double=false).
+    flag double: bool; arg(num_args = 0..=1, default_missing_value = "true", value_name = "BOOL", help_heading = RAINBOW),
+    /// [deep] Dueling head, Q = V + A - mean A (per atom with --c51).
+    flag dueling: bool; arg(num_args = 0..=1, default_missing_value = "true", value_name = "BOOL", help_heading = RAINBOW),
+    /// [deep] Prioritized replay (proportional, sum tree).
+    opt per: bool = false; arg(num_args = 0..=1, default_missing_value = "true", value_name = "BOOL", help_heading = RAINBOW),
+    /// [deep] Priority exponent alpha.
+    opt per_alpha: f64 = 0.5; in Range::closed(0.0, 1.0); arg(help_heading = RAINBOW),
+    /// [deep] Importance-sampling exponent at the start, annealed linearly to 1.
+    opt per_beta0: f64 = 0.4; in Range::closed(0.0, 1.0); arg(help_heading = RAINBOW),
+    /// [deep] Added to |delta| before the exponent.
+    opt per_eps: f64 = 1e-6; in Range::above_to(0.0, 1.0); arg(help_heading = RAINBOW),
+    /// [deep] n-step returns (1: the one-step target).
+    opt n_step: u32 = 1; in Range::count(1, 1000); arg(value_name = "N", help_heading = RAINBOW),
+    /// [deep] Distributional head C51 (a softmax over --atoms returns per action).
+    opt c51: bool = false; arg(num_args = 0..=1, default_missing_value = "true", value_name = "BOOL", help_heading = RAINBOW),
+    /// [deep] Atoms of the C51 support.
+    opt atoms: u32 = 51; in Range::count(2, 1001); arg(help_heading = RAINBOW),
+    /// [deep] Lowest atom, below --v-max. Unless set, the support is the task's range of
+    /// discounted returns at this gamma (Mountain Car: [-1/(1 - gamma), 0]).
+    opt v_min: f64 = -50.0; arg(allow_negative_numbers = true, help_heading = RAINBOW),
+    /// [deep] Highest atom (see --v-min).
+    opt v_max: f64 = 0.0; arg(allow_negative_numbers = true, help_heading = RAINBOW),
+    /// [deep] Noisy nets (factorised Gaussian); epsilon is then 0 unless set. rainbow --noisy=false
+    /// explores with the zoo's epsilon instead.
+    opt noisy: bool = false; arg(num_args = 0..=1, default_missing_value = "true", value_name = "BOOL", help_heading = RAINBOW),
+    /// [deep] Initial noise scale sigma0 of noisy layers (sigma = sigma0/sqrt(fan_in)).
+    opt noisy_sigma0: f64 = 0.5; in Range::above_to(0.0, 10.0); arg(help_heading = RAINBOW),
+    /// [deep] Which layers are noisy: heads (the output, or value and advantage) or all.
+    opt noisy_layers: NoisyLayers = NoisyLayers::Heads; arg(value_enum, help_heading = RAINBOW),
     /// Algorithm 2's end-of-episode check on the episode return (docs#finite-time-deep-learners: `ft-dqn`,
     /// `ft-rainbow`; [`finite_time`]).
-    pub ft: Option<FiniteTime>,
+    pub ft: Option<FiniteTime> = None,
     /// The environment (docs#deep-learners-on-cartpole-and-acrobot; left out of Mountain Car's manifests, which read as before).
-    #[serde(skip_serializing_if = "EnvKind::is_mountaincar")]
-    pub env: EnvKind,
-}
-
-impl Default for DeepConfig {
-    fn default() -> Self {
-        Self::zoo()
-    }
+    pub env: EnvKind = EnvKind::MountainCar; serde(skip_serializing_if = "EnvKind::is_mountaincar"),
 }
 
 /// Widest hidden layer accepted.
@@ -147,46 +190,7 @@ impl DeepConfig {
     /// rl-baselines3-zoo's tuned `MountainCar-v0` DQN (`hyperparams/dqn.yml`), value for value;
     /// everything it does not set is SB3's `DQN` default.
     pub fn zoo() -> Self {
-        DeepConfig {
-            double: false,
-            dueling: false,
-            net: vec![256, 256],
-            lr: 4e-3,
-            adam_eps: 1e-8,
-            batch_size: 128,
-            buffer_size: 10_000,
-            learning_starts: 1000,
-            train_freq: 16,
-            gradient_steps: 8,
-            target_update_interval: 600,
-            exploration_fraction: 0.2,
-            initial_eps: 1.0,
-            final_eps: 0.07,
-            gamma: 0.98,
-            max_grad_norm: 10.0,
-            total_steps: 120_000,
-            episodes: None,
-            eval_episodes: 100,
-            robustness: false,
-            obs_scale: ObsScale::None,
-            goal_reward: -1.0,
-            window: 10,
-            cos: CosKind::Libm,
-            per: false,
-            per_alpha: 0.5,
-            per_beta0: 0.4,
-            per_eps: 1e-6,
-            n_step: 1,
-            c51: false,
-            atoms: 51,
-            v_min: -50.0,
-            v_max: 0.0,
-            noisy: false,
-            noisy_sigma0: 0.5,
-            noisy_layers: NoisyLayers::Heads,
-            ft: None,
-            env: EnvKind::MountainCar,
-        }
+        DeepConfig::default()
     }
 
     /// rl-baselines3-zoo 2.9.2's tuned DQN for `env` (`hyperparams/dqn.yml`, docs#deep-learners-on-cartpole-and-acrobot);
@@ -352,7 +356,7 @@ impl DeepConfig {
                 ),
             });
         }
-        check_fields(self, &RANGES)?;
+        self.check_ranges()?;
         if self.batch_size > self.buffer_size {
             return Err(ConfigError::Invalid {
                 name: "batch-size",
@@ -413,33 +417,6 @@ impl DeepConfig {
         Ok(())
     }
 }
-
-/// The allowed values of the deep learners' numeric options, by flag name: what
-/// [`DeepConfig::validate`] checks and `--help` prints. The ranges that depend on another option
-/// (`learning-starts` up to `total-steps`, `batch-size` up to `buffer-size`, `v-min` below
-/// `v-max`) and `gradient-steps`'s -1 are checked beside them.
-pub const RANGES: [(&str, Range); 20] = [
-    ("lr", Range::above_to(0.0, 1.0)),
-    ("adam-eps", Range::above_to(0.0, 1.0)),
-    ("batch-size", Range::count(1, 65_536)),
-    ("buffer-size", Range::count(1, 100_000_000)),
-    ("total-steps", Range::count(1, 10_000_000_000)),
-    ("train-freq", Range::count(1, 1_000_000)),
-    ("target-update-interval", Range::count_from(1)),
-    ("exploration-fraction", Range::above_to(0.0, 1.0)),
-    ("initial-eps", Range::closed(0.0, 1.0)),
-    ("final-eps", Range::closed(0.0, 1.0)),
-    ("gamma", Range::closed(0.0, 1.0)),
-    ("max-grad-norm", Range::above(0.0)),
-    ("eval-episodes", Range::count(0, 1_000_000)),
-    ("window", Range::count(1, 1_000_000)),
-    ("per-alpha", Range::closed(0.0, 1.0)),
-    ("per-beta0", Range::closed(0.0, 1.0)),
-    ("per-eps", Range::above_to(0.0, 1.0)),
-    ("n-step", Range::count(1, 1000)),
-    ("atoms", Range::count(2, 1001)),
-    ("noisy-sigma0", Range::above_to(0.0, 10.0)),
-];
 
 /// `256,256`.
 pub fn format_net(net: &[usize]) -> String {

@@ -3,7 +3,7 @@
 //! ([`StartBound`]).
 
 #[cfg(feature = "cli")]
-use super::ENVS;
+use super::declare::ENVS;
 #[cfg(feature = "cli")]
 use crate::env::ParamKind;
 use crate::env::params::Given;

@@ -14,7 +14,6 @@ use crate::learn::perturb::{EnvChanges, Perturb, Shift};
 use crate::learn::profile::Profile;
 use crate::learn::qfile::QFile;
 use crate::learn::{FiniteTime, LearnerConfig, Task};
-use serde::Serialize;
 
 /// The name of the first option given among `flags` (`(given, name)` pairs).
 fn first_given(flags: &[(bool, &'static str)]) -> Option<&'static str> {
@@ -23,16 +22,9 @@ fn first_given(flags: &[(bool, &'static str)]) -> Option<&'static str> {
         .find_map(|&(given, name)| given.then_some(name))
 }
 
-/// The keys of a group that are set, as the CLI names them.
-fn keys_set<T: Serialize>(group: &T) -> Vec<String> {
-    match serde_json::to_value(group).expect("options serialise") {
-        serde_json::Value::Object(m) => m
-            .iter()
-            .filter(|(_, v)| !v.is_null())
-            .map(|(k, _)| k.replace('_', "-"))
-            .collect(),
-        _ => Vec::new(),
-    }
+/// The first option of a group that is given, as the CLI names it.
+fn first_set(given: Vec<&'static str>) -> Option<String> {
+    given.first().map(|k| k.replace('_', "-"))
 }
 
 impl Options {
@@ -41,16 +33,18 @@ impl Options {
         toml::from_str(text).map_err(|e| e.to_string())
     }
 
-    /// `self` on top of `base`: keys set here win.
+    /// `self` on top of `base`: keys set here win, option by option (an environment's
+    /// parameters too).
     pub fn over(&self, base: &Options) -> Options {
-        let mut merged = match serde_json::to_value(base).expect("options serialise") {
-            serde_json::Value::Object(m) => m,
-            _ => unreachable!("options are a map"),
-        };
-        if let serde_json::Value::Object(top) = serde_json::to_value(self).expect("serialise") {
-            merged.extend(top.into_iter().filter(|(_, v)| !v.is_null()));
+        let mut params = base.params.clone();
+        params.0.extend(self.params.0.clone());
+        Options {
+            common: self.common.over(&base.common),
+            tabular: self.tabular.over(&base.tabular),
+            finite_time: self.finite_time.over(&base.finite_time),
+            deep: self.deep.over(&base.deep),
+            params,
         }
-        serde_json::from_value(serde_json::Value::Object(merged)).expect("options round-trip")
     }
 
     /// These options with the keys of the other family cleared: a study's `[defaults]` are shared
@@ -90,21 +84,17 @@ impl Options {
             .0
             .keys()
             .find(|k| *k != "goal_reward" || env != EnvKind::MountainCar);
-        if let Some(k) = keys_set(&self.tabular)
-            .first()
-            .cloned()
-            .or(physics.map(|k| k.replace('_', "-")))
-        {
+        if let Some(k) = first_set(self.tabular.given()).or(physics.map(|k| k.replace('_', "-"))) {
             return Err(ConfigError::OnlyFor {
                 name: k,
                 algos: TABULAR_ALGOS,
             });
         }
         if !algo.is_finite_time()
-            && let Some(k) = keys_set(&self.finite_time).first()
+            && let Some(k) = first_set(self.finite_time.given())
         {
             return Err(ConfigError::OnlyFor {
-                name: k.clone(),
+                name: k,
                 algos: FT_ALGOS,
             });
         }
@@ -124,79 +114,43 @@ impl Options {
                 Preset::Zoo => DeepConfig::zoo_for(env),
             }
         };
-        let noisy = d.noisy.unwrap_or(z.noisy);
+        let c = &self.common;
+        let goal = self.params.0.get("goal_reward").copied();
+        let mut cfg = DeepConfig {
+            double: z.double || algo == Algo::DoubleDqn,
+            dueling: z.dueling || algo == Algo::DuelingDqn,
+            gamma: c.gamma.unwrap_or(z.gamma),
+            goal_reward: goal.unwrap_or(z.goal_reward),
+            episodes: c.episodes.or(z.episodes),
+            eval_episodes: c.eval_episodes.unwrap_or(z.eval_episodes),
+            window: c.window.unwrap_or(z.window),
+            cos: c.cos.unwrap_or(z.cos),
+            robustness: c.robustness.unwrap_or(z.robustness),
+            env,
+            ..z.clone()
+        };
+        if c.gamma.is_some() || goal.is_some() {
+            (cfg.v_min, cfg.v_max) = default_support_for(env, cfg.gamma, cfg.goal_reward);
+        }
+        d.apply_to(&mut cfg);
+        cfg.double = d.double.unwrap_or(cfg.double);
+        cfg.dueling = d.dueling.unwrap_or(cfg.dueling);
         // With noisy nets epsilon is 0 unless set (docs#dqn), whatever the base preset says;
         // noisy nets switched off a noisy preset (`rainbow --noisy=false`) bring back the zoo's
         // epsilon schedule, since nothing else would explore.
-        let (initial_eps, final_eps) = match (noisy, z.noisy, d.initial_eps, d.final_eps) {
-            (true, false, None, None) => (0.0, 0.0),
+        match (cfg.noisy, z.noisy, d.initial_eps, d.final_eps) {
+            (true, false, None, None) => (cfg.initial_eps, cfg.final_eps) = (0.0, 0.0),
             (false, true, None, None) => {
                 let zoo = DeepConfig::zoo();
-                (zoo.initial_eps, zoo.final_eps)
+                (cfg.initial_eps, cfg.final_eps) = (zoo.initial_eps, zoo.final_eps);
             }
-            (_, _, i, f) => (i.unwrap_or(z.initial_eps), f.unwrap_or(z.final_eps)),
-        };
-        let c = &self.common;
-        let goal = self.params.0.get("goal_reward").copied();
-        let gamma = c.gamma.unwrap_or(z.gamma);
-        let goal_reward = goal.unwrap_or(z.goal_reward);
-        let (v_min, v_max) = if c.gamma.is_some() || goal.is_some() {
-            default_support_for(env, gamma, goal_reward)
-        } else {
-            (z.v_min, z.v_max)
-        };
-        let ft = &self.finite_time;
-        let finite_time = algo.is_finite_time().then(|| {
-            let p = FiniteTime::paper(1.0);
-            FiniteTime {
-                k: ft.k.unwrap_or(p.k),
-                r: ft.r.unwrap_or(p.r),
-                r_star: ft.r_star.unwrap_or(p.r_star),
-                eta: ft.eta.unwrap_or(p.eta),
-                target: ft.target.unwrap_or(p.target),
-                reference: ft.reference.unwrap_or(p.reference),
-            }
+            _ => {}
+        }
+        cfg.ft = algo.is_finite_time().then(|| {
+            let mut f = FiniteTime::default();
+            self.finite_time.apply_to(&mut f);
+            f
         });
-        let cfg = DeepConfig {
-            double: d.double.unwrap_or(z.double || algo == Algo::DoubleDqn),
-            dueling: d.dueling.unwrap_or(z.dueling || algo == Algo::DuelingDqn),
-            net: d.net.clone().unwrap_or(z.net),
-            lr: d.lr.unwrap_or(z.lr),
-            adam_eps: d.adam_eps.unwrap_or(z.adam_eps),
-            batch_size: d.batch_size.unwrap_or(z.batch_size),
-            buffer_size: d.buffer_size.unwrap_or(z.buffer_size),
-            learning_starts: d.learning_starts.unwrap_or(z.learning_starts),
-            train_freq: d.train_freq.unwrap_or(z.train_freq),
-            gradient_steps: d.gradient_steps.unwrap_or(z.gradient_steps),
-            target_update_interval: d.target_update_interval.unwrap_or(z.target_update_interval),
-            exploration_fraction: d.exploration_fraction.unwrap_or(z.exploration_fraction),
-            initial_eps,
-            final_eps,
-            gamma,
-            max_grad_norm: d.max_grad_norm.unwrap_or(z.max_grad_norm),
-            total_steps: d.total_steps.unwrap_or(z.total_steps),
-            episodes: c.episodes.or(z.episodes),
-            eval_episodes: c.eval_episodes.unwrap_or(z.eval_episodes),
-            obs_scale: d.obs_scale.unwrap_or(z.obs_scale),
-            goal_reward,
-            window: c.window.unwrap_or(z.window),
-            cos: c.cos.unwrap_or(z.cos),
-            per: d.per.unwrap_or(z.per),
-            per_alpha: d.per_alpha.unwrap_or(z.per_alpha),
-            per_beta0: d.per_beta0.unwrap_or(z.per_beta0),
-            per_eps: d.per_eps.unwrap_or(z.per_eps),
-            n_step: d.n_step.unwrap_or(z.n_step),
-            c51: d.c51.unwrap_or(z.c51),
-            atoms: d.atoms.unwrap_or(z.atoms),
-            v_min: d.v_min.unwrap_or(v_min),
-            v_max: d.v_max.unwrap_or(v_max),
-            noisy,
-            noisy_sigma0: d.noisy_sigma0.unwrap_or(z.noisy_sigma0),
-            noisy_layers: d.noisy_layers.unwrap_or(z.noisy_layers),
-            ft: finite_time,
-            robustness: c.robustness.unwrap_or(z.robustness),
-            env,
-        };
         cfg.validate()?;
         Ok(Learner::Deep(cfg))
     }
@@ -261,9 +215,9 @@ impl Options {
         let d = LearnerConfig::default();
         let (c, t, ft) = (&self.common, &self.tabular, &self.finite_time);
         let alpha = t.alpha.unwrap_or(d.alpha);
-        if let Some(k) = keys_set(&self.deep).first() {
+        if let Some(k) = first_set(self.deep.given()) {
             return Err(ConfigError::OnlyFor {
-                name: k.clone(),
+                name: k,
                 algos: DEEP_ALGOS,
             });
         }
@@ -276,24 +230,22 @@ impl Options {
                 });
             }
             Algo::Ql => {
-                if let Some(k) = keys_set(ft).first() {
+                if let Some(k) = first_set(ft.given()) {
                     return Err(ConfigError::OnlyFor {
-                        name: k.clone(),
+                        name: k,
                         algos: FT_ALGOS,
                     });
                 }
                 None
             }
             _ => {
-                let p = FiniteTime::paper(1.0);
-                Some(FiniteTime {
-                    k: ft.k.unwrap_or(p.k),
-                    r: ft.r.unwrap_or(p.r),
-                    r_star: ft.r_star.unwrap_or(p.r_star),
-                    eta: ft.eta.unwrap_or(alpha),
-                    target: ft.target.unwrap_or(p.target),
-                    reference: ft.reference.unwrap_or(p.reference),
-                })
+                // Algorithm 2's step size is Algorithm 1's unless set (docs#algorithm-2).
+                let mut f = FiniteTime {
+                    eta: alpha,
+                    ..FiniteTime::default()
+                };
+                ft.apply_to(&mut f);
+                Some(f)
             }
         };
         let kind = c.env.unwrap_or_default();
@@ -356,13 +308,9 @@ impl Options {
                 }
             })?),
         };
-        let cfg = LearnerConfig {
-            alpha,
+        let mut cfg = LearnerConfig {
             gamma: c.gamma.unwrap_or(d.gamma),
-            epsilon: t.epsilon.unwrap_or(d.epsilon),
             episodes: c.episodes.unwrap_or(d.episodes),
-            schedule: t.schedule.unwrap_or(d.schedule),
-            q_init: t.q_init.unwrap_or(d.q_init),
             grid,
             // The default window (10) shrinks to a shorter run's length: a user who asked for 3
             // episodes and no window gets windows of 3, not an error about a flag they never
@@ -383,7 +331,9 @@ impl Options {
             robustness: c.robustness.unwrap_or(false),
             task,
             grid_bounds,
+            ..d
         };
+        t.apply_to(&mut cfg);
         cfg.validate()?;
         Ok(cfg)
     }

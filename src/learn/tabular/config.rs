@@ -3,13 +3,18 @@
 
 use super::table::{QInit, initial_values};
 use crate::env::{CosKind, EnvKind, Environment};
-use crate::error::{ConfigError, Range, check_fields};
+use crate::error::{ConfigError, Range};
 use crate::grid::{Bounds, Discretiser, Grid};
 use crate::learn::ftql::FiniteTime;
+use crate::learn::options::StartBound;
+use crate::learn::options::declare::Floats;
+#[cfg(feature = "cli")]
+use crate::learn::options::declare::{ENVS, PERTURB, list_arg};
 use crate::learn::perturb::{self, EnvChanges, Perturb, Shift};
 use crate::learn::profile::Profile;
 use crate::learn::qfile::QFile;
 use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
 
 /// Epsilon schedule (docs#algorithm-1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -56,79 +61,87 @@ impl<E: crate::env::LaneEnv + Profile> TabularEnv for E {
     }
 }
 
-/// The allowed values of the tabular learners' numeric options, by flag name: what
-/// [`LearnerConfig::validate`] checks and `--help` prints (`window`'s, up to `episodes`, is
-/// checked beside them; the table's bound is the largest `episodes`).
-pub const RANGES: [(&str, Range); 5] = [
-    ("alpha", Range::above_to(0.0, 1.0)),
-    ("gamma", Range::closed(0.0, 1.0)),
-    ("epsilon", Range::closed(0.0, 1.0)),
-    ("episodes", Range::count(1, MAX_EPISODES as u64)),
-    ("window", Range::count(1, MAX_EPISODES as u64)),
-];
+crate::learner_config! {
+    /// Everything that defines one learner's run, except its seed, with the paper's values as
+    /// the defaults. Serialised in the form every committed manifest has (`stored.rs`).
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct LearnerConfig;
 
-/// Everything that defines one learner's run, except its seed. Serialised in the form every
-/// committed manifest has (`stored.rs`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LearnerConfig {
-    /// Learning rate, `0 < alpha <= 1`.
-    pub alpha: f64,
-    /// Discount, `0 <= gamma <= 1`.
-    pub gamma: f64,
-    /// Initial exploration rate epsilon0, `0 <= epsilon <= 1`.
-    pub epsilon: f64,
-    /// Episodes M, at least 1.
-    pub episodes: u32,
-    pub schedule: Schedule,
-    pub q_init: QInit,
-    pub grid: Grid,
-    /// Window length w of the A/B/C metrics, at least 1.
-    pub window: u32,
-    pub cos: CosKind,
+    /// The tabular learners' options (`ql`, `ftql`; docs#tabular-learners), with the perturbations of docs#perturbations.
+    #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+    #[cfg_attr(feature = "cli", derive(clap::Args))]
+    pub struct TabularOptions;
+
+    /// [ql, ftql] Learning rate alpha.
+    opt alpha: f64 = 0.2; in Range::above_to(0.0, 1.0),
+    /// Discount (`--gamma`, an option of every learner).
+    pub gamma: f64 = 0.9; in Range::closed(0.0, 1.0),
+    /// [ql, ftql] Initial exploration rate epsilon0.
+    opt epsilon: f64 = 0.8; in Range::closed(0.0, 1.0),
+    /// Episodes M (`--episodes`).
+    pub episodes: u32 = 3000; in Range::count(1, MAX_EPISODES as u64),
+    /// [ql, ftql] Epsilon schedule: linear (epsilon -= epsilon0/M after each episode) or constant.
+    opt schedule: Schedule = Schedule::Linear; arg(value_enum),
+    /// [ql, ftql] Initial Q values: zero (the paper's) or uniform in [-1, 1) (the tutorial's).
+    opt q_init: QInit = QInit::Zero; arg(value_enum),
+    /// [ql, ftql] Discretisation: tutorial (Mountain Car's 19 x 15 rounding grid) or uniform bins,
+    /// one count per observation dimension, e.g. 40x30.
+    opt grid: Grid = Grid::Tutorial,
+    /// [ql, ftql] Lower bounds of a uniform grid's box, one per observation dimension,
+    /// comma-separated.
+    flag grid_low: Floats; arg(value_name = "LOW,..", value_parser = list_arg, allow_hyphen_values = true, help_heading = ENVS),
+    /// [ql, ftql] Upper bounds of a uniform grid's box (see --grid-low).
+    flag grid_high: Floats; arg(value_name = "HIGH,..", value_parser = list_arg, allow_hyphen_values = true, help_heading = ENVS),
+    /// The start table of --q-init file: float64 .npy of shape (N, M, 3) for an NxM grid
+    /// ((19, 15, 3) for the tutorial grid; in general the grid's counts then the actions), C
+    /// order, as numpy.save writes it.
+    flag q_file: PathBuf; arg(value_name = "FILE.npy", help_heading = PERTURB),
+    /// Lower end of the start range (Mountain Car: -1.2..=0.6). CartPole and Acrobot: one value for
+    /// every state component or one per component, comma-separated.
+    flag start_low: StartBound; arg(allow_negative_numbers = true, allow_hyphen_values = true, help_heading = PERTURB),
+    /// Upper end of the start range (start-low..; Mountain Car: ..=0.6). CartPole and Acrobot: as
+    /// --start-low.
+    flag start_high: StartBound; arg(allow_negative_numbers = true, allow_hyphen_values = true, help_heading = PERTURB),
+    /// Time limit of an episode in steps, 1..=1000000.
+    flag max_steps: u32; arg(help_heading = PERTURB),
+    /// Probability p (0..=1) that the executed action is replaced by a uniform one; the learner
+    /// updates the action it chose.
+    flag action_noise: f64; arg(help_heading = PERTURB),
+    /// [ql, ftql] Half-widths >= 0 of uniform noise on each observed dimension (Mountain Car: position, velocity),
+    /// comma-separated (true state kept).
+    flag obs_noise: Floats; arg(value_name = "S,..", value_parser = list_arg, help_heading = ENVS),
+    /// Change the environment after episode E (1..episodes), with --shift.
+    flag shift_at: u32; arg(value_name = "E", help_heading = PERTURB),
+    /// The changed values, name=value[,name=value...].
+    flag shift: EnvChanges; arg(value_name = "NAME=VALUE,..", allow_hyphen_values = true, help_heading = PERTURB),
+    /// Damage the policy after episode E (1..episodes): every Q entry += S(2u-1), with --perturb-q.
+    flag perturb_at: u32; arg(value_name = "E", help_heading = PERTURB),
+    /// Size S > 0 of the damage of --perturb-at.
+    flag perturb_q: f64; arg(value_name = "S", help_heading = PERTURB),
+    /// Window length w of the A/B/C metrics (`--window`; at most `episodes`, checked beside the
+    /// range, whose bound is the largest `episodes`).
+    pub window: u32 = 10; in Range::count(1, MAX_EPISODES as u64),
+    /// Cosine of the dynamics (`--cos`). The engines' shared polynomial by default, so every
+    /// engine agrees bit for bit; `Libm` (Gymnasium-exact) is available to the scalar engine.
+    pub cos: CosKind = CosKind::Poly,
     /// `Some` for Algorithm 2, `None` for Algorithm 1.
-    pub finite_time: Option<FiniteTime>,
+    pub finite_time: Option<FiniteTime> = None,
     /// A change of the environment during training.
-    pub shift: Option<Shift>,
+    pub shift: Option<Shift> = None,
     /// A damaged policy during training.
-    pub perturb: Option<Perturb>,
+    pub perturb: Option<Perturb> = None,
     /// The start table of [`QInit::File`].
-    pub q_file: Option<QFile>,
+    pub q_file: Option<QFile> = None,
     /// Greedy evaluation episodes of the final table (0: none; [`crate::learn::robustness`]).
-    pub eval_episodes: u32,
+    pub eval_episodes: u32 = 0,
     /// Also evaluate the final table under its environment's perturbations
     /// ([`crate::learn::robustness::suite`]).
-    pub robustness: bool,
+    pub robustness: bool = false,
     /// The environment trained in, with its parameters (docs#perturbations; the paper's Mountain
     /// Car by default).
-    pub task: Task,
+    pub task: Task = Task::default(),
     /// The box of a uniform grid, when not the environment's ([`Profile::grid_bounds`](crate::learn::profile::Profile::grid_bounds)).
-    pub grid_bounds: Option<Bounds>,
-}
-
-impl Default for LearnerConfig {
-    fn default() -> Self {
-        LearnerConfig {
-            alpha: 0.2,
-            gamma: 0.9,
-            epsilon: 0.8,
-            episodes: 3000,
-            schedule: Schedule::Linear,
-            q_init: QInit::Zero,
-            grid: Grid::Tutorial,
-            window: 10,
-            // The engines' shared polynomial, so every engine agrees bit for bit by default;
-            // `Libm` (Gymnasium-exact) is available to the scalar engine.
-            cos: CosKind::Poly,
-            finite_time: None,
-            shift: None,
-            perturb: None,
-            q_file: None,
-            eval_episodes: 0,
-            robustness: false,
-            task: Task::default(),
-            grid_bounds: None,
-        }
-    }
+    pub grid_bounds: Option<Bounds> = None,
 }
 
 /// Upper limit on episodes per run (keeps per-episode records of a run below ~1 GB).
@@ -149,7 +162,7 @@ impl LearnerConfig {
     }
 
     pub fn validate(&self) -> Result<(), ConfigError> {
-        check_fields(self, &RANGES)?;
+        self.check_ranges()?;
         if self.window == 0 || self.window > self.episodes {
             return Err(ConfigError::OutOfRange {
                 name: "window",
