@@ -73,6 +73,9 @@ class _RegistryVectorEnv(VectorEnv):
     are the single env's."""
 
     _single: type = gym.Env
+    # Whether `_fix_resets` does anything: the step skips looking for resets otherwise (a
+    # reduction per call, which is much of a small vector env's time).
+    _fixes_resets = False
     metadata = {"render_modes": [], "autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP}
 
     def __init__(self, num_envs: int, mode: str = "exact", autoreset_mode: Any = "next_step",
@@ -96,6 +99,7 @@ class _RegistryVectorEnv(VectorEnv):
         self.single_action_space = one.action_space
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._actions_are = f"integers 0..{self.single_action_space.n - 1}"
         self._np_random = None
 
     def _fix_resets(self, obs, rows) -> None:
@@ -119,9 +123,9 @@ class _RegistryVectorEnv(VectorEnv):
         return obs, self._reset_infos(obs)
 
     def step(self, actions):
-        a = _actions(actions, self.num_envs, f"integers 0..{self.single_action_space.n - 1}")
+        a = _actions(actions, self.num_envs, self._actions_are)
         obs, rewards, terminated, truncated, reset, final_obs, ended = self._core.step(a, self.copy)
-        if reset.any():
+        if self._fixes_resets and reset.any():
             self._fix_resets(obs, reset)
         return obs, rewards, terminated, truncated, self._step_infos(obs, reset, final_obs, ended)
 
@@ -178,6 +182,7 @@ class AcrobotVectorEnv(_RegistryVectorEnv):
     trig is not the correctly rounded one the library would give, in about 1 input in 10^5)."""
 
     _single = AcrobotEnv
+    _fixes_resets = True
 
     def _fix_resets(self, obs, rows) -> None:
         s = self._core.states()[rows].astype(np.float32)

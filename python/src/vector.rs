@@ -42,42 +42,43 @@ struct Arrays {
     truncated: Py<PyArray1<bool>>,
     /// Which sub-envs' observation is a reset's.
     reset: Py<PyArray1<bool>>,
-    /// SameStep only (no rows otherwise): the observation before the reset, and whether the
-    /// sub-env ended.
-    final_obs: Py<PyArray2<f32>>,
-    ended: Py<PyArray1<bool>>,
-    /// A `Discrete` observation as int64 state indices, Gymnasium's batch dtype (no rows for a
-    /// `Box`): `obs` and `final_obs` cast.
-    index: Py<PyArray1<i64>>,
-    final_index: Py<PyArray1<i64>>,
+    /// SameStep only: the observation before the reset, and whether the sub-env ended.
+    final_obs: Option<Py<PyArray2<f32>>>,
+    ended: Option<Py<PyArray1<bool>>>,
+    /// A `Discrete` observation only: `obs` and `final_obs` cast to int64 state indices,
+    /// Gymnasium's batch dtype.
+    index: Option<Py<PyArray1<i64>>>,
+    final_index: Option<Py<PyArray1<i64>>>,
 }
 
 impl Arrays {
-    fn new(py: Python<'_>, n: usize, d: usize, fin: usize, discrete: bool) -> Arrays {
-        let k = if discrete { n } else { 0 };
+    /// The arrays a step of `n` sub-envs with `d` observation components returns; only those
+    /// the mode returns are allocated (an allocation is a good part of a small env's step).
+    fn new(py: Python<'_>, n: usize, d: usize, same_step: bool, discrete: bool) -> Arrays {
         // SAFETY: the step writes every entry of these before they reach Python (zeroing them
         // first cost ~10% at 65536 sub-envs, measured on Mountain Car); the final rows are only
         // written for the sub-envs that ended, so they start at zero.
-        let (obs, rewards, terminated, truncated, reset, index) = unsafe {
+        let (obs, rewards, terminated, truncated, reset) = unsafe {
             (
                 PyArray2::<f32>::new(py, [n, d], false),
                 PyArray1::<f64>::new(py, n, false),
                 PyArray1::<bool>::new(py, n, false),
                 PyArray1::<bool>::new(py, n, false),
                 PyArray1::<bool>::new(py, n, false),
-                PyArray1::<i64>::new(py, k, false),
             )
         };
+        let both = same_step && discrete;
         Arrays {
             obs: obs.unbind(),
             rewards: rewards.unbind(),
             terminated: terminated.unbind(),
             truncated: truncated.unbind(),
             reset: reset.unbind(),
-            final_obs: PyArray2::<f32>::zeros(py, [fin, d], false).unbind(),
-            ended: PyArray1::<bool>::zeros(py, fin, false).unbind(),
-            index: index.unbind(),
-            final_index: PyArray1::<i64>::zeros(py, if discrete { fin } else { 0 }, false).unbind(),
+            final_obs: same_step.then(|| PyArray2::<f32>::zeros(py, [n, d], false).unbind()),
+            ended: same_step.then(|| PyArray1::<bool>::zeros(py, n, false).unbind()),
+            // SAFETY: as above, `cast_indices` writes every entry.
+            index: discrete.then(|| unsafe { PyArray1::<i64>::new(py, n, false) }.unbind()),
+            final_index: both.then(|| PyArray1::<i64>::zeros(py, n, false).unbind()),
         }
     }
 
@@ -88,10 +89,10 @@ impl Arrays {
             terminated: self.terminated.clone_ref(py),
             truncated: self.truncated.clone_ref(py),
             reset: self.reset.clone_ref(py),
-            final_obs: self.final_obs.clone_ref(py),
-            ended: self.ended.clone_ref(py),
-            index: self.index.clone_ref(py),
-            final_index: self.final_index.clone_ref(py),
+            final_obs: self.final_obs.as_ref().map(|a| a.clone_ref(py)),
+            ended: self.ended.as_ref().map(|a| a.clone_ref(py)),
+            index: self.index.as_ref().map(|a| a.clone_ref(py)),
+            final_index: self.final_index.as_ref().map(|a| a.clone_ref(py)),
         }
     }
 }
@@ -121,6 +122,36 @@ pub(crate) struct VectorCore {
     discrete: bool,
     same_step: bool,
     own: Option<Arrays>,
+}
+
+impl VectorCore {
+    /// The library's step of every sub-env into `arrays`, with the GIL released.
+    fn step_into(&mut self, py: Python<'_>, actions: &[i64], arrays: &Arrays) {
+        let (obs, rew) = (arrays.obs.bind(py), arrays.rewards.bind(py));
+        let (term, trunc) = (arrays.terminated.bind(py), arrays.truncated.bind(py));
+        let (mut o, mut r) = (obs.readwrite(), rew.readwrite());
+        let (mut t, mut u) = (term.readwrite(), trunc.readwrite());
+        let reset = arrays.reset.bind(py);
+        let mut z = reset.readwrite();
+        let mut f = arrays.final_obs.as_ref().map(|x| x.bind(py).readwrite());
+        let mut e = arrays.ended.as_ref().map(|x| x.bind(py).readwrite());
+        let out = StepOut {
+            obs: o.as_slice_mut().expect("contiguous"),
+            rewards: r.as_slice_mut().expect("contiguous"),
+            terminated: t.as_slice_mut().expect("contiguous"),
+            truncated: u.as_slice_mut().expect("contiguous"),
+            // NextStep: empty, the library keeps its own.
+            final_obs: f
+                .as_mut()
+                .map_or(&mut [][..], |x| x.as_slice_mut().expect("contiguous")),
+            ended: e
+                .as_mut()
+                .map_or(&mut [][..], |x| x.as_slice_mut().expect("contiguous")),
+        };
+        let z = z.as_slice_mut().expect("contiguous");
+        let envs = &mut self.envs;
+        py.detach(|| envs.step(actions, out, z));
+    }
 }
 
 #[pymethods]
@@ -235,60 +266,44 @@ impl VectorCore {
     )> {
         let (n, d) = (self.num_envs(), self.envs.obs_dim());
         let a = checked_actions(&actions, n, self.n_actions)?;
-        let fin = if self.same_step { n } else { 0 };
+        let (same_step, discrete) = (self.same_step, self.discrete);
         let arrays = if copy {
-            Arrays::new(py, n, d, fin, self.discrete)
+            Arrays::new(py, n, d, same_step, discrete)
         } else {
-            let discrete = self.discrete;
             self.own
-                .get_or_insert_with(|| Arrays::new(py, n, d, fin, discrete))
+                .get_or_insert_with(|| Arrays::new(py, n, d, same_step, discrete))
                 .clone_ref(py)
         };
-        let (obs, fin_obs) = (arrays.obs.bind(py), arrays.final_obs.bind(py));
+        self.step_into(py, a, &arrays);
+        let obs = arrays.obs.bind(py);
         let (rew, term) = (arrays.rewards.bind(py), arrays.terminated.bind(py));
         let (trunc, reset) = (arrays.truncated.bind(py), arrays.reset.bind(py));
-        let ended = arrays.ended.bind(py);
-        {
-            let (mut o, mut r, mut t, mut u) = (
-                obs.readwrite(),
-                rew.readwrite(),
-                term.readwrite(),
-                trunc.readwrite(),
-            );
-            let (mut f, mut e, mut z) = (fin_obs.readwrite(), ended.readwrite(), reset.readwrite());
-            let out = StepOut {
-                obs: o.as_slice_mut().expect("contiguous"),
-                rewards: r.as_slice_mut().expect("contiguous"),
-                terminated: t.as_slice_mut().expect("contiguous"),
-                truncated: u.as_slice_mut().expect("contiguous"),
-                final_obs: f.as_slice_mut().expect("contiguous"),
-                ended: e.as_slice_mut().expect("contiguous"),
-            };
-            let z = z.as_slice_mut().expect("contiguous");
-            let envs = &mut self.envs;
-            py.detach(|| envs.step(a, out, z));
-        }
-        let (obs, fin_obs) = if self.discrete {
-            let (index, fin_index) = (arrays.index.bind(py), arrays.final_index.bind(py));
-            cast_indices(obs, index);
-            cast_indices(fin_obs, fin_index);
-            (index.clone().into_any(), fin_index.clone().into_any())
-        } else {
-            (obs.clone().into_any(), fin_obs.clone().into_any())
+        let fin_obs = arrays.final_obs.as_ref().map(|x| x.bind(py));
+        let ended = arrays.ended.as_ref().map(|x| x.bind(py));
+        let obs_out = match &arrays.index {
+            Some(index) => {
+                let index = index.bind(py);
+                cast_indices(obs, index);
+                index.clone().into_any()
+            }
+            None => obs.clone().into_any(),
         };
-        let (rew, term, trunc, reset) = (rew.clone(), term.clone(), trunc.clone(), reset.clone());
-        if self.same_step {
-            Ok((
-                obs,
-                rew,
-                term,
-                trunc,
-                reset,
-                Some(fin_obs),
-                Some(ended.clone()),
-            ))
-        } else {
-            Ok((obs, rew, term, trunc, reset, None, None))
-        }
+        let fin_out = fin_obs.map(|f| match &arrays.final_index {
+            Some(fi) => {
+                let fi = fi.bind(py);
+                cast_indices(f, fi);
+                fi.clone().into_any()
+            }
+            None => f.clone().into_any(),
+        });
+        Ok((
+            obs_out,
+            rew.clone(),
+            term.clone(),
+            trunc.clone(),
+            reset.clone(),
+            fin_out,
+            ended.cloned(),
+        ))
     }
 }

@@ -244,7 +244,7 @@ pub fn space_bounds<O: Vector<f64>>(space: Space<O>) -> (O, O) {
 /// lane).
 pub trait LaneEnv: Environment {
     /// The state on N lanes, one vector per component.
-    type LaneState<V: Lanes>: Vector<V>;
+    type LaneState<V: Lanes>: Vector<V> + Send + Sync;
     /// The observation on N lanes.
     type LaneObs<V: Lanes>: Vector<V>;
     /// A row of Q values on N lanes, one vector per action, which the batch learner carries from

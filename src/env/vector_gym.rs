@@ -144,17 +144,62 @@ fn state_from<S: Vector<f64>>(x: &[f64; 4]) -> S {
     s
 }
 
-/// One sub-env: its state, step count and generator.
+/// Sub-envs per block: the fast step's lanes (`f64x8`).
+const L: usize = 8;
+// A parallel chunk is whole blocks.
+const _: () = assert!(CHUNK.is_multiple_of(L));
+
+/// What a sub-env's reset or noisy step reads, and no other step.
 #[derive(Clone, Copy, Debug)]
-struct Sub<S> {
-    state: S,
-    elapsed: u32,
-    /// NextStep: the sub-env ended on the previous step and resets on this one.
-    pending: bool,
+struct Cold<S> {
     /// SameStep: the state the sub-env ended in, before its reset (the toy-text tasks' final
     /// `info["prob"]` is read from it).
     last: S,
     rng: Pcg64,
+}
+
+/// Eight sub-envs. Their states are kept on lanes (sub-env `k`'s is lane `k` of each component),
+/// as the fast step reads and writes them: a block steps in place, with no gather or scatter.
+/// What every step touches comes first and together (Mountain Car's 21 bytes a sub-env), the
+/// generators after: at 65536 sub-envs a fast step streams 1.4 MB, not the 6.3 MB of whole
+/// sub-envs.
+struct Block<E: LaneEnv> {
+    lanes: E::LaneState<f64x8>,
+    /// Steps since each sub-env's reset.
+    elapsed: [u32; L],
+    /// NextStep: the sub-env ended on the previous step and resets on this one.
+    pending: [bool; L],
+    cold: [Cold<E::State>; L],
+}
+
+impl<E: LaneEnv> Block<E> {
+    fn new() -> Self {
+        let zero = E::State::splat(0.0);
+        Block {
+            lanes: E::LaneState::<f64x8>::splat(f64x8::splat(0.0)),
+            elapsed: [0; L],
+            pending: [false; L],
+            cold: [Cold {
+                last: zero,
+                rng: Pcg64::from_seed(0),
+            }; L],
+        }
+    }
+
+    /// Sub-env `k`'s state.
+    fn state(&self, k: usize) -> E::State {
+        let mut s = E::State::splat(0.0);
+        for (x, v) in s.as_mut().iter_mut().zip(self.lanes.as_ref()) {
+            *x = v.as_array()[k];
+        }
+        s
+    }
+
+    fn set_state(&mut self, k: usize, s: &E::State) {
+        for (v, &x) in self.lanes.as_mut().iter_mut().zip(s.as_ref()) {
+            v.as_mut_array()[k] = x;
+        }
+    }
 }
 
 /// `num_envs` sub-envs of `E` with Gymnasium's vector semantics.
@@ -163,7 +208,9 @@ pub struct VectorEnvs<E: GymReset> {
     mode: Mode,
     autoreset: Autoreset,
     limit: u32,
-    subs: Vec<Sub<E::State>>,
+    num_envs: usize,
+    /// `num_envs` sub-envs in blocks of [`L`]; the last block's lanes past `num_envs` are unused.
+    blocks: Vec<Block<E>>,
     /// Where NextStep mode's unused `final_obs`/`ended` go.
     scratch_obs: Vec<f32>,
     scratch_ended: Vec<bool>,
@@ -176,27 +223,20 @@ impl<E: GymReset> VectorEnvs<E> {
             Mode::Exact => CosKind::Libm,
             Mode::Fast => CosKind::Poly,
         };
-        let zero = E::State::splat(0.0);
-        let sub = Sub {
-            state: zero,
-            elapsed: 0,
-            pending: false,
-            last: zero,
-            rng: Pcg64::from_seed(0),
-        };
         VectorEnvs {
             env: super::with_trig(env, trig),
             mode,
             autoreset,
             limit,
-            subs: vec![sub; num_envs],
+            num_envs,
+            blocks: (0..num_envs.div_ceil(L)).map(|_| Block::new()).collect(),
             scratch_obs: Vec::new(),
             scratch_ended: Vec::new(),
         }
     }
 
     pub fn num_envs(&self) -> usize {
-        self.subs.len()
+        self.num_envs
     }
 
     /// Observation width.
@@ -206,18 +246,16 @@ impl<E: GymReset> VectorEnvs<E> {
 
     /// Every sub-env's state, row-major `num_envs x state components`.
     pub fn states(&self) -> Vec<f64> {
-        self.subs
-            .iter()
-            .flat_map(|s| s.state.as_ref().to_vec())
+        (0..self.num_envs)
+            .flat_map(|j| self.blocks[j / L].state(j % L).as_ref().to_vec())
             .collect()
     }
 
     /// SameStep: the state each sub-env ended in at its last end, row-major as
     /// [`states`](Self::states) (zeros before a sub-env's first end).
     pub fn final_states(&self) -> Vec<f64> {
-        self.subs
-            .iter()
-            .flat_map(|s| s.last.as_ref().to_vec())
+        (0..self.num_envs)
+            .flat_map(|j| self.blocks[j / L].cold[j % L].last.as_ref().to_vec())
             .collect()
     }
 
@@ -230,16 +268,18 @@ impl<E: GymReset> VectorEnvs<E> {
             None => self.env,
         };
         let d = self.obs_dim();
-        for (i, sub) in self.subs.iter_mut().enumerate() {
+        for i in 0..self.num_envs {
+            let (block, k) = (&mut self.blocks[i / L], i % L);
             let s = match seed {
                 Some(s) => s.wrapping_add(i as u128),
                 None => entropy_seed(),
             };
-            sub.rng = Pcg64::from_seed(s);
-            sub.state = gym_reset(&env, &mut sub.rng);
-            sub.elapsed = 0;
-            sub.pending = false;
-            write_obs(&self.env, &sub.state, &mut obs[d * i..d * (i + 1)]);
+            block.cold[k].rng = Pcg64::from_seed(s);
+            let state = gym_reset(&env, &mut block.cold[k].rng);
+            block.elapsed[k] = 0;
+            block.pending[k] = false;
+            block.set_state(k, &state);
+            write_obs(&self.env, &state, &mut obs[d * i..d * (i + 1)]);
         }
     }
 
@@ -279,11 +319,11 @@ impl<E: GymReset> VectorEnvs<E> {
             autoreset: self.autoreset,
             limit: self.limit,
         };
-        self.subs
-            .par_chunks_mut(CHUNK)
+        self.blocks
+            .par_chunks_mut(CHUNK / L)
             .zip(actions.par_chunks(CHUNK))
             .zip(chunks)
-            .for_each(|((subs, actions), mut o)| stepper.step(subs, actions, &mut o));
+            .for_each(|((blocks, actions), mut o)| stepper.step(blocks, actions, &mut o));
     }
 }
 
@@ -297,119 +337,133 @@ struct Stepper<E> {
 }
 
 impl<E: GymReset> Stepper<E> {
-    /// One step of the sub-envs `subs` (outputs `o`): blocks of 8 on SIMD lanes in fast mode, the
-    /// rest (and every sub-env in exact mode) one by one.
-    fn step(&self, subs: &mut [Sub<E::State>], actions: &[i64], o: &mut Outs<'_>) {
-        let (n, d) = (subs.len(), E::SPEC.obs_names.len());
-        let mut i = 0;
-        if self.mode == Mode::Fast && !draws_more(&self.env) {
-            let lane = self.env.lane_params::<f64x8>();
-            let (rewards, noisy) = (self.env.rewards(), self.env.dynamics_noisy());
-            while i + 8 <= n {
-                if subs[i..i + 8].iter().any(|s| s.pending) {
-                    // A block with a pending reset runs sub-env by sub-env, below.
-                    for (k, &a) in actions.iter().enumerate().skip(i).take(8) {
-                        self.step_one(&mut subs[k], k, a, o);
-                    }
-                    i += 8;
-                    continue;
+    /// One step of the sub-envs of `blocks` (their `actions`, outputs `o`): in fast mode a full
+    /// block with no reset pending on SIMD lanes, every other sub-env (all of them in exact
+    /// mode) one by one.
+    fn step(&self, blocks: &mut [Block<E>], actions: &[i64], o: &mut Outs<'_>) {
+        let n = actions.len();
+        let lanes = self.mode == Mode::Fast && !draws_more(&self.env);
+        let lane = self.env.lane_params::<f64x8>();
+        for (b, block) in blocks.iter_mut().enumerate() {
+            let i = b * L;
+            let valid = L.min(n - i);
+            if lanes && valid == L && !block.pending.iter().any(|&p| p) {
+                self.step_block(&lane, block, i, &actions[i..i + L], o);
+            } else {
+                for (k, &a) in actions[i..i + valid].iter().enumerate() {
+                    self.step_one(block, k, i + k, a, o);
                 }
-                let mut s = E::LaneState::<f64x8>::splat(f64x8::splat(0.0));
-                for (c, v) in s.as_mut().iter_mut().enumerate() {
-                    let col: [f64; 8] = std::array::from_fn(|k| subs[i + k].state.as_ref()[c]);
-                    *v = f64x8::from(col);
-                }
-                let a: [f64; 8] = std::array::from_fn(|k| actions[i + k] as f64);
-                // Gymnasium's dynamics draws (Acrobot's torque noise, the toy-text tasks'
-                // outcome), one per sub-env from its own generator.
-                let dyn_u = noisy.then(|| {
-                    let u: [f64; 8] = std::array::from_fn(|k| subs[i + k].rng.random());
-                    (f64x8::from(u), f64x8::mask_from_bits(0xff))
-                });
-                let term = E::step_lanes(&lane, &mut s, f64x8::from(a), dyn_u);
-                let r = E::reward_lanes(
-                    &s,
-                    term,
-                    f64x8::splat(rewards.terminal),
-                    f64x8::splat(rewards.step),
-                );
-                let term = term.bitmask();
-                let ob = E::observe_lanes(&lane, &s);
-                for k in 0..8 {
-                    let j = i + k;
-                    let sub = &mut subs[j];
-                    for (c, v) in sub.state.as_mut().iter_mut().enumerate() {
-                        *v = s.as_ref()[c].lane(k);
-                    }
-                    for (c, x) in ob.as_ref().iter().enumerate() {
-                        o.obs[d * j + c] = x.lane(k) as f32;
-                    }
-                    sub.elapsed += 1;
-                    let t = term >> k & 1 == 1;
-                    o.terminated[j] = t;
-                    o.truncated[j] = sub.elapsed >= self.limit;
-                    o.rewards[j] = r.lane(k);
-                    o.reset[j] = false;
-                    let done = t || o.truncated[j];
-                    self.end(sub, j, done, o);
-                }
-                i += 8;
             }
-        }
-        for (k, &a) in actions.iter().enumerate().skip(i) {
-            self.step_one(&mut subs[k], k, a, o);
         }
     }
 
-    /// Sub-env `sub`, number `k` of the chunk, one step.
-    fn step_one(&self, sub: &mut Sub<E::State>, k: usize, action: i64, o: &mut Outs<'_>) {
+    /// A full block on lanes: sub-envs `i..i + 8` of the chunk.
+    fn step_block(
+        &self,
+        lane: &E::LaneParams<f64x8>,
+        block: &mut Block<E>,
+        i: usize,
+        actions: &[i64],
+        o: &mut Outs<'_>,
+    ) {
         let d = E::SPEC.obs_names.len();
-        if self.autoreset == Autoreset::NextStep && sub.pending {
+        let rewards = self.env.rewards();
+        let a: [f64; L] = std::array::from_fn(|k| actions[k] as f64);
+        // Gymnasium's dynamics draws (Acrobot's torque noise, the toy-text tasks' outcome), one
+        // per sub-env from its own generator.
+        let dyn_u = self.env.dynamics_noisy().then(|| {
+            let u: [f64; L] = std::array::from_fn(|k| block.cold[k].rng.random());
+            (f64x8::from(u), f64x8::mask_from_bits(0xff))
+        });
+        let term = E::step_lanes(lane, &mut block.lanes, f64x8::from(a), dyn_u);
+        let r = E::reward_lanes(
+            &block.lanes,
+            term,
+            f64x8::splat(rewards.terminal),
+            f64x8::splat(rewards.step),
+        );
+        let term = term.bitmask();
+        let ob = E::observe_lanes(lane, &block.lanes);
+        for (c, v) in ob.as_ref().iter().enumerate() {
+            for (k, &x) in v.as_array().iter().enumerate() {
+                o.obs[d * (i + k) + c] = x as f32;
+            }
+        }
+        let r = r.as_array();
+        let mut done = term;
+        for (k, elapsed) in block.elapsed.iter_mut().enumerate() {
+            let j = i + k;
+            *elapsed += 1;
+            let truncated = *elapsed >= self.limit;
+            done |= u32::from(truncated) << k;
+            o.terminated[j] = term >> k & 1 == 1;
+            o.truncated[j] = truncated;
+            o.rewards[j] = r[k];
+            o.reset[j] = false;
+        }
+        // No lane ended (most steps): nothing pending, nothing to reset.
+        if done == 0 {
+            if self.autoreset == Autoreset::SameStep {
+                o.ended[i..i + L].fill(false);
+            }
+        } else {
+            for k in 0..L {
+                self.end(block, k, i + k, done >> k & 1 == 1, o);
+            }
+        }
+    }
+
+    /// Sub-env `k` of `block`, number `j` of the chunk, one step.
+    fn step_one(&self, block: &mut Block<E>, k: usize, j: usize, action: i64, o: &mut Outs<'_>) {
+        let d = E::SPEC.obs_names.len();
+        if self.autoreset == Autoreset::NextStep && block.pending[k] {
             // Gymnasium ignores the action: the reset replaces the step, reward 0, flags false.
-            self.reset_one(sub, k, o.obs);
-            o.rewards[k] = 0.0;
-            o.terminated[k] = false;
-            o.truncated[k] = false;
-            sub.pending = false;
-            o.reset[k] = true;
+            self.reset_one(block, k, j, o.obs);
+            o.rewards[j] = 0.0;
+            o.terminated[j] = false;
+            o.truncated[j] = false;
+            block.pending[k] = false;
+            o.reset[j] = true;
             return;
         }
-        let s = gym_step(&self.env, &sub.state, action as usize, &mut sub.rng);
-        sub.state = s;
-        sub.elapsed += 1;
+        let state = block.state(k);
+        let s = gym_step(&self.env, &state, action as usize, &mut block.cold[k].rng);
+        block.set_state(k, &s);
+        block.elapsed[k] += 1;
         let t = self.env.terminated(&s);
-        o.terminated[k] = t;
-        o.truncated[k] = sub.elapsed >= self.limit;
-        o.rewards[k] = self.env.reward(&s, t, self.env.rewards());
-        write_obs(&self.env, &s, &mut o.obs[d * k..d * (k + 1)]);
-        o.reset[k] = false;
-        let done = t || o.truncated[k];
-        self.end(sub, k, done, o);
+        o.terminated[j] = t;
+        o.truncated[j] = block.elapsed[k] >= self.limit;
+        o.rewards[j] = self.env.reward(&s, t, self.env.rewards());
+        write_obs(&self.env, &s, &mut o.obs[d * j..d * (j + 1)]);
+        o.reset[j] = false;
+        let done = t || o.truncated[j];
+        self.end(block, k, j, done, o);
     }
 
-    /// After sub-env `k`'s step: NextStep marks an ended sub-env for the next step; SameStep keeps
-    /// its observation as the final one and resets it now.
-    fn end(&self, sub: &mut Sub<E::State>, k: usize, done: bool, o: &mut Outs<'_>) {
+    /// After sub-env `k`'s step (number `j` of the chunk): NextStep marks an ended sub-env for
+    /// the next step; SameStep keeps its observation as the final one and resets it now.
+    fn end(&self, block: &mut Block<E>, k: usize, j: usize, done: bool, o: &mut Outs<'_>) {
         let d = E::SPEC.obs_names.len();
         match self.autoreset {
-            Autoreset::NextStep => sub.pending = done,
+            Autoreset::NextStep => block.pending[k] = done,
             Autoreset::SameStep => {
-                o.ended[k] = done;
+                o.ended[j] = done;
                 if done {
-                    o.final_obs[d * k..d * (k + 1)].copy_from_slice(&o.obs[d * k..d * (k + 1)]);
-                    sub.last = sub.state;
-                    self.reset_one(sub, k, o.obs);
-                    o.reset[k] = true;
+                    o.final_obs[d * j..d * (j + 1)].copy_from_slice(&o.obs[d * j..d * (j + 1)]);
+                    block.cold[k].last = block.state(k);
+                    self.reset_one(block, k, j, o.obs);
+                    o.reset[j] = true;
                 }
             }
         }
     }
 
-    fn reset_one(&self, sub: &mut Sub<E::State>, k: usize, obs: &mut [f32]) {
+    fn reset_one(&self, block: &mut Block<E>, k: usize, j: usize, obs: &mut [f32]) {
         let d = E::SPEC.obs_names.len();
-        sub.state = gym_reset(&self.env, &mut sub.rng);
-        sub.elapsed = 0;
-        write_obs(&self.env, &sub.state, &mut obs[d * k..d * (k + 1)]);
+        let s = gym_reset(&self.env, &mut block.cold[k].rng);
+        block.set_state(k, &s);
+        block.elapsed[k] = 0;
+        write_obs(&self.env, &s, &mut obs[d * j..d * (j + 1)]);
     }
 }
 
