@@ -123,16 +123,22 @@ def declarations(root, name):
         for i, l in enumerate(lines):
             if p.suffix != ".rs" and not re.search(rf"\b{name}\b", l):
                 continue
+            # a result column's name, alone on its line after `set_item(` (as rustfmt splits it)
+            if i > 0 and lines[i - 1].rstrip().endswith("set_item(") and re.fullmatch(
+                    rf"\s*[\"']{name}[\"'],\s*", l):
+                continue
             if any(q.search(l) for q in (pats[:3] if p.suffix == ".rs" else pats[1:])):
                 places.append(f"{rel}:{i + 1}")
     return places
 
 
 def functions(root):
-    """(file, name, lines) of every non-test fn with a body."""
+    """(file, name, lines, explained) of every non-test fn with a body; `explained` when the
+    comment above it says why it is one piece (a line starting `// One piece`)."""
     out = []
     for p in rust_files(root):
         rel = str(p.relative_to(root))
+        raw = p.read_text().split("\n")
         lines = code_lines(p.read_text())
         i = 0
         while i < len(lines):
@@ -161,7 +167,11 @@ def functions(root):
                         break
                 j += 1
             if opened:
-                out.append((rel, m.group(6), j - i + 1))
+                k = i - 1
+                while k >= 0 and raw[k].strip().startswith(("//", "#[")):
+                    k -= 1
+                why = any(raw[x].strip().startswith("// One piece") for x in range(k + 1, i))
+                out.append((rel, m.group(6), j - i + 1, why))
             i += 1
     return out
 
@@ -220,6 +230,7 @@ def counts(root):
     c["Python modules naming a task (max over tasks)"] = f"{max(pf.values())} ({max(pf, key=pf.get)})"
     over = [f for f in fns if f[2] > 80]
     c["non-test functions over 80 lines / over 120"] = f"{len(over)} / {sum(1 for f in fns if f[2] > 120)}"
+    c["of those over 80, with a comment saying why they are one piece"] = str(sum(1 for f in over if f[3]))
     big = [(n, f) for n, f in largest(root, 50) if n > 800 and f not in KERNELS]
     c["files over 800 lines (the two kernels aside)"] = str(len(big))
     c["largest files"] = ", ".join(f"`{f}` {n}" for n, f in largest(root, 5))
@@ -243,7 +254,8 @@ def main():
     text = "\n".join(lines) + "\n"
     if a.list:
         text += "\nFunctions over 80 lines:\n\n" + "\n".join(
-            f"- `{f}` `{n}` {k}" for f, n, k in sorted(over, key=lambda x: -x[2])) + "\n"
+            f"- `{f}` `{n}` {k}" + (" (one piece, a comment says why)" if w else "")
+            for f, n, k, w in sorted(over, key=lambda x: -x[2])) + "\n"
         for h in HYPER:
             text += f"\nDeclarations of `{h}`:\n\n" + "\n".join(
                 f"- {p}" for p in declarations(pathlib.Path(a.root).resolve(), h)) + "\n"

@@ -166,6 +166,7 @@ pub fn round_to(x: f64, d: usize) -> f64 {
 }
 
 /// Table 1 of the paper: three blocks, each a base row and three perturbations.
+// One piece: the paper's Table 1 as data (its three blocks), then the rows computed from it.
 pub fn table1() -> Vec<Table1Row> {
     // (block, varied, base (k, r, V0), [(param, paper T, paper value, decimals)])
     type Block = (

@@ -143,18 +143,25 @@ pub(crate) fn train<'py>(
     let arr = PyArray1::from_vec(py, flat).reshape([rows.len(), episodes])?;
     d.set_item("returns", arr)?;
     if models {
-        // Each learner's final table in the shape `--save-q` writes (the grid's counts, actions).
-        let shape: Vec<usize> = ftql::learn::qfile::shape(cfg.grid, cfg.n_actions())
-            .into_iter()
-            .map(|n| n as usize)
-            .collect();
-        let qs = tables
-            .into_iter()
-            .map(|q| PyArray1::from_vec(py, q).reshape(shape.clone()))
-            .collect::<PyResult<Vec<_>>>()?;
-        d.set_item("q_tables", qs)?;
+        d.set_item("q_tables", q_tables(py, tables, &cfg)?)?;
     }
     Ok(d)
+}
+
+/// Each learner's final table in the shape `--save-q` writes (the grid's counts, actions).
+fn q_tables<'py>(
+    py: Python<'py>,
+    tables: Vec<Vec<f64>>,
+    cfg: &ftql::learn::LearnerConfig,
+) -> PyResult<Vec<Bound<'py, PyAny>>> {
+    let shape: Vec<usize> = ftql::learn::qfile::shape(cfg.grid, cfg.n_actions())
+        .into_iter()
+        .map(|n| n as usize)
+        .collect();
+    tables
+        .into_iter()
+        .map(|q| Ok(PyArray1::from_vec(py, q).reshape(shape.clone())?.into_any()))
+        .collect()
 }
 
 /// The per-seed columns every learner has (`ftql run --seeds --out`'s first columns; NaN = never).
@@ -254,13 +261,25 @@ fn train_deep<'py>(
     }
     pb.finish();
     let d = PyDict::new(py);
-    let nan = f64::NAN;
+    deep_columns(&d, &rows, cfg)?;
+    d.set_item("episode_rows", episode_rows(py, &episodes)?)?;
+    if keep_models {
+        let models: Vec<PyModel> = models.into_iter().map(PyModel::new).collect();
+        d.set_item("models", models)?;
+    }
+    Ok(d)
+}
+
+/// A deep learner's summary columns, one entry per seed: those every learner has, then the deep
+/// ones (gradient steps, greedy evaluation, the robustness suite's when it ran).
+fn deep_columns(d: &Bound<'_, PyDict>, rows: &[DeepSummary], cfg: &DeepConfig) -> PyResult<()> {
+    let py = d.py();
     let col = |f: &dyn Fn(&DeepSummary) -> Option<f64>| -> Vec<f64> {
-        rows.iter().map(|r| f(r).unwrap_or(nan)).collect()
+        rows.iter().map(|r| f(r).unwrap_or(f64::NAN)).collect()
     };
     let common: Vec<ftql::engine::parallel::RunSummary> =
         rows.iter().map(DeepSummary::run_summary).collect();
-    summary_columns(&d, &common)?;
+    summary_columns(d, &common)?;
     d.set_item(
         "wall_ns_to_first_success",
         PyArray1::from_vec(py, col(&|r| r.wall_ns_to_first_success.map(|v| v as f64))),
@@ -291,42 +310,38 @@ fn train_deep<'py>(
             )?;
         }
     }
+    Ok(())
+}
+
+/// Every episode of every seed, one row each (`seed`, `episode`, `return`, `steps`, `epsilon`,
+/// `success`, `ft_fired`), as columns.
+fn episode_rows<'py>(
+    py: Python<'py>,
+    episodes: &[(u64, Vec<EpisodeRecord>)],
+) -> PyResult<Bound<'py, PyDict>> {
     let e = PyDict::new(py);
-    let long = |f: &dyn Fn(&EpisodeRecord) -> f64| -> Vec<f64> {
-        episodes
-            .iter()
-            .flat_map(|(_, eps)| eps.iter().map(f))
-            .collect()
-    };
     let seed_col: Vec<u64> = episodes
         .iter()
         .flat_map(|(s, eps)| std::iter::repeat_n(*s, eps.len()))
         .collect();
     e.set_item("seed", PyArray1::from_vec(py, seed_col))?;
-    let ints = |f: &dyn Fn(&EpisodeRecord) -> u32| -> Vec<u32> {
+    fn column<T>(
+        episodes: &[(u64, Vec<EpisodeRecord>)],
+        f: impl Fn(&EpisodeRecord) -> T,
+    ) -> Vec<T> {
         episodes
             .iter()
-            .flat_map(|(_, eps)| eps.iter().map(f))
-            .collect::<Vec<_>>()
-    };
-    e.set_item("episode", PyArray1::from_vec(py, ints(&|r| r.episode)))?;
-    e.set_item("return", PyArray1::from_vec(py, long(&|r| r.ret)))?;
-    e.set_item("steps", PyArray1::from_vec(py, ints(&|r| r.steps)))?;
-    e.set_item("epsilon", PyArray1::from_vec(py, long(&|r| r.epsilon)))?;
-    let flags = |f: &dyn Fn(&EpisodeRecord) -> bool| -> Vec<bool> {
-        episodes
-            .iter()
-            .flat_map(|(_, eps)| eps.iter().map(f))
-            .collect::<Vec<_>>()
-    };
-    e.set_item("success", PyArray1::from_vec(py, flags(&|r| r.success)))?;
-    e.set_item("ft_fired", PyArray1::from_vec(py, flags(&|r| r.ft_fired)))?;
-    d.set_item("episode_rows", e)?;
-    if keep_models {
-        let models: Vec<PyModel> = models.into_iter().map(PyModel::new).collect();
-        d.set_item("models", models)?;
+            .flat_map(|(_, eps)| eps.iter().map(&f))
+            .collect()
     }
-    Ok(d)
+    macro_rules! columns {
+        ($($name:literal => $field:ident),*) => {
+            $(e.set_item($name, PyArray1::from_vec(py, column(episodes, |r| r.$field)))?;)*
+        };
+    }
+    columns!("episode" => episode, "return" => ret, "steps" => steps, "epsilon" => epsilon,
+        "success" => success, "ft_fired" => ft_fired);
+    Ok(e)
 }
 
 /// Run a study file as `ftql study` does (every variant on the same seeds, the batch engine),

@@ -132,6 +132,8 @@ fn trainer_and_batch(cfg: &DeepConfig) -> (dqn::Trainer, Replay, Batch) {
     (tr, replay, batch)
 }
 
+// One piece: each rep times the figures in turn (interleaved, so that a slow phase of the
+// machine falls on all of them), on the trainers, buffers and streams built once above it.
 pub fn run(sizes: DeepSizes, reps: usize, threads_all: usize) -> Result<DeepReport, crate::Error> {
     let cfg = DeepConfig {
         net: sizes.zoo_net.to_vec(),
@@ -163,11 +165,8 @@ pub fn run(sizes: DeepSizes, reps: usize, threads_all: usize) -> Result<DeepRepo
     let macs = train_step_macs(&cfg);
     let (mut pk, mut steps, mut gf, mut z1, mut zall) = (vec![], vec![], vec![], vec![], vec![]);
     let mut gm = vec![];
-    let (gm_m, gm_k) = (cfg.batch_size, cfg.net[0]);
-    let gm_n = cfg.net[cfg.net.len() - 1];
-    let ga: Vec<f32> = (0..gm_m * gm_k).map(|i| (i % 7) as f32 * 0.1).collect();
-    let gb: Vec<f32> = (0..gm_k * gm_n).map(|i| (i % 5) as f32 * 0.1).collect();
-    let mut gc = vec![0.0f32; gm_m * gm_n];
+    // The gemm of the first layer's shape: the batch by the widths.
+    let gemm_shape = (cfg.batch_size, cfg.net[cfg.net.len() - 1], cfg.net[0]);
     let mut isa = "";
     for _ in 0..reps.max(1) {
         let p = peak::fma_peak(sizes.peak_iters, 3);
@@ -198,26 +197,7 @@ pub fn run(sizes: DeepSizes, reps: usize, threads_all: usize) -> Result<DeepRepo
             })
         };
         rsteps.push(sizes.train_steps as f64 / rsecs);
-        let t = Instant::now();
-        for _ in 0..sizes.train_steps * 4 {
-            crate::nn::gemm::gemm(
-                gm_m,
-                gm_n,
-                gm_k,
-                &ga,
-                gm_k,
-                1,
-                &gb,
-                gm_n,
-                &mut gc,
-                gm_n,
-                crate::nn::gemm::Start::Zero,
-                false,
-            );
-            std::hint::black_box(&mut gc);
-        }
-        let macs_gemm = (gm_m * gm_n * gm_k * sizes.train_steps * 4) as f64;
-        gm.push(2.0 * macs_gemm / t.elapsed().as_secs_f64() / 1e9);
+        gm.push(gemm_gflops(gemm_shape, sizes.train_steps * 4));
         gf.push(2.0 * macs as f64 * sizes.train_steps as f64 / secs / 1e9);
         let zoo = |threads: usize| -> f64 {
             let t = Instant::now();
@@ -240,7 +220,7 @@ pub fn run(sizes: DeepSizes, reps: usize, threads_all: usize) -> Result<DeepRepo
         train_gflops: Samples::of(gf),
         train_macs: macs,
         gemm_gflops: Samples::of(gm),
-        gemm_shape: (gm_m, gm_n, gm_k),
+        gemm_shape,
         zoo_total_steps: sizes.zoo_total_steps,
         zoo_env_steps_per_sec_1: Samples::of(z1),
         zoo_env_steps_per_sec_all: Samples::of(zall),
@@ -250,6 +230,32 @@ pub fn run(sizes: DeepSizes, reps: usize, threads_all: usize) -> Result<DeepRepo
         reps,
         machine: Machine::detect(Width::default()),
     })
+}
+
+/// GFLOP/s of `iters` f32 gemms of shape `(m, n, k)` (the kernel alone, on fixed inputs).
+fn gemm_gflops((m, n, k): (usize, usize, usize), iters: usize) -> f64 {
+    let a: Vec<f32> = (0..m * k).map(|i| (i % 7) as f32 * 0.1).collect();
+    let b: Vec<f32> = (0..k * n).map(|i| (i % 5) as f32 * 0.1).collect();
+    let mut c = vec![0.0f32; m * n];
+    let t = Instant::now();
+    for _ in 0..iters {
+        crate::nn::gemm::gemm(
+            m,
+            n,
+            k,
+            &a,
+            k,
+            1,
+            &b,
+            n,
+            &mut c,
+            n,
+            crate::nn::gemm::Start::Zero,
+            false,
+        );
+        std::hint::black_box(&mut c);
+    }
+    2.0 * (m * n * k * iters) as f64 / t.elapsed().as_secs_f64() / 1e9
 }
 
 impl DeepReport {

@@ -219,6 +219,8 @@ pub fn run(
     crate::with_env!(env, E => run_env::<E>(env, sizes, reps, threads_all, width, select))
 }
 
+// One piece: the four workloads side by side, each a closure over the same configuration,
+// environment and sizes, then their timing; apart, each would take the same six arguments.
 fn run_env<E: TabularEnv>(
     kind: EnvKind,
     sizes: Sizes,
@@ -292,7 +294,6 @@ fn run_env<E: TabularEnv>(
             })
             .sum()
     };
-    type Work<'a> = &'a (dyn Fn(usize) -> u64 + Sync);
     let all: [(Workload, Work); 4] = [
         (Workload::ScalarEnv, &scalar_env),
         (Workload::BatchEnv, &batch_env),
@@ -306,37 +307,8 @@ fn run_env<E: TabularEnv>(
         .filter(|(_, (w, _))| select.only.is_none_or(|o| o == *w))
         .map(|(i, (_, work))| (i, *work))
         .collect();
-    // Warm-up, untimed: the first second or so of vector work runs markedly slower on these
-    // machines (clock ramp / AVX-512 licence), which would otherwise land on whichever workload
-    // happens to run first.
-    let warm = Instant::now();
-    while warm.elapsed().as_secs_f64() < select.warmup_secs.unwrap_or(sizes.warmup_secs) {
-        for (_, work) in &works {
-            pall.install(|| work(threads_all));
-        }
-    }
-    let mut samples = vec![[Vec::new(), Vec::new()]; 4];
-    let mut steps = [0u64; 4];
-    for _ in 0..reps.max(1) {
-        for &(w, work) in &works {
-            for (col, (pool, t)) in [(&p1, 1), (&pall, threads_all)].into_iter().enumerate() {
-                let (r, n) = rate(pool, &|| work(t));
-                samples[w][col].push(r);
-                steps[w] += n;
-            }
-        }
-    }
-    let m: Vec<Measure> = samples
-        .into_iter()
-        .zip(steps)
-        .map(|([a, b], steps)| Measure {
-            threads_1: median(a.clone()),
-            threads_all: median(b.clone()),
-            samples_1: a,
-            samples_all: b,
-            steps,
-        })
-        .collect();
+    let warmup = select.warmup_secs.unwrap_or(sizes.warmup_secs);
+    let m = time_works(&works, [&p1, &pall], threads_all, reps, warmup);
     let ratios = Ratios {
         env_batch_over_scalar: m[1].threads_1 / m[0].threads_1,
         learner_batch_over_scalar: m[3].threads_1 / m[2].threads_1,
@@ -359,6 +331,51 @@ fn run_env<E: TabularEnv>(
         probe: format!("{:?}", select.probe),
         machine: Machine::detect(width),
     })
+}
+
+/// A workload: its steps on a number of threads.
+type Work<'a> = &'a (dyn Fn(usize) -> u64 + Sync);
+
+/// Each workload timed `reps` times on one thread and on `threads_all`, interleaved, after an
+/// untimed warm-up: the measures of all four (empty for a workload not selected).
+fn time_works(
+    works: &[(usize, Work)],
+    [p1, pall]: [&rayon::ThreadPool; 2],
+    threads_all: usize,
+    reps: usize,
+    warmup_secs: f64,
+) -> Vec<Measure> {
+    // Warm-up, untimed: the first second or so of vector work runs markedly slower on these
+    // machines (clock ramp / AVX-512 licence), which would otherwise land on whichever workload
+    // happens to run first.
+    let warm = Instant::now();
+    while warm.elapsed().as_secs_f64() < warmup_secs {
+        for (_, work) in works {
+            pall.install(|| work(threads_all));
+        }
+    }
+    let mut samples = vec![[Vec::new(), Vec::new()]; 4];
+    let mut steps = [0u64; 4];
+    for _ in 0..reps.max(1) {
+        for &(w, work) in works {
+            for (col, (pool, t)) in [(p1, 1), (pall, threads_all)].into_iter().enumerate() {
+                let (r, n) = rate(pool, &|| work(t));
+                samples[w][col].push(r);
+                steps[w] += n;
+            }
+        }
+    }
+    samples
+        .into_iter()
+        .zip(steps)
+        .map(|([a, b], steps)| Measure {
+            threads_1: median(a.clone()),
+            threads_all: median(b.clone()),
+            samples_1: a,
+            samples_all: b,
+            steps,
+        })
+        .collect()
 }
 
 impl Report {

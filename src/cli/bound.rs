@@ -59,6 +59,7 @@ pub fn bound(a: BoundArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+// One piece: the printed table, top to bottom.
 pub fn render_table1() -> String {
     let rows = finite_time::table1();
     let mut s = String::new();

@@ -104,7 +104,9 @@ fn bar(total_steps: u64) -> ProgressBar {
     bar
 }
 
-pub fn run_deep(a: &RunArgs, cfg: &DeepConfig, seeds: Option<u64>) -> anyhow::Result<()> {
+/// The `run` flags that a deep learner refuses: the tabular engine and table, and a saved
+/// network of many seeds.
+fn refuse_for_deep(a: &RunArgs, seeds: Option<u64>) -> anyhow::Result<()> {
     if a.exec.engine.is_some() {
         return Err(usage(
             "--engine applies only to --algo ql or ftql: deep learners run one seed per thread",
@@ -120,6 +122,11 @@ pub fn run_deep(a: &RunArgs, cfg: &DeepConfig, seeds: Option<u64>) -> anyhow::Re
             "--save-model saves one learner's network: use it without --seeds",
         ));
     }
+    Ok(())
+}
+
+pub fn run_deep(a: &RunArgs, cfg: &DeepConfig, seeds: Option<u64>) -> anyhow::Result<()> {
+    refuse_for_deep(a, seeds)?;
     let seed_list = match seeds {
         None => vec![a.seed],
         Some(n) => seed_range(a.seed, n)?,
@@ -190,6 +197,7 @@ pub fn run_deep(a: &RunArgs, cfg: &DeepConfig, seeds: Option<u64>) -> anyhow::Re
     Ok(())
 }
 
+// One piece: the printed summary, top to bottom.
 fn summary(cfg: &DeepConfig, rows: &[DeepSummary], wall: f64, many: bool) -> String {
     let steps: u64 = rows.iter().map(|r| r.total_steps).sum();
     let grads: u64 = rows.iter().map(|r| r.gradient_steps).sum();

@@ -206,6 +206,7 @@ fn summary_many(cfg: &LearnerConfig, plan: &Plan, rows: &[RunSummary], wall: f64
 }
 
 /// One-line description of every hyper-parameter (CleanRL: log what ran).
+// One piece: one line naming every hyper-parameter, in the order it prints them.
 pub fn describe(cfg: &LearnerConfig) -> String {
     let kind = cfg.task.kind();
     // Mountain Car's line reads as it always has; another task is named first and has no goal

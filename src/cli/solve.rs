@@ -37,18 +37,13 @@ pub fn solve(a: SolveArgs) -> anyhow::Result<()> {
     ftql::with_env!(kind, E => solve_env::<E>(&cfg, &a))
 }
 
-fn solve_env<E: ftql::learn::TabularEnv>(
-    cfg: &ftql::learn::LearnerConfig,
+/// What `solve` refuses of a task with a model: a hidden state, action noise, a time limit
+/// without `--horizon` (Q* has none), a horizon out of range.
+fn solvable<E: ftql::learn::TabularEnv>(
+    task: &dyn ftql::env::model::DiscreteTask,
+    env: &E,
     a: &SolveArgs,
 ) -> anyhow::Result<()> {
-    let env: E = cfg.env_for(false);
-    let Some(task) = env.as_discrete() else {
-        return Err(usage(format!(
-            "--env {}: solve needs a task with a known finite model (a toy-text task: {})",
-            E::SPEC.name,
-            ftql::env::EnvKind::discrete_names()
-        )));
-    };
     if task.observations() < task.states() {
         return Err(usage(format!(
             "--env {}: with a fickle passenger the state has a hidden part (the fickleness), so \
@@ -82,6 +77,23 @@ fn solve_env<E: ftql::learn::TabularEnv>(
             ftql::env::MAX_STEPS
         )));
     }
+    Ok(())
+}
+
+fn solve_env<E: ftql::learn::TabularEnv>(
+    cfg: &ftql::learn::LearnerConfig,
+    a: &SolveArgs,
+) -> anyhow::Result<()> {
+    let env: E = cfg.env_for(false);
+    let Some(task) = env.as_discrete() else {
+        return Err(usage(format!(
+            "--env {}: solve needs a task with a known finite model (a toy-text task: {})",
+            E::SPEC.name,
+            ftql::env::EnvKind::discrete_names()
+        )));
+    };
+    solvable::<E>(task, &env, a)?;
+    let settings = env.settings();
     let file = a.out.as_deref().map(AtomicFile::create).transpose()?;
     let sol = value_iteration(task, E::N_ACTIONS, cfg.gamma, a.tol)?;
     let scale = exact::value_scale(task, E::N_ACTIONS, cfg.gamma);

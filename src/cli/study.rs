@@ -147,14 +147,26 @@ pub fn merge(a: MergeArgs) -> anyhow::Result<()> {
     )
 }
 
-fn execute(
-    study: Study,
-    exec: &ExecArgs,
-    st: &StoreArgs,
+/// A chunk changed or damaged since it was written is never used: report it and remove it, so
+/// that the run recomputes it.
+fn drop_damaged(
     out: &std::path::Path,
+    study: &Study,
+    shard: Shard,
+    chunk: u64,
 ) -> anyhow::Result<()> {
-    let plan = exec.plan(Engine::Batch);
-    study.validate(&plan)?;
+    for (path, why) in store::damaged_chunks(out, study, shard, chunk) {
+        eprintln!("{}: {why}: recomputing it", path.display());
+        std::fs::remove_file(&path).map_err(|source| ftql::Error::Write {
+            path: path.display().to_string(),
+            source,
+        })?;
+    }
+    Ok(())
+}
+
+/// `--chunk` (its default from the seeds) and `--shard`, checked against each other.
+fn chunk_and_shard(st: &StoreArgs, study: &Study) -> anyhow::Result<(u64, Shard)> {
     let chunk = st
         .chunk
         .unwrap_or_else(|| store::default_chunk(study.seeds));
@@ -171,19 +183,11 @@ fn execute(
                 .to_string(),
         ));
     }
-    let _writer = store::open(out, &study, shard, chunk, st.resume)?;
-    // A chunk changed or damaged since it was written is never used: report it, recompute it.
-    for (path, why) in store::damaged_chunks(out, &study, shard, chunk) {
-        eprintln!("{}: {why}: recomputing it", path.display());
-        std::fs::remove_file(&path).map_err(|source| ftql::Error::Write {
-            path: path.display().to_string(),
-            source,
-        })?;
-    }
-    let (done, units) = store::count_done(out, &study, shard, chunk);
-    let (lo, hi) = shard.range(study.seeds);
-    let total = (hi - lo) * study.variants.len() as u64;
-    let tty = std::io::stderr().is_terminal();
+    Ok((chunk, shard))
+}
+
+/// The learners' progress bar on a terminal (hidden otherwise: `execute` logs lines instead).
+fn progress_bar(tty: bool, total: u64) -> ProgressBar {
     let bar = if tty {
         ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr())
     } else {
@@ -195,6 +199,39 @@ fn execute(
         )
         .expect("valid template"),
     );
+    bar
+}
+
+/// Ctrl-C sets the flag: the chunk under way finishes, then the study stops (finished chunks are
+/// already on disk); a second Ctrl-C quits at once.
+fn stop_on_ctrl_c() -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let _ = ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("\ninterrupt: stopping after the chunk under way (Ctrl-C again to quit at once)");
+    });
+    stop
+}
+
+fn execute(
+    study: Study,
+    exec: &ExecArgs,
+    st: &StoreArgs,
+    out: &std::path::Path,
+) -> anyhow::Result<()> {
+    let plan = exec.plan(Engine::Batch);
+    study.validate(&plan)?;
+    let (chunk, shard) = chunk_and_shard(st, &study)?;
+    let _writer = store::open(out, &study, shard, chunk, st.resume)?;
+    drop_damaged(out, &study, shard, chunk)?;
+    let (done, units) = store::count_done(out, &study, shard, chunk);
+    let (lo, hi) = shard.range(study.seeds);
+    let total = (hi - lo) * study.variants.len() as u64;
+    let tty = std::io::stderr().is_terminal();
+    let bar = progress_bar(tty, total);
     bar.set_position(done as u64 * chunk.min(hi - lo));
     let start = Instant::now();
     let steps = AtomicU64::new(0);
@@ -223,19 +260,7 @@ fn execute(
         }
         bar.set_message(rate);
     };
-    // Ctrl-C: finish the chunk under way, then stop (finished chunks are already on disk).
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        let _ = ctrlc::set_handler(move || {
-            if stop.swap(true, Ordering::SeqCst) {
-                std::process::exit(130);
-            }
-            eprintln!(
-                "\ninterrupt: stopping after the chunk under way (Ctrl-C again to quit at once)"
-            );
-        });
-    }
+    let stop = stop_on_ctrl_c();
     if done > 0 {
         eprintln!("resuming: {done} of {units} chunks already done");
     }
@@ -252,6 +277,34 @@ fn execute(
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
     let new_steps = steps.load(Ordering::Relaxed);
+    if stopped_here(&outcome, shard, out, wall, new_steps, &study) {
+        return Ok(());
+    }
+    let m = store::manifest(out)?;
+    let results = store::merge(&study, &[(out.to_path_buf(), m)])?;
+    let threads = plan.threads.unwrap_or_else(rayon::current_num_threads);
+    finish(
+        &study,
+        &results,
+        out,
+        wall,
+        new_steps,
+        threads,
+        &plan.engine.to_string(),
+        &plan.width.to_string(),
+    )
+}
+
+/// An interrupted study says how to resume and exits (130); a shard's run ends with its line
+/// and how to merge (true). A whole study, finished, goes on to its results (false).
+fn stopped_here(
+    outcome: &store::Outcome,
+    shard: Shard,
+    out: &std::path::Path,
+    wall: f64,
+    new_steps: u64,
+    study: &Study,
+) -> bool {
     if let store::Outcome::Interrupted { done, total } = outcome {
         let cmd: Vec<String> = std::env::args().filter(|x| x != "--resume").collect();
         eprintln!(
@@ -269,23 +322,11 @@ fn execute(
             wall,
             report::per_sec(new_steps as f64 / wall),
             out.display(),
-            w = report::steps_word(&study)
+            w = report::steps_word(study)
         );
-        return Ok(());
+        return true;
     }
-    let m = store::manifest(out)?;
-    let results = store::merge(&study, &[(out.to_path_buf(), m)])?;
-    let threads = plan.threads.unwrap_or_else(rayon::current_num_threads);
-    finish(
-        &study,
-        &results,
-        out,
-        wall,
-        new_steps,
-        threads,
-        &plan.engine.to_string(),
-        &plan.width.to_string(),
-    )
+    false
 }
 
 /// How often a study without a terminal logs its progress.

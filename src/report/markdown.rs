@@ -316,6 +316,7 @@ pub(super) fn p_better_reading(e: &crate::stats::Effect) -> &'static str {
 }
 
 /// Variants as columns, beside the paper's single runs (few variants).
+// One piece: the table's rows, top to bottom, as the reader sees them.
 fn side_by_side(s: &mut String, stats: &[VariantStats]) {
     let _ = writeln!(s, "## Side by side with the paper\n");
     let _ = write!(s, "| |");

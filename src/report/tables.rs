@@ -10,6 +10,7 @@ use crate::study::{Study, VariantRuns};
 use serde::Serialize;
 
 /// Tidy CSV: `variant,metric,statistic,value`, every figure of the report.
+// One piece: every figure of the report in the order the report prints them.
 pub fn tidy_csv(stats: &[VariantStats]) -> Result<Vec<u8>, Error> {
     let mut w = csv::Writer::from_writer(Vec::new());
     let csv_err = |source| Error::Csv {
@@ -112,6 +113,7 @@ pub fn tidy_csv(stats: &[VariantStats]) -> Result<Vec<u8>, Error> {
 }
 
 /// `runs.csv`: the variant, then the columns of `ftql run --seeds`, in variant then seed order.
+// One piece: the file's columns in the order it writes them, each beside its value.
 pub fn runs_csv(study: &Study, results: &[VariantRuns]) -> Result<Vec<u8>, Error> {
     let mut w = csv::WriterBuilder::new()
         .has_headers(false)

@@ -263,25 +263,7 @@ fn analyse_uncorrected(study: &Study, results: &[VariantRuns]) -> Vec<VariantSta
         .enumerate()
         .map(|(i, (v, r))| {
             let base = baseline_of(study, i);
-            let mut metrics: Vec<MetricStats> = METRICS
-                .iter()
-                .enumerate()
-                .map(|(m, &metric)| {
-                    let vs = base
-                        .map(|b| compare(&r.runs, &results[b].runs, metric, (i * 16 + m) as u64));
-                    MetricStats {
-                        metric,
-                        summary: summaries[i][m].clone(),
-                        share_as_good_as_paper: v
-                            .paper
-                            .as_ref()
-                            .and_then(|p| as_good_as_paper(&r.runs, metric, p)),
-                        vs_baseline: vs.as_ref().map(|c| c.0.clone()),
-                        p_holm: None,
-                        effect: vs.map(|c| c.1),
-                    }
-                })
-                .collect();
+            let mut metrics = main_metrics(results, i, base, &summaries[i], v.paper.as_ref());
             // A metric some variants have, with its test against the baseline.
             let against_base = |metric: &'static str, seed: u64| {
                 let vs = base.map(|b| compare(&r.runs, &results[b].runs, metric, seed));
@@ -304,55 +286,11 @@ fn analyse_uncorrected(study: &Study, results: &[VariantRuns]) -> Vec<VariantSta
                     metrics.push(against_base(metric, (i * 16 + 10 + k) as u64));
                 }
             }
-            let evals: Vec<_> = r.evals.iter().flatten().collect();
-            if !evals.is_empty() {
-                let columns: [Vec<f64>; 2] = [
-                    evals.iter().map(|e| e.mean_return).collect(),
-                    evals.iter().map(|e| e.success_rate).collect(),
-                ];
-                for (k, (metric, vals)) in EVAL_METRICS.iter().zip(columns).enumerate() {
-                    metrics.push(MetricStats {
-                        metric,
-                        summary: stats::summarize(&vals, (i * 16 + METRICS.len() + k) as u64),
-                        share_as_good_as_paper: None,
-                        vs_baseline: None,
-                        p_holm: None,
-                        effect: None,
-                    });
-                }
-                let robust: Vec<[f64; 4]> = evals.iter().filter_map(|e| e.robust_success).collect();
-                if !robust.is_empty() {
-                    let suite = crate::learn::robustness::suite(study.variants[i].cfg.env());
-                    for (k, metric) in suite.iter().map(|c| c.column).enumerate() {
-                        let vals: Vec<f64> = robust.iter().map(|r| r[k]).collect();
-                        metrics.push(MetricStats {
-                            metric,
-                            summary: stats::summarize(&vals, (i * 16 + 12 + k) as u64),
-                            share_as_good_as_paper: None,
-                            vs_baseline: None,
-                            p_holm: None,
-                            effect: None,
-                        });
-                    }
-                }
-            }
-            let (mut speed, mut ratio_first, mut ratio_wall) = (None, None, None);
-            if let Some(b) = base {
-                let a = |k: usize| finite_median(&summaries[k][0]);
-                if let (Some(ab), Some(av)) = (a(b), a(i)) {
-                    let w = study.variants[b].cfg.window() as f64;
-                    speed = speed_increase_of(ab - w, ab, av);
-                }
-                let ratio = |m: usize| match (
-                    finite_median(&summaries[b][m]),
-                    finite_median(&summaries[i][m]),
-                ) {
-                    (Some(x), Some(y)) if y > 0.0 => Some(x / y),
-                    _ => None,
-                };
-                ratio_first = ratio(3);
-                ratio_wall = ratio(5);
-            }
+            metrics.extend(eval_metrics(study, i, r));
+            let (speed, ratio_first, ratio_wall) = match base {
+                Some(b) => baseline_ratios(study, &summaries, b, i),
+                None => (None, None, None),
+            };
             VariantStats {
                 name: v.name.clone(),
                 cfg: v.cfg.clone(),
@@ -376,6 +314,101 @@ fn analyse_uncorrected(study: &Study, results: &[VariantRuns]) -> Vec<VariantSta
             }
         })
         .collect()
+}
+
+/// Variant `i`'s metrics of [`METRICS`]: their summaries, the share of runs as good as the
+/// paper's column, and the test against its baseline `base`.
+fn main_metrics(
+    results: &[VariantRuns],
+    i: usize,
+    base: Option<usize>,
+    summaries: &[Summary],
+    paper: Option<&PaperColumn>,
+) -> Vec<MetricStats> {
+    let r = &results[i];
+    METRICS
+        .iter()
+        .enumerate()
+        .map(|(m, &metric)| {
+            let vs = base.map(|b| compare(&r.runs, &results[b].runs, metric, (i * 16 + m) as u64));
+            MetricStats {
+                metric,
+                summary: summaries[m].clone(),
+                share_as_good_as_paper: paper.and_then(|p| as_good_as_paper(&r.runs, metric, p)),
+                vs_baseline: vs.as_ref().map(|c| c.0.clone()),
+                p_holm: None,
+                effect: vs.map(|c| c.1),
+            }
+        })
+        .collect()
+}
+
+/// A metric's summary with no test and no paper column.
+fn plain(metric: &'static str, summary: Summary) -> MetricStats {
+    MetricStats {
+        metric,
+        summary,
+        share_as_good_as_paper: None,
+        vs_baseline: None,
+        p_holm: None,
+        effect: None,
+    }
+}
+
+/// The greedy evaluations' metrics of variant `i` (its runs `r`), and the robustness suite's
+/// when it ran; none without evaluations.
+fn eval_metrics(study: &Study, i: usize, r: &VariantRuns) -> Vec<MetricStats> {
+    let mut out = Vec::new();
+    let evals: Vec<_> = r.evals.iter().flatten().collect();
+    if evals.is_empty() {
+        return out;
+    }
+    let columns: [Vec<f64>; 2] = [
+        evals.iter().map(|e| e.mean_return).collect(),
+        evals.iter().map(|e| e.success_rate).collect(),
+    ];
+    for (k, (metric, vals)) in EVAL_METRICS.iter().zip(columns).enumerate() {
+        let seed = (i * 16 + METRICS.len() + k) as u64;
+        out.push(plain(metric, stats::summarize(&vals, seed)));
+    }
+    let robust: Vec<[f64; 4]> = evals.iter().filter_map(|e| e.robust_success).collect();
+    if !robust.is_empty() {
+        let suite = crate::learn::robustness::suite(study.variants[i].cfg.env());
+        for (k, metric) in suite.iter().map(|c| c.column).enumerate() {
+            let vals: Vec<f64> = robust.iter().map(|r| r[k]).collect();
+            out.push(plain(
+                metric,
+                stats::summarize(&vals, (i * 16 + 12 + k) as u64),
+            ));
+        }
+    }
+    out
+}
+
+/// Variant `i` against its baseline `b`: the paper's speed increase of the medians, and the
+/// ratios of the median steps and wall clock to a first success.
+fn baseline_ratios(
+    study: &Study,
+    summaries: &[Vec<Summary>],
+    b: usize,
+    i: usize,
+) -> (Option<f64>, Option<f64>, Option<f64>) {
+    let a = |k: usize| finite_median(&summaries[k][0]);
+    let speed = match (a(b), a(i)) {
+        (Some(ab), Some(av)) => {
+            let w = study.variants[b].cfg.window() as f64;
+            speed_increase_of(ab - w, ab, av)
+        }
+        _ => None,
+    };
+    let ratio = |m: usize| match (
+        finite_median(&summaries[b][m]),
+        finite_median(&summaries[i][m]),
+    ) {
+        (Some(x), Some(y)) if y > 0.0 => Some(x / y),
+        _ => None,
+    };
+    (speed, ratio(3), ratio(5))
 }
 
 /// The paper's own speed increase recomputed from its intervals (a check on our formula).

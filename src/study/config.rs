@@ -254,111 +254,20 @@ pub fn parse(file: &str, text: &str) -> Result<Study, Error> {
     for v in &mut raw_variants {
         resolve(&mut v.options);
     }
-    let raw_cross: BTreeMap<String, Vec<RawAxisEntry>> = raw
-        .cross
-        .iter()
-        .map(|(axis, entries)| {
-            let mut e = entries
-                .iter()
-                .map(|t| raw_axis_entry(file, axis, t.clone()))
-                .collect::<Result<Vec<_>, _>>()?;
-            for x in &mut e {
-                resolve(&mut x.options);
-            }
-            Ok((axis.clone(), e))
-        })
-        .collect::<Result<_, Error>>()?;
+    let raw_cross = raw_axes(file, &raw.cross, &resolve)?;
     let mut variants = Vec::new();
     for v in &raw_variants {
-        let algo = v
-            .options
-            .over(&raw.defaults)
-            .common
-            .algo
-            .unwrap_or_default();
-        let cfg = v
-            .options
-            .over(&raw.defaults.for_algo(algo))
-            .to_learner()
-            .map_err(|e| key_error(file, &v.name, e))?;
-        let paper = match &v.paper {
-            None => None,
-            Some(p) => {
-                let iv = |s: &str, key: &str| {
-                    s.parse::<Interval>().map_err(|e| {
-                        bad(
-                            file,
-                            format!(
-                                "variant '{}': key `paper.{key}`: {e} (e.g. \"680-690\")",
-                                v.name
-                            ),
-                        )
-                    })
-                };
-                Some(PaperColumn {
-                    a: iv(&p.a, "a")?,
-                    b: iv(&p.b, "b")?,
-                    c: p.c.parse::<Ratio>().map_err(|e| {
-                        bad(
-                            file,
-                            format!(
-                                "variant '{}': key `paper.c`: {e} (e.g. \"134/215\")",
-                                v.name
-                            ),
-                        )
-                    })?,
-                    speed_increase_pct: p.speed_increase_pct,
-                })
-            }
-        };
         variants.push(Variant {
             name: v.name.clone(),
-            cfg,
-            paper,
+            cfg: learner_of(file, &v.name, &v.options, &raw.defaults)?,
+            paper: match &v.paper {
+                None => None,
+                Some(p) => Some(paper_column(file, &v.name, p)?),
+            },
         });
     }
-    // The cross product of the axes, in axis order (BTreeMap: alphabetical by axis name).
-    if !raw_cross.is_empty() {
-        let mut combos: Vec<(Vec<String>, Options)> = vec![(Vec::new(), Options::default())];
-        let count: usize = raw_cross.values().map(|a| a.len().max(1)).product();
-        if count + variants.len() > MAX_VARIANTS {
-            return Err(bad(
-                file,
-                format!("[cross] makes {count} variants; at most {MAX_VARIANTS} are allowed"),
-            ));
-        }
-        for (axis, entries) in &raw_cross {
-            if entries.is_empty() {
-                return Err(bad(file, format!("[cross] axis `{axis}` is empty")));
-            }
-            let mut next = Vec::new();
-            for (labels, opts) in &combos {
-                for (i, e) in entries.iter().enumerate() {
-                    let mut l = labels.clone();
-                    l.push(
-                        e.label
-                            .clone()
-                            .unwrap_or_else(|| format!("{axis}#{}", i + 1)),
-                    );
-                    next.push((l, e.options.over(opts)));
-                }
-            }
-            combos = next;
-        }
-        for (labels, opts) in combos {
-            let name = labels.join(" | ");
-            let algo = opts.over(&raw.defaults).common.algo.unwrap_or_default();
-            let cfg = opts
-                .over(&raw.defaults.for_algo(algo))
-                .to_learner()
-                .map_err(|e| key_error(file, &name, e))?;
-            variants.push(Variant {
-                name,
-                cfg,
-                paper: None,
-            });
-        }
-    }
+    let crossed = cross_variants(file, &raw_cross, &raw.defaults, variants.len())?;
+    variants.extend(crossed);
     if variants.is_empty() {
         return Err(bad(
             file,
@@ -374,6 +283,7 @@ pub fn parse(file: &str, text: &str) -> Result<Study, Error> {
             ),
         ));
     }
+    check_name(file, &raw.name)?;
     let mut plot = raw.plot;
     if plot.is_empty() {
         plot = variants.iter().take(8).map(|v| v.name.clone()).collect();
@@ -385,24 +295,133 @@ pub fn parse(file: &str, text: &str) -> Result<Study, Error> {
         base_seed: raw.base_seed,
         plot,
     };
-    if study.name.is_empty()
-        || !study
-            .name
+    study
+        .validate(&crate::engine::parallel::Plan::default())
+        .map_err(|e| bad(file, e))?;
+    Ok(study)
+}
+
+/// The `[cross]` axes, each entry's options read (and its `q_file` resolved).
+fn raw_axes(
+    file: &str,
+    cross: &BTreeMap<String, Vec<toml::Table>>,
+    resolve: &dyn Fn(&mut Options),
+) -> Result<BTreeMap<String, Vec<RawAxisEntry>>, Error> {
+    cross
+        .iter()
+        .map(|(axis, entries)| {
+            let mut e = entries
+                .iter()
+                .map(|t| raw_axis_entry(file, axis, t.clone()))
+                .collect::<Result<Vec<_>, _>>()?;
+            for x in &mut e {
+                resolve(&mut x.options);
+            }
+            Ok((axis.clone(), e))
+        })
+        .collect()
+}
+
+/// A variant's learner: its options over the defaults, the defaults taken for its algorithm.
+fn learner_of(
+    file: &str,
+    name: &str,
+    opts: &Options,
+    defaults: &Options,
+) -> Result<crate::learn::options::Learner, Error> {
+    let algo = opts.over(defaults).common.algo.unwrap_or_default();
+    opts.over(&defaults.for_algo(algo))
+        .to_learner()
+        .map_err(|e| key_error(file, name, e))
+}
+
+/// A variant's `paper` table as the intervals and ratio it states.
+fn paper_column(file: &str, name: &str, p: &RawPaper) -> Result<PaperColumn, Error> {
+    let err = |key: &str, e: String, example: &str| {
+        bad(
+            file,
+            format!("variant '{name}': key `paper.{key}`: {e} (e.g. \"{example}\")"),
+        )
+    };
+    let iv = |s: &str, key: &str| {
+        s.parse::<Interval>()
+            .map_err(|e| err(key, e.to_string(), "680-690"))
+    };
+    Ok(PaperColumn {
+        a: iv(&p.a, "a")?,
+        b: iv(&p.b, "b")?,
+        c: p.c
+            .parse::<Ratio>()
+            .map_err(|e| err("c", e.to_string(), "134/215"))?,
+        speed_increase_pct: p.speed_increase_pct,
+    })
+}
+
+/// The variants of `[cross]`: the cross product of the axes, in axis order (alphabetical by axis
+/// name), each named by its entries' labels; `listed` variants come before them.
+fn cross_variants(
+    file: &str,
+    raw_cross: &BTreeMap<String, Vec<RawAxisEntry>>,
+    defaults: &Options,
+    listed: usize,
+) -> Result<Vec<Variant>, Error> {
+    if raw_cross.is_empty() {
+        return Ok(Vec::new());
+    }
+    let count: usize = raw_cross.values().map(|a| a.len().max(1)).product();
+    if count + listed > MAX_VARIANTS {
+        return Err(bad(
+            file,
+            format!("[cross] makes {count} variants; at most {MAX_VARIANTS} are allowed"),
+        ));
+    }
+    let mut combos: Vec<(Vec<String>, Options)> = vec![(Vec::new(), Options::default())];
+    for (axis, entries) in raw_cross {
+        if entries.is_empty() {
+            return Err(bad(file, format!("[cross] axis `{axis}` is empty")));
+        }
+        let mut next = Vec::new();
+        for (labels, opts) in &combos {
+            for (i, e) in entries.iter().enumerate() {
+                let mut l = labels.clone();
+                l.push(
+                    e.label
+                        .clone()
+                        .unwrap_or_else(|| format!("{axis}#{}", i + 1)),
+                );
+                next.push((l, e.options.over(opts)));
+            }
+        }
+        combos = next;
+    }
+    combos
+        .into_iter()
+        .map(|(labels, opts)| {
+            let name = labels.join(" | ");
+            Ok(Variant {
+                cfg: learner_of(file, &name, &opts, defaults)?,
+                name,
+                paper: None,
+            })
+        })
+        .collect()
+}
+
+/// The study's name names its output files: letters, digits, `_` and `-` only.
+fn check_name(file: &str, name: &str) -> Result<(), Error> {
+    if name.is_empty()
+        || !name
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
     {
         return Err(bad(
             file,
             format!(
-                "key `name` = '{}': use letters, digits, '_' or '-' (it names the output files)",
-                study.name
+                "key `name` = '{name}': use letters, digits, '_' or '-' (it names the output files)"
             ),
         ));
     }
-    study
-        .validate(&crate::engine::parallel::Plan::default())
-        .map_err(|e| bad(file, e))?;
-    Ok(study)
+    Ok(())
 }
 
 #[cfg(test)]

@@ -170,6 +170,7 @@ impl Model {
     }
 
     /// Read a model from safetensors bytes, checking everything the table above promises.
+    // One piece: the checks in the order of the format's table above, each with its error.
     pub fn from_bytes(bytes: &[u8]) -> Result<Model, ModelError> {
         let fmt = |e: safetensors::SafeTensorError| ModelError::Format(e.to_string());
         let st = SafeTensors::deserialize(bytes).map_err(fmt)?;

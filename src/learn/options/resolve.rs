@@ -8,6 +8,7 @@ use super::{
 };
 use crate::env::{EnvKind, Environment};
 use crate::error::ConfigError;
+use crate::grid::{Bounds, Grid};
 use crate::learn::deep::DeepConfig;
 use crate::learn::deep::c51::default_support_for;
 use crate::learn::perturb::{EnvChanges, Perturb, Shift};
@@ -79,25 +80,7 @@ impl Options {
             return self.to_config().map(Learner::Tabular);
         }
         let env = self.common.env.unwrap_or_default();
-        let physics = self
-            .params
-            .0
-            .keys()
-            .find(|k| *k != "goal_reward" || env != EnvKind::MountainCar);
-        if let Some(k) = first_set(self.tabular.given()).or(physics.map(|k| k.replace('_', "-"))) {
-            return Err(ConfigError::OnlyFor {
-                name: k,
-                algos: TABULAR_ALGOS,
-            });
-        }
-        if !algo.is_finite_time()
-            && let Some(k) = first_set(self.finite_time.given())
-        {
-            return Err(ConfigError::OnlyFor {
-                name: k,
-                algos: FT_ALGOS,
-            });
-        }
+        self.refuse_for_deep(algo, env)?;
         let d = &self.deep;
         let rainbow = matches!(algo, Algo::Rainbow | Algo::FtRainbow);
         if rainbow && d.preset.is_some() {
@@ -153,6 +136,31 @@ impl Options {
         });
         cfg.validate()?;
         Ok(Learner::Deep(cfg))
+    }
+
+    /// A deep learner refuses the tabular options, the task parameters (Mountain Car's goal
+    /// reward aside, which its reward uses) and, unless finite-time, Algorithm 2's options.
+    fn refuse_for_deep(&self, algo: Algo, env: EnvKind) -> Result<(), ConfigError> {
+        let physics = self
+            .params
+            .0
+            .keys()
+            .find(|k| *k != "goal_reward" || env != EnvKind::MountainCar);
+        if let Some(k) = first_set(self.tabular.given()).or(physics.map(|k| k.replace('_', "-"))) {
+            return Err(ConfigError::OnlyFor {
+                name: k,
+                algos: TABULAR_ALGOS,
+            });
+        }
+        if !algo.is_finite_time()
+            && let Some(k) = first_set(self.finite_time.given())
+        {
+            return Err(ConfigError::OnlyFor {
+                name: k,
+                algos: FT_ALGOS,
+            });
+        }
+        Ok(())
     }
 
     /// `E` with these options over its defaults (Gymnasium's): the physics parameters, the start
@@ -213,7 +221,7 @@ impl Options {
     /// Deep algorithms and keys are refused here: see [`Options::to_learner`].
     pub fn to_config(&self) -> Result<LearnerConfig, ConfigError> {
         let d = LearnerConfig::default();
-        let (c, t, ft) = (&self.common, &self.tabular, &self.finite_time);
+        let (c, t) = (&self.common, &self.tabular);
         let alpha = t.alpha.unwrap_or(d.alpha);
         if let Some(k) = first_set(self.deep.given()) {
             return Err(ConfigError::OnlyFor {
@@ -221,33 +229,7 @@ impl Options {
                 algos: DEEP_ALGOS,
             });
         }
-        let finite_time = match c.algo.unwrap_or_default() {
-            a if a.is_deep() => {
-                return Err(ConfigError::Invalid {
-                    name: "algo",
-                    value: format!("{a:?}").to_lowercase(),
-                    reason: "this command runs the tabular learners (ql, ftql) only".into(),
-                });
-            }
-            Algo::Ql => {
-                if let Some(k) = first_set(ft.given()) {
-                    return Err(ConfigError::OnlyFor {
-                        name: k,
-                        algos: FT_ALGOS,
-                    });
-                }
-                None
-            }
-            _ => {
-                // Algorithm 2's step size is Algorithm 1's unless set (docs#algorithm-2).
-                let mut f = FiniteTime {
-                    eta: alpha,
-                    ..FiniteTime::default()
-                };
-                ft.apply_to(&mut f);
-                Some(f)
-            }
-        };
+        let finite_time = self.tabular_finite_time(alpha)?;
         let kind = c.env.unwrap_or_default();
         let shift = self.shift_changes()?;
         let perturb = self.damage()?;
@@ -262,52 +244,12 @@ impl Options {
             };
             (Task::from_env(e), shift)
         });
-        if kind.is_discrete()
-            && let Some(name) = first_given(&[
-                (t.grid.is_some(), "grid"),
-                (t.grid_low.is_some(), "grid-low"),
-                (t.grid_high.is_some(), "grid-high"),
-            ])
-        {
-            return Err(ConfigError::Misplaced {
-                name: name.into(),
-                reason: format!(
-                    "--env {kind} observes a state index: its table has one row per state, with \
-                     no grid to choose"
-                ),
-            });
-        }
-        let grid = t
-            .grid
-            .unwrap_or_else(|| crate::with_env!(kind, E => E::default().default_grid()));
-        let grid_bounds = match (&t.grid_low, &t.grid_high) {
-            (None, None) => None,
-            (Some(l), Some(h)) => Some(crate::grid::Bounds::new(l, h)?),
-            (Some(_), None) | (None, Some(_)) => {
-                return Err(ConfigError::Misplaced {
-                    name: if t.grid_low.is_some() {
-                        "grid-low"
-                    } else {
-                        "grid-high"
-                    }
-                    .into(),
-                    reason: "a grid's box needs both --grid-low and --grid-high".into(),
-                });
-            }
-        };
-        let q_file = match &t.q_file {
-            None => None,
-            Some(path) => Some(QFile::load(path, grid, kind.n_actions()).map_err(|e| {
-                ConfigError::Invalid {
-                    name: "q-file",
-                    value: path.display().to_string(),
-                    reason: match e {
-                        crate::Error::Input(m) => m,
-                        other => other.to_string(),
-                    },
-                }
-            })?),
-        };
+        let (grid, grid_bounds) = self.grid_of(kind)?;
+        let q_file = t
+            .q_file
+            .as_ref()
+            .map(|p| q_file_of(p, grid, kind))
+            .transpose()?;
         let mut cfg = LearnerConfig {
             gamma: c.gamma.unwrap_or(d.gamma),
             episodes: c.episodes.unwrap_or(d.episodes),
@@ -336,6 +278,78 @@ impl Options {
         t.apply_to(&mut cfg);
         cfg.validate()?;
         Ok(cfg)
+    }
+
+    /// The tabular learner's Algorithm 2 settings: none for `ql` (which refuses them), the
+    /// declared defaults with the options given for `ftql`.
+    fn tabular_finite_time(&self, alpha: f64) -> Result<Option<FiniteTime>, ConfigError> {
+        let (c, ft) = (&self.common, &self.finite_time);
+        Ok(match c.algo.unwrap_or_default() {
+            a if a.is_deep() => {
+                return Err(ConfigError::Invalid {
+                    name: "algo",
+                    value: format!("{a:?}").to_lowercase(),
+                    reason: "this command runs the tabular learners (ql, ftql) only".into(),
+                });
+            }
+            Algo::Ql => {
+                if let Some(k) = first_set(ft.given()) {
+                    return Err(ConfigError::OnlyFor {
+                        name: k,
+                        algos: FT_ALGOS,
+                    });
+                }
+                None
+            }
+            _ => {
+                // Algorithm 2's step size is Algorithm 1's unless set (docs#algorithm-2).
+                let mut f = FiniteTime {
+                    eta: alpha,
+                    ..FiniteTime::default()
+                };
+                ft.apply_to(&mut f);
+                Some(f)
+            }
+        })
+    }
+
+    /// The grid and its box: a state-index task refuses them; both bounds or neither.
+    fn grid_of(&self, kind: EnvKind) -> Result<(Grid, Option<Bounds>), ConfigError> {
+        let t = &self.tabular;
+        if kind.is_discrete()
+            && let Some(name) = first_given(&[
+                (t.grid.is_some(), "grid"),
+                (t.grid_low.is_some(), "grid-low"),
+                (t.grid_high.is_some(), "grid-high"),
+            ])
+        {
+            return Err(ConfigError::Misplaced {
+                name: name.into(),
+                reason: format!(
+                    "--env {kind} observes a state index: its table has one row per state, with \
+                     no grid to choose"
+                ),
+            });
+        }
+        let grid = t
+            .grid
+            .unwrap_or_else(|| crate::with_env!(kind, E => E::default().default_grid()));
+        let grid_bounds = match (&t.grid_low, &t.grid_high) {
+            (None, None) => None,
+            (Some(l), Some(h)) => Some(Bounds::new(l, h)?),
+            (Some(_), None) | (None, Some(_)) => {
+                return Err(ConfigError::Misplaced {
+                    name: if t.grid_low.is_some() {
+                        "grid-low"
+                    } else {
+                        "grid-high"
+                    }
+                    .into(),
+                    reason: "a grid's box needs both --grid-low and --grid-high".into(),
+                });
+            }
+        };
+        Ok((grid, grid_bounds))
     }
 
     /// The episode and the changes of a shift during training, checked as a pair: `shift_at`
@@ -376,4 +390,16 @@ impl Options {
             }),
         }
     }
+}
+
+/// `--q-file`: the table at `path`, of `grid`'s states and `kind`'s actions.
+fn q_file_of(path: &std::path::Path, grid: Grid, kind: EnvKind) -> Result<QFile, ConfigError> {
+    QFile::load(path, grid, kind.n_actions()).map_err(|e| ConfigError::Invalid {
+        name: "q-file",
+        value: path.display().to_string(),
+        reason: match e {
+            crate::Error::Input(m) => m,
+            other => other.to_string(),
+        },
+    })
 }

@@ -18,6 +18,7 @@ pub fn has_exact_curves(study: &Study, results: &[VariantRuns]) -> bool {
 
 /// The exact curves of the plotted variants: median and interquartile band over the runs, at the
 /// tracker's points; the policy value's figure with each gamma's V*(s0) as a grey line.
+// One piece: the figure in drawing order (its ranges, axes, V* lines, bands and medians, legend).
 pub(super) fn draw_exact<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     study: &Study,

@@ -387,6 +387,7 @@ fn draw_curves<DB: DrawingBackend>(
     root.present().map_err(plot_err)
 }
 
+// One piece: the figure in drawing order (the binned counts, axes, series, legend).
 fn draw_a<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     study: &Study,

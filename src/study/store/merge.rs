@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 
 /// Load the study's runs from folders whose shards together cover every seed exactly once.
 /// `dirs` with their manifests; refuses missing, duplicated or foreign shards, naming them.
+// One piece: the refusals in the order a user meets them, then the load of what they allow.
 pub fn merge(study: &Study, dirs: &[(PathBuf, Manifest)]) -> Result<Vec<VariantRuns>, Error> {
     let reference = Manifest::new(study, Shard::WHOLE, 0).study;
     let mut count = None;
