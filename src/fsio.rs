@@ -25,6 +25,15 @@ enum Sink {
     Direct(Box<dyn Write>),
 }
 
+/// `e` without the path `tempfile` adds to it (" at path ..."): its wrapper type is private, so
+/// the text is cut.
+fn without_path(e: std::io::Error) -> std::io::Error {
+    match e.to_string().rsplit_once(" at path ") {
+        Some((head, _)) => std::io::Error::new(e.kind(), head.to_string()),
+        None => e,
+    }
+}
+
 /// Whether `path` means standard output (`-`).
 pub fn is_stdout(path: &Path) -> bool {
     path.as_os_str() == "-"
@@ -75,7 +84,19 @@ impl AtomicFile {
             use std::os::unix::fs::PermissionsExt;
             builder.permissions(std::fs::Permissions::from_mode(0o644));
         }
-        let tmp = builder.tempfile_in(&dir).map_err(write_err)?;
+        if !dir.is_dir() {
+            return Err(Error::Write {
+                path: target.display().to_string(),
+                source: std::io::Error::new(
+                    std::io::ErrorKind::NotFound,
+                    format!("its folder {} does not exist", dir.display()),
+                ),
+            });
+        }
+        // The temporary file is ours, not the user's: its error is told of the target alone.
+        let tmp = builder
+            .tempfile_in(&dir)
+            .map_err(|e| write_err(without_path(e)))?;
         Ok(AtomicFile {
             target: target.to_path_buf(),
             sink: Sink::Atomic(tmp),

@@ -361,9 +361,17 @@ fn unwritable_output_fails_before_running() {
         let r = ftql(&["run", "--out", target]);
         assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
         assert!(stderr(&r).contains(target), "{}", stderr(&r));
+        // The user's path, never the temporary file beside it.
+        assert!(!stderr(&r).contains(".ftql-"), "{}", stderr(&r));
         assert!(stdout(&r).is_empty(), "ran before failing: {}", stdout(&r));
         assert!(!Path::new(target).exists());
     }
+    let r = ftql(&["run", "--out", "/nonexistent-dir/out.csv"]);
+    assert!(
+        stderr(&r).contains("its folder /nonexistent-dir does not exist"),
+        "{}",
+        stderr(&r)
+    );
     let dir = tempfile::tempdir().unwrap();
     let r = ftql(&["run", "--out", dir.path().to_str().unwrap()]);
     assert_eq!(r.status.code(), Some(2));
