@@ -355,6 +355,27 @@ fn the_exact_optimum_refuses_what_it_cannot_compute() {
     );
 }
 
+/// A negative count or seed is named as negative, with what is allowed, in every command that
+/// takes one (not u64's "invalid digit found in string").
+#[test]
+fn negative_counts_and_seeds_say_so() {
+    let cases: [&[&str]; 6] = [
+        &["run", "--seeds", "-5"],
+        &["run", "--seed", "-1"],
+        &["study", "--config", "studies/table3.toml", "--seeds", "-3"],
+        &["study", "--config", "studies/table3.toml", "--chunk", "-3"],
+        &["table3", "--base-seed", "-2"],
+        &["eval", "--model", "m.safetensors", "--seed", "-4"],
+    ];
+    for args in cases {
+        let r = ftql(args);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {}", stderr(&r));
+        let e = stderr(&r);
+        assert!(e.contains("is negative: "), "{args:?}: {e}");
+        assert!(e.contains("at least"), "{args:?}: {e}");
+    }
+}
+
 #[test]
 fn unwritable_output_fails_before_running() {
     for target in ["/nonexistent-dir/out.csv", "/proc/ftql.csv"] {

@@ -92,10 +92,10 @@ pub struct RunArgs {
     #[command(flatten)]
     pub learner: LearnerArgs,
     /// Seed of the learner's Xoshiro256++ stream; with --seeds, the first of S, S+1, ...
-    #[arg(long, alias = "base-seed", default_value_t = 0)]
+    #[arg(long, alias = "base-seed", default_value_t = 0, value_parser = seed_arg)]
     pub seed: u64,
     /// Train N independent learners (seeds S..S+N) and write one summary row per seed.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = count_arg)]
     pub seeds: Option<u64>,
     #[command(flatten)]
     pub exec: ExecArgs,
@@ -131,6 +131,25 @@ pub struct ExecArgs {
     /// on it; for tests across builds and measurement.
     #[arg(long, hide = true, value_parser = parse_interleave)]
     pub interleave: Option<usize>,
+}
+
+/// A count (`--seeds`, `--chunk`): a whole number, a negative one refused as such (`u64`'s own
+/// parser answers "invalid digit"); its upper bound is checked where it is used.
+pub fn count_arg(s: &str) -> Result<u64, String> {
+    whole(s, "must be at least 1")
+}
+
+/// A seed (`--seed`, `--base-seed`): a whole number from 0 to 2^64 - 1.
+pub fn seed_arg(s: &str) -> Result<u64, String> {
+    whole(s, "a seed is at least 0")
+}
+
+fn whole(s: &str, negative: &str) -> Result<u64, String> {
+    match s.trim().parse::<i128>() {
+        Ok(v) if v < 0 => Err(format!("{v} is negative: {negative}")),
+        Ok(v) => u64::try_from(v).map_err(|_| format!("{v} is above the largest, {}", u64::MAX)),
+        Err(_) => Err(format!("'{s}' is not a whole number")),
+    }
 }
 
 /// One of [`batch::INTERLEAVES`] (`--interleave`, `--learner-interleave`).

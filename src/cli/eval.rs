@@ -36,7 +36,7 @@ pub struct EvalArgs {
     pub episodes: Option<u32>,
     /// Seed whose evaluation stream (its fifth split, docs#deep-random-streams) draws the start states.
     /// Default: the model's training seed (--model), 0 (--q-file): the training run's own.
-    #[arg(long)]
+    #[arg(long, value_parser = super::args::seed_arg)]
     pub seed: Option<u64>,
     /// Also the success rate under each condition of the environment's robustness suite.
     /// Default: as the training run (--model), off (--q-file).

@@ -43,6 +43,7 @@ pub enum Command {
     Run(Box<args::RunArgs>),
     /// Evaluate a saved network (`run --save-model`) or Q table (`run --save-q`) greedily, as
     /// training's final evaluation does, also under perturbations.
+    #[command(allow_negative_numbers = true)]
     Eval(Box<eval::EvalArgs>),
     /// Step an environment through a list of actions and print every state as CSV (the toy-text
     /// tasks from `reset(seed=S)`, as Gymnasium).
@@ -56,8 +57,10 @@ pub enum Command {
     #[command(allow_negative_numbers = true)]
     Bound(bound::BoundArgs),
     /// The paper's Table 3 as distributions over many seeds: QL and FTQL k = 10, 1, 0.1.
+    #[command(allow_negative_numbers = true)]
     Table3(study::Table3Args),
     /// Run any study file (named variants of every option) with the same statistics and outputs.
+    #[command(allow_negative_numbers = true)]
     Study(study::StudyArgs),
     /// Combine the shard folders of one study (`--shard I/N`) into its results.
     Merge(study::MergeArgs),

@@ -12,7 +12,7 @@ pub struct ReplayArgs {
     env: EnvKind,
     /// [toy-text tasks] `reset(seed=S)` as Gymnasium's: the start and every step's outcome drawn
     /// from numpy's PCG64 seeded with S. The CSV is `step,action,state,reward,terminated,truncated,prob`.
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", value_parser = super::args::seed_arg)]
     seed: Option<u64>,
     /// The start state, comma-separated in Gymnasium's order: cartpole x,x_dot,theta,theta_dot;
     /// acrobot theta1,theta2,dtheta1,dtheta2; mountaincar position,velocity (or --position).

@@ -28,7 +28,7 @@ pub struct StoreArgs {
     shard: Option<Shard>,
     /// Seeds per chunk file (1..=1000000): the unit of work that an interruption can lose
     /// [default: 1000, or for studies of over 32,000 seeds at most 32 chunks a variant]
-    #[arg(long)]
+    #[arg(long, value_parser = super::args::count_arg)]
     chunk: Option<u64>,
     /// Also write each variant, once all its chunks are done, to --out's variants/: its rows and
     /// its curves condensed to what the reports read, a file that stands for its chunks. Commit
@@ -51,10 +51,10 @@ pub struct MergeArgs {
 #[derive(Debug, Args)]
 pub struct Table3Args {
     /// Learners per variant (1..=100000000); every variant uses the same seeds.
-    #[arg(long, default_value_t = TABLE3_DEFAULT_SEEDS)]
+    #[arg(long, default_value_t = TABLE3_DEFAULT_SEEDS, value_parser = super::args::count_arg)]
     seeds: u64,
     /// First seed (seeds are S, S+1, ...).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = super::args::seed_arg)]
     base_seed: u64,
     #[command(flatten)]
     exec: ExecArgs,
@@ -71,10 +71,10 @@ pub struct StudyArgs {
     #[arg(long, value_name = "FILE.toml")]
     config: PathBuf,
     /// Override the file's seeds per variant.
-    #[arg(long)]
+    #[arg(long, value_parser = super::args::count_arg)]
     seeds: Option<u64>,
     /// Override the file's first seed.
-    #[arg(long)]
+    #[arg(long, value_parser = super::args::seed_arg)]
     base_seed: Option<u64>,
     #[command(flatten)]
     exec: ExecArgs,
