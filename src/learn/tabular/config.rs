@@ -92,9 +92,9 @@ crate::learner_config! {
     flag grid_low: Floats; arg(value_name = "LOW,..", value_parser = list_arg, allow_hyphen_values = true, help_heading = ENVS),
     /// [ql, ftql] Upper bounds of a uniform grid's box (see --grid-low).
     flag grid_high: Floats; arg(value_name = "HIGH,..", value_parser = list_arg, allow_hyphen_values = true, help_heading = ENVS),
-    /// The start table of --q-init file: float64 .npy of shape (N, M, 3) for an NxM grid
-    /// ((19, 15, 3) for the tutorial grid; in general the grid's counts then the actions), C
-    /// order, as numpy.save writes it.
+    /// The start table of --q-init file: float64 .npy, C order, as numpy.save writes it; shape:
+    /// the grid's counts, then the actions (as --save-q writes it: (19, 15, 3) on Mountain Car's
+    /// default grid, (6, 6, 12, 12, 2) on CartPole's).
     flag q_file: PathBuf; arg(value_name = "FILE.npy", help_heading = PERTURB),
     /// Lower end of the start range (Mountain Car: -1.2..=0.6). CartPole and Acrobot: one value for
     /// every state component or one per component, comma-separated.
