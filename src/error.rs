@@ -38,7 +38,7 @@ pub enum ConfigError {
 
 /// An option's flag from its key (`batch_size` → `batch-size`): the declared options name their
 /// errors by field.
-fn flag(name: &str) -> String {
+pub(crate) fn flag(name: &str) -> String {
     name.replace('_', "-")
 }
 

@@ -111,6 +111,22 @@ fn cast_indices(obs: &Bound<'_, PyArray2<f32>>, out: &Bound<'_, PyArray1<i64>>) 
     }
 }
 
+/// Observations as a step returns them: cast into `index`, int64 state indices, for a
+/// `Discrete` task; as they are otherwise.
+fn returned<'py>(
+    obs: &Bound<'py, PyArray2<f32>>,
+    index: Option<&Py<PyArray1<i64>>>,
+) -> Bound<'py, PyAny> {
+    match index {
+        Some(index) => {
+            let index = index.bind(obs.py());
+            cast_indices(obs, index);
+            index.clone().into_any()
+        }
+        None => obs.clone().into_any(),
+    }
+}
+
 /// `num_envs` sub-envs of any task of the registry with Gymnasium 1.x's vector semantics (see
 /// `ftql.CartPoleVectorEnv`): sub-env `i` seeded with `seed + i`, `TimeLimit`, both autoreset
 /// modes, exact or on SIMD lanes.
@@ -280,22 +296,8 @@ impl VectorCore {
         let (trunc, reset) = (arrays.truncated.bind(py), arrays.reset.bind(py));
         let fin_obs = arrays.final_obs.as_ref().map(|x| x.bind(py));
         let ended = arrays.ended.as_ref().map(|x| x.bind(py));
-        let obs_out = match &arrays.index {
-            Some(index) => {
-                let index = index.bind(py);
-                cast_indices(obs, index);
-                index.clone().into_any()
-            }
-            None => obs.clone().into_any(),
-        };
-        let fin_out = fin_obs.map(|f| match &arrays.final_index {
-            Some(fi) => {
-                let fi = fi.bind(py);
-                cast_indices(f, fi);
-                fi.clone().into_any()
-            }
-            None => f.clone().into_any(),
-        });
+        let obs_out = returned(obs, arrays.index.as_ref());
+        let fin_out = fin_obs.map(|f| returned(f, arrays.final_index.as_ref()));
         Ok((
             obs_out,
             rew.clone(),

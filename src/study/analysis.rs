@@ -266,15 +266,8 @@ fn analyse_uncorrected(study: &Study, results: &[VariantRuns]) -> Vec<VariantSta
             let mut metrics = main_metrics(results, i, base, &summaries[i], v.paper.as_ref());
             // A metric some variants have, with its test against the baseline.
             let against_base = |metric: &'static str, seed: u64| {
-                let vs = base.map(|b| compare(&r.runs, &results[b].runs, metric, seed));
-                MetricStats {
-                    metric,
-                    summary: summary(&r.runs, metric, seed),
-                    share_as_good_as_paper: None,
-                    vs_baseline: vs.as_ref().map(|c| c.0.clone()),
-                    p_holm: None,
-                    effect: vs.map(|c| c.1),
-                }
+                let s = summary(&r.runs, metric, seed);
+                tested(results, i, base, metric, seed, s, None)
             };
             if v.cfg.tabular().and_then(|c| c.change_at()).is_some() {
                 for (k, &metric) in CHANGE_METRICS.iter().enumerate() {
@@ -325,22 +318,38 @@ fn main_metrics(
     summaries: &[Summary],
     paper: Option<&PaperColumn>,
 ) -> Vec<MetricStats> {
-    let r = &results[i];
+    let runs = &results[i].runs;
     METRICS
         .iter()
         .enumerate()
         .map(|(m, &metric)| {
-            let vs = base.map(|b| compare(&r.runs, &results[b].runs, metric, (i * 16 + m) as u64));
-            MetricStats {
-                metric,
-                summary: summaries[m].clone(),
-                share_as_good_as_paper: paper.and_then(|p| as_good_as_paper(&r.runs, metric, p)),
-                vs_baseline: vs.as_ref().map(|c| c.0.clone()),
-                p_holm: None,
-                effect: vs.map(|c| c.1),
-            }
+            let share = paper.and_then(|p| as_good_as_paper(runs, metric, p));
+            let seed = (i * 16 + m) as u64;
+            tested(results, i, base, metric, seed, summaries[m].clone(), share)
         })
         .collect()
+}
+
+/// Variant `i`'s `metric`: its summary, the share of its runs as good as the paper's column
+/// (given), and its test against the baseline `base` on the stream `seed`.
+fn tested(
+    results: &[VariantRuns],
+    i: usize,
+    base: Option<usize>,
+    metric: &'static str,
+    seed: u64,
+    summary: Summary,
+    share_as_good_as_paper: Option<f64>,
+) -> MetricStats {
+    let vs = base.map(|b| compare(&results[i].runs, &results[b].runs, metric, seed));
+    MetricStats {
+        metric,
+        summary,
+        share_as_good_as_paper,
+        vs_baseline: vs.as_ref().map(|c| c.0.clone()),
+        p_holm: None,
+        effect: vs.map(|c| c.1),
+    }
 }
 
 /// A metric's summary with no test and no paper column.

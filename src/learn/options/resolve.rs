@@ -7,7 +7,7 @@ use super::{
     TABULAR_ALGOS, TabularOptions,
 };
 use crate::env::{EnvKind, Environment};
-use crate::error::ConfigError;
+use crate::error::{ConfigError, flag};
 use crate::grid::{Bounds, Grid};
 use crate::learn::deep::DeepConfig;
 use crate::learn::deep::c51::default_support_for;
@@ -25,7 +25,7 @@ fn first_given(flags: &[(bool, &'static str)]) -> Option<&'static str> {
 
 /// The first option of a group that is given, as the CLI names it.
 fn first_set(given: Vec<&'static str>) -> Option<String> {
-    given.first().map(|k| k.replace('_', "-"))
+    given.first().map(|k| flag(k))
 }
 
 impl Options {
@@ -146,7 +146,7 @@ impl Options {
             .0
             .keys()
             .find(|k| *k != "goal_reward" || env != EnvKind::MountainCar);
-        if let Some(k) = first_set(self.tabular.given()).or(physics.map(|k| k.replace('_', "-"))) {
+        if let Some(k) = first_set(self.tabular.given()).or(physics.map(|k| flag(k))) {
             return Err(ConfigError::OnlyFor {
                 name: k,
                 algos: TABULAR_ALGOS,
