@@ -37,7 +37,7 @@ first table of a committed generated Markdown file). Helpers for expressions: `p
 `upper_bound_share` (Clopper-Pearson), `exact_mw_p`, `p_better`, `rows_differ`, `paper_says`
 (the paper's copy in docs/paper/), `model_meta`, and the table generators `claims_table`,
 `table2_md`, `table2_tests`, `metric_table`, `change_table`, `report_table`, `sb3_table`,
-`stage_table`, `ambiguity_summary`, `models_table`.
+`stage_table`, `ambiguity_summary`, `models_table`, `gallery_table`.
 
 The findings are a file's text between `<!--findings-->` and `<!--/findings-->`, or, in a results
 README with no such marks, the whole file less what `<!--record-->` and `<!--/record-->` mark
@@ -902,6 +902,18 @@ def models_table(check):
     return "\n".join(out)
 
 
+def gallery_table(episodes):
+    """docs/gallery.md: `scripts/gallery.sh`'s episodes.csv, each task's picture beside what its
+    episode did and how often its policy succeeds."""
+    out = ["| task | the first greedy episode | policy | its greedy success rate (100 episodes) |",
+           "| --- | --- | --- | --- |"]
+    for r in episodes.rows:
+        policy = f"`{r['policy']}`"
+        out.append(f"| {r['task']}<br>![{r['task']}](gallery/{r['task']}.gif) | {r['steps']} steps, "
+                   f"return {float(r['return']):g}, {r['ending']}, {r['success']} | {policy} | {float(r['success_rate']):g}% |")
+    return "\n".join(out)
+
+
 def stage_table(study, rows, columns):
     """A tuning stage's table: `rows` are (label, variant) pairs, `columns` names from
     COLUMNS_OF_A_STAGE below; a run that never succeeds prints "never"."""
@@ -934,6 +946,7 @@ def stage_table(study, rows, columns):
 
 
 HELPERS.update(SB3_WITHIN=compare_sb3.WITHIN, stage_table=stage_table, models_table=models_table,
+               gallery_table=gallery_table,
                ambiguity_summary=ambiguity_summary, report_table=report_table,
                metric_table=metric_table, table2_tests=table2_tests, table2_md=table2_md,
                sb3_table=sb3_table, change_table=change_table)

@@ -103,6 +103,11 @@ impl AtomicFile {
         })
     }
 
+    /// The path the file will have, as the user gave it.
+    pub fn target(&self) -> &Path {
+        &self.target
+    }
+
     pub fn writer(&mut self) -> &mut dyn Write {
         match &mut self.sink {
             Sink::Atomic(tmp) => tmp.as_file_mut(),

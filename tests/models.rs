@@ -181,3 +181,161 @@ fn committed_models_still_reproduce_their_training_evaluation() {
     }
     assert_eq!(n, 3);
 }
+
+/// The number after `key` in `text` (`key` ends before it).
+fn number_after(text: &str, key: &str) -> f64 {
+    let at = text
+        .find(key)
+        .unwrap_or_else(|| panic!("no {key:?} in {text}"))
+        + key.len();
+    let s: String = text[at..]
+        .chars()
+        .take_while(|c| c.is_ascii_digit() || "-.".contains(*c))
+        .collect();
+    s.parse().unwrap_or_else(|_| panic!("{key:?} in {text}"))
+}
+
+#[test]
+fn eval_draws_the_first_greedy_episode_as_a_gif_and_a_strip() {
+    let dir = tempfile::tempdir().unwrap();
+    let (gif, png) = (dir.path().join("e.gif"), dir.path().join("e.png"));
+    let model = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/results/models/cartpole-dqn-zoo.safetensors"
+    );
+    let out = ftql(&[
+        "eval",
+        "--model",
+        model,
+        "--episodes",
+        "1",
+        "--gif",
+        gif.to_str().unwrap(),
+        "--strip",
+        png.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = stdout(&out);
+    // The episode drawn is the evaluation's: with one episode, its return is the mean return.
+    let steps = number_after(&text, "greedy episode 1 of seed 0: ");
+    assert_eq!(
+        number_after(&text, "mean return "),
+        number_after(&text, "steps, return ")
+    );
+    let mut decoder = gif::DecodeOptions::new();
+    decoder.set_color_output(gif::ColorOutput::Indexed);
+    let mut frames = decoder
+        .read_info(std::fs::File::open(&gif).unwrap())
+        .unwrap();
+    let (w, h) = (frames.width(), frames.height());
+    let mut pictures = Vec::new();
+    while let Some(f) = frames.read_next_frame().unwrap() {
+        assert_eq!((f.width, f.height), (w, h));
+        pictures.push(f.buffer.to_vec());
+    }
+    // One frame per state: the start's and one per step.
+    assert_eq!(pictures.len() as f64, steps + 1.0, "{text}");
+    assert!(pictures.windows(2).any(|p| p[0] != p[1]), "the frames move");
+    let strip = png::Decoder::new(std::fs::File::open(&png).unwrap());
+    let info = strip.read_info().unwrap().info().clone();
+    assert_eq!(
+        (info.width, info.height as u16),
+        (6 * (w as u32 + 4) - 4, h)
+    );
+}
+
+#[test]
+fn a_q_tables_episode_is_its_evaluations_first() {
+    let dir = tempfile::tempdir().unwrap();
+    let q = dir.path().join("q.npy");
+    let gif = dir.path().join("q.gif");
+    for env in ["frozenlake", "taxi", "mountaincar"] {
+        let train = sh(&format!(
+            "run --env {env} --algo ql --seed 2 --episodes 300 --save-q {}",
+            q.display()
+        ));
+        assert!(train.status.success(), "{}", stderr(&train));
+        for seed in ["0", "5"] {
+            let out = ftql(&[
+                "eval",
+                "--q-file",
+                q.to_str().unwrap(),
+                "--env",
+                env,
+                "--episodes",
+                "1",
+                "--seed",
+                seed,
+                "--gif",
+                gif.to_str().unwrap(),
+            ]);
+            assert!(out.status.success(), "{}", stderr(&out));
+            let text = stdout(&out);
+            assert_eq!(
+                number_after(&text, "mean return "),
+                number_after(&text, "steps, return "),
+                "{env} seed {seed}: {text}"
+            );
+        }
+    }
+    // A picture that cannot be written fails before the evaluation, and leaves no file.
+    let bad = ftql(&[
+        "eval",
+        "--q-file",
+        q.to_str().unwrap(),
+        "--gif",
+        "/nonexistent/dir/e.gif",
+    ]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(
+        stderr(&bad).contains("cannot write /nonexistent/dir/e.gif"),
+        "{}",
+        stderr(&bad)
+    );
+    assert!(
+        !stdout(&bad).contains("greedy evaluation"),
+        "{}",
+        stdout(&bad)
+    );
+}
+
+#[test]
+fn the_gallery_is_what_its_script_makes() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = env!("CARGO_MANIFEST_DIR");
+    let out = std::process::Command::new("bash")
+        .arg("scripts/gallery.sh")
+        .arg(dir.path())
+        .current_dir(root)
+        .env("FTQL", env!("CARGO_BIN_EXE_ftql"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let committed = std::path::Path::new(root).join("docs/guide/gallery");
+    let mut names: Vec<_> = std::fs::read_dir(&committed)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    names.sort();
+    let mut made: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    made.sort();
+    assert_eq!(names, made);
+    for n in &names {
+        let (a, b) = (
+            std::fs::read(committed.join(n)).unwrap(),
+            std::fs::read(dir.path().join(n)).unwrap(),
+        );
+        assert!(
+            a == b,
+            "docs/guide/gallery/{} differs from what scripts/gallery.sh makes",
+            n.to_string_lossy()
+        );
+    }
+}

@@ -38,7 +38,7 @@ _cpu.check()
 
 import gymnasium as gym  # noqa: E402
 
-from . import _core, _registry  # noqa: E402
+from . import _core, _registry, render  # noqa: E402
 from .envs import AcrobotEnv, CartPoleEnv, MountainCarEnv, _ClassicEnv  # noqa: E402
 from .models import Model, load  # noqa: E402
 from .toy_text import CliffWalkingEnv, FrozenLakeEnv, TaxiEnv, _ToyText  # noqa: E402
@@ -65,8 +65,10 @@ def _generic_env(name: str) -> type:
     """A single env class for task ``name`` of the registry, which no named class serves: the
     toy-text or continuous-state generic one, named after its Gymnasium id."""
     base = _ToyText if _registry.INFO[name]["toy_text"] else _ClassicEnv
+    # Gymnasium's renderer draws a task that Gymnasium has; one of the library alone renders nothing.
+    modes = base.metadata["render_modes"] if render.gymnasium_spec(name) else []
     return type(_registry.gym_base(name).replace("-", "_") + "Env", (base,),
-                {"_task": name, "__module__": __name__,
+                {"_task": name, "__module__": __name__, "metadata": {**base.metadata, "render_modes": modes},
                  "__doc__": f"{_registry.INFO[name]['gym_id']} of the registry, keyword arguments its parameters."})
 
 

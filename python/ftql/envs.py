@@ -18,7 +18,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.envs.classic_control import utils as classic_control_utils
 
-from . import _core, _registry
+from . import _core, _registry, render
 
 
 def _space(d: dict) -> spaces.Space:
@@ -28,11 +28,6 @@ def _space(d: dict) -> spaces.Space:
         return spaces.Discrete(d["observation_n"])
     return spaces.Box(np.array(d["observation_low"], dtype=np.float32),
                       np.array(d["observation_high"], dtype=np.float32), dtype=np.float32)
-
-
-def _check_render_mode(name: str, render_mode: Optional[str]) -> None:
-    if render_mode is not None:
-        raise ValueError(f"render_mode={render_mode!r} is not supported: ftql.{name} renders nothing (use None)")
 
 
 def _check_seed(seed) -> None:
@@ -48,8 +43,9 @@ class _RegistryEnv(gym.Env):
     _task = ""
 
     def _init(self, task: str, params: dict, render_mode: Optional[str]) -> None:
-        _check_render_mode(type(self).__name__, render_mode)
-        self.render_mode = None
+        render.check_mode(self, render_mode)
+        self.render_mode = render_mode
+        self._view = None if render_mode is None else render.View(task, render_mode, self._sync_view)
         # The task and its parameters by the library's names: what the vector env builds on.
         self._task, self._params = task, dict(params)
         self._core = _core.EnvCore(task, self._params)
@@ -68,13 +64,37 @@ class _RegistryEnv(gym.Env):
         base = _registry.INFO[cls._task]["params"]
         return {k: v for k, v in _registry.INFO[task]["params"].items() if v != base[k]}
 
+    def _sync_view(self, view: gym.Env) -> None:
+        """Copy the state onto Gymnasium's env ``view``: what its ``render`` reads."""
+        view.state = self.state
+
     def render(self):
-        return None
+        """Gymnasium's frame of the current state (``ftql.render``): an RGB array, an ANSI string,
+        or ``None`` (``"human"``, which draws in a window)."""
+        if self._view is None:
+            gym.logger.warn("You are calling render method without specifying any render mode. "
+                            f'You can specify the render_mode at initialization, e.g. '
+                            f'gym.make("ftql/{_registry.INFO[self._task]["gym_id"]}", render_mode="rgb_array")')
+            return None
+        return self._view.frame()
+
+    def _shown(self, out):
+        """``out``, after the frame that ``"human"`` draws at each reset and step, as Gymnasium's do."""
+        if self.render_mode == "human":
+            self.render()
+        return out
+
+    def close(self):
+        if self._view is not None:
+            self._view.close()
+        super().close()
 
 
 class _ClassicEnv(_RegistryEnv):
     """A continuous-state task of the registry (a ``Box`` observation): the library's reset and
     step, Gymnasium's draws. Keyword arguments are the task's parameters."""
+
+    metadata: dict[str, Any] = {"render_modes": render.CLASSIC_MODES, "render_fps": 30}
 
     def __init__(self, render_mode: Optional[str] = None, **params):
         self._init(self._task, params, render_mode)
@@ -86,7 +106,7 @@ class _ClassicEnv(_RegistryEnv):
             raise gym.error.ResetNeeded("call reset() before step()")
         state, terminated, reward, obs = self._core.step(self.state.tolist(), int(action), self.np_random.random)
         self.state = np.array(state, dtype=np.float64)
-        return np.array(obs, dtype=np.float32), reward, terminated, False, {}
+        return self._shown((np.array(obs, dtype=np.float32), reward, terminated, False, {}))
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
         _check_seed(seed)
@@ -97,7 +117,7 @@ class _ClassicEnv(_RegistryEnv):
             low, high = classic_control_utils.maybe_parse_reset_bounds(options, box_low[0], box_high[0])
         state, obs = self._core.reset(self.np_random.random, low, high)
         self.state = np.array(state, dtype=np.float64)
-        return self._reset_obs(obs), {}
+        return self._shown((self._reset_obs(obs), {}))
 
     def _reset_obs(self, obs: list) -> np.ndarray:
         """The reset's observation: the library's, cast to float32."""
@@ -113,7 +133,6 @@ class MountainCarEnv(_ClassicEnv):
     """
 
     def __init__(self, render_mode: Optional[str] = None, goal_velocity: float = 0):
-        _check_render_mode(type(self).__name__, render_mode)
         if not isinstance(goal_velocity, (int, float)) or not math.isfinite(goal_velocity):
             raise ValueError(f"goal_velocity must be a finite number, got {goal_velocity!r}")
         super().__init__(render_mode, goal_velocity=float(goal_velocity))
@@ -134,7 +153,7 @@ class CartPoleEnv(_ClassicEnv):
     the 500-step ``TimeLimit``. As Gymnasium's, a step after termination returns reward 0.
     """
 
-    metadata = {"render_modes": [], "render_fps": 50}
+    metadata = {"render_modes": render.CLASSIC_MODES, "render_fps": 50}
 
     def __init__(self, render_mode: Optional[str] = None):
         super().__init__(render_mode)
@@ -170,7 +189,7 @@ class AcrobotEnv(_ClassicEnv):
     500-step ``TimeLimit``.
     """
 
-    metadata = {"render_modes": [], "render_fps": 15}
+    metadata = {"render_modes": render.CLASSIC_MODES, "render_fps": 15}
 
     def _reset_obs(self, obs: list) -> np.ndarray:
         # Gymnasium's _get_ob: numpy's float32 cos and sin, which differ from the correctly rounded
@@ -178,3 +197,16 @@ class AcrobotEnv(_ClassicEnv):
         s = self.state.astype(np.float32)
         return np.array([np.cos(s[0]), np.sin(s[0]), np.cos(s[1]), np.sin(s[1]), s[2], s[3]],
                         dtype=np.float32)
+
+    def _sync_view(self, view: gym.Env) -> None:
+        # Gymnasium keeps the reset's state as float32 (its cos and sin in the frame are float32
+        # ones), a step's as float64.
+        view.state = self.state.astype(np.float32) if self._fresh else self.state
+
+    def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
+        self._fresh = True
+        return super().reset(seed=seed, options=options)
+
+    def step(self, action: int):
+        self._fresh = False
+        return super().step(action)

@@ -16,7 +16,7 @@ from typing import Any, Optional
 import gymnasium as gym
 import numpy as np
 
-from . import _core, _registry
+from . import _core, _registry, render
 from .envs import _check_seed, _RegistryEnv
 
 
@@ -24,7 +24,7 @@ class _ToyText(_RegistryEnv):
     """A toy-text task of the registry: the model, the spaces, reset and step. Keyword arguments
     are the task's parameters."""
 
-    metadata = {"render_modes": [], "render_fps": 4}
+    metadata = {"render_modes": render.TOY_TEXT_MODES, "render_fps": 4}
     # Gymnasium's reset info["prob"]: the int 1 (Taxi's is 1.0).
     _reset_prob: Any = 1
 
@@ -63,14 +63,17 @@ class _ToyText(_RegistryEnv):
             raise gym.error.ResetNeeded("call reset() before step()")
         s, r, terminated, p = self._sample(int(action), float(self.np_random.random()))
         self.s, self.lastaction = int(s), int(action)
-        return self.s, self._reward(r), bool(terminated), False, self._info(p)
+        return self._shown((self.s, self._reward(r), bool(terminated), False, self._info(p)))
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
         _check_seed(seed)
         super().reset(seed=seed)
         self.s = int(self._core.start(float(self.np_random.random())))
         self.lastaction = None
-        return self.s, self._info(self._reset_prob)
+        return self._shown((self.s, self._info(self._reset_prob)))
+
+    def _sync_view(self, view: gym.Env) -> None:
+        view.s, view.lastaction = self.s, self.lastaction
 
 
 @_registry.named
@@ -140,7 +143,7 @@ class TaxiEnv(_ToyText):
                  fickle_probability: float = 0.3):
         self.is_rainy, self.fickle_passenger = bool(is_rainy), bool(fickle_passenger)
         self.rainy_probability, self.fickle_probability = rainy_probability, fickle_probability
-        self.fickle_step = False
+        self.fickle_step, self._heading = False, 0
         params = {"is_rainy": self.is_rainy, "rainy_probability": rainy_probability,
                   "fickle_probability": fickle_probability}
         # Gymnasium's env.P and start: the model without the fickleness.
@@ -170,6 +173,15 @@ class TaxiEnv(_ToyText):
         self.fickle_step = False
         j = int(self.np_random.choice(self._fickle.n_states // n - 1))
         return self._fickle.sample(self.s + n * (1 + j), action, u)[0], r, terminated, p
+
+    def _sync_view(self, view: gym.Env) -> None:
+        super()._sync_view(view)
+        # Gymnasium's taxi faces south after a reset and turns, in each frame drawn, to the last
+        # move (not to a pickup or drop-off). Kept here, not on Gymnasium's env, so that a copy
+        # of this env draws as the original.
+        if self.lastaction is None or self.lastaction < 4:
+            self._heading = self.lastaction or 0
+        view.taxi_orientation = self._heading
 
     def action_mask(self, state: int) -> np.ndarray:
         return np.array(_core.taxi_action_mask(int(state)), dtype=np.int8)

@@ -48,7 +48,7 @@ def test_bit_for_bit_against_gymnasium(env_id):
 @pytest.mark.parametrize("cls", [ftql.CartPoleEnv, ftql.AcrobotEnv])
 def test_bad_arguments_raise_value_error(cls):
     with pytest.raises(ValueError, match="render_mode"):
-        cls(render_mode="human")
+        cls(render_mode="ansi")
     env = cls()
     with pytest.raises(ValueError, match="seed"):
         env.reset(seed=-1)

@@ -162,7 +162,7 @@ def test_bad_steps_and_seeds_raise_value_error():
     with pytest.raises(ValueError, match="valid action"):
         single.step(5)
     with pytest.raises(ValueError, match="render_mode"):
-        ftql.MountainCarEnv(render_mode="human")
+        ftql.MountainCarEnv(render_mode="ansi")
 
 
 def test_copy_false_returns_the_envs_own_arrays_with_the_same_values():

@@ -110,7 +110,7 @@ def test_check_env_and_spaces(env_id):
     (lambda: ftql.FrozenLakeEnv(reward_schedule=(1, 0)), "reward_schedule"),
     (lambda: ftql.TaxiEnv(fickle_probability=1.5), "for fickle_probability"),
     (lambda: ftql.TaxiEnv(rainy_probability=-0.1), "for rainy_probability"),
-    (lambda: ftql.CliffWalkingEnv(render_mode="human"), "render_mode"),
+    (lambda: ftql.CliffWalkingEnv(render_mode="rgb"), "render_mode"),
 ])
 def test_bad_arguments_are_value_errors(make, match):
     with pytest.raises(ValueError, match=match):

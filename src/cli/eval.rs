@@ -3,16 +3,20 @@
 //! own. With the training run's defaults (its episodes, seed and suite, no `--shift`) the numbers
 //! are the training run's final evaluation, bit for bit.
 
+use super::gif::{Film, STRIP_FRAMES};
 use super::usage;
 use clap::Args;
-use ftql::env::{CosKind, EnvKind};
+use ftql::env::{CosKind, EnvKind, Params};
+use ftql::fsio::AtomicFile;
 use ftql::grid::Grid;
 use ftql::learn::Task;
 use ftql::learn::deep::model::Model;
 use ftql::learn::options::{Algo, Learner, Options};
 use ftql::learn::perturb::EnvChanges;
-use ftql::learn::robustness::{self, EvalResult};
+use ftql::learn::profile::Profile;
+use ftql::learn::robustness::{self, Episode, EvalResult};
 use ftql::learn::{QInit, QTable};
+use ftql::rng::Stream;
 use std::path::PathBuf;
 
 #[derive(Debug, Args)]
@@ -75,6 +79,14 @@ pub struct EvalArgs {
     /// [--q-file, mountaincar] The training run's --goal-reward.
     #[arg(long)]
     pub goal_reward: Option<f64>,
+    /// Also draw the evaluation's first greedy episode (the seed's, in the task --shift gives)
+    /// as an animated GIF at Gymnasium's frame rate for the task.
+    #[arg(long, value_name = "FILE.gif")]
+    pub gif: Option<PathBuf>,
+    /// Also draw that episode as a PNG strip of six of its frames, the first and the last among
+    /// them (for a README).
+    #[arg(long, value_name = "FILE.png")]
+    pub strip: Option<PathBuf>,
 }
 
 const MAX_EPISODES: u32 = 1_000_000;
@@ -88,14 +100,25 @@ pub fn eval(a: EvalArgs) -> anyhow::Result<()> {
         )));
     }
     let changes = a.shift.clone().unwrap_or_default();
+    // The picture files are opened first, so that a path that cannot be written fails before
+    // the evaluation runs.
+    let watch = Watch {
+        gif: a.gif.as_deref().map(AtomicFile::create).transpose()?,
+        strip: a.strip.as_deref().map(AtomicFile::create).transpose()?,
+    };
     match (&a.model, &a.q_file) {
-        (Some(path), _) => eval_model(&a, path, &changes),
-        (None, Some(path)) => eval_table(&a, path, &changes),
+        (Some(path), _) => eval_model(&a, path, &changes, watch),
+        (None, Some(path)) => eval_table(&a, path, &changes, watch),
         (None, None) => Err(usage("give --model FILE.safetensors or --q-file FILE.npy")),
     }
 }
 
-fn eval_model(a: &EvalArgs, path: &std::path::Path, changes: &EnvChanges) -> anyhow::Result<()> {
+fn eval_model(
+    a: &EvalArgs,
+    path: &std::path::Path,
+    changes: &EnvChanges,
+    watch: Watch,
+) -> anyhow::Result<()> {
     for (flag, set) in [
         ("--grid", a.grid.is_some()),
         ("--grid-low", a.grid_low.is_some()),
@@ -141,10 +164,30 @@ fn eval_model(a: &EvalArgs, path: &std::path::Path, changes: &EnvChanges) -> any
             if *t == e { "is the same" } else { "DIFFERS" }
         );
     }
+    if watch.wanted() {
+        let mut policy = model.policy();
+        let mut act = |obs: &[f64]| {
+            let o: Vec<f32> = obs.iter().map(|&x| x as f32).collect();
+            policy.predict(&o)[0]
+        };
+        let kind = model.cfg.env;
+        let watched = if kind == EnvKind::MountainCar {
+            record(&changes.shift(model.cfg.env_params())?, seed, &mut act)
+        } else {
+            let task = Task::of(kind).changed(changes)?;
+            ftql::with_env!(kind, E => record(&task.env::<E>(model.cfg.cos), seed, &mut act))
+        };
+        watch.write(kind, seed, watched)?;
+    }
     Ok(())
 }
 
-fn eval_table(a: &EvalArgs, path: &std::path::Path, changes: &EnvChanges) -> anyhow::Result<()> {
+fn eval_table(
+    a: &EvalArgs,
+    path: &std::path::Path,
+    changes: &EnvChanges,
+    watch: Watch,
+) -> anyhow::Result<()> {
     let episodes = a.episodes.unwrap_or(100);
     let mut opts = Options::default();
     opts.common.algo = Some(Algo::Ql);
@@ -179,7 +222,94 @@ fn eval_table(a: &EvalArgs, path: &std::path::Path, changes: &EnvChanges) -> any
         shift_text(changes)
     );
     print!("{}", rows(cfg.task.kind(), &e));
+    if watch.wanted() {
+        let kind = cfg.task.kind();
+        let watched = if kind == EnvKind::MountainCar {
+            let mut act =
+                |o: &[f64]| table.argmax(cfg.grid.state_index([o[0] as f32, o[1] as f32]));
+            record(&cfg.task.env::<Params>(cfg.cos), seed, &mut act)
+        } else {
+            ftql::with_env!(kind, E => {
+                let grid = cfg.discretiser::<E>();
+                record(&cfg.task.env::<E>(cfg.cos), seed, &mut |o| table.argmax(grid.index(o)))
+            })
+        };
+        watch.write(kind, seed, watched)?;
+    }
     Ok(())
+}
+
+/// The states of the evaluation's first greedy episode of `policy` in `env` (`seed`'s
+/// evaluation stream, as [`robustness::evaluate_table`] and the models' evaluation draw it).
+fn record<E: Profile>(env: &E, seed: u64, policy: &mut dyn FnMut(&[f64]) -> usize) -> Watched {
+    let [.., mut stream] = Stream::split::<5>(seed);
+    let mut states = Vec::new();
+    let e = robustness::episode(env, &mut stream, policy, &mut |s| {
+        states.push(s.as_ref().to_vec())
+    });
+    Watched {
+        states,
+        success: env.success(e.ret, e.terminated, e.steps),
+        episode: e,
+    }
+}
+
+/// A recorded episode: its states, the start's first, its end, and whether it is a success by
+/// docs#success's rule.
+struct Watched {
+    states: Vec<Vec<f64>>,
+    episode: Episode,
+    success: bool,
+}
+
+/// The files of `--gif` and `--strip`, opened before the evaluation.
+struct Watch {
+    gif: Option<AtomicFile>,
+    strip: Option<AtomicFile>,
+}
+
+impl Watch {
+    fn wanted(&self) -> bool {
+        self.gif.is_some() || self.strip.is_some()
+    }
+
+    /// The episode drawn and written, and a line that says so.
+    fn write(self, kind: EnvKind, seed: u64, w: Watched) -> anyhow::Result<()> {
+        let (film, e) = (Film::draw(kind, &w.states), w.episode);
+        let mut wrote = Vec::new();
+        if let Some(mut file) = self.gif {
+            file.writer().write_all(&film.gif()?)?;
+            wrote.push(format!(
+                "{} ({} frames at {} fps)",
+                file.target().display(),
+                film.frames.len(),
+                film.fps
+            ));
+            file.commit()?;
+        }
+        if let Some(mut file) = self.strip {
+            file.writer().write_all(&film.strip()?)?;
+            wrote.push(format!(
+                "{} ({} frames)",
+                file.target().display(),
+                STRIP_FRAMES.min(film.frames.len())
+            ));
+            file.commit()?;
+        }
+        println!(
+            "  greedy episode 1 of seed {seed}: {} steps, return {}, {}, {} -> {}",
+            e.steps,
+            e.ret,
+            if e.terminated {
+                "terminated"
+            } else {
+                "time limit"
+            },
+            if w.success { "a success" } else { "no success" },
+            wrote.join(", ")
+        );
+        Ok(())
+    }
 }
 
 fn shift_text(c: &EnvChanges) -> String {

@@ -135,27 +135,11 @@ fn run_greedy<E: Profile>(
     policy: &mut dyn FnMut(&[f64]) -> usize,
     success: impl Fn(f64, bool, u32) -> bool,
 ) -> EvalResult {
-    let rewards = env.rewards();
     let (mut total, mut successes) = (0.0f64, 0u32);
-    let max_steps = env.settings().max_steps;
     for _ in 0..episodes {
-        let mut state = env.reset(|| stream.next_f64());
-        let mut obs = observe_noisy(env, &state, || stream.next_f64());
-        let (mut steps, mut ret) = (0u32, 0.0f64);
-        loop {
-            let a = executed_action(env, policy(obs.as_ref()), || stream.next_f64());
-            let dyn_u = env.dynamics_noisy().then(|| stream.next_f64());
-            state = env.step(&state, a, dyn_u);
-            steps += 1;
-            let terminated = env.terminated(&state);
-            ret += env.reward(&state, terminated, rewards);
-            if terminated || steps >= max_steps {
-                successes += success(ret, terminated, steps) as u32;
-                break;
-            }
-            obs = observe_noisy(env, &state, || stream.next_f64());
-        }
-        total += ret;
+        let e = episode(env, stream, policy, &mut |_| {});
+        successes += success(e.ret, e.terminated, e.steps) as u32;
+        total += e.ret;
     }
     let n = episodes.max(1) as f64;
     EvalResult {
@@ -163,6 +147,47 @@ fn run_greedy<E: Profile>(
         mean_return: total / n,
         success_rate: successes as f64 / n,
         robust_success: None,
+    }
+}
+
+/// One greedy episode's end: its return, whether it terminated (or hit the time limit), its steps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Episode {
+    pub ret: f64,
+    pub terminated: bool,
+    pub steps: u32,
+}
+
+/// One greedy episode of [`greedy_env`] with `seen` called on every state, the start's first:
+/// the episode's draws from `stream` are the evaluation's.
+pub fn episode<E: Environment>(
+    env: &E,
+    stream: &mut Stream,
+    policy: &mut dyn FnMut(&[f64]) -> usize,
+    seen: &mut dyn FnMut(&E::State),
+) -> Episode {
+    let rewards = env.rewards();
+    let max_steps = env.settings().max_steps;
+    let mut state = env.reset(|| stream.next_f64());
+    seen(&state);
+    let mut obs = observe_noisy(env, &state, || stream.next_f64());
+    let (mut steps, mut ret) = (0u32, 0.0f64);
+    loop {
+        let a = executed_action(env, policy(obs.as_ref()), || stream.next_f64());
+        let dyn_u = env.dynamics_noisy().then(|| stream.next_f64());
+        state = env.step(&state, a, dyn_u);
+        seen(&state);
+        steps += 1;
+        let terminated = env.terminated(&state);
+        ret += env.reward(&state, terminated, rewards);
+        if terminated || steps >= max_steps {
+            return Episode {
+                ret,
+                terminated,
+                steps,
+            };
+        }
+        obs = observe_noisy(env, &state, || stream.next_f64());
     }
 }
 

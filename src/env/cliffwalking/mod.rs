@@ -24,8 +24,8 @@ use super::discrete::{DiscreteTask, Outcome, Outcomes};
 use super::spec::{Environment, Spec};
 use crate::error::ConfigError;
 
-const ROWS: usize = 4;
-const COLS: usize = 12;
+pub const ROWS: usize = 4;
+pub const COLS: usize = 12;
 /// `np.ravel_multi_index((3, 0), (4, 12))`.
 pub const START: usize = 36;
 /// Gymnasium's `POSITION_MAPPING`: up, right, down, left as (row, col) deltas.
