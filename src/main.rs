@@ -3,7 +3,7 @@
 
 mod cli;
 
-use clap::Parser;
+use clap::FromArgMatches;
 use std::process::ExitCode;
 
 /// First of all, before Rust's runtime and `main`: a build for another CPU stops with a message
@@ -27,7 +27,13 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    let args = cli::Cli::parse();
+    let cmd = cli::help::command();
+    let matches = cmd.clone().get_matches();
+    cli::help::keep_given(&cmd, &matches);
+    let args = match cli::Cli::from_arg_matches(&matches) {
+        Ok(args) => args,
+        Err(e) => e.exit(),
+    };
     match cli::dispatch(args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

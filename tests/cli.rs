@@ -734,7 +734,9 @@ fn reports_show_coinciding_lines_empty_wall_rows_and_a_console_table() {
     assert!(r.status.success(), "{}", stderr(&r));
     // The console summary: a header row, a rule, one row per variant.
     let so = stdout(&r);
-    let lines: Vec<&str> = so.lines().collect();
+    // After the header (the command as given, every setting, the study's variants).
+    assert!(so.starts_with("ftql table3 --seeds 8 --out "), "{so}");
+    let lines: Vec<&str> = so.lines().skip(3).collect();
     assert!(
         lines[0].starts_with("variant") && lines[0].contains("median A [IQR]"),
         "{so}"
@@ -816,7 +818,7 @@ fn a_short_run_gets_a_window_that_fits() {
     // The default window (10) shrinks to a 3-episode run; an explicit one is still checked.
     let o = ftql(&["run", "--episodes", "3", "--seed", "1"]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stdout(&o).contains(" episodes=3 ") && stdout(&o).contains(" window=3 "));
+    assert!(stdout(&o).contains(" --episodes 3 ") && stdout(&o).contains(" --window 3 "));
     let o = ftql(&["run", "--episodes", "3", "--window", "5"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--window"), "{}", stderr(&o));
@@ -834,7 +836,8 @@ fn out_dash_writes_the_rows_to_stdout_and_the_summary_to_stderr() {
     );
     assert_eq!(lines.len(), 4, "{rows}");
     assert!(
-        stderr(&o).contains("ftql run seeds=0..=2"),
+        stderr(&o).contains("ftql run --seeds 3 --out - --episodes 20")
+            || stderr(&o).contains("--seed 0 --seeds 3"),
         "{}",
         stderr(&o)
     );
@@ -1000,4 +1003,135 @@ fn help_defaults_come_from_the_code() {
     }
     let d = ftql(&["defaults", "--algo", "ftql"]);
     assert!(stdout(&d).contains(&format!("| `--k` | `{0}` | `{0}` | `{0}` |", 1)));
+}
+
+/// A summary without its header and its clock: what a rerun must print again.
+fn body(out: &str) -> Vec<String> {
+    out.lines()
+        .skip(2)
+        .filter(|l| !l.contains("steps/s") && !l.contains(" ms") && !l.contains("M car-steps"))
+        .map(str::to_string)
+        .collect()
+}
+
+/// The words of a header line after `ftql run` (no value here holds a space).
+fn words(line: &str) -> Vec<String> {
+    line.split_whitespace().map(str::to_string).collect()
+}
+
+#[test]
+fn a_runs_header_pastes_back_as_the_same_run() {
+    for cmd in [
+        "run --algo ftql --k 0.1 --r 0.7 --r-star 150 --episodes 400 --seed 3",
+        "run --env cartpole --episodes 60 --masscart 1.5 --start-low -0.1 --start-high 0.1 --shift-at 30 --shift masspole=0.2",
+        "run --env taxi --is-rainy 1 --fickle-passenger true --episodes 50 --seeds 3",
+        "run --env frozenlake --is-slippery false --episodes 200 --eval-episodes 5 --robustness",
+        "run --algo rainbow --total-steps 600 --learning-starts 100 --net 8 --eval-episodes 1",
+        "run --algo dqn --per --n-step 2 --total-steps 600 --learning-starts 100 --net 8 --eval-episodes 1",
+    ] {
+        let args: Vec<&str> = cmd.split_whitespace().collect();
+        let first = ftql(&args);
+        assert!(first.status.success(), "{cmd}: {}", stderr(&first));
+        let text = stdout(&first);
+        let mut lines = text.lines();
+        let given = lines.next().unwrap();
+        let all = lines.next().unwrap();
+        // The first line is the command as given, in the command's order of flags.
+        assert!(given.starts_with("ftql run"), "{text}");
+        for w in args.iter().filter(|w| w.starts_with("--")) {
+            assert!(given.contains(w), "{w} missing from {given}");
+        }
+        // A switch reads true or false, never 1.0 or 0, even where it was given as 1.
+        for switch in [
+            "--is-rainy",
+            "--is-slippery",
+            "--robustness",
+            "--fickle-passenger",
+        ] {
+            for line in [given, all] {
+                if let Some(at) = line.find(&format!("{switch} ")) {
+                    let v = line[at + switch.len() + 1..].split(' ').next().unwrap();
+                    assert!(v == "true" || v == "false", "{switch} {v} in {line}");
+                }
+            }
+        }
+        // Both lines, pasted back, run the same learner(s).
+        let all = all.strip_prefix("  all settings: ").expect(all);
+        // As a shell reads it: a comment (a deep learner's name of its parts) is not a flag.
+        let all = all.split(" #").next().unwrap();
+        for again in [
+            words(given)[1..].to_vec(),
+            [vec!["run".to_string()], words(all)].concat(),
+        ] {
+            let again: Vec<&str> = again.iter().map(String::as_str).collect();
+            let second = ftql(&again);
+            assert!(second.status.success(), "{again:?}: {}", stderr(&second));
+            assert_eq!(body(&stdout(&second)), body(&text), "{cmd} as {again:?}");
+        }
+    }
+}
+
+#[test]
+fn algorithm_2s_settings_are_in_the_header() {
+    let o = ftql(&["run", "--algo", "ftql", "--k", "0.1", "--episodes", "50"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = stdout(&o);
+    let all = s.lines().nth(1).unwrap();
+    for flag in [
+        "--k 0.1 ",
+        "--r 0.5 ",
+        "--r-star 200 ",
+        "--eta 0.2 ",
+        "--target last ",
+        "--reference corrected ",
+    ] {
+        assert!(all.contains(flag), "{flag} missing from {all}");
+    }
+}
+
+#[test]
+fn every_help_opens_with_examples_that_run() {
+    let top = stdout(&ftql(&["--help"]));
+    assert!(top.contains("Start here"), "{top}");
+    let dir = tempfile::tempdir().unwrap();
+    for sub in ["studies", "results"] {
+        std::os::unix::fs::symlink(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join(sub),
+            dir.path().join(sub),
+        )
+        .unwrap();
+    }
+    for sub in [
+        "run", "eval", "replay", "solve", "bound", "table3", "study", "merge", "envs", "defaults",
+        "bench",
+    ] {
+        let help = stdout(&ftql(&[sub, "--help"]));
+        let examples: Vec<&str> = help
+            .split("Examples:\n")
+            .nth(1)
+            .unwrap_or_else(|| panic!("{sub} --help has no examples:\n{help}"))
+            .lines()
+            .take_while(|l| l.starts_with("  ftql"))
+            .collect();
+        assert!(!examples.is_empty(), "{sub}");
+        // `-h` holds them too, and fits a screen of 50 lines at 120 columns.
+        let short = stdout(&ftql(&[sub, "-h"]));
+        assert!(short.contains(examples[0].trim()), "{sub} -h");
+        let rows: usize = short.lines().map(|l| l.len().div_ceil(120).max(1)).sum();
+        assert!(rows <= 50, "{sub} -h takes {rows} rows at 120 columns");
+        // A timing run is not run here: its numbers would be meaningless on a busy machine.
+        if sub == "bench" {
+            continue;
+        }
+        for ex in examples {
+            let line = ex.split('#').next().unwrap().trim();
+            let args: Vec<&str> = line.split_whitespace().skip(1).collect();
+            let o = std::process::Command::new(ftql_bin())
+                .args(&args)
+                .current_dir(dir.path())
+                .output()
+                .unwrap();
+            assert!(o.status.success(), "`{line}` failed: {}", stderr(&o));
+        }
+    }
 }

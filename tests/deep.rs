@@ -208,8 +208,8 @@ fn cli_runs_deep_learners_with_episode_and_seed_csvs() {
     assert!(o.status.success(), "{}", stderr(&o));
     let s = stdout(&o);
     for key in [
-        "algo=dueling-dqn",
-        "net=8",
+        "--algo dueling-dqn",
+        "--net 8",
         "greedy evaluation (2 episodes)",
         "env steps/s",
     ] {

@@ -576,18 +576,22 @@ fn cli_runs_rainbow_and_switches_its_parts() {
     };
     let (head, a) = go("rainbow", &[], "a.csv");
     assert!(
-        head.contains("algo=rainbow") && head.contains(" per ") && head.contains(" c51 "),
+        head.contains("--algo rainbow")
+            && head.contains(" --per true ")
+            && head.contains(" --c51 true "),
         "{head}"
     );
     assert!(
-        head.contains("n-step=3") && head.contains(" noisy "),
+        head.contains("--n-step 3") && head.contains(" --noisy true "),
         "{head}"
     );
     let (_, b) = go("rainbow", &[], "b.csv");
     assert_eq!(a, b, "one seed, one CSV");
     let (head, _) = go("rainbow", &["--per=false", "--noisy", "false"], "c.csv");
     assert!(
-        head.contains("algo=dqn+double+dueling+n3+c51") && !head.contains(" per "),
+        head.contains("--algo dqn ")
+            && head.contains("# dqn+double+dueling+n3+c51")
+            && head.contains(" --per false "),
         "{head}"
     );
     let (head, ft) = go(
@@ -596,12 +600,15 @@ fn cli_runs_rainbow_and_switches_its_parts() {
         "d.csv",
     );
     assert!(
-        head.contains("algo=ft-rainbow") && head.contains("eta=0.5 target=episode"),
+        head.contains("--algo ft-rainbow") && head.contains("--eta 0.5 --target episode"),
         "{head}"
     );
     assert!(ft.lines().next().unwrap().contains("ft_fired"), "{ft}");
     let (head, _) = go("dqn", &["--per", "--n-step", "2"], "e.csv");
-    assert!(head.contains("algo=dqn+per+n2"), "{head}");
+    assert!(
+        head.contains("--algo dqn ") && head.contains("# dqn+per+n2"),
+        "{head}"
+    );
 }
 
 /// One gradient step with Rainbow's arithmetic against PyTorch (`scripts/torch_rainbow_fixtures.py`):

@@ -748,10 +748,10 @@ fn deep_learners_take_one_hot_states() {
             }
             let o = ftql(&args);
             assert!(o.status.success(), "{env} {algo}: {}", stderr(&o));
-            // Every line but the wall clock's.
+            // Every line but the wall clock's and the command as given (its --threads).
             stdout(&o)
                 .lines()
-                .filter(|l| !l.contains("steps/s"))
+                .filter(|l| !l.contains("steps/s") && !l.starts_with("ftql run "))
                 .map(String::from)
                 .collect::<Vec<_>>()
         };

@@ -268,7 +268,7 @@ impl DeepReport {
         );
         let per_core = za / self.threads_all as f64;
         let mut s = format!(
-            "ftql bench --deep: medians of {} interleaved runs\nmachine: {}, {} cores, {}\n\n",
+            "the deep learners: medians of {} interleaved runs\nmachine: {}, {} cores, {}\n\n",
             self.reps,
             self.machine.cpu,
             self.machine.cores,

@@ -389,7 +389,7 @@ impl Report {
             }
         };
         let mut s = format!(
-            "ftql bench --env {} ({}): {}/s, median of {} interleaved runs\nmachine: {}, {} cores, {}, lanes {}\n\n",
+            "{} ({}): {}/s, median of {} interleaved runs\nmachine: {}, {} cores, {}, lanes {}\n\n",
             self.env,
             self.env.gym_id(),
             self.env.step_word(),

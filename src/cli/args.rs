@@ -102,15 +102,16 @@ pub struct RunArgs {
     /// Write CSV to FILE: one row per episode (one learner), or one row per seed (--seeds).
     #[arg(long, value_name = "FILE.csv")]
     pub out: Option<PathBuf>,
-    /// [ql, ftql, one learner] Save the learned Q table as a numpy .npy file (float64, C order;
-    /// shape: the grid's counts, then the actions, e.g. (19, 15, 3) on Mountain Car's default
-    /// grid, (6, 6, 12, 12, 2) on CartPole's; a toy-text task's (states, actions)): `numpy.load`
-    /// reads it, `--q-init file --q-file` starts from it.
+    /// [ql, ftql, one learner] Save the learned Q table as a numpy .npy file. Float64, C order;
+    /// its shape: the grid's counts, then the actions, e.g. (19, 15, 3) on Mountain Car's
+    /// default grid, (6, 6, 12, 12, 2) on CartPole's; a toy-text task's (states, actions).
+    /// `numpy.load` reads it, `--q-init file --q-file` starts from it, `ftql eval --q-file`
+    /// evaluates it.
     #[arg(long, value_name = "FILE.npy")]
     pub save_q: Option<PathBuf>,
-    /// [deep, one learner] Save the trained network as a safetensors file, with its
-    /// architecture, environment, options and seed in the metadata: `ftql eval --model` evaluates
-    /// it, `ftql.load` (Python) acts with it, `safetensors.numpy.load_file` reads its tensors.
+    /// [deep, one learner] Save the trained network as a safetensors file. Its metadata holds
+    /// its architecture, environment, options and seed: `ftql eval --model` evaluates it,
+    /// `ftql.load` (Python) acts with it, `safetensors.numpy.load_file` reads its tensors.
     #[arg(long, value_name = "FILE.safetensors")]
     pub save_model: Option<PathBuf>,
 }

@@ -1,3 +1,4 @@
+use super::output::{Flags, header};
 use super::usage;
 use clap::Args;
 use ftql::bench::{self, Sizes};
@@ -90,7 +91,11 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
         if a.json {
             println!("{}", serde_json::to_string_pretty(&report)?);
         } else {
-            print!("{}", report.render());
+            print!(
+                "{}{}",
+                header(&settings(&a, reps, threads, None)),
+                report.render()
+            );
         }
         return Ok(());
     }
@@ -126,7 +131,30 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        print!("{}", report.render());
+        let warmup = a.warmup.unwrap_or(sizes.warmup_secs);
+        let all = settings(&a, reps, threads, Some(warmup));
+        print!("{}{}", header(&all), report.render());
     }
     Ok(())
+}
+
+/// The bench's settings in flag form, the defaults resolved.
+fn settings(a: &BenchArgs, reps: usize, threads: usize, warmup: Option<f64>) -> Flags {
+    use clap::ValueEnum;
+    let mut f = Flags::default();
+    if a.deep {
+        f.set("deep", true);
+    } else {
+        f.set("env", a.env);
+        f.set("width", a.width);
+    }
+    if let Some(w) = warmup {
+        f.set("warmup", w);
+    }
+    if let Some(p) = a.only.and_then(|w| w.to_possible_value()) {
+        f.set("only", p.get_name());
+    }
+    f.set("reps", reps);
+    f.set("threads", threads);
+    f
 }

@@ -2,91 +2,97 @@
 //! (one row per seed), with a progress bar in env steps/s and ETA when stderr is a terminal.
 
 use super::args::RunArgs;
-use super::output::{abc_lines, median, seed_range, summary_sink, write_csv};
+use super::output::{Flags, abc_lines, header, median, seed_range, summary_sink, write_csv};
 use super::usage;
 use ftql::engine::deep::{DeepSummary, run_seeds_map};
 use ftql::fsio::AtomicFile;
 use ftql::learn::deep::model::Model;
 use ftql::learn::deep::{DeepConfig, format_net};
+use ftql::learn::options::Algo;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::io::Write;
 use std::time::Instant;
 
-/// Every hyper-parameter on one line (CleanRL: log what ran).
-pub fn describe(c: &DeepConfig) -> String {
-    let env = if c.env.is_mountaincar() {
-        String::new()
-    } else {
-        format!("env={} ", c.env)
+/// Every setting of a deep learner in flag form (CleanRL: log what ran).
+// One piece: every option, in the order `--help` lists them.
+pub fn settings(c: &DeepConfig) -> Flags {
+    use clap::ValueEnum;
+    let mut f = Flags::default();
+    f.set("env", c.env);
+    // A combination of parts without a name of its own (dqn+per+n2) is --algo dqn (or ft-dqn)
+    // with its parts' switches below, and its name in a shell comment at the end.
+    let name = c.algo_name();
+    let named = Algo::value_variants()
+        .iter()
+        .any(|a| a.to_possible_value().is_some_and(|p| p.get_name() == name));
+    let algo = match (named, c.ft.is_some()) {
+        (true, _) => name.as_str(),
+        (false, true) => "ft-dqn",
+        (false, false) => "dqn",
     };
-    env + &format!(
-        "algo={} net={} lr={} batch-size={} buffer-size={} learning-starts={} train-freq={} gradient-steps={} \
-         target-update-interval={} exploration-fraction={} initial-eps={} final-eps={} gamma={} max-grad-norm={} \
-         adam-eps={} total-steps={} episodes={} eval-episodes={} obs-scale={:?} goal-reward={} window={} cos={}",
-        c.algo_name(),
-        format_net(&c.net),
-        c.lr,
-        c.batch_size,
-        c.buffer_size,
-        c.learning_starts,
-        c.train_freq,
-        c.gradient_steps,
-        c.target_update_interval,
-        c.exploration_fraction,
-        c.initial_eps,
-        c.final_eps,
-        c.gamma,
-        c.max_grad_norm,
-        c.adam_eps,
-        c.total_steps,
-        c.episodes.map(|e| e.to_string()).unwrap_or_else(|| "-".into()),
-        c.eval_episodes,
-        c.obs_scale,
-        c.goal_reward,
-        c.window,
-        c.cos
-    )
-    .to_lowercase()
-        + &rainbow_parts(c)
+    f.set("algo", algo);
+    f.set("net", format_net(&c.net).replace('-', ","));
+    f.set("lr", c.lr);
+    f.set("batch-size", c.batch_size);
+    f.set("buffer-size", c.buffer_size);
+    f.set("learning-starts", c.learning_starts);
+    f.set("train-freq", c.train_freq);
+    f.set("gradient-steps", c.gradient_steps);
+    f.set("target-update-interval", c.target_update_interval);
+    f.set("exploration-fraction", c.exploration_fraction);
+    f.set("initial-eps", c.initial_eps);
+    f.set("final-eps", c.final_eps);
+    f.set("gamma", c.gamma);
+    f.set("max-grad-norm", c.max_grad_norm);
+    f.set("adam-eps", c.adam_eps);
+    f.set("total-steps", c.total_steps);
+    if let Some(e) = c.episodes {
+        f.set("episodes", e);
+    }
+    f.set("eval-episodes", c.eval_episodes);
+    f.set("robustness", c.robustness);
+    f.set("obs-scale", format!("{:?}", c.obs_scale).to_lowercase());
+    if c.env.is_mountaincar() {
+        f.set("goal-reward", c.goal_reward);
+    }
+    f.set("window", c.window);
+    f.set("cos", c.cos.to_string().to_lowercase());
+    rainbow_parts(&mut f, c);
+    if let Some(ft) = &c.ft {
+        super::run::finite_time_flags(&mut f, ft);
+    }
+    if !named {
+        f.comment(&name);
+    }
+    f
 }
 
-/// The Rainbow parts that are on, and Algorithm 2's options, in `describe`'s form.
-fn rainbow_parts(c: &DeepConfig) -> String {
-    let mut s = String::new();
-    if c.double {
-        s += " double";
-    }
-    if c.dueling {
-        s += " dueling";
-    }
+/// The Rainbow parts, each on or off, and the settings of those that are on.
+fn rainbow_parts(f: &mut Flags, c: &DeepConfig) {
+    f.set("double", c.double);
+    f.set("dueling", c.dueling);
+    f.set("per", c.per);
     if c.per {
-        s += &format!(
-            " per per-alpha={} per-beta0={} per-eps={}",
-            c.per_alpha, c.per_beta0, c.per_eps
+        f.set("per-alpha", c.per_alpha);
+        f.set("per-beta0", c.per_beta0);
+        f.set("per-eps", c.per_eps);
+    }
+    f.set("n-step", c.n_step);
+    f.set("c51", c.c51);
+    if c.c51 {
+        f.set("atoms", c.atoms);
+        f.set("v-min", c.v_min);
+        f.set("v-max", c.v_max);
+    }
+    f.set("noisy", c.noisy);
+    if c.noisy {
+        f.set("noisy-sigma0", c.noisy_sigma0);
+        f.set(
+            "noisy-layers",
+            format!("{:?}", c.noisy_layers).to_lowercase(),
         );
     }
-    if c.n_step > 1 {
-        s += &format!(" n-step={}", c.n_step);
-    }
-    if c.c51 {
-        s += &format!(" c51 atoms={} v-min={} v-max={}", c.atoms, c.v_min, c.v_max);
-    }
-    if c.noisy {
-        s += &format!(
-            " noisy noisy-sigma0={} noisy-layers={:?}",
-            c.noisy_sigma0, c.noisy_layers
-        )
-        .to_lowercase();
-    }
-    if let Some(ft) = &c.ft {
-        s += &format!(
-            " k={} r={} r-star={} eta={} target={:?} reference={:?}",
-            ft.k, ft.r, ft.r_star, ft.eta, ft.target, ft.reference
-        )
-        .to_lowercase();
-    }
-    s
 }
 
 fn bar(total_steps: u64) -> ProgressBar {
@@ -202,16 +208,12 @@ fn summary(cfg: &DeepConfig, rows: &[DeepSummary], wall: f64, many: bool) -> Str
     let steps: u64 = rows.iter().map(|r| r.total_steps).sum();
     let grads: u64 = rows.iter().map(|r| r.gradient_steps).sum();
     let never = || "never".to_string();
-    let mut s = if many {
-        format!(
-            "ftql run seeds={}..={} {}\n",
-            rows[0].seed,
-            rows[rows.len() - 1].seed,
-            describe(cfg)
-        )
-    } else {
-        format!("ftql run seed={} {}\n", rows[0].seed, describe(cfg))
-    };
+    let mut all = settings(cfg);
+    all.set("seed", rows[0].seed);
+    if many {
+        all.set("seeds", rows.len());
+    }
+    let mut s = header(&all);
     if many {
         let n = rows.len();
         let succ: Vec<f64> = rows

@@ -10,6 +10,7 @@ mod draw;
 mod envs;
 mod eval;
 mod gif;
+pub mod help;
 mod output;
 mod replay;
 mod run;
@@ -39,8 +40,8 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Train a learner (Algorithm 1 or 2, or a deep learner: DQN, Double, Dueling, Rainbow, ft-*) and
-    /// print A, B, C, time to first success and, for deep learners, the greedy evaluation.
+    /// Train a learner (Algorithm 1 or 2, or a deep learner) and print A, B, C and the first
+    /// success; a deep learner also its greedy evaluation.
     #[command(allow_negative_numbers = true)]
     Run(Box<args::RunArgs>),
     /// Evaluate a saved network (`run --save-model`) or Q table (`run --save-q`) greedily, as

@@ -2,9 +2,54 @@
 //! medians and the A/B/C lines of a summary.
 
 use super::args::MAX_SEEDS;
+use super::help;
 use super::usage;
 use ftql::fsio::AtomicFile;
 use ftql::metrics::{Interval, Ratio, cell};
+
+/// Settings in flag form (`--k 0.1 --r 0.7`), so that a log's header reads back as a command.
+#[derive(Debug, Default)]
+pub struct Flags(Vec<String>, Option<String>);
+
+impl Flags {
+    /// `--flag value` (a value the shell would split, quoted).
+    pub fn set(&mut self, flag: &str, value: impl std::fmt::Display) {
+        self.0
+            .push(format!("--{flag} {}", help::quoted(&value.to_string())));
+    }
+
+    /// A shell comment after the flags (a paste runs without it).
+    pub fn comment(&mut self, text: &str) {
+        self.1 = Some(text.to_string());
+    }
+
+    /// `--flag a,b,c`.
+    pub fn list<T: std::fmt::Display>(&mut self, flag: &str, values: &[T]) {
+        let joined: Vec<String> = values.iter().map(ToString::to_string).collect();
+        self.set(flag, joined.join(","));
+    }
+}
+
+impl std::fmt::Display for Flags {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0.join(" "))?;
+        match &self.1 {
+            Some(c) => write!(f, "   # {c}"),
+            None => Ok(()),
+        }
+    }
+}
+
+/// A training command's header: the command line as given, then every setting it ran with, the
+/// defaults included, both in flag form.
+pub fn header(all: &Flags) -> String {
+    format!(
+        "{}
+  all settings: {all}
+",
+        help::given()
+    )
+}
 
 /// Seeds `S..S+n` of `--seed S --seeds n`, checked.
 pub fn seed_range(seed: u64, n: u64) -> anyhow::Result<Vec<u64>> {

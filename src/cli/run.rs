@@ -6,13 +6,16 @@ use ftql::engine::parallel::{self, Engine, Plan, RunSummary};
 use ftql::engine::{EpisodeRecord, RunOutput, batch, scalar};
 use ftql::env::Params;
 use ftql::fsio::AtomicFile;
-use ftql::learn::LearnerConfig;
+use ftql::learn::ftql::FiniteTime;
 use ftql::learn::options::Learner;
 use ftql::learn::tabular::exact;
+use ftql::learn::{LearnerConfig, Task};
 use std::time::Instant;
 
 use super::args::RunArgs;
-use super::output::{abc_lines, median, seed_range, summary_sink, write_csv, write_csv_extra};
+use super::output::{
+    Flags, abc_lines, header, median, seed_range, summary_sink, write_csv, write_csv_extra,
+};
 use std::io::Write;
 
 pub fn run(a: RunArgs) -> anyhow::Result<()> {
@@ -173,17 +176,15 @@ fn summary_many(cfg: &LearnerConfig, plan: &Plan, rows: &[RunSummary], wall: f64
             .map(|m| format!("{m}"))
             .unwrap_or_else(|| "never".into())
     };
-    let mut s = format!(
-        "ftql run seeds={}..={} engine={} width={} threads={} {}\n",
-        rows.first().map(|r| r.seed).unwrap_or(0),
-        rows.last().map(|r| r.seed).unwrap_or(0),
-        plan.engine,
-        plan.width,
-        plan.threads
-            .map(|t| t.to_string())
-            .unwrap_or_else(|| "all".into()),
-        describe(cfg)
-    );
+    let mut all = settings(cfg);
+    all.set("seed", rows.first().map(|r| r.seed).unwrap_or(0));
+    all.set("seeds", n);
+    all.set("engine", plan.engine);
+    all.set("width", plan.width);
+    if let Some(t) = plan.threads {
+        all.set("threads", t);
+    }
+    let mut s = header(&all);
     s.push_str(&format!(
         "  learners reaching the top          {} of {n} ({:.1}%)\n",
         succ.len(),
@@ -205,101 +206,101 @@ fn summary_many(cfg: &LearnerConfig, plan: &Plan, rows: &[RunSummary], wall: f64
     s
 }
 
-/// One-line description of every hyper-parameter (CleanRL: log what ran).
-// One piece: one line naming every hyper-parameter, in the order it prints them.
-pub fn describe(cfg: &LearnerConfig) -> String {
-    let kind = cfg.task.kind();
-    // Mountain Car's line reads as it always has; another task is named first and has no goal
-    // reward option.
-    let car = cfg.task.get::<Params>();
-    let (env, goal) = match car {
-        Some(p) => (String::new(), format!(" goal-reward={}", p.goal_reward)),
-        None => (format!("env={kind} "), String::new()),
-    };
-    let mut s = format!(
-        "{env}algo={} alpha={} gamma={} epsilon={} episodes={} schedule={:?} q-init={:?}{goal} grid={} window={} cos={}",
-        cfg.algo_name(),
-        cfg.alpha,
-        cfg.gamma,
-        cfg.epsilon,
-        cfg.episodes,
-        cfg.schedule,
-        cfg.q_init,
-        cfg.grid,
-        cfg.window,
-        cfg.cos
-    )
-    .to_lowercase();
+/// Every setting of a tabular learner in flag form (CleanRL: log what ran): the learner's
+/// every option, the task's parameters where they differ from Gymnasium's.
+pub fn settings(cfg: &LearnerConfig) -> Flags {
+    let mut f = Flags::default();
+    f.set("env", cfg.task.kind());
+    f.set("algo", cfg.algo_name());
+    f.set("alpha", cfg.alpha);
+    f.set("gamma", cfg.gamma);
+    f.set("epsilon", cfg.epsilon);
+    f.set("episodes", cfg.episodes);
+    f.set("schedule", format!("{:?}", cfg.schedule).to_lowercase());
+    f.set("q-init", format!("{:?}", cfg.q_init).to_lowercase());
+    if let Some(q) = &cfg.q_file {
+        f.set("q-file", q.path);
+    }
+    // A toy-text task's table has a row per state, no grid to choose.
+    if !cfg.task.kind().is_discrete() {
+        f.set("grid", cfg.grid);
+    }
     if let Some(b) = &cfg.grid_bounds {
         let n = b.len as usize;
-        s.push_str(&format!(
-            " grid-low={:?} grid-high={:?}",
-            &b.low[..n],
-            &b.high[..n]
-        ));
+        f.list("grid-low", &b.low[..n]);
+        f.list("grid-high", &b.high[..n]);
     }
-    // The other tasks' parameters, those that differ from Gymnasium's, as name=value.
-    let diff = |p: serde_json::Value, d: serde_json::Value| -> String {
-        let (Some(p), Some(d)) = (p.as_object(), d.as_object()) else {
-            return String::new();
-        };
-        p.iter()
-            .filter(|(k, v)| d.get(*k) != Some(*v))
-            .map(|(k, v)| format!(" {}={v}", k.replace('_', "-")))
-            .collect()
-    };
-    let json = |v: Result<serde_json::Value, serde_json::Error>| v.unwrap_or_default();
-    if !cfg.task.is_mountaincar() {
-        let default = ftql::learn::Task::of(cfg.task.kind());
-        s.push_str(&diff(
-            json(serde_json::to_value(cfg.task)),
-            json(serde_json::to_value(default)),
-        ));
+    f.set("window", cfg.window);
+    f.set("cos", cfg.cos.to_string().to_lowercase());
+    f.set("eval-episodes", cfg.eval_episodes);
+    f.set("robustness", cfg.robustness);
+    if let Some(ft) = &cfg.finite_time {
+        finite_time_flags(&mut f, ft);
     }
-    // docs#perturbations: only what differs from the paper's Mountain Car, so default runs read as before.
-    if let Some(e) = car {
-        let d = Params::default();
-        for (name, v, dv) in [
-            ("force", e.force, d.force),
-            ("gravity", e.gravity, d.gravity),
-            ("start-low", e.start_low, d.start_low),
-            ("start-high", e.start_high, d.start_high),
-            ("max-steps", e.max_steps as f64, d.max_steps as f64),
-            ("action-noise", e.action_noise, d.action_noise),
-            ("velocity-noise", e.velocity_noise, d.velocity_noise),
-            (
-                "obs-noise-position",
-                e.obs_noise_position,
-                d.obs_noise_position,
-            ),
-            (
-                "obs-noise-velocity",
-                e.obs_noise_velocity,
-                d.obs_noise_velocity,
-            ),
-        ] {
-            if v != dv {
-                s.push_str(&format!(" {name}={v}"));
-            }
-        }
+    // Mountain Car's goal reward always (the paper's text and Gymnasium differ on it).
+    if let Some(car) = cfg.task.get::<Params>() {
+        f.set("goal-reward", car.goal_reward);
     }
+    task_flags(&mut f, &cfg.task, &Task::of(cfg.task.kind()), "goal_reward");
     if let Some(sh) = &cfg.shift {
-        // The shifted parameters that differ from the task's own.
-        let after = serde_json::to_value(sh.task).unwrap_or_default();
-        let before = serde_json::to_value(cfg.task).unwrap_or_default();
-        s.push_str(&format!(
-            " shift-at={} shift=[{}]",
-            sh.at,
-            diff(after, before).trim()
-        ));
+        f.set("shift-at", sh.at);
+        f.set("shift", changes(&sh.task, &cfg.task));
     }
     if let Some(p) = &cfg.perturb {
-        s.push_str(&format!(" perturb-at={} perturb-q={}", p.at, p.q));
+        f.set("perturb-at", p.at);
+        f.set("perturb-q", p.q);
     }
-    if let Some(f) = &cfg.q_file {
-        s.push_str(&format!(" q-file={}", f.path));
+    f
+}
+
+/// Algorithm 2's settings (docs#algorithm-2).
+pub fn finite_time_flags(f: &mut Flags, ft: &FiniteTime) {
+    f.set("k", ft.k);
+    f.set("r", ft.r);
+    f.set("r-star", ft.r_star);
+    f.set("eta", ft.eta);
+    f.set("target", format!("{:?}", ft.target).to_lowercase());
+    f.set("reference", format!("{:?}", ft.reference).to_lowercase());
+}
+
+/// The parameters and settings of `task` that differ from `base`'s (but `skip`), by key, a
+/// switch as true or false and a list comma-separated.
+fn differences(task: &Task, base: &Task, skip: &str) -> Vec<(String, String)> {
+    let json = |t: &Task| serde_json::to_value(t).unwrap_or_default();
+    let (now, was) = (json(task), json(base));
+    let (Some(now), Some(was)) = (now.as_object(), was.as_object()) else {
+        return Vec::new();
+    };
+    let params = task.kind().params();
+    let show = |key: &str, v: &serde_json::Value| match (v, params.iter().find(|p| p.name == key)) {
+        (serde_json::Value::Array(xs), _) => xs
+            .iter()
+            .map(ToString::to_string)
+            .collect::<Vec<_>>()
+            .join(","),
+        (v, Some(p)) => p.show(v.as_f64().unwrap_or(f64::NAN)),
+        (v, None) => v.to_string(),
+    };
+    now.iter()
+        .filter(|(key, v)| was.get(*key) != Some(*v) && *key != skip)
+        .map(|(key, v)| (key.clone(), show(key, v)))
+        .collect()
+}
+
+/// [`differences`] as flags (`--masscart 1.5`).
+pub fn task_flags(f: &mut Flags, task: &Task, base: &Task, skip: &str) {
+    for (key, v) in differences(task, base, skip) {
+        f.set(&key.replace('_', "-"), v);
     }
-    s
+}
+
+/// [`differences`] as `--shift` takes them (`masspole=0.2,max_steps=300`).
+fn changes(task: &Task, base: &Task) -> String {
+    let d = differences(task, base, "");
+    d.iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect::<Vec<_>>()
+        .join(",")
 }
 
 fn summary(cfg: &LearnerConfig, res: &RunOutput) -> String {
@@ -315,7 +316,9 @@ fn summary(cfg: &LearnerConfig, res: &RunOutput) -> String {
         }
         _ => never(),
     };
-    let mut out = format!("ftql run seed={} {}\n", res.seed, describe(cfg));
+    let mut all = settings(cfg);
+    all.set("seed", res.seed);
+    let mut out = header(&all);
     out.push_str(&abc_lines(&m.a, &m.b, &m.c));
     out.push_str(&format!("  first success                     {first}\n"));
     if let Some(c) = &res.after_change {

@@ -1,4 +1,5 @@
 use super::args::ExecArgs;
+use super::output::{Flags, header};
 use super::usage;
 use clap::Args;
 use ftql::bench::Machine;
@@ -93,8 +94,12 @@ pub fn table3(a: Table3Args) -> anyhow::Result<()> {
             a.seeds
         )));
     }
+    let mut given = Flags::default();
+    given.set("seeds", a.seeds);
+    given.set("base-seed", a.base_seed);
     execute(
         Study::table3(a.seeds, a.base_seed),
+        given,
         &a.exec,
         &a.store,
         &a.out,
@@ -118,7 +123,11 @@ pub fn study(a: StudyArgs) -> anyhow::Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&s.name));
-    execute(s, &a.exec, &a.store, &out)
+    let mut given = Flags::default();
+    given.set("config", a.config.display());
+    given.set("seeds", s.seeds);
+    given.set("base-seed", s.base_seed);
+    execute(s, given, &a.exec, &a.store, &out)
 }
 
 pub fn merge(a: MergeArgs) -> anyhow::Result<()> {
@@ -218,6 +227,7 @@ fn stop_on_ctrl_c() -> Arc<AtomicBool> {
 
 fn execute(
     study: Study,
+    mut all: Flags,
     exec: &ExecArgs,
     st: &StoreArgs,
     out: &std::path::Path,
@@ -225,6 +235,34 @@ fn execute(
     let plan = exec.plan(Engine::Batch);
     study.validate(&plan)?;
     let (chunk, shard) = chunk_and_shard(st, &study)?;
+    all.set("engine", plan.engine);
+    all.set("width", plan.width);
+    if let Some(t) = plan.threads {
+        all.set("threads", t);
+    }
+    all.set("chunk", chunk);
+    if shard.count > 1 {
+        all.set("shard", format!("{}/{}", shard.index, shard.count));
+    }
+    all.set("out", out.display());
+    // A long study's names would fill the screen: its first few, the rest counted.
+    let mut names: Vec<&str> = study.variants.iter().map(|v| v.name.as_str()).collect();
+    let n = names.len();
+    if n > 6 {
+        names.truncate(4);
+    }
+    let more = if n > 6 {
+        format!(" and {} more", n - 4)
+    } else {
+        String::new()
+    };
+    print!("{}", header(&all));
+    println!(
+        "  study {}: {n} variants ({}{more}); each one's settings in {}",
+        study.name,
+        names.join(", "),
+        out.join("study.json").display()
+    );
     let _writer = store::open(out, &study, shard, chunk, st.resume)?;
     drop_damaged(out, &study, shard, chunk)?;
     let (done, units) = store::count_done(out, &study, shard, chunk);

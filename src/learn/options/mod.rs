@@ -108,29 +108,29 @@ crate::options_group! {
     #[cfg_attr(feature = "cli", derive(clap::Args))]
     pub struct CommonOptions;
 
-    /// Algorithm: ql (Algorithm 1), ftql (Algorithm 2), or a deep learner: dqn, double-dqn,
-    /// dueling-dqn (Stable-Baselines3 semantics), rainbow (all six parts, tuned), ft-dqn and
-    /// ft-rainbow (with Algorithm 2's check on the replay rewards).
+    /// Algorithm: ql (Algorithm 1), ftql (Algorithm 2), or a deep learner. The deep learners:
+    /// dqn, double-dqn, dueling-dqn (Stable-Baselines3 semantics), rainbow (all six parts,
+    /// tuned), ft-dqn and ft-rainbow (with Algorithm 2's check on the replay rewards).
     flag algo: Algo; arg(value_enum),
-    /// The environment, by name or Gymnasium id: mountaincar (MountainCar-v0, the paper's, the
+    /// The environment, by name or Gymnasium id. mountaincar (MountainCar-v0, the paper's, the
     /// default), cartpole, acrobot, or a toy-text task (frozenlake, frozenlake8x8, cliffwalking,
     /// cliffwalkingslippery, taxi).
     flag env: EnvKind; arg(value_enum, help_heading = ENVS),
     /// Discount factor gamma.
     flag gamma: f64,
-    /// Number of episodes M; for deep learners an optional second budget beside
+    /// Number of episodes M. For deep learners an optional second budget beside
     /// --total-steps (whichever ends first).
     flag episodes: u32,
-    /// Window length w for A, B, C (ql, ftql: at most --episodes, and a shorter run's length when
-    /// not set).
+    /// Window length w for A, B, C. ql, ftql: at most --episodes, and a shorter run's length
+    /// when not set.
     flag window: u32,
-    /// Cosine of the dynamics: poly (the engines' shared polynomial, within 1e-12 of Gymnasium)
-    /// or libm (Gymnasium-exact; scalar engine).
+    /// Cosine of the dynamics: poly or libm. poly is the engines' shared polynomial, within
+    /// 1e-12 of Gymnasium; libm is Gymnasium-exact (the scalar engine).
     flag cos: CosKind,
-    /// Greedy evaluation episodes of the final policy, from start states of a
-    /// separate stream (ql, ftql: 100 with --robustness).
+    /// Greedy evaluation episodes of the final policy. From start states of a separate stream
+    /// (ql, ftql: 100 with --robustness).
     flag eval_episodes: u32,
-    /// Also evaluate the final policy, without retraining, under its environment's four
-    /// perturbations (docs#perturbations; success rate under each; `ftql envs` lists them).
+    /// Also evaluate the final policy under its environment's four perturbations. Without
+    /// retraining (docs#perturbations; success rate under each; `ftql envs` lists them).
     flag robustness: bool; arg(num_args = 0..=1, default_missing_value = "true", value_name = "BOOL"),
 }

@@ -80,12 +80,14 @@ crate::learner_config! {
     opt epsilon: f64 = 0.8; in Range::closed(0.0, 1.0),
     /// Episodes M (`--episodes`).
     pub episodes: u32 = 3000; in Range::count(1, MAX_EPISODES as u64),
-    /// [ql, ftql] Epsilon schedule: linear (epsilon -= epsilon0/M after each episode) or constant.
+    /// [ql, ftql] Epsilon schedule: linear or constant. linear: epsilon -= epsilon0/M after each
+    /// episode.
     opt schedule: Schedule = Schedule::Linear; arg(value_enum),
-    /// [ql, ftql] Initial Q values: zero (the paper's) or uniform in [-1, 1) (the tutorial's).
+    /// [ql, ftql] Initial Q values: zero, uniform or file. zero is the paper's, uniform in
+    /// [-1, 1) the tutorial's, file reads --q-file.
     opt q_init: QInit = QInit::Zero; arg(value_enum),
-    /// [ql, ftql] Discretisation: tutorial (Mountain Car's 19 x 15 rounding grid) or uniform bins,
-    /// one count per observation dimension, e.g. 40x30.
+    /// [ql, ftql] Discretisation: tutorial or uniform bins, e.g. 40x30. tutorial is Mountain
+    /// Car's 19 x 15 rounding grid; uniform bins take one count per observation dimension.
     opt grid: Grid = Grid::Tutorial,
     /// [ql, ftql] Lower bounds of a uniform grid's box, one per observation dimension,
     /// comma-separated.
