@@ -20,6 +20,7 @@ only; mdBook is the one the README pins (`cargo install --locked mdbook --versio
 from __future__ import annotations
 
 import argparse
+import html
 import html.parser
 import pathlib
 import shutil
@@ -98,6 +99,40 @@ def copy_linked(site: pathlib.Path) -> int:
                 target.parent.mkdir(parents=True, exist_ok=True)
                 shutil.copy(source, target)
                 copied += 1
+            elif source.is_dir() and not (target / "index.html").exists():
+                copied += folder_page(source, target)
+    return copied
+
+
+# A file of a linked folder larger than this is listed but not copied into the site.
+MAX_COPY = 1 << 20
+
+
+def folder_page(source: pathlib.Path, target: pathlib.Path) -> int:
+    """A linked folder (GitHub shows its listing): an index.html listing the files git tracks in
+    it, each copied beside it but those over MAX_COPY; the number copied."""
+    files = subprocess.run(["git", "ls-files", "--", str(source.relative_to(ROOT))], cwd=ROOT,
+                           capture_output=True, text=True, check=True).stdout.split()
+    target.mkdir(parents=True, exist_ok=True)
+    items, copied = [], 0
+    for f in files:
+        rel = pathlib.Path(f).relative_to(source.relative_to(ROOT))
+        size = (ROOT / f).stat().st_size
+        name = html.escape(rel.as_posix())
+        page = (target / rel).with_suffix(".html")
+        if rel.suffix == ".md" and page.exists():
+            # A Markdown file is a page of the site already.
+            items.append(f'<li><a href="{urllib.parse.quote(page.relative_to(target).as_posix())}">{name}</a></li>')
+        elif size <= MAX_COPY:
+            (target / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy(ROOT / f, target / rel)
+            copied += 1
+            items.append(f'<li><a href="{urllib.parse.quote(rel.as_posix())}">{name}</a></li>')
+        else:
+            items.append(f"<li>{name} ({size / 1e6:.1f} MB: in the repository, not in the site)</li>")
+    title = html.escape(source.relative_to(ROOT).as_posix() + "/")
+    (target / "index.html").write_text(
+        f"<!doctype html><meta charset=utf-8><title>{title}</title><h1>{title}</h1><ul>{''.join(items)}</ul>\n")
     return copied
 
 
@@ -114,6 +149,9 @@ def broken(site: pathlib.Path) -> list[str]:
             path = urllib.parse.unquote(path.split("?")[0])
             target = (page.parent / path).resolve() if path else page.resolve()
             name = page.relative_to(site)
+            if target.is_dir():
+                # A web server shows a folder by its index.html.
+                target = target / "index.html"
             if not target.exists():
                 out.append(f"{name}: {link}: no file {target.relative_to(site.resolve()) if site.resolve() in target.parents else target}")
             elif anchor and target.suffix == ".html":
@@ -136,6 +174,10 @@ def main() -> int:
     subprocess.run(["mdbook", "build", str(ROOT / "docs"), "--dest-dir", str(site / "docs")], check=True)
     with tempfile.TemporaryDirectory() as tmp:
         results_book(pathlib.Path(tmp) / "src", site / "results")
+    # A link to a folder shows its README on GitHub: the folder's README page is its index here.
+    for readme in (site / "results").rglob("README.html"):
+        if not (readme.parent / "index.html").exists():
+            shutil.copy(readme, readme.parent / "index.html")
     copied = copy_linked(site)
     bad = broken(site)
     pages = sum(1 for _ in site.rglob("*.html"))

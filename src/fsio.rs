@@ -84,14 +84,16 @@ impl AtomicFile {
             use std::os::unix::fs::PermissionsExt;
             builder.permissions(std::fs::Permissions::from_mode(0o644));
         }
+        // Missing folders are made, as a study's --out folder is (`prepare_dir`): every output
+        // path behaves alike. One that cannot be made (a file in its way) is named.
         if !dir.is_dir() {
-            return Err(Error::Write {
+            std::fs::create_dir_all(&dir).map_err(|e| Error::Write {
                 path: target.display().to_string(),
                 source: std::io::Error::new(
-                    std::io::ErrorKind::NotFound,
-                    format!("its folder {} does not exist", dir.display()),
+                    e.kind(),
+                    format!("cannot make its folder {}: {e}", dir.display()),
                 ),
-            });
+            })?;
         }
         // The temporary file is ours, not the user's: its error is told of the target alone.
         let tmp = builder

@@ -378,7 +378,12 @@ fn negative_counts_and_seeds_say_so() {
 
 #[test]
 fn unwritable_output_fails_before_running() {
-    for target in ["/nonexistent-dir/out.csv", "/proc/ftql.csv"] {
+    // A folder that cannot be made: a file stands in its way (refused even for root).
+    let tmp = tempfile::tempdir().unwrap();
+    let blocker = tmp.path().join("a-file");
+    std::fs::write(&blocker, "").unwrap();
+    let under_a_file = blocker.join("dir/out.csv");
+    for target in [under_a_file.to_str().unwrap(), "/proc/ftql.csv"] {
         let r = ftql(&["run", "--out", target]);
         assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
         assert!(stderr(&r).contains(target), "{}", stderr(&r));
@@ -387,9 +392,12 @@ fn unwritable_output_fails_before_running() {
         assert!(stdout(&r).is_empty(), "ran before failing: {}", stdout(&r));
         assert!(!Path::new(target).exists());
     }
-    let r = ftql(&["run", "--out", "/nonexistent-dir/out.csv"]);
+    let r = ftql(&["run", "--out", under_a_file.to_str().unwrap()]);
     assert!(
-        stderr(&r).contains("its folder /nonexistent-dir does not exist"),
+        stderr(&r).contains(&format!(
+            "cannot make its folder {}",
+            blocker.join("dir").display()
+        )),
         "{}",
         stderr(&r)
     );
@@ -1133,5 +1141,36 @@ fn every_help_opens_with_examples_that_run() {
                 .unwrap();
             assert!(o.status.success(), "`{line}` failed: {}", stderr(&o));
         }
+    }
+}
+
+#[test]
+fn every_out_makes_its_missing_folders_alike() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("new/deeper/runs.csv");
+    let r = ftql(&["run", "--episodes", "20", "--out", file.to_str().unwrap()]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    assert!(file.is_file());
+    let folder = dir.path().join("other/study");
+    let r = ftql(&["table3", "--seeds", "2", "--out", folder.to_str().unwrap()]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    assert!(folder.join("table3.md").is_file());
+    // And both refuse alike where a file stands in the way.
+    let blocker = dir.path().join("a-file");
+    std::fs::write(&blocker, "").unwrap();
+    for args in [
+        vec!["run", "--episodes", "20", "--out"],
+        vec!["table3", "--seeds", "2", "--out"],
+    ] {
+        let target = blocker.join("x/out");
+        let mut args = args.clone();
+        args.push(target.to_str().unwrap());
+        let r = ftql(&args);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {}", stderr(&r));
+        assert!(
+            stderr(&r).contains(blocker.to_str().unwrap()),
+            "{}",
+            stderr(&r)
+        );
     }
 }

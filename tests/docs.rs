@@ -2,10 +2,13 @@
 //! each ```sh block of README.md and docs/**/*.md (the paper's copy aside) runs line by line in a
 //! fresh folder, with this build's `ftql` first on the PATH and the repository's `studies/`,
 //! `results/` and `scripts/` linked into the folder, so that a block's later lines see what its
-//! earlier lines wrote. Every line must exit 0. A line that cannot run here says why in its own
-//! comment, `# not run: REASON` (a build, an install, a cluster, a job of minutes), and is skipped;
-//! a reason is required. A ```sh block followed at once by a ```text block shows its last line's
-//! output: that line's stdout must be the text, line for line (trailing spaces aside).
+//! earlier lines wrote. Every line must exit 0. A block that cannot run here (a build, an
+//! install, a cluster, a job of minutes) is marked by an HTML comment on the line before it,
+//! `<!-- not run: REASON -->`, which a reader of the page does not see; a reason is required,
+//! and no such note may stand inside a block, where a reader would take it for advice. A ```sh
+//! block followed at once by a ```text block shows its last line's output: that line's stdout
+//! must be the text, line for line (trailing spaces aside), a `…` in a shown line standing for
+//! any text (a time, a rate).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -27,8 +30,11 @@ struct Block {
     shown: Option<(usize, String)>,
 }
 
-/// The ```sh blocks of a Markdown text, each as its runnable lines and shown output; `Err` names
-/// a `not run` without a reason.
+/// The marker of a block the test does not run, and its reason.
+const NOT_RUN: &str = "<!-- not run:";
+
+/// The ```sh blocks of a Markdown text that run here, each as its runnable lines and shown
+/// output; `Err` names a `not run` without a reason, or one inside a block.
 fn blocks(file: &str, text: &str) -> Result<Vec<Block>, String> {
     let lines: Vec<&str> = text.lines().collect();
     let mut out = Vec::new();
@@ -38,14 +44,30 @@ fn blocks(file: &str, text: &str) -> Result<Vec<Block>, String> {
             i += 1;
             continue;
         }
+        let before = (0..i)
+            .rev()
+            .map(|j| lines[j].trim())
+            .find(|l| !l.is_empty());
+        let skipped = match before {
+            Some(l) if l.starts_with(NOT_RUN) => {
+                let reason = l[NOT_RUN.len()..].trim_end_matches("-->").trim();
+                if reason.is_empty() {
+                    return Err(format!("{file}:{}: `{NOT_RUN} -->` needs a reason", i));
+                }
+                true
+            }
+            _ => false,
+        };
         let mut block = Block::default();
         i += 1;
         while i < lines.len() && !lines[i].trim().starts_with("```") {
             let line = lines[i].trim();
-            if let Some(at) = line.find("# not run:") {
-                if line[at + "# not run:".len()..].trim().is_empty() {
-                    return Err(format!("{file}:{}: `# not run:` needs a reason", i + 1));
-                }
+            if line.contains("not run:") {
+                return Err(format!(
+                    "{file}:{}: a `not run` note inside a block reads as advice: mark the block \
+                     with `{NOT_RUN} REASON -->` on the line before it",
+                    i + 1
+                ));
             } else if !line.is_empty() && !line.starts_with('#') {
                 block.examples.push(Example {
                     line: i + 1,
@@ -65,9 +87,43 @@ fn blocks(file: &str, text: &str) -> Result<Vec<Block>, String> {
             }
             block.shown = Some((start, shown.join("\n")));
         }
-        out.push(block);
+        if !skipped {
+            out.push(block);
+        }
     }
     Ok(out)
+}
+
+/// Whether `got` is the `shown` line, a `…` in it standing for any text.
+fn line_matches(shown: &str, got: &str) -> bool {
+    let parts: Vec<&str> = shown.split('…').collect();
+    if parts.len() == 1 {
+        return shown == got;
+    }
+    let (first, last) = (parts[0], parts[parts.len() - 1]);
+    if !got.starts_with(first) || !got.ends_with(last) || got.len() < first.len() + last.len() {
+        return false;
+    }
+    let mut rest = &got[first.len()..got.len() - last.len()];
+    for p in &parts[1..parts.len() - 1] {
+        match rest.find(p) {
+            Some(at) => rest = &rest[at + p.len()..],
+            None => return false,
+        }
+    }
+    true
+}
+
+/// Whether the printed text is the shown one, line for line.
+fn output_matches(shown: &str, got: &str) -> bool {
+    let (s, g): (Vec<&str>, Vec<&str>) = (
+        shown.trim_end().lines().collect(),
+        got.trim_end().lines().collect(),
+    );
+    s.len() == g.len()
+        && s.iter()
+            .zip(&g)
+            .all(|(a, b)| line_matches(a.trim_end(), b.trim_end()))
 }
 
 /// Runs one block's lines in a fresh folder; the first failure, named by file and line.
@@ -110,7 +166,7 @@ fn run_block(file: &str, block: &Block) -> Result<(), String> {
                 .map(|l| l.trim_end().to_string())
                 .collect();
             let got = got.join("\n");
-            if got.trim_end() != shown.trim_end() {
+            if !output_matches(shown, &got) {
                 return Err(format!(
                     "{file}:{at}: the output shown for `{}` is not what it prints:\n{got}",
                     ex.command
@@ -177,10 +233,56 @@ fn a_broken_example_fails_naming_its_line() {
         err.starts_with("z.md:5: the output shown for `ftql envs`"),
         "{err}"
     );
-    let unexplained = "```sh\nftql run --seeds 100000   # not run:\n```\n";
+    let unexplained = "<!-- not run: -->\n```sh\nftql run --seeds 100000\n```\n";
     assert!(
         blocks("y.md", unexplained)
             .unwrap_err()
             .contains("needs a reason")
     );
+    let inside = "```sh\nftql run --seeds 100000   # not run: minutes\n```\n";
+    assert!(
+        blocks("w.md", inside)
+            .unwrap_err()
+            .contains("reads as advice")
+    );
+    let marked = "<!-- not run: minutes -->\n\n```sh\nftql run --seeds 100000\n```\n";
+    assert!(blocks("v.md", marked).unwrap().is_empty());
+}
+
+#[test]
+fn a_shown_ellipsis_stands_for_any_text() {
+    assert!(line_matches(
+        "run 596191 steps in … s, … M steps/s",
+        "run 596191 steps in 0.03 s, 21.3 M steps/s"
+    ));
+    assert!(!line_matches(
+        "run 596191 steps in … s",
+        "run 596190 steps in 0.03 s"
+    ));
+    assert!(line_matches("no ellipsis", "no ellipsis"));
+    assert!(!output_matches("a\nb", "a"));
+}
+
+/// The times the docs state come from docs/guide/times.csv (`scripts/docs_times.py`, tied by
+/// scripts/check_claims.py); each of its commands must still be written in the docs word for
+/// word, so that a changed command cannot keep an old time.
+#[test]
+fn every_timed_command_is_still_in_the_docs() {
+    let times = std::fs::read_to_string(Path::new(ROOT).join("docs/guide/times.csv")).unwrap();
+    let docs: String = documents()
+        .iter()
+        .map(|p| std::fs::read_to_string(p).unwrap())
+        .collect();
+    let mut rdr = csv::Reader::from_reader(times.as_bytes());
+    let mut n = 0;
+    for row in rdr.records() {
+        let row = row.unwrap();
+        let command = row.get(1).unwrap();
+        assert!(
+            docs.contains(command),
+            "docs/guide/times.csv times `{command}`, which no page shows: re-measure (scripts/docs_times.py)"
+        );
+        n += 1;
+    }
+    assert!(n > 0);
 }

@@ -278,20 +278,21 @@ fn a_q_tables_episode_is_its_evaluations_first() {
             );
         }
     }
-    // A picture that cannot be written fails before the evaluation, and leaves no file.
+    // A picture that cannot be written (a file where its folder would be) fails before the
+    // evaluation, and leaves no file.
+    let blocker = dir.path().join("a-file");
+    std::fs::write(&blocker, "").unwrap();
+    let target = blocker.join("dir/e.gif");
     let bad = ftql(&[
         "eval",
         "--q-file",
         q.to_str().unwrap(),
         "--gif",
-        "/nonexistent/dir/e.gif",
+        target.to_str().unwrap(),
     ]);
     assert_eq!(bad.status.code(), Some(2));
-    assert!(
-        stderr(&bad).contains("cannot write /nonexistent/dir/e.gif"),
-        "{}",
-        stderr(&bad)
-    );
+    let want = format!("cannot write {}", target.display());
+    assert!(stderr(&bad).contains(&want), "{}", stderr(&bad));
     assert!(
         !stdout(&bad).contains("greedy evaluation"),
         "{}",

@@ -498,6 +498,11 @@ mod npy {
         let out = dir.path().join("never.csv");
         let o = out.to_str().unwrap();
         let f32 = data("q_numpy_f32.npy");
+        // A folder that cannot be made: a file stands in its way.
+        let blocker = dir.path().join("a-file");
+        std::fs::write(&blocker, "").unwrap();
+        let under_a_file = blocker.join("dir/q.npy").display().to_string();
+        let blocker_dir = blocker.join("dir").display().to_string();
         let cases: Vec<(Vec<&str>, &str)> = vec![
             (vec!["--action-noise", "1.5"], "--action-noise"),
             (vec!["--velocity-noise", "-0.1"], "--velocity-noise"),
@@ -539,8 +544,8 @@ mod npy {
             (vec!["--algo", "dqn", "--force", "0.002"], "--force"),
             (vec!["--seeds", "3", "--save-q", "/tmp/x.npy"], "--save-q"),
             (
-                vec!["--save-q", "/nonexistent/dir/q.npy"],
-                "/nonexistent/dir",
+                vec!["--save-q", under_a_file.as_str()],
+                blocker_dir.as_str(),
             ),
         ];
         for (extra, named) in cases {

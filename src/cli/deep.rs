@@ -221,8 +221,9 @@ fn summary(cfg: &DeepConfig, rows: &[DeepSummary], wall: f64, many: bool) -> Str
             .filter_map(|r| r.first_success_episode.map(f64::from))
             .collect();
         let med = |v: Vec<f64>| median(v).map(|m| format!("{m}")).unwrap_or_else(never);
+        let who = format!("learners that {} in training", cfg.env.success_phrase());
         s.push_str(&format!(
-            "  learners reaching the top in training {} of {n} ({:.1}%)\n",
+            "  {who:<37} {} of {n} ({:.1}%)\n",
             succ.len(),
             100.0 * succ.len() as f64 / n as f64
         ));

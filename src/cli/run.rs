@@ -185,8 +185,10 @@ fn summary_many(cfg: &LearnerConfig, plan: &Plan, rows: &[RunSummary], wall: f64
         all.set("threads", t);
     }
     let mut s = header(&all);
+    // The task's own words for a success (Mountain Car: reached the top).
+    let who = format!("learners that {}", cfg.task.kind().success_phrase());
     s.push_str(&format!(
-        "  learners reaching the top          {} of {n} ({:.1}%)\n",
+        "  {who:<34} {} of {n} ({:.1}%)\n",
         succ.len(),
         100.0 * succ.len() as f64 / n as f64
     ));
