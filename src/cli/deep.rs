@@ -266,8 +266,9 @@ fn summary(cfg: &DeepConfig, rows: &[DeepSummary], wall: f64, many: bool) -> Str
         }
         match (r.eval_mean_return, r.eval_success_rate) {
             (Some(m), Some(sr)) => s.push_str(&format!(
-                "  greedy evaluation ({} episodes)  mean return {m:.2}, success rate {:.1}%\n",
+                "  greedy evaluation ({} episode{})  mean return {m:.2}, success rate {:.1}%\n",
                 cfg.eval_episodes,
+                if cfg.eval_episodes == 1 { "" } else { "s" },
                 100.0 * sr
             )),
             _ => s.push_str("  greedy evaluation                 none (--eval-episodes 0)\n"),

@@ -4,6 +4,7 @@
 //! are the training run's final evaluation, bit for bit.
 
 use super::gif::{Film, STRIP_FRAMES};
+use super::output::{Flags, header};
 use super::usage;
 use clap::Args;
 use ftql::env::{CosKind, EnvKind, Params};
@@ -145,14 +146,20 @@ fn eval_model(
     let robust = a.robustness.unwrap_or(model.cfg.robustness);
     let seed = a.seed.unwrap_or(model.seed);
     let e = model.evaluate(episodes, robust, changes, seed)?;
-    println!(
-        "ftql eval model={} env={} algo={} net={} seed={seed}{}",
-        path.display(),
-        model.cfg.env,
+    let mut all = Flags::default();
+    all.set("model", path.display());
+    all.set("env", model.cfg.env);
+    all.set("episodes", episodes);
+    all.set("seed", seed);
+    all.set("robustness", robust);
+    shift_flag(&mut all, changes);
+    // The model's learner and network, from its file, as a shell comment.
+    all.comment(&format!(
+        "{} {}",
         model.cfg.algo_name(),
-        model.architecture().replace(' ', ","),
-        shift_text(changes)
-    );
+        model.architecture().replace(' ', ",")
+    ));
+    print!("{}", header(&all));
     print!("{}", rows(model.cfg.env, &e));
     let same = a.episodes.is_none_or(|n| n == trained)
         && robust == model.cfg.robustness
@@ -214,13 +221,17 @@ fn eval_table(
     let table = QTable::with_actions(q.values.to_vec(), cfg.n_actions());
     let seed = a.seed.unwrap_or(0);
     let e = robustness::evaluate_table(&cfg, &table, seed);
-    println!(
-        "ftql eval q-file={} env={} grid={} seed={seed}{}",
-        path.display(),
-        cfg.task.kind(),
-        cfg.grid,
-        shift_text(changes)
-    );
+    let mut all = Flags::default();
+    all.set("q-file", path.display());
+    all.set("env", cfg.task.kind());
+    if !cfg.task.kind().is_discrete() {
+        all.set("grid", cfg.grid);
+    }
+    all.set("episodes", episodes);
+    all.set("seed", seed);
+    all.set("robustness", cfg.robustness);
+    shift_flag(&mut all, changes);
+    print!("{}", header(&all));
     print!("{}", rows(cfg.task.kind(), &e));
     if watch.wanted() {
         let kind = cfg.task.kind();
@@ -312,19 +323,18 @@ impl Watch {
     }
 }
 
-fn shift_text(c: &EnvChanges) -> String {
-    if c.is_empty() {
-        String::new()
-    } else {
-        format!(" shift={c}")
+fn shift_flag(f: &mut Flags, c: &EnvChanges) {
+    if !c.is_empty() {
+        f.set("shift", c);
     }
 }
 
 /// The lines `ftql run` prints for its final evaluation.
 fn rows(env: EnvKind, e: &EvalResult) -> String {
     let mut s = format!(
-        "  greedy evaluation ({} episodes)  mean return {:.2}, success rate {:.1}%\n",
+        "  greedy evaluation ({} episode{})  mean return {:.2}, success rate {:.1}%\n",
         e.episodes,
+        if e.episodes == 1 { "" } else { "s" },
         e.mean_return,
         100.0 * e.success_rate
     );

@@ -100,10 +100,12 @@ fn short_helps(cmd: Command) -> Command {
             .hide_short_help(hide)
     });
     if grouped {
+        // `-h` only: `--help` shows them.
         cmd.after_help(
             "The flags of Algorithm 2, the deep learners, the environments and the perturbations, \
              and every flag's allowed values and default: --help",
         )
+        .after_long_help("")
     } else {
         cmd
     }

@@ -48,8 +48,9 @@ fn run_one(a: &RunArgs, cfg: &LearnerConfig) -> anyhow::Result<()> {
         let e = ftql::learn::robustness::evaluate_table(cfg, &res.q, a.seed);
         writeln!(
             say,
-            "  greedy evaluation ({} episodes)  mean return {:.2}, success rate {:.1}%",
+            "  greedy evaluation ({} episode{})  mean return {:.2}, success rate {:.1}%",
             e.episodes,
+            if e.episodes == 1 { "" } else { "s" },
             e.mean_return,
             100.0 * e.success_rate
         )?;
