@@ -140,7 +140,6 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
 
 /// The bench's settings in flag form, the defaults resolved.
 fn settings(a: &BenchArgs, reps: usize, threads: usize, warmup: Option<f64>) -> Flags {
-    use clap::ValueEnum;
     let mut f = Flags::default();
     if a.deep {
         f.set("deep", true);
@@ -151,8 +150,8 @@ fn settings(a: &BenchArgs, reps: usize, threads: usize, warmup: Option<f64>) -> 
     if let Some(w) = warmup {
         f.set("warmup", w);
     }
-    if let Some(p) = a.only.and_then(|w| w.to_possible_value()) {
-        f.set("only", p.get_name());
+    if let Some(w) = &a.only {
+        f.choice("only", w);
     }
     f.set("reps", reps);
     f.set("threads", threads);

@@ -23,9 +23,7 @@ pub fn settings(c: &DeepConfig) -> Flags {
     // A combination of parts without a name of its own (dqn+per+n2) is --algo dqn (or ft-dqn)
     // with its parts' switches below, and its name in a shell comment at the end.
     let name = c.algo_name();
-    let named = Algo::value_variants()
-        .iter()
-        .any(|a| a.to_possible_value().is_some_and(|p| p.get_name() == name));
+    let named = Algo::from_str(&name, false).is_ok();
     let algo = match (named, c.ft.is_some()) {
         (true, _) => name.as_str(),
         (false, true) => "ft-dqn",
@@ -52,7 +50,7 @@ pub fn settings(c: &DeepConfig) -> Flags {
     }
     f.set("eval-episodes", c.eval_episodes);
     f.set("robustness", c.robustness);
-    f.set("obs-scale", format!("{:?}", c.obs_scale).to_lowercase());
+    f.choice("obs-scale", &c.obs_scale);
     if c.env.is_mountaincar() {
         f.set("goal-reward", c.goal_reward);
     }
@@ -88,10 +86,7 @@ fn rainbow_parts(f: &mut Flags, c: &DeepConfig) {
     f.set("noisy", c.noisy);
     if c.noisy {
         f.set("noisy-sigma0", c.noisy_sigma0);
-        f.set(
-            "noisy-layers",
-            format!("{:?}", c.noisy_layers).to_lowercase(),
-        );
+        f.choice("noisy-layers", &c.noisy_layers);
     }
 }
 

@@ -23,6 +23,12 @@ impl Flags {
         self.1 = Some(text.to_string());
     }
 
+    /// `--flag name`, a choice by the name its flag parses (clap's, not the Rust variant's).
+    pub fn choice(&mut self, flag: &str, value: &impl clap::ValueEnum) {
+        let name = value.to_possible_value().expect("no choice is hidden");
+        self.set(flag, name.get_name());
+    }
+
     /// `--flag a,b,c`.
     pub fn list<T: std::fmt::Display>(&mut self, flag: &str, values: &[T]) {
         let joined: Vec<String> = values.iter().map(ToString::to_string).collect();

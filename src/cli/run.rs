@@ -219,8 +219,8 @@ pub fn settings(cfg: &LearnerConfig) -> Flags {
     f.set("gamma", cfg.gamma);
     f.set("epsilon", cfg.epsilon);
     f.set("episodes", cfg.episodes);
-    f.set("schedule", format!("{:?}", cfg.schedule).to_lowercase());
-    f.set("q-init", format!("{:?}", cfg.q_init).to_lowercase());
+    f.choice("schedule", &cfg.schedule);
+    f.choice("q-init", &cfg.q_init);
     if let Some(q) = &cfg.q_file {
         f.set("q-file", q.path);
     }
@@ -262,8 +262,8 @@ pub fn finite_time_flags(f: &mut Flags, ft: &FiniteTime) {
     f.set("r", ft.r);
     f.set("r-star", ft.r_star);
     f.set("eta", ft.eta);
-    f.set("target", format!("{:?}", ft.target).to_lowercase());
-    f.set("reference", format!("{:?}", ft.reference).to_lowercase());
+    f.choice("target", &ft.target);
+    f.choice("reference", &ft.reference);
 }
 
 /// The parameters and settings of `task` that differ from `base`'s (but `skip`), by key, a
